@@ -190,6 +190,10 @@ def _parse_hierarchy(tk: _Tokens):
     stack = [open_joint(-1)]
     while stack:
         j, jline = stack[-1]
+        if tk.peek() is None:
+            raise tk.error(
+                f"MOTION reached while joint {names[j]!r} (line {jline}) is still open: unbalanced braces, missing '}}'"
+            )
         tok, line = tk.next(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {names[j]!r}")
         key = tok.lower()
         if key == "offset":
@@ -266,11 +270,12 @@ def _decode(data: bytes, source: str) -> str:
         try:
             data = gzip.decompress(data)
         except (OSError, EOFError, zlib.error) as e:
-            raise BvhError(source, None, f"corrupt gzip data ({e})") from None
+            raise BvhError(source, None, f"corrupt or truncated gzip data ({e})") from None
     if not data.strip():
-        raise BvhError(source, None, "empty file")
+        raise BvhError(source, 1, "empty file, expected 'HIERARCHY'")
     if b"\x00" in data:
-        raise BvhError(source, None, "binary data (NUL bytes): not a BVH text file")
+        line = data[: data.index(b"\x00")].count(b"\n") + 1
+        raise BvhError(source, line, "binary data (NUL byte): not a BVH text file")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -278,9 +283,12 @@ def _decode(data: bytes, source: str) -> str:
         raise BvhError(source, line, f"invalid UTF-8 byte at offset {e.start}: not a BVH text file") from None
 
 
-def parse_bvh(text: str, source: str = "<string>") -> Motion:
-    """Parse BVH text into a :class:`Motion` (``source`` names the input in error messages)."""
-    lines = text.splitlines()
+def parse_bvh(text: str | bytes, source: str = "<string>") -> Motion:
+    """Parse BVH text (or the bytes of a ``.bvh`` / ``.bvh.gz`` file) into a :class:`Motion`.
+    ``source`` names the input in error messages."""
+    if isinstance(text, (bytes, bytearray)):
+        text = _decode(bytes(text), source)
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     motion_idx = next((i for i, ln in enumerate(lines) if ln.strip().upper() == "MOTION"), None)
     if motion_idx is None:
         first = lines[0].split()[0] if lines and lines[0].split() else ""
@@ -390,7 +398,7 @@ def load_bvh(path) -> Motion:
         data = path.read_bytes()
     except OSError as e:
         raise BvhError(str(path), None, f"cannot read file: {e.strerror or e}") from None
-    return parse_bvh(_decode(data, str(path)), source=str(path))
+    return parse_bvh(data, source=str(path))
 
 
 # ----------------------------------------------------------------------------------- writing
@@ -407,8 +415,19 @@ def format_bvh(motion: Motion) -> str:
     translations = np.asarray(motion.translations, dtype=np.float64)
     offsets = np.asarray(skel.offsets, dtype=np.float64)
     F, J = rotations.shape[:2]
+    children = {j: [] for j in range(J)}
+    for j, p in enumerate(skel.parents):
+        if p >= 0:
+            children[p].append(j)
+    # a BVH file lists joints depth first; the frame values follow that order
+    dfs, todo = [], [0]
+    while todo:
+        j = todo.pop()
+        dfs.append(j)
+        todo.extend(reversed(children[j]))
     cols = []
-    for j, chans in enumerate(motion.channels):
+    for j in dfs:
+        chans = motion.channels[j]
         rc = [c for c in chans if c in ROTATION_CHANNELS]
         if not rc:
             d = np.abs(rot._np_to_euler(rotations[:, j], "XYZ")).max(initial=0.0)
@@ -432,10 +451,6 @@ def format_bvh(motion: Motion) -> str:
     data = np.stack(cols, axis=1) if cols else np.zeros((F, 0))
 
     out = ["HIERARCHY"]
-    children = {j: [] for j in range(J)}
-    for j, p in enumerate(skel.parents):
-        if p >= 0:
-            children[p].append(j)
     ends = {}
     for j, off in skel.end_sites:
         ends.setdefault(j, []).append(off)
