@@ -1,0 +1,270 @@
+"""The paper's motion representation (Holden et al. 2016 style), in ``jax.numpy``.
+
+Per frame t the character's *root frame* is the hip projected to the floor, yawed so that the smoothed
+facing direction maps to +Z. Every joint j gets 12 numbers in that frame:
+
+* ``[0:3]``  position p,
+* ``[3:6]``  velocity v: the world displacement t → t+1 rotated into the root frame of t
+  (the last frame repeats the previous one),
+* ``[6:9]``  forward axis (z column of the joint's global rotation, in the root frame),
+* ``[9:12]`` up axis (y column).
+
+The hip signal is ``h_t = (v_x, v_z, ω_y)``: the root's ground displacement t → t+1 in the root frame of
+t, and its yaw change in radians per frame. ``integrate_hip`` is its inverse (the paper's ``proj``).
+Lengths are centimetres and time is 30 fps once a motion went through :func:`prepare`.
+All functions are pure, jit-able, differentiable and batched over leading (clip) axes.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import partial
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import rotations as rot
+from .bvh import POSITION_CHANNELS, Motion
+from .profiles import SkeletonProfile
+from .skeleton import Skeleton, forward_kinematics, global_to_local
+
+__all__ = [
+    "FPS",
+    "Encoded",
+    "JointIndex",
+    "prepare",
+    "resample",
+    "joint_index",
+    "encode",
+    "floor_height",
+    "gaussian_smooth",
+    "facing_yaw",
+    "hip_signal",
+    "integrate_hip",
+    "wrap_angle",
+    "global_transforms",
+]
+
+FPS = 30.0
+SMOOTH_SIGMA = 10.0  # frames at 30 fps, for the facing direction
+FLOOR_SOFTNESS = 0.5  # cm, soft minimum of the foot heights
+
+
+class JointIndex(NamedTuple):
+    """Static joint indices a representation needs (hashable, so usable as a static argument)."""
+
+    feet: tuple[int, int, int, int]  # left ankle, left toe, right ankle, right toe
+    hips: tuple[int, int]
+    shoulders: tuple[int, int]
+
+
+def joint_index(skeleton: Skeleton, profile: SkeletonProfile) -> JointIndex:
+    missing = profile.missing(skeleton)
+    if missing:
+        raise ValueError(f"skeleton lacks the {profile.name} joints {missing}")
+    ix = skeleton.index
+    return JointIndex(
+        feet=tuple(ix(n) for n in profile.foot_joints),
+        hips=tuple(ix(n) for n in profile.hips),
+        shoulders=tuple(ix(n) for n in profile.shoulders),
+    )
+
+
+class Encoded(NamedTuple):
+    """A motion in the representation.
+
+    Attributes:
+        features: ``(..., F, J, 12)``.
+        hip: ``(..., F, 3)`` the hip signal (v_x, v_z, ω_y).
+        root_pos: ``(..., F, 3)`` the root frame's origin in the (floor-shifted) world, y = 0.
+        root_yaw: ``(..., F)`` the root frame's heading (radians, about +Y, 0 = facing +Z).
+        floor: ``(...)`` the floor height that was subtracted (cm).
+    """
+
+    features: jax.Array
+    hip: jax.Array
+    root_pos: jax.Array
+    root_yaw: jax.Array
+    floor: jax.Array
+
+
+# ------------------------------------------------------------------------------ preparing motions
+
+
+def resample(motion: Motion, fps: float = FPS) -> Motion:
+    """Resample to ``fps``: an integer ratio keeps every k-th frame (60 → 30, 120 → 30); other rates
+    interpolate rotations by slerp and translations linearly."""
+    src = motion.fps
+    ratio = src / fps
+    if abs(ratio - round(ratio)) < 1e-3 and round(ratio) >= 1:
+        k = int(round(ratio))
+        return motion.replace(rotations=motion.rotations[::k], translations=motion.translations[::k],
+                              frame_time=1.0 / fps)
+    n = int(math.floor(motion.duration * fps + 1e-9)) + 1
+    s = np.arange(n) * (src / fps)
+    i0 = np.minimum(np.floor(s).astype(int), motion.num_frames - 1)
+    i1 = np.minimum(i0 + 1, motion.num_frames - 1)
+    a = (s - i0)[:, None]
+    with jax.enable_x64(True):
+        q = np.asarray(rot.slerp(motion.rotations[i0], motion.rotations[i1], np.broadcast_to(a, i0.shape + (motion.num_joints,))))
+    t = motion.translations[i0] * (1 - a[..., None]) + motion.translations[i1] * a[..., None]
+    return motion.replace(rotations=q, translations=t, frame_time=1.0 / fps)
+
+
+def prepare(motion: Motion, profile: SkeletonProfile, fps: float = FPS, joints=None) -> Motion:
+    """Bring a motion to the working convention: the profile's root joint becomes the skeleton root
+    (static joints above it are folded into it), lengths in centimetres, ``fps`` frames per second.
+    ``joints`` optionally keeps only the named joints (their global transforms are kept exactly; the
+    skeleton offsets become each joint's median local translation)."""
+    skel = motion.skeleton
+    keep_names = list(joints) if joints is not None else None
+    root = skel.index(profile.root)
+    below = _descendants(skel, root)
+    if keep_names is None:
+        keep = below
+    else:
+        missing = [n for n in keep_names if n not in skel.names]
+        if missing:
+            raise ValueError(f"joints {missing} not in the skeleton")
+        keep = sorted(skel.index(n) for n in keep_names)
+        if root not in keep:
+            raise ValueError(f"the joint subset must contain the root {profile.root!r}")
+        if any(j not in below for j in keep):
+            raise ValueError("the joint subset must lie below the root")
+    with jax.enable_x64(True):
+        gq, gp = (np.asarray(a) for a in forward_kinematics(skel.parents, motion.rotations, motion.translations))
+        sub = skel.subset(keep)
+        lq, lt = (np.asarray(a) for a in global_to_local(sub.parents, gq[:, keep], gp[:, keep]))
+    s = profile.scale
+    lt = lt * s
+    offsets = np.median(lt, axis=0)
+    offsets[0] = np.asarray(skel.offsets)[root] * s
+    has_pos = [any(c in POSITION_CHANNELS for c in motion.channels[j]) for j in keep]
+    trans = np.where(np.asarray(has_pos)[None, :, None] | (np.arange(len(keep)) == 0)[None, :, None], lt, offsets[None])
+    channels = []
+    for k, j in enumerate(keep):
+        ch = motion.channels[j]
+        if k == 0 and not has_pos[0]:
+            ch = POSITION_CHANNELS + ch
+        channels.append(ch)
+    ends = tuple((j, tuple(float(v) * s for v in off)) for j, off in sub.end_sites)
+    out = Motion(
+        Skeleton(sub.names, sub.parents, offsets, ends), lq, trans, motion.frame_time, tuple(channels)
+    )
+    return resample(out, fps)
+
+
+def _descendants(skel: Skeleton, j: int) -> list[int]:
+    out = {j}
+    for i, p in enumerate(skel.parents):
+        if p in out:
+            out.add(i)
+    return sorted(out)
+
+
+def global_transforms(motion: Motion):
+    """``(global rotations, global positions)`` as jnp arrays (float32 unless x64 is on)."""
+    gq, gp = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
+    return gq, gp
+
+
+# ------------------------------------------------------------------------------ building blocks
+
+
+def wrap_angle(x):
+    """Wrap angles to (-π, π]."""
+    return jnp.arctan2(jnp.sin(x), jnp.cos(x))
+
+
+def gaussian_smooth(x, sigma: float, axis: int = -2):
+    """Gaussian filter along ``axis`` (edge-replicated borders), as a sum of shifted copies."""
+    x = jnp.moveaxis(jnp.asarray(x), axis, 0)
+    radius = int(math.ceil(3 * sigma))
+    w = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    w = w / w.sum()
+    F = x.shape[0]
+    idx = np.clip(np.arange(F)[:, None] + np.arange(-radius, radius + 1)[None, :], 0, F - 1)  # (F, K)
+    out = jnp.tensordot(x[idx], jnp.asarray(w, x.dtype), axes=[[1], [0]]) if F > 0 else x
+    # x[idx]: (F, K, ...) → contract K
+    return jnp.moveaxis(out, 0, axis)
+
+
+def soft_min(x, softness: float, axis=-1):
+    """``-s·log(mean(exp(-x/s)))``: between the minimum and the mean, smooth in x."""
+    n = x.shape[axis]
+    return -softness * (jax.nn.logsumexp(-x / softness, axis=axis) - math.log(n))
+
+
+def floor_height(positions, feet, softness: float = FLOOR_SOFTNESS):
+    """Soft minimum over time of the lowest foot joint: ``positions (..., F, J, 3)`` → ``(...)``."""
+    h = jnp.min(positions[..., jnp.asarray(feet), 1], axis=-1)
+    return soft_min(h, softness, axis=-1)
+
+
+def facing_yaw(positions, idx: JointIndex, sigma: float = SMOOTH_SIGMA):
+    """Heading per frame from the shoulders and hips, Gaussian-smoothed: ``(..., F, J, 3)`` → ``(..., F)``."""
+    p = positions
+    across = (p[..., idx.shoulders[0], :] - p[..., idx.shoulders[1], :]) + (
+        p[..., idx.hips[0], :] - p[..., idx.hips[1], :]
+    )
+    fwd = jnp.stack([-across[..., 2], jnp.zeros_like(across[..., 0]), across[..., 0]], axis=-1)  # across × up
+    fwd = gaussian_smooth(fwd, sigma, axis=-2)
+    fwd = rot.normalize(fwd)
+    return jnp.arctan2(fwd[..., 0], fwd[..., 2])
+
+
+def _next_diff(x, axis):
+    """x[t+1] - x[t] along ``axis``, the last entry repeating the previous one (zeros for one frame)."""
+    x = jnp.moveaxis(x, axis, 0)
+    if x.shape[0] < 2:
+        return jnp.moveaxis(jnp.zeros_like(x), 0, axis)
+    d = x[1:] - x[:-1]
+    return jnp.moveaxis(jnp.concatenate([d, d[-1:]], axis=0), 0, axis)
+
+
+def hip_signal(root_pos, root_yaw):
+    """``(..., F, 3)`` root positions (y ignored) and ``(..., F)`` headings → ``h (..., F, 3)``."""
+    d = _next_diff(root_pos, axis=-2)
+    d_local = rot.inv_rotate(rot.from_yaw(root_yaw), d)
+    w = wrap_angle(_next_diff(root_yaw, axis=-1))
+    return jnp.stack([d_local[..., 0], d_local[..., 2], w], axis=-1)
+
+
+def integrate_hip(hip, start_pos=None, start_yaw=None):
+    """The paper's ``proj``: the hip signal ``(..., F, 3)`` and a start root position ``(..., 3)`` and
+    heading ``(...)`` → root positions ``(..., F, 3)`` (y = 0) and headings ``(..., F)``.
+    θ_{t+1} = θ_t + ω_t;  x_{t+1} = x_t + R_y(θ_t)·(v_x, 0, v_z). Defaults start at the origin facing +Z."""
+    hip = jnp.asarray(hip)
+    lead = hip.shape[:-2]
+    start_pos = jnp.zeros(lead + (3,), hip.dtype) if start_pos is None else jnp.asarray(start_pos, hip.dtype)
+    start_yaw = jnp.zeros(lead, hip.dtype) if start_yaw is None else jnp.asarray(start_yaw, hip.dtype)
+    w = hip[..., 2]
+    yaw = start_yaw[..., None] + jnp.concatenate([jnp.zeros_like(w[..., :1]), jnp.cumsum(w[..., :-1], axis=-1)], -1)
+    step = jnp.stack([hip[..., 0], jnp.zeros_like(w), hip[..., 1]], axis=-1)
+    step = rot.rotate(rot.from_yaw(yaw), step)
+    pos = jnp.concatenate([jnp.zeros_like(step[..., :1, :]), jnp.cumsum(step[..., :-1, :], axis=-2)], axis=-2)
+    pos = pos + (start_pos * jnp.array([1.0, 0.0, 1.0], hip.dtype))[..., None, :]
+    return pos, yaw
+
+
+# ------------------------------------------------------------------------------ the representation
+
+
+@partial(jax.jit, static_argnames=("idx",))
+def encode(global_rotations, global_positions, idx: JointIndex) -> Encoded:
+    """Global joint rotations ``(..., F, J, 4)`` and positions ``(..., F, J, 3)`` (cm, 30 fps) →
+    :class:`Encoded`."""
+    gq = jnp.asarray(global_rotations)
+    gp = jnp.asarray(global_positions)
+    floor = floor_height(gp, idx.feet)
+    gp = gp - jnp.stack([jnp.zeros_like(floor), floor, jnp.zeros_like(floor)], -1)[..., None, None, :]
+    yaw = facing_yaw(gp, idx)
+    root_pos = gp[..., 0, :] * jnp.array([1.0, 0.0, 1.0], gp.dtype)
+    ry = rot.from_yaw(yaw)[..., None, :]  # (..., F, 1, 4)
+    pos = rot.inv_rotate(ry, gp - root_pos[..., None, :])
+    vel = rot.inv_rotate(ry, _next_diff(gp, axis=-3))
+    axes = rot.to_2axis(rot.inv_mul(ry, gq))
+    feats = jnp.concatenate([pos, vel, axes], axis=-1)
+    return Encoded(feats, hip_signal(root_pos, yaw), root_pos, yaw, floor)

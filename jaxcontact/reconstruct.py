@@ -1,0 +1,107 @@
+"""From the representation back to animation: the paper's three reconstruction modes.
+
+* ``rotation``: the 2-axis rotations only. Root-frame rotations become global ones with the heading
+  integrated from the hip signal, then parent-local; FK with the skeleton's bone offsets; the root
+  position is the integrated ground path plus the root joint's own (root-frame) position.
+* ``position``: joint positions with the bone lengths restored from the root outwards (supplement
+  Eq. 1), then each joint's rotation is the predicted one with the minimal swing that aims its bone
+  at the corrected position of its main child (keeping the predicted twist); FK as above.
+* ``velocity``: positions by integrating the joint velocities from the first frame,
+  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``.
+
+``decode`` is pure, jit-able and differentiable; ``reconstruct`` returns a :class:`~jaxcontact.Motion`
+in the input's world frame and file units.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import rotations as rot
+from .bvh import Motion
+from .features import Encoded, integrate_hip
+from .skeleton import Skeleton, forward_kinematics, global_to_local, tree_levels
+
+__all__ = ["MODES", "decode", "reconstruct", "correct_bone_lengths"]
+
+MODES = ("rotation", "position", "velocity")
+
+
+def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
+    """Supplement Eq. 1, root outwards: p_i ← p'_parent + b_i · normalise(p_i − p'_parent)."""
+    p = jnp.asarray(positions)
+    lengths = jnp.asarray(lengths, p.dtype)
+    for level in tree_levels(parents):
+        js = np.asarray(level.joints)
+        ps = np.asarray(level.parents)
+        d = rot.normalize(p[..., js, :] - p[..., ps, :])
+        p = p.at[..., js, :].set(p[..., ps, :] + lengths[js, None] * d)
+    return p
+
+
+@partial(jax.jit, static_argnames=("parents", "main_child", "mode"))
+def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity"):
+    """Representation → local rotations ``(..., F, J, 4)`` and root translations ``(..., F, 3)``
+    (centimetres, floor at y = 0), plus global positions ``(..., F, J, 3)`` after FK.
+
+    Args:
+        features: ``(..., F, J, 12)``; hip: ``(..., F, 3)``.
+        offsets: ``(J, 3)`` bone offsets in cm (the root's is ignored).
+        start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
+        parents, main_child: static skeleton tuples (see :func:`jaxcontact.bodyparts.main_children`).
+        mode: ``rotation``, ``position`` or ``velocity``.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    f = jnp.asarray(features)
+    offsets = jnp.asarray(offsets, f.dtype)
+    root_pos, yaw = integrate_hip(hip, start_pos, start_yaw)
+    ry = rot.from_yaw(yaw)[..., None, :]
+    gq = rot.mul(ry, rot.from_2axis(f[..., 6:12]))
+    world = root_pos[..., None, :] + rot.rotate(ry, f[..., 0:3])
+    if mode == "rotation":
+        lq, _ = global_to_local(parents, gq, world)
+        root = world[..., 0, :]
+    else:
+        if mode == "velocity":
+            steps = rot.rotate(ry, f[..., 3:6])
+            world = world[..., :1, :, :] + jnp.concatenate(
+                [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
+            )
+        lengths = jnp.linalg.norm(offsets, axis=-1)
+        world = correct_bone_lengths(world, parents, lengths)
+        mc = np.asarray(main_child)
+        has = mc >= 0
+        child = np.where(has, mc, 0)
+        u = rot.rotate(gq, offsets[child])  # where the predicted rotation points the bone
+        d = world[..., child, :] - world
+        swing = rot.between(u, d)
+        gq = jnp.where(has[:, None], rot.mul(swing, gq), gq)
+        lq, _ = global_to_local(parents, gq, world)
+        root = world[..., 0, :]
+    t = jnp.broadcast_to(offsets, lq.shape[:-1] + (3,))
+    t = t.at[..., 0, :].set(root)
+    _, gp = forward_kinematics(parents, lq, t)
+    return lq, root, gp
+
+
+def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: str = "velocity") -> Motion:
+    """Decode an encoded clip into a :class:`Motion` on the prepared skeleton, back in the input's
+    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps."""
+    skel = prepared.skeleton
+    lq, root, _ = decode(
+        enc.features, enc.hip, skel.offsets, enc.root_pos[..., 0, :], enc.root_yaw[..., 0],
+        parents=skel.parents, main_child=tuple(main_child), mode=mode,
+    )
+    lq = np.asarray(rot.unroll(lq, axis=0), dtype=np.float64)
+    root = np.asarray(root, dtype=np.float64)
+    root[:, 1] += float(enc.floor)
+    offsets = np.asarray(skel.offsets, dtype=np.float64) / scale
+    trans = np.broadcast_to(offsets, lq.shape[:-1] + (3,)).copy()
+    trans[:, 0] = root / scale
+    ends = tuple((j, tuple(v / scale for v in off)) for j, off in skel.end_sites)
+    return Motion(Skeleton(skel.names, skel.parents, offsets, ends), lq, trans, prepared.frame_time, prepared.channels)
