@@ -15,13 +15,14 @@ import os
 import re
 import tempfile
 import zlib
+from functools import partial
 from pathlib import Path
 
 import jax
 import numpy as np
 
 from . import rotations as rot
-from .skeleton import Skeleton, forward_kinematics
+from .skeleton import Skeleton, bucketed, forward_kinematics
 
 __all__ = ["BvhError", "Motion", "load_bvh", "save_bvh", "parse_bvh", "format_bvh", "default_channels"]
 
@@ -97,15 +98,7 @@ class Motion:
         """``(global rotations (F, J, 4), global positions (F, J, 3))`` by jitted forward kinematics
         (float32 unless x64 is enabled). Frames are padded to a bucket size so clips of different
         lengths share compiled code."""
-        F = self.num_frames
-        bucket = max(64, 1 << max(F - 1, 1).bit_length()) if F <= 4096 else -(-F // 4096) * 4096
-        pad = bucket - F
-        q = np.concatenate([self.rotations, np.broadcast_to(self.rotations[:1], (pad,) + self.rotations.shape[1:])])
-        t = np.concatenate(
-            [self.translations, np.broadcast_to(self.translations[:1], (pad,) + self.translations.shape[1:])]
-        )
-        gq, gp = forward_kinematics(self.skeleton.parents, q, t)
-        return np.asarray(gq)[:F], np.asarray(gp)[:F]
+        return bucketed(partial(forward_kinematics, self.skeleton.parents), self.rotations, self.translations)
 
     def global_positions(self) -> np.ndarray:
         """``(F, J, 3)`` global joint positions in file units."""

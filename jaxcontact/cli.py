@@ -7,7 +7,10 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .bvh import BvhError, load_bvh
+from .profiles import PROFILES
 
 
 def _motion_info(path: str) -> dict:
@@ -50,6 +53,47 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _load_clip(args):
+    from .clip import encode_motion
+
+    m = load_bvh(args.file)
+    return encode_motion(m, getattr(args, "dataset", None))
+
+
+def cmd_contacts(args) -> int:
+    clip = _load_clip(args)
+    c = clip.contacts.astype(int)
+    if args.plot:
+        from .plots import plot_hip_contacts
+
+        plot_hip_contacts(args.plot, clip.encoded.hip, c, title=Path(args.file).name)
+    if args.json:
+        print(json.dumps({"fps": 30.0, "left": c[:, 0].tolist(), "right": c[:, 1].tolist()}))
+        return 0
+    print(f"{args.file}: {clip.num_frames} frames at 30 fps ({clip.profile.name} skeleton)")
+    for leg, name in enumerate(("left", "right")):
+        line = "".join("#" if v else "." for v in c[:, leg])
+        print(f"  {name:<5} stance {c[:, leg].mean():.2f}  {line}")
+    if args.plot:
+        print(f"  plot written to {args.plot}")
+    return 0
+
+
+def cmd_reconstruct(args) -> int:
+    from .bvh import save_bvh
+    from .clip import decode_clip
+
+    clip = _load_clip(args)
+    out = decode_clip(clip, args.mode)
+    save_bvh(args.output, out)
+    ref = clip.positions
+    got = out.global_positions() * clip.profile.scale
+    err = np.linalg.norm(got - ref, axis=-1)
+    print(f"{args.output}: {out.num_frames} frames, {args.mode}-based; joint position error "
+          f"mean {err.mean():.4f} cm, max {err.max():.4f} cm")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jaxcontact", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -57,6 +101,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", help="a .bvh or .bvh.gz file")
     s.add_argument("--json", action="store_true", help="print JSON (keys: frames, fps, joints, ...)")
     s.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("contacts", help="per-leg foot contacts at 30 fps (supplement Eq. 2)")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--dataset", choices=sorted(PROFILES), help="skeleton profile (default: detected)")
+    s.add_argument("--json", action="store_true", help="print JSON with keys fps, left, right")
+    s.add_argument("--plot", metavar="OUT.png", help="write the hip velocity with the contact intervals")
+    s.set_defaults(func=cmd_contacts)
+
+    s = sub.add_parser("reconstruct", help="encode into the representation and decode back")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.add_argument("--dataset", choices=sorted(PROFILES), help="skeleton profile (default: detected)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    s.set_defaults(func=cmd_reconstruct)
     return p
 
 
@@ -64,7 +122,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (BvhError, FileNotFoundError) as e:
+    except (BvhError, FileNotFoundError, ValueError) as e:
         print(f"jaxcontact: error: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:

@@ -28,7 +28,7 @@ import numpy as np
 from . import rotations as rot
 from .bvh import POSITION_CHANNELS, Motion
 from .profiles import SkeletonProfile
-from .skeleton import Skeleton, forward_kinematics, global_to_local
+from .skeleton import Skeleton, bucket_size, bucketed, forward_kinematics, global_to_local, pad_frames
 
 __all__ = [
     "FPS",
@@ -45,6 +45,9 @@ __all__ = [
     "integrate_hip",
     "wrap_angle",
     "global_transforms",
+    "bucket_size",
+    "pad_frames",
+    "soft_min",
 ]
 
 FPS = 30.0
@@ -134,9 +137,9 @@ def prepare(motion: Motion, profile: SkeletonProfile, fps: float = FPS, joints=N
         if any(j not in below for j in keep):
             raise ValueError("the joint subset must lie below the root")
     with jax.enable_x64(True):
-        gq, gp = (np.asarray(a) for a in forward_kinematics(skel.parents, motion.rotations, motion.translations))
+        gq, gp = motion.global_transforms()
         sub = skel.subset(keep)
-        lq, lt = (np.asarray(a) for a in global_to_local(sub.parents, gq[:, keep], gp[:, keep]))
+        lq, lt = bucketed(partial(global_to_local, sub.parents), gq[:, keep], gp[:, keep])
     s = profile.scale
     lt = lt * s
     offsets = np.median(lt, axis=0)
@@ -165,9 +168,8 @@ def _descendants(skel: Skeleton, j: int) -> list[int]:
 
 
 def global_transforms(motion: Motion):
-    """``(global rotations, global positions)`` as jnp arrays (float32 unless x64 is on)."""
-    gq, gp = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
-    return gq, gp
+    """``(global rotations, global positions)`` as numpy arrays (float32 unless x64 is on)."""
+    return motion.global_transforms()
 
 
 # ------------------------------------------------------------------------------ building blocks
@@ -191,16 +193,24 @@ def gaussian_smooth(x, sigma: float, axis: int = -2):
     return jnp.moveaxis(out, 0, axis)
 
 
-def soft_min(x, softness: float, axis=-1):
-    """``-s·log(mean(exp(-x/s)))``: between the minimum and the mean, smooth in x."""
-    n = x.shape[axis]
-    return -softness * (jax.nn.logsumexp(-x / softness, axis=axis) - math.log(n))
+def soft_min(x, softness: float, axis=-1, length=None):
+    """``-s·log(mean(exp(-x/s)))``: between the minimum and the mean, smooth in x. With ``length``,
+    only the first ``length`` entries along ``axis`` count."""
+    x = jnp.moveaxis(x, axis, -1)
+    if length is None:
+        n = x.shape[-1]
+        return -softness * (jax.nn.logsumexp(-x / softness, axis=-1) - math.log(n))
+    length = jnp.asarray(length)
+    valid = jnp.arange(x.shape[-1]) < length[..., None] if length.ndim else jnp.arange(x.shape[-1]) < length
+    valid = jnp.broadcast_to(valid, x.shape)
+    z = jnp.where(valid, -x / softness, -jnp.inf)
+    return -softness * (jax.nn.logsumexp(z, axis=-1) - jnp.log(jnp.maximum(length, 1).astype(x.dtype)))
 
 
-def floor_height(positions, feet, softness: float = FLOOR_SOFTNESS):
+def floor_height(positions, feet, softness: float = FLOOR_SOFTNESS, length=None):
     """Soft minimum over time of the lowest foot joint: ``positions (..., F, J, 3)`` → ``(...)``."""
     h = jnp.min(positions[..., jnp.asarray(feet), 1], axis=-1)
-    return soft_min(h, softness, axis=-1)
+    return soft_min(h, softness, axis=-1, length=length)
 
 
 def facing_yaw(positions, idx: JointIndex, sigma: float = SMOOTH_SIGMA):
@@ -215,20 +225,31 @@ def facing_yaw(positions, idx: JointIndex, sigma: float = SMOOTH_SIGMA):
     return jnp.arctan2(fwd[..., 0], fwd[..., 2])
 
 
-def _next_diff(x, axis):
-    """x[t+1] - x[t] along ``axis``, the last entry repeating the previous one (zeros for one frame)."""
-    x = jnp.moveaxis(x, axis, 0)
-    if x.shape[0] < 2:
-        return jnp.moveaxis(jnp.zeros_like(x), 0, axis)
-    d = x[1:] - x[:-1]
-    return jnp.moveaxis(jnp.concatenate([d, d[-1:]], axis=0), 0, axis)
+def _next_diff(x, axis: int, length=None):
+    """x[t+1] - x[t] along the (negative) ``axis``; the last valid entry (``length - 1``, default the
+    last) repeats the one before it (zeros for a single frame). ``length`` has the leading shape."""
+    assert axis < 0
+    F = x.shape[axis]
+    if F < 2:
+        return jnp.zeros_like(x)
+    d = jnp.diff(x, axis=axis)
+    d = jnp.concatenate([d, jax.lax.slice_in_dim(d, F - 2, F - 1, axis=d.ndim + axis)], axis=axis)
+    if length is not None:
+        after = -axis - 1
+        L = jnp.asarray(length).reshape(jnp.shape(length) + (1,) * (after + 1))
+        t = jnp.arange(F).reshape((F,) + (1,) * after)
+        pos = d.ndim + axis
+        idx = jnp.broadcast_to(jnp.clip(L - 2, 0, F - 1), d.shape[:pos] + (1,) + d.shape[pos + 1 :])
+        prev = jnp.take_along_axis(d, idx, axis=pos)
+        d = jnp.where(t >= L - 1, jnp.where(L >= 2, prev, 0), d)
+    return d
 
 
-def hip_signal(root_pos, root_yaw):
+def hip_signal(root_pos, root_yaw, length=None):
     """``(..., F, 3)`` root positions (y ignored) and ``(..., F)`` headings → ``h (..., F, 3)``."""
-    d = _next_diff(root_pos, axis=-2)
+    d = _next_diff(root_pos, axis=-2, length=length)
     d_local = rot.inv_rotate(rot.from_yaw(root_yaw), d)
-    w = wrap_angle(_next_diff(root_yaw, axis=-1))
+    w = wrap_angle(_next_diff(root_yaw, axis=-1, length=length))
     return jnp.stack([d_local[..., 0], d_local[..., 2], w], axis=-1)
 
 
@@ -253,18 +274,22 @@ def integrate_hip(hip, start_pos=None, start_yaw=None):
 
 
 @partial(jax.jit, static_argnames=("idx",))
-def encode(global_rotations, global_positions, idx: JointIndex) -> Encoded:
+def encode(global_rotations, global_positions, idx: JointIndex, length=None) -> Encoded:
     """Global joint rotations ``(..., F, J, 4)`` and positions ``(..., F, J, 3)`` (cm, 30 fps) →
-    :class:`Encoded`."""
+    :class:`Encoded`.
+
+    ``length`` (``(...)`` ints, optional) marks clips padded at the end by repeating their last frame
+    (see :func:`pad_frames`): the frames from ``length`` on do not affect the valid ones, so clips of
+    many lengths share one compiled function."""
     gq = jnp.asarray(global_rotations)
     gp = jnp.asarray(global_positions)
-    floor = floor_height(gp, idx.feet)
+    floor = floor_height(gp, idx.feet, length=length)
     gp = gp - jnp.stack([jnp.zeros_like(floor), floor, jnp.zeros_like(floor)], -1)[..., None, None, :]
     yaw = facing_yaw(gp, idx)
     root_pos = gp[..., 0, :] * jnp.array([1.0, 0.0, 1.0], gp.dtype)
     ry = rot.from_yaw(yaw)[..., None, :]  # (..., F, 1, 4)
     pos = rot.inv_rotate(ry, gp - root_pos[..., None, :])
-    vel = rot.inv_rotate(ry, _next_diff(gp, axis=-3))
+    vel = rot.inv_rotate(ry, _next_diff(gp, axis=-3, length=length))
     axes = rot.to_2axis(rot.inv_mul(ry, gq))
     feats = jnp.concatenate([pos, vel, axes], axis=-1)
-    return Encoded(feats, hip_signal(root_pos, yaw), root_pos, yaw, floor)
+    return Encoded(feats, hip_signal(root_pos, yaw, length=length), root_pos, yaw, floor)

@@ -24,7 +24,7 @@ import numpy as np
 from . import rotations as rot
 from .bvh import Motion
 from .features import Encoded, integrate_hip
-from .skeleton import Skeleton, forward_kinematics, global_to_local, tree_levels
+from .skeleton import Skeleton, bucket_size, forward_kinematics, global_to_local, pad_frames, tree_levels
 
 __all__ = ["MODES", "decode", "reconstruct", "correct_bone_lengths"]
 
@@ -83,6 +83,7 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         gq = jnp.where(has[:, None], rot.mul(swing, gq), gq)
         lq, _ = global_to_local(parents, gq, world)
         root = world[..., 0, :]
+    lq = rot.unroll(lq, axis=-3)  # consecutive frames in one hemisphere
     t = jnp.broadcast_to(offsets, lq.shape[:-1] + (3,))
     t = t.at[..., 0, :].set(root)
     _, gp = forward_kinematics(parents, lq, t)
@@ -93,12 +94,15 @@ def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: 
     """Decode an encoded clip into a :class:`Motion` on the prepared skeleton, back in the input's
     world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps."""
     skel = prepared.skeleton
+    F = np.shape(enc.features)[0]
+    size = bucket_size(F)  # frames are padded so clips of many lengths share one compiled decode
     lq, root, _ = decode(
-        enc.features, enc.hip, skel.offsets, enc.root_pos[..., 0, :], enc.root_yaw[..., 0],
+        pad_frames(enc.features, size), pad_frames(enc.hip, size), skel.offsets,
+        np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
         parents=skel.parents, main_child=tuple(main_child), mode=mode,
     )
-    lq = np.asarray(rot.unroll(lq, axis=0), dtype=np.float64)
-    root = np.asarray(root, dtype=np.float64)
+    lq = np.asarray(lq[:F], dtype=np.float64)
+    root = np.asarray(root[:F], dtype=np.float64)
     root[:, 1] += float(enc.floor)
     offsets = np.asarray(skel.offsets, dtype=np.float64) / scale
     trans = np.broadcast_to(offsets, lq.shape[:-1] + (3,)).copy()

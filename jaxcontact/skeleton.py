@@ -20,7 +20,10 @@ import numpy as np
 
 from . import rotations as rot
 
-__all__ = ["Skeleton", "forward_kinematics", "forward_kinematics_loop", "global_to_local", "tree_levels"]
+__all__ = [
+    "Skeleton", "forward_kinematics", "forward_kinematics_loop", "global_to_local", "tree_levels",
+    "bucket_size", "pad_frames", "bucketed",
+]
 
 
 @jax.tree_util.register_dataclass
@@ -180,3 +183,32 @@ def global_to_local(parents: tuple[int, ...], global_rotations, global_positions
     lq = jnp.where(is_root, gq, rot.inv_mul(pq, gq))
     lt = jnp.where(is_root, gp, rot.inv_rotate(pq, gp - gp[..., par, :]))
     return lq, lt
+
+
+def bucket_size(n: int, minimum: int = 64) -> int:
+    """The padded frame count used for ``n`` frames: the next power of two (at least ``minimum``), then
+    multiples of 4096, so that clips of many lengths share a few compiled shapes."""
+    if n <= 4096:
+        return max(minimum, 1 << max(n - 1, 1).bit_length())
+    return -(-n // 4096) * 4096
+
+
+def pad_frames(x, size: int, axis: int = 0):
+    """Pad ``x`` (numpy) along ``axis`` to ``size`` by repeating its last frame."""
+    x = np.asarray(x)
+    n = x.shape[axis]
+    if n >= size:
+        return x
+    last = np.take(x, [n - 1], axis=axis)
+    reps = [1] * x.ndim
+    reps[axis] = size - n
+    return np.concatenate([x, np.tile(last, reps)], axis=axis)
+
+
+def bucketed(fn, *arrays):
+    """Call a per-frame function ``fn(*arrays)`` (frames on axis 0) on copies padded to
+    :func:`bucket_size` and cut the outputs back, returning numpy arrays."""
+    n = np.shape(arrays[0])[0]
+    size = bucket_size(n)
+    out = fn(*(pad_frames(a, size) for a in arrays))
+    return jax.tree_util.tree_map(lambda o: np.asarray(o)[:n], out)
