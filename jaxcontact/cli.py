@@ -94,6 +94,55 @@ def cmd_reconstruct(args) -> int:
     return 0
 
 
+class _Progress:
+    """A tqdm bar per stage, fed by the library's ``progress(stage, done, total)`` callback."""
+
+    def __init__(self, enabled=True):
+        self.enabled = enabled and sys.stderr.isatty() or enabled == "always"
+        self.bar, self.stage = None, None
+
+    def __call__(self, stage, done, total):
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        if stage != self.stage:
+            self.close()
+            self.bar, self.stage = tqdm(total=total, desc=stage, unit="clip", file=sys.stderr), stage
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def cmd_dataset(args) -> int:
+    from . import datasets
+
+    cfg = datasets.DatasetConfig(window=args.window, stride=args.stride, seed=args.seed,
+                                 joints="motion_puzzle" if args.motion_puzzle_joints else None)
+    prog = _Progress(not args.json)
+    try:
+        ds = datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+    summary = {
+        "clips": ds.num_clips, "held_out_clips": int(ds.test.sum()), "frames": int(len(ds.features)),
+        "windows": int(len(ds.windows)), "train_windows": int(len(ds.window_ids("train"))),
+        "test_windows": int(len(ds.window_ids("test"))), "joints": len(ds.skeleton.names),
+        "profile": ds.profile, "skipped_short_clips": len(ds.skipped),
+        "stance_fraction": float(np.asarray(ds.contacts).mean()),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"  {k:<20} {v}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jaxcontact", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -115,6 +164,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dataset", choices=sorted(PROFILES), help="skeleton profile (default: detected)")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=cmd_reconstruct)
+
+    s = sub.add_parser("dataset", help="build (or load from the cache) the windowed training data")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=("bandai", "100style", "xia"), help="force an adapter (default: by file name)")
+    s.add_argument("--window", type=int, default=64)
+    s.add_argument("--stride", type=int, default=32)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--motion-puzzle-joints", action="store_true", help="CMU: keep Motion Puzzle's 21 joints")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_dataset)
     return p
 
 

@@ -144,12 +144,16 @@ def prepare(motion: Motion, profile: SkeletonProfile, fps: float = FPS, joints=N
     lt = lt * s
     offsets = np.median(lt, axis=0)
     offsets[0] = np.asarray(skel.offsets)[root] * s
-    has_pos = [any(c in POSITION_CHANNELS for c in motion.channels[j]) for j in keep]
-    trans = np.where(np.asarray(has_pos)[None, :, None] | (np.arange(len(keep)) == 0)[None, :, None], lt, offsets[None])
+    # a joint keeps animated translations when it had position channels or, after dropping joints
+    # above it, its local translation varies; it then gets position channels so nothing is lost
+    varies = np.abs(lt - offsets[None]).max(axis=(0, 2)) > 1e-6 * max(1.0, float(np.abs(offsets).max()))
+    has_pos = [any(c in POSITION_CHANNELS for c in motion.channels[j]) or k == 0 or bool(varies[k])
+               for k, j in enumerate(keep)]
+    trans = np.where(np.asarray(has_pos)[None, :, None], lt, offsets[None])
     channels = []
     for k, j in enumerate(keep):
         ch = motion.channels[j]
-        if k == 0 and not has_pos[0]:
+        if has_pos[k] and not any(c in POSITION_CHANNELS for c in ch):
             ch = POSITION_CHANNELS + ch
         channels.append(ch)
     ends = tuple((j, tuple(float(v) * s for v in off)) for j, off in sub.end_sites)

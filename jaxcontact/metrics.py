@@ -1,0 +1,142 @@
+"""The paper's evaluation metrics.
+
+* :func:`contact_precision_recall`: Contact Precision-Recall (supplement §3.2). Events are touch-downs
+  (0 → 1) and lift-offs (1 → 0); a predicted and a reference event match when they belong to the same
+  leg and kind and lie less than ``tolerance + 1`` frames apart (|Δt| ≤ 1 at 30 fps, "less than 2
+  frames"); matching is one-to-one, greedy by smallest |Δt|; counts are pooled over all clips.
+* :func:`foot_skating`: Fv = mean of v_f · clamp(2 − 2^(h/H), 0, 1), H = 2.5 cm (after MANN).
+* :func:`trajectory_error`: mean XZ distance (cm) and mean absolute heading difference (rad).
+* :func:`frechet_distance` / :func:`fmd_velocity`: Fréchet distance between Gaussians fitted to two sets
+  of feature vectors (FMD on joint velocities).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = [
+    "ContactCounts",
+    "contact_events",
+    "match_events",
+    "contact_precision_recall",
+    "foot_skating",
+    "trajectory_error",
+    "frechet_distance",
+    "fmd_velocity",
+]
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactCounts:
+    """Pooled event counts. ``precision`` is 1 when nothing was predicted and ``recall`` is 1 when
+    there was nothing to find (no false positives / no misses)."""
+
+    matched: int
+    predicted: int
+    reference: int
+
+    @property
+    def precision(self) -> float:
+        return self.matched / self.predicted if self.predicted else 1.0
+
+    @property
+    def recall(self) -> float:
+        return self.matched / self.reference if self.reference else 1.0
+
+    def __add__(self, other: "ContactCounts") -> "ContactCounts":
+        return ContactCounts(self.matched + other.matched, self.predicted + other.predicted,
+                             self.reference + other.reference)
+
+
+def contact_events(contacts) -> list[tuple[int, int, int]]:
+    """``(F, L)`` binary contacts → ``[(leg, kind, frame)]`` with kind +1 (touch-down: 0 → 1 at
+    ``frame``) or −1 (lift-off)."""
+    c = np.asarray(contacts).astype(np.int8)
+    if c.ndim != 2:
+        raise ValueError(f"contacts must be (frames, legs), got shape {c.shape}")
+    d = np.diff(c, axis=0)
+    f, leg = np.nonzero(d)
+    return [(int(l), int(d[i, l]), int(i + 1)) for i, l in zip(f, leg)]
+
+
+def match_events(pred, ref, tolerance: int = 1) -> int:
+    """Number of one-to-one matches between event lists (same leg and kind, |Δt| ≤ tolerance), greedy by
+    smallest |Δt| (ties by earlier frames)."""
+    cands = []
+    for i, (lp, kp, fp) in enumerate(pred):
+        for j, (lr, kr, fr) in enumerate(ref):
+            if lp == lr and kp == kr and abs(fp - fr) <= tolerance:
+                cands.append((abs(fp - fr), fp, fr, i, j))
+    cands.sort()
+    used_p, used_r, n = set(), set(), 0
+    for _, _, _, i, j in cands:
+        if i not in used_p and j not in used_r:
+            used_p.add(i)
+            used_r.add(j)
+            n += 1
+    return n
+
+
+def contact_precision_recall(pred_clips, ref_clips, tolerance: int = 1) -> ContactCounts:
+    """Pooled Contact Precision-Recall over clips. ``pred_clips`` and ``ref_clips`` are sequences of
+    ``(F, 2)`` binary contact arrays of equal lengths, clip by clip."""
+    total = ContactCounts(0, 0, 0)
+    if len(pred_clips) != len(ref_clips):
+        raise ValueError(f"{len(pred_clips)} predicted clips but {len(ref_clips)} reference clips")
+    for k, (p, r) in enumerate(zip(pred_clips, ref_clips)):
+        if np.shape(p) != np.shape(r):
+            raise ValueError(f"clip {k}: predicted contacts {np.shape(p)} but reference {np.shape(r)}")
+        ep, er = contact_events(p), contact_events(r)
+        total = total + ContactCounts(match_events(ep, er, tolerance), len(ep), len(er))
+    return total
+
+
+def foot_skating(positions, height_limit: float = 2.5) -> float:
+    """Fv: ``positions (F, K, 3)`` of foot joints in cm with the floor at y = 0, 30 fps. Per frame the
+    horizontal displacement v_f (cm per frame) is weighted by clamp(2 − 2^(h/H), 0, 1), h the mean height
+    of the two frames; the mean over frames and joints."""
+    p = np.asarray(positions, np.float64)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
+    if p.shape[0] < 2:
+        return 0.0
+    v = np.linalg.norm(p[1:, :, [0, 2]] - p[:-1, :, [0, 2]], axis=-1)
+    h = 0.5 * (p[1:, :, 1] + p[:-1, :, 1])
+    w = np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
+    return float(np.mean(v * w))
+
+
+def trajectory_error(pos_a, yaw_a, pos_b, yaw_b) -> tuple[float, float]:
+    """Mean XZ distance (cm) and mean absolute heading difference (radians) between two root paths
+    ``(F, 3)`` and headings ``(F,)``."""
+    pa, pb = np.asarray(pos_a, np.float64), np.asarray(pos_b, np.float64)
+    xz = float(np.mean(np.linalg.norm(pa[:, [0, 2]] - pb[:, [0, 2]], axis=-1)))
+    d = np.angle(np.exp(1j * (np.asarray(yaw_a, np.float64) - np.asarray(yaw_b, np.float64))))
+    return xz, float(np.mean(np.abs(d)))
+
+
+def _sqrtm_psd(a):
+    w, v = np.linalg.eigh((a + a.T) / 2)
+    return (v * np.sqrt(np.clip(w, 0, None))) @ v.T
+
+
+def frechet_distance(x, y) -> float:
+    """‖μx − μy‖² + tr(Σx + Σy − 2 (Σx Σy)^½) for feature sets ``(N, D)`` and ``(M, D)``."""
+    x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    mx, my = x.mean(0), y.mean(0)
+    cx, cy = np.atleast_2d(np.cov(x, rowvar=False)), np.atleast_2d(np.cov(y, rowvar=False))
+    s = _sqrtm_psd(cx)
+    cross = _sqrtm_psd(s @ cy @ s)  # (Σx^½ Σy Σx^½)^½ has the same trace as (Σx Σy)^½
+    return float(np.sum((mx - my) ** 2) + np.trace(cx) + np.trace(cy) - 2 * np.trace(cross))
+
+
+def fmd_velocity(vel_a, vel_b, std=None) -> float:
+    """FMD on joint velocities: frames ``(N, J, 3)`` (root-frame velocities), each set flattened to 3·J
+    per frame and divided by ``std`` (default: the pooled std of ``vel_b``, the data)."""
+    a = np.asarray(vel_a, np.float64).reshape(len(vel_a), -1)
+    b = np.asarray(vel_b, np.float64).reshape(len(vel_b), -1)
+    if std is None:
+        std = b.std(0) + 1e-8
+    return frechet_distance(a / std, b / std)

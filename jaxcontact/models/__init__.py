@@ -1,0 +1,1 @@
+"""Networks (Flax linen modules with frozen-dataclass configurations)."""

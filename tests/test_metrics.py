@@ -1,0 +1,126 @@
+"""Metrics on hand-made cases with known answers."""
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+from jaxcontact import metrics as M
+
+
+def clip(left, right):
+    return np.stack([np.array(left), np.array(right)], -1)
+
+
+def test_perfect_prediction():
+    c = clip([0, 1, 1, 0, 0, 1], [1, 1, 0, 0, 1, 1])
+    r = M.contact_precision_recall([c], [c])
+    assert (r.matched, r.predicted, r.reference) == (5, 5, 5)
+    assert r.precision == 1.0 and r.recall == 1.0
+
+
+def test_no_events_at_all():
+    c = clip([1, 1, 1], [0, 0, 0])
+    r = M.contact_precision_recall([c], [c])
+    assert (r.matched, r.predicted, r.reference) == (0, 0, 0)
+    assert r.precision == 1.0 and r.recall == 1.0
+    # nothing predicted but one reference event: precision stays 1, recall is 0
+    r = M.contact_precision_recall([clip([1, 1, 1], [0, 0, 0])], [clip([1, 1, 0], [0, 0, 0])])
+    assert r.precision == 1.0 and r.recall == 0.0
+
+
+def test_events_at_the_clip_border():
+    # a touch-down at frame 1 (the first possible) and a lift-off at the last frame
+    ref = clip([0, 1, 1, 1, 0], [0, 0, 0, 0, 0])
+    pred = clip([1, 1, 1, 1, 1], [0, 0, 0, 0, 0])  # no events
+    r = M.contact_precision_recall([pred], [ref])
+    assert (r.matched, r.predicted, r.reference) == (0, 0, 2)
+    shifted = clip([0, 0, 1, 1, 1], [0, 0, 0, 0, 0])  # touch-down one frame late; lift-off missing
+    r = M.contact_precision_recall([shifted], [ref])
+    assert (r.matched, r.predicted, r.reference) == (1, 1, 2)
+    assert r.precision == 1.0 and r.recall == 0.5
+
+
+def test_tolerance_is_less_than_two_frames():
+    ref = clip([0, 0, 0, 1, 1, 1, 1, 1], [0] * 8)
+    one_late = clip([0, 0, 0, 0, 1, 1, 1, 1], [0] * 8)
+    two_late = clip([0, 0, 0, 0, 0, 1, 1, 1], [0] * 8)
+    assert M.contact_precision_recall([one_late], [ref]).matched == 1
+    assert M.contact_precision_recall([two_late], [ref]).matched == 0
+
+
+def test_two_predictions_near_one_reference_event():
+    # reference: one touch-down at frame 4. prediction: touch-downs at frames 3 and 5 (with a lift-off at
+    # 4 between them). Only one touch-down can match it (one-to-one); the lift-off matches nothing.
+    ref = clip([0, 0, 0, 0, 1, 1, 1, 1], [0] * 8)
+    pred = clip([0, 0, 0, 1, 0, 1, 1, 1], [0] * 8)
+    r = M.contact_precision_recall([pred], [ref])
+    assert (r.matched, r.predicted, r.reference) == (1, 3, 1)
+    assert r.precision == pytest.approx(1 / 3) and r.recall == 1.0
+
+
+def test_leg_and_kind_must_agree_and_counts_pool():
+    ref = clip([0, 1, 1, 1], [1, 1, 1, 1])
+    pred = clip([1, 1, 1, 1], [0, 1, 1, 1])  # the same event on the other leg
+    r = M.contact_precision_recall([pred], [ref])
+    assert r.matched == 0
+    lift = clip([1, 0, 0, 0], [1, 1, 1, 1])  # a lift-off where the reference has a touch-down
+    assert M.contact_precision_recall([lift], [ref]).matched == 0
+    both = M.contact_precision_recall([ref, pred], [ref, ref])
+    assert (both.matched, both.predicted, both.reference) == (1, 2, 2)
+    with pytest.raises(ValueError, match="clip 0"):
+        M.contact_precision_recall([ref[:3]], [ref])
+
+
+def test_greedy_prefers_the_closest_match():
+    # predicted touch-downs at 2 and 5, reference at 3 and 4: 2↔3 (Δ1) and 5↔4 (Δ1) both match
+    pred = clip([0, 0, 1, 0, 0, 1, 1], [0] * 7)
+    ref = clip([0, 0, 0, 1, 1, 1, 1], [0] * 7)
+    ref2 = clip([0, 0, 0, 1, 0, 0, 0], [0] * 7)  # touch-down 3, lift-off 4
+    assert M.match_events(M.contact_events(pred), M.contact_events(ref)) == 1
+    assert M.match_events([(0, 1, 2), (0, 1, 5)], [(0, 1, 3), (0, 1, 4)]) == 2
+    assert M.match_events([(0, 1, 3)], [(0, 1, 2), (0, 1, 3)]) == 1
+    assert M.contact_events(ref2) == [(0, 1, 3), (0, -1, 4)]
+
+
+def test_foot_skating_by_hand():
+    # one joint sliding 1 cm per frame along x on the floor: weight 1 → Fv = 1
+    F = 5
+    p = np.zeros((F, 1, 3))
+    p[:, 0, 0] = np.arange(F)
+    assert M.foot_skating(p) == pytest.approx(1.0)
+    # at h = H (2.5 cm) the weight is 2 − 2 = 0; at h = H/2 it is 2 − √2
+    p[:, 0, 1] = 2.5
+    assert M.foot_skating(p) == pytest.approx(0.0)
+    p[:, 0, 1] = 1.25
+    assert M.foot_skating(p) == pytest.approx(2 - np.sqrt(2))
+    # vertical motion does not count; a still foot gives 0
+    q = np.zeros((F, 2, 3))
+    q[:, 0, 1] = np.linspace(0, 1, F)
+    assert M.foot_skating(q) == 0.0
+
+
+def test_trajectory_error_by_hand():
+    a = np.zeros((4, 3))
+    b = np.zeros((4, 3))
+    b[:, 0] = 3.0
+    b[:, 2] = 4.0
+    xz, ang = M.trajectory_error(a, np.zeros(4), b, np.full(4, 0.1))
+    assert xz == pytest.approx(5.0) and ang == pytest.approx(0.1)
+    # headings wrap: π − 0.1 vs −π + 0.1 differ by 0.2
+    _, ang = M.trajectory_error(a, np.full(4, np.pi - 0.1), a, np.full(4, -np.pi + 0.1))
+    assert ang == pytest.approx(0.2)
+
+
+def test_frechet_distance_against_scipy():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(500, 6)) @ rng.normal(size=(6, 6))
+    y = rng.normal(size=(400, 6)) @ rng.normal(size=(6, 6)) + 0.5
+    cx, cy = np.cov(x, rowvar=False), np.cov(y, rowvar=False)
+    ref = np.sum((x.mean(0) - y.mean(0)) ** 2) + np.trace(cx + cy - 2 * linalg.sqrtm(cx @ cy).real)
+    assert M.frechet_distance(x, y) == pytest.approx(ref, rel=1e-8)
+    assert M.frechet_distance(x, x) == pytest.approx(0.0, abs=1e-8)
+    # two 1-D Gaussians: (μ1 − μ2)² + (σ1 − σ2)²
+    g1 = np.array([-1.0, 1.0] * 500)[:, None]
+    g2 = 3.0 + 2.0 * g1
+    s1, s2 = np.std(g1, ddof=1), np.std(g2, ddof=1)
+    assert M.frechet_distance(g1, g2) == pytest.approx(9.0 + (s1 - s2) ** 2)
