@@ -63,6 +63,11 @@ def _load_clip(args):
 def cmd_contacts(args) -> int:
     clip = _load_clip(args)
     c = clip.contacts.astype(int)
+    if args.predict:
+        from .contact_model import load_contact_model
+
+        model = load_contact_model(args.checkpoint)
+        c = model.contacts(clip.encoded.hip).astype(int)
     if args.plot:
         from .plots import plot_hip_contacts
 
@@ -70,7 +75,8 @@ def cmd_contacts(args) -> int:
     if args.json:
         print(json.dumps({"fps": 30.0, "left": c[:, 0].tolist(), "right": c[:, 1].tolist()}))
         return 0
-    print(f"{args.file}: {clip.num_frames} frames at 30 fps ({clip.profile.name} skeleton)")
+    source = "predicted by f_δ from the hip velocity" if args.predict else "labelled (supplement Eq. 2)"
+    print(f"{args.file}: {clip.num_frames} frames at 30 fps ({clip.profile.name} skeleton), contacts {source}")
     for leg, name in enumerate(("left", "right")):
         line = "".join("#" if v else "." for v in c[:, leg])
         print(f"  {name:<5} stance {c[:, leg].mean():.2f}  {line}")
@@ -143,6 +149,193 @@ def cmd_dataset(args) -> int:
     return 0
 
 
+def _dataset_config_from(args, saved=None):
+    from . import datasets
+
+    if saved:
+        return datasets.DatasetConfig(**saved)
+    return datasets.DatasetConfig()
+
+
+def cmd_train_contact(args) -> int:
+    import dataclasses
+
+    from . import datasets, train
+    from .contact_model import ContactTrainConfig, train_contact
+
+    train.maybe_initialize_distributed(args.distributed)
+    cfg = ContactTrainConfig()
+    tc = dataclasses.replace(cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
+                             seed=args.seed, checkpoint_every=args.checkpoint_every)
+    cfg = dataclasses.replace(cfg, train=tc)
+    prog = _Progress(True)
+    try:
+        ds = datasets.build_dataset(args.data, cfg.data, dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.steps, desc="train f_δ", unit="step", file=sys.stderr)
+
+    def report(step, m):
+        if bar is not None:
+            bar.n = step
+            bar.set_postfix(loss=f"{m['loss']:.4f}", acc=f"{m['frame_accuracy']:.3f}")
+            bar.refresh()
+        else:
+            print(f"step {step}  loss {m['loss']:.4f}  frame accuracy {m['frame_accuracy']:.4f}", flush=True)
+
+    try:
+        train_contact(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                      data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
+def cmd_eval_contact(args) -> int:
+    from . import datasets
+    from .contact_model import clip_arrays, evaluate_contact, load_contact_model
+
+    model = load_contact_model(args.checkpoint)
+    saved = None
+    if args.checkpoint and Path(args.checkpoint).is_dir():
+        saved = json.loads((Path(args.checkpoint) / "config.json").read_text()).get("data_config")
+    cfg = _dataset_config_from(args, saved)
+    prog = _Progress(not args.json)
+    try:
+        ds = datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+    result = evaluate_contact(model, clip_arrays(ds, args.split), seed=args.seed)
+    result["split"] = args.split
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{result['clips']} clips ({args.split}), {result['events']} reference events")
+        print(f"  precision {result['precision']:.4f}  recall {result['recall']:.4f}")
+        print(f"  with hip x U[0.5, 1.5]: precision {result['scaled_precision']:.4f}  recall {result['scaled_recall']:.4f}")
+    return 0
+
+
+def cmd_train_manifold(args) -> int:
+    import dataclasses
+
+    from . import datasets, train
+    from .manifold_model import PRESETS, train_manifold
+
+    train.maybe_initialize_distributed(args.distributed)
+    cfg = PRESETS[args.config]
+    cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
+    if args.steps:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    prog = _Progress(True)
+    try:
+        ds = datasets.build_dataset(args.data, cfg.data, dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.train.steps, desc=f"train manifold ({args.variant})", unit="step", file=sys.stderr)
+
+    def report(step, m):
+        if bar is not None:
+            bar.n = step
+            bar.set_postfix(loss=f"{m['loss']:.4f}", kl=f"{m['kl']:.3f}")
+            bar.refresh()
+        else:
+            print(f"step {step}  loss {m['loss']:.4f}  reconstruction {m['reconstruction']:.4f}  kl {m['kl']:.4f}", flush=True)
+
+    try:
+        train_manifold(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                       data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
+def cmd_eval_manifold(args) -> int:
+    from . import datasets
+    from .manifold_model import load_manifold
+
+    model = load_manifold(args.checkpoint)
+    saved = None
+    if args.checkpoint and Path(args.checkpoint).is_dir():
+        saved = json.loads((Path(args.checkpoint) / "config.json").read_text()).get("data_config")
+    prog = _Progress(not args.json)
+    try:
+        ds = datasets.build_dataset(args.data, _dataset_config_from(args, saved), dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+    from .manifold_model import evaluate_manifold
+
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"  {k:<30} {v}")
+    return 0
+
+
+def _manifold_inputs(path, model):
+    from .clip import encode_motion
+
+    clip = encode_motion(load_bvh(path), model.profile)
+    if clip.motion.skeleton.names != model.skeleton.names:
+        raise ValueError(f"{path}: its skeleton ({clip.profile.name}, {len(clip.motion.skeleton.names)} joints) "
+                         f"is not the manifold's ({model.profile}, {len(model.skeleton.names)} joints)")
+    T = clip.num_frames
+    if T > model.config.max_frames:
+        raise ValueError(f"{path}: {T} frames at 30 fps; this manifold takes at most {model.config.max_frames}")
+    return clip
+
+
+def _write_decoded(clip, features, path, mode):
+    from .bvh import save_bvh
+    from .clip import decode_clip
+    from .features import Encoded
+
+    enc = clip.encoded
+    e = Encoded(np.asarray(features), enc.hip, enc.root_pos, enc.root_yaw, enc.floor)
+    save_bvh(path, decode_clip(clip, mode, e))
+
+
+def cmd_sample(args) -> int:
+    import jax
+
+    from .manifold_model import load_manifold
+
+    model = load_manifold(args.checkpoint)
+    clip = _manifold_inputs(args.hip_from, model)
+    out = Path(args.out)
+    samples = np.asarray(model.sample(clip.encoded.hip, args.n, jax.random.PRNGKey(args.seed)))
+    stem = Path(args.hip_from).name.split(".")[0]
+    for k in range(args.n):
+        _write_decoded(clip, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode)
+    print(f"{args.n} motions following the hip of {args.hip_from} written to {out}")
+    return 0
+
+
+def cmd_project(args) -> int:
+    from .manifold_model import load_manifold
+
+    model = load_manifold(args.checkpoint)
+    clip = _manifold_inputs(args.file, model)
+    feats = np.asarray(model.project(clip.encoded.features[None], clip.encoded.hip[None]))[0]
+    _write_decoded(clip, feats, args.output, args.mode)
+    print(f"{args.output}: {args.file} projected onto the manifold ({args.mode}-based reconstruction)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jaxcontact", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -156,6 +349,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dataset", choices=sorted(PROFILES), help="skeleton profile (default: detected)")
     s.add_argument("--json", action="store_true", help="print JSON with keys fps, left, right")
     s.add_argument("--plot", metavar="OUT.png", help="write the hip velocity with the contact intervals")
+    s.add_argument("--predict", action="store_true", help="contacts predicted by f_δ from the hip velocity")
+    s.add_argument("--checkpoint", help="f_δ training workdir or .msgpack (default: the bundled model)")
     s.set_defaults(func=cmd_contacts)
 
     s = sub.add_parser("reconstruct", help="encode into the representation and decode back")
@@ -174,6 +369,68 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--motion-puzzle-joints", action="store_true", help="CMU: keep Motion Puzzle's 21 joints")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_dataset)
+
+    s = sub.add_parser("train-contact", help="train f_δ (hip velocity → contacts)")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=("bandai", "100style", "xia"), help="force an adapter (default: detected)")
+    s.add_argument("--workdir", required=True, help="checkpoints, config.json and metrics.jsonl go here")
+    s.add_argument("--steps", type=int, default=20000)
+    s.add_argument("--batch-size", type=int, default=256)
+    s.add_argument("--lr", type=float, default=1e-4)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--checkpoint-every", type=int, default=1000)
+    s.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --workdir")
+    s.add_argument("--distributed", action="store_true", help="call jax.distributed.initialize() (multi-host)")
+    s.set_defaults(func=cmd_train_contact)
+
+    s = sub.add_parser("eval-contact", help="Contact Precision-Recall of f_δ against the labels")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled model)")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=("bandai", "100style", "xia"))
+    s.add_argument("--split", choices=("all", "train", "test"), default="all",
+                   help="evaluate every clip (default) or one part of the builder's split")
+    s.add_argument("--seed", type=int, default=0, help="seed of the random hip scaling")
+    s.add_argument("--json", action="store_true", help="keys: precision, recall, scaled_precision, scaled_recall, clips, events")
+    s.set_defaults(func=cmd_eval_contact)
+
+    from .manifold_model import PRESETS
+
+    s = sub.add_parser("train-manifold", help="train the CVAE motion manifold")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=("bandai", "100style", "xia"))
+    s.add_argument("--config", choices=sorted(PRESETS), default="cpu")
+    s.add_argument("--variant", choices=("sequence", "frame", "nohip"), default="sequence")
+    s.add_argument("--workdir", required=True)
+    s.add_argument("--steps", type=int)
+    s.add_argument("--resume", action="store_true")
+    s.add_argument("--distributed", action="store_true")
+    s.set_defaults(func=cmd_train_manifold)
+
+    s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=("bandai", "100style", "xia"))
+    s.add_argument("--split", choices=("all", "train", "test"), default="all")
+    s.add_argument("--samples", type=int, default=20)
+    s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_eval_manifold)
+
+    s = sub.add_parser("sample", help="N motions that follow the hip of FILE")
+    s.add_argument("--hip-from", required=True, metavar="FILE")
+    s.add_argument("-n", type=int, default=5)
+    s.add_argument("--out", required=True, metavar="DIR")
+    s.add_argument("--checkpoint")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.set_defaults(func=cmd_sample)
+
+    s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    s.add_argument("--checkpoint")
+    s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.set_defaults(func=cmd_project)
     return p
 
 
@@ -181,7 +438,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (BvhError, FileNotFoundError, ValueError) as e:
+    except (BvhError, FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"jaxcontact: error: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:

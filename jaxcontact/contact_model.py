@@ -78,10 +78,10 @@ def train_contact(ds: D.WindowDataset, workdir, cfg: ContactTrainConfig = Contac
         "train_windows": int(len(train_ids)), "train_clips": int((ds.test == 0).sum()),
         "data": data_args or {},
     }
-    params, _ = fit(workdir=workdir, init_params=init, loss_fn=_loss_fn(net, cfg), get_batch=get_batch,
+    params, last = fit(workdir=workdir, init_params=init, loss_fn=_loss_fn(net, cfg), get_batch=get_batch,
                     num_examples=len(train_ids), config=cfg.train, run_config=run_config, resume=resume,
                     callback=callback, stop_after=stop_after)
-    return ContactModel(cfg.model, params, hip_std, {"profile": ds.profile})
+    return ContactModel(cfg.model, params, hip_std, {"profile": ds.profile, "last_metrics": last})
 
 
 def load_contact_model(path=None) -> ContactModel:

@@ -92,12 +92,12 @@ def make_train_step(loss_fn: Callable, tx: optax.GradientTransformation):
         (loss, aux), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.params, batch, step_rng)
         updates, opt_state = tx.update(grads, state.opt_state, state.params)
         params = optax.apply_updates(state.params, updates)
-        gnorm = optax.global_norm(grads)
+        gnorm = optax.tree.norm(grads)
         finite = jnp.isfinite(loss) & jnp.isfinite(gnorm)
         new = TrainState(state.step + 1, params, opt_state)
         new = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), new, state)
-        metrics = {"loss": loss, "grad_norm": gnorm, "param_norm": optax.global_norm(state.params),
-                   "update_norm": optax.global_norm(updates), "finite": finite, **aux}
+        metrics = {"loss": loss, "grad_norm": gnorm, "param_norm": optax.tree.norm(state.params),
+                   "update_norm": optax.tree.norm(updates), "finite": finite, **aux}
         return new, metrics
 
     return train_step
@@ -247,6 +247,8 @@ def fit(
                 mngr.save(done, args=ocp.args.StandardSave(state))
     mngr.wait_until_finished()
     mngr.close()
+    if metrics:
+        metrics["compiled_step_variants"] = int(step_fn._cache_size())
     return jax.device_get(state.params), metrics
 
 

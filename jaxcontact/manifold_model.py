@@ -1,0 +1,323 @@
+"""Training, using and evaluating the CVAE motion manifold.
+
+:class:`ManifoldModel` bundles a trained manifold with what it needs around it (normalisation
+statistics, the skeleton for reconstruction) and exposes the paper's operations as pure, jit-able
+functions of arrays in physical units (cm, rad, 30 fps):
+
+* ``encode(features) -> (mu, logvar)``,
+* ``decode(z, hip) -> features``,
+* ``sample(hip, n, rng) -> features`` with z ~ N(0, I),
+* ``project(features, hip) -> features`` = decode(encode(features).mu, hip),
+* ``animate(features, hip, start_pos, start_yaw, mode)`` → global joint positions (velocity-based
+  reconstruction by default).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from functools import partial
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import datasets as D
+from .bodyparts import body_graph, main_children
+from .contacts import foot_contacts
+from .features import integrate_hip
+from .metrics import contact_precision_recall, fmd_velocity, foot_skating
+from .models.manifold import CONFIGS, Manifold, ManifoldConfig, kl_divergence, reparameterize
+from .profiles import get_profile
+from .reconstruct import decode as reconstruct_decode
+from .skeleton import Skeleton
+from . import rotations as rot
+from .train import TrainConfig, fit, restore_params
+
+__all__ = ["DEFAULT_MANIFOLD", "ManifoldTrainConfig", "PRESETS", "ManifoldModel", "train_manifold",
+           "evaluate_manifold", "load_manifold", "manifold_loss"]
+
+DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifold_bandai.msgpack"
+
+
+@dataclasses.dataclass(frozen=True)
+class ManifoldTrainConfig:
+    model: ManifoldConfig
+    train: TrainConfig
+    data: D.DatasetConfig = D.DatasetConfig()
+
+
+PRESETS = {
+    # the paper: AdamW lr 1e-4, weight decay 1e-2; batch 128 (MLD's VAE default, ASSUMED)
+    "paper": ManifoldTrainConfig(CONFIGS["paper"], TrainConfig(steps=100000, batch_size=128, learning_rate=1e-4,
+                                                               weight_decay=1e-2, checkpoint_every=1000, log_every=100)),
+    # this machine: the paper's lr of 1e-4 converges far too slowly at this size
+    "cpu": ManifoldTrainConfig(CONFIGS["cpu"], TrainConfig(steps=12000, batch_size=32, learning_rate=1e-3,
+                                                           weight_decay=1e-2, warmup_steps=300, clip_norm=1.0,
+                                                           checkpoint_every=500, log_every=50)),
+    "tiny": ManifoldTrainConfig(CONFIGS["tiny"], TrainConfig(steps=50, batch_size=8, learning_rate=1e-3,
+                                                             weight_decay=1e-2, warmup_steps=0, clip_norm=1.0,
+                                                             checkpoint_every=25, log_every=5),
+                                D.DatasetConfig(window=32, stride=16)),
+}
+
+
+def _smooth_l1(x, delta):
+    a = jnp.abs(x)
+    return jnp.where(a < delta, 0.5 * a * a / delta, a - 0.5 * delta)
+
+
+def manifold_loss(net: Manifold, cfg: ManifoldConfig):
+    """β-VAE loss on normalised arrays: mean smooth-L1 reconstruction + β · mean KL."""
+
+    def loss_fn(params, batch, rng):
+        k_z, k_drop = jax.random.split(rng)
+        x, h = batch["x"], batch["h"]
+        mu, logvar = net.apply({"params": params}, x, h, deterministic=False, rngs={"dropout": k_drop},
+                               method=Manifold.encode)
+        z = reparameterize(k_z, mu, logvar)
+        y = net.apply({"params": params}, z, h, deterministic=False, rngs={"dropout": k_drop}, method=Manifold.decode)
+        rec = jnp.mean(_smooth_l1(y - x, cfg.smooth_l1_delta))
+        kl = jnp.mean(kl_divergence(mu, logvar))
+        return rec + cfg.beta * kl, {"reconstruction": rec, "kl": kl}
+
+    return loss_fn
+
+
+@dataclasses.dataclass(frozen=True)
+class ManifoldModel:
+    """A trained manifold with its statistics and skeleton (see the module docstring)."""
+
+    config: ManifoldConfig
+    params: dict
+    feature_mean: np.ndarray  # (J, 12)
+    feature_std: np.ndarray  # (J, 12)
+    hip_std: np.ndarray  # (3,)
+    skeleton: Skeleton
+    profile: str
+    info: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def net(self) -> Manifold:
+        return Manifold(self.config, int(np.prod(self.feature_mean.shape)))
+
+    @property
+    def num_joints(self) -> int:
+        return self.feature_mean.shape[0]
+
+    def _x(self, features):
+        f = (jnp.asarray(features) - self.feature_mean) / self.feature_std
+        return f.reshape(f.shape[:-2] + (-1,))
+
+    def _h(self, hip):
+        return jnp.asarray(hip) / self.hip_std
+
+    def encode(self, features, hip=None):
+        """``(B, T, J, 12)`` → ``(mu, logvar)`` (the hip is used only when the config says so)."""
+        h = self._h(hip) if hip is not None else jnp.zeros(jnp.shape(features)[:-2] + (3,))
+        return self.net.apply({"params": self.params}, self._x(features), h, method=Manifold.encode)
+
+    def decode(self, z, hip):
+        """Latent ``z`` and hip ``(B, T, 3)`` → features ``(B, T, J, 12)``."""
+        y = self.net.apply({"params": self.params}, z, self._h(hip), method=Manifold.decode)
+        y = y.reshape(y.shape[:-1] + (self.num_joints, 12))
+        return y * self.feature_std + self.feature_mean
+
+    def latent_shape(self, frames: int):
+        return self.net.latent_shape(frames)
+
+    def sample(self, hip, n: int, rng):
+        """``n`` motions per hip trajectory ``(T, 3)`` or ``(B, T, 3)`` → ``(n, T, J, 12)`` / ``(B, n, T, J, 12)``."""
+        hip = jnp.asarray(hip)
+        single = hip.ndim == 2
+        hb = hip[None] if single else hip
+        B, T = hb.shape[:2]
+        z = jax.random.normal(rng, (B, n) + self.latent_shape(T), hb.dtype)
+        hh = jnp.broadcast_to(hb[:, None], (B, n, T, 3)).reshape(B * n, T, 3)
+        out = self.decode(z.reshape((B * n,) + z.shape[2:]), hh).reshape((B, n, T, self.num_joints, 12))
+        return out[0] if single else out
+
+    def project(self, features, hip):
+        """Onto the manifold: decode(encode(features).mu, hip)."""
+        mu, _ = self.encode(features, hip)
+        return self.decode(mu, hip)
+
+    def main_children(self):
+        return main_children(self.skeleton, body_graph(self.skeleton, get_profile(self.profile)))
+
+    def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity"):
+        """Features ``(..., T, J, 12)`` and hip → global joint positions ``(..., T, J, 3)`` in cm with the
+        floor at y = 0 (the start defaults to the origin facing +Z)."""
+        features = jnp.asarray(features)
+        lead = features.shape[:-3]
+        sp = jnp.zeros(lead + (3,)) if start_pos is None else start_pos
+        sy = jnp.zeros(lead) if start_yaw is None else start_yaw
+        _, _, gp = reconstruct_decode(features, hip, self.skeleton.offsets, sp, sy, parents=self.skeleton.parents,
+                                      main_child=self.main_children(), mode=mode)
+        return gp
+
+    # --------------------------------------------------------------- storage
+    def save(self, path, dtype="float32") -> None:
+        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else)."""
+        from flax import serialization
+
+        from .bvh import _atomic_write
+
+        cast = jnp.bfloat16 if dtype == "bfloat16" else jnp.float32
+        params = jax.tree_util.tree_map(lambda a: np.asarray(jnp.asarray(a, cast)), jax.device_get(self.params))
+        path = Path(path)
+        _atomic_write(path, serialization.to_bytes(params))
+        meta = {"model": "manifold", "model_config": dataclasses.asdict(self.config), "dtype": dtype,
+                "feature_mean": self.feature_mean.tolist(), "feature_std": self.feature_std.tolist(),
+                "hip_std": np.asarray(self.hip_std).tolist(), "profile": self.profile,
+                "skeleton": _skeleton_json(self.skeleton), "info": self.info}
+        _atomic_write(path.with_suffix(".json"), json.dumps(meta).encode())
+
+
+def _skeleton_json(s: Skeleton):
+    return {"names": list(s.names), "parents": list(s.parents), "offsets": np.asarray(s.offsets).tolist()}
+
+
+def _skeleton_from(d) -> Skeleton:
+    return Skeleton(tuple(d["names"]), tuple(d["parents"]), np.asarray(d["offsets"], np.float32))
+
+
+def _template(cfg: ManifoldConfig, J: int):
+    net = Manifold(cfg, 12 * J)
+    return net.init({"params": jax.random.PRNGKey(0)}, jnp.zeros((1, 8, 12 * J)), jnp.zeros((1, 8, 3)))["params"]
+
+
+def load_manifold(path=None) -> ManifoldModel:
+    """A training workdir (latest checkpoint), a ``.msgpack`` file, or the bundled default."""
+    from flax import serialization
+
+    path = Path(path) if path is not None else DEFAULT_MANIFOLD
+    if path.is_dir():
+        meta = json.loads((path / "config.json").read_text())
+        if meta.get("model") != "manifold":
+            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a manifold")
+        cfg = ManifoldConfig(**meta["model_config"])
+        skel = _skeleton_from(meta["skeleton"])
+        params, step = restore_params(path, _template(cfg, len(skel.names)))
+        info = {"step": step, "workdir": str(path)}
+    else:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no manifold here (a training workdir or a .msgpack file)")
+        meta = json.loads(path.with_suffix(".json").read_text())
+        cfg = ManifoldConfig(**meta["model_config"])
+        skel = _skeleton_from(meta["skeleton"])
+        params = serialization.from_bytes(_template(cfg, len(skel.names)), path.read_bytes())
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
+        info = meta.get("info", {})
+    return ManifoldModel(cfg, params, np.asarray(meta["feature_mean"], np.float32),
+                         np.asarray(meta["feature_std"], np.float32), np.asarray(meta["hip_std"], np.float32),
+                         skel, meta["profile"], info)
+
+
+def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resume=False, callback=None,
+                   stop_after=None, data_args=None) -> ManifoldModel:
+    """Train the manifold on the training windows of ``ds`` (β-VAE)."""
+    train_ids = ds.window_ids("train")
+    if len(train_ids) == 0:
+        raise ValueError("the dataset has no training windows")
+    J = len(ds.skeleton.names)
+    mean, std = ds.stats.feature_mean, ds.stats.feature_std
+    hip_std = ds.stats.hip_std
+    net = Manifold(cfg.model, 12 * J)
+    T = cfg.data.window
+
+    def init(rng):
+        return net.init({"params": rng}, jnp.zeros((1, T, 12 * J)), jnp.zeros((1, T, 3)))["params"]
+
+    def get_batch(idx):
+        b = ds.batch(train_ids[idx])
+        x = ((b["features"] - mean) / std).reshape(len(idx), T, 12 * J).astype(np.float32)
+        return {"x": x, "h": (b["hip"] / hip_std).astype(np.float32)}
+
+    run_config = {"model": "manifold", "model_config": dataclasses.asdict(cfg.model),
+                  "data_config": dataclasses.asdict(cfg.data), "feature_mean": mean.tolist(),
+                  "feature_std": std.tolist(), "hip_std": hip_std.tolist(), "profile": ds.profile,
+                  "skeleton": _skeleton_json(ds.skeleton), "train_windows": int(len(train_ids)),
+                  "data": data_args or {}}
+    params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model), get_batch=get_batch,
+                       num_examples=len(train_ids), config=cfg.train, run_config=run_config, resume=resume,
+                       callback=callback, stop_after=stop_after)
+    return ManifoldModel(cfg.model, params, np.asarray(mean), np.asarray(std), np.asarray(hip_std), ds.skeleton,
+                         ds.profile, {"last_metrics": last})
+
+
+def _velocities(gp, hip):
+    """Per-frame joint displacement t → t+1 in the root frame of t (as the features define it)."""
+    _, yaw = integrate_hip(hip)
+    d = jnp.diff(gp, axis=-3)
+    d = jnp.concatenate([d, d[..., -1:, :, :]], axis=-3)
+    return rot.inv_rotate(rot.from_yaw(yaw)[..., None, :], d)
+
+
+def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", samples=20, mode="velocity",
+                      seed=0, batch=16, max_windows=None) -> dict:
+    """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
+    them and compare with the clip that gave the hip (see the README for the metric definitions)."""
+    ids = ds.window_ids(split)
+    if max_windows is not None:
+        ids = ids[:max_windows]
+    if len(ids) == 0:
+        raise ValueError(f"no windows in split {split!r}")
+    prof = get_profile(model.profile)
+    feet = tuple(model.skeleton.index(n) for n in prof.foot_joints)
+    cfg = ds.config
+
+    @jax.jit
+    def run(features, hip, rng):
+        B, T = hip.shape[:2]
+        real_gp = model.animate(features, hip, mode=mode)
+        mu, _ = model.encode(features, hip)
+        rec_gp = model.animate(model.decode(mu, hip), hip, mode=mode)
+        smp = model.sample(hip, samples, rng)  # (B, n, T, J, 12)
+        hh = jnp.broadcast_to(hip[:, None], (B, samples, T, 3))
+        smp_gp = model.animate(smp, hh, mode=mode)
+        return real_gp, rec_gp, smp_gp
+
+    rng = jax.random.PRNGKey(seed)
+    pred_c, ref_c, proj_c = [], [], []
+    fv_s, fv_d, rec_err, div = [], [], [], []
+    vel_s, vel_d = [], []
+    for k in range(0, len(ids), batch):
+        chunk = ids[k : k + batch]
+        b = ds.batch(chunk)
+        n_valid = len(chunk)
+        if n_valid < batch:  # pad to a fixed batch so run() compiles once
+            b = {key: np.concatenate([v, np.repeat(v[-1:], batch - n_valid, 0)]) for key, v in b.items()}
+        real_gp, rec_gp, smp_gp = (np.asarray(a)[:n_valid] for a in run(b["features"], b["hip"], jax.random.fold_in(rng, k)))
+        ref = b["contacts"][:n_valid].astype(bool)
+        sc = np.asarray(foot_contacts(smp_gp, feet, cfg.eps_v, cfg.eps_h))
+        pc = np.asarray(foot_contacts(rec_gp, feet, cfg.eps_v, cfg.eps_h))
+        for i in range(n_valid):
+            for s in range(samples):
+                pred_c.append(sc[i, s])
+                ref_c.append(ref[i])
+            proj_c.append(pc[i])
+            fv_d.append(foot_skating(real_gp[i][:, list(feet)]))
+            fv_s.extend(foot_skating(smp_gp[i, s][:, list(feet)]) for s in range(samples))
+            rec_err.append(np.linalg.norm(rec_gp[i] - real_gp[i], axis=-1).mean())
+            # diversity: mean pairwise distance between samples of one hip (all joints and frames)
+            g = smp_gp[i].reshape(samples, -1, 3)
+            dsum = [np.linalg.norm(g[a] - g[c], axis=-1).mean() for a in range(samples) for c in range(a + 1, samples)]
+            div.append(np.mean(dsum) if dsum else 0.0)
+        hip = b["hip"][:n_valid]
+        vel_d.append(np.asarray(b["features"][:n_valid, ..., 3:6]).reshape(-1, model.num_joints, 3))
+        vs = np.asarray(_velocities(jnp.asarray(smp_gp), jnp.broadcast_to(hip[:, None], smp_gp.shape[:3] + (3,))))
+        vel_s.append(vs.reshape(-1, model.num_joints, 3))
+    counts = contact_precision_recall(pred_c, ref_c)
+    proj = contact_precision_recall(proj_c, ref_c[::samples])
+    vd, vsm = np.concatenate(vel_d), np.concatenate(vel_s)
+    return {
+        "contact_precision": counts.precision, "contact_recall": counts.recall,
+        "fmd_vel": fmd_velocity(vsm, vd), "foot_skating": float(np.mean(fv_s)), "foot_skating_data": float(np.mean(fv_d)),
+        "reconstruction_cm": float(np.mean(rec_err)),
+        "projection_contact_precision": proj.precision, "projection_contact_recall": proj.recall,
+        "sample_diversity_cm": float(np.mean(div)),
+        "windows": int(len(ids)), "samples": samples, "mode": mode, "split": split,
+        "events": counts.reference // samples if samples else 0,
+    }

@@ -1,0 +1,202 @@
+"""The CVAE motion manifold (main paper §3.2, supplement §1.2.2 and §2.1), Flax linen.
+
+* **Encoder** (after MLD): a per-frame linear embedding of the normalised 12·J features, learnable
+  distribution tokens (``latent_tokens`` for μ and as many for log σ²) prepended, a learned global
+  positional embedding, transformer layers (post-norm, GELU) with MLD's U-Net skip connections, and μ,
+  log σ² read from the token outputs: z ∈ R^{latent_tokens × width}.
+* **Decoder**: the hip signal, linearly embedded to the width plus the global positional embedding, is
+  the query of every block (self-attention over frames, cross-attention to z, FFN); a final linear
+  layer gives the motion features.
+
+Variants (``ManifoldConfig.variant``):
+
+* ``sequence``: the paper's manifold (above).
+* ``frame``: the frame-level ablation (supplement §2.1): the encoder keeps the time axis and gives
+  ``frame_latent`` coefficients per frame; the decoder's query is ``[z_t, h_t]`` embedded, and its keys and
+  values are ``phases`` learned "motion phase" vectors.
+* ``nohip``: MLD, no hip condition: the decoder's query is the positional embedding alone.
+
+Every ASSUMED detail of the spec is a field of :class:`ManifoldConfig` with the spec's default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+
+__all__ = ["ManifoldConfig", "CONFIGS", "Manifold", "kl_divergence", "reparameterize"]
+
+VARIANTS = ("sequence", "frame", "nohip")
+
+
+@dataclasses.dataclass(frozen=True)
+class ManifoldConfig:
+    """Architecture and loss settings.
+
+    The defaults are the paper's (``paper``): 9 + 9 layers of width 256, 4 heads, FFN 1024, GELU,
+    dropout 0.1, post-norm, U-Net skips, z of 8 × 256, β = 1e-4 (MLD's λ_KL, ASSUMED), smooth-L1
+    reconstruction on normalised features (ASSUMED), the encoder without the hip as input (ASSUMED).
+    """
+
+    variant: str = "sequence"
+    width: int = 256
+    encoder_layers: int = 9
+    decoder_layers: int = 9
+    heads: int = 4
+    ffn: int = 1024
+    dropout: float = 0.1
+    latent_tokens: int = 8
+    frame_latent: int = 8
+    phases: int = 8
+    max_frames: int = 256
+    skip_connections: bool = True
+    encoder_uses_hip: bool = False
+    beta: float = 1e-4
+    smooth_l1_delta: float = 1.0
+
+    def __post_init__(self):
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        if self.width % self.heads:
+            raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
+
+
+CONFIGS = {
+    "paper": ManifoldConfig(),
+    # trains on this 2-core machine within an hour
+    "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=1e-3),
+    # for tests
+    "tiny": ManifoldConfig(width=32, encoder_layers=1, decoder_layers=1, heads=2, ffn=64, latent_tokens=2,
+                           frame_latent=4, phases=4, max_frames=64, dropout=0.0),
+}
+
+
+def reparameterize(rng, mu, logvar):
+    return mu + jnp.exp(0.5 * logvar) * jax.random.normal(rng, mu.shape, mu.dtype)
+
+
+def kl_divergence(mu, logvar):
+    """KL(N(μ, σ²) ‖ N(0, I)) per element, ½ (μ² + σ² − 1 − log σ²); callers reduce."""
+    return 0.5 * (mu**2 + jnp.exp(logvar) - 1.0 - logvar)
+
+
+class _Block(nn.Module):
+    """Post-norm transformer block: self-attention, optional cross-attention, FFN."""
+
+    cfg: ManifoldConfig
+    cross: bool = False
+
+    @nn.compact
+    def __call__(self, x, memory=None, *, deterministic=True):
+        c = self.cfg
+        drop = nn.Dropout(c.dropout, deterministic=deterministic)
+        a = nn.MultiHeadDotProductAttention(c.heads, dropout_rate=c.dropout, deterministic=deterministic,
+                                            name="self_attn")(x, x)
+        x = nn.LayerNorm(name="norm_self")(x + drop(a))
+        if self.cross:
+            a = nn.MultiHeadDotProductAttention(c.heads, dropout_rate=c.dropout, deterministic=deterministic,
+                                                name="cross_attn")(x, memory)
+            x = nn.LayerNorm(name="norm_cross")(x + drop(a))
+        f = nn.Dense(c.ffn, name="ffn_in")(x)
+        f = nn.Dense(c.width, name="ffn_out")(drop(nn.gelu(f)))
+        return nn.LayerNorm(name="norm_ffn")(x + drop(f))
+
+
+class _Stack(nn.Module):
+    """``n`` blocks; with skips, MLD's U-Net: n//2 input blocks, a middle one, n//2 output blocks that
+    first concatenate the matching input block's activation and project it back (Linear 2w → w)."""
+
+    cfg: ManifoldConfig
+    n: int
+    cross: bool = False
+
+    @nn.compact
+    def __call__(self, x, memory=None, *, deterministic=True):
+        c = self.cfg
+        if not c.skip_connections or self.n < 3:
+            for i in range(self.n):
+                x = _Block(c, self.cross, name=f"block_{i}")(x, memory, deterministic=deterministic)
+            return x
+        half = (self.n - 1) // 2
+        saved = []
+        for i in range(half):
+            x = _Block(c, self.cross, name=f"in_{i}")(x, memory, deterministic=deterministic)
+            saved.append(x)
+        x = _Block(c, self.cross, name="middle")(x, memory, deterministic=deterministic)
+        for i in range(half):
+            x = nn.Dense(c.width, name=f"skip_{i}")(jnp.concatenate([x, saved.pop()], axis=-1))
+            x = _Block(c, self.cross, name=f"out_{i}")(x, memory, deterministic=deterministic)
+        for i in range(self.n - 2 * half - 1):  # even n: one extra block at the end
+            x = _Block(c, self.cross, name=f"extra_{i}")(x, memory, deterministic=deterministic)
+        return x
+
+
+class Manifold(nn.Module):
+    """``encode(x, h) -> (mu, logvar)``, ``decode(z, h) -> x``; ``__call__`` does both (training).
+
+    Shapes: x ``(B, T, D)`` normalised features (D = 12·J), h ``(B, T, 3)`` normalised hip;
+    z ``(B, latent_tokens, width)`` (``sequence``/``nohip``) or ``(B, T, frame_latent)`` (``frame``).
+    """
+
+    cfg: ManifoldConfig
+    features: int
+
+    def setup(self):
+        c = self.cfg
+        self.pos = self.param("pos_embedding", nn.initializers.normal(0.02), (c.max_frames, c.width))
+        self.embed = nn.Dense(c.width, name="embed")
+        self.encoder = _Stack(c, c.encoder_layers, cross=False, name="encoder")
+        if c.variant == "frame":
+            self.head = nn.Dense(2 * c.frame_latent, name="frame_head")
+            self.phase_kv = self.param("phases", nn.initializers.normal(0.02), (c.phases, c.width))
+        else:
+            self.tokens = self.param("dist_tokens", nn.initializers.normal(0.02), (2 * c.latent_tokens, c.width))
+            self.latent_pos = self.param("latent_pos", nn.initializers.normal(0.02), (c.latent_tokens, c.width))
+        if c.variant != "nohip":
+            self.query = nn.Dense(c.width, name="query")
+        self.decoder = _Stack(c, c.decoder_layers, cross=True, name="decoder")
+        self.out = nn.Dense(self.features, name="out")
+
+    def _check_len(self, T):
+        if T > self.cfg.max_frames:
+            raise ValueError(f"{T} frames exceed the positional embedding's {self.cfg.max_frames}")
+
+    def encode(self, x, h=None, *, deterministic=True):
+        c = self.cfg
+        B, T, _ = x.shape
+        self._check_len(T)
+        inp = jnp.concatenate([x, h], axis=-1) if c.encoder_uses_hip else x
+        e = self.embed(inp) + self.pos[:T]
+        if c.variant == "frame":
+            o = self.encoder(e, deterministic=deterministic)
+            stats = self.head(o)
+            return stats[..., : c.frame_latent], stats[..., c.frame_latent :]
+        L = c.latent_tokens
+        tok = jnp.broadcast_to(self.tokens, (B,) + self.tokens.shape)
+        o = self.encoder(jnp.concatenate([tok, e], axis=1), deterministic=deterministic)
+        return o[:, :L], o[:, L : 2 * L]
+
+    def decode(self, z, h, *, deterministic=True):
+        c = self.cfg
+        B, T, _ = h.shape
+        self._check_len(T)
+        pos = jnp.broadcast_to(self.pos[:T], (B, T, c.width))
+        if c.variant == "frame":
+            q = self.query(jnp.concatenate([z, h], axis=-1)) + pos
+            memory = jnp.broadcast_to(self.phase_kv, (B,) + self.phase_kv.shape)
+        else:
+            q = pos if c.variant == "nohip" else self.query(h) + pos
+            memory = z + self.latent_pos
+        return self.out(self.decoder(q, memory, deterministic=deterministic))
+
+    def __call__(self, x, h, rng=None, *, deterministic=True):
+        mu, logvar = self.encode(x, h, deterministic=deterministic)
+        z = mu if rng is None else reparameterize(rng, mu, logvar)
+        return self.decode(z, h, deterministic=deterministic), mu, logvar
+
+    def latent_shape(self, T):
+        c = self.cfg
+        return (T, c.frame_latent) if c.variant == "frame" else (c.latent_tokens, c.width)

@@ -1,0 +1,139 @@
+"""Training machinery: compile once, data-parallel equality, kill-and-resume, non-finite guard."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxcontact import datasets as D
+from jaxcontact.models.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, surrogate_bce
+from jaxcontact.train import NonFiniteLossError, TrainConfig, batch_indices, fit
+
+HELPER = Path(__file__).with_name("train_helper.py")
+
+
+def run_helper(workdir, cache, steps, *extra, env=None, wait=True):
+    cmd = [sys.executable, str(HELPER), str(workdir), str(cache), str(steps), *extra]
+    e = dict(os.environ, **(env or {}))
+    if wait:
+        out = subprocess.run(cmd, capture_output=True, text=True, env=e, timeout=300)
+        assert out.returncode == 0, out.stderr[-3000:]
+        return out
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e)
+
+
+def losses(workdir):
+    return [json.loads(line)["loss"] for line in (Path(workdir) / "metrics.jsonl").read_text().splitlines()]
+
+
+def params_of(path):
+    d = np.load(path)
+    return [d[k] for k in sorted((k for k in d.files if k.startswith("arr_")), key=lambda k: int(k[4:]))], int(d["compiled"])
+
+
+def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
+    cache = tmp_path / "cache"
+    run_helper(tmp_path / "full", cache, 30, "--save", tmp_path / "full.npz")
+    full, compiled = params_of(tmp_path / "full.npz")
+    assert compiled == 1  # the training step compiled once across all 30 steps
+
+    p = run_helper(tmp_path / "killed", cache, 30, "--slow", wait=False)
+    ckpt = tmp_path / "killed" / "checkpoints"
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        steps = [int(d.name) for d in ckpt.iterdir() if d.name.isdigit()] if ckpt.is_dir() else []
+        if steps and max(steps) >= 10:
+            break
+        time.sleep(0.1)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    done = max(int(d.name) for d in ckpt.iterdir() if d.name.isdigit())
+    assert 10 <= done < 30, done  # killed partway
+    run_helper(tmp_path / "killed", cache, 30, "--resume", "--save", tmp_path / "resumed.npz")
+    resumed, _ = params_of(tmp_path / "resumed.npz")
+    for a, b in zip(full, resumed):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+    # the metrics log has one line per step, without duplicates from the killed run
+    steps_logged = [json.loads(line)["step"] for line in (tmp_path / "killed" / "metrics.jsonl").read_text().splitlines()]
+    assert steps_logged == list(range(1, 31))
+    np.testing.assert_allclose(losses(tmp_path / "killed"), losses(tmp_path / "full"), atol=1e-6)
+
+
+def test_four_devices_give_the_same_losses(tmp_path):
+    cache = tmp_path / "cache"
+    run_helper(tmp_path / "one", cache, 6)
+    four = {"XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
+    out = run_helper(tmp_path / "four", cache, 6, env=four)
+    l1, l4 = losses(tmp_path / "one"), losses(tmp_path / "four")
+    assert len(l1) == len(l4) == 6
+    np.testing.assert_allclose(l4, l1, atol=1e-5, rtol=0)
+    assert "done" in out.stdout
+
+
+def test_resume_needs_a_checkpoint_and_refuses_to_overwrite(tmp_path):
+    cfg = TrainConfig(steps=2, batch_size=2, checkpoint_every=1, log_every=1)
+    kw = dict(init_params=lambda r: {"w": jnp.zeros(3)}, loss_fn=lambda p, b, r: (jnp.sum((p["w"] - b["x"]) ** 2), {}),
+              get_batch=lambda idx: {"x": np.ones((len(idx), 3), np.float32)}, num_examples=4, config=cfg, run_config={})
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        fit(workdir=tmp_path / "w", resume=True, **kw)
+    fit(workdir=tmp_path / "w", **kw)
+    with pytest.raises(FileExistsError, match="already has checkpoints"):
+        fit(workdir=tmp_path / "w", **kw)
+
+
+def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path):
+    cfg = TrainConfig(steps=10, batch_size=2, checkpoint_every=2, log_every=1, learning_rate=1e-2)
+
+    def loss_fn(p, b, r):
+        # finite for the first batches, then a NaN arrives in the data at step 5
+        return jnp.sum((p["w"] - b["x"]) ** 2), {}
+
+    def get_batch(idx):
+        x = np.ones((len(idx), 3), np.float32)
+        get_batch.calls += 1
+        if get_batch.calls == 6:
+            x[0, 0] = np.nan
+        return {"x": x}
+
+    get_batch.calls = 0
+    with pytest.raises(NonFiniteLossError, match="step 5.*last good checkpoint is step 4"):
+        fit(workdir=tmp_path, init_params=lambda r: {"w": jnp.zeros(3)}, loss_fn=loss_fn, get_batch=get_batch,
+            num_examples=8, config=cfg, run_config={})
+    steps = sorted(int(d.name) for d in (tmp_path / "checkpoints").iterdir() if d.name.isdigit())
+    assert steps[-1] == 4
+
+
+def test_batch_indices_are_deterministic_epochs():
+    a = np.concatenate([batch_indices(s, 10, 4, seed=1) for s in range(5)])
+    assert sorted(a[:10]) == list(range(10)) and sorted(a[10:20]) == list(range(10))
+    np.testing.assert_array_equal(batch_indices(3, 10, 4, 1), batch_indices(3, 10, 4, 1))
+    assert not np.array_equal(batch_indices(0, 10, 4, 1), batch_indices(0, 10, 4, 2))
+
+
+def test_contact_net_shapes_padding_and_losses():
+    net = ContactNet(ContactNetConfig())
+    h = jnp.ones((2, 40, 3))
+    params = net.init(jax.random.PRNGKey(0), h)["params"]
+    assert set(params) == {"conv_in", "res_0", "res_1", "res_2", "conv_out"}
+    assert params["conv_in"]["kernel"].shape == (11, 3, 32) and params["conv_out"]["kernel"].shape == (1, 32, 2)
+    out = net.apply({"params": params}, h)
+    assert out.shape == (2, 40, 2)
+    assert net.apply({"params": params}, jnp.ones((40, 3))).shape == (40, 2)
+    # hard sigmoid is PyTorch's clamp(x/6 + 1/2, 0, 1)
+    np.testing.assert_allclose(hard_sigmoid(jnp.array([-4.0, -3.0, 0.0, 1.5, 3.0, 9.0])), [0, 0, 0.5, 0.75, 1, 1])
+    # the surrogate loss equals the logistic cross-entropy of 2x/3, finite with a gradient everywhere
+    x = jnp.array([-30.0, -1.0, 0.0, 2.0, 30.0])
+    y = jnp.array([1.0, 0.0, 1.0, 1.0, 0.0])
+    z = np.asarray(x, np.float64) * 2 / 3
+    ref = np.logaddexp(0, -z) + (1 - np.asarray(y, np.float64)) * z  # −[y log σ(z) + (1 − y) log(1 − σ(z))]
+    np.testing.assert_allclose(surrogate_bce(x, y), ref, rtol=1e-5)
+    g = jax.grad(lambda x: jnp.sum(surrogate_bce(x, y)))(x)
+    assert np.all(np.isfinite(g)) and abs(float(g[0])) > 0.5
