@@ -293,9 +293,6 @@ def _manifold_inputs(path, model):
     if clip.motion.skeleton.names != model.skeleton.names:
         raise ValueError(f"{path}: its skeleton ({clip.profile.name}, {len(clip.motion.skeleton.names)} joints) "
                          f"is not the manifold's ({model.profile}, {len(model.skeleton.names)} joints)")
-    T = clip.num_frames
-    if T > model.config.max_frames:
-        raise ValueError(f"{path}: {T} frames at 30 fps; this manifold takes at most {model.config.max_frames}")
     return clip
 
 
@@ -317,7 +314,7 @@ def cmd_sample(args) -> int:
     model = load_manifold(args.checkpoint)
     clip = _manifold_inputs(args.hip_from, model)
     out = Path(args.out)
-    samples = np.asarray(model.sample(clip.encoded.hip, args.n, jax.random.PRNGKey(args.seed)))
+    samples = model.sample_clip(clip.encoded.hip, args.n, jax.random.PRNGKey(args.seed))
     stem = Path(args.hip_from).name.split(".")[0]
     for k in range(args.n):
         _write_decoded(clip, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode)
@@ -330,7 +327,7 @@ def cmd_project(args) -> int:
 
     model = load_manifold(args.checkpoint)
     clip = _manifold_inputs(args.file, model)
-    feats = np.asarray(model.project(clip.encoded.features[None], clip.encoded.hip[None]))[0]
+    feats = model.project_clip(clip.encoded.features, clip.encoded.hip)
     _write_decoded(clip, feats, args.output, args.mode)
     print(f"{args.output}: {args.file} projected onto the manifold ({args.mode}-based reconstruction)")
     return 0

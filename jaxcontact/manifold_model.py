@@ -97,6 +97,7 @@ class ManifoldModel:
     skeleton: Skeleton
     profile: str
     info: dict = dataclasses.field(default_factory=dict)
+    window: int = 64  # the training window length (frames)
 
     @property
     def net(self) -> Manifold:
@@ -146,6 +147,62 @@ class ManifoldModel:
     def main_children(self):
         return main_children(self.skeleton, body_graph(self.skeleton, get_profile(self.profile)))
 
+    # ------------------------------------------------------- whole clips of any length
+    def _starts(self, F):
+        T = self.window
+        if F <= T:
+            return [0]
+        starts = list(range(0, F - T + 1, T // 2))
+        if starts[-1] != F - T:
+            starts.append(F - T)
+        return starts
+
+    def _blend(self, F, pieces):
+        """Cross-fade overlapping windows ``[(start, (..., T, J, 12))]`` into ``(..., F, J, 12)``."""
+        T = self.window
+        ramp = np.minimum(np.arange(1, T + 1), np.arange(T, 0, -1)).astype(np.float32)
+        acc = None
+        wsum = np.zeros(F, np.float32)
+        for s, x in pieces:
+            x = np.asarray(x)
+            n = min(T, F - s)
+            if acc is None:
+                acc = np.zeros(x.shape[:-3] + (F,) + x.shape[-2:], np.float32)
+            acc[..., s : s + n, :, :] += x[..., :n, :, :] * ramp[:n, None, None]
+            wsum[s : s + n] += ramp[:n]
+        return acc / wsum[:, None, None]
+
+    def _padded(self, a, F):
+        from .skeleton import pad_frames
+
+        return pad_frames(np.asarray(a), max(F, self.window), axis=0)
+
+    def project_clip(self, features, hip):
+        """Project a clip of any length ``(F, J, 12)``, ``(F, 3)``: overlapping training-length windows
+        (half overlap), cross-faded."""
+        F = np.shape(hip)[0]
+        f, h = self._padded(features, F), self._padded(hip, F)
+        T = self.window
+        fn = jax.jit(lambda a, b: self.project(a[None], b[None])[0])
+        return self._blend(F, [(s, fn(f[s : s + T], h[s : s + T])) for s in self._starts(F)])
+
+    def sample_clip(self, hip, n, rng):
+        """``n`` motions ``(n, F, J, 12)`` following a hip trajectory of any length; each sample keeps
+        one latent along the clip (a per-frame latent is drawn for the whole clip)."""
+        F = np.shape(hip)[0]
+        h = self._padded(hip, F)
+        T = self.window
+        if self.config.variant == "frame":
+            z = jax.random.normal(rng, (n,) + self.latent_shape(len(h)))
+        else:
+            z = jax.random.normal(rng, (n,) + self.latent_shape(T))
+        fn = jax.jit(lambda zz, b: self.decode(zz, jnp.broadcast_to(b[None], (n,) + b.shape)))
+        pieces = []
+        for s in self._starts(F):
+            zz = z[:, s : s + T] if self.config.variant == "frame" else z
+            pieces.append((s, fn(zz, h[s : s + T])))
+        return self._blend(F, pieces)
+
     def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity"):
         """Features ``(..., T, J, 12)`` and hip → global joint positions ``(..., T, J, 3)`` in cm with the
         floor at y = 0 (the start defaults to the origin facing +Z)."""
@@ -171,7 +228,7 @@ class ManifoldModel:
         meta = {"model": "manifold", "model_config": dataclasses.asdict(self.config), "dtype": dtype,
                 "feature_mean": self.feature_mean.tolist(), "feature_std": self.feature_std.tolist(),
                 "hip_std": np.asarray(self.hip_std).tolist(), "profile": self.profile,
-                "skeleton": _skeleton_json(self.skeleton), "info": self.info}
+                "skeleton": _skeleton_json(self.skeleton), "info": self.info, "window": self.window}
         _atomic_write(path.with_suffix(".json"), json.dumps(meta).encode())
 
 
@@ -201,6 +258,7 @@ def load_manifold(path=None) -> ManifoldModel:
         skel = _skeleton_from(meta["skeleton"])
         params, step = restore_params(path, _template(cfg, len(skel.names)))
         info = {"step": step, "workdir": str(path)}
+        window = meta["data_config"]["window"]
     else:
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no manifold here (a training workdir or a .msgpack file)")
@@ -210,9 +268,10 @@ def load_manifold(path=None) -> ManifoldModel:
         params = serialization.from_bytes(_template(cfg, len(skel.names)), path.read_bytes())
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
         info = meta.get("info", {})
+        window = meta.get("window", 64)
     return ManifoldModel(cfg, params, np.asarray(meta["feature_mean"], np.float32),
                          np.asarray(meta["feature_std"], np.float32), np.asarray(meta["hip_std"], np.float32),
-                         skel, meta["profile"], info)
+                         skel, meta["profile"], info, window)
 
 
 def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resume=False, callback=None,
@@ -244,7 +303,7 @@ def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resum
                        num_examples=len(train_ids), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after)
     return ManifoldModel(cfg.model, params, np.asarray(mean), np.asarray(std), np.asarray(hip_std), ds.skeleton,
-                         ds.profile, {"last_metrics": last})
+                         ds.profile, {"last_metrics": last}, cfg.data.window)
 
 
 def _velocities(gp, hip):

@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
@@ -129,12 +127,9 @@ def batch_indices(step: int, n: int, batch_size: int, seed: int) -> np.ndarray:
 def write_json_atomic(path: Path, obj) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=2)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    from .bvh import _atomic_write
+
+    _atomic_write(path, json.dumps(obj, indent=2).encode())
 
 
 def _to_host(metrics) -> dict:

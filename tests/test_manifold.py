@@ -1,0 +1,97 @@
+"""The CVAE manifold: shapes, variants, KL, training smoke run, round trip, storage."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import CLIPS
+from jaxcontact import datasets as D
+from jaxcontact.manifold_model import PRESETS, load_manifold, train_manifold
+from jaxcontact.models.manifold import CONFIGS, Manifold, kl_divergence
+
+
+def tiny(variant="sequence"):
+    return dataclasses.replace(CONFIGS["tiny"], variant=variant)
+
+
+@pytest.mark.parametrize("variant", ["sequence", "frame", "nohip"])
+def test_shapes_and_jit(variant):
+    net = Manifold(tiny(variant), 24)
+    x, h = jnp.ones((3, 20, 24)), jnp.ones((3, 20, 3))
+    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    mu, logvar = jax.jit(lambda p, x, h: net.apply({"params": p}, x, h, method=Manifold.encode))(params, x, h)
+    expect = (3, 20, 4) if variant == "frame" else (3, 2, 32)
+    assert mu.shape == logvar.shape == expect == (3,) + net.latent_shape(20)
+    y = jax.jit(lambda p, z, h: net.apply({"params": p}, z, h, method=Manifold.decode))(params, mu, h)
+    assert y.shape == (3, 20, 24)
+    # the hip conditions the decoder, except in the no-hip (MLD) variant
+    y2 = net.apply({"params": params}, mu, h * 2.0, method=Manifold.decode)
+    if variant == "nohip":
+        np.testing.assert_allclose(y2, y, atol=1e-6)
+        assert "query" not in params
+    else:
+        assert float(jnp.abs(y2 - y).max()) > 1e-4
+    if variant == "frame":
+        assert params["phases"].shape == (4, 32)  # learned key/value "motion phases"
+
+
+def test_paper_config_matches_the_spec():
+    c = CONFIGS["paper"]
+    assert (c.width, c.encoder_layers, c.decoder_layers, c.latent_tokens, c.heads, c.ffn) == (256, 9, 9, 8, 4, 1024)
+    assert PRESETS["paper"].train.learning_rate == 1e-4 and PRESETS["paper"].train.weight_decay == 1e-2
+    net = Manifold(c, 12 * 21)
+    p = jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, jnp.zeros((1, 64, 252)), jnp.zeros((1, 64, 3))))
+    names = set(p["params"]["encoder"])
+    assert {"in_0", "in_3", "middle", "out_3", "skip_3"} <= names  # MLD's U-Net: 4 in, 1 middle, 4 out
+
+
+def test_kl_by_hand():
+    mu = jnp.array([1.0, 0.0, -2.0])
+    logvar = jnp.array([0.0, np.log(4.0), np.log(0.25)])
+    expect = [0.5, 0.5 * (4 - 1 - np.log(4.0)), 0.5 * (4 + 0.25 - 1 - np.log(0.25))]
+    np.testing.assert_allclose(kl_divergence(mu, logvar), expect, rtol=1e-6)
+    assert float(kl_divergence(jnp.zeros(2), jnp.zeros(2)).sum()) == 0.0
+
+
+@pytest.fixture(scope="module")
+def fixture_dataset(tmp_path_factory):
+    src = D.discover([CLIPS / "dataset-1_walk_normal_001.bvh.gz", CLIPS / "dataset-2_walk_normal_001.bvh.gz"])
+    return D.build_dataset(sources=src, config=PRESETS["tiny"].data, cache=tmp_path_factory.mktemp("cache"))
+
+
+def rec_error(model, ds):
+    b = ds.batch(ds.window_ids("all"))
+    return float(np.mean(np.abs(np.asarray(model.project(b["features"], b["hip"])) - b["features"])
+                         / ds.stats.feature_std))
+
+
+def test_training_improves_round_trip_and_storage(fixture_dataset, tmp_path):
+    ds = fixture_dataset
+    cfg = PRESETS["tiny"]
+    before = train_manifold(ds, tmp_path / "a", dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=2)))
+    assert before.info["last_metrics"]["compiled_step_variants"] == 1
+    after = train_manifold(ds, tmp_path / "b", dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=60)))
+    e0, e1 = rec_error(before, ds), rec_error(after, ds)
+    assert e1 < 0.8 * e0, (e0, e1)
+    # the workdir and a bundled file (float32 and bfloat16) load back to the same model
+    from_dir = load_manifold(tmp_path / "b")
+    b = ds.batch([0, 1])
+    ref = np.asarray(after.project(b["features"], b["hip"]))
+    np.testing.assert_allclose(np.asarray(from_dir.project(b["features"], b["hip"])), ref, atol=1e-5)
+    after.save(tmp_path / "m.msgpack")
+    np.testing.assert_allclose(np.asarray(load_manifold(tmp_path / "m.msgpack").project(b["features"], b["hip"])), ref, atol=1e-5)
+    after.save(tmp_path / "h.msgpack", dtype="bfloat16")
+    half = np.asarray(load_manifold(tmp_path / "h.msgpack").project(b["features"], b["hip"]))
+    assert np.abs(half - ref).max() < 0.05 * np.abs(ref).max()
+    # clips of any length go through overlapping training-length windows
+    sl = ds.clip_slice(0)
+    feats, hip = np.asarray(ds.features[sl]), np.asarray(ds.hip[sl])
+    proj = after.project_clip(feats, hip)
+    assert proj.shape == feats.shape and np.all(np.isfinite(proj))
+    smp = after.sample_clip(hip[:50], 3, jax.random.PRNGKey(0))
+    assert smp.shape == (3, 50) + feats.shape[1:]
+    gp = after.animate(jnp.asarray(smp), jnp.broadcast_to(hip[:50], (3, 50, 3)))
+    assert gp.shape == (3, 50, 21, 3) and np.all(np.isfinite(np.asarray(gp)))
