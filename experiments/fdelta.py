@@ -20,7 +20,6 @@ from pathlib import Path
 
 from jaxcontact import datasets as D
 from jaxcontact.contact_model import DEFAULT_MODEL, ContactTrainConfig, clip_arrays, evaluate_contact, train_contact
-from jaxcontact.train import TrainConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = {"STYLE100": {"precision": 0.8229, "recall": 0.8754, "scaled_precision": 0.7676, "scaled_recall": 0.8455},

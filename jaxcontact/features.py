@@ -28,7 +28,7 @@ import numpy as np
 from . import rotations as rot
 from .bvh import POSITION_CHANNELS, Motion
 from .profiles import SkeletonProfile
-from .skeleton import Skeleton, bucket_size, bucketed, forward_kinematics, global_to_local, pad_frames
+from .skeleton import Skeleton, bucket_size, bucketed, global_to_local, pad_frames
 
 __all__ = [
     "FPS",

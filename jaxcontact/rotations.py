@@ -24,7 +24,6 @@ square roots go through the "double where" pattern.
 
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 
 __all__ = [

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from conftest import CLIPS, MOCAP, fixture_clips, shared_files
+from conftest import CLIPS, fixture_clips, shared_files
 from jaxcontact import BvhError, Motion, Skeleton, load_bvh, parse_bvh, save_bvh
 from jaxcontact.bvh import format_bvh
 

@@ -222,3 +222,33 @@ def test_cli_contacts_and_reconstruct(tmp_path):
     out = subprocess.run([sys.executable, "-m", "jaxcontact", "reconstruct", str(f), "--mode", "position", "-o",
                           str(tmp_path / "r.bvh")], capture_output=True, text=True, check=True)
     assert "mean" in out.stdout and load_bvh(tmp_path / "r.bvh").num_frames == 150
+
+
+def test_bundled_fdelta_predicts_walk_contacts():
+    from jaxcontact.contact_model import evaluate_contact, load_contact_model
+
+    model = load_contact_model()  # the bundled default, trained on the Bandai training split
+    assert model.info["profile"] == "bandai" and "CC BY-NC" in model.info["licence"]
+    clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
+    res = evaluate_contact(model, [(clip.encoded.hip, clip.contacts)])
+    assert res["events"] > 20 and res["precision"] > 0.8 and res["recall"] > 0.8
+    # gradients of the contact probabilities with respect to the hip are finite (Eq. 6 relies on it)
+    import jax
+    import jax.numpy as jnp
+
+    g = jax.grad(lambda h: jnp.sum(model.predict(h)))(jnp.asarray(clip.encoded.hip))
+    assert np.all(np.isfinite(np.asarray(g))) and float(jnp.abs(g).max()) > 0
+
+
+def test_cli_predict_and_eval_contact(tmp_path):
+    f = CLIPS / "dataset-1_walk_normal_001.bvh.gz"
+    out = subprocess.run([sys.executable, "-m", "jaxcontact", "contacts", str(f), "--predict", "--json"],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    assert set(d) == {"fps", "left", "right"} and len(d["left"]) == 195
+    out = subprocess.run([sys.executable, "-m", "jaxcontact", "eval-contact", "--data", str(f),
+                          str(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), "--json"],
+                         capture_output=True, text=True, check=True, env=dict(os.environ, JAXCONTACT_CACHE=str(tmp_path)))
+    r = json.loads(out.stdout)
+    assert {"precision", "recall", "scaled_precision", "scaled_recall", "clips", "events"} <= set(r)
+    assert r["clips"] == 2 and r["precision"] > 0.8

@@ -13,7 +13,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxcontact import datasets as D
 from jaxcontact.models.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, surrogate_bce
 from jaxcontact.train import NonFiniteLossError, TrainConfig, batch_indices, fit
 
