@@ -129,11 +129,7 @@ def cmd_dataset(args) -> int:
 
     cfg = datasets.DatasetConfig(window=args.window, stride=args.stride, seed=args.seed,
                                  joints="motion_puzzle" if args.motion_puzzle_joints else None)
-    prog = _Progress(not args.json)
-    try:
-        ds = datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
-    finally:
-        prog.close()
+    ds = _build_dataset(args, cfg, quiet=args.json)
     summary = {
         "clips": ds.num_clips, "held_out_clips": int(ds.test.sum()), "frames": int(len(ds.features)),
         "windows": int(len(ds.windows)), "train_windows": int(len(ds.window_ids("train"))),
@@ -149,18 +145,56 @@ def cmd_dataset(args) -> int:
     return 0
 
 
-def _dataset_config_from(args, saved=None):
+def _saved_data_config(checkpoint):
+    """The dataset configuration a training workdir was built with (defaults otherwise)."""
     from . import datasets
 
-    if saved:
-        return datasets.DatasetConfig(**saved)
+    if checkpoint and Path(checkpoint).is_dir():
+        saved = json.loads((Path(checkpoint) / "config.json").read_text()).get("data_config")
+        if saved:
+            return datasets.DatasetConfig(**saved)
     return datasets.DatasetConfig()
+
+
+def _build_dataset(args, cfg, quiet=False):
+    from . import datasets
+
+    prog = _Progress(not quiet)
+    try:
+        return datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
+    finally:
+        prog.close()
+
+
+class _StepReporter:
+    """A tqdm bar over training steps on a terminal, plain lines otherwise."""
+
+    def __init__(self, total, desc, keys):
+        self.keys = keys
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr)
+
+    def __call__(self, step, m):
+        vals = {k: f"{m[k]:.4f}" for k in self.keys}
+        if self.bar is not None:
+            self.bar.n = step
+            self.bar.set_postfix(vals)
+            self.bar.refresh()
+        else:
+            print(f"step {step}  " + "  ".join(f"{k} {v}" for k, v in vals.items()), flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def cmd_train_contact(args) -> int:
     import dataclasses
 
-    from . import datasets, train
+    from . import train
     from .contact_model import ContactTrainConfig, train_contact
 
     train.maybe_initialize_distributed(args.distributed)
@@ -168,49 +202,22 @@ def cmd_train_contact(args) -> int:
     tc = dataclasses.replace(cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
                              seed=args.seed, checkpoint_every=args.checkpoint_every)
     cfg = dataclasses.replace(cfg, train=tc)
-    prog = _Progress(True)
-    try:
-        ds = datasets.build_dataset(args.data, cfg.data, dataset=args.dataset, progress=prog)
-    finally:
-        prog.close()
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=args.steps, desc="train f_δ", unit="step", file=sys.stderr)
-
-    def report(step, m):
-        if bar is not None:
-            bar.n = step
-            bar.set_postfix(loss=f"{m['loss']:.4f}", acc=f"{m['frame_accuracy']:.3f}")
-            bar.refresh()
-        else:
-            print(f"step {step}  loss {m['loss']:.4f}  frame accuracy {m['frame_accuracy']:.4f}", flush=True)
-
+    ds = _build_dataset(args, cfg.data)
+    report = _StepReporter(args.steps, "train f_δ", ("loss", "frame_accuracy"))
     try:
         train_contact(ds, args.workdir, cfg, resume=args.resume, callback=report,
                       data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
     finally:
-        if bar is not None:
-            bar.close()
+        report.close()
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 
 
 def cmd_eval_contact(args) -> int:
-    from . import datasets
     from .contact_model import clip_arrays, evaluate_contact, load_contact_model
 
     model = load_contact_model(args.checkpoint)
-    saved = None
-    if args.checkpoint and Path(args.checkpoint).is_dir():
-        saved = json.loads((Path(args.checkpoint) / "config.json").read_text()).get("data_config")
-    cfg = _dataset_config_from(args, saved)
-    prog = _Progress(not args.json)
-    try:
-        ds = datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
-    finally:
-        prog.close()
+    ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
     result = evaluate_contact(model, clip_arrays(ds, args.split), seed=args.seed)
     result["split"] = args.split
     if args.json:
@@ -225,7 +232,7 @@ def cmd_eval_contact(args) -> int:
 def cmd_train_manifold(args) -> int:
     import dataclasses
 
-    from . import datasets, train
+    from . import train
     from .manifold_model import PRESETS, train_manifold
 
     train.maybe_initialize_distributed(args.distributed)
@@ -233,50 +240,22 @@ def cmd_train_manifold(args) -> int:
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     if args.steps:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    prog = _Progress(True)
-    try:
-        ds = datasets.build_dataset(args.data, cfg.data, dataset=args.dataset, progress=prog)
-    finally:
-        prog.close()
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=cfg.train.steps, desc=f"train manifold ({args.variant})", unit="step", file=sys.stderr)
-
-    def report(step, m):
-        if bar is not None:
-            bar.n = step
-            bar.set_postfix(loss=f"{m['loss']:.4f}", kl=f"{m['kl']:.3f}")
-            bar.refresh()
-        else:
-            print(f"step {step}  loss {m['loss']:.4f}  reconstruction {m['reconstruction']:.4f}  kl {m['kl']:.4f}", flush=True)
-
+    ds = _build_dataset(args, cfg.data)
+    report = _StepReporter(cfg.train.steps, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl"))
     try:
         train_manifold(ds, args.workdir, cfg, resume=args.resume, callback=report,
                        data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
     finally:
-        if bar is not None:
-            bar.close()
+        report.close()
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 
 
 def cmd_eval_manifold(args) -> int:
-    from . import datasets
-    from .manifold_model import load_manifold
+    from .manifold_model import evaluate_manifold, load_manifold
 
     model = load_manifold(args.checkpoint)
-    saved = None
-    if args.checkpoint and Path(args.checkpoint).is_dir():
-        saved = json.loads((Path(args.checkpoint) / "config.json").read_text()).get("data_config")
-    prog = _Progress(not args.json)
-    try:
-        ds = datasets.build_dataset(args.data, _dataset_config_from(args, saved), dataset=args.dataset, progress=prog)
-    finally:
-        prog.close()
-    from .manifold_model import evaluate_manifold
-
+    ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
     res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode)
     if args.json:
         print(json.dumps(res))

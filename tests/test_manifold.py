@@ -97,33 +97,27 @@ def test_training_improves_round_trip_and_storage(fixture_dataset, tmp_path):
     assert gp.shape == (3, 50, 21, 3) and np.all(np.isfinite(np.asarray(gp)))
 
 
-def test_cli_train_eval_sample_project(tmp_path):
+def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     import json
-    import os
-    import subprocess
-    import sys
 
     from jaxcontact import load_bvh
+    from jaxcontact.cli import main
 
-    env = dict(os.environ, JAXCONTACT_CACHE=str(tmp_path / "cache"))
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
     clips = [str(CLIPS / "dataset-1_walk_normal_001.bvh.gz"), str(CLIPS / "dataset-2_walk_normal_001.bvh.gz")]
-    run = lambda *a: subprocess.run([sys.executable, "-m", "jaxcontact", *a], capture_output=True, text=True,  # noqa: E731
-                                    env=env, timeout=600)
-    w = tmp_path / "w"
-    out = run("train-manifold", "--data", *clips, "--config", "tiny", "--workdir", str(w), "--steps", "4")
-    assert out.returncode == 0, out.stderr[-2000:]
-    out = run("eval-manifold", "--checkpoint", str(w), "--data", *clips, "--samples", "2", "--json")
-    assert out.returncode == 0, out.stderr[-2000:]
-    r = json.loads(out.stdout)
+    w = str(tmp_path / "w")
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "2"]) == 0
+    capsys.readouterr()
+    assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--samples", "2", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
     assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
             "reconstruction_cm"} <= set(r)
-    out = run("sample", "--hip-from", clips[0], "-n", "2", "--out", str(tmp_path / "s"), "--checkpoint", str(w))
-    assert out.returncode == 0, out.stderr[-2000:]
+    assert main(["sample", "--hip-from", clips[0], "-n", "2", "--out", str(tmp_path / "s"), "--checkpoint", w]) == 0
     files = sorted((tmp_path / "s").iterdir())
     assert len(files) == 2 and load_bvh(files[0]).num_frames == 195
-    out = run("project", clips[0], "-o", str(tmp_path / "p.bvh"), "--checkpoint", str(w))
-    assert out.returncode == 0, out.stderr[-2000:]
+    assert main(["project", clips[0], "-o", str(tmp_path / "p.bvh"), "--checkpoint", w]) == 0
     assert load_bvh(tmp_path / "p.bvh").num_frames == 195
     # a skeleton the manifold was not trained on is refused with a clear message
-    out = run("project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", str(w))
-    assert out.returncode == 2 and "skeleton" in out.stderr
+    capsys.readouterr()
+    assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2
+    assert "skeleton" in capsys.readouterr().err

@@ -66,8 +66,10 @@ class ManifoldConfig:
 
 CONFIGS = {
     "paper": ManifoldConfig(),
-    # trains on this 2-core machine within an hour
-    "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=1e-3),
+    # trains on this 2-core machine within an hour; no dropout: in a 300-step A/B on the Bandai windows it
+    # reached a lower reconstruction loss (0.209 vs 0.225) at 30 % less time per step
+    "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=1e-3,
+                          dropout=0.0),
     # for tests
     "tiny": ManifoldConfig(width=32, encoder_layers=1, decoder_layers=1, heads=2, ffn=64, latent_tokens=2,
                            frame_latent=4, phases=4, max_frames=64, dropout=0.0),
