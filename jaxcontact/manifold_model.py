@@ -248,6 +248,9 @@ def load_manifold(path=None) -> ManifoldModel:
     """A training workdir (latest checkpoint), a ``.msgpack`` file, or the bundled default."""
     from flax import serialization
 
+    if path is None and not DEFAULT_MANIFOLD.is_file():
+        raise FileNotFoundError("this version bundles no trained manifold yet: pass --checkpoint with a "
+                                "train-manifold workdir or a .msgpack file")
     path = Path(path) if path is not None else DEFAULT_MANIFOLD
     if path.is_dir():
         meta = json.loads((path / "config.json").read_text())
