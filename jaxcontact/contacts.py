@@ -1,4 +1,4 @@
-"""Foot-contact labels (supplement Eq. 2) and contact events.
+"""Foot-contact labels (supplement Eq. 2); contact events are in :mod:`jaxcontact.metrics`.
 
 A foot joint is in contact at frame i when its squared displacement to frame i+1 is below ``eps_v``
 (cm² per 30 fps frame) and its height above its own rest height is below ``eps_h`` (cm). A leg is in
@@ -20,7 +20,7 @@ import jax.numpy as jnp
 
 from .features import FLOOR_SOFTNESS, _next_diff, soft_min
 
-__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts", "contact_events"]
+__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts"]
 
 EPS_V = 1.0  # cm² per frame at 30 fps (1 cm/frame = 30 cm/s)
 EPS_H = 5.0  # cm above the joint's rest height
@@ -51,17 +51,3 @@ def foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, relative: bool = Tr
         h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1, length=L)[..., None, :]
     c = (sq < eps_v) & (h < eps_h)
     return jnp.stack([c[..., 0] | c[..., 1], c[..., 2] | c[..., 3]], axis=-1)
-
-
-def contact_events(contacts):
-    """Touch-downs and lift-offs of ``(F, 2)`` binary contacts: a list per leg of
-    ``(frame, kind)`` with kind ``+1`` (0 → 1 at that frame) or ``-1`` (1 → 0 at that frame)."""
-    import numpy as np
-
-    c = np.asarray(contacts).astype(np.int8)
-    out = []
-    for leg in range(c.shape[-1]):
-        d = np.diff(c[:, leg])
-        frames = np.nonzero(d)[0] + 1
-        out.append([(int(f), int(d[f - 1])) for f in frames])
-    return out

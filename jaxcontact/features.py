@@ -44,7 +44,6 @@ __all__ = [
     "hip_signal",
     "integrate_hip",
     "wrap_angle",
-    "global_transforms",
     "bucket_size",
     "pad_frames",
     "soft_min",
@@ -169,11 +168,6 @@ def _descendants(skel: Skeleton, j: int) -> list[int]:
         if p in out:
             out.add(i)
     return sorted(out)
-
-
-def global_transforms(motion: Motion):
-    """``(global rotations, global positions)`` as numpy arrays (float32 unless x64 is on)."""
-    return motion.global_transforms()
 
 
 # ------------------------------------------------------------------------------ building blocks

@@ -260,7 +260,7 @@ def restore_params(workdir, template_params):
     import orbax.checkpoint as ocp
 
     workdir = Path(workdir).absolute()
-    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(read_only=True))
+    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False))
     step = mngr.latest_step()
     if step is None:
         raise FileNotFoundError(f"no checkpoint in {workdir / 'checkpoints'}")

@@ -55,8 +55,10 @@ def test_contacts_by_hand():
 
 
 def test_contact_events():
+    from jaxcontact.metrics import contact_events
+
     c = np.array([[0, 1], [1, 1], [1, 0], [0, 0], [1, 0]])
-    assert ct.contact_events(c) == [[(1, 1), (3, -1), (4, 1)], [(2, -1)]]
+    assert sorted(contact_events(c)) == [(0, -1, 3), (0, 1, 1), (0, 1, 4), (1, -1, 2)]
 
 
 def test_stance_fraction_on_shared_normal_walks(mocap):
@@ -69,9 +71,11 @@ def test_stance_fraction_on_shared_normal_walks(mocap):
 
 def test_bundled_walk_contacts_alternate():
     clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
-    ev = ct.contact_events(clip.contacts)
+    from jaxcontact.metrics import contact_events
+
+    ev = contact_events(clip.contacts)
     # 195 frames of steady walking: about six strides, so at least 5 touch-downs per leg
-    assert all(sum(1 for _, k in e if k == 1) >= 5 for e in ev)
+    assert all(sum(1 for leg, k, _ in ev if leg == side and k == 1) >= 5 for side in (0, 1))
     assert 0.4 < clip.contacts.mean() < 0.6
 
 
