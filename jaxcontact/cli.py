@@ -191,6 +191,19 @@ class _StepReporter:
             self.bar.close()
 
 
+def _run_training(args, train_fn, cfg, desc, keys) -> int:
+    """Build the dataset, then ``train_fn(ds, workdir, cfg, ...)`` with a step reporter."""
+    ds = _build_dataset(args, cfg.data)
+    report = _StepReporter(cfg.train.steps, desc, keys)
+    try:
+        train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                 data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        report.close()
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
 def cmd_train_contact(args) -> int:
     import dataclasses
 
@@ -202,15 +215,7 @@ def cmd_train_contact(args) -> int:
     tc = dataclasses.replace(cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
                              seed=args.seed, checkpoint_every=args.checkpoint_every)
     cfg = dataclasses.replace(cfg, train=tc)
-    ds = _build_dataset(args, cfg.data)
-    report = _StepReporter(args.steps, "train f_δ", ("loss", "frame_accuracy"))
-    try:
-        train_contact(ds, args.workdir, cfg, resume=args.resume, callback=report,
-                      data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
-    finally:
-        report.close()
-    print(f"checkpoints and metrics in {args.workdir}")
-    return 0
+    return _run_training(args, train_contact, cfg, "train f_δ", ("loss", "frame_accuracy"))
 
 
 def cmd_eval_contact(args) -> int:
@@ -240,15 +245,7 @@ def cmd_train_manifold(args) -> int:
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     if args.steps:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    ds = _build_dataset(args, cfg.data)
-    report = _StepReporter(cfg.train.steps, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl"))
-    try:
-        train_manifold(ds, args.workdir, cfg, resume=args.resume, callback=report,
-                       data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
-    finally:
-        report.close()
-    print(f"checkpoints and metrics in {args.workdir}")
-    return 0
+    return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl"))
 
 
 def cmd_eval_manifold(args) -> int:
