@@ -65,6 +65,7 @@ def main():
         "variant": args.variant, "config": args.config, "train_seconds_this_run": round(train_s, 1),
         "steps": cfg.train.steps, "held_out": res,
         "train_config": dataclasses.asdict(cfg.train), "model_config": dataclasses.asdict(cfg.model),
+        "random_offsets": cfg.random_offsets,
     }
     results = ROOT / "experiments" / "results"
     results.mkdir(parents=True, exist_ok=True)

@@ -14,8 +14,20 @@ PAPER = [("MLD", "0.4618*", "0.4311*", "0.0265", "0.92"), ("MVAE", "0.6129", "0.
          ("Ours", "0.8782", "0.8712", "0.0157", "0.79")]
 
 
+def _describe(m, t, random_offsets):
+    """The configuration of the runs, from what they saved (all variants share it)."""
+    return (f"Configuration (every variant): width {m['width']}, {m['encoder_layers']} + {m['decoder_layers']} layers, "
+            f"{m['heads']} heads, FFN {m['ffn']}, dropout {m['dropout']}, z {m['latent_tokens']} × {m['width']} "
+            f"(frame-level: {m['frame_latent']} per frame, {m['phases']} phases), β {m['beta']:g} on the "
+            f"{m['kl_reduction'] if 'kl_reduction' in m else 'mean'} KL, smooth-L1 reconstruction; AdamW lr "
+            f"{t['learning_rate']:g}, weight decay {t['weight_decay']:g}, {t['warmup_steps']} warm-up steps, clipping "
+            f"at {t['clip_norm']}, batches of {t['batch_size']} windows of 64 frames"
+            + (" at random offsets" if random_offsets else "") + f", {t['steps']} steps. "
+            "The paper's configuration (9 + 9 layers, width 256, z 8 × 256) is far larger.")
+
+
 def main():
-    rows, runs = [], []
+    rows, runs, configs = [], [], []
     for v in ("sequence", "frame", "nohip"):
         p = RES / f"manifold_{v}.json"
         if not p.exists():
@@ -25,7 +37,10 @@ def main():
         rows.append(f"| {NAMES[v]} | {h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
                     f"{h['foot_skating']:.3f} ({h['foot_skating'] / h['foot_skating_data']:.2f}× data) | "
                     f"{h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f} | "
-                    f"{h['projection_contact_precision']:.3f} / {h['projection_contact_recall']:.3f} |")
+                    f"{h['projection_contact_precision']:.3f} / {h['projection_contact_recall']:.3f} | "
+                    + (f"{h['feature_contact_precision']:.3f} / {h['feature_contact_recall']:.3f} |"
+                       if "feature_contact_precision" in h else "– |"))
+        configs.append((r["model_config"], r["train_config"], r.get("random_offsets", True)))
         runs.append(f"- {NAMES[v]}: `{r['command']}`, {r['steps']} steps, log `manifold_{v}_log.txt`, "
                     f"metrics `manifold_{v}_metrics.jsonl`; training time of the last run segment "
                     f"{r['train_seconds_this_run'] / 60:.1f} min; data Fv {h['foot_skating_data']:.3f}; "
@@ -43,10 +58,12 @@ def main():
         "and data; Fv is foot skating on the ankle and toe joints (cm per frame, H = 2.5 cm), with the data's own",
         "Fv as calibration; Rec is the encode → decode (posterior mean) joint-position error in cm; diversity is",
         "the mean pairwise joint-position distance between the 20 samples of one hip (cm); the last column is",
-        "contact P/R of the projection (posterior mean).",
+        "contact P/R of the projection (posterior mean); the last one judges the samples' contacts straight",
+        "off the decoded features (|v|² and height of the foot joints), before any reconstruction.",
         "",
-        "| manifold | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | projection Ct P. / R. |",
-        "|---|---|---|---|---|---|---|---|",
+        "| manifold | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | projection Ct P. / R. | "
+        "samples on features Ct P. / R. |",
+        "|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         *runs,
@@ -59,8 +76,9 @@ def main():
         "",
         "The datasets differ (Bandai-Namco locomotion vs. 100STYLE's hundred styles), and so do the scales of",
         "FMD and Fv (different skeletons, joint sets and feature normalisation), so only the ordering of the",
-        "methods is comparable. The `cpu` configuration (width 128, 3 + 3 layers, z 4 × 128, β 1e-3, AdamW",
-        "lr 1e-3 with 300 warm-up steps and clipping at 1, batch 32) is far smaller than the paper's.",
+        "methods is comparable.",
+        "",
+        *[_describe(*c) for c in configs[:1]],
         "",
     ])
     (RES / "manifold.md").write_text(text)

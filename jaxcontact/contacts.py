@@ -20,7 +20,7 @@ import jax.numpy as jnp
 
 from .features import FLOOR_SOFTNESS, _next_diff, soft_min
 
-__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts"]
+__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts", "feature_contacts"]
 
 EPS_V = 1.0  # cm² per frame at 30 fps (1 cm/frame = 30 cm/s)
 EPS_H = 5.0  # cm above the joint's rest height
@@ -49,5 +49,20 @@ def foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, relative: bool = Tr
     if relative:
         L = None if length is None else jnp.asarray(length)[..., None]
         h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1, length=L)[..., None, :]
+    c = (sq < eps_v) & (h < eps_h)
+    return jnp.stack([c[..., 0] | c[..., 1], c[..., 2] | c[..., 3]], axis=-1)
+
+
+@partial(jax.jit, static_argnames=("feet",))
+def feature_contacts(features, feet, eps_v=EPS_V, eps_h=EPS_H):
+    """The same rule read straight off the representation ``(..., F, J, 12)``, without reconstruction:
+    the squared displacement is ``|v|²`` (features 3:6, the world displacement in the root frame) and the
+    height is ``p_y`` (feature 1, the floor is y = 0) above its soft-min rest height. Network outputs
+    judged this way show what a decoder predicts before reconstruction adds its own error.
+    """
+    f = jnp.asarray(features)[..., jnp.asarray(feet), :]  # (..., F, 4, 12)
+    sq = jnp.sum(f[..., 3:6] ** 2, axis=-1)
+    h = f[..., 1]
+    h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :]
     c = (sq < eps_v) & (h < eps_h)
     return jnp.stack([c[..., 0] | c[..., 1], c[..., 2] | c[..., 3]], axis=-1)

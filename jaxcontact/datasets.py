@@ -314,9 +314,26 @@ class WindowDataset:
             return np.arange(self.num_clips)
         return np.nonzero(self.test == {"train": 0, "test": 1}[split])[0]
 
+    def window_starts(self, split: str = "all") -> np.ndarray:
+        """Every ``(clip, first frame)`` at which a whole window fits in the clips of ``split``, not
+        only the stride grid of ``windows``: ``(M, 2)``. For training on windows at random offsets."""
+        out = []
+        T = self.config.window
+        for c in self.clip_ids(split):
+            n = int(self.clip_start[c + 1] - self.clip_start[c]) - T + 1
+            if n > 0:
+                out.append(np.stack([np.full(n, c), np.arange(n)], axis=1))
+        return np.concatenate(out).astype(np.int64) if out else np.zeros((0, 2), np.int64)
+
     def batch(self, window_ids) -> dict:
         """Gather windows: ``features (B, T, J, 12)``, ``hip (B, T, 3)``, ``contacts (B, T, 2)``."""
-        w = self.windows[np.asarray(window_ids)]
+        return self.gather(self.windows[np.asarray(window_ids)])
+
+    def gather(self, starts) -> dict:
+        """Like :meth:`batch`, for ``(B, 2)`` ``(clip, first frame)`` pairs."""
+        w = np.asarray(starts)
+        if np.any(w[:, 1] + self.config.window > self.clip_start[w[:, 0] + 1] - self.clip_start[w[:, 0]]):
+            raise ValueError("a window runs past the end of its clip")
         rows = self.clip_start[w[:, 0]] + w[:, 1]
         idx = rows[:, None] + np.arange(self.config.window)[None, :]
         return {

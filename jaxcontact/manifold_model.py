@@ -24,7 +24,7 @@ import numpy as np
 
 from . import datasets as D
 from .bodyparts import body_graph, main_children
-from .contacts import foot_contacts
+from .contacts import feature_contacts, foot_contacts
 from .features import integrate_hip
 from .metrics import contact_precision_recall, fmd_velocity, foot_skating
 from .models.manifold import CONFIGS, Manifold, ManifoldConfig, kl_divergence, reparameterize
@@ -42,9 +42,13 @@ DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifo
 
 @dataclasses.dataclass(frozen=True)
 class ManifoldTrainConfig:
+    """``random_offsets``: train on windows starting at any frame of the training clips (about 27×
+    more distinct windows than the stride grid on Bandai), not only on the dataset's window table."""
+
     model: ManifoldConfig
     train: TrainConfig
     data: D.DatasetConfig = D.DatasetConfig()
+    random_offsets: bool = True
 
 
 PRESETS = {
@@ -52,7 +56,7 @@ PRESETS = {
     "paper": ManifoldTrainConfig(CONFIGS["paper"], TrainConfig(steps=100000, batch_size=128, learning_rate=1e-4,
                                                                weight_decay=1e-2, checkpoint_every=1000, log_every=100)),
     # this machine: the paper's lr of 1e-4 converges far too slowly at this size
-    "cpu": ManifoldTrainConfig(CONFIGS["cpu"], TrainConfig(steps=12000, batch_size=32, learning_rate=1e-3,
+    "cpu": ManifoldTrainConfig(CONFIGS["cpu"], TrainConfig(steps=5000, batch_size=32, learning_rate=1e-3,
                                                            weight_decay=1e-2, warmup_steps=300, clip_norm=1.0,
                                                            checkpoint_every=500, log_every=50)),
     "tiny": ManifoldTrainConfig(CONFIGS["tiny"], TrainConfig(steps=50, batch_size=8, learning_rate=1e-3,
@@ -68,7 +72,8 @@ def _smooth_l1(x, delta):
 
 
 def manifold_loss(net: Manifold, cfg: ManifoldConfig):
-    """β-VAE loss on normalised arrays: mean smooth-L1 reconstruction + β · mean KL."""
+    """β-VAE loss on normalised arrays: mean smooth-L1 reconstruction + β · KL, the KL reduced as
+    ``cfg.kl_reduction`` says (mean over all latent elements, or summed per example and averaged)."""
 
     def loss_fn(params, batch, rng):
         k_z, k_drop = jax.random.split(rng)
@@ -78,8 +83,10 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig):
         z = reparameterize(k_z, mu, logvar)
         y = net.apply({"params": params}, z, h, deterministic=False, rngs={"dropout": k_drop}, method=Manifold.decode)
         rec = jnp.mean(_smooth_l1(y - x, cfg.smooth_l1_delta))
-        kl = jnp.mean(kl_divergence(mu, logvar))
-        return rec + cfg.beta * kl, {"reconstruction": rec, "kl": kl}
+        kl_el = kl_divergence(mu, logvar)
+        kl = jnp.mean(kl_el)
+        penalty = kl if cfg.kl_reduction == "mean" else jnp.mean(jnp.sum(kl_el.reshape(len(kl_el), -1), axis=-1))
+        return rec + cfg.beta * penalty, {"reconstruction": rec, "kl": kl}
 
     return loss_fn
 
@@ -279,8 +286,8 @@ def load_manifold(path=None) -> ManifoldModel:
 def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resume=False, callback=None,
                    stop_after=None, data_args=None) -> ManifoldModel:
     """Train the manifold on the training windows of ``ds`` (β-VAE)."""
-    train_ids = ds.window_ids("train")
-    if len(train_ids) == 0:
+    starts = ds.window_starts("train") if cfg.random_offsets else ds.windows[ds.window_ids("train")]
+    if len(starts) == 0:
         raise ValueError("the dataset has no training windows")
     J = len(ds.skeleton.names)
     mean, std = ds.stats.feature_mean, ds.stats.feature_std
@@ -292,17 +299,18 @@ def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resum
         return net.init({"params": rng}, jnp.zeros((1, T, 12 * J)), jnp.zeros((1, T, 3)))["params"]
 
     def get_batch(idx):
-        b = ds.batch(train_ids[idx])
+        b = ds.gather(starts[idx])
         x = ((b["features"] - mean) / std).reshape(len(idx), T, 12 * J).astype(np.float32)
         return {"x": x, "h": (b["hip"] / hip_std).astype(np.float32)}
 
     run_config = {"model": "manifold", "model_config": dataclasses.asdict(cfg.model),
                   "data_config": dataclasses.asdict(cfg.data), "feature_mean": mean.tolist(),
                   "feature_std": std.tolist(), "hip_std": hip_std.tolist(), "profile": ds.profile,
-                  "skeleton": _skeleton_json(ds.skeleton), "train_windows": int(len(train_ids)),
+                  "skeleton": _skeleton_json(ds.skeleton), "train_windows": int(len(starts)),
+                  "random_offsets": cfg.random_offsets,
                   "data": data_args or {}}
     params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model), get_batch=get_batch,
-                       num_examples=len(train_ids), config=cfg.train, run_config=run_config, resume=resume,
+                       num_examples=len(starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after)
     return ManifoldModel(cfg.model, params, np.asarray(mean), np.asarray(std), np.asarray(hip_std), ds.skeleton,
                          ds.profile, {"last_metrics": last}, cfg.data.window)
@@ -338,10 +346,10 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
         smp = model.sample(hip, samples, rng)  # (B, n, T, J, 12)
         hh = jnp.broadcast_to(hip[:, None], (B, samples, T, 3))
         smp_gp = model.animate(smp, hh, mode=mode)
-        return real_gp, rec_gp, smp_gp
+        return real_gp, rec_gp, smp_gp, feature_contacts(smp, feet, cfg.eps_v, cfg.eps_h)
 
     rng = jax.random.PRNGKey(seed)
-    pred_c, ref_c, proj_c = [], [], []
+    pred_c, ref_c, proj_c, feat_c = [], [], [], []
     fv_s, fv_d, rec_err, div = [], [], [], []
     vel_s, vel_d = [], []
     for k in range(0, len(ids), batch):
@@ -350,13 +358,15 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
         n_valid = len(chunk)
         if n_valid < batch:  # pad to a fixed batch so run() compiles once
             b = {key: np.concatenate([v, np.repeat(v[-1:], batch - n_valid, 0)]) for key, v in b.items()}
-        real_gp, rec_gp, smp_gp = (np.asarray(a)[:n_valid] for a in run(b["features"], b["hip"], jax.random.fold_in(rng, k)))
+        real_gp, rec_gp, smp_gp, fc = (np.asarray(a)[:n_valid]
+                                       for a in run(b["features"], b["hip"], jax.random.fold_in(rng, k)))
         ref = b["contacts"][:n_valid].astype(bool)
         sc = np.asarray(foot_contacts(smp_gp, feet, cfg.eps_v, cfg.eps_h))
         pc = np.asarray(foot_contacts(rec_gp, feet, cfg.eps_v, cfg.eps_h))
         for i in range(n_valid):
             for s in range(samples):
                 pred_c.append(sc[i, s])
+                feat_c.append(fc[i, s])
                 ref_c.append(ref[i])
             proj_c.append(pc[i])
             fv_d.append(foot_skating(real_gp[i][:, list(feet)]))
@@ -372,6 +382,7 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
         vel_s.append(vs.reshape(-1, model.num_joints, 3))
     counts = contact_precision_recall(pred_c, ref_c)
     proj = contact_precision_recall(proj_c, ref_c[::samples])
+    feat = contact_precision_recall(feat_c, ref_c)
     vd, vsm = np.concatenate(vel_d), np.concatenate(vel_s)
     return {
         "contact_precision": counts.precision, "contact_recall": counts.recall,
@@ -379,6 +390,7 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
         "reconstruction_cm": float(np.mean(rec_err)),
         "projection_contact_precision": proj.precision, "projection_contact_recall": proj.recall,
         "sample_diversity_cm": float(np.mean(div)),
+        "feature_contact_precision": feat.precision, "feature_contact_recall": feat.recall,
         "windows": int(len(ids)), "samples": samples, "mode": mode, "split": split,
         "events": counts.reference // samples if samples else 0,
     }

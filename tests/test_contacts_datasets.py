@@ -54,6 +54,23 @@ def test_contacts_by_hand():
     assert not np.asarray(ct.foot_contacts(slow, (0, 1, 2, 3), 0.005, ct.PAPER_EPS_H, relative=False)).any()
 
 
+def test_feature_contacts_by_hand_and_on_a_clip():
+    # features (F, 4, 12): only the height (index 1) and the velocity (3:6) matter
+    F = 6
+    f = np.zeros((F, 4, 12))
+    f[:, 1:, 3] = 3.0  # toe and right leg slide 3 cm per frame (9 cm² > 1)
+    f[3:, 0, 4] = 0.8  # the left ankle lifts 0.8 cm per frame from frame 3 (0.64 cm² < 1) ...
+    f[:, 0, 1] = [0.0, 0.0, 0.0, 0.0, 4.0, 7.0]  # ... and is 7 cm above its rest height at frame 5
+    c = np.asarray(ct.feature_contacts(f, (0, 1, 2, 3)))
+    np.testing.assert_array_equal(c[:, 0], [1, 1, 1, 1, 1, 0])
+    assert not c[:, 1].any()
+    # on real data the representation gives the labels computed from the joint positions
+    clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
+    feet = tuple(clip.motion.skeleton.index(n) for n in clip.profile.foot_joints)
+    fc = np.asarray(ct.feature_contacts(clip.encoded.features, feet))
+    assert np.mean(fc == clip.contacts.astype(bool)) > 0.99
+
+
 def test_contact_events():
     from jaxcontact.metrics import contact_events
 
@@ -184,6 +201,16 @@ def test_build_dataset_on_fixtures(tmp_path):
     c, s = ds.windows[ds.windows[:, 0] == 1][2]
     np.testing.assert_allclose(ds.batch([np.nonzero((ds.windows == (c, s)).all(1))[0][0]])["features"][0],
                                clip.encoded.features[s : s + 32], atol=1e-4)
+    # every start of a whole window in the training clip: its length − 31, windows at any offset
+    tr = int(np.nonzero(ds.test == 0)[0][0])
+    n_frames = (195, 273)[tr]
+    starts = ds.window_starts("train")
+    assert starts.shape == (n_frames - 31, 2) and set(starts[:, 0]) == {tr}
+    np.testing.assert_array_equal(starts[:, 1], np.arange(n_frames - 31))
+    tr_clip = encode_motion(load_bvh(src[tr].path))
+    np.testing.assert_allclose(ds.gather([[tr, 7]])["features"][0], tr_clip.encoded.features[7:39], atol=1e-4)
+    with pytest.raises(ValueError, match="past the end"):
+        ds.gather([[tr, n_frames - 31]])
     # statistics: std pooled within each 3-vector group, from the training frames
     f = np.asarray(ds.features[ds.clip_slice(int(np.nonzero(ds.test == 0)[0][0]))], np.float64)
     g = f.reshape(-1, 21, 4, 3)

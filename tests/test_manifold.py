@@ -56,6 +56,22 @@ def test_kl_by_hand():
     assert float(kl_divergence(jnp.zeros(2), jnp.zeros(2)).sum()) == 0.0
 
 
+@pytest.mark.parametrize("reduction", ["mean", "sum"])
+def test_loss_reduces_the_kl_as_configured(reduction):
+    from jaxcontact.manifold_model import manifold_loss
+
+    cfg = dataclasses.replace(CONFIGS["tiny"], beta=0.5, kl_reduction=reduction)
+    net = Manifold(cfg, 24)
+    x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 24)), jnp.ones((3, 10, 3))
+    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    loss, aux = manifold_loss(net, cfg)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    mu, logvar = (np.asarray(a, np.float64) for a in net.apply({"params": params}, x, h, method=Manifold.encode))
+    kl = 0.5 * (mu**2 + np.exp(logvar) - 1.0 - logvar)  # (3, 2, 32) by hand
+    np.testing.assert_allclose(aux["kl"], kl.mean(), rtol=1e-5)
+    penalty = kl.mean() if reduction == "mean" else kl.sum(axis=(1, 2)).mean()
+    np.testing.assert_allclose(loss, aux["reconstruction"] + 0.5 * penalty, rtol=1e-5)
+
+
 @pytest.fixture(scope="module")
 def fixture_dataset(tmp_path_factory):
     src = D.discover([CLIPS / "dataset-1_walk_normal_001.bvh.gz", CLIPS / "dataset-2_walk_normal_001.bvh.gz"])

@@ -30,6 +30,9 @@ import jax.numpy as jnp
 __all__ = ["ManifoldConfig", "CONFIGS", "Manifold", "kl_divergence", "reparameterize"]
 
 VARIANTS = ("sequence", "frame", "nohip")
+# how the KL term is reduced before β multiplies it: "mean" over the batch and every latent element
+# (MLD's convention), or "sum" over one example's latent elements, then the mean over the batch
+KL_REDUCTIONS = ("mean", "sum")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +40,8 @@ class ManifoldConfig:
     """Architecture and loss settings.
 
     The defaults are the paper's (``paper``): 9 + 9 layers of width 256, 4 heads, FFN 1024, GELU,
-    dropout 0.1, post-norm, U-Net skips, z of 8 × 256, β = 1e-4 (MLD's λ_KL, ASSUMED), smooth-L1
+    dropout 0.1, post-norm, U-Net skips, z of 8 × 256, β = 1e-4 (MLD's λ_KL, ASSUMED) on the KL averaged
+    over latent elements (``kl_reduction="mean"``, MLD's convention), smooth-L1
     reconstruction on normalised features (ASSUMED), the encoder without the hip as input (ASSUMED).
     """
 
@@ -55,11 +59,14 @@ class ManifoldConfig:
     skip_connections: bool = True
     encoder_uses_hip: bool = False
     beta: float = 1e-4
+    kl_reduction: str = "mean"
     smooth_l1_delta: float = 1.0
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        if self.kl_reduction not in KL_REDUCTIONS:
+            raise ValueError(f"kl_reduction must be one of {KL_REDUCTIONS}, got {self.kl_reduction!r}")
         if self.width % self.heads:
             raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
 
@@ -67,8 +74,11 @@ class ManifoldConfig:
 CONFIGS = {
     "paper": ManifoldConfig(),
     # trains on this 2-core machine within an hour; no dropout: in a 300-step A/B on the Bandai windows it
-    # reached a lower reconstruction loss (0.209 vs 0.225) at 30 % less time per step
-    "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=1e-3,
+    # reached a lower reconstruction loss (0.209 vs 0.225) at 30 % less time per step. β = 0.1 on the mean
+    # KL: at β = 1e-3 the KL never left its initial value (≈ 0.75 per element over 9,000 steps) and prior
+    # samples lagged the posterior (contact P/R 0.23 vs 0.76); 0.1 pulls the posterior towards the prior
+    # at the same reconstruction loss over the first 1,100 steps (see experiments/results/attempts/)
+    "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=0.1,
                           dropout=0.0),
     # for tests
     "tiny": ManifoldConfig(width=32, encoder_layers=1, decoder_layers=1, heads=2, ffn=64, latent_tokens=2,
