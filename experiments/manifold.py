@@ -32,7 +32,7 @@ def main():
     ap.add_argument("--steps", type=int)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--resume", action="store_true")
-    ap.add_argument("--eval-only", action="store_true")
+    ap.add_argument("--eval-only", action="store_true", help="evaluate the workdir's latest checkpoint again")
     ap.add_argument("--export", action="store_true", help="write the bundled default manifold")
     args = ap.parse_args()
     mocap = D.mocap_dir()
@@ -61,7 +61,7 @@ def main():
     res["eval_seconds"] = round(time.time() - t1, 1)
     out = {
         "command": f"python experiments/manifold.py --variant {args.variant} --config {args.config}"
-                   + (f" --steps {args.steps}" if args.steps else ""),
+                   + (f" --steps {args.steps}" if args.steps else "") + (" --resume" if args.resume else ""),
         "variant": args.variant, "config": args.config, "train_seconds_this_run": round(train_s, 1),
         "steps": cfg.train.steps, "held_out": res,
         "train_config": dataclasses.asdict(cfg.train), "model_config": dataclasses.asdict(cfg.model),
@@ -69,7 +69,12 @@ def main():
     }
     results = ROOT / "experiments" / "results"
     results.mkdir(parents=True, exist_ok=True)
-    (results / f"manifold_{args.variant}.json").write_text(json.dumps(out, indent=2))
+    path = results / f"manifold_{args.variant}.json"
+    if args.eval_only and path.exists():  # re-evaluating keeps the record of how the model was trained
+        before = json.loads(path.read_text())
+        out.update({k: before[k] for k in ("command", "train_seconds_this_run", "steps") if k in before})
+        out["re_evaluated_by"] = "python experiments/manifold.py --eval-only"
+    path.write_text(json.dumps(out, indent=2))
     shutil.copy(workdir / "metrics.jsonl", results / f"manifold_{args.variant}_metrics.jsonl")
     if args.export:
         model = dataclasses.replace(model, info={"trained_on": "Bandai-Namco 1+2 training split",

@@ -5,7 +5,8 @@ windows of the Bandai split (optionally training a short run first).
     python experiments/manifold_diagnose.py --workdir runs/W [--steps N --beta B] [--windows 96] [--split test]
 
 Prints one JSON line: contact (precision, recall) per judging, the data's own through each path, the mean
-normalised feature error of posterior and prior decodes, and latent statistics (KL per element, the std
+normalised feature error of posterior and prior decodes, the mean gap between the foot heights after
+velocity-based reconstruction and the decoded ones at a few frames (posterior), and latent statistics (KL per element, the std
 of μ, the mean σ).
 """
 
@@ -73,6 +74,10 @@ def main():
     prior = np.asarray(jax.jit(lambda h, r: model.sample(h, n, r))(hip, jax.random.PRNGKey(1)))
     res.update(judged("posterior", post, hip, ref))
     res.update(judged("prior", prior.reshape((-1,) + prior.shape[2:]), np.repeat(hip, n, 0), np.repeat(ref, n, 0)))
+    # how far velocity-based reconstruction moves the feet off the decoded heights, by frame
+    gp = np.asarray(animate["velocity"](post, hip))[..., list(feet), 1]
+    drift = np.abs(gp - post[..., list(feet), 1]).mean(axis=(0, 2))
+    res["posterior_foot_height_drift_cm"] = {int(t): round(float(drift[t]), 2) for t in (0, 16, 32, len(drift) - 1)}
     std = model.feature_std
     res["posterior_feature_error"] = float(np.abs((post - feats) / std).mean())
     res["prior_feature_error"] = float(np.abs((prior - feats[:, None]) / std).mean())

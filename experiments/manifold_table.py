@@ -1,4 +1,4 @@
-"""Collects experiments/results/manifold_{sequence,frame,nohip}.json into experiments/results/manifold.md.
+"""Collects the manifold results (experiments/results/manifold_*.json) into experiments/results/manifold.md.
 
     python experiments/manifold_table.py
 """
@@ -8,7 +8,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "experiments" / "results"
-NAMES = {"sequence": "Ours (sequence-level, hip-conditioned)", "frame": "Frame-level", "nohip": "No hip (MLD)"}
+# (result file stem, row name, log): the three variants trained the same way, then the sequence-level
+# manifold resumed for longer (the bundled default)
+RUNS = [("manifold_sequence_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_5000steps_log.txt"),
+        ("manifold_frame", "Frame-level", "manifold_frame_log.txt"),
+        ("manifold_nohip", "No hip (MLD)", "manifold_nohip_log.txt"),
+        ("manifold_sequence", "Ours, resumed to more steps (bundled default)", "manifold_sequence_log.txt")]
 PAPER = [("MLD", "0.4618*", "0.4311*", "0.0265", "0.92"), ("MVAE", "0.6129", "0.4843", "0.0116", "0.84"),
          ("Frame-Level", "0.5613", "0.6480", "0.0190", "0.95"), ("VQVAE", "0.8633", "0.8554", "0.0475", "0.67"),
          ("Ours", "0.8782", "0.8712", "0.0157", "0.79")]
@@ -28,22 +33,22 @@ def _describe(m, t, random_offsets):
 
 def main():
     rows, runs, configs = [], [], []
-    for v in ("sequence", "frame", "nohip"):
-        p = RES / f"manifold_{v}.json"
+    for stem, name, log in RUNS:
+        p = RES / f"{stem}.json"
         if not p.exists():
             continue
         r = json.loads(p.read_text())
         h = r["held_out"]
-        rows.append(f"| {NAMES[v]} | {h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
+        name = f"{name}, {r['steps']:,} steps"
+        rows.append(f"| {name} | {h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
                     f"{h['foot_skating']:.3f} ({h['foot_skating'] / h['foot_skating_data']:.2f}× data) | "
                     f"{h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f} | "
                     f"{h['projection_contact_precision']:.3f} / {h['projection_contact_recall']:.3f} | "
                     + (f"{h['feature_contact_precision']:.3f} / {h['feature_contact_recall']:.3f} |"
                        if "feature_contact_precision" in h else "– |"))
         configs.append((r["model_config"], r["train_config"], r.get("random_offsets", True)))
-        runs.append(f"- {NAMES[v]}: `{r['command']}`, {r['steps']} steps, log `manifold_{v}_log.txt`, "
-                    f"metrics `manifold_{v}_metrics.jsonl`; training time of the last run segment "
-                    f"{r['train_seconds_this_run'] / 60:.1f} min; data Fv {h['foot_skating_data']:.3f}; "
+        runs.append(f"- {name}: `{r['command']}`, log `{log}`, "
+                    f"result `{stem}.json`; wall time of this run segment {r['train_seconds_this_run'] / 60:.1f} min; "
                     f"{h['windows']} held-out windows × {h['samples']} samples.")
     text = "\n".join([
         "# The CVAE motion manifold: held-out evaluation",
@@ -67,6 +72,21 @@ def main():
         *rows,
         "",
         *runs,
+        "",
+        "The three 5,000-step runs trained at the same time, sharing the machine's two cores (about 0.75 s per",
+        "step each; alone a `cpu` step takes 0.3 s, `benchmarks/manifold.py`, so each is about 25 min of",
+        "training by itself); the resumed segment ran alone. Per-step training metrics:",
+        "`manifold_{sequence,frame,nohip}_metrics.jsonl` (the sequence file holds all 9,000 steps). The data's",
+        "own Fv is 0.161. The no-hip model is judged against the contacts of the clip that gave the hip, like",
+        "the others (the paper's MLD row is judged against f_δ(H)).",
+        "",
+        "Against this issue's bars: foot skating is within 1.3× the data's, the decoder has not collapsed",
+        "(samples of one hip differ by several cm) and the ordering holds, but contact precision and recall of",
+        "prior samples stay below 0.85 with velocity-based reconstruction. Judged on the decoded features they",
+        "are 0.83 / 0.90: integrating the predicted velocities over a 64-frame window lets the feet drift",
+        "away from the decoded heights (for the bundled model by 0.7 cm at the first frame, 5.6 cm at frame 32",
+        "and 9.9 cm at the last, `manifold_sequence_diagnose.json` from `manifold_diagnose.py`, 96 windows),",
+        "which turns stance frames into swing frames.",
         "",
         "Paper, Table 1 (100STYLE, which is not available here; dataset Fv 0.68; * = against f_δ(H)):",
         "",

@@ -393,7 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--hip-from", required=True, metavar="FILE")
     s.add_argument("-n", type=int, default=5)
     s.add_argument("--out", required=True, metavar="DIR")
-    s.add_argument("--checkpoint")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
     s.set_defaults(func=cmd_sample)
@@ -401,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
     s.add_argument("file")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
-    s.add_argument("--checkpoint")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
     s.set_defaults(func=cmd_project)
     return p

@@ -137,3 +137,25 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2
     assert "skeleton" in capsys.readouterr().err
+
+
+def test_bundled_manifold_follows_the_hip_of_a_walk():
+    """The default manifold: motions sampled for a bundled walk's hip step when the walk steps."""
+    from jaxcontact.clip import encode_motion
+    from jaxcontact import load_bvh
+    from jaxcontact.contacts import foot_contacts
+    from jaxcontact.metrics import contact_precision_recall
+
+    model = load_manifold()  # the bundled default
+    assert model.info["licence"].startswith("CC BY-NC 4.0")
+    clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
+    hip = clip.encoded.hip
+    n = 4
+    feats = model.sample_clip(hip, n, jax.random.PRNGKey(0))
+    gp = np.asarray(model.animate(jnp.asarray(feats), jnp.broadcast_to(hip, (n,) + hip.shape)))
+    feet = tuple(model.skeleton.index(j) for j in clip.profile.foot_joints)
+    pred = np.asarray(foot_contacts(gp, feet))
+    c = contact_precision_recall(list(pred), [clip.contacts.astype(bool)] * n)
+    assert c.precision > 0.5 and c.recall > 0.5, (c.precision, c.recall)
+    # different z, different motions (not a collapsed decoder)
+    assert np.linalg.norm(gp[0] - gp[1], axis=-1).mean() > 1.0
