@@ -141,21 +141,29 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
 
 def test_bundled_manifold_follows_the_hip_of_a_walk():
     """The default manifold: motions sampled for a bundled walk's hip step when the walk steps."""
-    from jaxcontact.clip import encode_motion
     from jaxcontact import load_bvh
-    from jaxcontact.contacts import foot_contacts
+    from jaxcontact.clip import encode_motion
+    from jaxcontact.contacts import feature_contacts, foot_contacts
     from jaxcontact.metrics import contact_precision_recall
 
     model = load_manifold()  # the bundled default
     assert model.info["licence"].startswith("CC BY-NC 4.0")
     clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
-    hip = clip.encoded.hip
-    n = 4
-    feats = model.sample_clip(hip, n, jax.random.PRNGKey(0))
-    gp = np.asarray(model.animate(jnp.asarray(feats), jnp.broadcast_to(hip, (n,) + hip.shape)))
+    hip, ref = clip.encoded.hip, clip.contacts.astype(bool)
     feet = tuple(model.skeleton.index(j) for j in clip.profile.foot_joints)
-    pred = np.asarray(foot_contacts(gp, feet))
-    c = contact_precision_recall(list(pred), [clip.contacts.astype(bool)] * n)
-    assert c.precision > 0.5 and c.recall > 0.5, (c.precision, c.recall)
-    # different z, different motions (not a collapsed decoder)
-    assert np.linalg.norm(gp[0] - gp[1], axis=-1).mean() > 1.0
+    n = 4
+    # training-length windows, velocity-based reconstruction (as the held-out evaluation)
+    pred, refs = [], []
+    for s in (0, 64, 128):
+        smp = model.sample(hip[s : s + 64], n, jax.random.PRNGKey(s))
+        gp = np.asarray(model.animate(smp, jnp.broadcast_to(hip[s : s + 64], (n, 64, 3))))
+        pred += list(np.asarray(foot_contacts(gp, feet)))
+        refs += [ref[s : s + 64]] * n
+        # different z, different motions (not a collapsed decoder)
+        assert np.linalg.norm(gp[0] - gp[1], axis=-1).mean() > 1.0
+    c = contact_precision_recall(pred, refs)
+    assert c.precision > 0.6 and c.recall > 0.6, (c.precision, c.recall)
+    # the whole clip through cross-faded windows, judged on the decoded features
+    feats = model.sample_clip(hip, n, jax.random.PRNGKey(0))
+    c = contact_precision_recall(list(np.asarray(feature_contacts(feats, feet))), [ref] * n)
+    assert c.precision > 0.8 and c.recall > 0.8, (c.precision, c.recall)
