@@ -31,6 +31,28 @@ def _describe(m, t, random_offsets):
             "The paper's configuration (9 + 9 layers, width 256, z 8 × 256) is far larger.")
 
 
+def _modes():
+    """The bundled model under the three reconstruction modes (the paper's supplement, Table 3)."""
+    rows = []
+    for mode in ("velocity", "position", "rotation"):
+        p = RES / ("manifold_sequence.json" if mode == "velocity" else f"manifold_sequence_mode_{mode}.json")
+        if not p.exists():
+            continue
+        h = json.loads(p.read_text())
+        h = h.get("held_out", h)
+        rows.append(f"| {mode} | {h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
+                    f"{h['foot_skating']:.3f} | {h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f} |")
+    if len(rows) < 2:
+        return []
+    return ["The bundled model under each reconstruction mode (`jaxcontact eval-manifold --split test --mode M "
+            "--json`, files `manifold_sequence_mode_*.json`):", "",
+            "| mode | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) |", "|---|---|---|---|---|---|---|",
+            *rows, "",
+            "As in the paper's supplement (Table 3), velocity-based reconstruction gives the highest contact precision",
+            "and the least foot skating, position- and rotation-based the lowest reconstruction error. The larger",
+            "diversity under velocity-based reconstruction includes the samples' different drifts.", ""]
+
+
 def main():
     rows, runs, configs = [], [], []
     for stem, name, log in RUNS:
@@ -88,6 +110,7 @@ def main():
         "and 9.9 cm at the last, `manifold_sequence_diagnose.json` from `manifold_diagnose.py`, 96 windows),",
         "which turns stance frames into swing frames.",
         "",
+        *_modes(),
         "Paper, Table 1 (100STYLE, which is not available here; dataset Fv 0.68; * = against f_δ(H)):",
         "",
         "| method | Ct P. | Ct R. | FMD_vel | Fv |",
