@@ -34,8 +34,11 @@ def _describe(m, t, random_offsets):
 def _modes():
     """The bundled model under the three reconstruction modes (the paper's supplement, Table 3)."""
     rows = []
-    for mode in ("velocity", "position", "rotation"):
-        p = RES / ("manifold_sequence.json" if mode == "velocity" else f"manifold_sequence_mode_{mode}.json")
+    files = [("velocity", "manifold_sequence.json")] + [
+        (f"velocity, drift gain {k}", f"manifold_sequence_drift_gain_{k}.json") for k in ("0.05", "0.1", "0.3")] + [
+        (m, f"manifold_sequence_mode_{m}.json") for m in ("position", "rotation")]
+    for mode, name in files:
+        p = RES / name
         if not p.exists():
             continue
         h = json.loads(p.read_text())
@@ -45,12 +48,19 @@ def _modes():
     if len(rows) < 2:
         return []
     return ["The bundled model under each reconstruction mode (`jaxcontact eval-manifold --split test --mode M "
-            "--json`, files `manifold_sequence_mode_*.json`):", "",
+            "[--drift-gain K] --json`, files `manifold_sequence_mode_*.json`, `manifold_sequence_drift_gain_*.json`):", "",
             "| mode | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) |", "|---|---|---|---|---|---|---|",
             *rows, "",
             "As in the paper's supplement (Table 3), velocity-based reconstruction gives the highest contact precision",
             "and the least foot skating, position- and rotation-based the lowest reconstruction error. The larger",
-            "diversity under velocity-based reconstruction includes the samples' different drifts.", ""]
+            "diversity under velocity-based reconstruction includes the samples' different drifts.",
+            "",
+            "The drift gain k pulls every integrated step towards the decoded position,",
+            "p_{t+1} = (1 − k)(p_t + R v_t) + k p̂_{t+1} (k = 0 is the paper's rule and the default; exact features",
+            "reconstruct exactly for any k). A small k keeps most of the smoothness of the velocities and removes",
+            "most of the drift: the contact numbers approach those judged on the decoded features (0.83 / 0.90).",
+            "These gains were tried on the held-out split itself, so the k rows are not a clean held-out result",
+            "for a tuned k; they show where the gap between features and animation comes from.", ""]
 
 
 def main():

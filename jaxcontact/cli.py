@@ -253,7 +253,10 @@ def cmd_eval_manifold(args) -> int:
 
     model = load_manifold(args.checkpoint)
     ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
-    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode)
+    if not 0.0 <= args.drift_gain <= 1.0:
+        raise ValueError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode,
+                            drift_gain=args.drift_gain)
     if args.json:
         print(json.dumps(res))
     else:
@@ -386,6 +389,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--split", choices=("all", "train", "test"), default="all")
     s.add_argument("--samples", type=int, default=20)
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.add_argument("--drift-gain", type=float, default=0.0, metavar="K",
+                   help="velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
+                        "(0, the default, is the paper's rule)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_eval_manifold)
 

@@ -209,7 +209,7 @@ class ManifoldModel:
             pieces.append((s, fn(zz, h[s : s + T])))
         return self._blend(F, pieces)
 
-    def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity"):
+    def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=0.0):
         """Features ``(..., T, J, 12)`` and hip → global joint positions ``(..., T, J, 3)`` in cm with the
         floor at y = 0 (the start defaults to the origin facing +Z)."""
         features = jnp.asarray(features)
@@ -217,7 +217,7 @@ class ManifoldModel:
         sp = jnp.zeros(lead + (3,)) if start_pos is None else start_pos
         sy = jnp.zeros(lead) if start_yaw is None else start_yaw
         _, _, gp = reconstruct_decode(features, hip, self.skeleton.offsets, sp, sy, parents=self.skeleton.parents,
-                                      main_child=self.main_children(), mode=mode)
+                                      main_child=self.main_children(), mode=mode, drift_gain=drift_gain)
         return gp
 
     # --------------------------------------------------------------- storage
@@ -325,7 +325,7 @@ def _velocities(gp, hip):
 
 
 def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", samples=20, mode="velocity",
-                      seed=0, batch=16, max_windows=None) -> dict:
+                      seed=0, batch=16, max_windows=None, drift_gain=0.0) -> dict:
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
     them and compare with the clip that gave the hip (see the README for the metric definitions)."""
     ids = ds.window_ids(split)
@@ -340,12 +340,12 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
     @jax.jit
     def run(features, hip, rng):
         B, T = hip.shape[:2]
-        real_gp = model.animate(features, hip, mode=mode)
+        real_gp = model.animate(features, hip, mode=mode, drift_gain=drift_gain)
         mu, _ = model.encode(features, hip)
-        rec_gp = model.animate(model.decode(mu, hip), hip, mode=mode)
+        rec_gp = model.animate(model.decode(mu, hip), hip, mode=mode, drift_gain=drift_gain)
         smp = model.sample(hip, samples, rng)  # (B, n, T, J, 12)
         hh = jnp.broadcast_to(hip[:, None], (B, samples, T, 3))
-        smp_gp = model.animate(smp, hh, mode=mode)
+        smp_gp = model.animate(smp, hh, mode=mode, drift_gain=drift_gain)
         return real_gp, rec_gp, smp_gp, feature_contacts(smp, feet, cfg.eps_v, cfg.eps_h)
 
     rng = jax.random.PRNGKey(seed)
@@ -391,6 +391,6 @@ def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", s
         "projection_contact_precision": proj.precision, "projection_contact_recall": proj.recall,
         "sample_diversity_cm": float(np.mean(div)),
         "feature_contact_precision": feat.precision, "feature_contact_recall": feat.recall,
-        "windows": int(len(ids)), "samples": samples, "mode": mode, "split": split,
+        "windows": int(len(ids)), "samples": samples, "mode": mode, "drift_gain": drift_gain, "split": split,
         "events": counts.reference // samples if samples else 0,
     }

@@ -7,7 +7,9 @@
   Eq. 1), then each joint's rotation is the predicted one with the minimal swing that aims its bone
   at the corrected position of its main child (keeping the predicted twist); FK as above.
 * ``velocity``: positions by integrating the joint velocities from the first frame,
-  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``.
+  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``. With ``drift_gain`` k > 0 each integrated
+  step is pulled towards the predicted position, ``p_{t+1} = (1 − k)(p_t + R_root(t)·v_t) + k·p̂_{t+1}``,
+  which bounds the drift of imperfect velocities (k = 0 is the paper's rule, k = 1 the ``position`` mode).
 
 ``decode`` is pure, jit-able and differentiable; ``reconstruct`` returns a :class:`~jaxcontact.Motion`
 in the input's world frame and file units.
@@ -44,7 +46,7 @@ def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
 
 
 @partial(jax.jit, static_argnames=("parents", "main_child", "mode"))
-def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity"):
+def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity", drift_gain=0.0):
     """Representation → local rotations ``(..., F, J, 4)`` and root translations ``(..., F, 3)``
     (centimetres, floor at y = 0), plus global positions ``(..., F, J, 3)`` after FK.
 
@@ -54,6 +56,7 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
         parents, main_child: static skeleton tuples (see :func:`jaxcontact.bodyparts.main_children`).
         mode: ``rotation``, ``position`` or ``velocity``.
+        drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above).
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
@@ -69,9 +72,18 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
     else:
         if mode == "velocity":
             steps = rot.rotate(ry, f[..., 3:6])
-            world = world[..., :1, :, :] + jnp.concatenate(
-                [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
-            )
+            k = jnp.asarray(drift_gain, f.dtype)
+
+            def step(p, xs):
+                s_t, target = xs
+                p = (1.0 - k) * (p + s_t) + k * target
+                return p, p
+
+            # scan over frames: (F, ..., J, 3)
+            s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)
+            tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
+            _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
+            world = jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
         lengths = jnp.linalg.norm(offsets, axis=-1)
         world = correct_bone_lengths(world, parents, lengths)
         mc = np.asarray(main_child)

@@ -192,3 +192,28 @@ def test_resample_rates():
     assert rr.num_frames == 3
     np.testing.assert_allclose(rot.yaw(rr.rotations[:, 0]), np.deg2rad([0.0, 15.0, 30.0]), atol=1e-9)
     np.testing.assert_allclose(rr.translations[:, 0, 0], [0.0, 1.5, 3.0], atol=1e-12)
+
+
+def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
+    from jaxcontact.reconstruct import decode
+
+    clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
+    enc, skel = clip.encoded, clip.motion.skeleton
+    f = np.asarray(enc.features)
+    F = f.shape[0]
+
+    def root_y(features, k):
+        _, root, _ = decode(features, enc.hip, skel.offsets, np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
+                            parents=skel.parents, main_child=tuple(clip.main_children()), mode="velocity", drift_gain=k)
+        return np.asarray(root)[:, 1]
+
+    exact = root_y(f, 0.0)
+    # exact velocities: any gain reconstructs the same motion
+    np.testing.assert_allclose(root_y(f, 0.2), exact, atol=1e-3)
+    biased = f.copy()
+    biased[..., 4] += 0.3  # every joint rises 0.3 cm per frame too fast
+    # the paper's rule integrates the bias: 0.3 cm × t
+    np.testing.assert_allclose(root_y(biased, 0.0) - exact, 0.3 * np.arange(F), atol=1e-2)
+    # with k = 0.2 the error e_{t+1} = (1 − k)(e_t + b) settles at (1 − k) b / k = 1.2 cm
+    err = root_y(biased, 0.2) - exact
+    assert np.all(err <= 1.2 + 1e-3) and abs(err[-1] - 1.2) < 1e-2

@@ -128,6 +128,8 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     r = json.loads(capsys.readouterr().out)
     assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
             "reconstruction_cm"} <= set(r)
+    assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--drift-gain", "1.5"]) == 2
+    assert "--drift-gain must be in [0, 1]" in capsys.readouterr().err
     assert main(["sample", "--hip-from", clips[0], "-n", "2", "--out", str(tmp_path / "s"), "--checkpoint", w]) == 0
     files = sorted((tmp_path / "s").iterdir())
     assert len(files) == 2 and load_bvh(files[0]).num_frames == 195
