@@ -251,10 +251,10 @@ def cmd_train_manifold(args) -> int:
 def cmd_eval_manifold(args) -> int:
     from .manifold_model import evaluate_manifold, load_manifold
 
-    model = load_manifold(args.checkpoint)
-    ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
     if not 0.0 <= args.drift_gain <= 1.0:
         raise ValueError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+    model = load_manifold(args.checkpoint)
+    ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
     res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode,
                             drift_gain=args.drift_gain)
     if args.json:

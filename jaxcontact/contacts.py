@@ -44,8 +44,11 @@ def foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, relative: bool = Tr
     """
     p = jnp.asarray(positions)[..., jnp.asarray(feet), :]  # (..., F, 4, 3)
     d = _next_diff(p, axis=-3, length=length)
-    sq = jnp.sum(d * d, axis=-1)
-    h = p[..., 1]
+    return _legs(jnp.sum(d * d, axis=-1), p[..., 1], eps_v, eps_h, relative, length)
+
+
+def _legs(sq, h, eps_v, eps_h, relative=True, length=None):
+    """Eq. 2 on per-joint squared displacements and heights ``(..., F, 4)``, then ankle OR toe per leg."""
     if relative:
         L = None if length is None else jnp.asarray(length)[..., None]
         h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1, length=L)[..., None, :]
@@ -61,8 +64,4 @@ def feature_contacts(features, feet, eps_v=EPS_V, eps_h=EPS_H):
     judged this way show what a decoder predicts before reconstruction adds its own error.
     """
     f = jnp.asarray(features)[..., jnp.asarray(feet), :]  # (..., F, 4, 12)
-    sq = jnp.sum(f[..., 3:6] ** 2, axis=-1)
-    h = f[..., 1]
-    h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :]
-    c = (sq < eps_v) & (h < eps_h)
-    return jnp.stack([c[..., 0] | c[..., 1], c[..., 2] | c[..., 3]], axis=-1)
+    return _legs(jnp.sum(f[..., 3:6] ** 2, axis=-1), f[..., 1], eps_v, eps_h)

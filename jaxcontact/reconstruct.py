@@ -45,7 +45,7 @@ def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
     return p
 
 
-@partial(jax.jit, static_argnames=("parents", "main_child", "mode"))
+@partial(jax.jit, static_argnames=("parents", "main_child", "mode", "drift_gain"))
 def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity", drift_gain=0.0):
     """Representation → local rotations ``(..., F, J, 4)`` and root translations ``(..., F, 3)``
     (centimetres, floor at y = 0), plus global positions ``(..., F, J, 3)`` after FK.
@@ -56,7 +56,8 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
         parents, main_child: static skeleton tuples (see :func:`jaxcontact.bodyparts.main_children`).
         mode: ``rotation``, ``position`` or ``velocity``.
-        drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above).
+        drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above);
+            static (a setting: each value compiles once), 0 uses a prefix sum.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
@@ -72,18 +73,23 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
     else:
         if mode == "velocity":
             steps = rot.rotate(ry, f[..., 3:6])
-            k = jnp.asarray(drift_gain, f.dtype)
+            if drift_gain == 0.0:  # the paper's rule: a prefix sum
+                world = world[..., :1, :, :] + jnp.concatenate(
+                    [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
+                )
+            else:
+                k = float(drift_gain)
 
-            def step(p, xs):
-                s_t, target = xs
-                p = (1.0 - k) * (p + s_t) + k * target
-                return p, p
+                def step(p, xs):
+                    s_t, target = xs
+                    p = (1.0 - k) * (p + s_t) + k * target
+                    return p, p
 
-            # scan over frames: (F, ..., J, 3)
-            s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)
-            tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
-            _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
-            world = jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
+                # scan over frames: (F, ..., J, 3)
+                s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)
+                tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
+                _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
+                world = jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
         lengths = jnp.linalg.norm(offsets, axis=-1)
         world = correct_bone_lengths(world, parents, lengths)
         mc = np.asarray(main_child)
