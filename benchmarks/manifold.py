@@ -32,7 +32,8 @@ def bench(name, steps):
     n_params = sum(p.size for p in jax.tree_util.tree_leaves(params))
     tx = make_optimizer(cfg.train)
     state = TrainState(jnp.zeros((), jnp.int32), params, tx.init(params))
-    step = jax.jit(make_train_step(manifold_loss(net, cfg.model), tx), donate_argnums=(0,))
+    stats = (jnp.zeros((J, 12)), jnp.ones((J, 12)), jnp.ones(3))  # unit statistics: only the cost matters
+    step = jax.jit(make_train_step(manifold_loss(net, cfg.model, stats), tx), donate_argnums=(0,))
     batch = {"x": x, "h": h}
     t0 = time.perf_counter()
     compiled = step.lower(state, batch, rng).compile()

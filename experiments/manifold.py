@@ -1,13 +1,14 @@
 """Train a CVAE manifold variant on the Bandai-Namco training split and evaluate it on the held-out takes.
 
-    python experiments/manifold.py --variant sequence [--config cpu] [--steps N] [--resume]
-    python experiments/manifold.py --variant frame
-    python experiments/manifold.py --variant nohip
+    python experiments/manifold.py --variant sequence [--config cpu] [--steps N] [--tag T] [--resume]
+    python experiments/manifold.py --variant frame --tag T
+    python experiments/manifold.py --variant nohip --tag T
 
-Workdir: runs/manifold_<variant> (resumable; checkpoints every 500 steps). Writes
-experiments/results/manifold_<variant>.json (held-out metrics, velocity-based reconstruction, 20 samples
-per hip trajectory), copies the training metrics to experiments/results/manifold_<variant>_metrics.jsonl,
-and with --export writes the bundled default manifold (jaxcontact/data/models/manifold_bandai.msgpack).
+Workdir: runs/manifold_<variant>[_<tag>] (resumable; checkpoints every 500 steps). Writes
+experiments/results/manifold_<variant>[_<tag>].json (held-out metrics, velocity-based reconstruction, 20
+samples per hip trajectory), copies the training metrics to ..._metrics.jsonl,
+and with --export writes the bundled default manifold (jaxcontact/data/models/manifold_bandai.msgpack),
+with the drift gain chosen on the validation takes when experiments/manifold_select.py has run.
 Models trained on Bandai-Namco data are CC BY-NC 4.0.
 """
 
@@ -34,7 +35,14 @@ def main():
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--eval-only", action="store_true", help="evaluate the workdir's latest checkpoint again")
     ap.add_argument("--export", action="store_true", help="write the bundled default manifold")
+    ap.add_argument("--tag", default="", help="name suffix of the workdir and result files (runs/manifold_<variant>_<tag>)")
+    ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
+    ap.add_argument("--validation-fraction", type=float, help="override the share of training takes held out for validation")
+    ap.add_argument("--keep-checkpoints", type=int, help="keep this many checkpoints (default: the config's)")
+    ap.add_argument("--step", type=int, help="with --eval-only: evaluate this kept checkpoint (writes <name>_<step>steps.json)")
     args = ap.parse_args()
+    if args.step and not args.eval_only:
+        ap.error("--step evaluates a kept checkpoint: use it with --eval-only")
     mocap = D.mocap_dir()
     data = [mocap / "bandai-namco-1", mocap / "bandai-namco-2"]
     if not all(d.is_dir() for d in data):
@@ -43,43 +51,75 @@ def main():
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     if args.steps:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    workdir = ROOT / "runs" / f"manifold_{args.variant}"
+    if args.velocity_integral_weight is not None:
+        cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, velocity_integral_weight=args.velocity_integral_weight))
+    if args.validation_fraction is not None:
+        cfg = dataclasses.replace(cfg, validation_fraction=args.validation_fraction)
+    if args.keep_checkpoints:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, keep_checkpoints=args.keep_checkpoints))
+    name = f"manifold_{args.variant}" + (f"_{args.tag}" if args.tag else "")
+    workdir = ROOT / "runs" / name
     ds = D.build_dataset(data, cfg.data)
     t0 = time.time()
 
     def report(step, m):
         print(f"step {step:6d}  loss {m['loss']:.4f}  rec {m['reconstruction']:.4f}  kl {m['kl']:.3f}  "
-              f"|g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s", flush=True)
+              f"drift {m.get('velocity_drift', float('nan')):.4f}  |g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s",
+              flush=True)
 
     if not args.eval_only:
         train_manifold(ds, workdir, cfg, resume=args.resume, callback=report,
                        data_args={"data": ["bandai-namco-1", "bandai-namco-2"]})
     train_s = time.time() - t0
-    model = load_manifold(workdir)
+    model = load_manifold(workdir, step=args.step)
     t1 = time.time()
     res = evaluate_manifold(model, ds, split="test", samples=args.samples)
     res["eval_seconds"] = round(time.time() - t1, 1)
     out = {
         "command": f"python experiments/manifold.py --variant {args.variant} --config {args.config}"
-                   + (f" --steps {args.steps}" if args.steps else "") + (" --resume" if args.resume else ""),
+                   + (f" --steps {args.steps}" if args.steps else "") + (f" --tag {args.tag}" if args.tag else "")
+                   + (f" --velocity-integral-weight {args.velocity_integral_weight:g}"
+                      if args.velocity_integral_weight is not None else "")
+                   + (f" --validation-fraction {args.validation_fraction:g}" if args.validation_fraction is not None else "")
+                   + (f" --keep-checkpoints {args.keep_checkpoints}" if args.keep_checkpoints else "")
+                   + (" --resume" if args.resume else ""),
         "variant": args.variant, "config": args.config, "train_seconds_this_run": round(train_s, 1),
         "steps": cfg.train.steps, "held_out": res,
         "train_config": dataclasses.asdict(cfg.train), "model_config": dataclasses.asdict(cfg.model),
         "random_offsets": cfg.random_offsets,
+        "validation": model.info.get("validation"),
     }
     results = ROOT / "experiments" / "results"
     results.mkdir(parents=True, exist_ok=True)
-    path = results / f"manifold_{args.variant}.json"
-    if args.eval_only and path.exists():  # re-evaluating keeps the record of how the model was trained
+    path = results / (f"{name}_{args.step}steps.json" if args.step else f"{name}.json")
+    if args.step:  # a checkpoint on the way: the run's command, stopped at that step
+        run = json.loads((results / f"{name}.json").read_text()) if (results / f"{name}.json").exists() else {}
+        out.update({"command": run.get("command", out["command"]), "steps": args.step,
+                    "train_seconds_this_run": None, "checkpoint_of_step": args.step,
+                    "re_evaluated_by": f"python experiments/manifold.py --variant {args.variant} --tag {args.tag} "
+                                       f"--eval-only --step {args.step}"})
+    elif args.eval_only and path.exists():  # re-evaluating keeps the record of how the model was trained
         before = json.loads(path.read_text())
         out.update({k: before[k] for k in ("command", "train_seconds_this_run", "steps") if k in before})
         out["re_evaluated_by"] = "python experiments/manifold.py --eval-only"
     path.write_text(json.dumps(out, indent=2))
-    shutil.copy(workdir / "metrics.jsonl", results / f"manifold_{args.variant}_metrics.jsonl")
+    if not args.step:
+        shutil.copy(workdir / "metrics.jsonl", results / f"{name}_metrics.jsonl")
     if args.export:
-        model = dataclasses.replace(model, info={"trained_on": "Bandai-Namco 1+2 training split",
-                                                 "licence": "CC BY-NC 4.0 (trained on Bandai-Namco data)",
-                                                 "command": out["command"], "held_out": res})
+        info = {"trained_on": "Bandai-Namco 1+2 training split", "licence": "CC BY-NC 4.0 (trained on Bandai-Namco data)",
+                "command": out["command"], "held_out": res}
+        gain = 0.0
+        selection = results / f"{name}_selection.json"
+        if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
+            sel = json.loads(selection.read_text())
+            gain = sel["chosen_drift_gain"]
+            info["held_out"] = sel["test"]
+            info["drift_gain_selection"] = {"command": sel["command"], "rule": sel["rule"],
+                                            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall")}
+                                                    for r in sel["val"]]}
+        if "validation" in model.info:
+            info["validation"] = model.info["validation"]
+        model = dataclasses.replace(model, info=info, drift_gain=gain)
         DEFAULT_MANIFOLD.parent.mkdir(parents=True, exist_ok=True)
         model.save(DEFAULT_MANIFOLD)
     print(json.dumps(res, indent=2))

@@ -8,12 +8,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "experiments" / "results"
-# (result file stem, row name, log): the three variants trained the same way, then the sequence-level
-# manifold resumed for longer (the bundled default)
-RUNS = [("manifold_sequence_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_5000steps_log.txt"),
-        ("manifold_frame", "Frame-level", "manifold_frame_log.txt"),
-        ("manifold_nohip", "No hip (MLD)", "manifold_nohip_log.txt"),
-        ("manifold_sequence", "Ours, resumed to more steps (bundled default)", "manifold_sequence_log.txt")]
+# (result file stem, row name, log): the current recipe (`cpu`: integrated-velocity term, validation takes
+# held out): the three variants at the same step count, then the sequence-level manifold's full run
+RUNS = [("manifold_sequence_ivel_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_ivel_log.txt"),
+        ("manifold_frame_ivel", "Frame-level", "manifold_frame_ivel_log.txt"),
+        ("manifold_nohip_ivel", "No hip (MLD)", "manifold_nohip_ivel_log.txt"),
+        ("manifold_sequence_ivel", "Ours, full run (bundled default)", "manifold_sequence_ivel_log.txt")]
+# the earlier recipe (no integrated-velocity term, no validation takes)
+EARLIER = [("manifold_sequence_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_5000steps_log.txt"),
+           ("manifold_frame", "Frame-level", "manifold_frame_log.txt"),
+           ("manifold_nohip", "No hip (MLD)", "manifold_nohip_log.txt"),
+           ("manifold_sequence", "Ours, resumed to more steps", "manifold_sequence_log.txt")]
 PAPER = [("MLD", "0.4618*", "0.4311*", "0.0265", "0.92"), ("MVAE", "0.6129", "0.4843", "0.0116", "0.84"),
          ("Frame-Level", "0.5613", "0.6480", "0.0190", "0.95"), ("VQVAE", "0.8633", "0.8554", "0.0475", "0.67"),
          ("Ours", "0.8782", "0.8712", "0.0157", "0.79")]
@@ -24,7 +29,8 @@ def _describe(m, t, random_offsets):
     return (f"Configuration (every variant): width {m['width']}, {m['encoder_layers']} + {m['decoder_layers']} layers, "
             f"{m['heads']} heads, FFN {m['ffn']}, dropout {m['dropout']}, z {m['latent_tokens']} × {m['width']} "
             f"(frame-level: {m['frame_latent']} per frame, {m['phases']} phases), β {m['beta']:g} on the "
-            f"{m['kl_reduction'] if 'kl_reduction' in m else 'mean'} KL, smooth-L1 reconstruction; AdamW lr "
+            f"{m['kl_reduction'] if 'kl_reduction' in m else 'mean'} KL, smooth-L1 reconstruction, integrated-velocity "
+            f"weight {m.get('velocity_integral_weight', 0.0):g}; AdamW lr "
             f"{t['learning_rate']:g}, weight decay {t['weight_decay']:g}, {t['warmup_steps']} warm-up steps, clipping "
             f"at {t['clip_norm']}, batches of {t['batch_size']} windows of 64 frames"
             + (" at random offsets" if random_offsets else "") + f", {t['steps']} steps. "
@@ -32,7 +38,7 @@ def _describe(m, t, random_offsets):
 
 
 def _modes():
-    """The bundled model under the three reconstruction modes (the paper's supplement, Table 3)."""
+    """The earlier bundled model under the three reconstruction modes (the paper's supplement, Table 3)."""
     rows = []
     files = [("velocity", "manifold_sequence.json")] + [
         (f"velocity, drift gain {k}", f"manifold_sequence_drift_gain_{k}.json") for k in ("0.05", "0.1", "0.3")] + [
@@ -47,25 +53,20 @@ def _modes():
                     f"{h['foot_skating']:.3f} | {h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f} |")
     if len(rows) < 2:
         return []
-    return ["The bundled model under each reconstruction mode (`jaxcontact eval-manifold --split test --mode M "
-            "[--drift-gain K] --json`, files `manifold_sequence_mode_*.json`, `manifold_sequence_drift_gain_*.json`):", "",
-            "| mode | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) |", "|---|---|---|---|---|---|---|",
+    return ["The earlier 9,000-step model under each reconstruction mode (`jaxcontact eval-manifold --split test "
+            "--mode M [--drift-gain K] --json`, files `manifold_sequence_mode_*.json`, `manifold_sequence_drift_gain_*.json`):",
+            "", "| mode | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) |", "|---|---|---|---|---|---|---|",
             *rows, "",
             "As in the paper's supplement (Table 3), velocity-based reconstruction gives the highest contact precision",
-            "and the least foot skating, position- and rotation-based the lowest reconstruction error. The larger",
-            "diversity under velocity-based reconstruction includes the samples' different drifts.",
-            "",
-            "The drift gain k pulls every integrated step towards the decoded position,",
-            "p_{t+1} = (1 − k)(p_t + R v_t) + k p̂_{t+1} (k = 0 is the paper's rule and the default; exact features",
-            "reconstruct exactly for any k). A small k keeps most of the smoothness of the velocities and removes",
-            "most of the drift: the contact numbers approach those judged on the decoded features (0.83 / 0.90).",
-            "These gains were tried on the held-out split itself, so the k rows are not a clean held-out result",
-            "for a tuned k; they show where the gap between features and animation comes from.", ""]
+            "and the least foot skating, position- and rotation-based the lowest reconstruction error. These drift",
+            "gains were tried on the test takes themselves (no validation takes existed then), so they only show",
+            "where the gap between features and animation came from; the current recipe chooses its gain on",
+            "validation takes.", ""]
 
 
-def main():
+def _table(runs_list):
     rows, runs, configs = [], [], []
-    for stem, name, log in RUNS:
+    for stem, name, log in runs_list:
         p = RES / f"{stem}.json"
         if not p.exists():
             continue
@@ -79,9 +80,41 @@ def main():
                     + (f"{h['feature_contact_precision']:.3f} / {h['feature_contact_recall']:.3f} |"
                        if "feature_contact_precision" in h else "– |"))
         configs.append((r["model_config"], r["train_config"], r.get("random_offsets", True)))
-        runs.append(f"- {name}: `{r['command']}`, log `{log}`, "
-                    f"result `{stem}.json`; wall time of this run segment {r['train_seconds_this_run'] / 60:.1f} min; "
-                    f"{h['windows']} held-out windows × {h['samples']} samples.")
+        wall = (f"wall time of this run segment {r['train_seconds_this_run'] / 60:.1f} min"
+                if r.get("train_seconds_this_run") else f"the run's checkpoint of step {r['steps']:,} "
+                f"(`{r.get('re_evaluated_by', '')}`)")
+        runs.append(f"- {name}: `{r['command']}`, log `{log}`, result `{stem}.json`; {wall}; "
+                    f"{h['windows']} held-out windows × {h['samples']} samples, drift gain {h.get('drift_gain', 0.0):g}.")
+    head = ["| manifold | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | projection Ct P. / R. | "
+            "samples on features Ct P. / R. |", "|---|---|---|---|---|---|---|---|---|"]
+    return (head + rows + [""] + runs if rows else []), configs
+
+
+def _selection(stem="manifold_sequence_ivel"):
+    p = RES / f"{stem}_selection.json"
+    if not p.exists():
+        return []
+    sel = json.loads(p.read_text())
+    t = sel["test"]
+    rows = [f"| {r['drift_gain']:g} | {r['contact_precision']:.4f} | {r['contact_recall']:.4f} | "
+            f"{r['foot_skating']:.3f} ({r['foot_skating'] / r['foot_skating_data']:.2f}× data) | "
+            f"{r['reconstruction_cm']:.2f} | {r['sample_diversity_cm']:.1f} |" for r in sel["val"]]
+    return [f"Drift gain of the full run, chosen on its {sel['validation_clips']} validation takes (never trained on) by "
+            f"`{sel['command']}` ({sel['rule']}; {sel['val'][0]['windows']} validation windows × 20 samples):", "",
+            "| k | val Ct P. | val Ct R. | val Fv | val Rec (cm) | val diversity (cm) |", "|---|---|---|---|---|---|",
+            *rows, "",
+            f"Chosen k = {sel['chosen_drift_gain']:g}; on the test takes, once: **contact P/R "
+            f"{t['contact_precision']:.4f} / {t['contact_recall']:.4f}**, FMD_vel {t['fmd_vel']:.4f}, Fv "
+            f"{t['foot_skating']:.3f} ({t['foot_skating'] / t['foot_skating_data']:.2f}× the data's "
+            f"{t['foot_skating_data']:.3f}), Rec {t['reconstruction_cm']:.2f} cm, diversity {t['sample_diversity_cm']:.1f} cm, "
+            f"on features {t['feature_contact_precision']:.3f} / {t['feature_contact_recall']:.3f} "
+            f"({t['windows']} windows × {t['samples']} samples). The bundled model carries this k as its default "
+            "reconstruction setting (`ManifoldModel.drift_gain`).", ""]
+
+
+def main():
+    current, configs = _table(RUNS)
+    earlier, old_configs = _table(EARLIER)
     text = "\n".join([
         "# The CVAE motion manifold: held-out evaluation",
         "",
@@ -94,31 +127,34 @@ def main():
         "Fréchet distance of per-frame root-frame joint velocities (normalised by the data's std) between samples",
         "and data; Fv is foot skating on the ankle and toe joints (cm per frame, H = 2.5 cm), with the data's own",
         "Fv as calibration; Rec is the encode → decode (posterior mean) joint-position error in cm; diversity is",
-        "the mean pairwise joint-position distance between the 20 samples of one hip (cm); the last column is",
-        "contact P/R of the projection (posterior mean); the last one judges the samples' contacts straight",
-        "off the decoded features (|v|² and height of the foot joints), before any reconstruction.",
+        "the mean pairwise joint-position distance between the 20 samples of one hip (cm); then contact P/R of",
+        "the projection (posterior mean), and of the samples judged straight off the decoded features (|v|² and",
+        "height of the foot joints), before any reconstruction.",
         "",
-        "| manifold | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | projection Ct P. / R. | "
-        "samples on features Ct P. / R. |",
-        "|---|---|---|---|---|---|---|---|---|",
-        *rows,
+        "## Current recipe: the `cpu` configuration with the integrated-velocity term",
         "",
-        *runs,
+        "The `cpu` configuration adds to the β-VAE loss the smooth-L1 of the drift that velocity-based",
+        "reconstruction of the decoded features accumulates against the data's own over the window",
+        "(`velocity_integral_weight`, 1.0; in units of each joint's position std; 0 in the `paper`",
+        "configuration, which does not have it), and leaves 10 % of the training takes out as validation takes.",
         "",
-        "The three 5,000-step runs trained at the same time, sharing the machine's two cores (about 0.75 s per",
-        "step each; alone a `cpu` step takes 0.3 s, `benchmarks/manifold.py`, so each is about 25 min of",
-        "training by itself); the resumed segment ran alone. Per-step training metrics:",
-        "`manifold_{sequence,frame,nohip}_metrics.jsonl` (the sequence file holds all 9,000 steps). The data's",
-        "own Fv is 0.161. The no-hip model is judged against the contacts of the clip that gave the hip, like",
-        "the others (the paper's MLD row is judged against f_δ(H)).",
+        *current,
+        *_selection(),
+        *[_describe(*c) for c in configs[:1]],
         "",
-        "Against this issue's bars: foot skating is within 1.3× the data's, the decoder has not collapsed",
-        "(samples of one hip differ by several cm) and the ordering holds, but contact precision and recall of",
-        "prior samples stay below 0.85 with velocity-based reconstruction. Judged on the decoded features they",
-        "are 0.83 / 0.90: integrating the predicted velocities over a 64-frame window lets the feet drift",
-        "away from the decoded heights (for the bundled model by 0.7 cm at the first frame, 5.6 cm at frame 32",
-        "and 9.9 cm at the last, `manifold_sequence_diagnose.json` from `manifold_diagnose.py`, 96 windows),",
-        "which turns stance frames into swing frames.",
+        "## Earlier recipe: no integrated-velocity term",
+        "",
+        "The same configuration without the integrated-velocity term and without validation takes, trained",
+        "before either existed (the commands below now reproduce it with `--velocity-integral-weight 0",
+        "--validation-fraction 0 --steps 5000`); the three 5,000-step runs trained at the same time on the two",
+        "cores (about 0.75 s per step each), the resumed segment alone.",
+        "",
+        *earlier,
+        "Judged on the decoded features these samples were far better than after reconstruction: integrating",
+        "the predicted velocities over a 64-frame window let the feet drift away from the decoded heights (for",
+        "the 9,000-step model by 0.7 cm at the first frame, 5.6 cm at frame 32 and 9.9 cm at the last,",
+        "`manifold_sequence_diagnose.json` from `manifold_diagnose.py`, 96 windows), which turned stance frames",
+        "into swing frames. That is what the integrated-velocity term trains against.",
         "",
         *_modes(),
         "Paper, Table 1 (100STYLE, which is not available here; dataset Fv 0.68; * = against f_δ(H)):",
@@ -129,9 +165,8 @@ def main():
         "",
         "The datasets differ (Bandai-Namco locomotion vs. 100STYLE's hundred styles), and so do the scales of",
         "FMD and Fv (different skeletons, joint sets and feature normalisation), so only the ordering of the",
-        "methods is comparable.",
-        "",
-        *[_describe(*c) for c in configs[:1]],
+        "methods is comparable. The no-hip model is judged against the contacts of the clip that gave the hip,",
+        "like the others (the paper's MLD row is judged against f_δ(H)).",
         "",
     ])
     (RES / "manifold.md").write_text(text)

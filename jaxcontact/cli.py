@@ -251,8 +251,7 @@ def cmd_train_manifold(args) -> int:
 def cmd_eval_manifold(args) -> int:
     from .manifold_model import evaluate_manifold, load_manifold
 
-    if not 0.0 <= args.drift_gain <= 1.0:
-        raise ValueError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+    _check_drift_gain(args)
     model = load_manifold(args.checkpoint)
     ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
     res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode,
@@ -265,6 +264,11 @@ def cmd_eval_manifold(args) -> int:
     return 0
 
 
+def _check_drift_gain(args):
+    if args.drift_gain is not None and not 0.0 <= args.drift_gain <= 1.0:
+        raise ValueError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+
+
 def _manifold_inputs(path, model):
     from .clip import encode_motion
 
@@ -275,14 +279,14 @@ def _manifold_inputs(path, model):
     return clip
 
 
-def _write_decoded(clip, features, path, mode):
+def _write_decoded(clip, features, path, mode, drift_gain=0.0):
     from .bvh import save_bvh
     from .clip import decode_clip
     from .features import Encoded
 
     enc = clip.encoded
     e = Encoded(np.asarray(features), enc.hip, enc.root_pos, enc.root_yaw, enc.floor)
-    save_bvh(path, decode_clip(clip, mode, e))
+    save_bvh(path, decode_clip(clip, mode, e, drift_gain))
 
 
 def cmd_sample(args) -> int:
@@ -290,13 +294,15 @@ def cmd_sample(args) -> int:
 
     from .manifold_model import load_manifold
 
+    _check_drift_gain(args)
     model = load_manifold(args.checkpoint)
+    gain = model.drift_gain if args.drift_gain is None else args.drift_gain
     clip = _manifold_inputs(args.hip_from, model)
     out = Path(args.out)
     samples = model.sample_clip(clip.encoded.hip, args.n, jax.random.PRNGKey(args.seed))
     stem = Path(args.hip_from).name.split(".")[0]
     for k in range(args.n):
-        _write_decoded(clip, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode)
+        _write_decoded(clip, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode, gain)
     print(f"{args.n} motions following the hip of {args.hip_from} written to {out}")
     return 0
 
@@ -304,12 +310,18 @@ def cmd_sample(args) -> int:
 def cmd_project(args) -> int:
     from .manifold_model import load_manifold
 
+    _check_drift_gain(args)
     model = load_manifold(args.checkpoint)
+    gain = model.drift_gain if args.drift_gain is None else args.drift_gain
     clip = _manifold_inputs(args.file, model)
     feats = model.project_clip(clip.encoded.features, clip.encoded.hip)
-    _write_decoded(clip, feats, args.output, args.mode)
+    _write_decoded(clip, feats, args.output, args.mode, gain)
     print(f"{args.output}: {args.file} projected onto the manifold ({args.mode}-based reconstruction)")
     return 0
+
+
+DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
+              "(default: the manifold's own setting; 0 is the paper's rule)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -389,9 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--split", choices=("all", "train", "test"), default="all")
     s.add_argument("--samples", type=int, default=20)
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
-    s.add_argument("--drift-gain", type=float, default=0.0, metavar="K",
-                   help="velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
-                        "(0, the default, is the paper's rule)")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_eval_manifold)
 
@@ -402,6 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.set_defaults(func=cmd_sample)
 
     s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
@@ -409,6 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--mode", choices=("rotation", "position", "velocity"), default="velocity")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.set_defaults(func=cmd_project)
     return p
 

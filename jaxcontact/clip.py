@@ -65,8 +65,9 @@ def encode_motion(motion: Motion, profile: SkeletonProfile | str | None = None, 
     return Clip(pm, profile, enc, contacts, np.asarray(gp))
 
 
-def decode_clip(clip: Clip, mode: str = "velocity", encoded: Encoded | None = None) -> Motion:
+def decode_clip(clip: Clip, mode: str = "velocity", encoded: Encoded | None = None, drift_gain: float = 0.0) -> Motion:
     """Back to a :class:`Motion` in the input's world frame and units (optionally from other
-    features/hip of the same length, e.g. a model's output)."""
+    features/hip of the same length, e.g. a model's output; ``drift_gain`` for the velocity mode, see
+    :func:`jaxcontact.reconstruct.decode`)."""
     enc = clip.encoded if encoded is None else encoded
-    return reconstruct(enc, clip.motion, clip.profile.scale, clip.main_children(), mode)
+    return reconstruct(enc, clip.motion, clip.profile.scale, clip.main_children(), mode, drift_gain)

@@ -219,6 +219,13 @@ def split_by_take(sources: list[ClipSource], test_fraction: float = 0.1, seed: i
     return test
 
 
+def _split_flag(split: str) -> int:
+    flags = {"train": 0, "test": 1, "val": 2}
+    if split not in flags:
+        raise ValueError(f"split must be one of {sorted(flags)} or 'all', got {split!r}")
+    return flags[split]
+
+
 # ----------------------------------------------------------------------------------- building
 
 
@@ -303,16 +310,31 @@ class WindowDataset:
         return slice(int(self.clip_start[c]), int(self.clip_start[c + 1]))
 
     def window_ids(self, split: str = "all") -> np.ndarray:
-        """Indices into ``windows`` for ``train``, ``test`` or ``all``."""
+        """Indices into ``windows`` for ``train``, ``test``, ``val`` (see :meth:`with_validation`) or ``all``."""
         if split == "all":
             return np.arange(len(self.windows))
-        flag = {"train": 0, "test": 1}[split]
-        return np.nonzero(self.test[self.windows[:, 0]] == flag)[0]
+        return np.nonzero(self.test[self.windows[:, 0]] == _split_flag(split))[0]
 
     def clip_ids(self, split: str = "all") -> np.ndarray:
         if split == "all":
             return np.arange(self.num_clips)
-        return np.nonzero(self.test == {"train": 0, "test": 1}[split])[0]
+        return np.nonzero(self.test == _split_flag(split))[0]
+
+    def with_validation(self, fraction: float, seed: int = 1) -> "WindowDataset":
+        """The same dataset with ``fraction`` of the training takes moved to a ``val`` split (by take,
+        stratified like the test split, seeded); the test split and the statistics are unchanged (they
+        stay those of the full training split). ``fraction`` 0 returns the dataset as it is."""
+        if not 0.0 <= fraction < 1.0:
+            raise ValueError(f"validation fraction must be in [0, 1), got {fraction}")
+        if fraction == 0.0:
+            return self
+        if np.any(self.test == 2):
+            raise ValueError("this dataset already has a validation split")
+        train = np.nonzero(self.test == 0)[0]
+        val = split_by_take([self.sources[i] for i in train], fraction, seed)
+        flags = self.test.copy()
+        flags[train[val == 1]] = 2
+        return dataclasses.replace(self, test=flags)
 
     def window_starts(self, split: str = "all") -> np.ndarray:
         """Every ``(clip, first frame)`` at which a whole window fits in the clips of ``split``, not

@@ -35,7 +35,7 @@ from . import rotations as rot
 from .train import TrainConfig, fit, restore_params
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldTrainConfig", "PRESETS", "ManifoldModel", "train_manifold",
-           "evaluate_manifold", "load_manifold", "manifold_loss"]
+           "evaluate_manifold", "load_manifold", "manifold_loss", "integrated_velocity_error"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifold_bandai.msgpack"
 
@@ -43,12 +43,17 @@ DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifo
 @dataclasses.dataclass(frozen=True)
 class ManifoldTrainConfig:
     """``random_offsets``: train on windows starting at any frame of the training clips (about 27×
-    more distinct windows than the stride grid on Bandai), not only on the dataset's window table."""
+    more distinct windows than the stride grid on Bandai), not only on the dataset's window table.
+    ``validation_fraction``: hold this fraction of the training takes out of training as a ``val``
+    split (:meth:`WindowDataset.with_validation` with ``validation_seed``), for choices made after
+    training (a checkpoint, a reconstruction setting) without touching the test takes."""
 
     model: ManifoldConfig
     train: TrainConfig
     data: D.DatasetConfig = D.DatasetConfig()
     random_offsets: bool = True
+    validation_fraction: float = 0.0
+    validation_seed: int = 1
 
 
 PRESETS = {
@@ -56,9 +61,10 @@ PRESETS = {
     "paper": ManifoldTrainConfig(CONFIGS["paper"], TrainConfig(steps=100000, batch_size=128, learning_rate=1e-4,
                                                                weight_decay=1e-2, checkpoint_every=1000, log_every=100)),
     # this machine: the paper's lr of 1e-4 converges far too slowly at this size
-    "cpu": ManifoldTrainConfig(CONFIGS["cpu"], TrainConfig(steps=5000, batch_size=32, learning_rate=1e-3,
+    "cpu": ManifoldTrainConfig(CONFIGS["cpu"], TrainConfig(steps=10000, batch_size=32, learning_rate=1e-3,
                                                            weight_decay=1e-2, warmup_steps=300, clip_norm=1.0,
-                                                           checkpoint_every=500, log_every=50)),
+                                                           checkpoint_every=500, log_every=50),
+                               validation_fraction=0.1),
     "tiny": ManifoldTrainConfig(CONFIGS["tiny"], TrainConfig(steps=50, batch_size=8, learning_rate=1e-3,
                                                              weight_decay=1e-2, warmup_steps=0, clip_norm=1.0,
                                                              checkpoint_every=25, log_every=5),
@@ -71,9 +77,38 @@ def _smooth_l1(x, delta):
     return jnp.where(a < delta, 0.5 * a * a / delta, a - 0.5 * delta)
 
 
-def manifold_loss(net: Manifold, cfg: ManifoldConfig):
+def integrated_velocity_error(pred, target, hip, feature_mean, feature_std, hip_std):
+    """The drift that velocity-based reconstruction of ``pred`` accumulates against ``target``.
+
+    ``pred``, ``target``: normalised features ``(B, T, 12·J)``; ``hip``: the normalised hip ``(B, T, 3)``
+    both share. Velocity-based reconstruction places joint j at frame t at
+    ``R(0) p_j(0) + Σ_{s<t} R(s) v_j(s)`` (plus the root, the same for both), with R(s) the heading that
+    integrating the hip gives; the difference of the two placements is returned ``(B, T, J, 3)`` in
+    units of each joint's position std (world axes of the window's first frame).
+    """
+    mean = jnp.asarray(feature_mean)
+    std = jnp.asarray(feature_std)
+    J = mean.shape[0]
+    B, T = pred.shape[:2]
+    err = (pred - target).reshape(B, T, J, 12) * std  # physical units; the mean cancels
+    _, yaw = integrate_hip(hip * jnp.asarray(hip_std))
+    ry = rot.from_yaw(yaw)[..., None, :]  # (B, T, 1, 4)
+    first = rot.rotate(ry[:, :1], err[:, :1, :, 0:3])  # (B, 1, J, 3)
+    steps = rot.rotate(ry[:, :-1], err[:, :-1, :, 3:6])  # (B, T-1, J, 3)
+    drift = first + jnp.concatenate([jnp.zeros_like(first), jnp.cumsum(steps, axis=1)], axis=1)
+    return drift / std[:, 0:3]
+
+
+def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None):
     """β-VAE loss on normalised arrays: mean smooth-L1 reconstruction + β · KL, the KL reduced as
-    ``cfg.kl_reduction`` says (mean over all latent elements, or summed per example and averaged)."""
+    ``cfg.kl_reduction`` says (mean over all latent elements, or summed per example and averaged), plus
+    ``cfg.velocity_integral_weight`` × the mean smooth-L1 of :func:`integrated_velocity_error`.
+
+    ``stats``: ``(feature_mean (J, 12), feature_std (J, 12), hip_std (3,))``, needed for the
+    integrated-velocity term (with stats it is also reported as ``velocity_drift`` at any weight).
+    """
+    if cfg.velocity_integral_weight > 0 and stats is None:
+        raise ValueError("velocity_integral_weight > 0 needs the normalisation stats (feature mean, std, hip std)")
 
     def loss_fn(params, batch, rng):
         k_z, k_drop = jax.random.split(rng)
@@ -86,7 +121,13 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig):
         kl_el = kl_divergence(mu, logvar)
         kl = jnp.mean(kl_el)
         penalty = kl if cfg.kl_reduction == "mean" else jnp.mean(jnp.sum(kl_el.reshape(len(kl_el), -1), axis=-1))
-        return rec + cfg.beta * penalty, {"reconstruction": rec, "kl": kl}
+        loss = rec + cfg.beta * penalty
+        aux = {"reconstruction": rec, "kl": kl}
+        if stats is not None:
+            drift = jnp.mean(_smooth_l1(integrated_velocity_error(y, x, h, *stats), cfg.smooth_l1_delta))
+            loss = loss + cfg.velocity_integral_weight * drift
+            aux["velocity_drift"] = drift
+        return loss, aux
 
     return loss_fn
 
@@ -104,6 +145,13 @@ class ManifoldModel:
     profile: str
     info: dict = dataclasses.field(default_factory=dict)
     window: int = 64  # the training window length (frames)
+    # the velocity-mode drift gain this model is reconstructed with by default (0: the paper's rule);
+    # a shipped model records how it was chosen in ``info["drift_gain_selection"]``
+    drift_gain: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 <= float(self.drift_gain) <= 1.0:
+            raise ValueError(f"drift_gain must be in [0, 1], got {self.drift_gain}")
 
     @property
     def net(self) -> Manifold:
@@ -209,9 +257,10 @@ class ManifoldModel:
             pieces.append((s, fn(zz, h[s : s + T])))
         return self._blend(F, pieces)
 
-    def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=0.0):
+    def animate(self, features, hip, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=None):
         """Features ``(..., T, J, 12)`` and hip → global joint positions ``(..., T, J, 3)`` in cm with the
-        floor at y = 0 (the start defaults to the origin facing +Z)."""
+        floor at y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's)."""
+        drift_gain = self.drift_gain if drift_gain is None else drift_gain
         features = jnp.asarray(features)
         lead = features.shape[:-3]
         sp = jnp.zeros(lead + (3,)) if start_pos is None else start_pos
@@ -234,7 +283,8 @@ class ManifoldModel:
         meta = {"model": "manifold", "model_config": dataclasses.asdict(self.config), "dtype": dtype,
                 "feature_mean": self.feature_mean.tolist(), "feature_std": self.feature_std.tolist(),
                 "hip_std": np.asarray(self.hip_std).tolist(), "profile": self.profile,
-                "skeleton": _skeleton_json(self.skeleton), "info": self.info, "window": self.window}
+                "skeleton": _skeleton_json(self.skeleton), "info": self.info, "window": self.window,
+                "drift_gain": float(self.drift_gain)}
         _atomic_write(path.with_suffix(".json"), json.dumps(meta).encode())
 
 
@@ -251,8 +301,9 @@ def _template(cfg: ManifoldConfig, J: int):
     return net.init({"params": jax.random.PRNGKey(0)}, jnp.zeros((1, 8, 12 * J)), jnp.zeros((1, 8, 3)))["params"]
 
 
-def load_manifold(path=None) -> ManifoldModel:
-    """A training workdir (latest checkpoint), a ``.msgpack`` file, or the bundled default."""
+def load_manifold(path=None, step=None) -> ManifoldModel:
+    """A training workdir (its latest checkpoint, or that of ``step``), a ``.msgpack`` file, or the
+    bundled default."""
     from flax import serialization
 
     if path is None and not DEFAULT_MANIFOLD.is_file():
@@ -265,12 +316,16 @@ def load_manifold(path=None) -> ManifoldModel:
             raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a manifold")
         cfg = ManifoldConfig(**meta["model_config"])
         skel = _skeleton_from(meta["skeleton"])
-        params, step = restore_params(path, _template(cfg, len(skel.names)))
+        params, step = restore_params(path, _template(cfg, len(skel.names)), step)
         info = {"step": step, "workdir": str(path)}
+        if "validation" in meta:
+            info["validation"] = meta["validation"]
         window = meta["data_config"]["window"]
     else:
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no manifold here (a training workdir or a .msgpack file)")
+        if step is not None:
+            raise ValueError(f"{path}: a .msgpack file holds one set of weights; step applies to training workdirs")
         meta = json.loads(path.with_suffix(".json").read_text())
         cfg = ManifoldConfig(**meta["model_config"])
         skel = _skeleton_from(meta["skeleton"])
@@ -280,12 +335,14 @@ def load_manifold(path=None) -> ManifoldModel:
         window = meta.get("window", 64)
     return ManifoldModel(cfg, params, np.asarray(meta["feature_mean"], np.float32),
                          np.asarray(meta["feature_std"], np.float32), np.asarray(meta["hip_std"], np.float32),
-                         skel, meta["profile"], info, window)
+                         skel, meta["profile"], info, window, float(meta.get("drift_gain", 0.0)))
 
 
 def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resume=False, callback=None,
                    stop_after=None, data_args=None) -> ManifoldModel:
-    """Train the manifold on the training windows of ``ds`` (β-VAE)."""
+    """Train the manifold on the training windows of ``ds`` (β-VAE); with ``cfg.validation_fraction``
+    the validation takes are left out (evaluate them with ``ds.with_validation(...)`` and split ``val``)."""
+    ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
     starts = ds.window_starts("train") if cfg.random_offsets else ds.windows[ds.window_ids("train")]
     if len(starts) == 0:
         raise ValueError("the dataset has no training windows")
@@ -308,8 +365,10 @@ def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resum
                   "feature_std": std.tolist(), "hip_std": hip_std.tolist(), "profile": ds.profile,
                   "skeleton": _skeleton_json(ds.skeleton), "train_windows": int(len(starts)),
                   "random_offsets": cfg.random_offsets,
+                  "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
+                                 "clips": int(len(ds.clip_ids("val")))},
                   "data": data_args or {}}
-    params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model), get_batch=get_batch,
+    params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model, (mean, std, hip_std)), get_batch=get_batch,
                        num_examples=len(starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after)
     return ManifoldModel(cfg.model, params, np.asarray(mean), np.asarray(std), np.asarray(hip_std), ds.skeleton,
@@ -325,9 +384,11 @@ def _velocities(gp, hip):
 
 
 def evaluate_manifold(model: ManifoldModel, ds: D.WindowDataset, split="test", samples=20, mode="velocity",
-                      seed=0, batch=16, max_windows=None, drift_gain=0.0) -> dict:
+                      seed=0, batch=16, max_windows=None, drift_gain=None) -> dict:
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
-    them and compare with the clip that gave the hip (see the README for the metric definitions)."""
+    them and compare with the clip that gave the hip (see the README for the metric definitions).
+    ``drift_gain`` None: the model's own."""
+    drift_gain = float(model.drift_gain if drift_gain is None else drift_gain)
     ids = ds.window_ids(split)
     if max_windows is not None:
         ids = ids[:max_windows]

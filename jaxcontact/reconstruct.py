@@ -108,16 +108,18 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
     return lq, root, gp
 
 
-def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: str = "velocity") -> Motion:
+def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: str = "velocity",
+                drift_gain: float = 0.0) -> Motion:
     """Decode an encoded clip into a :class:`Motion` on the prepared skeleton, back in the input's
-    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps."""
+    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps (``drift_gain``: see
+    :func:`decode`)."""
     skel = prepared.skeleton
     F = np.shape(enc.features)[0]
     size = bucket_size(F)  # frames are padded so clips of many lengths share one compiled decode
     lq, root, _ = decode(
         pad_frames(enc.features, size), pad_frames(enc.hip, size), skel.offsets,
         np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
-        parents=skel.parents, main_child=tuple(main_child), mode=mode,
+        parents=skel.parents, main_child=tuple(main_child), mode=mode, drift_gain=float(drift_gain),
     )
     lq = np.asarray(lq[:F], dtype=np.float64)
     root = np.asarray(root[:F], dtype=np.float64)

@@ -255,15 +255,21 @@ def _truncate_metrics(path: Path, step: int) -> None:
     path.write_text("".join(ln + "\n" for ln in keep))
 
 
-def restore_params(workdir, template_params):
-    """The parameters of the latest checkpoint in ``workdir`` (with ``template_params`` for structure)."""
+def restore_params(workdir, template_params, step=None):
+    """The parameters of the latest checkpoint in ``workdir`` (or of ``step``), with ``template_params``
+    for structure."""
     import orbax.checkpoint as ocp
 
     workdir = Path(workdir).absolute()
     mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False))
-    step = mngr.latest_step()
     if step is None:
-        raise FileNotFoundError(f"no checkpoint in {workdir / 'checkpoints'}")
+        step = mngr.latest_step()
+        if step is None:
+            raise FileNotFoundError(f"no checkpoint in {workdir / 'checkpoints'}")
+    elif step not in mngr.all_steps():
+        kept = sorted(mngr.all_steps())
+        mngr.close()
+        raise FileNotFoundError(f"no checkpoint of step {step} in {workdir / 'checkpoints'} (kept: {kept})")
     restored = mngr.restore(step, args=ocp.args.StandardRestore())
     mngr.close()
     params = restored["params"]

@@ -185,6 +185,35 @@ def test_split_by_take_is_stratified_and_seeded():
     assert not np.array_equal(t1, D.split_by_take(src, 0.1, seed=4))
 
 
+def test_validation_split_comes_from_training_takes_only():
+    src = fake_sources({("a", "walk"): 20, ("b", "walk"): 10, ("a", "run"): 10, ("b", "run"): 10})
+    C, F = len(src), 70
+    test = D.split_by_take(src, 0.1, seed=0)
+    cfg = D.DatasetConfig(window=64, stride=32)
+    z = np.zeros
+    ds = D.WindowDataset(features=z((C * F, 1, 12), np.float32), hip=z((C * F, 3), np.float32),
+                         contacts=z((C * F, 2), np.uint8), root_pos=z((C * F, 3), np.float32),
+                         root_yaw=z(C * F, np.float32), floor=z(C, np.float32), clip_start=np.arange(C + 1) * F,
+                         windows=np.array([(c, 0) for c in range(C)]), test=test, sources=src, skeleton=None,
+                         profile="bandai", config=cfg, stats=None, skipped=[])
+    v = ds.with_validation(0.1, seed=1)
+    assert np.array_equal(v.test == 1, test == 1)  # the test takes do not move
+    val = set(v.clip_ids("val"))
+    train_before = set(np.nonzero(test == 0)[0])
+    assert val <= train_before and len(val) == round(0.1 * len(train_before))
+    assert set(v.clip_ids("train")) == train_before - val
+    assert set(v.windows[v.window_ids("val"), 0]) == val
+    assert set(v.window_starts("train")[:, 0]).isdisjoint(val)
+    assert ds.window_ids("val").size == 0 and ds.with_validation(0.0) is ds
+    assert np.array_equal(v.test, ds.with_validation(0.1, seed=1).test)
+    with pytest.raises(ValueError, match="already has a validation split"):
+        v.with_validation(0.1)
+    with pytest.raises(ValueError, match=r"\[0, 1\)"):
+        ds.with_validation(1.0)
+    with pytest.raises(ValueError, match="split must be one of"):
+        ds.window_ids("valid")
+
+
 def test_build_dataset_on_fixtures(tmp_path):
     src = D.discover([CLIPS / "dataset-1_walk_normal_001.bvh.gz", CLIPS / "dataset-2_walk_normal_001.bvh.gz"])
     assert [s.dataset for s in src] == ["bandai", "bandai"]

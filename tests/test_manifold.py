@@ -72,6 +72,63 @@ def test_loss_reduces_the_kl_as_configured(reduction):
     np.testing.assert_allclose(loss, aux["reconstruction"] + 0.5 * penalty, rtol=1e-5)
 
 
+def test_integrated_velocity_error_against_a_float64_loop():
+    """The drift of velocity-based reconstruction, placed frame by frame with scipy rotations in float64:
+    joint j at frame t sits at R(0) p_j(0) + Σ_{s<t} R(s) v_j(s), R the heading integrated from the hip."""
+    from scipy.spatial.transform import Rotation
+
+    from jaxcontact.manifold_model import integrated_velocity_error
+
+    rng = np.random.default_rng(3)
+    B, T, J = 2, 7, 3
+    mean = rng.normal(size=(J, 12))
+    std = np.repeat(rng.uniform(0.5, 3.0, size=(J, 4)), 3, axis=1)  # pooled per 3-vector, as the stats are
+    hip_std = np.array([2.0, 2.0, 0.1])
+    x, y = rng.normal(size=(2, B, T, 12 * J))
+    h = rng.normal(size=(B, T, 3))
+    got = np.asarray(integrated_velocity_error(*(jnp.asarray(a, jnp.float32) for a in (y, x, h)), mean, std, hip_std))
+
+    def place(feat, hip):
+        f = feat.reshape(T, J, 12) * std + mean
+        yaw = np.concatenate([[0.0], np.cumsum(hip[:-1, 2] * hip_std[2])])
+        R = [Rotation.from_rotvec([0.0, a, 0.0]) for a in yaw]
+        out = [R[0].apply(f[0, :, 0:3])]
+        for t in range(1, T):
+            out.append(out[-1] + R[t - 1].apply(f[t - 1, :, 3:6]))
+        return np.stack(out)
+
+    for b in range(B):
+        expect = (place(y[b], h[b]) - place(x[b], h[b])) / std[:, 0:3]
+        np.testing.assert_allclose(got[b], expect, atol=2e-4)
+    # exact features give no drift; a bias of 0.3 cm/frame on one vertical velocity grows as 0.3·t
+    np.testing.assert_allclose(integrated_velocity_error(jnp.asarray(x, jnp.float32), jnp.asarray(x, jnp.float32),
+                                                         jnp.asarray(h, jnp.float32), mean, std, hip_std), 0.0, atol=1e-6)
+    bias = np.zeros((J, 12))
+    bias[1, 4] = 0.3 / std[1, 4]
+    d = np.asarray(integrated_velocity_error(jnp.asarray(x + bias.reshape(-1), jnp.float32), jnp.asarray(x, jnp.float32),
+                                             jnp.asarray(h, jnp.float32), mean, std, hip_std))
+    np.testing.assert_allclose(d[0, :, 1, 1] * std[1, 1], 0.3 * np.arange(T), atol=1e-5)
+    assert np.abs(np.delete(d[0].reshape(T, -1), 4, axis=1)).max() < 1e-5
+
+
+def test_loss_adds_the_weighted_integrated_velocity_term():
+    from jaxcontact.manifold_model import integrated_velocity_error, manifold_loss
+
+    cfg = dataclasses.replace(CONFIGS["tiny"], velocity_integral_weight=0.7)
+    J = 2
+    net = Manifold(cfg, 12 * J)
+    x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 12 * J)), 0.1 * jnp.ones((3, 10, 3))
+    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
+    with pytest.raises(ValueError, match="normalisation stats"):
+        manifold_loss(net, cfg)
+    loss, aux = manifold_loss(net, cfg, stats)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    base, _ = manifold_loss(net, dataclasses.replace(cfg, velocity_integral_weight=0.0))(params, {"x": x, "h": h},
+                                                                                           jax.random.PRNGKey(2))
+    np.testing.assert_allclose(loss, base + 0.7 * aux["velocity_drift"], rtol=1e-5)
+    assert float(aux["velocity_drift"]) > 0
+
+
 @pytest.fixture(scope="module")
 def fixture_dataset(tmp_path_factory):
     src = D.discover([CLIPS / "dataset-1_walk_normal_001.bvh.gz", CLIPS / "dataset-2_walk_normal_001.bvh.gz"])
@@ -111,6 +168,20 @@ def test_training_improves_round_trip_and_storage(fixture_dataset, tmp_path):
     assert smp.shape == (3, 50) + feats.shape[1:]
     gp = after.animate(jnp.asarray(smp), jnp.broadcast_to(hip[:50], (3, 50, 3)))
     assert gp.shape == (3, 50, 21, 3) and np.all(np.isfinite(np.asarray(gp)))
+    # a model's own drift gain is stored with it and is what animate uses unless told otherwise
+    tuned = dataclasses.replace(after, drift_gain=0.2)
+    tuned.save(tmp_path / "k.msgpack")
+    back = load_manifold(tmp_path / "k.msgpack")
+    assert back.drift_gain == 0.2 and after.drift_gain == 0.0
+    hb = jnp.broadcast_to(hip[:50], (3, 50, 3))
+    np.testing.assert_allclose(np.asarray(back.animate(smp, hb)), np.asarray(after.animate(smp, hb, drift_gain=0.2)), atol=1e-4)
+    assert np.abs(np.asarray(back.animate(smp, hb)) - np.asarray(gp)).max() > 1e-3
+    with pytest.raises(ValueError, match="drift_gain must be in"):
+        dataclasses.replace(after, drift_gain=1.5)
+    with pytest.raises(ValueError, match="step applies to training workdirs"):
+        load_manifold(tmp_path / "k.msgpack", step=25)
+    with pytest.raises(FileNotFoundError, match="no checkpoint of step 7"):
+        load_manifold(tmp_path / "b", step=7)
 
 
 def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
@@ -135,6 +206,9 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert len(files) == 2 and load_bvh(files[0]).num_frames == 195
     assert main(["project", clips[0], "-o", str(tmp_path / "p.bvh"), "--checkpoint", w]) == 0
     assert load_bvh(tmp_path / "p.bvh").num_frames == 195
+    assert main(["project", clips[0], "-o", str(tmp_path / "p2.bvh"), "--checkpoint", w, "--drift-gain", "0.2"]) == 0
+    a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
+    assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file
     # a skeleton the manifold was not trained on is refused with a clear message
     capsys.readouterr()
     assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2

@@ -61,12 +61,18 @@ class ManifoldConfig:
     beta: float = 1e-4
     kl_reduction: str = "mean"
     smooth_l1_delta: float = 1.0
+    # weight of the integrated-velocity term (not in the paper, 0 there): the smooth-L1 of the drift that
+    # velocity-based reconstruction of the decoded features would accumulate against the data's own, in
+    # units of each joint's position std (see ``manifold_model.integrated_velocity_error``)
+    velocity_integral_weight: float = 0.0
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
         if self.kl_reduction not in KL_REDUCTIONS:
             raise ValueError(f"kl_reduction must be one of {KL_REDUCTIONS}, got {self.kl_reduction!r}")
+        if self.velocity_integral_weight < 0:
+            raise ValueError(f"velocity_integral_weight must be >= 0, got {self.velocity_integral_weight}")
         if self.width % self.heads:
             raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
 
@@ -77,9 +83,11 @@ CONFIGS = {
     # reached a lower reconstruction loss (0.209 vs 0.225) at 30 % less time per step. β = 0.1 on the mean
     # KL: at β = 1e-3 the KL never left its initial value (≈ 0.75 per element over 9,000 steps) and prior
     # samples lagged the posterior (contact P/R 0.23 vs 0.76); 0.1 pulls the posterior towards the prior
-    # at the same reconstruction loss over the first 1,100 steps (see experiments/results/attempts/)
+    # at the same reconstruction loss over the first 1,100 steps (see experiments/results/attempts/).
+    # The integrated-velocity term: without it the decoded velocities of this small model drift the feet
+    # by ~10 cm over a 64-frame window under velocity-based reconstruction (experiments/results/manifold.md)
     "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=0.1,
-                          dropout=0.0),
+                          dropout=0.0, velocity_integral_weight=1.0),
     # for tests
     "tiny": ManifoldConfig(width=32, encoder_layers=1, decoder_layers=1, heads=2, ffn=64, latent_tokens=2,
                            frame_latent=4, phases=4, max_frames=64, dropout=0.0),

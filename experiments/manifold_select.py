@@ -1,0 +1,70 @@
+"""Choose the velocity-mode drift gain of a trained manifold on its validation takes, then score the
+choice once on the held-out test takes.
+
+    python experiments/manifold_select.py --tag ivel [--variant sequence] [--gains 0 0.05 0.1 0.2 0.3]
+
+The workdir (runs/manifold_<variant>_<tag>) must have been trained with a validation split
+(``ManifoldTrainConfig.validation_fraction`` > 0, as the ``cpu`` preset is): its validation takes were
+never trained on, and the test takes are not looked at until the gain is fixed. The gain with the
+highest min(contact precision, contact recall) of prior samples on the validation windows wins (ties:
+the smaller gain). Writes experiments/results/manifold_<variant>_<tag>_selection.json.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from jaxcontact import datasets as D
+from jaxcontact.manifold_model import evaluate_manifold, load_manifold
+
+ROOT = Path(__file__).resolve().parents[1]
+KEYS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data", "reconstruction_cm",
+        "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall", "windows")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--variant", choices=("sequence", "frame", "nohip"), default="sequence")
+    ap.add_argument("--tag", required=True)
+    ap.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.05, 0.1, 0.2, 0.3])
+    ap.add_argument("--samples", type=int, default=20)
+    ap.add_argument("--step", type=int, help="a kept checkpoint step (default: the latest)")
+    args = ap.parse_args()
+    name = f"manifold_{args.variant}_{args.tag}"
+    workdir = ROOT / "runs" / name
+    model = load_manifold(workdir, step=args.step)
+    val = model.info.get("validation")
+    if not val or not val.get("fraction"):
+        sys.exit(f"{workdir} was trained without a validation split; nothing to choose on")
+    config = json.loads((workdir / "config.json").read_text())
+    mocap = D.mocap_dir()
+    ds = D.build_dataset([mocap / "bandai-namco-1", mocap / "bandai-namco-2"],
+                         D.DatasetConfig(**config["data_config"]))
+    ds = ds.with_validation(val["fraction"], val["seed"])
+    rows = []
+    for k in args.gains:
+        t0 = time.time()
+        r = evaluate_manifold(model, ds, split="val", samples=args.samples, drift_gain=k)
+        rows.append({"drift_gain": k, **{key: r[key] for key in KEYS}, "seconds": round(time.time() - t0, 1)})
+        print(f"val  k={k:<5g} P {r['contact_precision']:.4f}  R {r['contact_recall']:.4f}  "
+              f"Fv {r['foot_skating']:.3f} (data {r['foot_skating_data']:.3f})  Rec {r['reconstruction_cm']:.2f} cm",
+              flush=True)
+    best = max(rows, key=lambda r: (min(r["contact_precision"], r["contact_recall"]), -r["drift_gain"]))
+    test = evaluate_manifold(model, ds, split="test", samples=args.samples, drift_gain=best["drift_gain"])
+    print(f"test k={best['drift_gain']:g} P {test['contact_precision']:.4f}  R {test['contact_recall']:.4f}  "
+          f"Fv {test['foot_skating']:.3f} (data {test['foot_skating_data']:.3f})  Rec {test['reconstruction_cm']:.2f} cm")
+    out = {
+        "command": f"python experiments/manifold_select.py --variant {args.variant} --tag {args.tag} --gains "
+                   + " ".join(f"{k:g}" for k in args.gains) + (f" --step {args.step}" if args.step else ""),
+        "workdir_step": model.info.get("step"), "validation": val,
+        "validation_clips": int(len(ds.clip_ids("val"))), "rule": "max min(P, R) on val, ties to the smaller gain",
+        "val": rows, "chosen_drift_gain": best["drift_gain"], "test": test,
+    }
+    path = ROOT / "experiments" / "results" / f"{name}_selection.json"
+    path.write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
