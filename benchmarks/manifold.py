@@ -33,7 +33,7 @@ def bench(name, steps):
     tx = make_optimizer(cfg.train)
     state = TrainState(jnp.zeros((), jnp.int32), params, tx.init(params))
     stats = (jnp.zeros((J, 12)), jnp.ones((J, 12)), jnp.ones(3))  # unit statistics: only the cost matters
-    step = jax.jit(make_train_step(manifold_loss(net, cfg.model, stats), tx), donate_argnums=(0,))
+    step = jax.jit(make_train_step(manifold_loss(net, cfg.model, stats, (3, 4, 7, 8), 1.0), tx), donate_argnums=(0,))
     batch = {"x": x, "h": h}
     t0 = time.perf_counter()
     compiled = step.lower(state, batch, rng).compile()

@@ -64,7 +64,7 @@ def main():
 
     def report(step, m):
         print(f"step {step:6d}  loss {m['loss']:.4f}  rec {m['reconstruction']:.4f}  kl {m['kl']:.3f}  "
-              f"drift {m.get('velocity_drift', float('nan')):.4f}  |g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s",
+              f"drift {m.get('velocity_drift', float('nan')):.4f}  foot {m.get('foot_contact', float('nan')):.4f}  |g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s",
               flush=True)
 
     if not args.eval_only:

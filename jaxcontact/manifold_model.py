@@ -35,7 +35,8 @@ from . import rotations as rot
 from .train import TrainConfig, fit, restore_params
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldTrainConfig", "PRESETS", "ManifoldModel", "train_manifold",
-           "evaluate_manifold", "load_manifold", "manifold_loss", "integrated_velocity_error"]
+           "evaluate_manifold", "load_manifold", "manifold_loss", "integrated_velocity_error",
+           "foot_contact_error"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifold_bandai.msgpack"
 
@@ -99,16 +100,36 @@ def integrated_velocity_error(pred, target, hip, feature_mean, feature_std, hip_
     return drift / std[:, 0:3]
 
 
-def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None):
+def foot_contact_error(pred, target, feature_mean, feature_std, feet, eps_v):
+    """Mean over batch, frames and the ``feet`` joints of ``mask · Σ_xyz (v̂ / σ)²`` / 3, with v̂ the
+    decoded velocity (features 3:6) of each foot joint, σ its std, and ``mask`` the frames where the
+    data's same joint moves less than ``eps_v`` (squared cm per frame, the contact rule's limit).
+    ``pred``, ``target``: normalised features ``(B, T, 12·J)``."""
+    mean = jnp.asarray(feature_mean)
+    std = jnp.asarray(feature_std)
+    J = mean.shape[0]
+    B, T = pred.shape[:2]
+    f = jnp.asarray(feet)
+    vd = (target.reshape(B, T, J, 12)[..., f, 3:6] * std[f, 3:6]) + mean[f, 3:6]
+    still = jnp.sum(vd * vd, axis=-1) < eps_v  # (B, T, F)
+    vp = (pred.reshape(B, T, J, 12)[..., f, 3:6] * std[f, 3:6] + mean[f, 3:6]) / std[f, 3:6]
+    return jnp.mean(still * jnp.mean(vp * vp, axis=-1))
+
+
+def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps_v=None):
     """β-VAE loss on normalised arrays: mean smooth-L1 reconstruction + β · KL, the KL reduced as
     ``cfg.kl_reduction`` says (mean over all latent elements, or summed per example and averaged), plus
     ``cfg.velocity_integral_weight`` × the mean smooth-L1 of :func:`integrated_velocity_error`.
 
     ``stats``: ``(feature_mean (J, 12), feature_std (J, 12), hip_std (3,))``, needed for the
-    integrated-velocity term (with stats it is also reported as ``velocity_drift`` at any weight).
+    integrated-velocity term (with stats it is also reported as ``velocity_drift`` at any weight);
+    ``feet`` (foot joint indices) and ``eps_v`` with them for the foot-contact term
+    (:func:`foot_contact_error`, ``cfg.foot_contact_weight``, reported as ``foot_contact``).
     """
     if cfg.velocity_integral_weight > 0 and stats is None:
         raise ValueError("velocity_integral_weight > 0 needs the normalisation stats (feature mean, std, hip std)")
+    if cfg.foot_contact_weight > 0 and (stats is None or feet is None or eps_v is None):
+        raise ValueError("foot_contact_weight > 0 needs the normalisation stats, the foot joints and eps_v")
 
     def loss_fn(params, batch, rng):
         k_z, k_drop = jax.random.split(rng)
@@ -127,6 +148,10 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None):
             drift = jnp.mean(_smooth_l1(integrated_velocity_error(y, x, h, *stats), cfg.smooth_l1_delta))
             loss = loss + cfg.velocity_integral_weight * drift
             aux["velocity_drift"] = drift
+        if stats is not None and feet is not None and eps_v is not None:
+            fc = foot_contact_error(y, x, stats[0], stats[1], feet, eps_v)
+            loss = loss + cfg.foot_contact_weight * fc
+            aux["foot_contact"] = fc
         return loss, aux
 
     return loss_fn
@@ -349,6 +374,7 @@ def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resum
     J = len(ds.skeleton.names)
     mean, std = ds.stats.feature_mean, ds.stats.feature_std
     hip_std = ds.stats.hip_std
+    feet = tuple(ds.skeleton.index(n) for n in get_profile(ds.profile).foot_joints)
     net = Manifold(cfg.model, 12 * J)
     T = cfg.data.window
 
@@ -368,7 +394,7 @@ def train_manifold(ds: D.WindowDataset, workdir, cfg: ManifoldTrainConfig, resum
                   "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
                                  "clips": int(len(ds.clip_ids("val")))},
                   "data": data_args or {}}
-    params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model, (mean, std, hip_std)), get_batch=get_batch,
+    params, last = fit(workdir=workdir, init_params=init, loss_fn=manifold_loss(net, cfg.model, (mean, std, hip_std), feet, ds.config.eps_v), get_batch=get_batch,
                        num_examples=len(starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after)
     return ManifoldModel(cfg.model, params, np.asarray(mean), np.asarray(std), np.asarray(hip_std), ds.skeleton,

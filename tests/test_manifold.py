@@ -111,10 +111,28 @@ def test_integrated_velocity_error_against_a_float64_loop():
     assert np.abs(np.delete(d[0].reshape(T, -1), 4, axis=1)).max() < 1e-5
 
 
+def test_foot_contact_error_by_hand():
+    """Two joints, one of them a foot; the data's foot is still (|v|² < ε_v = 1) at frames 0 and 2 only."""
+    from jaxcontact.manifold_model import foot_contact_error
+
+    J, T = 2, 3
+    mean, std = np.zeros((J, 12)), np.full((J, 12), 2.0)
+    data = np.zeros((1, T, J, 12))
+    data[0, :, 1, 3:6] = [[0.5, 0.0, 0.5], [1.0, 0.5, 0.0], [0.0, 0.0, 0.9]]  # |v|² 0.5, 1.25, 0.81 cm²
+    data[0, :, 0, 3:6] = 0.1  # not a foot: ignored
+    pred = np.zeros((1, T, J, 12))
+    pred[0, :, 1, 3:6] = [[2.0, 0.0, 0.0], [4.0, 4.0, 4.0], [0.0, 2.0, 2.0]]  # cm per frame
+    pred[0, :, 0, 3:6] = 9.0
+    norm = lambda a: jnp.asarray((a - mean) / std, jnp.float32).reshape(1, T, 12 * J)
+    got = float(foot_contact_error(norm(pred), norm(data), mean, std, (1,), 1.0))
+    # frames 0 and 2 count: Σ (v/σ)² / 3 = (1 + 0 + 0) / 3 and (0 + 1 + 1) / 3; mean over 3 frames × 1 foot
+    np.testing.assert_allclose(got, (1 / 3 + 2 / 3) / 3, rtol=1e-6)
+
+
 def test_loss_adds_the_weighted_integrated_velocity_term():
     from jaxcontact.manifold_model import integrated_velocity_error, manifold_loss
 
-    cfg = dataclasses.replace(CONFIGS["tiny"], velocity_integral_weight=0.7)
+    cfg = dataclasses.replace(CONFIGS["tiny"], velocity_integral_weight=0.7, foot_contact_weight=0.3)
     J = 2
     net = Manifold(cfg, 12 * J)
     x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 12 * J)), 0.1 * jnp.ones((3, 10, 3))
@@ -122,11 +140,13 @@ def test_loss_adds_the_weighted_integrated_velocity_term():
     stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
     with pytest.raises(ValueError, match="normalisation stats"):
         manifold_loss(net, cfg)
-    loss, aux = manifold_loss(net, cfg, stats)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
-    base, _ = manifold_loss(net, dataclasses.replace(cfg, velocity_integral_weight=0.0))(params, {"x": x, "h": h},
-                                                                                           jax.random.PRNGKey(2))
-    np.testing.assert_allclose(loss, base + 0.7 * aux["velocity_drift"], rtol=1e-5)
-    assert float(aux["velocity_drift"]) > 0
+    with pytest.raises(ValueError, match="the foot joints and eps_v"):
+        manifold_loss(net, cfg, stats)
+    loss, aux = manifold_loss(net, cfg, stats, (1,), 4.0)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    plain = dataclasses.replace(cfg, velocity_integral_weight=0.0, foot_contact_weight=0.0)
+    base, _ = manifold_loss(net, plain)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    np.testing.assert_allclose(loss, base + 0.7 * aux["velocity_drift"] + 0.3 * aux["foot_contact"], rtol=1e-5)
+    assert float(aux["velocity_drift"]) > 0 and float(aux["foot_contact"]) > 0
 
 
 @pytest.fixture(scope="module")

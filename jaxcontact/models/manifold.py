@@ -65,14 +65,19 @@ class ManifoldConfig:
     # velocity-based reconstruction of the decoded features would accumulate against the data's own, in
     # units of each joint's position std (see ``manifold_model.integrated_velocity_error``)
     velocity_integral_weight: float = 0.0
+    # weight of the foot-contact term (not in the paper, 0 there; MDM's foot-contact loss on the decoded
+    # velocities): the mean squared normalised velocity of each foot joint at the frames where the data's
+    # same joint moves less than the contact rule's ε_v (see ``manifold_model.foot_contact_error``)
+    foot_contact_weight: float = 0.0
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
         if self.kl_reduction not in KL_REDUCTIONS:
             raise ValueError(f"kl_reduction must be one of {KL_REDUCTIONS}, got {self.kl_reduction!r}")
-        if self.velocity_integral_weight < 0:
-            raise ValueError(f"velocity_integral_weight must be >= 0, got {self.velocity_integral_weight}")
+        if self.velocity_integral_weight < 0 or self.foot_contact_weight < 0:
+            raise ValueError("velocity_integral_weight and foot_contact_weight must be >= 0, got "
+                             f"{self.velocity_integral_weight}, {self.foot_contact_weight}")
         if self.width % self.heads:
             raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
 
@@ -85,9 +90,15 @@ CONFIGS = {
     # samples lagged the posterior (contact P/R 0.23 vs 0.76); 0.1 pulls the posterior towards the prior
     # at the same reconstruction loss over the first 1,100 steps (see experiments/results/attempts/).
     # The integrated-velocity term: without it the decoded velocities of this small model drift the feet
-    # by ~10 cm over a 64-frame window under velocity-based reconstruction (experiments/results/manifold.md)
+    # by ~10 cm over a 64-frame window under velocity-based reconstruction (experiments/results/manifold.md).
+    # Its gradient is large for its value (every velocity feeds the drift of all later frames): at weight
+    # 1 the gradient norm was 7-13 against 0.1 for the reconstruction alone, the reconstruction loss stalled
+    # at 0.23 (0.07 without the term at 3,000 steps) and validation samples had no contacts at all
+    # (experiments/results/attempts/); 0.02 puts the two gradients on a par. The foot-contact term: decoded
+    # stance feet jitter across the contact rule's speed limit (on the decoded features 35 % more contact
+    # events than the data and 17 % of the contact/swing runs at most 2 frames long, against 0.7 %)
     "cpu": ManifoldConfig(width=128, encoder_layers=3, decoder_layers=3, ffn=512, latent_tokens=4, beta=0.1,
-                          dropout=0.0, velocity_integral_weight=1.0),
+                          dropout=0.0, velocity_integral_weight=0.02, foot_contact_weight=0.5),
     # for tests
     "tiny": ManifoldConfig(width=32, encoder_layers=1, decoder_layers=1, heads=2, ffn=64, latent_tokens=2,
                            frame_latent=4, phases=4, max_frames=64, dropout=0.0),
