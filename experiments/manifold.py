@@ -37,6 +37,7 @@ def main():
     ap.add_argument("--export", action="store_true", help="write the bundled default manifold")
     ap.add_argument("--tag", default="", help="name suffix of the workdir and result files (runs/manifold_<variant>_<tag>)")
     ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
+    ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
     ap.add_argument("--validation-fraction", type=float, help="override the share of training takes held out for validation")
     ap.add_argument("--keep-checkpoints", type=int, help="keep this many checkpoints (default: the config's)")
     ap.add_argument("--step", type=int, help="with --eval-only: evaluate this kept checkpoint (writes <name>_<step>steps.json)")
@@ -53,6 +54,8 @@ def main():
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
     if args.velocity_integral_weight is not None:
         cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, velocity_integral_weight=args.velocity_integral_weight))
+    if args.foot_contact_weight is not None:
+        cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, foot_contact_weight=args.foot_contact_weight))
     if args.validation_fraction is not None:
         cfg = dataclasses.replace(cfg, validation_fraction=args.validation_fraction)
     if args.keep_checkpoints:
@@ -80,6 +83,7 @@ def main():
                    + (f" --steps {args.steps}" if args.steps else "") + (f" --tag {args.tag}" if args.tag else "")
                    + (f" --velocity-integral-weight {args.velocity_integral_weight:g}"
                       if args.velocity_integral_weight is not None else "")
+                   + (f" --foot-contact-weight {args.foot_contact_weight:g}" if args.foot_contact_weight is not None else "")
                    + (f" --validation-fraction {args.validation_fraction:g}" if args.validation_fraction is not None else "")
                    + (f" --keep-checkpoints {args.keep_checkpoints}" if args.keep_checkpoints else "")
                    + (" --resume" if args.resume else ""),
