@@ -178,7 +178,7 @@ class _StepReporter:
             self.bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr)
 
     def __call__(self, step, m):
-        vals = {k: f"{m[k]:.4f}" for k in self.keys}
+        vals = {k: f"{m[k]:.4f}" for k in self.keys if k in m}
         if self.bar is not None:
             self.bar.n = step
             self.bar.set_postfix(vals)
@@ -245,7 +245,7 @@ def cmd_train_manifold(args) -> int:
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     if args.steps:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl"))
+    return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"))
 
 
 def cmd_eval_manifold(args) -> int:
