@@ -249,13 +249,11 @@ def cmd_train_manifold(args) -> int:
 
 
 def cmd_eval_manifold(args) -> int:
-    from .manifold_model import evaluate_manifold, load_manifold
+    from .manifold_model import evaluate_manifold
 
-    _check_drift_gain(args)
-    model = load_manifold(args.checkpoint)
+    model, gain = _manifold_and_gain(args)
     ds = _build_dataset(args, _saved_data_config(args.checkpoint), quiet=args.json)
-    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode,
-                            drift_gain=args.drift_gain)
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode, drift_gain=gain)
     if args.json:
         print(json.dumps(res))
     else:
@@ -264,9 +262,15 @@ def cmd_eval_manifold(args) -> int:
     return 0
 
 
-def _check_drift_gain(args):
+def _manifold_and_gain(args):
+    """The manifold of ``--checkpoint`` and the drift gain to reconstruct with (``--drift-gain``, checked
+    before anything loads, else the model's own)."""
+    from .manifold_model import load_manifold
+
     if args.drift_gain is not None and not 0.0 <= args.drift_gain <= 1.0:
         raise ValueError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+    model = load_manifold(args.checkpoint)
+    return model, (model.drift_gain if args.drift_gain is None else args.drift_gain)
 
 
 def _manifold_inputs(path, model):
@@ -292,11 +296,7 @@ def _write_decoded(clip, features, path, mode, drift_gain=0.0):
 def cmd_sample(args) -> int:
     import jax
 
-    from .manifold_model import load_manifold
-
-    _check_drift_gain(args)
-    model = load_manifold(args.checkpoint)
-    gain = model.drift_gain if args.drift_gain is None else args.drift_gain
+    model, gain = _manifold_and_gain(args)
     clip = _manifold_inputs(args.hip_from, model)
     out = Path(args.out)
     samples = model.sample_clip(clip.encoded.hip, args.n, jax.random.PRNGKey(args.seed))
@@ -308,11 +308,7 @@ def cmd_sample(args) -> int:
 
 
 def cmd_project(args) -> int:
-    from .manifold_model import load_manifold
-
-    _check_drift_gain(args)
-    model = load_manifold(args.checkpoint)
-    gain = model.drift_gain if args.drift_gain is None else args.drift_gain
+    model, gain = _manifold_and_gain(args)
     clip = _manifold_inputs(args.file, model)
     feats = model.project_clip(clip.encoded.features, clip.encoded.hip)
     _write_decoded(clip, feats, args.output, args.mode, gain)

@@ -122,9 +122,9 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps
     ``cfg.velocity_integral_weight`` × the mean smooth-L1 of :func:`integrated_velocity_error`.
 
     ``stats``: ``(feature_mean (J, 12), feature_std (J, 12), hip_std (3,))``, needed for the
-    integrated-velocity term (with stats it is also reported as ``velocity_drift`` at any weight);
-    ``feet`` (foot joint indices) and ``eps_v`` with them for the foot-contact term
-    (:func:`foot_contact_error`, ``cfg.foot_contact_weight``, reported as ``foot_contact``).
+    integrated-velocity term (reported as ``velocity_drift``); ``feet`` (foot joint indices) and
+    ``eps_v`` with them for the foot-contact term (:func:`foot_contact_error`, ``cfg.foot_contact_weight``,
+    reported as ``foot_contact``). A term with weight 0 is not computed.
     """
     if cfg.velocity_integral_weight > 0 and stats is None:
         raise ValueError("velocity_integral_weight > 0 needs the normalisation stats (feature mean, std, hip std)")
@@ -144,11 +144,11 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps
         penalty = kl if cfg.kl_reduction == "mean" else jnp.mean(jnp.sum(kl_el.reshape(len(kl_el), -1), axis=-1))
         loss = rec + cfg.beta * penalty
         aux = {"reconstruction": rec, "kl": kl}
-        if stats is not None:
+        if cfg.velocity_integral_weight > 0:
             drift = jnp.mean(_smooth_l1(integrated_velocity_error(y, x, h, *stats), cfg.smooth_l1_delta))
             loss = loss + cfg.velocity_integral_weight * drift
             aux["velocity_drift"] = drift
-        if stats is not None and feet is not None and eps_v is not None:
+        if cfg.foot_contact_weight > 0:
             fc = foot_contact_error(y, x, stats[0], stats[1], feet, eps_v)
             loss = loss + cfg.foot_contact_weight * fc
             aux["foot_contact"] = fc
