@@ -39,6 +39,8 @@ def main():
     ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
     ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
     ap.add_argument("--validation-fraction", type=float, help="override the share of training takes held out for validation")
+    ap.add_argument("--lr-schedule", choices=("constant", "cosine"), help="override the config's learning-rate schedule")
+    ap.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
     ap.add_argument("--keep-checkpoints", type=int, help="keep this many checkpoints (default: the config's)")
     ap.add_argument("--step", type=int, help="with --eval-only: evaluate this kept checkpoint (writes <name>_<step>steps.json)")
     args = ap.parse_args()
@@ -58,6 +60,10 @@ def main():
         cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, foot_contact_weight=args.foot_contact_weight))
     if args.validation_fraction is not None:
         cfg = dataclasses.replace(cfg, validation_fraction=args.validation_fraction)
+    if args.lr_schedule is not None:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, lr_schedule=args.lr_schedule))
+    if args.final_lr_fraction is not None:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, final_lr_fraction=args.final_lr_fraction))
     if args.keep_checkpoints:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, keep_checkpoints=args.keep_checkpoints))
     name = f"manifold_{args.variant}" + (f"_{args.tag}" if args.tag else "")
@@ -85,6 +91,8 @@ def main():
                       if args.velocity_integral_weight is not None else "")
                    + (f" --foot-contact-weight {args.foot_contact_weight:g}" if args.foot_contact_weight is not None else "")
                    + (f" --validation-fraction {args.validation_fraction:g}" if args.validation_fraction is not None else "")
+                   + (f" --lr-schedule {args.lr_schedule}" if args.lr_schedule else "")
+                   + (f" --final-lr-fraction {args.final_lr_fraction:g}" if args.final_lr_fraction is not None else "")
                    + (f" --keep-checkpoints {args.keep_checkpoints}" if args.keep_checkpoints else "")
                    + (" --resume" if args.resume else ""),
         "variant": args.variant, "config": args.config, "train_seconds_this_run": round(train_s, 1),

@@ -243,8 +243,9 @@ def cmd_train_manifold(args) -> int:
     train.maybe_initialize_distributed(args.distributed)
     cfg = PRESETS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
-    if args.steps:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
+                                   ("final_lr_fraction", args.final_lr_fraction)) if v is not None}
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
     return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})", ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"))
 
 
@@ -386,6 +387,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--variant", choices=("sequence", "frame", "nohip"), default="sequence")
     s.add_argument("--workdir", required=True)
     s.add_argument("--steps", type=int)
+    s.add_argument("--lr-schedule", choices=("constant", "cosine"), help="default: the config's")
+    s.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
     s.add_argument("--resume", action="store_true")
     s.add_argument("--distributed", action="store_true")
     s.set_defaults(func=cmd_train_manifold)

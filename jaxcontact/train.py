@@ -30,6 +30,7 @@ __all__ = [
     "TrainState",
     "NonFiniteLossError",
     "make_optimizer",
+    "learning_rate_schedule",
     "make_train_step",
     "data_mesh",
     "batch_indices",
@@ -45,7 +46,12 @@ class NonFiniteLossError(FloatingPointError):
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
-    """Optimisation and bookkeeping settings (saved with every checkpoint)."""
+    """Optimisation and bookkeeping settings (saved with every checkpoint).
+
+    The learning rate rises linearly from 0 over ``warmup_steps``, then is ``constant`` or follows a
+    half ``cosine`` from ``learning_rate`` down to ``final_lr_fraction · learning_rate`` at step
+    ``decay_steps`` (default: ``steps``; held there after it).
+    """
 
     steps: int = 10000
     batch_size: int = 256
@@ -57,6 +63,28 @@ class TrainConfig:
     checkpoint_every: int = 1000
     keep_checkpoints: int = 3
     log_every: int = 50
+    lr_schedule: str = "constant"
+    final_lr_fraction: float = 0.0
+    decay_steps: int | None = None
+
+    def __post_init__(self):
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"TrainConfig.lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
+        if not 0.0 <= self.final_lr_fraction <= 1.0:
+            raise ValueError(f"TrainConfig.final_lr_fraction must lie in [0, 1], got {self.final_lr_fraction}")
+        if self.lr_schedule == "cosine" and self.schedule_horizon <= self.warmup_steps:
+            raise ValueError(
+                f"TrainConfig: the cosine decay ends at step {self.schedule_horizon}, which is not after the "
+                f"{self.warmup_steps} warm-up steps"
+            )
+
+    @property
+    def schedule_horizon(self) -> int:
+        """The step at which a decaying learning rate reaches its final value."""
+        return self.steps if self.decay_steps is None else self.decay_steps
+
+
+LR_SCHEDULES = ("constant", "cosine")
 
 
 @flax.struct.dataclass
@@ -66,16 +94,25 @@ class TrainState:
     opt_state: Any
 
 
-def make_optimizer(cfg: TrainConfig) -> optax.GradientTransformation:
-    """AdamW with an optional linear warm-up and global-norm clipping."""
-    lr = cfg.learning_rate
-    if cfg.warmup_steps:
-        lr = optax.join_schedules(
-            [optax.linear_schedule(0.0, cfg.learning_rate, cfg.warmup_steps), optax.constant_schedule(cfg.learning_rate)],
-            [cfg.warmup_steps],
+def learning_rate_schedule(cfg: TrainConfig):
+    """The learning rate as an optax schedule (a function of the step), see :class:`TrainConfig`; a
+    plain float when it is constant from the start (no schedule counter in the optimiser state)."""
+    peak = cfg.learning_rate
+    if cfg.lr_schedule == "cosine":
+        return optax.warmup_cosine_decay_schedule(
+            0.0, peak, cfg.warmup_steps, cfg.schedule_horizon, end_value=peak * cfg.final_lr_fraction
         )
+    if cfg.warmup_steps:
+        return optax.join_schedules(
+            [optax.linear_schedule(0.0, peak, cfg.warmup_steps), optax.constant_schedule(peak)], [cfg.warmup_steps]
+        )
+    return peak
+
+
+def make_optimizer(cfg: TrainConfig) -> optax.GradientTransformation:
+    """AdamW on :func:`learning_rate_schedule` with optional global-norm clipping."""
     parts = [optax.clip_by_global_norm(cfg.clip_norm)] if cfg.clip_norm else []
-    return optax.chain(*parts, optax.adamw(lr, weight_decay=cfg.weight_decay))
+    return optax.chain(*parts, optax.adamw(learning_rate_schedule(cfg), weight_decay=cfg.weight_decay))
 
 
 def make_train_step(loss_fn: Callable, tx: optax.GradientTransformation):
@@ -199,6 +236,7 @@ def fit(
         saved = json.loads((workdir / "config.json").read_text())
         if saved.get("train", {}).get("seed") != config.seed:
             raise ValueError(f"the checkpoint in {workdir} was trained with seed {saved['train']['seed']}, not {config.seed}")
+        _check_same_schedule(saved.get("train", {}), config, workdir)
         abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, state)
         state = mngr.restore(latest, args=ocp.args.StandardRestore(abstract))
         state = jax.device_put(state, replicated)
@@ -245,6 +283,22 @@ def fit(
     if metrics:
         metrics["compiled_step_variants"] = int(step_fn._cache_size())
     return jax.device_get(state.params), metrics
+
+
+def _check_same_schedule(saved: dict, config: TrainConfig, workdir) -> None:
+    """A resumed run must follow the learning-rate schedule it was trained on (a constant rate allows
+    more steps; a decay's horizon must stay where it was)."""
+    was = saved.get("lr_schedule", "constant")
+    if was != config.lr_schedule:
+        raise ValueError(f"the checkpoint in {workdir} was trained with the {was!r} learning-rate schedule, "
+                         f"not {config.lr_schedule!r}")
+    if was == "cosine":
+        horizon = saved.get("decay_steps") or saved.get("steps")
+        if horizon != config.schedule_horizon:
+            raise ValueError(
+                f"the checkpoint in {workdir} decays its learning rate until step {horizon}, this run until step "
+                f"{config.schedule_horizon}; set decay_steps={horizon} to continue the same schedule"
+            )
 
 
 def _truncate_metrics(path: Path, step: int) -> None:

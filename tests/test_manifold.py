@@ -213,8 +213,15 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
     clips = [str(CLIPS / "dataset-1_walk_normal_001.bvh.gz"), str(CLIPS / "dataset-2_walk_normal_001.bvh.gz")]
     w = str(tmp_path / "w")
-    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "2"]) == 0
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "2",
+                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1"]) == 0
+    saved = json.loads((tmp_path / "w" / "config.json").read_text())["train"]
+    assert (saved["lr_schedule"], saved["final_lr_fraction"], saved["steps"]) == ("cosine", 0.1, 2)
     capsys.readouterr()
+    # a decayed run cannot silently change its schedule's end on resume
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "3",
+                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 2
+    assert "decays its learning rate until step 2" in capsys.readouterr().err
     assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--samples", "2", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",

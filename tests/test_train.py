@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from jaxcontact.models.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, surrogate_bce
-from jaxcontact.train import NonFiniteLossError, TrainConfig, batch_indices, fit
+from jaxcontact.train import NonFiniteLossError, TrainConfig, batch_indices, fit, learning_rate_schedule
 
 HELPER = Path(__file__).with_name("train_helper.py")
 
@@ -86,6 +86,42 @@ def test_resume_needs_a_checkpoint_and_refuses_to_overwrite(tmp_path):
     fit(workdir=tmp_path / "w", **kw)
     with pytest.raises(FileExistsError, match="already has checkpoints"):
         fit(workdir=tmp_path / "w", **kw)
+
+
+def test_learning_rate_schedules_match_hand_values():
+    # warm-up 0 → 1e-3 over 10 steps, then a half cosine to 1e-5 at step 110
+    cos = learning_rate_schedule(TrainConfig(steps=110, learning_rate=1e-3, warmup_steps=10, lr_schedule="cosine",
+                                             final_lr_fraction=0.01))
+    hand = {0: 0.0, 5: 5e-4, 10: 1e-3, 60: 1e-5 + (1e-3 - 1e-5) * 0.5, 85: 1e-5 + (1e-3 - 1e-5) * 0.5 * (1 - 0.5 ** 0.5),
+            110: 1e-5, 200: 1e-5}  # step 85: a quarter of the way from the end, cos(3π/4) = −√½
+    for step, lr in hand.items():
+        np.testing.assert_allclose(float(cos(step)), lr, rtol=1e-5, atol=1e-12, err_msg=f"step {step}")
+    # decay_steps moves the end of the decay independently of the run's length
+    late = learning_rate_schedule(TrainConfig(steps=50, learning_rate=1.0, lr_schedule="cosine", decay_steps=100))
+    np.testing.assert_allclose(float(late(50)), 0.5, rtol=1e-6)
+    warm = learning_rate_schedule(TrainConfig(steps=100, learning_rate=2e-3, warmup_steps=4))
+    assert [round(float(warm(s)), 9) for s in (0, 2, 4, 99)] == [0.0, 1e-3, 2e-3, 2e-3]
+    assert learning_rate_schedule(TrainConfig(learning_rate=3e-4)) == 3e-4
+    with pytest.raises(ValueError, match="lr_schedule must be one of"):
+        TrainConfig(lr_schedule="linear")
+    with pytest.raises(ValueError, match="final_lr_fraction"):
+        TrainConfig(final_lr_fraction=1.5)
+    with pytest.raises(ValueError, match="not after the 20 warm-up steps"):
+        TrainConfig(steps=20, warmup_steps=20, lr_schedule="cosine")
+
+
+def test_resume_keeps_the_learning_rate_schedule(tmp_path):
+    kw = dict(init_params=lambda r: {"w": jnp.zeros(3)}, loss_fn=lambda p, b, r: (jnp.sum((p["w"] - b["x"]) ** 2), {}),
+              get_batch=lambda idx: {"x": np.ones((len(idx), 3), np.float32)}, num_examples=4, run_config={})
+    cfg = TrainConfig(steps=4, batch_size=2, checkpoint_every=2, log_every=1, lr_schedule="cosine", learning_rate=1e-2)
+    fit(workdir=tmp_path, config=cfg, **kw)
+    with pytest.raises(ValueError, match="decays its learning rate until step 4, this run until step 6; set decay_steps=4"):
+        fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "steps": 6}), resume=True, **kw)
+    with pytest.raises(ValueError, match="'cosine' learning-rate schedule, not 'constant'"):
+        fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "lr_schedule": "constant"}), resume=True, **kw)
+    params, m = fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "steps": 6, "decay_steps": 4}),
+                    resume=True, **kw)
+    assert m["step"] == 6
 
 
 def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path):
