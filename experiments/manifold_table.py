@@ -11,10 +11,15 @@ RES = ROOT / "experiments" / "results"
 # (result file stem, row name, log): the current recipe (`cpu`: integrated-velocity term, validation takes
 # held out): the three variants at the same step count, then the sequence-level manifold's full run
 RUNS = [("manifold_sequence_ivel_3000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_ivel_log.txt"),
-        ("manifold_frame_ivel", "Frame-level", "manifold_frame_ivel_log.txt"),
-        ("manifold_nohip_ivel", "No hip (MLD)", "manifold_nohip_ivel_log.txt"),
+        ("manifold_frame_ivel_3000steps", "Frame-level", "manifold_frame_ivel_3000steps_log.txt"),
+        ("manifold_nohip_ivel_3000steps", "No hip (MLD)", "manifold_nohip_ivel_3000steps_log.txt"),
         ("manifold_sequence_ivel_10000steps", "Ours, first segment", "manifold_sequence_ivel_log.txt"),
-        ("manifold_sequence_ivel", "Ours, resumed (the bundled model, here at k = 0)", "manifold_sequence_ivel_resumed_log.txt")]
+        ("manifold_sequence_ivel", "Ours, resumed (the bundled model, here at k = 0)", "manifold_sequence_ivel_resumed_log.txt"),
+        ("manifold_frame_ivel", "Frame-level, resumed", "manifold_frame_ivel_log.txt"),
+        ("manifold_nohip_ivel", "No hip (MLD), resumed", "manifold_nohip_ivel_log.txt")]
+# the three fully trained variants, each at the drift gain chosen on its own validation takes
+TUNED = [("manifold_sequence_ivel", "Ours (sequence-level, hip-conditioned), bundled"),
+         ("manifold_frame_ivel", "Frame-level"), ("manifold_nohip_ivel", "No hip (MLD)")]
 # the earlier recipe (no integrated-velocity term, no validation takes)
 EARLIER = [("manifold_sequence_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_5000steps_log.txt"),
            ("manifold_frame", "Frame-level", "manifold_frame_log.txt"),
@@ -115,6 +120,29 @@ def _selection(stem="manifold_sequence_ivel", bundled=True):
                if bundled else ""), ""]
 
 
+def _tuned():
+    """Every variant at its own validation-chosen drift gain, scored once on the test takes."""
+    rows = []
+    for stem, name in TUNED:
+        p = RES / f"{stem}_selection.json"
+        if not p.exists():
+            continue
+        sel = json.loads(p.read_text())
+        t = sel["test"]
+        rows.append(f"| {name}, {sel['workdir_step']:,} steps | {sel['chosen_drift_gain']:g} | "
+                    f"{t['contact_precision']:.4f} | {t['contact_recall']:.4f} | {t['fmd_vel']:.4f} | "
+                    f"{t['foot_skating']:.3f} ({t['foot_skating'] / t['foot_skating_data']:.2f}× data) | "
+                    f"{t['reconstruction_cm']:.2f} | {t['sample_diversity_cm']:.1f} | "
+                    f"{t['feature_contact_precision']:.3f} / {t['feature_contact_recall']:.3f} |")
+    if len(rows) < 2:
+        return []
+    return ["Each variant at the drift gain chosen on its own validation takes (`python experiments/manifold_select.py "
+            "--variant V --tag ivel --gains 0 0.05 0.1 0.2 0.3`, files `manifold_<variant>_ivel_selection.json`), "
+            "scored once on the test takes (379 windows × 20 samples):", "",
+            "| manifold | k (val) | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | samples on features Ct P. / R. |",
+            "|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
 def main():
     current, configs = _table(RUNS)
     earlier, old_configs = _table(EARLIER)
@@ -149,12 +177,17 @@ def main():
         "The first segment (10,000 steps, 47.4 min) fell short of precision 0.85 on the test takes at its",
         "validation-chosen gain (below); it was resumed for 2,000 more steps (8.8 min, 56.2 min in all, alone",
         "on the machine apart from short evaluations), which its validation takes also prefer (min(P, R) at the",
-        "chosen gain 0.881 → 0.893). The frame-level and no-hip runs trained together (about 0.4–0.55 s per",
-        "step each), interrupted once at their step-500 checkpoints and resumed; the sequence-level row at",
-        "3,000 steps is the full run's own checkpoint of that step (constant learning rate after warm-up, so",
-        "it is the same as a 3,000-step run). The decision to train the sequence-level run on was taken after",
-        "seeing its test number.",
+        "chosen gain 0.881 → 0.893). The decision to train the sequence-level run on was taken after seeing",
+        "its test number. The frame-level and no-hip runs were trained to the same 12,000 steps with the same",
+        "recipe, both at once on the two cores (about 0.4–0.55 s per step each): first to 3,000 steps",
+        "(interrupted once at their step-500 checkpoints and resumed), then resumed from their step-3,000",
+        "checkpoints to 12,000 (the `resumed` rows; the wall time is that segment's, shared with the other",
+        "run). The sequence-level row at 3,000 steps is the full run's own checkpoint of that step (constant",
+        "learning rate after warm-up, so it is the same as a 3,000-step run). At both step counts the",
+        "sequence-level hip-conditioned manifold beats the frame-level one, and the no-hip one far behind,",
+        "on contact precision and recall, as in the paper's Table 1.",
         "",
+        *_tuned(),
         *_selection("manifold_sequence_ivel_10000steps", bundled=False),
         *_selection(),
         *[_describe(*c) for c in configs[:1]],
