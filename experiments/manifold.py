@@ -52,20 +52,15 @@ def main():
         sys.exit(f"shared motion capture not found at {mocap} (set JAXCONTACT_MOCAP)")
     cfg = PRESETS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
-    if args.steps:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    if args.velocity_integral_weight is not None:
-        cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, velocity_integral_weight=args.velocity_integral_weight))
-    if args.foot_contact_weight is not None:
-        cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, foot_contact_weight=args.foot_contact_weight))
+    model_overrides = {k: v for k, v in (("velocity_integral_weight", args.velocity_integral_weight),
+                                         ("foot_contact_weight", args.foot_contact_weight)) if v is not None}
+    train_overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
+                                         ("final_lr_fraction", args.final_lr_fraction),
+                                         ("keep_checkpoints", args.keep_checkpoints)) if v is not None}
+    cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, **model_overrides),
+                              train=dataclasses.replace(cfg.train, **train_overrides))
     if args.validation_fraction is not None:
         cfg = dataclasses.replace(cfg, validation_fraction=args.validation_fraction)
-    if args.lr_schedule is not None:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, lr_schedule=args.lr_schedule))
-    if args.final_lr_fraction is not None:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, final_lr_fraction=args.final_lr_fraction))
-    if args.keep_checkpoints:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, keep_checkpoints=args.keep_checkpoints))
     name = f"manifold_{args.variant}" + (f"_{args.tag}" if args.tag else "")
     workdir = ROOT / "runs" / name
     ds = D.build_dataset(data, cfg.data)

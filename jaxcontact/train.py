@@ -233,10 +233,7 @@ def fit(
     if resume:
         if latest is None:
             raise FileNotFoundError(f"no checkpoint to resume from in {workdir / 'checkpoints'}")
-        saved = json.loads((workdir / "config.json").read_text())
-        if saved.get("train", {}).get("seed") != config.seed:
-            raise ValueError(f"the checkpoint in {workdir} was trained with seed {saved['train']['seed']}, not {config.seed}")
-        _check_same_schedule(saved.get("train", {}), config, workdir)
+        _check_resumable(TrainConfig(**json.loads((workdir / "config.json").read_text())["train"]), config, workdir)
         abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, state)
         state = mngr.restore(latest, args=ocp.args.StandardRestore(abstract))
         state = jax.device_put(state, replicated)
@@ -285,20 +282,19 @@ def fit(
     return jax.device_get(state.params), metrics
 
 
-def _check_same_schedule(saved: dict, config: TrainConfig, workdir) -> None:
-    """A resumed run must follow the learning-rate schedule it was trained on (a constant rate allows
-    more steps; a decay's horizon must stay where it was)."""
-    was = saved.get("lr_schedule", "constant")
-    if was != config.lr_schedule:
-        raise ValueError(f"the checkpoint in {workdir} was trained with the {was!r} learning-rate schedule, "
-                         f"not {config.lr_schedule!r}")
-    if was == "cosine":
-        horizon = saved.get("decay_steps") or saved.get("steps")
-        if horizon != config.schedule_horizon:
-            raise ValueError(
-                f"the checkpoint in {workdir} decays its learning rate until step {horizon}, this run until step "
-                f"{config.schedule_horizon}; set decay_steps={horizon} to continue the same schedule"
-            )
+def _check_resumable(saved: TrainConfig, config: TrainConfig, workdir) -> None:
+    """A resumed run keeps the seed (the data order) and the learning-rate schedule it was trained on (a
+    constant rate allows more steps; a decay's horizon must stay where it was)."""
+    if saved.seed != config.seed:
+        raise ValueError(f"the checkpoint in {workdir} was trained with seed {saved.seed}, not {config.seed}")
+    if saved.lr_schedule != config.lr_schedule:
+        raise ValueError(f"the checkpoint in {workdir} was trained with the {saved.lr_schedule!r} learning-rate "
+                         f"schedule, not {config.lr_schedule!r}")
+    if saved.lr_schedule == "cosine" and saved.schedule_horizon != config.schedule_horizon:
+        raise ValueError(
+            f"the checkpoint in {workdir} decays its learning rate until step {saved.schedule_horizon}, this run "
+            f"until step {config.schedule_horizon}; set decay_steps={saved.schedule_horizon} to continue the same schedule"
+        )
 
 
 def _truncate_metrics(path: Path, step: int) -> None:

@@ -117,6 +117,8 @@ def test_resume_keeps_the_learning_rate_schedule(tmp_path):
     fit(workdir=tmp_path, config=cfg, **kw)
     with pytest.raises(ValueError, match="decays its learning rate until step 4, this run until step 6; set decay_steps=4"):
         fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "steps": 6}), resume=True, **kw)
+    with pytest.raises(ValueError, match="trained with seed 0, not 3"):
+        fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "seed": 3}), resume=True, **kw)
     with pytest.raises(ValueError, match="'cosine' learning-rate schedule, not 'constant'"):
         fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "lr_schedule": "constant"}), resume=True, **kw)
     params, m = fit(workdir=tmp_path, config=TrainConfig(**{**cfg.__dict__, "steps": 6, "decay_steps": 4}),
