@@ -38,6 +38,8 @@ def main():
     ap.add_argument("--tag", default="", help="name suffix of the workdir and result files (runs/manifold_<variant>_<tag>)")
     ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
     ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
+    ap.add_argument("--beta", type=float, help="override the config's KL weight")
+    ap.add_argument("--kl-reduction", choices=("mean", "sum"), help="override how the KL is reduced before β")
     ap.add_argument("--validation-fraction", type=float, help="override the share of training takes held out for validation")
     ap.add_argument("--lr-schedule", choices=("constant", "cosine"), help="override the config's learning-rate schedule")
     ap.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
@@ -53,7 +55,8 @@ def main():
     cfg = PRESETS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     model_overrides = {k: v for k, v in (("velocity_integral_weight", args.velocity_integral_weight),
-                                         ("foot_contact_weight", args.foot_contact_weight)) if v is not None}
+                                         ("foot_contact_weight", args.foot_contact_weight),
+                                         ("beta", args.beta), ("kl_reduction", args.kl_reduction)) if v is not None}
     train_overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
                                          ("final_lr_fraction", args.final_lr_fraction),
                                          ("keep_checkpoints", args.keep_checkpoints)) if v is not None}
@@ -85,6 +88,8 @@ def main():
                    + (f" --velocity-integral-weight {args.velocity_integral_weight:g}"
                       if args.velocity_integral_weight is not None else "")
                    + (f" --foot-contact-weight {args.foot_contact_weight:g}" if args.foot_contact_weight is not None else "")
+                   + (f" --beta {args.beta:g}" if args.beta is not None else "")
+                   + (f" --kl-reduction {args.kl_reduction}" if args.kl_reduction else "")
                    + (f" --validation-fraction {args.validation_fraction:g}" if args.validation_fraction is not None else "")
                    + (f" --lr-schedule {args.lr_schedule}" if args.lr_schedule else "")
                    + (f" --final-lr-fraction {args.final_lr_fraction:g}" if args.final_lr_fraction is not None else "")
