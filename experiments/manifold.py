@@ -26,6 +26,21 @@ from jaxcontact.manifold_model import DEFAULT_MANIFOLD, PRESETS, evaluate_manifo
 ROOT = Path(__file__).resolve().parents[1]
 
 
+# flags that override a field of the model config / the training config (each flag is named after its field)
+MODEL_FLAGS = ("velocity_integral_weight", "foot_contact_weight", "beta", "kl_reduction")
+TRAIN_FLAGS = ("steps", "lr_schedule", "final_lr_fraction", "keep_checkpoints")
+
+
+def _command(args) -> str:
+    """The command line that reproduces this run, with the flags it was given."""
+    parts = ["python experiments/manifold.py", f"--variant {args.variant}", f"--config {args.config}"]
+    for dest in ("steps", "tag", *MODEL_FLAGS, "validation_fraction", *TRAIN_FLAGS[1:]):
+        v = getattr(args, dest)
+        if v is not None and v != "":
+            parts.append(f"--{dest.replace('_', '-')} {v:g}" if isinstance(v, float) else f"--{dest.replace('_', '-')} {v}")
+    return " ".join(parts + (["--resume"] if args.resume else []))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--variant", choices=("sequence", "frame", "nohip"), default="sequence")
@@ -54,12 +69,8 @@ def main():
         sys.exit(f"shared motion capture not found at {mocap} (set JAXCONTACT_MOCAP)")
     cfg = PRESETS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
-    model_overrides = {k: v for k, v in (("velocity_integral_weight", args.velocity_integral_weight),
-                                         ("foot_contact_weight", args.foot_contact_weight),
-                                         ("beta", args.beta), ("kl_reduction", args.kl_reduction)) if v is not None}
-    train_overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
-                                         ("final_lr_fraction", args.final_lr_fraction),
-                                         ("keep_checkpoints", args.keep_checkpoints)) if v is not None}
+    model_overrides = {k: getattr(args, k) for k in MODEL_FLAGS if getattr(args, k) is not None}
+    train_overrides = {k: getattr(args, k) for k in TRAIN_FLAGS if getattr(args, k) is not None}
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, **model_overrides),
                               train=dataclasses.replace(cfg.train, **train_overrides))
     if args.validation_fraction is not None:
@@ -83,18 +94,7 @@ def main():
     res = evaluate_manifold(model, ds, split="test", samples=args.samples)
     res["eval_seconds"] = round(time.time() - t1, 1)
     out = {
-        "command": f"python experiments/manifold.py --variant {args.variant} --config {args.config}"
-                   + (f" --steps {args.steps}" if args.steps else "") + (f" --tag {args.tag}" if args.tag else "")
-                   + (f" --velocity-integral-weight {args.velocity_integral_weight:g}"
-                      if args.velocity_integral_weight is not None else "")
-                   + (f" --foot-contact-weight {args.foot_contact_weight:g}" if args.foot_contact_weight is not None else "")
-                   + (f" --beta {args.beta:g}" if args.beta is not None else "")
-                   + (f" --kl-reduction {args.kl_reduction}" if args.kl_reduction else "")
-                   + (f" --validation-fraction {args.validation_fraction:g}" if args.validation_fraction is not None else "")
-                   + (f" --lr-schedule {args.lr_schedule}" if args.lr_schedule else "")
-                   + (f" --final-lr-fraction {args.final_lr_fraction:g}" if args.final_lr_fraction is not None else "")
-                   + (f" --keep-checkpoints {args.keep_checkpoints}" if args.keep_checkpoints else "")
-                   + (" --resume" if args.resume else ""),
+        "command": _command(args),
         "variant": args.variant, "config": args.config, "train_seconds_this_run": round(train_s, 1),
         "steps": cfg.train.steps, "held_out": res,
         "train_config": dataclasses.asdict(cfg.train), "model_config": dataclasses.asdict(cfg.model),

@@ -70,6 +70,13 @@ def _modes():
             "validation takes.", ""]
 
 
+def _cells(h):
+    """The metric cells every results table shares: P, R, FMD_vel, Fv (against the data's), Rec, diversity."""
+    return (f"{h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
+            f"{h['foot_skating']:.3f} ({h['foot_skating'] / h['foot_skating_data']:.2f}× data) | "
+            f"{h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f}")
+
+
 def _table(runs_list):
     rows, runs, configs = [], [], []
     for stem, name, log in runs_list:
@@ -79,9 +86,7 @@ def _table(runs_list):
         r = json.loads(p.read_text())
         h = r["held_out"]
         name = f"{name}, {r['steps']:,} steps"
-        rows.append(f"| {name} | {h['contact_precision']:.4f} | {h['contact_recall']:.4f} | {h['fmd_vel']:.4f} | "
-                    f"{h['foot_skating']:.3f} ({h['foot_skating'] / h['foot_skating_data']:.2f}× data) | "
-                    f"{h['reconstruction_cm']:.2f} | {h['sample_diversity_cm']:.1f} | "
+        rows.append(f"| {name} | {_cells(h)} | "
                     f"{h['projection_contact_precision']:.3f} / {h['projection_contact_recall']:.3f} | "
                     + (f"{h['feature_contact_precision']:.3f} / {h['feature_contact_recall']:.3f} |"
                        if "feature_contact_precision" in h else "– |"))
@@ -129,16 +134,13 @@ def _tuned():
             continue
         sel = json.loads(p.read_text())
         t = sel["test"]
-        rows.append(f"| {name}, {sel['workdir_step']:,} steps | {sel['chosen_drift_gain']:g} | "
-                    f"{t['contact_precision']:.4f} | {t['contact_recall']:.4f} | {t['fmd_vel']:.4f} | "
-                    f"{t['foot_skating']:.3f} ({t['foot_skating'] / t['foot_skating_data']:.2f}× data) | "
-                    f"{t['reconstruction_cm']:.2f} | {t['sample_diversity_cm']:.1f} | "
+        rows.append(f"| {name}, {sel['workdir_step']:,} steps | {sel['chosen_drift_gain']:g} | {_cells(t)} | "
                     f"{t['feature_contact_precision']:.3f} / {t['feature_contact_recall']:.3f} |")
     if len(rows) < 2:
         return []
     return ["Each variant at the drift gain chosen on its own validation takes (`python experiments/manifold_select.py "
             "--variant V --tag ivel --gains 0 0.05 0.1 0.2 0.3`, files `manifold_<variant>_ivel_selection.json`), "
-            "scored once on the test takes (379 windows × 20 samples):", "",
+            f"scored once on the test takes ({t['windows']} windows × {t['samples']} samples):", "",
             "| manifold | k (val) | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | samples on features Ct P. / R. |",
             "|---|---|---|---|---|---|---|---|---|", *rows, ""]
 
