@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 # flags that override a field of the model config / the training config (each flag is named after its field)
-MODEL_FLAGS = ("velocity_integral_weight", "foot_contact_weight", "beta", "kl_reduction")
+MODEL_FLAGS = ("velocity_integral_weight", "foot_contact_weight", "beta", "kl_reduction", "prior_fraction")
 TRAIN_FLAGS = ("steps", "lr_schedule", "final_lr_fraction", "keep_checkpoints")
 
 
@@ -55,6 +55,8 @@ def main():
     ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
     ap.add_argument("--beta", type=float, help="override the config's KL weight")
     ap.add_argument("--kl-reduction", choices=("mean", "sum"), help="override how the KL is reduced before β")
+    ap.add_argument("--prior-fraction", type=float,
+                    help="override the share of each batch decoded from z ~ N(0, I) (self-drift and foot-contact terms only)")
     ap.add_argument("--validation-fraction", type=float, help="override the share of training takes held out for validation")
     ap.add_argument("--lr-schedule", choices=("constant", "cosine"), help="override the config's learning-rate schedule")
     ap.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
@@ -81,9 +83,10 @@ def main():
     t0 = time.time()
 
     def report(step, m):
+        prior = f"prior drift {m['prior_self_drift']:.4f}  " if "prior_self_drift" in m else ""
         print(f"step {step:6d}  loss {m['loss']:.4f}  rec {m['reconstruction']:.4f}  kl {m['kl']:.3f}  "
-              f"drift {m.get('velocity_drift', float('nan')):.4f}  foot {m.get('foot_contact', float('nan')):.4f}  |g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s",
-              flush=True)
+              f"drift {m.get('velocity_drift', float('nan')):.4f}  foot {m.get('foot_contact', float('nan')):.4f}  "
+              f"{prior}|g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s", flush=True)
 
     if not args.eval_only:
         train_manifold(ds, workdir, cfg, resume=args.resume, callback=report,

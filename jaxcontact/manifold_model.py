@@ -36,7 +36,7 @@ from .train import TrainConfig, fit, restore_params
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldTrainConfig", "PRESETS", "ManifoldModel", "train_manifold",
            "evaluate_manifold", "load_manifold", "manifold_loss", "integrated_velocity_error",
-           "foot_contact_error"]
+           "foot_contact_error", "velocity_self_drift"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parent / "data" / "models" / "manifold_bandai.msgpack"
 
@@ -100,6 +100,28 @@ def integrated_velocity_error(pred, target, hip, feature_mean, feature_std, hip_
     return drift / std[:, 0:3]
 
 
+def velocity_self_drift(pred, hip, feature_mean, feature_std, hip_std):
+    """How far velocity-based reconstruction of ``pred`` ends from ``pred``'s own decoded positions.
+
+    ``pred``: normalised features ``(B, T, 12·J)``; ``hip``: the normalised hip ``(B, T, 3)`` it was
+    decoded with. With x_t and R(t) the root position and heading that integrating the hip gives,
+    joint j is decoded at ``x_t + R(t) p_j(t)`` and reconstructed at ``x_0 + R(0) p_j(0) + Σ_{s<t} R(s)
+    v_j(s)``; the second minus the first is returned ``(B, T, J, 3)`` in units of each joint's position
+    std (world axes of the window's first frame; 0 at frame 0 and for features of real motion).
+    """
+    mean = jnp.asarray(feature_mean)
+    std = jnp.asarray(feature_std)
+    J = mean.shape[0]
+    B, T = pred.shape[:2]
+    f = pred.reshape(B, T, J, 12) * std + mean  # physical units
+    root, yaw = integrate_hip(hip * jnp.asarray(hip_std))
+    ry = rot.from_yaw(yaw)[..., None, :]  # (B, T, 1, 4)
+    decoded = root[:, :, None, :] + rot.rotate(ry, f[..., 0:3])  # (B, T, J, 3)
+    steps = rot.rotate(ry[:, :-1], f[:, :-1, :, 3:6])
+    placed = decoded[:, :1] + jnp.concatenate([jnp.zeros_like(decoded[:, :1]), jnp.cumsum(steps, axis=1)], axis=1)
+    return (placed - decoded) / std[:, 0:3]
+
+
 def foot_contact_error(pred, target, feature_mean, feature_std, feet, eps_v):
     """Mean over batch, frames and the ``feet`` joints of ``mask · Σ_xyz (v̂ / σ)²`` / 3, with v̂ the
     decoded velocity (features 3:6) of each foot joint, σ its std, and ``mask`` the frames where the
@@ -125,6 +147,11 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps
     integrated-velocity term (reported as ``velocity_drift``); ``feet`` (foot joint indices) and
     ``eps_v`` with them for the foot-contact term (:func:`foot_contact_error`, ``cfg.foot_contact_weight``,
     reported as ``foot_contact``). A term with weight 0 is not computed.
+
+    With ``cfg.prior_fraction`` > 0 the last ``round(prior_fraction · B)`` rows of the batch are decoded
+    from z ~ N(0, I) with their own hip: they are left out of the reconstruction and KL terms, their
+    drift term is :func:`velocity_self_drift` (the batch's drift is the row-weighted mean of both, and
+    ``prior_self_drift`` reports theirs), and the foot-contact term covers all rows.
     """
     if cfg.velocity_integral_weight > 0 and stats is None:
         raise ValueError("velocity_integral_weight > 0 needs the normalisation stats (feature mean, std, hip std)")
@@ -132,20 +159,33 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps
         raise ValueError("foot_contact_weight > 0 needs the normalisation stats, the foot joints and eps_v")
 
     def loss_fn(params, batch, rng):
-        k_z, k_drop = jax.random.split(rng)
+        k_z, k_drop, k_prior = jax.random.split(rng, 3)
         x, h = batch["x"], batch["h"]
-        mu, logvar = net.apply({"params": params}, x, h, deterministic=False, rngs={"dropout": k_drop},
+        B = x.shape[0]
+        n_prior = int(round(cfg.prior_fraction * B))  # static: the batch shape is
+        if n_prior >= B:
+            raise ValueError(f"prior_fraction {cfg.prior_fraction} leaves no posterior rows in a batch of {B}")
+        n_post = B - n_prior
+        xp = x[:n_post]
+        mu, logvar = net.apply({"params": params}, xp, h[:n_post], deterministic=False, rngs={"dropout": k_drop},
                                method=Manifold.encode)
         z = reparameterize(k_z, mu, logvar)
+        if n_prior:
+            z = jnp.concatenate([z, jax.random.normal(k_prior, (n_prior,) + z.shape[1:], z.dtype)], axis=0)
         y = net.apply({"params": params}, z, h, deterministic=False, rngs={"dropout": k_drop}, method=Manifold.decode)
-        rec = jnp.mean(_smooth_l1(y - x, cfg.smooth_l1_delta))
+        yp = y[:n_post]
+        rec = jnp.mean(_smooth_l1(yp - xp, cfg.smooth_l1_delta))
         kl_el = kl_divergence(mu, logvar)
         kl = jnp.mean(kl_el)
         penalty = kl if cfg.kl_reduction == "mean" else jnp.mean(jnp.sum(kl_el.reshape(len(kl_el), -1), axis=-1))
         loss = rec + cfg.beta * penalty
         aux = {"reconstruction": rec, "kl": kl}
         if cfg.velocity_integral_weight > 0:
-            drift = jnp.mean(_smooth_l1(integrated_velocity_error(y, x, h, *stats), cfg.smooth_l1_delta))
+            drift = jnp.mean(_smooth_l1(integrated_velocity_error(yp, xp, h[:n_post], *stats), cfg.smooth_l1_delta))
+            if n_prior:  # prior rows have no data to drift from: their own decoded positions instead
+                own = jnp.mean(_smooth_l1(velocity_self_drift(y[n_post:], h[n_post:], *stats), cfg.smooth_l1_delta))
+                aux["prior_self_drift"] = own
+                drift = (n_post * drift + n_prior * own) / B
             loss = loss + cfg.velocity_integral_weight * drift
             aux["velocity_drift"] = drift
         if cfg.foot_contact_weight > 0:

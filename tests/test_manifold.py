@@ -242,6 +242,77 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert "skeleton" in capsys.readouterr().err
 
 
+def test_velocity_self_drift_against_a_float64_loop_and_a_real_clip():
+    """Decoded at x_t + R(t) p_j(t), reconstructed at x_0 + R(0) p_j(0) + Σ_{s<t} R(s) v_j(s): the root path
+    x_t and heading R(t) integrated from the hip frame by frame with scipy rotations in float64."""
+    from scipy.spatial.transform import Rotation
+
+    from jaxcontact import load_bvh
+    from jaxcontact.clip import encode_motion
+    from jaxcontact.manifold_model import velocity_self_drift
+
+    rng = np.random.default_rng(5)
+    B, T, J = 2, 6, 3
+    mean = rng.normal(size=(J, 12))
+    std = np.repeat(rng.uniform(0.5, 3.0, size=(J, 4)), 3, axis=1)
+    hip_std = np.array([2.0, 2.0, 0.1])
+    y = rng.normal(size=(B, T, 12 * J))
+    h = rng.normal(size=(B, T, 3))
+    got = np.asarray(velocity_self_drift(jnp.asarray(y, jnp.float32), jnp.asarray(h, jnp.float32), mean, std, hip_std))
+    for b in range(B):
+        f = y[b].reshape(T, J, 12) * std + mean
+        hb = h[b] * hip_std
+        yaw, root = [0.0], [np.zeros(3)]
+        for t in range(1, T):
+            root.append(root[-1] + Rotation.from_rotvec([0.0, yaw[-1], 0.0]).apply([hb[t - 1, 0], 0.0, hb[t - 1, 1]]))
+            yaw.append(yaw[-1] + hb[t - 1, 2])
+        R = [Rotation.from_rotvec([0.0, a, 0.0]) for a in yaw]
+        decoded = np.stack([root[t] + R[t].apply(f[t, :, 0:3]) for t in range(T)])
+        placed = [decoded[0]]
+        for t in range(1, T):
+            placed.append(placed[-1] + R[t - 1].apply(f[t - 1, :, 3:6]))
+        np.testing.assert_allclose(got[b], (np.stack(placed) - decoded) / std[:, 0:3], atol=2e-4)
+    # the features of real motion (a bundled BVH walk) are consistent: no drift over 64 frames
+    clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
+    feats, hip = np.asarray(clip.encoded.features)[:64], np.asarray(clip.encoded.hip)[:64]
+    J = feats.shape[1]
+    mean, std, hip_std = np.zeros((J, 12)), np.full((J, 12), 10.0), np.ones(3)
+    d = np.asarray(velocity_self_drift(jnp.asarray(feats.reshape(1, 64, -1) / 10.0, jnp.float32),
+                                       jnp.asarray(hip[None], jnp.float32), mean, std, hip_std))
+    assert np.abs(d * 10.0).max() < 1e-2  # cm
+
+
+def test_prior_rows_get_only_the_self_drift_and_foot_terms():
+    from jaxcontact.manifold_model import manifold_loss
+
+    with pytest.raises(ValueError, match="prior_fraction"):
+        dataclasses.replace(CONFIGS["tiny"], prior_fraction=1.0)
+    cfg = dataclasses.replace(CONFIGS["tiny"], velocity_integral_weight=0.7, foot_contact_weight=0.3, prior_fraction=0.25)
+    J = 2
+    net = Manifold(cfg, 12 * J)
+    x, h = jax.random.normal(jax.random.PRNGKey(1), (4, 10, 12 * J)), 0.1 * jnp.ones((4, 10, 3))
+    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
+    fn = manifold_loss(net, cfg, stats, (1,), 4.0)
+    loss, aux = fn(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    # one row of four is decoded from the prior: the reconstruction and KL see the other three only
+    x2 = x.at[3].set(0.0)  # row 3's data: still everywhere
+    _, aux2 = fn(params, {"x": x2, "h": h}, jax.random.PRNGKey(2))
+    for k in ("reconstruction", "kl", "velocity_drift", "prior_self_drift"):
+        np.testing.assert_allclose(aux2[k], aux[k], rtol=1e-6)
+    assert float(aux2["foot_contact"]) != float(aux["foot_contact"])  # the data's still frames of row 3 count
+    x3 = x.at[0].set(-x[0])
+    _, aux3 = fn(params, {"x": x3, "h": h}, jax.random.PRNGKey(2))
+    assert float(aux3["reconstruction"]) != float(aux["reconstruction"])
+    np.testing.assert_allclose(loss, aux["reconstruction"] + cfg.beta * aux["kl"] + 0.7 * aux["velocity_drift"]
+                               + 0.3 * aux["foot_contact"], rtol=1e-5)
+    most = manifold_loss(net, dataclasses.replace(cfg, prior_fraction=0.75), stats, (1,), 4.0)
+    with pytest.raises(ValueError, match="no posterior rows"):  # round(0.75 · 2) = 2 of 2 rows
+        most(params, {"x": x[:2], "h": h[:2]}, jax.random.PRNGKey(2))
+    g = jax.grad(lambda p: fn(p, {"x": x, "h": h}, jax.random.PRNGKey(2))[0])(params)
+    assert all(bool(jnp.all(jnp.isfinite(a))) for a in jax.tree_util.tree_leaves(g))
+
+
 def test_bundled_manifold_follows_the_hip_of_a_walk():
     """The default manifold: motions sampled for a bundled walk's hip step when the walk steps."""
     from jaxcontact import load_bvh

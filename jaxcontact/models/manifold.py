@@ -69,6 +69,12 @@ class ManifoldConfig:
     # velocities): the mean squared normalised velocity of each foot joint at the frames where the data's
     # same joint moves less than the contact rule's ε_v (see ``manifold_model.foot_contact_error``)
     foot_contact_weight: float = 0.0
+    # share of each training batch decoded from z ~ N(0, I) instead of the posterior (not in the paper, 0
+    # there): those rows, which are what sampling produces, get no reconstruction or KL term, only the
+    # drift of their own decoded velocities against their own decoded positions (velocity_integral_weight,
+    # see ``manifold_model.velocity_self_drift``) and the foot-contact term against the data of their hip's
+    # window (foot_contact_weight)
+    prior_fraction: float = 0.0
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
@@ -78,6 +84,8 @@ class ManifoldConfig:
         if self.velocity_integral_weight < 0 or self.foot_contact_weight < 0:
             raise ValueError("velocity_integral_weight and foot_contact_weight must be >= 0, got "
                              f"{self.velocity_integral_weight}, {self.foot_contact_weight}")
+        if not 0.0 <= self.prior_fraction < 1.0:
+            raise ValueError(f"prior_fraction must be in [0, 1), got {self.prior_fraction}")
         if self.width % self.heads:
             raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
 
