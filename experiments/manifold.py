@@ -50,6 +50,9 @@ def main():
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--eval-only", action="store_true", help="evaluate the workdir's latest checkpoint again")
     ap.add_argument("--export", action="store_true", help="write the bundled default manifold")
+    ap.add_argument("--export-drift-gain", type=float,
+                    help="with --export: the drift gain the bundled model carries (default: the one chosen on the "
+                         "validation takes by manifold_select.py, else 0)")
     ap.add_argument("--tag", default="", help="name suffix of the workdir and result files (runs/manifold_<variant>_<tag>)")
     ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
     ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
@@ -127,11 +130,19 @@ def main():
         selection = results / f"{name}_selection.json"
         if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
             sel = json.loads(selection.read_text())
-            gain = sel["chosen_drift_gain"]
-            info["held_out"] = sel["test"]
             info["drift_gain_selection"] = {"command": sel["command"], "rule": sel["rule"],
-                                            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall")}
+                                            "chosen": sel["chosen_drift_gain"],
+                                            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall",
+                                                                       "foot_skating", "foot_skating_data")}
                                                     for r in sel["val"]]}
+            if args.export_drift_gain in (None, sel["chosen_drift_gain"]):
+                gain = sel["chosen_drift_gain"]
+                info["held_out"] = sel["test"]
+        if args.export_drift_gain is not None and args.export_drift_gain != gain:
+            gain = args.export_drift_gain
+            info["drift_gain_set_by"] = f"--export-drift-gain {gain:g} (see experiments/results/manifold.md)"
+            if gain != res["drift_gain"]:  # the held-out numbers stored must be those of the gain it carries
+                sys.exit(f"--export-drift-gain {gain:g}: the held-out evaluation above ran at {res['drift_gain']:g}")
         if "validation" in model.info:
             info["validation"] = model.info["validation"]
         model = dataclasses.replace(model, info=info, drift_gain=gain)

@@ -159,12 +159,13 @@ def manifold_loss(net: Manifold, cfg: ManifoldConfig, stats=None, feet=None, eps
         raise ValueError("foot_contact_weight > 0 needs the normalisation stats, the foot joints and eps_v")
 
     def loss_fn(params, batch, rng):
-        k_z, k_drop, k_prior = jax.random.split(rng, 3)
         x, h = batch["x"], batch["h"]
         B = x.shape[0]
         n_prior = int(round(cfg.prior_fraction * B))  # static: the batch shape is
         if n_prior >= B:
             raise ValueError(f"prior_fraction {cfg.prior_fraction} leaves no posterior rows in a batch of {B}")
+        # without prior rows the keys are those of the runs recorded before prior rows existed
+        k_z, k_drop, k_prior = jax.random.split(rng, 3) if n_prior else (*jax.random.split(rng), None)
         n_post = B - n_prior
         xp = x[:n_post]
         mu, logvar = net.apply({"params": params}, xp, h[:n_post], deterministic=False, rngs={"dropout": k_drop},
