@@ -126,23 +126,22 @@ def main():
     if args.export:
         info = {"trained_on": "Bandai-Namco 1+2 training split", "licence": "CC BY-NC 4.0 (trained on Bandai-Namco data)",
                 "command": out["command"], "held_out": res}
-        gain = 0.0
+        chosen, sel = 0.0, None
         selection = results / f"{name}_selection.json"
         if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
             sel = json.loads(selection.read_text())
-            info["drift_gain_selection"] = {"command": sel["command"], "rule": sel["rule"],
-                                            "chosen": sel["chosen_drift_gain"],
+            chosen = sel["chosen_drift_gain"]
+            info["drift_gain_selection"] = {"command": sel["command"], "rule": sel["rule"], "chosen": chosen,
                                             "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall",
                                                                        "foot_skating", "foot_skating_data")}
                                                     for r in sel["val"]]}
-            if args.export_drift_gain in (None, sel["chosen_drift_gain"]):
-                gain = sel["chosen_drift_gain"]
-                info["held_out"] = sel["test"]
-        if args.export_drift_gain is not None and args.export_drift_gain != gain:
-            gain = args.export_drift_gain
+        gain = chosen if args.export_drift_gain is None else args.export_drift_gain
+        if sel is not None and gain == chosen:
+            info["held_out"] = sel["test"]  # scored once at the chosen gain
+        elif gain != res["drift_gain"]:  # the held-out numbers stored must be those of the gain it carries
+            sys.exit(f"--export-drift-gain {gain:g}: the held-out evaluation above ran at {res['drift_gain']:g}")
+        if gain != chosen:
             info["drift_gain_set_by"] = f"--export-drift-gain {gain:g} (see experiments/results/manifold.md)"
-            if gain != res["drift_gain"]:  # the held-out numbers stored must be those of the gain it carries
-                sys.exit(f"--export-drift-gain {gain:g}: the held-out evaluation above ran at {res['drift_gain']:g}")
         if "validation" in model.info:
             info["validation"] = model.info["validation"]
         model = dataclasses.replace(model, info=info, drift_gain=gain)
