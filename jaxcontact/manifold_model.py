@@ -93,11 +93,15 @@ def integrated_velocity_error(pred, target, hip, feature_mean, feature_std, hip_
     B, T = pred.shape[:2]
     err = (pred - target).reshape(B, T, J, 12) * std  # physical units; the mean cancels
     _, yaw = integrate_hip(hip * jnp.asarray(hip_std))
-    ry = rot.from_yaw(yaw)[..., None, :]  # (B, T, 1, 4)
-    first = rot.rotate(ry[:, :1], err[:, :1, :, 0:3])  # (B, 1, J, 3)
-    steps = rot.rotate(ry[:, :-1], err[:, :-1, :, 3:6])  # (B, T-1, J, 3)
-    drift = first + jnp.concatenate([jnp.zeros_like(first), jnp.cumsum(steps, axis=1)], axis=1)
-    return drift / std[:, 0:3]
+    return _velocity_placement(err, rot.from_yaw(yaw)[..., None, :]) / std[:, 0:3]
+
+
+def _velocity_placement(f, ry):
+    """``R(0) p_j(0) + Σ_{s<t} R(s) v_j(s)`` for physical features ``f`` ``(B, T, J, 12)`` and headings
+    ``ry`` ``(B, T, 1, 4)``: where velocity-based reconstruction places each joint, before the root."""
+    first = rot.rotate(ry[:, :1], f[:, :1, :, 0:3])  # (B, 1, J, 3)
+    steps = rot.rotate(ry[:, :-1], f[:, :-1, :, 3:6])  # (B, T-1, J, 3)
+    return first + jnp.concatenate([jnp.zeros_like(first), jnp.cumsum(steps, axis=1)], axis=1)
 
 
 def velocity_self_drift(pred, hip, feature_mean, feature_std, hip_std):
@@ -117,8 +121,7 @@ def velocity_self_drift(pred, hip, feature_mean, feature_std, hip_std):
     root, yaw = integrate_hip(hip * jnp.asarray(hip_std))
     ry = rot.from_yaw(yaw)[..., None, :]  # (B, T, 1, 4)
     decoded = root[:, :, None, :] + rot.rotate(ry, f[..., 0:3])  # (B, T, J, 3)
-    steps = rot.rotate(ry[:, :-1], f[:, :-1, :, 3:6])
-    placed = decoded[:, :1] + jnp.concatenate([jnp.zeros_like(decoded[:, :1]), jnp.cumsum(steps, axis=1)], axis=1)
+    placed = root[:, :1, None, :] + _velocity_placement(f, ry)
     return (placed - decoded) / std[:, 0:3]
 
 
