@@ -30,8 +30,13 @@ __all__ = [
 
 @dataclasses.dataclass(frozen=True)
 class ContactCounts:
-    """Pooled event counts. ``precision`` is 1 when nothing was predicted and ``recall`` is 1 when
-    there was nothing to find (no false positives / no misses)."""
+    """Event counts, pooled over clips by summing.
+
+    ``precision`` = matched / predicted, and 0 when nothing was predicted (a model that predicts no
+    contact change finds none of the events). ``recall`` = matched / reference, and undefined (NaN) when
+    there was nothing to find: a clip without reference events adds nothing to the pooled recall's
+    numerator or denominator (its predicted events still count against the pooled precision), and a pool
+    without any reference event reports NaN rather than a made-up value."""
 
     matched: int
     predicted: int
@@ -39,11 +44,11 @@ class ContactCounts:
 
     @property
     def precision(self) -> float:
-        return self.matched / self.predicted if self.predicted else 1.0
+        return self.matched / self.predicted if self.predicted else 0.0
 
     @property
     def recall(self) -> float:
-        return self.matched / self.reference if self.reference else 1.0
+        return self.matched / self.reference if self.reference else float("nan")
 
     def __add__(self, other: "ContactCounts") -> "ContactCounts":
         return ContactCounts(self.matched + other.matched, self.predicted + other.predicted,

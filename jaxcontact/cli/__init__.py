@@ -1,0 +1,164 @@
+"""The ``jaxcontact`` command line: ``main`` and its parser; one module per command group
+(:mod:`.motion`, :mod:`.data`, :mod:`.models`). Commands import what they need when they run, so
+``info`` and ``contacts`` start without Flax, Optax or Orbax."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["main", "build_parser", "MANIFOLD_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
+
+# names of registries that live in heavier modules, repeated here so the parser stays light; tests check
+# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.datasets.DATASETS, the profiles and the modes
+MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
+DATASET_NAMES = ("bandai", "100style", "xia")
+PROFILE_NAMES = ("100style", "bandai", "cmu")
+MODES = ("rotation", "position", "velocity")
+VARIANTS = ("sequence", "frame", "nohip")
+
+DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
+              "(default: the manifold's own setting; 0 is the paper's rule)")
+
+
+def _lazy(module: str, name: str):
+    """A command handler imported when the command runs."""
+
+    def run(args):
+        import importlib
+
+        return getattr(importlib.import_module(f".{module}", __name__), name)(args)
+
+    return run
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="jaxcontact", description="Decoupled contact for motion style transfer, in JAX.")
+    p.add_argument("--no-compile-cache", action="store_true",
+                   help="do not use JAX's persistent compilation cache (also JAXCONTACT_COMPILATION_CACHE=off)")
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("info", help="describe a BVH file (joints, channels, frames, fps)")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--json", action="store_true", help="print JSON (keys: frames, fps, joints, ...)")
+    s.set_defaults(func=_lazy("motion", "cmd_info"))
+
+    s = sub.add_parser("contacts", help="per-leg foot contacts at 30 fps (supplement Eq. 2)")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
+    s.add_argument("--json", action="store_true", help="print JSON with keys fps, left, right")
+    s.add_argument("--plot", metavar="OUT.png", help="write the hip velocity with the contact intervals")
+    s.add_argument("--predict", action="store_true", help="contacts predicted by f_δ from the hip velocity")
+    s.add_argument("--checkpoint", help="f_δ training workdir or .msgpack (default: the bundled model)")
+    s.set_defaults(func=_lazy("motion", "cmd_contacts"))
+
+    s = sub.add_parser("reconstruct", help="encode into the representation and decode back")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    s.set_defaults(func=_lazy("motion", "cmd_reconstruct"))
+
+    s = sub.add_parser("dataset", help="build (or load from the cache) the windowed training data")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=DATASET_NAMES, help="force an adapter (default: by file name)")
+    s.add_argument("--window", type=int, default=64)
+    s.add_argument("--stride", type=int, default=32)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--motion-puzzle-joints", action="store_true", help="CMU: keep Motion Puzzle's 21 joints")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_lazy("data", "cmd_dataset"))
+
+    s = sub.add_parser("train-contact", help="train f_δ (hip velocity → contacts)")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=DATASET_NAMES, help="force an adapter (default: detected)")
+    s.add_argument("--workdir", required=True, help="checkpoints, config.json and metrics.jsonl go here")
+    s.add_argument("--steps", type=int, default=20000)
+    s.add_argument("--batch-size", type=int, default=256)
+    s.add_argument("--lr", type=float, default=1e-4)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--checkpoint-every", type=int, default=1000)
+    s.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --workdir")
+    s.add_argument("--distributed", action="store_true", help="call jax.distributed.initialize() (multi-host)")
+    s.set_defaults(func=_lazy("models", "cmd_train_contact"))
+
+    s = sub.add_parser("eval-contact", help="Contact Precision-Recall of f_δ against the labels")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled model)")
+    s.add_argument("--data", nargs="+", required=True, help="folders or BVH files")
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--split", choices=("all", "train", "test"), default="all",
+                   help="evaluate every clip (default) or one part of the builder's split")
+    s.add_argument("--seed", type=int, default=0, help="seed of the random hip scaling")
+    s.add_argument("--json", action="store_true",
+                   help="keys: precision, recall, scaled_precision, scaled_recall, clips, events, mode, drift_gain")
+    s.set_defaults(func=_lazy("models", "cmd_eval_contact"))
+
+    s = sub.add_parser("train-manifold", help="train the CVAE motion manifold")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--config", choices=MANIFOLD_CONFIGS, default="cpu")
+    s.add_argument("--variant", choices=VARIANTS, default="sequence")
+    s.add_argument("--workdir", required=True)
+    s.add_argument("--steps", type=int)
+    s.add_argument("--lr-schedule", choices=("constant", "cosine"), help="default: the config's")
+    s.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
+    s.add_argument("--resume", action="store_true")
+    s.add_argument("--distributed", action="store_true")
+    s.set_defaults(func=_lazy("models", "cmd_train_manifold"))
+
+    s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--split", choices=("all", "train", "test"), default="all")
+    s.add_argument("--samples", type=int, default=20)
+    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_lazy("models", "cmd_eval_manifold"))
+
+    s = sub.add_parser("sample", help="N motions that follow the hip of FILE")
+    s.add_argument("--hip-from", required=True, metavar="FILE")
+    s.add_argument("-n", type=int, default=5)
+    s.add_argument("--out", required=True, metavar="DIR", help="folder for the BVH files (created if absent)")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.set_defaults(func=_lazy("models", "cmd_sample"))
+
+    s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
+    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.set_defaults(func=_lazy("models", "cmd_project"))
+
+    s = sub.add_parser("export", help="write a training workdir's model as a bundled .msgpack with its model card")
+    s.add_argument("model", choices=("fdelta", "manifold"))
+    s.add_argument("--checkpoint", required=True, metavar="W", help="the training workdir")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
+    s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")
+    s.add_argument("--drift-gain", type=float, metavar="K", help="manifold: the drift gain the model carries")
+    s.add_argument("--card", metavar="CARD.json",
+                   help="model card merged into the metadata (data, licence, command, held-out numbers)")
+    s.set_defaults(func=_lazy("models", "cmd_export"))
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    from ..io.bvh import BvhError
+
+    try:
+        return args.func(args)
+    except BrokenPipeError:
+        return 0
+    except (BvhError, OSError, ValueError, KeyError, FloatingPointError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"jaxcontact: error: {msg}", file=sys.stderr)
+        return 1 if isinstance(e, (BvhError, OSError)) else 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

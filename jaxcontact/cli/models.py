@@ -1,0 +1,195 @@
+"""Model commands: training, evaluating, sampling, projecting and exporting f_δ and the manifold."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..io.bvh import load_bvh
+from .compile_cache import enable_compilation_cache
+from .data import build_dataset, saved_data_config
+from .progress import StepReporter
+
+__all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
+           "cmd_project", "cmd_export"]
+
+
+def _start(args):
+    """What every model command does first: the persistent compilation cache (unless turned off)."""
+    enable_compilation_cache(not getattr(args, "no_compile_cache", False))
+
+
+def _run_training(args, train_fn, cfg, desc, keys) -> int:
+    """Build the dataset, then ``train_fn(ds, workdir, cfg, ...)`` with a step reporter."""
+    ds = build_dataset(args, cfg.data)
+    report = StepReporter(cfg.train.steps, desc, keys)
+    try:
+        train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                 data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        report.close()
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
+def cmd_train_contact(args) -> int:
+    from .. import training
+    from ..fdelta import CONFIGS, train_contact
+
+    _start(args)
+    training.maybe_initialize_distributed(args.distributed)
+    cfg = CONFIGS["paper"]
+    tc = dataclasses.replace(cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
+                             seed=args.seed, checkpoint_every=args.checkpoint_every)
+    cfg = dataclasses.replace(cfg, train=tc)
+    return _run_training(args, train_contact, cfg, "train f_δ", ("loss", "frame_accuracy"))
+
+
+def cmd_eval_contact(args) -> int:
+    from ..fdelta import clip_arrays, evaluate_contact, load
+
+    _start(args)
+    model = load(args.checkpoint)
+    ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
+    result = evaluate_contact(model, clip_arrays(ds, args.split), seed=args.seed)
+    result["split"] = args.split
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{result['clips']} clips ({args.split}), {result['events']} reference events")
+        print(f"  precision {result['precision']:.4f}  recall {result['recall']:.4f}")
+        print(f"  with hip x U[0.5, 1.5]: precision {result['scaled_precision']:.4f}  recall {result['scaled_recall']:.4f}")
+    return 0
+
+
+def cmd_train_manifold(args) -> int:
+    from .. import training
+    from ..manifold import CONFIGS, train_manifold
+
+    _start(args)
+    training.maybe_initialize_distributed(args.distributed)
+    cfg = CONFIGS[args.config]
+    cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
+    overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
+                                   ("final_lr_fraction", args.final_lr_fraction)) if v is not None}
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+    return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})",
+                         ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"))
+
+
+def _check_gain(gain):
+    if gain is not None and not 0.0 <= gain <= 1.0:
+        raise ValueError(f"--drift-gain must be in [0, 1], got {gain}")
+
+
+def _manifold_and_gain(args):
+    """The manifold of ``--checkpoint`` and the drift gain to reconstruct with (``--drift-gain``, checked
+    before anything loads, else the model's own)."""
+    from ..manifold import load
+
+    _check_gain(args.drift_gain)
+    _start(args)
+    model = load(args.checkpoint)
+    return model, (model.drift_gain if args.drift_gain is None else args.drift_gain)
+
+
+def cmd_eval_manifold(args) -> int:
+    from ..manifold import evaluate_manifold
+
+    model, gain = _manifold_and_gain(args)
+    ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode, drift_gain=gain)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"  {k:<30} {v}")
+    return 0
+
+
+def _manifold_inputs(path, model):
+    from ..representation.clip import encode_motion
+
+    clip = encode_motion(load_bvh(path), model.profile)
+    if clip.motion.skeleton.names != model.skeleton.names:
+        raise ValueError(f"{path}: its skeleton ({clip.profile.name}, {len(clip.motion.skeleton.names)} joints) "
+                         f"is not the manifold's ({model.profile}, {len(model.skeleton.names)} joints)")
+    return clip
+
+
+def _write_decoded(clip, model, features, path, mode, drift_gain=0.0):
+    from ..io.bvh import save_bvh
+    from ..manifold import per_joint
+    from ..representation.clip import decode_clip
+    from ..representation.features import Encoded
+
+    enc = clip.encoded
+    e = Encoded(np.asarray(per_joint(model, features)), enc.hip, enc.root_pos, enc.root_yaw, enc.floor)
+    save_bvh(path, decode_clip(clip, mode, e, drift_gain))
+
+
+def cmd_sample(args) -> int:
+    import jax
+
+    from ..manifold import sample_clip
+
+    if args.n < 1:
+        raise ValueError(f"-n must be at least 1, got {args.n}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out}: exists and is not a folder")
+    model, gain = _manifold_and_gain(args)
+    clip = _manifold_inputs(args.hip_from, model)
+    samples = sample_clip(model, clip.hip, args.n, jax.random.PRNGKey(args.seed))
+    out.mkdir(parents=True, exist_ok=True)
+    stem = Path(args.hip_from).name.split(".")[0]
+    for k in range(args.n):
+        _write_decoded(clip, model, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode, gain)
+    print(f"{args.n} motions following the hip of {args.hip_from} written to {out}")
+    return 0
+
+
+def cmd_project(args) -> int:
+    from ..manifold import project_clip
+
+    model, gain = _manifold_and_gain(args)
+    clip = _manifold_inputs(args.file, model)
+    feats = project_clip(model, clip.features, clip.hip)
+    _write_decoded(clip, model, feats, args.output, args.mode, gain)
+    print(f"{args.output}: {args.file} projected onto the manifold ({args.mode}-based reconstruction)")
+    return 0
+
+
+def cmd_export(args) -> int:
+    """A training workdir's checkpoint as a bundled ``.msgpack`` + ``.json`` with its model card."""
+    from .. import fdelta, manifold
+
+    _check_gain(args.drift_gain)
+    card = {}
+    if args.card:
+        card = json.loads(Path(args.card).read_text())
+        if not isinstance(card, dict):
+            raise ValueError(f"{args.card}: a model card is a JSON object")
+    if not Path(args.checkpoint).is_dir():
+        raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
+    if args.model == "fdelta":
+        if args.drift_gain is not None:
+            raise ValueError("--drift-gain applies to manifolds")
+        model = fdelta.load(args.checkpoint)
+        info = {**{k: v for k, v in model.info.items() if k not in ("workdir", "step")}, "step": model.info["step"]}
+        model = dataclasses.replace(model, info={**info, **card})
+    else:
+        model = manifold.load(args.checkpoint, step=args.step)
+        gain = model.drift_gain if args.drift_gain is None else args.drift_gain
+        held = card.get("held_out", {})
+        if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
+            raise ValueError(f"--drift-gain {gain:g}: the card's held-out numbers were evaluated at drift gain "
+                             f"{held['drift_gain']:g}; a bundled model carries the numbers of its own gain")
+        info = {k: v for k, v in model.info.items() if k != "workdir"}
+        model = dataclasses.replace(model, info={**info, **card}, drift_gain=float(gain))
+    model.save(args.output)
+    print(f"{args.output}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
+    return 0

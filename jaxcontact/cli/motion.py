@@ -1,0 +1,104 @@
+"""Commands on one motion file: ``info``, ``contacts`` and ``reconstruct``. Labels and representations
+only: none of these imports Flax, Optax or Orbax (``contacts --predict`` loads f_δ on demand)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..io.bvh import load_bvh
+
+__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "load_clip", "motion_info"]
+
+
+def motion_info(path: str) -> dict:
+    """Joints, parents, channels, frames and timing of a BVH file, as printed by ``info --json``."""
+    m = load_bvh(path)
+    joints = [
+        {
+            "name": name,
+            "parent": m.skeleton.names[p] if p >= 0 else None,
+            "channels": list(m.channels[j]),
+            "rotation_order": m.rotation_order(j) or None,
+            "offset": [float(v) for v in m.skeleton.offsets[j]],
+        }
+        for j, (name, p) in enumerate(zip(m.skeleton.names, m.skeleton.parents))
+    ]
+    return {
+        "file": str(path),
+        "frames": m.num_frames,
+        "fps": m.fps,
+        "frame_time": m.frame_time,
+        "duration": m.duration,
+        "joints": joints,
+        "end_sites": len(m.skeleton.end_sites),
+    }
+
+
+def cmd_info(args) -> int:
+    info = motion_info(args.file)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"{info['file']}")
+    print(f"  frames    {info['frames']}")
+    print(f"  fps       {info['fps']:.3f}  (frame time {info['frame_time']:g} s)")
+    print(f"  duration  {info['duration']:.3f} s")
+    print(f"  joints    {len(info['joints'])} (+{info['end_sites']} end sites)")
+    width = max(len(j["name"]) for j in info["joints"])
+    for j in info["joints"]:
+        parent = j["parent"] or "-"
+        print(f"    {j['name']:<{width}}  parent {parent:<{width}}  {' '.join(j['channels'])}")
+    return 0
+
+
+def load_clip(path, dataset=None):
+    """A BVH file through the representation (profile ``dataset`` or detected)."""
+    from ..representation.clip import encode_motion
+
+    return encode_motion(load_bvh(path), dataset)
+
+
+def cmd_contacts(args) -> int:
+    clip = load_clip(args.file, args.dataset)
+    c = clip.contacts.astype(int)
+    if args.predict:
+        from .compile_cache import enable_compilation_cache
+
+        enable_compilation_cache(not args.no_compile_cache)
+        from ..fdelta.evaluate import predict_states
+        from ..fdelta.model import load
+
+        c = predict_states(load(args.checkpoint), clip.hip).astype(int)
+    if args.plot:
+        from ..render.plots import plot_hip_contacts
+
+        plot_hip_contacts(args.plot, clip.hip, c, title=Path(args.file).name)
+    if args.json:
+        print(json.dumps({"fps": 30.0, "left": c[:, 0].tolist(), "right": c[:, 1].tolist()}))
+        return 0
+    source = "predicted by f_δ from the hip velocity" if args.predict else "labelled (supplement Eq. 2)"
+    print(f"{args.file}: {clip.num_frames} frames at 30 fps ({clip.profile.name} skeleton), contacts {source}")
+    for leg, name in enumerate(("left", "right")):
+        line = "".join("#" if v else "." for v in c[:, leg])
+        print(f"  {name:<5} stance {c[:, leg].mean():.2f}  {line}")
+    if args.plot:
+        print(f"  plot written to {args.plot}")
+    return 0
+
+
+def cmd_reconstruct(args) -> int:
+    from ..io.bvh import save_bvh
+    from ..representation.clip import decode_clip
+
+    clip = load_clip(args.file, args.dataset)
+    out = decode_clip(clip, args.mode)
+    save_bvh(args.output, out)
+    ref = clip.positions
+    got = out.global_positions() * clip.profile.scale
+    err = np.linalg.norm(got - ref, axis=-1)
+    print(f"{args.output}: {out.num_frames} frames, {args.mode}-based; joint position error "
+          f"mean {err.mean():.4f} cm, max {err.max():.4f} cm")
+    return 0

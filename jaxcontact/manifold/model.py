@@ -1,0 +1,268 @@
+"""The trained manifold as a pytree, and the paper's operations as pure functions of it.
+
+:class:`ManifoldModel` holds the network's parameters, the normalisation statistics and the skeleton's
+bone offsets (leaves) with the configuration, profile, window length and drift gain (static). Every
+function takes raw (unnormalised) arrays in physical units (cm, rad, 30 fps):
+
+* motion features ``x (..., T, 12·J)``, the network's 12·J vector per frame (``(..., T, J, 12)`` as
+  :class:`~jaxcontact.representation.clip.Clip` holds them is accepted too); outputs are ``(..., T, 12·J)``;
+* hip signals ``h (..., T, 3)``; latents ``z (..., *latent_shape(T))``.
+
+:func:`encode` gives the posterior (μ, log σ²), :func:`decode` the features of ``D(z, h)``,
+:func:`sample` decodes z ~ N(0, I), :func:`project` is ``D(E(x).μ, h)`` and :func:`animate` reconstructs
+joint positions. All of them can be jitted, vmapped and differentiated with the model as an argument.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.bodyparts import body_graph, main_children
+from ..core.profiles import get_profile
+from ..core.pytree import Info, bundle
+from ..core.skeleton import Skeleton
+from ..io.storage import bundle_metadata, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
+from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
+from ..representation.reconstruct import decode as reconstruct_decode
+
+__all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate", "flat",
+           "per_joint", "load", "init_params"]
+
+DEFAULT_MANIFOLD = Path(__file__).resolve().parents[1] / "data" / "models" / "manifold_bandai.msgpack"
+
+
+@bundle("params", "feature_mean", "feature_std", "hip_std", "skeleton")
+@dataclasses.dataclass(frozen=True)
+class ManifoldModel:
+    """A trained manifold with its statistics and skeleton.
+
+    Attributes:
+        config: the network's configuration (static).
+        params: its parameters.
+        feature_mean, feature_std: ``(J, 12)`` normalisation of the features; hip_std ``(3,)``.
+        skeleton: the skeleton reconstruction uses (its offsets are a leaf).
+        profile: the skeleton profile's name (static).
+        info: metadata (model card, provenance; static).
+        window: the training window length in frames (static).
+        drift_gain: the velocity-mode drift gain this model is reconstructed with by default (static; 0 is
+            the paper's rule; a shipped model records how it was chosen in ``info["drift_gain_selection"]``).
+    """
+
+    config: ManifoldConfig
+    params: dict
+    feature_mean: jax.Array | np.ndarray
+    feature_std: jax.Array | np.ndarray
+    hip_std: jax.Array | np.ndarray
+    skeleton: Skeleton
+    profile: str
+    info: Info = Info()
+    window: int = 64
+    drift_gain: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.info, Info):
+            object.__setattr__(self, "info", Info(self.info))
+        if not 0.0 <= float(self.drift_gain) <= 1.0:
+            raise ValueError(f"drift_gain must be in [0, 1], got {self.drift_gain}")
+
+    @property
+    def num_joints(self) -> int:
+        return len(self.skeleton.names)
+
+    @property
+    def net(self) -> Manifold:
+        return Manifold(self.config, 12 * self.num_joints)
+
+    def latent_shape(self, frames: int) -> tuple[int, int]:
+        return latent_shape(self.config, frames)
+
+    def main_children(self) -> tuple[int, ...]:
+        return main_children(self.skeleton, body_graph(self.skeleton, get_profile(self.profile)))
+
+    def feet(self) -> tuple[int, int, int, int]:
+        return get_profile(self.profile).foot_indices(self.skeleton)
+
+    # thin wrappers over the module's pure functions
+    def encode(self, x, h=None):
+        return encode(self, x, h)
+
+    def decode(self, z, h):
+        return decode(self, z, h)
+
+    def sample(self, h, n: int, rng):
+        return sample(self, h, n, rng)
+
+    def project(self, x, h):
+        return project(self, x, h)
+
+    def animate(self, x, h, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=None):
+        return animate(self, x, h, start_pos, start_yaw, mode=mode, drift_gain=drift_gain)
+
+    def save(self, path, dtype: str = "float32") -> None:
+        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else)."""
+        cast = jnp.bfloat16 if dtype == "bfloat16" else jnp.float32
+        params = jax.tree_util.tree_map(lambda a: np.asarray(jnp.asarray(a, cast)), jax.device_get(self.params))
+        meta = {"model": "manifold", "model_config": dataclasses.asdict(self.config), "dtype": dtype,
+                "feature_mean": np.asarray(self.feature_mean).tolist(),
+                "feature_std": np.asarray(self.feature_std).tolist(),
+                "hip_std": np.asarray(self.hip_std).tolist(), "profile": self.profile,
+                "skeleton": skeleton_to_json(self.skeleton), "info": self.info.to_dict(), "window": self.window,
+                "drift_gain": float(self.drift_gain)}
+        save_bundle(path, params, meta, indent=None)
+
+
+# ------------------------------------------------------------------------------ layouts
+
+
+def flat(model: ManifoldModel, x):
+    """Features as the network's ``(..., T, 12·J)`` vectors (from ``(..., T, J, 12)`` or already flat)."""
+    x = jnp.asarray(x)
+    J = model.num_joints
+    if x.ndim >= 3 and x.shape[-2:] == (J, 12):
+        return x.reshape(x.shape[:-2] + (12 * J,))
+    if x.ndim >= 2 and x.shape[-1] == 12 * J:
+        return x
+    raise ValueError(f"features must be (..., T, {12 * J}) or (..., T, {J}, 12) for this {J}-joint manifold, "
+                     f"got {x.shape}")
+
+
+def per_joint(model: ManifoldModel, x):
+    """Features as ``(..., T, J, 12)`` (from either layout)."""
+    x = flat(model, x)
+    return x.reshape(x.shape[:-1] + (model.num_joints, 12))
+
+
+def _batched(fn, *arrays, core):
+    """Call ``fn`` on arrays whose last ``core[i]`` axes are one example, with every leading axis folded into
+    one batch axis (added when absent); the outputs get the leading axes back."""
+    lead = arrays[0].shape[: arrays[0].ndim - core[0]]
+    flat_in = [a.reshape((-1,) + a.shape[a.ndim - c:]) for a, c in zip(arrays, core)]
+    out = fn(*flat_in)
+    return jax.tree_util.tree_map(lambda o: o.reshape(lead + o.shape[1:]), out)
+
+
+def _check_hip(h, frames=None):
+    if h.ndim < 2 or h.shape[-1] != 3:
+        raise ValueError(f"hip signals must be (..., T, 3), got {h.shape}")
+    if frames is not None and h.shape[-2] != frames:
+        raise ValueError(f"the hip signal has {h.shape[-2]} frames but the features have {frames}")
+
+
+# ------------------------------------------------------------------------------ the operations
+
+
+def encode(model: ManifoldModel, x, h=None):
+    """Raw features ``(..., T, 12·J)`` (and the hip, used only when the config says so) → the posterior
+    ``(mu, logvar)``, each ``(..., *latent_shape(T))``."""
+    x = flat(model, x)
+    f = (x.reshape(x.shape[:-1] + (model.num_joints, 12)) - model.feature_mean) / model.feature_std
+    f = f.reshape(x.shape)
+    if h is None:
+        h = jnp.zeros(x.shape[:-1] + (3,), f.dtype)
+    h = jnp.asarray(h)
+    _check_hip(h, x.shape[-2])
+    h = h / model.hip_std
+    apply = lambda a, b: model.net.apply({"params": model.params}, a, b, method=Manifold.encode)  # noqa: E731
+    return _batched(apply, f, jnp.broadcast_to(h, f.shape[:-1] + (3,)), core=(2, 2))
+
+
+def decode(model: ManifoldModel, z, h):
+    """A latent ``z (..., *latent_shape(T))`` and a raw hip signal ``h (..., T, 3)`` → raw features
+    ``(..., T, 12·J)``."""
+    h = jnp.asarray(h)
+    _check_hip(h)
+    z = jnp.asarray(z)
+    apply = lambda a, b: model.net.apply({"params": model.params}, a, b, method=Manifold.decode)  # noqa: E731
+    y = _batched(apply, z, h / model.hip_std, core=(2, 2))
+    J = model.num_joints
+    y = y.reshape(y.shape[:-1] + (J, 12)) * model.feature_std + model.feature_mean
+    return y.reshape(y.shape[:-2] + (12 * J,))
+
+
+def sample(model: ManifoldModel, h, n: int, rng):
+    """``n`` motions per hip trajectory, z ~ N(0, I): ``h (T, 3)`` → ``(n, T, 12·J)``; ``h (B, T, 3)`` →
+    ``(B, n, T, 12·J)``."""
+    h = jnp.asarray(h)
+    _check_hip(h)
+    single = h.ndim == 2
+    hb = h[None] if single else h
+    B, T = hb.shape[:2]
+    z = jax.random.normal(rng, (B, n) + model.latent_shape(T), hb.dtype)
+    hh = jnp.broadcast_to(hb[:, None], (B, n, T, 3))
+    out = decode(model, z, hh)
+    return out[0] if single else out
+
+
+def project(model: ManifoldModel, x, h):
+    """Onto the manifold: ``decode(encode(x, h).mu, h)``, raw features ``(..., T, 12·J)``."""
+    mu, _ = encode(model, x, h)
+    return decode(model, mu, h)
+
+
+def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None):
+    """Features (either layout) and hip → global joint positions ``(..., T, J, 3)`` in cm with the floor at
+    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own)."""
+    drift_gain = model.drift_gain if drift_gain is None else drift_gain
+    f = per_joint(model, x)
+    lead = f.shape[:-3]
+    sp = jnp.zeros(lead + (3,), f.dtype) if start_pos is None else start_pos
+    sy = jnp.zeros(lead, f.dtype) if start_yaw is None else start_yaw
+    _, _, gp = reconstruct_decode(f, h, model.skeleton.offsets, sp, sy, parents=model.skeleton.parents,
+                                  main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
+    return gp
+
+
+# ------------------------------------------------------------------------------ storage
+
+
+def init_params(cfg: ManifoldConfig, joints: int, rng=None, frames: int = 8):
+    """Freshly initialised parameters (also the structure template for loading)."""
+    net = Manifold(cfg, 12 * joints)
+    rng = jax.random.PRNGKey(0) if rng is None else rng
+    return net.init({"params": rng}, jnp.zeros((1, frames, 12 * joints)), jnp.zeros((1, frames, 3)))["params"]
+
+
+def load(path=None, step=None) -> ManifoldModel:
+    """A training workdir (its latest checkpoint, or that of ``step``), a ``.msgpack`` file, or the
+    bundled default (trained on Bandai-Namco, CC BY-NC 4.0) when ``path`` is None."""
+    import json
+
+    from ..training import restore_params
+
+    path = Path(path) if path is not None else DEFAULT_MANIFOLD
+    if path.is_dir():
+        cfg_path = path / "config.json"
+        if not cfg_path.is_file():
+            raise FileNotFoundError(f"{path}: not a training workdir (no config.json) and not a .msgpack file")
+        meta = json.loads(cfg_path.read_text())
+        if meta.get("model") != "manifold":
+            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a manifold")
+        cfg = ManifoldConfig(**meta["model_config"])
+        skel = skeleton_from_json(meta["skeleton"])
+        params, step = restore_params(path, init_params(cfg, len(skel.names)), step)
+        info = {"step": step, "workdir": str(path)}
+        if "validation" in meta:
+            info["validation"] = meta["validation"]
+        window = meta["data_config"]["window"]
+    else:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no manifold here (a training workdir or a .msgpack file)")
+        if step is not None:
+            raise ValueError(f"{path}: a .msgpack file holds one set of weights; step applies to training workdirs")
+        meta = bundle_metadata(path)
+        if meta.get("model") != "manifold":
+            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a manifold")
+        cfg = ManifoldConfig(**meta["model_config"])
+        skel = skeleton_from_json(meta["skeleton"])
+        params, _ = load_bundle(path, init_params(cfg, len(skel.names)))
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
+        info = meta.get("info", {})
+        window = meta.get("window", 64)
+    return ManifoldModel(cfg, params, np.asarray(meta["feature_mean"], np.float32),
+                         np.asarray(meta["feature_std"], np.float32), np.asarray(meta["hip_std"], np.float32),
+                         skel, meta["profile"], info, window, float(meta.get("drift_gain", 0.0)))

@@ -1,1 +1,0 @@
-"""Networks (Flax linen modules with frozen-dataclass configurations)."""

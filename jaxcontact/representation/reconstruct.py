@@ -1,0 +1,132 @@
+"""From the representation back to animation: the paper's three reconstruction modes.
+
+* ``rotation``: the 2-axis rotations only. Root-frame rotations become global ones with the heading
+  integrated from the hip signal, then parent-local; FK with the skeleton's bone offsets; the root
+  position is the integrated ground path plus the root joint's own (root-frame) position.
+* ``position``: joint positions with the bone lengths restored from the root outwards (supplement
+  Eq. 1), then each joint's rotation is the predicted one with the minimal swing that aims its bone
+  at the corrected position of its main child (keeping the predicted twist); FK as above.
+* ``velocity``: positions by integrating the joint velocities from the first frame,
+  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``. With ``drift_gain`` k > 0 each integrated
+  step is pulled towards the predicted position, ``p_{t+1} = (1 − k)(p_t + R_root(t)·v_t) + k·p̂_{t+1}``,
+  which bounds the drift of imperfect velocities (k = 0 is the paper's rule, k = 1 the ``position`` mode).
+
+``decode`` is pure, jit-able and differentiable; ``reconstruct`` returns a :class:`~jaxcontact.Motion`
+in the input's world frame and file units.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core import rotations as rot
+from ..core.batching import bucket_size, pad_frames
+from ..core.motion import Motion
+from ..core.skeleton import Skeleton, forward_kinematics, global_to_local, tree_levels
+from .features import Encoded, integrate_hip
+
+__all__ = ["MODES", "decode", "reconstruct", "correct_bone_lengths"]
+
+MODES = ("rotation", "position", "velocity")
+
+
+def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
+    """Supplement Eq. 1, root outwards: p_i ← p'_parent + b_i · normalise(p_i − p'_parent)."""
+    p = jnp.asarray(positions)
+    lengths = jnp.asarray(lengths, p.dtype)
+    for level in tree_levels(parents):
+        js = np.asarray(level.joints)
+        ps = np.asarray(level.parents)
+        d = rot.normalize(p[..., js, :] - p[..., ps, :])
+        p = p.at[..., js, :].set(p[..., ps, :] + lengths[js, None] * d)
+    return p
+
+
+@partial(jax.jit, static_argnames=("parents", "main_child", "mode", "drift_gain"))
+def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity", drift_gain=0.0):
+    """Representation → local rotations ``(..., F, J, 4)`` and root translations ``(..., F, 3)``
+    (centimetres, floor at y = 0), plus global positions ``(..., F, J, 3)`` after FK.
+
+    Args:
+        features: ``(..., F, J, 12)``; hip: ``(..., F, 3)``.
+        offsets: ``(J, 3)`` bone offsets in cm (the root's is ignored).
+        start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
+        parents, main_child: static skeleton tuples (see :func:`jaxcontact.bodyparts.main_children`).
+        mode: ``rotation``, ``position`` or ``velocity``.
+        drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above);
+            static (a setting: each value compiles once), 0 uses a prefix sum.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    f = jnp.asarray(features)
+    offsets = jnp.asarray(offsets, f.dtype)
+    root_pos, yaw = integrate_hip(hip, start_pos, start_yaw)
+    ry = rot.from_yaw(yaw)[..., None, :]
+    gq = rot.mul(ry, rot.from_2axis(f[..., 6:12]))
+    world = root_pos[..., None, :] + rot.rotate(ry, f[..., 0:3])
+    if mode == "rotation":
+        lq, _ = global_to_local(parents, gq, world)
+        root = world[..., 0, :]
+    else:
+        if mode == "velocity":
+            steps = rot.rotate(ry, f[..., 3:6])
+            if drift_gain == 0.0:  # the paper's rule: a prefix sum
+                world = world[..., :1, :, :] + jnp.concatenate(
+                    [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
+                )
+            else:
+                k = float(drift_gain)
+
+                def step(p, xs):
+                    s_t, target = xs
+                    p = (1.0 - k) * (p + s_t) + k * target
+                    return p, p
+
+                # scan over frames: (F, ..., J, 3)
+                s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)
+                tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
+                _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
+                world = jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
+        lengths = jnp.linalg.norm(offsets, axis=-1)
+        world = correct_bone_lengths(world, parents, lengths)
+        mc = np.asarray(main_child)
+        has = mc >= 0
+        child = np.where(has, mc, 0)
+        u = rot.rotate(gq, offsets[child])  # where the predicted rotation points the bone
+        d = world[..., child, :] - world
+        swing = rot.between(u, d)
+        gq = jnp.where(has[:, None], rot.mul(swing, gq), gq)
+        lq, _ = global_to_local(parents, gq, world)
+        root = world[..., 0, :]
+    lq = rot.unroll(lq, axis=-3)  # consecutive frames in one hemisphere
+    t = jnp.broadcast_to(offsets, lq.shape[:-1] + (3,))
+    t = t.at[..., 0, :].set(root)
+    _, gp = forward_kinematics(parents, lq, t)
+    return lq, root, gp
+
+
+def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: str = "velocity",
+                drift_gain: float = 0.0) -> Motion:
+    """Decode an encoded clip into a :class:`Motion` on the prepared skeleton, back in the input's
+    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps (``drift_gain``: see
+    :func:`decode`)."""
+    skel = prepared.skeleton
+    F = np.shape(enc.features)[0]
+    size = bucket_size(F)  # frames are padded so clips of many lengths share one compiled decode
+    lq, root, _ = decode(
+        pad_frames(enc.features, size), pad_frames(enc.hip, size), skel.offsets,
+        np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
+        parents=skel.parents, main_child=tuple(main_child), mode=mode, drift_gain=float(drift_gain),
+    )
+    lq = np.asarray(lq[:F], dtype=np.float64)
+    root = np.asarray(root[:F], dtype=np.float64)
+    root[:, 1] += float(enc.floor)
+    offsets = np.asarray(skel.offsets, dtype=np.float64) / scale
+    trans = np.broadcast_to(offsets, lq.shape[:-1] + (3,)).copy()
+    trans[:, 0] = root / scale
+    ends = tuple((j, tuple(v / scale for v in off)) for j, off in skel.end_sites)
+    return Motion(Skeleton(skel.names, skel.parents, offsets, ends), lq, trans, prepared.frame_time, prepared.channels)
