@@ -1,25 +1,25 @@
 import os
-from pathlib import Path
 
 import jax
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
-CLIPS = ROOT / "jaxcontact" / "data" / "clips"
-MOCAP = Path(os.environ.get("JAXCONTACT_MOCAP", ROOT.parent / "shared" / "mocap"))
+from helpers import MOCAP
 
 
-def shared_files(pattern="**/*.bvh*"):
-    """All shared BVH files matching ``pattern`` (empty when the shared folder is absent)."""
-    if not MOCAP.is_dir():
-        return []
-    return sorted(p for p in MOCAP.glob(pattern) if p.name.endswith((".bvh", ".bvh.gz")))
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if "mocap" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.shared)
 
 
 @pytest.fixture
 def mocap():
+    """The shared motion-capture folder; without it the test skips, or fails when
+    ``JAXCONTACT_REQUIRE_MOCAP=1`` (as in CI)."""
     if not MOCAP.is_dir():
-        pytest.skip(f"shared motion capture not found at {MOCAP} (set JAXCONTACT_MOCAP)")
+        msg = f"shared motion capture not found at {MOCAP} (set JAXCONTACT_MOCAP)"
+        if os.environ.get("JAXCONTACT_REQUIRE_MOCAP") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
     return MOCAP
 
 
@@ -27,7 +27,3 @@ def mocap():
 def x64():
     with jax.enable_x64(True):
         yield
-
-
-def fixture_clips():
-    return sorted(p for p in CLIPS.iterdir() if p.name.endswith((".bvh", ".bvh.gz")))

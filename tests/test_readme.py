@@ -1,6 +1,6 @@
 """The README's first two commands are the ones newcomers and CI run."""
 
-from conftest import ROOT
+from helpers import ROOT
 
 
 def readme_commands():

@@ -103,6 +103,16 @@ class ManifoldModel:
     def animate(self, x, h, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=None):
         return animate(self, x, h, start_pos, start_yaw, mode=mode, drift_gain=drift_gain)
 
+    def project_clip(self, features, hip):
+        from .clips import project_clip
+
+        return project_clip(self, features, hip)
+
+    def sample_clip(self, hip, n: int, rng):
+        from .clips import sample_clip
+
+        return sample_clip(self, hip, n, rng)
+
     def save(self, path, dtype: str = "float32") -> None:
         """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else)."""
         cast = jnp.bfloat16 if dtype == "bfloat16" else jnp.float32

@@ -28,7 +28,6 @@ import numpy as np
 from ..core import rotations as rot
 from ..core.profiles import SkeletonProfile
 from ..core.skeleton import Skeleton
-from .prepare import FPS
 
 __all__ = [
     "Encoded",

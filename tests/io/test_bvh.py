@@ -1,20 +1,17 @@
 """BVH reading and writing: numbers from the file text, round trips, and bad input."""
 
 import gzip
-import json
-import subprocess
-import sys
 
 import jax
 import numpy as np
 import pytest
+from helpers import CLIPS, fixture_clips, shared_files
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from conftest import CLIPS, fixture_clips, shared_files
 from jaxcontact import BvhError, Motion, Skeleton, load_bvh, parse_bvh, save_bvh
-from jaxcontact.bvh import format_bvh
+from jaxcontact.io.bvh import format_bvh
 
 SMALL = """HIERARCHY
 ROOT Hips
@@ -212,12 +209,12 @@ def test_save_is_atomic(tmp_path):
 
 def test_save_failure_midway_leaves_nothing(tmp_path, monkeypatch):
     m = parse_bvh(SMALL)
-    import jaxcontact.bvh as bvh_mod
+    import jaxcontact.io.storage as storage
 
     def boom(*a, **k):
         raise OSError("disk full")
 
-    monkeypatch.setattr(bvh_mod.os, "fsync", boom)
+    monkeypatch.setattr(storage.os, "fsync", boom)
     with pytest.raises(OSError, match="disk full"):
         save_bvh(tmp_path / "x.bvh", m)
     assert list(tmp_path.iterdir()) == []
@@ -265,24 +262,3 @@ def test_write_read_random_layouts(spec):
         np.testing.assert_allclose(m2.global_positions()[:, idx], m.global_positions(), atol=1e-9)
     d = np.abs(np.sum(m2.rotations[:, idx] * q, axis=-1))
     np.testing.assert_allclose(d, 1, atol=1e-12)
-
-
-def test_info_cli_json():
-    out = subprocess.run(
-        [sys.executable, "-m", "jaxcontact", "info", "--json", str(CLIPS / "neutral_01_000.bvh.gz")],
-        capture_output=True, text=True, check=True,
-    )
-    info = json.loads(out.stdout)
-    assert info["frames"] == 327 and abs(info["fps"] - 120) < 0.01 and len(info["joints"]) == 31
-    assert info["joints"][0] == {
-        "name": "Hips", "parent": None, "channels": ["Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation"],
-        "rotation_order": "ZYX", "offset": info["joints"][0]["offset"],
-    }
-
-
-def test_info_cli_reports_errors(tmp_path):
-    bad = tmp_path / "bad.bvh"
-    bad.write_text(BAD["too many values"][0])
-    out = subprocess.run([sys.executable, "-m", "jaxcontact", "info", str(bad)], capture_output=True, text=True)
-    assert out.returncode == 2
-    assert "line 24" in out.stderr and "Traceback" not in out.stderr

@@ -9,13 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from jaxcontact import datasets as D  # noqa: E402
-from jaxcontact.contact_model import ContactTrainConfig, train_contact  # noqa: E402
-from jaxcontact.models.contact_net import ContactNetConfig  # noqa: E402
-from jaxcontact.train import TrainConfig  # noqa: E402
+from jaxcontact.fdelta import ContactTrainConfig, train_contact  # noqa: E402
+from jaxcontact.nn.contact_net import ContactNetConfig  # noqa: E402
+from jaxcontact.training import TrainConfig  # noqa: E402
 
 CLIPS = ROOT / "jaxcontact" / "data" / "clips"
 

@@ -1,13 +1,19 @@
 """Forward kinematics against an independent float64 numpy FK built from the file text."""
 
+import bvh_reference
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import CLIPS, MOCAP, fixture_clips, shared_files
 
-import bvh_reference
-from conftest import CLIPS, MOCAP, fixture_clips, shared_files
-from jaxcontact import Skeleton, forward_kinematics, forward_kinematics_loop, global_to_local, load_bvh
+from jaxcontact import (
+    Skeleton,
+    forward_kinematics,
+    forward_kinematics_loop,
+    global_to_local,
+    load_bvh,
+)
 from jaxcontact import rotations as rot
 
 DATASETS = ["bandai-namco-1", "bandai-namco-2", "xia-cmu", "100style-excerpt"]

@@ -5,8 +5,8 @@ import re
 import time
 
 import numpy as np
+from helpers import fixture_clips
 
-from conftest import fixture_clips
 from jaxcontact import BvhError, parse_bvh
 
 GARBAGE = ["{", "}", "nan", "-inf", "1e400", "JOINT", "ROOT", "End", "Site", "OFFSET", "CHANNELS", "MOTION",

@@ -8,13 +8,17 @@ import sys
 import time
 from pathlib import Path
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxcontact.models.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, surrogate_bce
-from jaxcontact.train import NonFiniteLossError, TrainConfig, batch_indices, fit, learning_rate_schedule
+from jaxcontact.training import (
+    NonFiniteLossError,
+    TrainConfig,
+    batch_indices,
+    fit,
+    learning_rate_schedule,
+)
 
 HELPER = Path(__file__).with_name("train_helper.py")
 
@@ -153,24 +157,3 @@ def test_batch_indices_are_deterministic_epochs():
     assert sorted(a[:10]) == list(range(10)) and sorted(a[10:20]) == list(range(10))
     np.testing.assert_array_equal(batch_indices(3, 10, 4, 1), batch_indices(3, 10, 4, 1))
     assert not np.array_equal(batch_indices(0, 10, 4, 1), batch_indices(0, 10, 4, 2))
-
-
-def test_contact_net_shapes_padding_and_losses():
-    net = ContactNet(ContactNetConfig())
-    h = jnp.ones((2, 40, 3))
-    params = net.init(jax.random.PRNGKey(0), h)["params"]
-    assert set(params) == {"conv_in", "res_0", "res_1", "res_2", "conv_out"}
-    assert params["conv_in"]["kernel"].shape == (11, 3, 32) and params["conv_out"]["kernel"].shape == (1, 32, 2)
-    out = net.apply({"params": params}, h)
-    assert out.shape == (2, 40, 2)
-    assert net.apply({"params": params}, jnp.ones((40, 3))).shape == (40, 2)
-    # hard sigmoid is PyTorch's clamp(x/6 + 1/2, 0, 1)
-    np.testing.assert_allclose(hard_sigmoid(jnp.array([-4.0, -3.0, 0.0, 1.5, 3.0, 9.0])), [0, 0, 0.5, 0.75, 1, 1])
-    # the surrogate loss equals the logistic cross-entropy of 2x/3, finite with a gradient everywhere
-    x = jnp.array([-30.0, -1.0, 0.0, 2.0, 30.0])
-    y = jnp.array([1.0, 0.0, 1.0, 1.0, 0.0])
-    z = np.asarray(x, np.float64) * 2 / 3
-    ref = np.logaddexp(0, -z) + (1 - np.asarray(y, np.float64)) * z  # −[y log σ(z) + (1 − y) log(1 − σ(z))]
-    np.testing.assert_allclose(surrogate_bce(x, y), ref, rtol=1e-5)
-    g = jax.grad(lambda x: jnp.sum(surrogate_bce(x, y)))(x)
-    assert np.all(np.isfinite(g)) and abs(float(g[0])) > 0.5

@@ -1,10 +1,17 @@
-"""Metrics on hand-made cases with known answers."""
+"""Contact labels, body-part graph, dataset adapters, split, statistics and cache. / Metrics on hand-made cases with known answers."""
 
 import numpy as np
 import pytest
 from scipy import linalg
 
 from jaxcontact import metrics as M
+
+
+def test_contact_events():
+    from jaxcontact.metrics import contact_events
+
+    c = np.array([[0, 1], [1, 1], [1, 0], [0, 0], [1, 0]])
+    assert sorted(contact_events(c)) == [(0, -1, 3), (0, 1, 1), (0, 1, 4), (1, -1, 2)]
 
 
 def clip(left, right):
@@ -22,10 +29,17 @@ def test_no_events_at_all():
     c = clip([1, 1, 1], [0, 0, 0])
     r = M.contact_precision_recall([c], [c])
     assert (r.matched, r.predicted, r.reference) == (0, 0, 0)
-    assert r.precision == 1.0 and r.recall == 1.0
-    # nothing predicted but one reference event: precision stays 1, recall is 0
+    # no predicted events: precision 0 (nothing found); no reference events: recall undefined
+    assert r.precision == 0.0 and np.isnan(r.recall)
+    # nothing predicted but one reference event: precision 0, recall 0
     r = M.contact_precision_recall([clip([1, 1, 1], [0, 0, 0])], [clip([1, 1, 0], [0, 0, 0])])
-    assert r.precision == 1.0 and r.recall == 0.0
+    assert r.precision == 0.0 and r.recall == 0.0
+    # a clip without reference events adds nothing to the pooled recall, but its false alarms count
+    with_events = (clip([1, 1, 0, 0], [0, 0, 0, 0]), clip([1, 1, 0, 0], [0, 0, 0, 0]))
+    silent = (clip([1, 0, 0, 0], [0, 0, 0, 0]), clip([1, 1, 1, 1], [0, 0, 0, 0]))
+    r = M.contact_precision_recall([with_events[0], silent[0]], [with_events[1], silent[1]])
+    assert (r.matched, r.predicted, r.reference) == (1, 2, 1)
+    assert r.recall == 1.0 and r.precision == 0.5
 
 
 def test_events_at_the_clip_border():

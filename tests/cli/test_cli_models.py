@@ -1,0 +1,61 @@
+"""Contact labels, body-part graph, dataset adapters, split, statistics and cache. / The CVAE manifold: shapes, variants, KL, training smoke run, round trip, storage."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+from helpers import CLIPS
+
+
+def test_cli_predict_and_eval_contact(tmp_path):
+    f = CLIPS / "dataset-1_walk_normal_001.bvh.gz"
+    out = subprocess.run([sys.executable, "-m", "jaxcontact", "contacts", str(f), "--predict", "--json"],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    assert set(d) == {"fps", "left", "right"} and len(d["left"]) == 195
+    out = subprocess.run([sys.executable, "-m", "jaxcontact", "eval-contact", "--data", str(f),
+                          str(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), "--json"],
+                         capture_output=True, text=True, check=True, env=dict(os.environ, JAXCONTACT_CACHE=str(tmp_path)))
+    r = json.loads(out.stdout)
+    assert {"precision", "recall", "scaled_precision", "scaled_recall", "clips", "events"} <= set(r)
+    assert r["clips"] == 2 and r["precision"] > 0.8
+
+
+def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
+    import json
+
+    from jaxcontact import load_bvh
+    from jaxcontact.cli import main
+
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
+    clips = [str(CLIPS / "dataset-1_walk_normal_001.bvh.gz"), str(CLIPS / "dataset-2_walk_normal_001.bvh.gz")]
+    w = str(tmp_path / "w")
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "2",
+                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1"]) == 0
+    saved = json.loads((tmp_path / "w" / "config.json").read_text())["train"]
+    assert (saved["lr_schedule"], saved["final_lr_fraction"], saved["steps"]) == ("cosine", 0.1, 2)
+    capsys.readouterr()
+    # a decayed run cannot silently change its schedule's end on resume
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "3",
+                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 2
+    assert "decays its learning rate until step 2" in capsys.readouterr().err
+    assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--samples", "2", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
+            "reconstruction_cm"} <= set(r)
+    assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--drift-gain", "1.5"]) == 2
+    assert "--drift-gain must be in [0, 1]" in capsys.readouterr().err
+    assert main(["sample", "--hip-from", clips[0], "-n", "2", "--out", str(tmp_path / "s"), "--checkpoint", w]) == 0
+    files = sorted((tmp_path / "s").iterdir())
+    assert len(files) == 2 and load_bvh(files[0]).num_frames == 195
+    assert main(["project", clips[0], "-o", str(tmp_path / "p.bvh"), "--checkpoint", w]) == 0
+    assert load_bvh(tmp_path / "p.bvh").num_frames == 195
+    assert main(["project", clips[0], "-o", str(tmp_path / "p2.bvh"), "--checkpoint", w, "--drift-gain", "0.2"]) == 0
+    a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
+    assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file
+    # a skeleton the manifold was not trained on is refused with a clear message
+    capsys.readouterr()
+    assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2
+    assert "skeleton" in capsys.readouterr().err

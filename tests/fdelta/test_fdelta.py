@@ -1,0 +1,125 @@
+"""f_δ as a pytree: the bundled model's states, its smooth probability and gradients, storage, and its
+logits against an independent numpy convolution stack in float64."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import CLIPS, count_compiles, tree_allclose
+
+import jaxcontact as jc
+from jaxcontact import fdelta
+from jaxcontact.nn.contact_net import ContactNetConfig
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return jc.encode_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return jc.load_fdelta()
+
+
+def test_bundled_fdelta_predicts_walk_contacts(model, walk):
+    assert model.info["profile"] == "bandai" and "CC BY-NC" in model.info["licence"]
+    res = fdelta.evaluate_contact(model, [(walk.hip, walk.contacts)])
+    assert res["events"] > 20 and res["precision"] > 0.9 and res["recall"] > 0.9
+    assert res["mode"] is None and res["drift_gain"] is None  # judged on the data's own hip, no reconstruction
+
+
+def test_states_are_the_hard_sigmoid_at_one_half(model, walk):
+    h = jnp.asarray(walk.hip)
+    states = np.asarray(fdelta.predict(model, h))
+    hard = np.asarray(fdelta.hard_probability(model, h))
+    smooth = np.asarray(fdelta.probability(model, h))
+    assert states.dtype == bool and states.shape == (walk.num_frames, 2)
+    np.testing.assert_array_equal(states, hard > 0.5)
+    np.testing.assert_array_equal(states, smooth > 0.5)  # the smooth output crosses 1/2 where the paper's does
+    assert 0.3 < states.mean() < 0.7
+    # the smooth probability is σ(2x/3) of the logits
+    x = np.asarray(fdelta.logits(model, h), np.float64)
+    np.testing.assert_allclose(smooth, 1 / (1 + np.exp(-2 * x / 3)), atol=2e-7)
+    np.testing.assert_allclose(hard, np.clip(x / 6 + 0.5, 0, 1), atol=2e-7)
+
+
+def test_smooth_probability_has_a_gradient_on_every_stance_frame(model, walk):
+    """The HardSigmoid saturates (zero gradient) on most frames of the trained model; the smooth
+    probability of each stance frame responds to the hip."""
+    h = jnp.asarray(walk.hip)
+    stance = walk.contacts.astype(bool)
+
+    def jac(fn):
+        j = jax.jacrev(lambda hh: fn(model, hh))(h)  # (F, 2, F, 3)
+        return np.abs(np.asarray(j)).sum(axis=(2, 3))  # (F, 2)
+
+    smooth, hard = jac(fdelta.probability), jac(fdelta.hard_probability)
+    assert np.all(np.isfinite(smooth))
+    assert np.all(smooth[stance] > 1e-6), smooth[stance].min()
+    assert np.mean(hard[stance] == 0) > 0.5  # why the smooth output exists
+
+
+def test_model_is_a_pytree_argument_of_jit_vmap_and_grad(model, walk):
+    leaves = jax.tree_util.tree_leaves(model)
+    n_params = len(jax.tree_util.tree_leaves(model.params))
+    assert len(leaves) == n_params + 1  # the parameters and the hip std; config and info are static
+    h = jnp.asarray(walk.hip[:64])
+    h2 = h + 0.0  # another array of the same shape
+    f = jax.jit(fdelta.probability)
+    with count_compiles() as n:
+        a = f(model, h)
+        b = f(model, h2)
+    assert n[0] == 1
+    np.testing.assert_allclose(a, fdelta.probability(model, h), atol=1e-6)
+    np.testing.assert_array_equal(a, b)
+    hb = jnp.stack([h, h * 0.8, h * 1.2])
+    tree_allclose(jax.vmap(fdelta.probability, in_axes=(None, 0))(model, hb),
+                  jnp.stack([fdelta.probability(model, x) for x in hb]), atol=1e-6)
+    g = jax.grad(lambda m: jnp.sum(fdelta.probability(m, h)))(model)
+    gl = jax.tree_util.tree_leaves(g.params)
+    assert all(np.all(np.isfinite(x)) for x in gl) and max(float(jnp.abs(x).max()) for x in gl) > 0
+    with pytest.raises(ValueError, match=r"\(\.\.\., T, 3\)"):
+        fdelta.logits(model, h[:, :2])
+
+
+def test_save_load_round_trip(model, tmp_path):
+    path = tmp_path / "f.msgpack"
+    model.save(path)
+    back = fdelta.load(path)
+    assert back.config == model.config and back.info == model.info
+    tree_allclose(back.params, model.params)
+    tree_allclose(back.hip_std, model.hip_std)
+    (tmp_path / "g.msgpack").write_bytes(path.read_bytes())  # parameters without their .json
+    with pytest.raises(FileNotFoundError, match="g.json"):
+        fdelta.load(tmp_path / "g.msgpack")
+    with pytest.raises(FileNotFoundError, match="no config.json"):
+        fdelta.load(tmp_path)
+
+
+def _numpy_logits(params, cfg: ContactNetConfig, hip, hip_std):
+    """The supplement's stack written out in numpy float64: reflect padding, 1-D convolutions, ReLU,
+    residual middle layers."""
+
+    def conv(x, p, k):
+        pad = (k - 1) // 2
+        x = np.pad(x, [(pad, k - 1 - pad), (0, 0)], mode="reflect") if pad else x
+        w, b = np.asarray(p["kernel"], np.float64), np.asarray(p["bias"], np.float64)  # (k, Cin, Cout)
+        T = x.shape[0] - k + 1
+        return sum(x[i : i + T] @ w[i] for i in range(k)) + b
+
+    k = cfg.kernels
+    x = np.asarray(hip, np.float64) / np.asarray(hip_std, np.float64)
+    x = np.maximum(conv(x, params["conv_in"], k[0]), 0)
+    for i, ki in enumerate(k[1:-1]):
+        x = x + np.maximum(conv(x, params[f"res_{i}"], ki), 0)
+    return conv(x, params["conv_out"], k[-1])
+
+
+def test_logits_against_numpy_float64(model, walk, x64):
+    params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64), model.params)
+    m64 = fdelta.ContactModel(model.config, params, np.asarray(model.hip_std, np.float64))
+    h = np.asarray(walk.hip[:100], np.float64)
+    got = np.asarray(fdelta.logits(m64, h))
+    assert got.dtype == np.float64
+    np.testing.assert_allclose(got, _numpy_logits(params, model.config, h, model.hip_std), atol=1e-10)
