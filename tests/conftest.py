@@ -4,6 +4,10 @@ import jax
 import pytest
 from helpers import MOCAP
 
+# the command line turns on JAX's persistent compilation cache; tests that run it in-process must not
+# change the configuration of the process (the test of the cache sets its own folder)
+os.environ.setdefault("JAXCONTACT_COMPILATION_CACHE", "off")
+
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
@@ -11,7 +15,7 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.shared)
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def mocap():
     """The shared motion-capture folder; without it the test skips, or fails when
     ``JAXCONTACT_REQUIRE_MOCAP=1`` (as in CI)."""

@@ -151,6 +151,10 @@ def main(argv=None) -> int:
     from ..io.bvh import BvhError
 
     try:
+        if args.command != "info":  # every command that compiles: reuse earlier compilations
+            from .compile_cache import enable_compilation_cache
+
+            enable_compilation_cache(not args.no_compile_cache)
         return args.func(args)
     except BrokenPipeError:
         return 0

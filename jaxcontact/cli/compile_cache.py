@@ -1,4 +1,4 @@
-"""JAX's persistent compilation cache for the model commands.
+"""JAX's persistent compilation cache for every command that compiles (all but ``info``).
 
 Compiled programs are kept in ``$JAXCONTACT_COMPILATION_CACHE`` (default: ``compilation/`` in the
 package's cache folder, :func:`jaxcontact.datasets.cache_dir`), so a second ``jaxcontact project`` or

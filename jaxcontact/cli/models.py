@@ -9,17 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from ..io.bvh import load_bvh
-from .compile_cache import enable_compilation_cache
 from .data import build_dataset, saved_data_config
 from .progress import StepReporter
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
            "cmd_project", "cmd_export"]
-
-
-def _start(args):
-    """What every model command does first: the persistent compilation cache (unless turned off)."""
-    enable_compilation_cache(not getattr(args, "no_compile_cache", False))
 
 
 def _run_training(args, train_fn, cfg, desc, keys) -> int:
@@ -39,7 +33,6 @@ def cmd_train_contact(args) -> int:
     from .. import training
     from ..fdelta import CONFIGS, train_contact
 
-    _start(args)
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS["paper"]
     tc = dataclasses.replace(cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
@@ -51,7 +44,6 @@ def cmd_train_contact(args) -> int:
 def cmd_eval_contact(args) -> int:
     from ..fdelta import clip_arrays, evaluate_contact, load
 
-    _start(args)
     model = load(args.checkpoint)
     ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
     result = evaluate_contact(model, clip_arrays(ds, args.split), seed=args.seed)
@@ -69,7 +61,6 @@ def cmd_train_manifold(args) -> int:
     from .. import training
     from ..manifold import CONFIGS, train_manifold
 
-    _start(args)
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
@@ -91,7 +82,6 @@ def _manifold_and_gain(args):
     from ..manifold import load
 
     _check_gain(args.drift_gain)
-    _start(args)
     model = load(args.checkpoint)
     return model, (model.drift_gain if args.drift_gain is None else args.drift_gain)
 

@@ -65,9 +65,6 @@ def cmd_contacts(args) -> int:
     clip = load_clip(args.file, args.dataset)
     c = clip.contacts.astype(int)
     if args.predict:
-        from .compile_cache import enable_compilation_cache
-
-        enable_compilation_cache(not args.no_compile_cache)
         from ..fdelta.evaluate import predict_states
         from ..fdelta.model import load
 

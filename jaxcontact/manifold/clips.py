@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.batching import crossfade, pad_frames, window_starts
-from .model import ManifoldModel, decode, flat, project
+from .model import ManifoldModel, decode, project
 
 __all__ = ["project_clip", "sample_clip"]
 
@@ -29,12 +29,25 @@ def _padded(a, frames, window):
     return pad_frames(np.asarray(a), max(frames, window), axis=0)
 
 
+def _flat_frames(model: ManifoldModel, features) -> np.ndarray:
+    """``(F, 12·J)`` from either layout, in numpy (no per-length device work)."""
+    f = np.asarray(features)
+    J = model.num_joints
+    if f.ndim == 3 and f.shape[1:] == (J, 12):
+        return f.reshape(len(f), 12 * J)
+    if f.ndim == 2 and f.shape[1] == 12 * J:
+        return f
+    raise ValueError(f"clip features must be (F, {12 * J}) or (F, {J}, 12), got {f.shape}")
+
+
 def project_clip(model: ManifoldModel, features, hip) -> np.ndarray:
     """Project a clip of any length onto the manifold: features ``(F, 12·J)`` or ``(F, J, 12)`` and hip
     ``(F, 3)`` → ``(F, 12·J)``."""
     F = np.shape(hip)[0]
+    if np.shape(features)[0] != F:
+        raise ValueError(f"the clip has {np.shape(features)[0]} frames of features but {F} of hip signal")
     T = model.window
-    f = _padded(flat(model, features), F, T)
+    f = _padded(_flat_frames(model, features), F, T)
     h = _padded(hip, F, T)
     pieces = [(s, _project_window(model, f[s : s + T], h[s : s + T])) for s in window_starts(F, T)]
     return crossfade(F, T, pieces, axis=-2)

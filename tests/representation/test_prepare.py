@@ -6,7 +6,6 @@ from helpers import CLIPS
 from jaxcontact import Motion, Skeleton, load_bvh
 from jaxcontact import rotations as rot
 from jaxcontact.core.profiles import MOTION_PUZZLE_CMU_JOINTS, get_profile
-from jaxcontact.representation import features as ft
 from jaxcontact.representation.prepare import prepare, resample
 
 

@@ -1,0 +1,71 @@
+"""The command line starts light and reuses compilations: ``info`` and ``contacts`` import no Flax, Optax
+or Orbax; the second run of a model command loads its programs from the persistent cache."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from helpers import CLIPS
+
+WALK = str(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
+
+PROBE = """
+import collections, contextlib, io, json, sys
+import jax
+events = collections.Counter()
+jax.monitoring.register_event_listener(lambda name, **kw: events.update([name]))
+from jaxcontact.cli import main
+out = io.StringIO()
+with contextlib.redirect_stdout(out):
+    rc = main(sys.argv[1:])
+heavy = sorted({m.split(".")[0] for m in sys.modules} & {"flax", "optax", "orbax"})
+print(json.dumps({"rc": rc, "heavy": heavy, "events": events, "stdout": out.getvalue()}))
+"""
+
+
+def probe(*args, env=None):
+    out = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True,
+                         env={**os.environ, **(env or {})})
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+@pytest.mark.parametrize("args", [("info", WALK), ("contacts", WALK), ("contacts", WALK, "--json")])
+def test_light_commands_import_no_flax_optax_orbax(args):
+    r = probe(*args)
+    assert r["rc"] == 0 and r["heavy"] == [] and r["stdout"]
+
+
+def test_importtime_shows_no_flax_for_the_motion_commands():
+    out = subprocess.run([sys.executable, "-X", "importtime", "-c", "import jaxcontact.cli.motion"],
+                         capture_output=True, text=True, check=True)
+    imported = {line.split("|")[-1].strip().split(".")[0] for line in out.stderr.splitlines() if "|" in line}
+    assert "jaxcontact" in imported and not imported & {"flax", "optax", "orbax"}
+
+
+def test_model_command_reuses_the_persistent_compilation_cache(tmp_path):
+    env = {"JAXCONTACT_COMPILATION_CACHE": str(tmp_path / "xla")}
+    first = probe("contacts", WALK, "--predict", "--json", env=env)
+    assert first["events"].get("/jax/compilation_cache/cache_misses", 0) > 0
+    assert any((tmp_path / "xla").iterdir())
+    second = probe("contacts", WALK, "--predict", "--json", env=env)
+    assert second["events"].get("/jax/compilation_cache/cache_misses", 0) == 0
+    assert second["events"].get("/jax/compilation_cache/cache_hits", 0) > 0
+    assert json.loads(first["stdout"]) == json.loads(second["stdout"])
+    # and off means off
+    off = probe("--no-compile-cache", "contacts", WALK, "--predict", "--json", env=env)
+    assert "/jax/compilation_cache/cache_hits" not in off["events"]
+
+
+def test_parser_names_match_the_registries():
+    from jaxcontact import cli, datasets, manifold
+    from jaxcontact.core.profiles import PROFILES
+    from jaxcontact.nn.manifold import VARIANTS
+    from jaxcontact.representation.reconstruct import MODES
+
+    assert cli.MANIFOLD_CONFIGS == tuple(sorted(manifold.CONFIGS))
+    assert cli.DATASET_NAMES == datasets.DATASETS
+    assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
+    assert cli.MODES == MODES and cli.VARIANTS == VARIANTS

@@ -1,0 +1,45 @@
+"""The bundled f_δ and manifold reproduce numbers recorded before the package was reorganised, on a
+small held-out subset (the whole test split: ``python experiments/check_bundled.py``)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+import jaxcontact as jc
+from jaxcontact import datasets as D
+from jaxcontact.fdelta import clip_arrays, evaluate_contact
+from jaxcontact.manifold import evaluate_manifold
+
+REFERENCE = json.loads((Path(__file__).parent / "data" / "bundled_subset_reference.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def subset(mocap, tmp_path_factory):
+    sources = D.discover([mocap / "bandai-namco-1", mocap / "bandai-namco-2"])
+    held_out = {s.take for s, t in zip(sources, D.split_by_take(sources)) if t == 1}
+    assert set(REFERENCE["takes"]) <= held_out  # they are test takes of the default split
+    by_take = {s.take: s for s in sources}
+    return D.build_dataset(sources=[by_take[t] for t in REFERENCE["takes"]], cache=tmp_path_factory.mktemp("c"))
+
+
+def _compare(got, ref, keys):
+    for k in keys:
+        assert got[k] == pytest.approx(ref[k], abs=1e-4), k
+
+
+def test_bundled_fdelta_reproduces_its_recorded_numbers(subset):
+    got = evaluate_contact(jc.load_fdelta(), clip_arrays(subset, "all"))
+    _compare(got, REFERENCE["fdelta"], ("precision", "recall", "scaled_precision", "scaled_recall", "frame_accuracy"))
+    assert got["events"] == REFERENCE["fdelta"]["events"]
+
+
+def test_bundled_manifold_reproduces_its_recorded_numbers(subset):
+    model = jc.load_manifold()
+    ref = REFERENCE["manifold"]
+    assert model.drift_gain == ref["drift_gain"]
+    got = evaluate_manifold(model, subset, split="all", samples=ref["samples"], max_windows=ref["windows"])
+    _compare(got, ref, ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
+                        "reconstruction_cm", "projection_contact_precision", "projection_contact_recall",
+                        "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall"))
+    assert (got["mode"], got["drift_gain"], got["events"]) == ("velocity", ref["drift_gain"], ref["events"])
