@@ -14,8 +14,8 @@ import jax
 import numpy as np
 
 from jaxcontact import load_bvh
-from jaxcontact.rotations import _mul, _rotate
-from jaxcontact.skeleton import forward_kinematics
+from jaxcontact.core.rotations import np_mul, np_rotate
+from jaxcontact.core.skeleton import forward_kinematics
 
 CLIP = Path(__file__).resolve().parents[1] / "jaxcontact" / "data" / "clips" / "Neutral_FW_first300.bvh.gz"
 
@@ -27,8 +27,8 @@ def numpy_fk(parents, q, t):
         if p < 0:
             gq[..., j, :], gp[..., j, :] = q[..., j, :], t[..., j, :]
         else:
-            gq[..., j, :] = _mul(gq[..., p, :], q[..., j, :], np)
-            gp[..., j, :] = gp[..., p, :] + _rotate(gq[..., p, :], t[..., j, :], np)
+            gq[..., j, :] = np_mul(gq[..., p, :], q[..., j, :])
+            gp[..., j, :] = gp[..., p, :] + np_rotate(gq[..., p, :], t[..., j, :])
     return gq, gp
 
 

@@ -14,9 +14,10 @@ import time
 import jax
 import jax.numpy as jnp
 
-from jaxcontact.manifold_model import PRESETS, manifold_loss
-from jaxcontact.models.manifold import Manifold
-from jaxcontact.train import TrainState, make_optimizer, make_train_step
+from jaxcontact.manifold import CONFIGS as PRESETS
+from jaxcontact.manifold import manifold_loss
+from jaxcontact.nn.manifold import Manifold
+from jaxcontact.training import TrainState, make_optimizer, make_train_step
 
 J, T = 21, 64
 

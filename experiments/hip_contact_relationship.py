@@ -7,7 +7,7 @@ clip's hip velocity (v_x, v_z, ω_y, per channel within the clip, removing the s
 them into 6 groups with k-means on the L2 distance, and measures how alike the contact patterns are
 inside a cluster: the mean agreement (share of equal per-frame, per-leg contact states) over pairs of
 clips in the same cluster, against random groups of the same sizes (200 permutations). Writes
-experiments/results/hip_contact_relationship.json and .png.
+experiments/results/representation/hip-contact-relationship/result.json and figure.png.
 """
 
 import argparse
@@ -93,10 +93,10 @@ def main():
         "disagreement_ratio_random_over_within": float((1 - base.mean()) / (1 - within)),
         "z_score": float((within - base.mean()) / base.std()),
     }
-    out = ROOT / "experiments" / "results"
+    out = ROOT / "experiments" / "results" / "representation" / "hip-contact-relationship"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "hip_contact_relationship.json").write_text(json.dumps(result, indent=2))
-    figure(out / "hip_contact_relationship.png", norm, pats, labels, rng)
+    (out / "result.json").write_text(json.dumps(result, indent=2))
+    figure(out / "figure.png", norm, pats, labels, rng)
     print(json.dumps(result, indent=2))
 
 

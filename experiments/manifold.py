@@ -1,29 +1,32 @@
 """Train a CVAE manifold variant on the Bandai-Namco training split and evaluate it on the held-out takes.
 
-    python experiments/manifold.py --variant sequence [--config cpu] [--steps N] [--tag T] [--resume]
-    python experiments/manifold.py --variant frame --tag T
-    python experiments/manifold.py --variant nohip --tag T
+    python experiments/manifold.py --variant sequence [--config cpu] [--steps N] [--run NAME] [--resume]
 
-Workdir: runs/manifold_<variant>[_<tag>] (resumable; checkpoints every 500 steps). Writes
-experiments/results/manifold_<variant>[_<tag>].json (held-out metrics, velocity-based reconstruction, 20
-samples per hip trajectory), copies the training metrics to ..._metrics.jsonl,
-and with --export writes the bundled default manifold (jaxcontact/data/models/manifold_bandai.msgpack),
-with the drift gain chosen on the validation takes when experiments/manifold_select.py has run.
-Models trained on Bandai-Namco data are CC BY-NC 4.0.
+The run's name says what it is (default ``<variant>-<config>``, e.g. ``sequence-cpu``; a recipe change gets
+its own, e.g. ``sequence-cpu-cosine-lr``). Workdir: runs/manifold/<run> (resumable; checkpoints every 500
+steps). Writes experiments/results/manifold/<run>/result.json (held-out metrics, velocity-based
+reconstruction, 20 samples per hip trajectory), metrics.jsonl (the training metrics), run.json (for the
+index) and card.json, the model card a release is exported with:
+
+    jaxcontact export manifold --checkpoint runs/manifold/<run> --card experiments/results/manifold/<run>/card.json \
+        --drift-gain K -o jaxcontact/data/models/manifold_bandai.msgpack
+
+The card carries the held-out numbers at the drift gain chosen on the validation takes
+(experiments/manifold_select.py) when that has run, else at k = 0. Models trained on Bandai-Namco data are
+CC BY-NC 4.0.
 """
 
 import argparse
 import dataclasses
 import json
 import shutil
-import sys
 import time
-from pathlib import Path
+
+from common import LICENCE, TRAINED_ON, bandai_folders, record_run, run_dir, workdir as run_workdir, write_json
 
 from jaxcontact import datasets as D
-from jaxcontact.manifold_model import DEFAULT_MANIFOLD, PRESETS, evaluate_manifold, load_manifold, train_manifold
-
-ROOT = Path(__file__).resolve().parents[1]
+from jaxcontact.manifold import CONFIGS as PRESETS
+from jaxcontact.manifold import evaluate_manifold, load as load_manifold, train_manifold
 
 
 # flags that override a field of the model config / the training config (each flag is named after its field)
@@ -34,7 +37,7 @@ TRAIN_FLAGS = ("steps", "lr_schedule", "final_lr_fraction", "keep_checkpoints")
 def _command(args) -> str:
     """The command line that reproduces this run, with the flags it was given."""
     parts = ["python experiments/manifold.py", f"--variant {args.variant}", f"--config {args.config}"]
-    for dest in ("steps", "tag", *MODEL_FLAGS, "validation_fraction", *TRAIN_FLAGS[1:]):
+    for dest in ("steps", "run", *MODEL_FLAGS, "validation_fraction", *TRAIN_FLAGS[1:]):
         v = getattr(args, dest)
         if v is not None and v != "":
             parts.append(f"--{dest.replace('_', '-')} {v:g}" if isinstance(v, float) else f"--{dest.replace('_', '-')} {v}")
@@ -49,11 +52,8 @@ def main():
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--eval-only", action="store_true", help="evaluate the workdir's latest checkpoint again")
-    ap.add_argument("--export", action="store_true", help="write the bundled default manifold")
-    ap.add_argument("--export-drift-gain", type=float,
-                    help="with --export: the drift gain the bundled model carries (default: the one chosen on the "
-                         "validation takes by manifold_select.py, else 0)")
-    ap.add_argument("--tag", default="", help="name suffix of the workdir and result files (runs/manifold_<variant>_<tag>)")
+    ap.add_argument("--run", default="", help="the run's name (default <variant>-<config>): runs/manifold/<run>, "
+                                              "experiments/results/manifold/<run>/")
     ap.add_argument("--velocity-integral-weight", type=float, help="override the config's integrated-velocity weight")
     ap.add_argument("--foot-contact-weight", type=float, help="override the config's foot-contact weight")
     ap.add_argument("--beta", type=float, help="override the config's KL weight")
@@ -68,10 +68,8 @@ def main():
     args = ap.parse_args()
     if args.step and not args.eval_only:
         ap.error("--step evaluates a kept checkpoint: use it with --eval-only")
-    mocap = D.mocap_dir()
-    data = [mocap / "bandai-namco-1", mocap / "bandai-namco-2"]
-    if not all(d.is_dir() for d in data):
-        sys.exit(f"shared motion capture not found at {mocap} (set JAXCONTACT_MOCAP)")
+    args.run = args.run or f"{args.variant}-{args.config}"
+    data = bandai_folders()
     cfg = PRESETS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     model_overrides = {k: getattr(args, k) for k in MODEL_FLAGS if getattr(args, k) is not None}
@@ -80,8 +78,7 @@ def main():
                               train=dataclasses.replace(cfg.train, **train_overrides))
     if args.validation_fraction is not None:
         cfg = dataclasses.replace(cfg, validation_fraction=args.validation_fraction)
-    name = f"manifold_{args.variant}" + (f"_{args.tag}" if args.tag else "")
-    workdir = ROOT / "runs" / name
+    workdir = run_workdir("manifold", args.run)
     ds = D.build_dataset(data, cfg.data)
     t0 = time.time()
 
@@ -107,46 +104,38 @@ def main():
         "random_offsets": cfg.random_offsets,
         "validation": model.info.get("validation"),
     }
-    results = ROOT / "experiments" / "results"
-    results.mkdir(parents=True, exist_ok=True)
-    path = results / (f"{name}_{args.step}steps.json" if args.step else f"{name}.json")
+    results = run_dir("manifold", args.run)
+    path = results / (f"result_{args.step}steps.json" if args.step else "result.json")
     if args.step:  # a checkpoint on the way: the run's command, stopped at that step
-        run = json.loads((results / f"{name}.json").read_text()) if (results / f"{name}.json").exists() else {}
+        run = json.loads((results / "result.json").read_text()) if (results / "result.json").exists() else {}
         out.update({"command": run.get("command", out["command"]), "steps": args.step,
                     "train_seconds_this_run": None, "checkpoint_of_step": args.step,
-                    "re_evaluated_by": f"python experiments/manifold.py --variant {args.variant} --tag {args.tag} "
+                    "re_evaluated_by": f"python experiments/manifold.py --variant {args.variant} --run {args.run} "
                                        f"--eval-only --step {args.step}"})
     elif args.eval_only and path.exists():  # re-evaluating keeps the record of how the model was trained
         before = json.loads(path.read_text())
         out.update({k: before[k] for k in ("command", "train_seconds_this_run", "steps") if k in before})
         out["re_evaluated_by"] = "python experiments/manifold.py --eval-only"
-    path.write_text(json.dumps(out, indent=2))
-    if not args.step:
-        shutil.copy(workdir / "metrics.jsonl", results / f"{name}_metrics.jsonl")
-    if args.export:
-        info = {"trained_on": "Bandai-Namco 1+2 training split", "licence": "CC BY-NC 4.0 (trained on Bandai-Namco data)",
-                "command": out["command"], "held_out": res}
-        chosen, sel = 0.0, None
-        selection = results / f"{name}_selection.json"
-        if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
-            sel = json.loads(selection.read_text())
-            chosen = sel["chosen_drift_gain"]
-            info["drift_gain_selection"] = {"command": sel["command"], "rule": sel["rule"], "chosen": chosen,
-                                            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall",
-                                                                       "foot_skating", "foot_skating_data")}
-                                                    for r in sel["val"]]}
-        gain = chosen if args.export_drift_gain is None else args.export_drift_gain
-        if sel is not None and gain == chosen:
-            info["held_out"] = sel["test"]  # scored once at the chosen gain
-        elif gain != res["drift_gain"]:  # the held-out numbers stored must be those of the gain it carries
-            sys.exit(f"--export-drift-gain {gain:g}: the held-out evaluation above ran at {res['drift_gain']:g}")
-        if gain != chosen:
-            info["drift_gain_set_by"] = f"--export-drift-gain {gain:g} (see experiments/results/manifold.md)"
-        if "validation" in model.info:
-            info["validation"] = model.info["validation"]
-        model = dataclasses.replace(model, info=info, drift_gain=gain)
-        DEFAULT_MANIFOLD.parent.mkdir(parents=True, exist_ok=True)
-        model.save(DEFAULT_MANIFOLD)
+    write_json(path, out)
+    if args.step:
+        print(json.dumps(res, indent=2))
+        return
+    shutil.copy(workdir / "metrics.jsonl", results / "metrics.jsonl")
+    card = {"trained_on": TRAINED_ON, "licence": LICENCE, "command": out["command"], "held_out": res}
+    selection = results / "selection.json"
+    if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
+        sel = json.loads(selection.read_text())
+        card["held_out"] = sel["test"]  # scored once at the chosen gain
+        card["drift_gain_selection"] = {
+            "command": sel["command"], "rule": sel["rule"], "chosen": sel["chosen_drift_gain"],
+            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall", "foot_skating",
+                                       "foot_skating_data")} for r in sel["val"]]}
+    if "validation" in model.info:
+        card["validation"] = model.info["validation"]
+    write_json(results / "card.json", card)
+    record_run("manifold", args.run, recipe=args.config, variant=args.variant, steps=cfg.train.steps,
+               command=out["command"], headline={k: card["held_out"][k] for k in (
+                   "contact_precision", "contact_recall", "foot_skating", "foot_skating_data", "drift_gain")})
     print(json.dumps(res, indent=2))
 
 

@@ -4,7 +4,7 @@
     python experiments/manifold_ab.py nodrop 300
 
 Prints the wall time and the last logged reconstruction losses. The 300-step comparison that set the
-`cpu` configuration's dropout to 0 is in experiments/results/attempts/manifold_cpu_ab_300steps.txt
+`cpu` configuration's dropout to 0 is in experiments/results/manifold/sequence-cpu-dropout-ab/result.txt
 ("sin" there was a sinusoidal positional encoding, since removed: it did not help).
 """
 
@@ -14,7 +14,8 @@ import tempfile
 import time
 
 from jaxcontact import datasets as D
-from jaxcontact.manifold_model import PRESETS, train_manifold
+from jaxcontact.manifold import CONFIGS as PRESETS
+from jaxcontact.manifold import train_manifold
 
 CHANGES = {"base": {"dropout": 0.1}, "nodrop": {"dropout": 0.0}}
 

@@ -20,10 +20,11 @@ import jax
 import numpy as np
 
 from jaxcontact import datasets as D
-from jaxcontact.contacts import feature_contacts, foot_contacts
-from jaxcontact.manifold_model import PRESETS, load_manifold, train_manifold
+from jaxcontact import manifold as mf
+from jaxcontact.manifold import CONFIGS as PRESETS
+from jaxcontact.manifold import load as load_manifold, train_manifold
 from jaxcontact.metrics import contact_precision_recall
-from jaxcontact.profiles import get_profile
+from jaxcontact.representation.contacts import feature_contacts, foot_contacts
 
 
 def pr(pred, refs):
@@ -54,28 +55,28 @@ def main():
                                                    f"{time.time() - t0:.0f} s", flush=True))
     model = load_manifold(a.workdir)
     ids = ds.window_ids(a.split)[: a.windows]
-    feet = tuple(model.skeleton.index(n) for n in get_profile(model.profile).foot_joints)
+    feet = model.feet()
     b = ds.batch(ids)
     ref = b["contacts"].astype(bool)
     eps = (ds.config.eps_v, ds.config.eps_h)
-    animate = {m: jax.jit(lambda f, h, m=m: model.animate(f, h, mode=m)) for m in ("velocity", "position")}
+    animate = jax.jit(mf.animate, static_argnames=("mode",))
 
     def judged(name, f, h, r):
         out = {f"{name}_features": pr(np.asarray(feature_contacts(f, feet, *eps)), r)}
-        for m, fn in animate.items():
-            out[f"{name}_{m}"] = pr(np.asarray(foot_contacts(fn(f, h), feet, *eps)), r)
+        for m in ("velocity", "position"):
+            out[f"{name}_{m}"] = pr(np.asarray(foot_contacts(animate(model, f, h, mode=m), feet, *eps)), r)
         return out
 
     feats, hip = b["features"], b["hip"]
     res = judged("data", feats, hip, ref)
-    mu, lv = jax.jit(model.encode)(feats, hip)
-    post = np.asarray(jax.jit(model.decode)(mu, hip))
+    mu, lv = jax.jit(mf.encode)(model, feats, hip)
+    post = np.asarray(mf.per_joint(model, jax.jit(mf.decode)(model, mu, hip)))
     n = a.samples
-    prior = np.asarray(jax.jit(lambda h, r: model.sample(h, n, r))(hip, jax.random.PRNGKey(1)))
+    prior = np.asarray(mf.per_joint(model, jax.jit(mf.sample, static_argnums=2)(model, hip, n, jax.random.PRNGKey(1))))
     res.update(judged("posterior", post, hip, ref))
     res.update(judged("prior", prior.reshape((-1,) + prior.shape[2:]), np.repeat(hip, n, 0), np.repeat(ref, n, 0)))
     # how far velocity-based reconstruction moves the feet off the decoded heights, by frame
-    gp = np.asarray(animate["velocity"](post, hip))[..., list(feet), 1]
+    gp = np.asarray(animate(model, post, hip, mode="velocity"))[..., list(feet), 1]
     drift = np.abs(gp - post[..., list(feet), 1]).mean(axis=(0, 2))
     res["posterior_foot_height_drift_cm"] = {int(t): round(float(drift[t]), 2) for t in (0, 16, 32, len(drift) - 1)}
     std = model.feature_std

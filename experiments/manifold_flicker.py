@@ -2,9 +2,9 @@
 the share of short contact/swing runs, for the data, the decoded features and the velocity-based
 animation of prior samples.
 
-    python experiments/manifold_flicker.py --workdir runs/manifold_sequence [--windows 64] [--samples 8]
+    python experiments/manifold_flicker.py --workdir runs/manifold/sequence-cpu-no-extra-terms [--windows 64] [--samples 8]
 
-Writes experiments/results/<workdir name>_flicker.json (held-out test windows).
+Writes experiments/results/manifold/<workdir name>/flicker.json (held-out test windows).
 """
 
 import argparse
@@ -15,12 +15,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxcontact import datasets as D
-from jaxcontact.contacts import feature_contacts, foot_contacts
-from jaxcontact.manifold_model import load_manifold
-from jaxcontact.profiles import get_profile
+from common import RESULTS, bandai_folders, write_json
 
-ROOT = Path(__file__).resolve().parents[1]
+from jaxcontact import datasets as D
+from jaxcontact.manifold import load as load_manifold, per_joint
+from jaxcontact.representation.contacts import feature_contacts, foot_contacts
 
 
 def interior_runs(c):
@@ -50,17 +49,16 @@ def main():
     workdir = Path(args.workdir)
     m = load_manifold(workdir)
     config = json.loads((workdir / "config.json").read_text())
-    mocap = D.mocap_dir()
-    ds = D.build_dataset([mocap / "bandai-namco-1", mocap / "bandai-namco-2"], D.DatasetConfig(**config["data_config"]))
+    ds = D.build_dataset(bandai_folders(), D.DatasetConfig(**config["data_config"]))
     b = ds.batch(ds.window_ids("test")[: args.windows])
-    feet = tuple(m.skeleton.index(n) for n in get_profile(m.profile).foot_joints)
-    smp = m.sample(b["hip"], args.samples, jax.random.PRNGKey(0))
+    feet = m.feet()
+    smp = per_joint(m, m.sample(b["hip"], args.samples, jax.random.PRNGKey(0)))
     hh = jnp.broadcast_to(jnp.asarray(b["hip"])[:, None], smp.shape[:3] + (3,))
     out = {"workdir": workdir.name, "step": m.info.get("step"), "windows": args.windows, "samples": args.samples,
            "data": summary(b["contacts"].astype(bool)),
            "features": summary(feature_contacts(smp, feet, ds.config.eps_v, ds.config.eps_h)),
            "velocity_animation": summary(foot_contacts(m.animate(smp, hh), feet, ds.config.eps_v, ds.config.eps_h))}
-    (ROOT / "experiments" / "results" / f"{workdir.name}_flicker.json").write_text(json.dumps(out, indent=2))
+    write_json(RESULTS / "manifold" / workdir.name / "flicker.json", out)
     print(json.dumps(out, indent=2))
 
 

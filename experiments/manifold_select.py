@@ -1,25 +1,26 @@
 """Choose the velocity-mode drift gain of a trained manifold on its validation takes, then score the
 choice once on the held-out test takes.
 
-    python experiments/manifold_select.py --tag ivel [--variant sequence] [--gains 0 0.05 0.1 0.2 0.3]
+    python experiments/manifold_select.py --run sequence-cpu [--variant sequence] [--gains 0 0.05 0.1 0.2 0.3]
 
-The workdir (runs/manifold_<variant>_<tag>) must have been trained with a validation split
+The workdir (runs/manifold/<run>) must have been trained with a validation split
 (``ManifoldTrainConfig.validation_fraction`` > 0, as the ``cpu`` preset is): its validation takes were
 never trained on, and the test takes are not looked at until the gain is fixed. The gain with the
 highest min(contact precision, contact recall) of prior samples on the validation windows wins (ties:
-the smaller gain). Writes experiments/results/manifold_<variant>_<tag>_selection.json.
+the smaller gain). Writes experiments/results/manifold/<run>/selection.json (selection_<step>steps.json with
+--step).
 """
 
 import argparse
 import json
 import sys
 import time
-from pathlib import Path
+
+from common import bandai_folders, run_dir, workdir as run_workdir, write_json
 
 from jaxcontact import datasets as D
-from jaxcontact.manifold_model import evaluate_manifold, load_manifold
+from jaxcontact.manifold import evaluate_manifold, load as load_manifold
 
-ROOT = Path(__file__).resolve().parents[1]
 KEYS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data", "reconstruction_cm",
         "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall", "windows")
 
@@ -27,21 +28,18 @@ KEYS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--variant", choices=("sequence", "frame", "nohip"), default="sequence")
-    ap.add_argument("--tag", required=True)
+    ap.add_argument("--run", required=True, help="the run's name (runs/manifold/<run>)")
     ap.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.05, 0.1, 0.2, 0.3])
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--step", type=int, help="a kept checkpoint step (default: the latest)")
     args = ap.parse_args()
-    name = f"manifold_{args.variant}_{args.tag}"
-    workdir = ROOT / "runs" / name
+    workdir = run_workdir("manifold", args.run)
     model = load_manifold(workdir, step=args.step)
     val = model.info.get("validation")
     if not val or not val.get("fraction"):
         sys.exit(f"{workdir} was trained without a validation split; nothing to choose on")
     config = json.loads((workdir / "config.json").read_text())
-    mocap = D.mocap_dir()
-    ds = D.build_dataset([mocap / "bandai-namco-1", mocap / "bandai-namco-2"],
-                         D.DatasetConfig(**config["data_config"]))
+    ds = D.build_dataset(bandai_folders(), D.DatasetConfig(**config["data_config"]))
     ds = ds.with_validation(val["fraction"], val["seed"])
     rows = []
     for k in args.gains:
@@ -56,14 +54,13 @@ def main():
     print(f"test k={best['drift_gain']:g} P {test['contact_precision']:.4f}  R {test['contact_recall']:.4f}  "
           f"Fv {test['foot_skating']:.3f} (data {test['foot_skating_data']:.3f})  Rec {test['reconstruction_cm']:.2f} cm")
     out = {
-        "command": f"python experiments/manifold_select.py --variant {args.variant} --tag {args.tag} --gains "
+        "command": f"python experiments/manifold_select.py --variant {args.variant} --run {args.run} --gains "
                    + " ".join(f"{k:g}" for k in args.gains) + (f" --step {args.step}" if args.step else ""),
         "workdir_step": model.info.get("step"), "validation": val,
         "validation_clips": int(len(ds.clip_ids("val"))), "rule": "max min(P, R) on val, ties to the smaller gain",
         "val": rows, "chosen_drift_gain": best["drift_gain"], "test": test,
     }
-    path = ROOT / "experiments" / "results" / f"{name}_selection.json"
-    path.write_text(json.dumps(out, indent=2))
+    write_json(run_dir("manifold", args.run) / (f"selection_{args.step}steps.json" if args.step else "selection.json"), out)
 
 
 if __name__ == "__main__":

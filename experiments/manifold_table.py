@@ -1,4 +1,4 @@
-"""Collects the manifold results (experiments/results/manifold_*.json) into experiments/results/manifold.md.
+"""Collects the manifold results (experiments/results/manifold/<run>/*.json) into experiments/results/manifold/README.md.
 
     python experiments/manifold_table.py
 """
@@ -8,23 +8,24 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "experiments" / "results"
+RESULTS_REL = "experiments/results"
 # (result file stem, row name, log): the current recipe (`cpu`: integrated-velocity term, validation takes
 # held out): the three variants at the same step count, then the sequence-level manifold's full run
-RUNS = [("manifold_sequence_ivel_3000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_ivel_log.txt"),
-        ("manifold_frame_ivel_3000steps", "Frame-level", "manifold_frame_ivel_3000steps_log.txt"),
-        ("manifold_nohip_ivel_3000steps", "No hip (MLD)", "manifold_nohip_ivel_3000steps_log.txt"),
-        ("manifold_sequence_ivel_10000steps", "Ours, first segment", "manifold_sequence_ivel_log.txt"),
-        ("manifold_sequence_ivel", "Ours, resumed (the bundled model, here at k = 0)", "manifold_sequence_ivel_resumed_log.txt"),
-        ("manifold_frame_ivel", "Frame-level, resumed", "manifold_frame_ivel_log.txt"),
-        ("manifold_nohip_ivel", "No hip (MLD), resumed", "manifold_nohip_ivel_log.txt")]
+RUNS = [("manifold/sequence-cpu/result_3000steps.json", "Ours (sequence-level, hip-conditioned)", "manifold/sequence-cpu/log.txt"),
+        ("manifold/frame-cpu/result_3000steps.json", "Frame-level", "manifold/frame-cpu/log_3000steps.txt"),
+        ("manifold/nohip-cpu/result_3000steps.json", "No hip (MLD)", "manifold/nohip-cpu/log_3000steps.txt"),
+        ("manifold/sequence-cpu/result_10000steps.json", "Ours, first segment", "manifold/sequence-cpu/log.txt"),
+        ("manifold/sequence-cpu/result.json", "Ours, resumed (the bundled model, here at k = 0)", "manifold/sequence-cpu/log_resumed.txt"),
+        ("manifold/frame-cpu/result.json", "Frame-level, resumed", "manifold/frame-cpu/log.txt"),
+        ("manifold/nohip-cpu/result.json", "No hip (MLD), resumed", "manifold/nohip-cpu/log.txt")]
 # the three fully trained variants, each at the drift gain chosen on its own validation takes
-TUNED = [("manifold_sequence_ivel", "Ours (sequence-level, hip-conditioned), bundled"),
-         ("manifold_frame_ivel", "Frame-level"), ("manifold_nohip_ivel", "No hip (MLD)")]
+TUNED = [("manifold/sequence-cpu/selection.json", "Ours (sequence-level, hip-conditioned), bundled"),
+         ("manifold/frame-cpu/selection.json", "Frame-level"), ("manifold/nohip-cpu/selection.json", "No hip (MLD)")]
 # the earlier recipe (no integrated-velocity term, no validation takes)
-EARLIER = [("manifold_sequence_5000steps", "Ours (sequence-level, hip-conditioned)", "manifold_sequence_5000steps_log.txt"),
-           ("manifold_frame", "Frame-level", "manifold_frame_log.txt"),
-           ("manifold_nohip", "No hip (MLD)", "manifold_nohip_log.txt"),
-           ("manifold_sequence", "Ours, resumed to more steps", "manifold_sequence_log.txt")]
+EARLIER = [("manifold/sequence-cpu-no-extra-terms/result_5000steps.json", "Ours (sequence-level, hip-conditioned)", "manifold/sequence-cpu-no-extra-terms/log_5000steps.txt"),
+           ("manifold/frame-cpu-no-extra-terms/result.json", "Frame-level", "manifold/frame-cpu-no-extra-terms/log.txt"),
+           ("manifold/nohip-cpu-no-extra-terms/result.json", "No hip (MLD)", "manifold/nohip-cpu-no-extra-terms/log.txt"),
+           ("manifold/sequence-cpu-no-extra-terms/result.json", "Ours, resumed to more steps", "manifold/sequence-cpu-no-extra-terms/log.txt")]
 PAPER = [("MLD", "0.4618*", "0.4311*", "0.0265", "0.92"), ("MVAE", "0.6129", "0.4843", "0.0116", "0.84"),
          ("Frame-Level", "0.5613", "0.6480", "0.0190", "0.95"), ("VQVAE", "0.8633", "0.8554", "0.0475", "0.67"),
          ("Ours", "0.8782", "0.8712", "0.0157", "0.79")]
@@ -46,9 +47,10 @@ def _describe(m, t, random_offsets):
 def _modes():
     """The earlier bundled model under the three reconstruction modes (the paper's supplement, Table 3)."""
     rows = []
-    files = [("velocity", "manifold_sequence.json")] + [
-        (f"velocity, drift gain {k}", f"manifold_sequence_drift_gain_{k}.json") for k in ("0.05", "0.1", "0.3")] + [
-        (m, f"manifold_sequence_mode_{m}.json") for m in ("position", "rotation")]
+    run = "manifold/sequence-cpu-no-extra-terms"
+    files = [("velocity", f"{run}/result.json")] + [
+        (f"velocity, drift gain {k}", f"{run}/result_drift_gain_{k}.json") for k in ("0.05", "0.1", "0.3")] + [
+        (m, f"{run}/result_mode_{m}.json") for m in ("position", "rotation")]
     for mode, name in files:
         p = RES / name
         if not p.exists():
@@ -60,7 +62,7 @@ def _modes():
     if len(rows) < 2:
         return []
     return ["The earlier 9,000-step model under each reconstruction mode (`jaxcontact eval-manifold --split test "
-            "--mode M [--drift-gain K] --json`, files `manifold_sequence_mode_*.json`, `manifold_sequence_drift_gain_*.json`):",
+            "--mode M [--drift-gain K] --json`, files `experiments/results/manifold/sequence-cpu-no-extra-terms/result_mode_*.json`, `result_drift_gain_*.json` there):",
             "", "| mode | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) |", "|---|---|---|---|---|---|---|",
             *rows, "",
             "As in the paper's supplement (Table 3), velocity-based reconstruction gives the highest contact precision",
@@ -80,7 +82,7 @@ def _cells(h):
 def _table(runs_list):
     rows, runs, configs = [], [], []
     for stem, name, log in runs_list:
-        p = RES / f"{stem}.json"
+        p = RES / stem
         if not p.exists():
             continue
         r = json.loads(p.read_text())
@@ -94,15 +96,15 @@ def _table(runs_list):
         wall = (f"wall time of this run segment {r['train_seconds_this_run'] / 60:.1f} min"
                 if r.get("train_seconds_this_run") else f"the run's checkpoint of step {r['steps']:,} "
                 f"(`{r.get('re_evaluated_by', '')}`)")
-        runs.append(f"- {name}: `{r['command']}`, log `{log}`, result `{stem}.json`; {wall}; "
+        runs.append(f"- {name}: `{r['command']}`, log `{RESULTS_REL}/{log}`, result `{RESULTS_REL}/{stem}`; {wall}; "
                     f"{h['windows']} held-out windows × {h['samples']} samples, drift gain {h.get('drift_gain', 0.0):g}.")
     head = ["| manifold | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | projection Ct P. / R. | "
             "samples on features Ct P. / R. |", "|---|---|---|---|---|---|---|---|---|"]
     return (head + rows + [""] + runs if rows else []), configs
 
 
-def _selection(stem="manifold_sequence_ivel", bundled=True):
-    p = RES / f"{stem}_selection.json"
+def _selection(stem="manifold/sequence-cpu/selection.json", bundled=True):
+    p = RES / stem
     if not p.exists():
         return []
     sel = json.loads(p.read_text())
@@ -129,7 +131,7 @@ def _tuned():
     """Every variant at its own validation-chosen drift gain, scored once on the test takes."""
     rows = []
     for stem, name in TUNED:
-        p = RES / f"{stem}_selection.json"
+        p = RES / stem
         if not p.exists():
             continue
         sel = json.loads(p.read_text())
@@ -139,7 +141,7 @@ def _tuned():
     if len(rows) < 2:
         return []
     return ["Each variant at the drift gain chosen on its own validation takes (`python experiments/manifold_select.py "
-            "--variant V --tag ivel --gains 0 0.05 0.1 0.2 0.3`, files `manifold_<variant>_ivel_selection.json`), "
+            "--variant V --run V-cpu --gains 0 0.05 0.1 0.2 0.3`, files `experiments/results/manifold/<V>-cpu/selection.json`), "
             f"scored once on the test takes ({t['windows']} windows × {t['samples']} samples):", "",
             "| manifold | k (val) | Ct P. | Ct R. | FMD_vel | Fv | Rec (cm) | diversity (cm) | samples on features Ct P. / R. |",
             "|---|---|---|---|---|---|---|---|---|", *rows, ""]
@@ -190,12 +192,12 @@ def main():
         "on contact precision and recall, as in the paper's Table 1.",
         "",
         *_tuned(),
-        *_selection("manifold_sequence_ivel_10000steps", bundled=False),
+        *_selection("manifold/sequence-cpu/selection_10000steps.json", bundled=False),
         *_selection(),
         *[_describe(*c) for c in configs[:1]],
         "",
         "Changes to this recipe tried at the same 12,000 steps and not shipped, each judged on the validation",
-        "takes, with their logs and results: `attempts/README.md`. A cosine learning-rate decay, a five times",
+        "takes, with their logs and results: `experiments/results/manifold/attempts.md` and the index `experiments/README.md`. A cosine learning-rate decay, a five times",
         "stronger KL and integrated-velocity weight 0.05 do not bring the prior samples at k = 0 closer to the",
         "bars. Prior rows (a quarter of each batch decoded from z ~ N(0, I), trained on their own velocity",
         "drift and the foot-contact term) do: at 12,000 steps 0.842 / 0.840 on the test takes at k = 0 with Fv",
@@ -215,15 +217,15 @@ def main():
         "Judged on the decoded features these samples were far better than after reconstruction: integrating",
         "the predicted velocities over a 64-frame window let the feet drift away from the decoded heights (for",
         "the 9,000-step model by 0.7 cm at the first frame, 5.6 cm at frame 32 and 9.9 cm at the last,",
-        "`manifold_sequence_diagnose.json` from `manifold_diagnose.py`, 96 windows), which turned stance frames",
+        "`experiments/results/manifold/sequence-cpu-no-extra-terms/diagnose.json` from `manifold_diagnose.py`, 96 windows), which turned stance frames",
         "into swing frames. That is what the integrated-velocity term trains against.",
         "",
         "The earlier 9,000-step model's decoded features also showed stance feet jittering across the contact",
         "rule's speed limit: 4.1 contact events per leg and 64-frame window against the data's 3.05, and 17 % of",
         "the contact/swing runs at most 2 frames long against 0.7 % (64 test windows × 8 samples,",
-        "`python experiments/manifold_flicker.py --workdir runs/manifold_sequence`, `manifold_sequence_flicker.json`),",
+        "`python experiments/manifold_flicker.py --workdir runs/manifold/sequence-cpu-no-extra-terms`, its `flicker.json`),",
         "which is what the foot-contact term trains against. The new model's decoded features: 3.55 events, 3.2 %",
-        "short runs, stance fraction 0.58 against the data's 0.57 (`manifold_sequence_ivel_flicker.json`).",
+        "short runs, stance fraction 0.58 against the data's 0.57 (`experiments/results/manifold/sequence-cpu/flicker.json`).",
         "",
         *_modes(),
         "Paper, Table 1 (100STYLE, which is not available here; dataset Fv 0.68; * = against f_δ(H)):",
@@ -238,7 +240,7 @@ def main():
         "like the others (the paper's MLD row is judged against f_δ(H)).",
         "",
     ])
-    (RES / "manifold.md").write_text(text)
+    (RES / "manifold" / "README.md").write_text(text)
     print(text)
 
 

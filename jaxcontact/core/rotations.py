@@ -56,6 +56,8 @@ __all__ = [
     "check_order",
     "np_from_euler",
     "np_to_euler",
+    "np_mul",
+    "np_rotate",
 ]
 
 EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
@@ -414,6 +416,20 @@ def yaw(q):
 
 
 # numpy twins of the conversions the (numpy) BVH reader and writer need, sharing the code above
+def np_mul(a, b):
+    """``mul`` in numpy (float64 unless given otherwise)."""
+    import numpy as np
+
+    return _mul(np.asarray(a), np.asarray(b), np)
+
+
+def np_rotate(q, v):
+    """``rotate`` in numpy."""
+    import numpy as np
+
+    return _rotate(np.asarray(q), np.asarray(v), np)
+
+
 def np_from_euler(e, order):
     """``from_euler`` in numpy float64 (for the BVH reader)."""
     import numpy as np

@@ -55,7 +55,7 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         features: ``(..., F, J, 12)``; hip: ``(..., F, 3)``.
         offsets: ``(J, 3)`` bone offsets in cm (the root's is ignored).
         start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
-        parents, main_child: static skeleton tuples (see :func:`jaxcontact.bodyparts.main_children`).
+        parents, main_child: static skeleton tuples (see :func:`jaxcontact.core.bodyparts.main_children`).
         mode: ``rotation``, ``position`` or ``velocity``.
         drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above);
             static (a setting: each value compiles once), 0 uses a prefix sum.
