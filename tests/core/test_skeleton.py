@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import CLIPS, MOCAP, fixture_clips, shared_files
+from helpers import CLIPS, MOCAP, fixture_clips, sample_files, shared_files
 
 from jaxcontact import (
     Skeleton,
@@ -33,8 +33,9 @@ def check_fk(path):
 
 
 @pytest.mark.parametrize("dataset", DATASETS)
-def test_fk_every_shared_clip(dataset, mocap):
-    files = shared_files(f"{dataset}/**/*.bvh*")
+def test_fk_of_a_sample_of_shared_clips(dataset, mocap):
+    """Twelve clips of each set (every clip: ``python experiments/check_all_clips.py``)."""
+    files = sample_files(shared_files(f"{dataset}/**/*.bvh*"), 12)
     assert files, f"no BVH files under {MOCAP / dataset}"
     worst64 = worst32 = 0.0
     for f in files:

@@ -5,7 +5,7 @@ import gzip
 import jax
 import numpy as np
 import pytest
-from helpers import CLIPS, fixture_clips, shared_files
+from helpers import CLIPS, fixture_clips, sample_files, shared_files
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -88,8 +88,9 @@ def test_bundled_clip_round_trip(path, tmp_path, x64):
 
 
 @pytest.mark.parametrize("dataset", ["bandai-namco-1", "bandai-namco-2", "xia-cmu", "100style-excerpt"])
-def test_round_trip_every_shared_clip(dataset, mocap, tmp_path, x64):
-    files = shared_files(f"{dataset}/**/*.bvh*")
+def test_round_trip_of_a_sample_of_shared_clips(dataset, mocap, tmp_path, x64):
+    """Twelve clips of each set (every clip: ``python experiments/check_all_clips.py``)."""
+    files = sample_files(shared_files(f"{dataset}/**/*.bvh*"), 12)
     assert files
     worst = 0.0
     for f in files:
@@ -106,7 +107,7 @@ def test_round_trip_every_shared_clip(dataset, mocap, tmp_path, x64):
 def test_every_shared_file_loads_with_its_frame_count(mocap):
     files = shared_files()
     assert len(files) >= 1000
-    for f in files[::25]:  # the FK and round-trip tests load all of them; here check the header facts
+    for f in files[::25]:  # every file: experiments/check_all_clips.py; here the header facts of a sample
         text = gzip.decompress(f.read_bytes()).decode() if f.name.endswith(".gz") else f.read_text()
         frames = int(text.split("Frames:")[1].split()[0])
         m = load_bvh(f)

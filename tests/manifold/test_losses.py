@@ -168,7 +168,7 @@ def test_prior_rows_get_only_the_self_drift_and_foot_terms():
     x, h = jax.random.normal(jax.random.PRNGKey(1), (4, 10, 12 * J)), 0.1 * jnp.ones((4, 10, 3))
     params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
     stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
-    fn = manifold_loss(net, cfg, stats, (1,), 4.0)
+    fn = jax.jit(manifold_loss(net, cfg, stats, (1,), 4.0))  # compiled once, called four times
     loss, aux = fn(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
     # one row of four is decoded from the prior: the reconstruction and KL see the other three only
     x2 = x.at[3].set(0.0)  # row 3's data: still everywhere
@@ -184,5 +184,5 @@ def test_prior_rows_get_only_the_self_drift_and_foot_terms():
     most = manifold_loss(net, dataclasses.replace(cfg, prior_fraction=0.75), stats, (1,), 4.0)
     with pytest.raises(ValueError, match="no posterior rows"):  # round(0.75 · 2) = 2 of 2 rows
         most(params, {"x": x[:2], "h": h[:2]}, jax.random.PRNGKey(2))
-    g = jax.grad(lambda p: fn(p, {"x": x, "h": h}, jax.random.PRNGKey(2))[0])(params)
+    g = jax.jit(jax.grad(lambda p: fn(p, {"x": x, "h": h}, jax.random.PRNGKey(2))[0]))(params)
     assert all(bool(jnp.all(jnp.isfinite(a))) for a in jax.tree_util.tree_leaves(g))

@@ -6,9 +6,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import CLIPS
+from helpers import CLIPS, tree_allclose
 
 from jaxcontact import datasets as D
+from jaxcontact import manifold
 from jaxcontact.manifold import CONFIGS as PRESETS
 from jaxcontact.manifold import load as load_manifold
 from jaxcontact.manifold import per_joint, train_manifold
@@ -20,29 +21,34 @@ def fixture_dataset(tmp_path_factory):
     return D.build_dataset(sources=src, config=PRESETS["tiny"].data, cache=tmp_path_factory.mktemp("cache"))
 
 
+project = jax.jit(manifold.project)  # one compiled program for every model of the same configuration
+
+
 def rec_error(model, ds):
     b = ds.batch(ds.window_ids("all"))
-    proj = np.asarray(model.project(b["features"], b["hip"])).reshape(b["features"].shape)
+    proj = np.asarray(project(model, b["features"], b["hip"])).reshape(b["features"].shape)
     return float(np.mean(np.abs(proj - b["features"]) / ds.stats.feature_std))
 
 
 def test_training_improves_round_trip_and_storage(fixture_dataset, tmp_path):
     ds = fixture_dataset
     cfg = PRESETS["tiny"]
-    before = train_manifold(ds, tmp_path / "a", dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=2)))
-    assert before.info["last_metrics"]["compiled_step_variants"] == 1
     after = train_manifold(ds, tmp_path / "b", dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=60)))
+    assert after.info["last_metrics"]["compiled_step_variants"] == 1
+    # the parameters training started from (the loop initialises with fold_in(PRNGKey(seed), 10**6))
+    start = manifold.model.init_params(cfg.model, 21, jax.random.fold_in(jax.random.PRNGKey(cfg.train.seed), 10**6))
+    before = dataclasses.replace(after, params=start)
     e0, e1 = rec_error(before, ds), rec_error(after, ds)
     assert e1 < 0.8 * e0, (e0, e1)
     # the workdir and a bundled file (float32 and bfloat16) load back to the same model
     from_dir = load_manifold(tmp_path / "b")
     b = ds.batch([0, 1])
-    ref = np.asarray(after.project(b["features"], b["hip"]))
-    np.testing.assert_allclose(np.asarray(from_dir.project(b["features"], b["hip"])), ref, atol=1e-5)
+    ref = np.asarray(project(after, b["features"], b["hip"]))
+    tree_allclose(from_dir.params, after.params)
     after.save(tmp_path / "m.msgpack")
-    np.testing.assert_allclose(np.asarray(load_manifold(tmp_path / "m.msgpack").project(b["features"], b["hip"])), ref, atol=1e-5)
+    tree_allclose(load_manifold(tmp_path / "m.msgpack").params, after.params)
     after.save(tmp_path / "h.msgpack", dtype="bfloat16")
-    half = np.asarray(load_manifold(tmp_path / "h.msgpack").project(b["features"], b["hip"]))
+    half = np.asarray(project(load_manifold(tmp_path / "h.msgpack"), b["features"], b["hip"]))
     assert np.abs(half - ref).max() < 0.05 * np.abs(ref).max()
     # clips of any length go through overlapping training-length windows
     sl = ds.clip_slice(0)
@@ -84,8 +90,9 @@ def test_bundled_manifold_follows_the_hip_of_a_walk():
     n = 4
     # training-length windows, velocity-based reconstruction (as the held-out evaluation)
     pred, refs = [], []
+    sample = jax.jit(manifold.sample, static_argnums=2)
     for s in (0, 64, 128):
-        smp = model.sample(hip[s : s + 64], n, jax.random.PRNGKey(s))
+        smp = sample(model, hip[s : s + 64], n, jax.random.PRNGKey(s))
         gp = np.asarray(model.animate(smp, jnp.broadcast_to(hip[s : s + 64], (n, 64, 3))))
         pred += list(np.asarray(foot_contacts(gp, feet)))
         refs += [ref[s : s + 64]] * n

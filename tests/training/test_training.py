@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -23,62 +22,70 @@ from jaxcontact.training import (
 HELPER = Path(__file__).with_name("train_helper.py")
 
 
-def run_helper(workdir, cache, steps, *extra, env=None, wait=True):
-    cmd = [sys.executable, str(HELPER), str(workdir), str(cache), str(steps), *extra]
-    e = dict(os.environ, **(env or {}))
-    if wait:
-        out = subprocess.run(cmd, capture_output=True, text=True, env=e, timeout=300)
+def run_helper(workdir, cache, steps, *extra, env=None, killed=False):
+    cmd = [sys.executable, str(HELPER), str(workdir), str(cache), str(steps), *map(str, extra)]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, **(env or {})), timeout=300)
+    if killed:
+        assert out.returncode == -signal.SIGKILL, (out.returncode, out.stderr[-3000:])
+    else:
         assert out.returncode == 0, out.stderr[-3000:]
-        return out
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def metric_lines(workdir):
+    return (Path(workdir) / "metrics.jsonl").read_text().splitlines()
 
 
 def losses(workdir):
-    return [json.loads(line)["loss"] for line in (Path(workdir) / "metrics.jsonl").read_text().splitlines()]
+    return [json.loads(line)["loss"] for line in metric_lines(workdir)]
 
 
 def params_of(path):
     d = np.load(path)
-    return [d[k] for k in sorted((k for k in d.files if k.startswith("arr_")), key=lambda k: int(k[4:]))], int(d["compiled"])
+    return [d[k] for k in sorted(d.files, key=lambda k: int(k[4:]))]
 
 
-def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
-    cache = tmp_path / "cache"
-    run_helper(tmp_path / "full", cache, 30, "--save", tmp_path / "full.npz")
-    full, compiled = params_of(tmp_path / "full.npz")
-    assert compiled == 1  # the training step compiled once across all 30 steps
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    """30 uninterrupted steps of the tiny f_δ (checkpoints every 5 steps), the reference of both tests."""
+    tmp = tmp_path_factory.mktemp("full")
+    info = run_helper(tmp / "w", tmp / "cache", 30, "--save", tmp / "p.npz")
+    return tmp, info
 
-    p = run_helper(tmp_path / "killed", cache, 30, "--slow", wait=False)
-    ckpt = tmp_path / "killed" / "checkpoints"
-    deadline = time.time() + 240
-    while time.time() < deadline:
-        steps = [int(d.name) for d in ckpt.iterdir() if d.name.isdigit()] if ckpt.is_dir() else []
-        if steps and max(steps) >= 10:
-            break
-        time.sleep(0.1)
-    p.send_signal(signal.SIGKILL)
-    p.wait()
-    done = max(int(d.name) for d in ckpt.iterdir() if d.name.isdigit())
-    assert 10 <= done < 30, done  # killed partway
-    run_helper(tmp_path / "killed", cache, 30, "--resume", "--save", tmp_path / "resumed.npz")
-    resumed, _ = params_of(tmp_path / "resumed.npz")
-    for a, b in zip(full, resumed):
+
+def test_a_killed_run_resumes_from_its_checkpoint(full_run, tmp_path):
+    full_dir, full = full_run
+    assert full["ran"] == list(range(1, 31)) and full["compiled"] == 1  # one compiled step for all 30
+    cache = full_dir / "cache"
+    # SIGKILL right after step 12: the checkpoint of step 10 is the last one written
+    killed = run_helper(tmp_path / "w", cache, 30, "--die-at", 12, killed=True)
+    assert killed["ran"] == list(range(1, 13))
+    kept = sorted(int(d.name) for d in (tmp_path / "w" / "checkpoints").iterdir() if d.name.isdigit())
+    assert kept[-1] == 10
+    lines = metric_lines(tmp_path / "w")
+    assert [json.loads(x)["step"] for x in lines] == list(range(1, 13))
+    # mark the first logged line: a resume continues this file, a restart would write it anew
+    first = json.loads(lines[0])
+    first["marker"] = "written before the kill"
+    (tmp_path / "w" / "metrics.jsonl").write_text("\n".join([json.dumps(first)] + lines[1:]) + "\n")
+    resumed = run_helper(tmp_path / "w", cache, 30, "--resume", "--save", tmp_path / "p.npz")
+    assert resumed["ran"] == list(range(11, 31))  # it started after the checkpoint, not from step 0
+    after = metric_lines(tmp_path / "w")
+    assert json.loads(after[0]).get("marker") == "written before the kill"
+    assert [json.loads(x)["step"] for x in after] == list(range(1, 31))  # steps 11-12 of the killed run dropped
+    # the same parameters as the uninterrupted run: the optimiser state came back with the checkpoint (a fresh
+    # AdamW state at step 10 would give other parameters)
+    for a, b in zip(params_of(full_dir / "p.npz"), params_of(tmp_path / "p.npz")):
         np.testing.assert_allclose(a, b, atol=1e-6)
-    # the metrics log has one line per step, without duplicates from the killed run
-    steps_logged = [json.loads(line)["step"] for line in (tmp_path / "killed" / "metrics.jsonl").read_text().splitlines()]
-    assert steps_logged == list(range(1, 31))
-    np.testing.assert_allclose(losses(tmp_path / "killed"), losses(tmp_path / "full"), atol=1e-6)
+    np.testing.assert_allclose(losses(tmp_path / "w"), losses(full_dir / "w"), atol=1e-6)
 
 
-def test_four_devices_give_the_same_losses(tmp_path):
-    cache = tmp_path / "cache"
-    run_helper(tmp_path / "one", cache, 6)
-    four = {"XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
-    out = run_helper(tmp_path / "four", cache, 6, env=four)
-    l1, l4 = losses(tmp_path / "one"), losses(tmp_path / "four")
-    assert len(l1) == len(l4) == 6
-    np.testing.assert_allclose(l4, l1, atol=1e-5, rtol=0)
-    assert "done" in out.stdout
+def test_four_devices_give_the_same_losses(full_run, tmp_path):
+    full_dir, one = full_run
+    assert one["devices"] == 1
+    four = run_helper(tmp_path / "w", full_dir / "cache", 6, env={"XLA_FLAGS": "--xla_force_host_platform_device_count=4"})
+    assert four["devices"] == 4  # the batch of 8 really was split over four devices
+    np.testing.assert_allclose(losses(tmp_path / "w"), losses(full_dir / "w")[:6], atol=1e-5, rtol=0)
 
 
 def test_resume_needs_a_checkpoint_and_refuses_to_overwrite(tmp_path):
