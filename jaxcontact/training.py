@@ -39,6 +39,7 @@ __all__ = [
     "fit",
     "maybe_initialize_distributed",
     "restore_params",
+    "workdir_config",
 ]
 
 
@@ -210,7 +211,7 @@ def fit(
     replicated = NamedSharding(mesh, P())
     sharded = NamedSharding(mesh, P("data"))
     rng = jax.random.PRNGKey(config.seed)
-    params = init_params(jax.random.fold_in(rng, 10**6))
+    params = jax.jit(init_params)(jax.random.fold_in(rng, 10**6))  # one program, not one per layer
     state = TrainState(jnp.zeros((), jnp.int32), params, tx.init(params))
     state = jax.device_put(state, replicated)
     full_config = {"train": dataclasses.asdict(config), **run_config}
@@ -299,9 +300,21 @@ def _truncate_metrics(path: Path, step: int) -> None:
     path.write_text("".join(ln + "\n" for ln in keep))
 
 
+def workdir_config(workdir, model: str | None = None) -> dict:
+    """The ``config.json`` a training run saved in ``workdir`` (everything needed to rebuild its model);
+    with ``model``, an error unless the run trained that model (``contact_net``, ``manifold``, ...)."""
+    path = Path(workdir) / "config.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{workdir}: not a training workdir (no config.json) and not a .msgpack file")
+    meta = json.loads(path.read_text())
+    if model is not None and meta.get("model") != model:
+        raise ValueError(f"{workdir} holds a {meta.get('model')!r} model, not {model!r}")
+    return meta
+
+
 def restore_params(workdir, template_params, step=None):
     """The parameters of the latest checkpoint in ``workdir`` (or of ``step``), with ``template_params``
-    for structure."""
+    (arrays or ``jax.ShapeDtypeStruct``) for structure and dtypes."""
     import orbax.checkpoint as ocp
 
     workdir = Path(workdir).absolute()
@@ -317,4 +330,4 @@ def restore_params(workdir, template_params, step=None):
     restored = mngr.restore(step, args=ocp.args.StandardRestore())
     mngr.close()
     params = restored["params"]
-    return jax.tree_util.tree_map(lambda t, v: np.asarray(v, dtype=np.asarray(t).dtype), template_params, params), step
+    return jax.tree_util.tree_map(lambda t, v: np.asarray(v, dtype=t.dtype), template_params, params), step

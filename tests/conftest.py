@@ -1,12 +1,38 @@
 import os
+import shutil
+import tempfile
 
-import jax
-import pytest
-from helpers import MOCAP
+# The suite spends most of its time compiling small XLA programs. LLVM's optimisation level 0 cuts the
+# compile time and leaves the arithmetic as it is (every tolerance holds; the bundled models reproduce their
+# recorded numbers to 1e-4). Processes the tests start inherit it. JAXCONTACT_TEST_OPTIMIZE=1 keeps XLA's
+# defaults. Set before anything starts a JAX backend.
+if os.environ.get("JAXCONTACT_TEST_OPTIMIZE") != "1" and "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = " ".join(filter(None, [os.environ.get("XLA_FLAGS", ""),
+                                                     "--xla_backend_optimization_level=0",
+                                                     "--xla_llvm_disable_expensive_passes=true"]))
 
-# the command line turns on JAX's persistent compilation cache; tests that run it in-process must not
-# change the configuration of the process (the test of the cache sets its own folder)
-os.environ.setdefault("JAXCONTACT_COMPILATION_CACHE", "off")
+# One persistent compilation cache for the whole run, empty at its start: the xdist workers and the processes
+# the tests start share what any of them compiled (the same f_δ training step in four processes, the bundled
+# manifold's programs in both workers). The controller creates it before the workers start and removes it
+# at the end. The command line, run in-process, points JAX at the same folder.
+if "JAXCONTACT_TEST_XLA_CACHE" not in os.environ:
+    os.environ["JAXCONTACT_TEST_XLA_CACHE"] = tempfile.mkdtemp(prefix="jaxcontact-test-xla-")
+    os.environ["JAXCONTACT_TEST_XLA_CACHE_OWNER"] = str(os.getpid())
+os.environ["JAXCONTACT_COMPILATION_CACHE"] = os.environ["JAXCONTACT_TEST_XLA_CACHE"]
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
+
+from helpers import MOCAP  # noqa: E402
+
+jax.config.update("jax_compilation_cache_dir", os.environ["JAXCONTACT_TEST_XLA_CACHE"])
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def pytest_unconfigure(config):
+    if os.environ.get("JAXCONTACT_TEST_XLA_CACHE_OWNER") == str(os.getpid()):
+        shutil.rmtree(os.environ["JAXCONTACT_TEST_XLA_CACHE"], ignore_errors=True)
 
 
 def pytest_collection_modifyitems(config, items):

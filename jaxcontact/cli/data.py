@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .progress import StageProgress
+from .progress import StageProgress, print_result
 
 __all__ = ["cmd_dataset", "build_dataset", "saved_data_config"]
 
@@ -48,9 +48,5 @@ def cmd_dataset(args) -> int:
         "profile": ds.profile, "skipped_short_clips": len(ds.skipped),
         "stance_fraction": float(np.asarray(ds.contacts).mean()),
     }
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        for k, v in summary.items():
-            print(f"  {k:<20} {v}")
+    print_result(summary, args.json)
     return 0

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..io.bvh import load_bvh
 from .data import build_dataset, saved_data_config
-from .progress import StepReporter
+from .progress import StepReporter, print_result
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
            "cmd_project", "cmd_export"]
@@ -92,11 +92,7 @@ def cmd_eval_manifold(args) -> int:
     model, gain = _manifold_and_gain(args)
     ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
     res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode, drift_gain=gain)
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            print(f"  {k:<30} {v}")
+    print_result(res, args.json, width=30)
     return 0
 
 

@@ -4,7 +4,18 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["StageProgress", "StepReporter"]
+__all__ = ["StageProgress", "StepReporter", "print_result"]
+
+
+def print_result(result: dict, as_json: bool, width: int = 20) -> None:
+    """A command's result: one JSON line, or one ``key value`` line per entry."""
+    import json
+
+    if as_json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            print(f"  {k:<{width}} {v}")
 
 
 class StageProgress:

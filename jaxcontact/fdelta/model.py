@@ -16,6 +16,7 @@ radians per frame, 30 fps) as :func:`jaxcontact.encode_motion` gives it:
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 from pathlib import Path
 
 import jax
@@ -27,7 +28,7 @@ from ..io.storage import load_bundle, save_bundle
 from ..nn.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, smooth_sigmoid
 
 __all__ = ["ContactModel", "DEFAULT_MODEL", "logits", "hard_probability", "probability", "predict", "load",
-           "init_params", "config_from_json"]
+           "init_params", "param_template", "config_from_json"]
 
 DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "data" / "models" / "fdelta_bandai.msgpack"
 
@@ -93,29 +94,31 @@ def config_from_json(d: dict) -> ContactNetConfig:
     return ContactNetConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
 
-def init_params(cfg: ContactNetConfig, rng=None, frames: int = 16):
-    """Freshly initialised parameters (also the structure template for loading)."""
-    rng = jax.random.PRNGKey(0) if rng is None else rng
+@partial(jax.jit, static_argnames=("cfg", "frames"))
+def _init(rng, *, cfg: ContactNetConfig, frames: int):
     return ContactNet(cfg).init(rng, jnp.zeros((1, frames, 3)))["params"]
+
+
+def init_params(cfg: ContactNetConfig, rng=None, frames: int = 16):
+    """Freshly initialised parameters (jitted: one compiled program)."""
+    return _init(jax.random.PRNGKey(0) if rng is None else rng, cfg=cfg, frames=frames)
+
+
+def param_template(cfg: ContactNetConfig):
+    """The parameters' structure, shapes and dtypes (nothing computed): what loading fills in."""
+    return jax.eval_shape(lambda: init_params(cfg))
 
 
 def load(path=None) -> ContactModel:
     """A trained f_δ: a training workdir (its latest checkpoint), a bundled ``.msgpack`` file, or the
     package's default (trained on Bandai-Namco, CC BY-NC 4.0) when ``path`` is None."""
-    import json
-
-    from ..training import restore_params
+    from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_MODEL
     if path.is_dir():
-        cfg_path = path / "config.json"
-        if not cfg_path.is_file():
-            raise FileNotFoundError(f"{path}: not a training workdir (no config.json) and not a .msgpack file")
-        meta = json.loads(cfg_path.read_text())
-        if meta.get("model") != "contact_net":
-            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not f_δ")
+        meta = workdir_config(path, "contact_net")
         cfg = config_from_json(meta["model_config"])
-        params, step = restore_params(path, init_params(cfg))
+        params, step = restore_params(path, param_template(cfg))
         return ContactModel(cfg, params, np.asarray(meta["hip_std"], np.float32),
                             {"profile": meta.get("profile"), "step": step, "workdir": str(path)})
     if not path.is_file():
@@ -126,5 +129,5 @@ def load(path=None) -> ContactModel:
     if meta.get("model", "contact_net") != "contact_net" or "config" not in meta:
         raise ValueError(f"{path}: holds a {meta.get('model')!r} model, not f_δ")
     cfg = config_from_json(meta["config"])
-    params, meta = load_bundle(path, init_params(cfg))
+    params, meta = load_bundle(path, param_template(cfg))
     return ContactModel(cfg, params, np.asarray(meta["hip_std"], np.float32), meta.get("info", {}))

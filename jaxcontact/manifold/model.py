@@ -16,6 +16,7 @@ joint positions. All of them can be jitted, vmapped and differentiated with the 
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 from pathlib import Path
 
 import jax
@@ -31,7 +32,7 @@ from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
 from ..representation.reconstruct import decode as reconstruct_decode
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate", "flat",
-           "per_joint", "load", "init_params"]
+           "per_joint", "load", "init_params", "param_template"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parents[1] / "data" / "models" / "manifold_bandai.msgpack"
 
@@ -230,31 +231,33 @@ def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode:
 # ------------------------------------------------------------------------------ storage
 
 
-def init_params(cfg: ManifoldConfig, joints: int, rng=None, frames: int = 8):
-    """Freshly initialised parameters (also the structure template for loading)."""
+@partial(jax.jit, static_argnames=("cfg", "joints", "frames"))
+def _init(rng, *, cfg: ManifoldConfig, joints: int, frames: int):
     net = Manifold(cfg, 12 * joints)
-    rng = jax.random.PRNGKey(0) if rng is None else rng
     return net.init({"params": rng}, jnp.zeros((1, frames, 12 * joints)), jnp.zeros((1, frames, 3)))["params"]
+
+
+def init_params(cfg: ManifoldConfig, joints: int, rng=None, frames: int = 8):
+    """Freshly initialised parameters (jitted: one compiled program, not one per layer)."""
+    return _init(jax.random.PRNGKey(0) if rng is None else rng, cfg=cfg, joints=joints, frames=frames)
+
+
+def param_template(cfg: ManifoldConfig, joints: int):
+    """The parameters' structure, shapes and dtypes (nothing computed): what loading fills in."""
+    return jax.eval_shape(lambda: init_params(cfg, joints))
 
 
 def load(path=None, step=None) -> ManifoldModel:
     """A training workdir (its latest checkpoint, or that of ``step``), a ``.msgpack`` file, or the
     bundled default (trained on Bandai-Namco, CC BY-NC 4.0) when ``path`` is None."""
-    import json
-
-    from ..training import restore_params
+    from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_MANIFOLD
     if path.is_dir():
-        cfg_path = path / "config.json"
-        if not cfg_path.is_file():
-            raise FileNotFoundError(f"{path}: not a training workdir (no config.json) and not a .msgpack file")
-        meta = json.loads(cfg_path.read_text())
-        if meta.get("model") != "manifold":
-            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a manifold")
+        meta = workdir_config(path, "manifold")
         cfg = ManifoldConfig(**meta["model_config"])
         skel = skeleton_from_json(meta["skeleton"])
-        params, step = restore_params(path, init_params(cfg, len(skel.names)), step)
+        params, step = restore_params(path, param_template(cfg, len(skel.names)), step)
         info = {"step": step, "workdir": str(path)}
         if "validation" in meta:
             info["validation"] = meta["validation"]
@@ -269,7 +272,7 @@ def load(path=None, step=None) -> ManifoldModel:
             raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a manifold")
         cfg = ManifoldConfig(**meta["model_config"])
         skel = skeleton_from_json(meta["skeleton"])
-        params, _ = load_bundle(path, init_params(cfg, len(skel.names)))
+        params, _ = load_bundle(path, param_template(cfg, len(skel.names)))
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
         info = meta.get("info", {})
         window = meta.get("window", 64)

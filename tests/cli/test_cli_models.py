@@ -1,4 +1,4 @@
-"""Contact labels, body-part graph, dataset adapters, split, statistics and cache. / The CVAE manifold: shapes, variants, KL, training smoke run, round trip, storage."""
+"""The model commands: train, evaluate, sample, project and export, on tiny models and the bundled ones."""
 
 import json
 import os
@@ -45,6 +45,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     r = json.loads(capsys.readouterr().out)
     assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
             "reconstruction_cm"} <= set(r)
+    assert (r["mode"], r["drift_gain"], r["samples"]) == ("velocity", 0.0, 2)  # what produced the numbers
     assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--drift-gain", "1.5"]) == 2
     assert "--drift-gain must be in [0, 1]" in capsys.readouterr().err
     assert main(["sample", "--hip-from", clips[0], "-n", "2", "--out", str(tmp_path / "s"), "--checkpoint", w]) == 0
@@ -55,6 +56,21 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert main(["project", clips[0], "-o", str(tmp_path / "p2.bvh"), "--checkpoint", w, "--drift-gain", "0.2"]) == 0
     a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
     assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file
+    # export: the workdir's weights as a bundle with a model card; the card's numbers must be of the bundle's gain
+    from jaxcontact.manifold import load as load_manifold
+    from helpers import tree_allclose
+
+    card = tmp_path / "card.json"
+    card.write_text(json.dumps({"licence": "CC BY-NC 4.0", "held_out": {"drift_gain": 0.1, "contact_precision": 0.5}}))
+    assert main(["export", "manifold", "--checkpoint", w, "--card", str(card), "--drift-gain", "0.2",
+                 "-o", str(tmp_path / "bad.msgpack")]) == 2
+    assert "evaluated at drift gain 0.1" in capsys.readouterr().err and not (tmp_path / "bad.msgpack").exists()
+    assert main(["export", "manifold", "--checkpoint", w, "--card", str(card), "--drift-gain", "0.1",
+                 "-o", str(tmp_path / "m.msgpack")]) == 0
+    bundled, trained = load_manifold(tmp_path / "m.msgpack"), load_manifold(w)
+    tree_allclose(bundled.params, trained.params)
+    assert bundled.drift_gain == 0.1 and bundled.info["licence"] == "CC BY-NC 4.0" and bundled.info["step"] == 2
+    assert bundled.info["held_out"]["contact_precision"] == 0.5
     # a skeleton the manifold was not trained on is refused with a clear message
     capsys.readouterr()
     assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2

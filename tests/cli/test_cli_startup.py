@@ -54,9 +54,20 @@ def test_model_command_reuses_the_persistent_compilation_cache(tmp_path):
     assert second["events"].get("/jax/compilation_cache/cache_misses", 0) == 0
     assert second["events"].get("/jax/compilation_cache/cache_hits", 0) > 0
     assert json.loads(first["stdout"]) == json.loads(second["stdout"])
-    # and off means off
-    off = probe("--no-compile-cache", "contacts", WALK, "--predict", "--json", env=env)
-    assert "/jax/compilation_cache/cache_hits" not in off["events"]
+
+
+def test_compilation_cache_folder_and_off_switch(monkeypatch, tmp_path):
+    from jaxcontact.cli.compile_cache import compilation_cache_dir, enable_compilation_cache
+
+    monkeypatch.setenv("JAXCONTACT_COMPILATION_CACHE", str(tmp_path / "x"))
+    assert compilation_cache_dir() == tmp_path / "x"
+    for off in ("off", "0", "none", ""):
+        monkeypatch.setenv("JAXCONTACT_COMPILATION_CACHE", off)
+        assert compilation_cache_dir() is None and enable_compilation_cache() is None
+    monkeypatch.delenv("JAXCONTACT_COMPILATION_CACHE")
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "c"))
+    assert compilation_cache_dir() == tmp_path / "c" / "compilation"
+    assert enable_compilation_cache(enabled=False) is None  # --no-compile-cache
 
 
 def test_parser_names_match_the_registries():

@@ -31,10 +31,10 @@ def test_reconstruction_on_fixtures(name, mode):
 
 
 def test_reconstruction_of_a_sample_of_shared_clips(mocap):
-    """Eight clips of each set (every clip: ``python experiments/check_all_clips.py``)."""
+    """Four clips of each Bandai set and three of 100STYLE (every clip: ``python experiments/check_all_clips.py``)."""
     files = [f for d in ("bandai-namco-1", "bandai-namco-2", "100style-excerpt")
              for f in sample_files(shared_files(f"{d}/**/*.bvh*"), 3 if d.startswith("100") else 4, seed=1)]
-    assert len(files) == 10
+    assert len(files) == 11
     for f in files:
         for mode in ("rotation", "velocity"):
             err = reconstruction_errors(f, mode)

@@ -83,7 +83,8 @@ def test_a_killed_run_resumes_from_its_checkpoint(full_run, tmp_path):
 def test_four_devices_give_the_same_losses(full_run, tmp_path):
     full_dir, one = full_run
     assert one["devices"] == 1
-    four = run_helper(tmp_path / "w", full_dir / "cache", 6, env={"XLA_FLAGS": "--xla_force_host_platform_device_count=4"})
+    flags = (os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4").strip()
+    four = run_helper(tmp_path / "w", full_dir / "cache", 6, env={"XLA_FLAGS": flags})
     assert four["devices"] == 4  # the batch of 8 really was split over four devices
     np.testing.assert_allclose(losses(tmp_path / "w"), losses(full_dir / "w")[:6], atol=1e-5, rtol=0)
 
