@@ -29,7 +29,7 @@ GRID = [(0.02, 10.0, False), (0.02, 5.0, True), (0.25, 5.0, True), (0.5, 5.0, Tr
 
 
 def foot_positions(clip):
-    idx = [clip.motion.skeleton.index(n) for n in clip.profile.foot_joints]
+    idx = list(clip.joint_index().feet)
     p = clip.positions[:, idx].astype(np.float64)
     p[..., 1] -= float(clip.encoded.floor)
     return p

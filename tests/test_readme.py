@@ -20,3 +20,28 @@ def test_readme_main_command_names_a_bundled_file():
     main_cmd, _ = readme_commands()
     path = main_cmd.split("jaxcontact ", 1)[1].split()[-1]
     assert (ROOT / path).is_file(), path
+
+
+def readme_python_blocks():
+    text = (ROOT / "README.md").read_text()
+    return [b.split("\n```")[0] for b in text.split("```python\n")[1:]]
+
+
+def test_readme_python_examples_run(tmp_path, monkeypatch):
+    """Each Python example of the README runs as written (from the project root, files written to a
+    temporary folder), and the pytree example's claims hold."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    blocks = readme_python_blocks()
+    assert len(blocks) >= 2
+    monkeypatch.chdir(ROOT)
+    ns = {}
+    for block in blocks:
+        code = block.replace('"walk.bvh.gz"', f'"{ROOT}/jaxcontact/data/clips/dataset-1_walk_normal_001.bvh.gz"')
+        code = code.replace('"copy.bvh"', f'"{tmp_path}/copy.bvh"')
+        exec(compile(code, "README.md", "exec"), ns)
+    assert ns["states"].shape == (64, 2) and ns["y"].shape == (64, 252) and ns["pos"].shape == (64, 21, 3)
+    assert bool(jnp.all(jnp.isfinite(ns["g"]))) and float(jnp.abs(ns["g"]).max()) > 0
+    np.testing.assert_array_equal(ns["states"], ns["p"] > 0.5)
+    assert (tmp_path / "copy.bvh").is_file()

@@ -7,7 +7,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["main", "build_parser", "MANIFOLD_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
+__all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
+
+
+class UsageError(ValueError):
+    """An argument's value is out of range or contradicts another argument (exit status 2)."""
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.datasets.DATASETS, the profiles and the modes
@@ -33,6 +37,7 @@ def _lazy(module: str, name: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every command (handlers are imported when their command runs)."""
     p = argparse.ArgumentParser(prog="jaxcontact", description="Decoupled contact for motion style transfer, in JAX.")
     p.add_argument("--no-compile-cache", action="store_true",
                    help="do not use JAX's persistent compilation cache (also JAXCONTACT_COMPILATION_CACHE=off)")
@@ -147,6 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command line (``argv`` defaults to ``sys.argv[1:]``); returns the exit status: 0; 1 for bad
+    input (files, skeletons, checkpoints: anything the arguments point to); 2 for bad arguments (argparse's
+    own errors too)."""
     args = build_parser().parse_args(argv)
     from ..io.bvh import BvhError
 
@@ -161,7 +169,7 @@ def main(argv=None) -> int:
     except (BvhError, OSError, ValueError, KeyError, FloatingPointError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"jaxcontact: error: {msg}", file=sys.stderr)
-        return 1 if isinstance(e, (BvhError, OSError)) else 2
+        return 2 if isinstance(e, UsageError) else 1
 
 
 if __name__ == "__main__":

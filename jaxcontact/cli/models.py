@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.bvh import load_bvh
+from . import UsageError
 from .data import build_dataset, saved_data_config
 from .progress import StepReporter, print_result
 
@@ -73,7 +74,7 @@ def cmd_train_manifold(args) -> int:
 
 def _check_gain(gain):
     if gain is not None and not 0.0 <= gain <= 1.0:
-        raise ValueError(f"--drift-gain must be in [0, 1], got {gain}")
+        raise UsageError(f"--drift-gain must be in [0, 1], got {gain}")
 
 
 def _manifold_and_gain(args):
@@ -99,7 +100,7 @@ def cmd_eval_manifold(args) -> int:
 def _manifold_inputs(path, model):
     from ..representation.clip import encode_motion
 
-    clip = encode_motion(load_bvh(path), model.profile)
+    clip = encode_motion(load_bvh(path), model.profile, source=str(path))
     if clip.motion.skeleton.names != model.skeleton.names:
         raise ValueError(f"{path}: its skeleton ({clip.profile.name}, {len(clip.motion.skeleton.names)} joints) "
                          f"is not the manifold's ({model.profile}, {len(model.skeleton.names)} joints)")
@@ -123,7 +124,7 @@ def cmd_sample(args) -> int:
     from ..manifold import sample_clip
 
     if args.n < 1:
-        raise ValueError(f"-n must be at least 1, got {args.n}")
+        raise UsageError(f"-n must be at least 1, got {args.n}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out}: exists and is not a folder")
@@ -163,7 +164,7 @@ def cmd_export(args) -> int:
         raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
     if args.model == "fdelta":
         if args.drift_gain is not None:
-            raise ValueError("--drift-gain applies to manifolds")
+            raise UsageError("--drift-gain applies to manifolds")
         model = fdelta.load(args.checkpoint)
         info = {**{k: v for k, v in model.info.items() if k not in ("workdir", "step")}, "step": model.info["step"]}
         model = dataclasses.replace(model, info={**info, **card})
@@ -172,7 +173,7 @@ def cmd_export(args) -> int:
         gain = model.drift_gain if args.drift_gain is None else args.drift_gain
         held = card.get("held_out", {})
         if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
-            raise ValueError(f"--drift-gain {gain:g}: the card's held-out numbers were evaluated at drift gain "
+            raise UsageError(f"--drift-gain {gain:g}: the card's held-out numbers were evaluated at drift gain "
                              f"{held['drift_gain']:g}; a bundled model carries the numbers of its own gain")
         info = {k: v for k, v in model.info.items() if k != "workdir"}
         model = dataclasses.replace(model, info={**info, **card}, drift_gain=float(gain))

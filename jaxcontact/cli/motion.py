@@ -58,7 +58,7 @@ def load_clip(path, dataset=None):
     """A BVH file through the representation (profile ``dataset`` or detected)."""
     from ..representation.clip import encode_motion
 
-    return encode_motion(load_bvh(path), dataset)
+    return encode_motion(load_bvh(path), dataset, source=str(path))
 
 
 def cmd_contacts(args) -> int:

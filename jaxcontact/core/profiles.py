@@ -84,6 +84,7 @@ MOTION_PUZZLE_CMU_JOINTS = (
 
 
 def get_profile(name: str) -> SkeletonProfile:
+    """The profile of a skeleton family by name (``bandai``, ``cmu``, ``100style``); a ``ValueError`` lists them otherwise."""
     try:
         return PROFILES[name]
     except KeyError:

@@ -65,6 +65,7 @@ def _files(folder: Path):
 
 
 def bandai_sources(folder) -> list[ClipSource]:
+    """Bandai-Namco clips under ``folder``: ``dataset-N_content_style_take.bvh[.gz]``."""
     out = []
     for p in _files(Path(folder)):
         m = _BANDAI.match(p.name)
@@ -85,6 +86,7 @@ def _frame_cuts(folder: Path) -> dict:
 
 
 def style100_sources(folder) -> list[ClipSource]:
+    """100STYLE clips under ``folder``: ``Style_Content.bvh``, cut to the START/STOP frames of ``Frame_Cuts.csv`` when present."""
     folder = Path(folder)
     out = []
     cuts_by_dir = {}
@@ -105,6 +107,7 @@ def style100_sources(folder) -> list[ClipSource]:
 
 
 def xia_sources(folder) -> list[ClipSource]:
+    """Xia/CMU clips under ``folder``: ``style_NN_take.bvh`` (NN the content id)."""
     out = []
     for p in _files(Path(folder)):
         m = _XIA.match(p.name)

@@ -93,6 +93,7 @@ class ManifoldConfig:
 
 
 def reparameterize(rng, mu, logvar):
+    """z = μ + σ·ε with ε ~ N(0, I) drawn from ``rng`` (σ = exp(½ log σ²))."""
     return mu + jnp.exp(0.5 * logvar) * jax.random.normal(rng, mu.shape, mu.dtype)
 
 

@@ -77,13 +77,18 @@ def encode_labelled(global_rotations, global_positions, idx: JointIndex, length,
 
 
 def encode_motion(motion: Motion, profile: SkeletonProfile | str | None = None, joints=None,
-                  eps_v: float = EPS_V, eps_h: float = EPS_H) -> Clip:
+                  eps_v: float = EPS_V, eps_h: float = EPS_H, source: str = "motion") -> Clip:
     """Prepare, encode and label a motion (the profile is detected from the joint names if omitted).
 
     Returns a :class:`Clip` with ``clip.features (F, J, 12)``, ``clip.hip (F, 3)`` and
-    ``clip.contacts (F, 2)`` at 30 fps."""
+    ``clip.contacts (F, 2)`` at 30 fps. ``source`` (a file name) is named in errors."""
     if profile is None or isinstance(profile, str):
-        profile = resolve_profile(motion, profile)
+        profile = resolve_profile(motion, profile, source)
+    missing = profile.missing(motion.skeleton)
+    if missing:
+        names = motion.skeleton.names
+        raise ValueError(f"{source}: its skeleton ({len(names)} joints: {', '.join(names[:6])}"
+                         f"{', ...' if len(names) > 6 else ''}) is not a {profile.name} skeleton; it lacks {missing}")
     pm = prepare(motion, profile, joints=joints)
     idx = joint_index(pm.skeleton, profile)
     gq, gp = pm.global_transforms()

@@ -58,6 +58,7 @@ class JointIndex(NamedTuple):
 
 
 def joint_index(skeleton: Skeleton, profile: SkeletonProfile) -> JointIndex:
+    """The static joint indices (feet, hips, shoulders) of ``skeleton`` under ``profile``; a ``ValueError`` names missing joints."""
     missing = profile.missing(skeleton)
     if missing:
         raise ValueError(f"skeleton lacks the {profile.name} joints {missing}")

@@ -39,7 +39,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     # a decayed run cannot silently change its schedule's end on resume
     assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "3",
-                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 2
+                 "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 1  # the checkpoint disagrees
     assert "decays its learning rate until step 2" in capsys.readouterr().err
     assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--samples", "2", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
@@ -57,8 +57,9 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
     assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file
     # export: the workdir's weights as a bundle with a model card; the card's numbers must be of the bundle's gain
-    from jaxcontact.manifold import load as load_manifold
     from helpers import tree_allclose
+
+    from jaxcontact.manifold import load as load_manifold
 
     card = tmp_path / "card.json"
     card.write_text(json.dumps({"licence": "CC BY-NC 4.0", "held_out": {"drift_gain": 0.1, "contact_precision": 0.5}}))
@@ -73,5 +74,5 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert bundled.info["held_out"]["contact_precision"] == 0.5
     # a skeleton the manifold was not trained on is refused with a clear message
     capsys.readouterr()
-    assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 2
+    assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 1
     assert "skeleton" in capsys.readouterr().err

@@ -1,9 +1,12 @@
 """The motion commands (info, contacts, reconstruct): values against the library and the data."""
 
 import json
+import re
 import subprocess
 import sys
 
+import numpy as np
+import pytest
 from helpers import CLIPS
 
 from jaxcontact import load_bvh
@@ -31,13 +34,38 @@ def test_info_cli_reports_errors(tmp_path):
     assert f"{bad}, line 11" in out.stderr and "zero" in out.stderr and "Traceback" not in out.stderr and out.stdout == ""
 
 
-def test_cli_contacts_and_reconstruct(tmp_path):
+def test_contacts_json_is_the_library_labels(tmp_path, capsys):
+    from jaxcontact.cli import main
+    from jaxcontact.representation.clip import encode_motion
+
     f = CLIPS / "Neutral_FW_first300.bvh.gz"
-    out = subprocess.run([sys.executable, "-m", "jaxcontact", "contacts", str(f), "--json", "--plot", str(tmp_path / "c.png")],
-                         capture_output=True, text=True, check=True)
-    d = json.loads(out.stdout)
-    assert set(d) == {"fps", "left", "right"} and d["fps"] == 30.0 and len(d["left"]) == 150
-    assert set(d["left"]) <= {0, 1} and (tmp_path / "c.png").stat().st_size > 10000
-    out = subprocess.run([sys.executable, "-m", "jaxcontact", "reconstruct", str(f), "--mode", "position", "-o",
-                          str(tmp_path / "r.bvh")], capture_output=True, text=True, check=True)
-    assert "mean" in out.stdout and load_bvh(tmp_path / "r.bvh").num_frames == 150
+    assert main(["contacts", str(f), "--json", "--plot", str(tmp_path / "c.png")]) == 0
+    d = json.loads(capsys.readouterr().out)
+    labels = encode_motion(load_bvh(f)).contacts.astype(int)
+    assert set(d) == {"fps", "left", "right"} and d["fps"] == 30.0
+    assert d["left"] == labels[:, 0].tolist() and d["right"] == labels[:, 1].tolist()
+    assert 0.3 < np.mean(d["left"]) < 0.8 and (tmp_path / "c.png").stat().st_size > 10000
+    assert main(["contacts", str(f)]) == 0  # the text form: one line per leg, '#' for contact
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split()[-1] == "".join("#" if v else "." for v in labels[:, 0])
+
+
+@pytest.mark.parametrize("mode", ["rotation", "position", "velocity"])
+def test_reconstruct_writes_the_decoded_clip_and_reports_its_error(mode, tmp_path, capsys):
+    from helpers import reference_30fps_cm
+
+    from jaxcontact.cli import main
+
+    f = CLIPS / "dataset-1_walk_normal_001.bvh.gz"
+    out = tmp_path / "r.bvh"
+    assert main(["reconstruct", str(f), "--mode", mode, "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    m = re.search(r"error mean ([0-9.]+) cm, max ([0-9.]+) cm", text)
+    assert m and f"{mode}-based" in text
+    # the file against the independent reader's positions of the input, joint by joint (the static joint_Root
+    # above Hips is folded away)
+    names, ref = reference_30fps_cm(f)
+    back = load_bvh(out)
+    err = np.linalg.norm(back.global_positions() - ref[:, [names.index(n) for n in back.skeleton.names]], axis=-1)
+    assert err.max() < 2e-3
+    assert abs(float(m.group(1)) - err.mean()) < 1e-4 and abs(float(m.group(2)) - err.max()) < 1e-4

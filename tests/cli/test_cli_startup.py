@@ -57,7 +57,10 @@ def test_model_command_reuses_the_persistent_compilation_cache(tmp_path):
 
 
 def test_compilation_cache_folder_and_off_switch(monkeypatch, tmp_path):
-    from jaxcontact.cli.compile_cache import compilation_cache_dir, enable_compilation_cache
+    from jaxcontact.cli.compile_cache import (
+        compilation_cache_dir,
+        enable_compilation_cache,
+    )
 
     monkeypatch.setenv("JAXCONTACT_COMPILATION_CACHE", str(tmp_path / "x"))
     assert compilation_cache_dir() == tmp_path / "x"

@@ -123,3 +123,23 @@ def test_logits_against_numpy_float64(model, walk, x64):
     got = np.asarray(fdelta.logits(m64, h))
     assert got.dtype == np.float64
     np.testing.assert_allclose(got, _numpy_logits(params, model.config, h, model.hip_std), atol=1e-10)
+
+
+def test_evaluation_of_a_constant_model_has_known_values(model, walk):
+    """Weights 0 and an output bias of +1 on the left leg, −1 on the right: always left contact, never right.
+    No contact changes are predicted, so precision 0 and recall 0; frame accuracy is the labels' share of
+    left stance and right swing; scaling the hip changes nothing."""
+    params = jax.tree_util.tree_map(jnp.zeros_like, model.params)
+    params["conv_out"]["bias"] = jnp.array([1.0, -1.0])
+    const = fdelta.ContactModel(model.config, params, model.hip_std)
+    clips = [(walk.hip, walk.contacts), (walk.hip[:100], walk.contacts[:100])]
+    r = fdelta.evaluate_contact(const, clips)
+    labels = np.concatenate([c for _, c in clips]).astype(bool)
+    assert r["predicted_events"] == 0 and r["precision"] == 0.0 and r["recall"] == 0.0
+    assert r["events"] == sum(len(jc.metrics.contact_events(c)) for _, c in clips) > 20
+    assert r["frame_accuracy"] == pytest.approx((labels[:, 0].sum() + (~labels[:, 1]).sum()) / labels.size)
+    assert (r["scaled_precision"], r["scaled_recall"]) == (0.0, 0.0) and r["frames"] == len(labels) // 1
+    # the bundled model on the same clips: its frame accuracy is the share of frames its states get right
+    b = fdelta.evaluate_contact(model, clips)
+    states = np.concatenate([np.asarray(fdelta.predict(model, h)) for h, _ in clips])
+    assert b["frame_accuracy"] == pytest.approx(float(np.mean(states == labels)))

@@ -239,7 +239,8 @@ def random_motions(draw):
     return J, tuple(parents), tuple(chans), e, rng
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+# derandomize: the same 60 examples on every run, so a failure reproduces; the seed of each motion is in the data
 @given(random_motions())
 def test_write_read_random_layouts(spec):
     J, parents, chans, e, rng = spec

@@ -1,5 +1,6 @@
-"""The manifold's pure functions with a loaded bundled model as an argument: jit, vmap, grad, layouts,
-and clip functions that compile once per shape."""
+"""The manifold's pure functions with a loaded bundled model as an argument: jit, vmap, layouts, and clip
+functions that compile once per shape (grad through decode and reconstruction: the README example, run by
+tests/test_readme.py)."""
 
 import jax
 import jax.numpy as jnp
@@ -47,20 +48,6 @@ def test_decode_jits_with_the_model_as_an_argument(model, walk):
         manifold.encode(model, x[..., :6], h)
     with pytest.raises(ValueError, match="the hip signal has 63 frames but the features have 64"):
         manifold.encode(model, x, h[:63])
-
-
-def test_grad_through_decode_and_reconstruction(model, walk):
-    """d(foot height at one frame)/d(hip): finite and non-zero, through decode and velocity FK."""
-    x, h = jnp.asarray(walk.features[:64]), jnp.asarray(walk.hip[:64])
-    mu, _ = manifold.encode(model, x, h)
-    foot = walk.joint_index().feet[0]
-
-    def height(hh):
-        gp = manifold.animate(model, manifold.decode(model, mu, hh), hh)
-        return gp[40, foot, 1]
-
-    g = jax.jit(jax.grad(height))(h)
-    assert np.all(np.isfinite(g)) and float(jnp.abs(g).max()) > 1e-4
 
 
 def test_vmap_over_models_and_batches(model, walk):

@@ -138,3 +138,21 @@ def test_frechet_distance_against_scipy():
     g2 = 3.0 + 2.0 * g1
     s1, s2 = np.std(g1, ddof=1), np.std(g2, ddof=1)
     assert M.frechet_distance(g1, g2) == pytest.approx(9.0 + (s1 - s2) ** 2)
+
+
+def test_closest_first_matching_where_in_order_matching_differs():
+    """Touch-downs predicted at 4 and 5, reference at 5 and 6 (tolerance 1). Matching in time order would pair
+    4↔5 and 5↔6 (2 matches); closest first pairs 5↔5 (Δ0), after which 4 has no free partner within 1 frame
+    and 6 none either: 1 match, precision 1/2, recall 1/2."""
+    pred = clip([0, 0, 0, 0, 1, 0, 1, 1], [0] * 8)
+    assert M.contact_events(pred) == [(0, 1, 4), (0, -1, 5), (0, 1, 6)]
+    r = M.contact_precision_recall([pred], [clip([0, 0, 0, 0, 0, 1, 1, 1], [0] * 8)])
+    assert (r.matched, r.predicted, r.reference) == (1, 3, 1)
+    assert M.match_events([(0, 1, 4), (0, 1, 5)], [(0, 1, 5), (0, 1, 6)]) == 1
+    # a contact track shifted later by one frame keeps all 8 events matched; by two frames, none (and the
+    # touch-down at frame 8 of the right leg leaves the clip)
+    ref = clip([0, 1, 1, 0, 0, 1, 1, 0, 0, 0], [1, 0, 0, 0, 1, 1, 0, 0, 1, 1])
+    for shift, matched, predicted in ((1, 8, 8), (2, 0, 7)):
+        shifted = np.concatenate([np.repeat(ref[:1], shift, axis=0), ref[:-shift]])
+        r = M.contact_precision_recall([shifted], [ref])
+        assert (r.matched, r.predicted, r.reference) == (matched, predicted, 8), shift

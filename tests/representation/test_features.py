@@ -86,16 +86,26 @@ def test_hip_signal_turning_by_hand():
 
 
 def test_padding_does_not_change_valid_frames():
+    """A clip padded to 256 frames with its length given encodes its valid frames as the unpadded clip does
+    (encode on the exact-length arrays, no padding, no length)."""
     clip = encode_motion(load_bvh(CLIPS / "Neutral_FW_first300.bvh.gz"))
     gq, gp = clip.motion.global_transforms()
     F = len(gq)
+    assert F == 150
     from jaxcontact.core.batching import pad_frames
 
-    enc = ft.encode(pad_frames(gq, 256)[None], pad_frames(gp, 256)[None], ft.joint_index(clip.motion.skeleton, clip.profile),
-                    length=np.array([F]))
-    np.testing.assert_allclose(np.asarray(enc.features)[0, :F], clip.encoded.features, atol=1e-4)
-    np.testing.assert_allclose(np.asarray(enc.hip)[0, :F], clip.encoded.hip, atol=1e-5)
-    np.testing.assert_allclose(np.asarray(enc.floor)[0], clip.encoded.floor, atol=1e-5)
+    idx = ft.joint_index(clip.motion.skeleton, clip.profile)
+    plain = ft.encode(gq, gp, idx)
+    enc = ft.encode(pad_frames(gq, 256)[None], pad_frames(gp, 256)[None], idx, length=np.array([F]))
+    for name, a, b, tol in (("features", enc.features, plain.features, 1e-4), ("hip", enc.hip, plain.hip, 1e-5),
+                            ("root_pos", enc.root_pos, plain.root_pos, 1e-4), ("root_yaw", enc.root_yaw, plain.root_yaw, 1e-6)):
+        err = np.abs(np.asarray(a)[0, :F] - np.asarray(b)).max()
+        assert err < tol, (name, err)
+    assert abs(float(np.asarray(enc.floor)[0]) - float(plain.floor)) < 1e-5
+    # the padded frames repeat the last one, which a length-unaware encode would count: the floor (a soft
+    # minimum over time) and the last valid velocity differ without the length
+    blind = ft.encode(pad_frames(gq, 256), pad_frames(gp, 256), idx)
+    assert np.abs(np.asarray(blind.features)[F - 1, :, 3:6] - np.asarray(plain.features)[F - 1, :, 3:6]).max() > 1e-3
 
 
 def test_feature_gradients_finite():

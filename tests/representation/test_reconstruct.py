@@ -79,3 +79,56 @@ def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
     # with k = 0.2 the error e_{t+1} = (1 − k)(e_t + b) settles at (1 − k) b / k = 1.2 cm
     err = root_y(biased, 0.2) - exact
     assert np.all(err <= 1.2 + 1e-3) and abs(err[-1] - 1.2) < 1e-2
+
+
+def test_correct_bone_lengths_against_a_joint_by_joint_loop(x64):
+    """Supplement Eq. 1 on noisy positions with wrong bone lengths, against a float64 loop in index order:
+    p'_i = p'_parent + b_i · (p_i − p'_parent) / |p_i − p'_parent|."""
+    from jaxcontact.representation.reconstruct import correct_bone_lengths
+
+    m = load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
+    parents = m.skeleton.parents
+    rng = np.random.default_rng(4)
+    p = m.global_positions()[:5] + rng.normal(scale=3.0, size=(5, len(parents), 3))
+    lengths = np.linalg.norm(np.asarray(m.skeleton.offsets), axis=-1) * rng.uniform(0.8, 1.2, len(parents))
+    got = np.asarray(correct_bone_lengths(p, parents, lengths))
+    want = p.copy()
+    for i, j in enumerate(parents):
+        if j >= 0:
+            d = p[:, i] - want[:, j]
+            want[:, i] = want[:, j] + lengths[i] * d / np.linalg.norm(d, axis=-1, keepdims=True)
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    bones = np.linalg.norm(got[:, 1:] - got[:, [q for q in parents[1:]]], axis=-1)
+    np.testing.assert_allclose(bones, np.broadcast_to(lengths[1:], bones.shape), atol=1e-9)
+
+
+def test_position_mode_follows_moved_positions_and_restores_bone_lengths():
+    """Move one bone's child in the position features (a new direction, 1.5× the length): the position mode
+    aims the bone at the moved child and puts it at the skeleton's bone length; the rotation mode, which
+    ignores positions, does not move."""
+    clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
+    skel = clip.motion.skeleton
+    knee = skel.index("LowerLeg_L")  # its parent is the upper leg (hip joint)
+    hip_j = skel.parents[knee]
+    f = np.array(clip.encoded.features)
+    shift = np.array([6.0, 2.0, -4.0], np.float32)  # root frame, cm
+    p = f[:, :, 0:3]
+    moved = p[:, knee] + shift
+    f[:, knee, 0:3] = p[:, hip_j] + 1.5 * (moved - p[:, hip_j])
+    enc = clip.encoded._replace(features=f)
+    base = decode_clip(clip, "position").global_positions()
+    out = decode_clip(clip, "position", enc).global_positions()
+    rot = decode_clip(clip, "rotation", enc).global_positions()
+    np.testing.assert_allclose(rot, decode_clip(clip, "rotation").global_positions(), atol=1e-4)
+    # expected knee: from the reconstructed hip joint, along the moved direction (rotated into the world by the
+    # heading, as the features are in the root frame), at the skeleton's bone length
+    bone = float(np.linalg.norm(np.asarray(skel.offsets)[knee]))
+    yaw = np.asarray(clip.encoded.root_yaw)
+    direction = (moved - p[:, hip_j]) / np.linalg.norm(moved - p[:, hip_j], axis=-1, keepdims=True)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    world_dir = np.concatenate([c * direction[:, :1] + s * direction[:, 2:], direction[:, 1:2],
+                                -s * direction[:, :1] + c * direction[:, 2:]], axis=1)
+    want = out[:, hip_j] + bone * world_dir
+    np.testing.assert_allclose(out[:, knee], want, atol=2e-3)
+    assert np.abs(out[:, knee] - base[:, knee]).max() > 3.0  # it really moved
+    np.testing.assert_allclose(np.linalg.norm(out[:, knee] - out[:, hip_j], axis=-1), bone, atol=2e-3)
