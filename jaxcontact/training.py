@@ -202,12 +202,12 @@ def fit(
     import orbax.checkpoint as ocp
 
     workdir = Path(workdir).absolute()
-    workdir.mkdir(parents=True, exist_ok=True)
     tx = make_optimizer(config)
     mesh = data_mesh()
     n_dev = mesh.devices.size
     if config.batch_size % n_dev:
         raise ValueError(f"batch size {config.batch_size} is not divisible by the {n_dev} devices")
+    workdir.mkdir(parents=True, exist_ok=True)
     replicated = NamedSharding(mesh, P())
     sharded = NamedSharding(mesh, P("data"))
     rng = jax.random.PRNGKey(config.seed)

@@ -40,12 +40,13 @@ def bad_files(tmp_path):
     return tmp_path
 
 
-@pytest.mark.parametrize("cmd", BVH_COMMANDS, ids=lambda c: " ".join(c[:2]))
-@pytest.mark.parametrize("case", ["missing", "not bvh", "unknown skeleton"])
+CASES = [(case, cmd) for case in ("missing", "not bvh", "unknown skeleton") for cmd in BVH_COMMANDS
+         if not (case == "unknown skeleton" and cmd[0] == "info")]  # info describes any valid BVH file
+
+
+@pytest.mark.parametrize("case,cmd", CASES, ids=lambda c: c if isinstance(c, str) else " ".join(c[:2]))
 def test_bad_bvh_input(cmd, case, bad_files, capsys):
     f = {"missing": bad_files / "nope.bvh", "not bvh": bad_files / "notbvh.bvh", "unknown skeleton": bad_files / "odd.bvh"}[case]
-    if case == "unknown skeleton" and cmd[0] == "info":
-        pytest.skip("info describes any valid BVH file")
     before = sorted(p.name for p in bad_files.iterdir())
     rc, err = run(fill(cmd, str(f), bad_files), capsys)
     assert rc == 1, (rc, err)

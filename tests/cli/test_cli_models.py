@@ -1,26 +1,30 @@
 """The model commands: train, evaluate, sample, project and export, on tiny models and the bundled ones."""
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 from helpers import CLIPS
 
 
-def test_cli_predict_and_eval_contact(tmp_path):
-    f = CLIPS / "dataset-1_walk_normal_001.bvh.gz"
-    out = subprocess.run([sys.executable, "-m", "jaxcontact", "contacts", str(f), "--predict", "--json"],
-                         capture_output=True, text=True, check=True)
-    d = json.loads(out.stdout)
-    assert set(d) == {"fps", "left", "right"} and len(d["left"]) == 195
-    out = subprocess.run([sys.executable, "-m", "jaxcontact", "eval-contact", "--data", str(f),
-                          str(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), "--json"],
-                         capture_output=True, text=True, check=True, env=dict(os.environ, JAXCONTACT_CACHE=str(tmp_path)))
-    r = json.loads(out.stdout)
-    assert {"precision", "recall", "scaled_precision", "scaled_recall", "clips", "events"} <= set(r)
-    assert r["clips"] == 2 and r["precision"] > 0.8
+def test_cli_predict_and_eval_contact(tmp_path, monkeypatch, capsys):
+    """contacts --predict prints the bundled f_δ's states; eval-contact prints the library's evaluation."""
+    from jaxcontact import fdelta, load_bvh
+    from jaxcontact.cli import main
+    from jaxcontact.representation.clip import encode_motion
+
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path))
+    f, g = CLIPS / "dataset-1_walk_normal_001.bvh.gz", CLIPS / "dataset-2_walk_normal_001.bvh.gz"
+    assert main(["contacts", str(f), "--predict", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    model, clip = fdelta.load(), encode_motion(load_bvh(f))
+    states = np.asarray(fdelta.predict(model, clip.hip)).astype(int)
+    assert d["left"] == states[:, 0].tolist() and d["right"] == states[:, 1].tolist() and len(d["left"]) == 195
+    assert d["left"] != clip.contacts[:, 0].astype(int).tolist()  # predicted, not the labels
+    assert main(["eval-contact", "--data", str(f), str(g), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    want = fdelta.evaluate_contact(model, [(c.hip, c.contacts) for c in (clip, encode_motion(load_bvh(g)))])
+    assert r == {**want, "split": "all"}
+    assert r["clips"] == 2 and r["precision"] > 0.8 and r["mode"] is None
 
 
 def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):

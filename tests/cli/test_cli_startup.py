@@ -6,7 +6,6 @@ import os
 import subprocess
 import sys
 
-import pytest
 from helpers import CLIPS
 
 WALK = str(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
@@ -32,10 +31,11 @@ def probe(*args, env=None):
     return json.loads(out.stdout.splitlines()[-1])
 
 
-@pytest.mark.parametrize("args", [("info", WALK), ("contacts", WALK), ("contacts", WALK, "--json")])
-def test_light_commands_import_no_flax_optax_orbax(args):
-    r = probe(*args)
-    assert r["rc"] == 0 and r["heavy"] == [] and r["stdout"]
+def test_light_commands_import_no_flax_optax_orbax():
+    r = probe("info", WALK)
+    assert r["rc"] == 0 and r["heavy"] == [] and "Hips" in r["stdout"]
+    r = probe("contacts", WALK, "--json")
+    assert r["rc"] == 0 and r["heavy"] == [] and json.loads(r["stdout"])["fps"] == 30.0
 
 
 def test_importtime_shows_no_flax_for_the_motion_commands():

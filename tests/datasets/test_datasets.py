@@ -131,3 +131,47 @@ def test_100style_frame_cuts_on_excerpt(mocap, tmp_path):
     ds = D.build_dataset(sources=[fw], cache=tmp_path)
     # the excerpt has 1200 frames at 60 fps: usable part 327..1199, every 2nd frame at 30 fps
     assert ds.features.shape[0] == len(range(327, 1200, 2))
+
+
+def test_cache_is_invalidated_when_a_source_file_changes(tmp_path):
+    import shutil
+
+    from jaxcontact import load_bvh, save_bvh
+
+    data = tmp_path / "data"
+    data.mkdir()
+    clip = data / "dataset-1_walk_normal_001.bvh.gz"
+    shutil.copy(CLIPS / clip.name, clip)
+    cache = tmp_path / "cache"
+    cfg = D.DatasetConfig(window=32, stride=16)
+    a = D.build_dataset([data], cfg, cache=cache)
+    assert len(list((cache / "datasets").iterdir())) == 1
+    again = D.build_dataset([data], cfg, cache=cache)  # from the cache: memory-mapped arrays
+    assert isinstance(again.features, np.memmap) and np.array_equal(again.features, a.features)
+    # rewrite the clip with its first 60 frames only: a new key, and the dataset follows the file
+    m = load_bvh(clip)
+    save_bvh(clip, m.replace(rotations=m.rotations[:60], translations=m.translations[:60]))
+    b = D.build_dataset([data], cfg, cache=cache)
+    assert len(list((cache / "datasets").iterdir())) == 2
+    k = round(m.fps / 30)  # frames kept at 30 fps
+    assert len(a.features) == len(m.rotations[::k]) and len(b.features) == len(m.rotations[:60:k])
+
+
+def test_dataset_errors(tmp_path):
+    import shutil
+
+    with pytest.raises(FileNotFoundError, match="nowhere: no such file or folder"):
+        D.discover([tmp_path / "nowhere"])
+    with pytest.raises(ValueError, match="unknown dataset 'mixamo'"):
+        D.discover([CLIPS], dataset="mixamo")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no clips recognised"):
+        D.discover([tmp_path / "empty"])
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for name in ("dataset-1_walk_normal_001.bvh.gz", "neutral_01_000.bvh.gz"):
+        shutil.copy(CLIPS / name, mixed / name)
+    with pytest.raises(ValueError, match=r"clips of several skeletons in one dataset: \['bandai', 'cmu'\]"):
+        D.build_dataset([mixed], cache=False)
+    with pytest.raises(ValueError, match="unknown joint subset 'hands'"):
+        D.build_dataset([CLIPS / "dataset-1_walk_normal_001.bvh.gz"], D.DatasetConfig(joints="hands"), cache=False)

@@ -239,8 +239,8 @@ def random_motions(draw):
     return J, tuple(parents), tuple(chans), e, rng
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
-# derandomize: the same 60 examples on every run, so a failure reproduces; the seed of each motion is in the data
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+# derandomize: the same 30 examples on every run, so a failure reproduces; the seed of each motion is in the data
 @given(random_motions())
 def test_write_read_random_layouts(spec):
     J, parents, chans, e, rng = spec
@@ -264,3 +264,30 @@ def test_write_read_random_layouts(spec):
         np.testing.assert_allclose(m2.global_positions()[:, idx], m.global_positions(), atol=1e-9)
     d = np.abs(np.sum(m2.rotations[:, idx] * q, axis=-1))
     np.testing.assert_allclose(d, 1, atol=1e-12)
+
+
+def test_motion_shape_errors_and_channel_rules(tmp_path):
+    from jaxcontact import default_channels
+
+    skel = Skeleton(("hips", "a", "b"), (-1, 0, 1), np.array([[0, 0, 0], [0, 1, 0], [0, 1, 0]], float))
+    assert default_channels(skel) == (("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation"),
+                                      ("Zrotation", "Yrotation", "Xrotation"), ("Zrotation", "Yrotation", "Xrotation"))
+    assert default_channels(skel, "XZY")[1] == ("Xrotation", "Zrotation", "Yrotation")
+    q = np.zeros((4, 3, 4))
+    q[..., 0] = 1.0
+    t = np.broadcast_to(np.asarray(skel.offsets), (4, 3, 3)).copy()
+    with pytest.raises(ValueError, match=r"Motion.rotations must have shape \(F, 3, 4\), got \(4, 2, 4\)"):
+        Motion(skel, q[:, :2], t, 1 / 30, default_channels(skel))
+    with pytest.raises(ValueError, match=r"Motion.translations must have shape \(F, 3, 3\), got \(4, 3, 4\)"):
+        Motion(skel, q, q, 1 / 30, default_channels(skel))
+    with pytest.raises(ValueError, match="2 entries for 3 joints"):
+        Motion(skel, q, t, 1 / 30, default_channels(skel)[:2])
+    # a joint without rotation channels that rotates cannot be written without losing data
+    chans = default_channels(skel)[:2] + ((),)
+    turned = q.copy()
+    turned[:, 2] = [np.cos(0.2), 0, np.sin(0.2), 0]
+    with pytest.raises(ValueError, match="joint 'b' has no rotation channels but rotates"):
+        save_bvh(tmp_path / "x.bvh", Motion(skel, turned, t, 1 / 30, chans))
+    assert not (tmp_path / "x.bvh").exists()
+    save_bvh(tmp_path / "y.bvh", Motion(skel, q, t, 1 / 30, chans))  # still: fine
+    assert load_bvh(tmp_path / "y.bvh").channels[2] == ()

@@ -126,3 +126,28 @@ def test_feature_gradients_finite():
     q0 = jnp.zeros_like(q).at[..., 0].set(1.0)
     g0 = jax.jit(jax.grad(loss))(q0)
     assert np.all(np.isfinite(np.asarray(g0)))
+
+
+def test_soft_min_and_facing_yaw_on_changing_inputs(x64):
+    """soft_min against its formula on random data (with and without a valid length); facing_yaw of hips and
+    shoulders turning at a constant rate follows the turn (Gaussian smoothing keeps a steady turn's heading
+    away from the clip's ends)."""
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=(3, 40)) * 5
+    s = 0.5
+    want = -s * np.log(np.mean(np.exp(-x / s), axis=-1))
+    np.testing.assert_allclose(ft.soft_min(jnp.asarray(x), s), want, atol=1e-10)
+    n = np.array([40, 10, 1])
+    want_n = [-s * np.log(np.mean(np.exp(-x[i, : n[i]] / s))) for i in range(3)]
+    np.testing.assert_allclose(ft.soft_min(jnp.asarray(x), s, length=jnp.asarray(n)), want_n, atol=1e-10)
+    assert np.all(np.asarray(ft.soft_min(jnp.asarray(x), s)) >= x.min(-1) - 1e-12)
+    # a body turning at 0.05 rad per frame: left hip/shoulder at +X·R(θ), right at −X·R(θ); facing is +Z·R(θ)
+    F = 120
+    theta = 0.3 + 0.05 * np.arange(F)
+    left = np.stack([np.cos(theta), np.zeros(F), -np.sin(theta)], -1)  # R_y(θ) applied to +X
+    pos = np.zeros((F, 5, 3))
+    pos[:, 1], pos[:, 2], pos[:, 3], pos[:, 4] = 10 * left, -10 * left, 20 * left, -20 * left
+    idx = ft.JointIndex(feet=(0, 0, 0, 0), hips=(1, 2), shoulders=(3, 4))
+    yaw = np.asarray(ft.facing_yaw(jnp.asarray(pos), idx))
+    inner = slice(40, 80)  # three σ from both ends
+    np.testing.assert_allclose(np.angle(np.exp(1j * (yaw[inner] - theta[inner]))), 0.0, atol=1e-9)

@@ -165,3 +165,36 @@ def test_batch_indices_are_deterministic_epochs():
     assert sorted(a[:10]) == list(range(10)) and sorted(a[10:20]) == list(range(10))
     np.testing.assert_array_equal(batch_indices(3, 10, 4, 1), batch_indices(3, 10, 4, 1))
     assert not np.array_equal(batch_indices(0, 10, 4, 1), batch_indices(0, 10, 4, 2))
+
+
+def test_fdelta_loads_from_its_training_workdir(full_run):
+    from helpers import tree_allclose
+
+    from jaxcontact import fdelta
+
+    full_dir, _ = full_run
+    model = fdelta.load(full_dir / "w")
+    assert model.info["step"] == 30 and model.config.channels == 8
+    saved = params_of(full_dir / "p.npz")
+    import jax
+
+    tree_allclose([np.asarray(x) for x in jax.tree_util.tree_leaves(model.params)], saved)
+
+
+def test_a_batch_the_devices_cannot_share_is_refused():
+    code = ("import jax.numpy as jnp, numpy as np\n"
+            "from jaxcontact.training import TrainConfig, fit\n"
+            "try:\n"
+            "    fit(workdir='unused', init_params=lambda r: {'w': jnp.zeros(3)}, loss_fn=lambda p, b, r: (jnp.sum(p['w']), {}),\n"
+            "        get_batch=lambda i: {'x': np.zeros((len(i), 3))}, num_examples=8, run_config={},\n"
+            "        config=TrainConfig(steps=1, batch_size=6))\n"
+            "except ValueError as e:\n"
+            "    print(e)\n")
+    flags = (os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4").strip()
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=d,
+                             env=dict(os.environ, XLA_FLAGS=flags), timeout=120)
+        assert "batch size 6 is not divisible by the 4 devices" in out.stdout, out.stderr[-2000:]
+        assert not (Path(d) / "unused").exists()  # refused before anything is written
