@@ -26,7 +26,9 @@ def oracle(kind):
         smp = real if kind == "data" else jnp.broadcast_to(real[:, :1], real.shape)
         smp = jnp.broadcast_to(smp[:, None], (smp.shape[0], samples) + smp.shape[1:])
         fc = feature_contacts(jnp.asarray(features), feet, eps_v, eps_h)
-        return real, real, smp, jnp.broadcast_to(fc[:, None], (fc.shape[0], samples) + fc.shape[1:])
+        # the encode → decode motion: the data itself, or the data moved 3 cm sideways and 4 cm forward
+        rec = real if kind == "data" else real + jnp.array([3.0, 0.0, 4.0])
+        return real, rec, smp, jnp.broadcast_to(fc[:, None], (fc.shape[0], samples) + fc.shape[1:])
     return run
 
 
@@ -55,6 +57,7 @@ def test_samples_that_stand_still_have_known_scores(setup, monkeypatch):
     # no contact changes: nothing predicted (precision 0), nothing found (recall 0), no skating, no diversity
     assert r["contact_precision"] == 0.0 and r["contact_recall"] == 0.0 and r["events"] > 20
     assert r["foot_skating"] == 0.0 and r["sample_diversity_cm"] == 0.0
+    assert r["reconstruction_cm"] == pytest.approx(5.0, abs=1e-5)  # |(3, 0, 4)| at every joint and frame
     # FMD of all-zero velocities against the data: ‖μ‖² + tr Σ of the data's normalised velocities
     b = ds.batch(ds.window_ids("all"))
     vd = b["features"][..., 3:6].reshape(-1, model.num_joints * 3).astype(np.float64)
