@@ -37,7 +37,15 @@ def test_loss_reduces_the_kl_as_configured(reduction):
     kl = 0.5 * (mu**2 + np.exp(logvar) - 1.0 - logvar)  # (3, 2, 32) by hand
     np.testing.assert_allclose(aux["kl"], kl.mean(), rtol=1e-5)
     penalty = kl.mean() if reduction == "mean" else kl.sum(axis=(1, 2)).mean()
-    np.testing.assert_allclose(loss, aux["reconstruction"] + 0.5 * penalty, rtol=1e-5)
+    # the reconstruction term computed apart: the same reparameterised z (the loss splits its key into the
+    # z key and the dropout key), decoded, and the smooth-L1 (δ = 1) written out in float64
+    k_z, _ = jax.random.split(jax.random.PRNGKey(2))
+    z = mu + np.exp(0.5 * logvar) * np.asarray(jax.random.normal(k_z, mu.shape), np.float64)
+    y = np.asarray(net.apply({"params": params}, jnp.asarray(z, jnp.float32), h, method=Manifold.decode), np.float64)
+    d = np.abs(y - np.asarray(x, np.float64))
+    rec = np.mean(np.where(d < 1.0, 0.5 * d * d, d - 0.5))
+    np.testing.assert_allclose(aux["reconstruction"], rec, rtol=1e-5)
+    np.testing.assert_allclose(loss, rec + 0.5 * penalty, rtol=1e-5)
 
 
 def test_integrated_velocity_error_against_a_float64_loop():

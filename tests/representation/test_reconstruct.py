@@ -64,10 +64,13 @@ def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
     f = np.asarray(enc.features)
     F = f.shape[0]
 
+    def positions(features, k):
+        _, _, gp = decode(features, enc.hip, skel.offsets, np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
+                          parents=skel.parents, main_child=tuple(clip.main_children()), mode="velocity", drift_gain=k)
+        return np.asarray(gp)
+
     def root_y(features, k):
-        _, root, _ = decode(features, enc.hip, skel.offsets, np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
-                            parents=skel.parents, main_child=tuple(clip.main_children()), mode="velocity", drift_gain=k)
-        return np.asarray(root)[:, 1]
+        return positions(features, k)[:, 0, 1]
 
     exact = root_y(f, 0.0)
     # exact velocities: any gain reconstructs the same motion
@@ -79,6 +82,18 @@ def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
     # with k = 0.2 the error e_{t+1} = (1 − k)(e_t + b) settles at (1 − k) b / k = 1.2 cm
     err = root_y(biased, 0.2) - exact
     assert np.all(err <= 1.2 + 1e-3) and abs(err[-1] - 1.2) < 1e-2
+    # every joint: the same vertical offset, 1.2 cm at the end, and nothing else moves (bone lengths kept)
+    off = positions(biased, 0.2) - positions(f, 0.2)
+    np.testing.assert_allclose(off[-1, :, 1], 1.2, atol=2e-2)
+    np.testing.assert_allclose(off[..., [0, 2]], 0.0, atol=2e-2)
+    # a bias on one foot's forward velocity only: the foot is pulled back to its predicted place by k = 0.3
+    # (error ≤ (1 − k) b / k = 2.33 cm), while k = 0 lets it run away by 0.5 cm × t (bone lengths then drag it)
+    foot = clip.joint_index().feet[1]
+    one = f.copy()
+    one[:, foot, 5] += 0.5
+    far = np.linalg.norm(positions(one, 0.0)[:, foot] - positions(f, 0.0)[:, foot], axis=-1)
+    near = np.linalg.norm(positions(one, 0.3)[:, foot] - positions(f, 0.3)[:, foot], axis=-1)
+    assert near.max() <= 0.7 * 0.5 / 0.3 + 1e-2 and far[-1] > 5 * near.max()
 
 
 def test_correct_bone_lengths_against_a_joint_by_joint_loop(x64):

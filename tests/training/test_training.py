@@ -53,6 +53,8 @@ def full_run(tmp_path_factory):
     return tmp, info
 
 
+# the tests of the 30-step reference run share one worker, so it runs once per session
+@pytest.mark.xdist_group("full_run")
 def test_a_killed_run_resumes_from_its_checkpoint(full_run, tmp_path):
     full_dir, full = full_run
     assert full["ran"] == list(range(1, 31)) and full["compiled"] == 1  # one compiled step for all 30
@@ -80,6 +82,7 @@ def test_a_killed_run_resumes_from_its_checkpoint(full_run, tmp_path):
     np.testing.assert_allclose(losses(tmp_path / "w"), losses(full_dir / "w"), atol=1e-6)
 
 
+@pytest.mark.xdist_group("full_run")
 def test_four_devices_give_the_same_losses(full_run, tmp_path):
     full_dir, one = full_run
     assert one["devices"] == 1
@@ -167,6 +170,7 @@ def test_batch_indices_are_deterministic_epochs():
     assert not np.array_equal(batch_indices(0, 10, 4, 1), batch_indices(0, 10, 4, 2))
 
 
+@pytest.mark.xdist_group("full_run")
 def test_fdelta_loads_from_its_training_workdir(full_run):
     from helpers import tree_allclose
 
