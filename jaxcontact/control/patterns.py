@@ -1,0 +1,78 @@
+"""Contact patterns: per-leg 0/1 arrays ``(F, 2)`` at 30 fps (left first), as ``jaxcontact contacts --json``
+prints them, and the paper's two edits of a clip's pattern: switching the leading leg and adding footsteps."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["check_pattern", "load_pattern", "switch_legs", "add_steps", "runs"]
+
+
+def check_pattern(pattern, frames: int | None = None, source: str = "pattern") -> np.ndarray:
+    """``pattern`` as a ``(F, 2)`` float32 array of 0/1, or a ``ValueError`` that says what is wrong."""
+    p = np.asarray(pattern)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"{source}: a contact pattern is (frames, 2) (left, right), got shape {p.shape}")
+    if frames is not None and len(p) != frames:
+        raise ValueError(f"{source}: {len(p)} frames, but the clip has {frames} at 30 fps")
+    bad = ~np.isin(p, (0, 1))
+    if bad.any():
+        f, leg = np.argwhere(bad)[0]
+        raise ValueError(f"{source}: values must be 0 or 1; frame {f}, {'left' if leg == 0 else 'right'} leg is {p[f, leg]!r}")
+    return p.astype(np.float32)
+
+
+def load_pattern(path, frames: int | None = None) -> np.ndarray:
+    """A pattern from JSON with the keys of ``contacts --json`` (``fps`` 30, ``left``, ``right``)."""
+    path = Path(path)
+    try:
+        d = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(d, dict) or not {"left", "right"} <= set(d):
+        raise ValueError(f"{path}: a contact pattern needs the keys 'left' and 'right' (as `jaxcontact contacts --json` prints)")
+    fps = float(d.get("fps", 30.0))
+    if abs(fps - 30.0) > 1e-6:
+        raise ValueError(f"{path}: fps {fps:g}; patterns are at 30 fps, as the clip after resampling")
+    if len(d["left"]) != len(d["right"]):
+        raise ValueError(f"{path}: 'left' has {len(d['left'])} frames, 'right' {len(d['right'])}")
+    return check_pattern(np.stack([np.asarray(d["left"]), np.asarray(d["right"])], axis=1), frames, str(path))
+
+
+def runs(track) -> list[tuple[int, int, int]]:
+    """The runs of one leg's 0/1 track: ``[(value, start, stop)]`` (stop exclusive)."""
+    t = np.asarray(track).astype(int)
+    edges = np.flatnonzero(np.diff(t)) + 1
+    starts = np.concatenate([[0], edges])
+    stops = np.concatenate([edges, [len(t)]])
+    return [(int(t[a]), int(a), int(b)) for a, b in zip(starts, stops)]
+
+
+def switch_legs(pattern) -> np.ndarray:
+    """The leading leg switched: the left leg steps when the right one did, and the other way round."""
+    p = check_pattern(pattern)
+    return p[:, ::-1].copy()
+
+
+def add_steps(pattern, n: int = 1, swing: int | None = None) -> np.ndarray:
+    """``n`` more footsteps: each splits the longest stance (either leg, away from the clip's ends) with a
+    swing of ``swing`` frames in its middle (default: the clip's median swing, at least 4 frames)."""
+    p = check_pattern(pattern).copy()
+    if n < 1:
+        raise ValueError(f"add_steps: n must be at least 1, got {n}")
+    if swing is None:
+        swings = [b - a for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 0 and a > 0 and b < len(p)]
+        swing = max(4, int(np.median(swings))) if swings else 8
+    for _ in range(n):
+        stances = [(b - a, leg, a, b) for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 1]
+        if not stances:
+            raise ValueError("add_steps: the pattern has no stance to split")
+        length, leg, a, b = max(stances)
+        if length < swing + 4:
+            raise ValueError(f"add_steps: the longest stance ({length} frames) is too short for a {swing}-frame swing")
+        mid = (a + b) // 2
+        p[mid - swing // 2 : mid - swing // 2 + swing, leg] = 0.0
+    return p

@@ -1,0 +1,88 @@
+"""Control through the hip: contact patterns by hand, the Eq. 6 objective's gradient, and a contact edit of a
+real walk through the bundled f_δ."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import CLIPS
+
+import jaxcontact as jc
+from jaxcontact import control, fdelta
+from jaxcontact.metrics import contact_precision_recall
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return jc.encode_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
+
+
+def test_patterns_by_hand(tmp_path):
+    p = np.array([[1, 0], [1, 0], [1, 1], [0, 1], [0, 1]] + [[1, 1]] * 20 + [[0, 1]] * 3, np.float32)
+    np.testing.assert_array_equal(control.switch_legs(p), p[:, ::-1])
+    assert control.runs(p[:, 0]) == [(1, 0, 3), (0, 3, 5), (1, 5, 25), (0, 25, 28)]
+    more = control.add_steps(p, 1, swing=6)  # the longest stance: right leg, frames 2-27; middle (2 + 28) // 2 = 15
+    assert control.runs(more[:, 1]) == [(0, 0, 2), (1, 2, 12), (0, 12, 18), (1, 18, 28)]
+    np.testing.assert_array_equal(more[:, 0], p[:, 0])
+    (tmp_path / "p.json").write_text('{"fps": 30.0, "left": [1, 0, 1], "right": [0, 0, 2]}')
+    with pytest.raises(ValueError, match="values must be 0 or 1; frame 2, right leg"):
+        control.load_pattern(tmp_path / "p.json")
+    (tmp_path / "q.json").write_text('{"fps": 60, "left": [1], "right": [0]}')
+    with pytest.raises(ValueError, match="fps 60"):
+        control.load_pattern(tmp_path / "q.json")
+    (tmp_path / "r.json").write_text('{"fps": 30, "left": [1, 0], "right": [0, 1]}')
+    with pytest.raises(ValueError, match="2 frames, but the clip has 5"):
+        control.load_pattern(tmp_path / "r.json", frames=5)
+    with pytest.raises(ValueError, match="too short"):
+        control.add_steps(np.ones((6, 2)), 1, swing=6)
+
+
+def test_a_footstep_in_a_long_stance_pulls_the_hip(walk):
+    """Asking for a swing in the middle of a stance: the objective's gradient with respect to ĥ is non-zero
+    there (through the smooth probability), so the solve starts moving the hip."""
+    f = jc.load_fdelta()
+    h = jnp.asarray(walk.hip[:96])
+    states = np.asarray(fdelta.predict(f, h))
+    leg = 0
+    stance = max((r for r in control.runs(states[:, leg]) if r[0] == 1), key=lambda r: r[2] - r[1])
+    mid = (stance[1] + stance[2]) // 2
+    target = states.astype(np.float32).copy()
+    target[mid - 3 : mid + 3, leg] = 0.0
+    g = jax.grad(lambda hh: control.eq6_loss(f, hh, h, target, 1e-3, 1e-2))(h)
+    assert np.all(np.isfinite(g)) and float(jnp.abs(g[mid - 6 : mid + 6]).max()) > 1e-3
+    # through the paper's HardSigmoid the same objective would have no gradient on saturated frames
+    sat = np.abs(np.asarray(fdelta.logits(f, h))[mid - 3 : mid + 3, leg]) > 3
+    assert sat.any()
+
+
+def test_switching_legs_on_a_real_walk(walk):
+    f = jc.load_fdelta()
+    h = jnp.asarray(walk.hip[:96])
+    target = control.switch_legs(walk.contacts[:96])
+    before = np.asarray(fdelta.predict(f, h))
+    h_hat, rep = control.edit_hip(f, h, target)
+    after = np.asarray(fdelta.predict(f, h_hat))
+    assert float(rep.loss_after) < 0.1 * float(rep.loss_before)
+    assert float(rep.agreement) > 0.9 and np.mean(before == target) < 0.6
+    assert float(rep.agreement) == pytest.approx(float(np.mean(after == (target > 0.5))))
+    # every requested contact change is there; with the provisional λ, σ a few extra short flickers remain
+    # (precision ≈ 0.5 here), which the sweep on validation clips is to settle
+    c = contact_precision_recall([after], [target])
+    assert c.recall > 0.8
+    p0, _ = jc.representation.integrate_hip(h)
+    p1, _ = jc.representation.integrate_hip(h_hat)
+    assert float(jnp.linalg.norm(p1 - p0, axis=-1).mean()) < 5.0  # the path stays (λ term)
+    assert int(rep.steps) > 0 and rep.result.dtype == jnp.int32
+
+
+def test_speed_and_hip_replacement():
+    h = jnp.asarray(np.random.default_rng(0).normal(size=(10, 3)), jnp.float32)
+    s = control.scale_speed(h, 1.5)
+    np.testing.assert_allclose(s[:, :2], 1.5 * h[:, :2], rtol=1e-6)
+    np.testing.assert_array_equal(s[:, 2], h[:, 2])
+    p, _ = jc.representation.integrate_hip(h)
+    q, _ = jc.representation.integrate_hip(s)
+    np.testing.assert_allclose(q, 1.5 * p, atol=1e-5)  # same turns, 1.5× the distance along the way
+    np.testing.assert_array_equal(control.replace_hip(h[:4], h), h[:4])
+    with pytest.raises(ValueError, match="fewer than the clip's 10"):
+        control.replace_hip(h, h[:4])
