@@ -15,6 +15,7 @@ STUDIES = {
     "fdelta": "f_δ, hip velocity → contacts (supplement §1.2.1, Table 1)",
     "manifold": "the CVAE motion manifold and its ablations (main paper §3.2, Table 1; supplement §2.1)",
     "representation": "the motion representation and contact labels",
+    "control": "control through the hip (main paper §4, Eq. 6)",
     "benchmarks": "benchmark outputs",
 }
 STATUS_ORDER = ("shipped", "ablation", "study", "benchmark", "superseded", "attempt")

@@ -14,7 +14,7 @@ from .data import build_dataset, saved_data_config
 from .progress import StepReporter, print_result
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
-           "cmd_project", "cmd_export"]
+           "cmd_project", "cmd_edit_contacts", "cmd_export"]
 
 
 def _run_training(args, train_fn, cfg, desc, keys) -> int:
@@ -107,15 +107,20 @@ def _manifold_inputs(path, model):
     return clip
 
 
-def _write_decoded(clip, model, features, path, mode, drift_gain=0.0):
+def _write_decoded(clip, model, features, path, mode, drift_gain=0.0, hip=None):
+    """Reconstruct decoded features (along ``hip``, default the clip's own) from the clip's first root
+    position and heading, in its world frame and units, and write them to ``path``."""
     from ..io.bvh import save_bvh
     from ..manifold import per_joint
     from ..representation.clip import decode_clip
     from ..representation.features import Encoded
 
     enc = clip.encoded
-    e = Encoded(np.asarray(per_joint(model, features)), enc.hip, enc.root_pos, enc.root_yaw, enc.floor)
-    save_bvh(path, decode_clip(clip, mode, e, drift_gain))
+    h = enc.hip if hip is None else np.asarray(hip)
+    e = Encoded(np.asarray(per_joint(model, features)), h, enc.root_pos, enc.root_yaw, enc.floor)
+    motion = decode_clip(clip, mode, e, drift_gain)
+    save_bvh(path, motion)
+    return motion
 
 
 def cmd_sample(args) -> int:
@@ -140,13 +145,75 @@ def cmd_sample(args) -> int:
 
 
 def cmd_project(args) -> int:
+    from ..control import decode_along_jit, replace_hip, scale_speed
     from ..manifold import project_clip
 
+    if args.speed <= 0:
+        raise UsageError(f"--speed must be positive, got {args.speed}")
     model, gain = _manifold_and_gain(args)
     clip = _manifold_inputs(args.file, model)
-    feats = project_clip(model, clip.features, clip.hip)
-    _write_decoded(clip, model, feats, args.output, args.mode, gain)
-    print(f"{args.output}: {args.file} projected onto the manifold ({args.mode}-based reconstruction)")
+    hip = clip.hip
+    if args.hip_from:
+        from .motion import load_clip
+
+        hip = np.asarray(replace_hip(hip, load_clip(args.hip_from).hip))
+    hip = np.asarray(scale_speed(hip, args.speed)) if args.speed != 1 else hip
+    if args.hip_from or args.speed != 1:  # the clip's own latents, decoded along the new hip
+        feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
+    else:
+        feats = project_clip(model, clip.features, clip.hip)
+    _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=hip)
+    how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
+    print(f"{args.output}: {args.file} projected onto the manifold{how} ({args.mode}-based reconstruction)")
+    return 0
+
+
+def cmd_edit_contacts(args) -> int:
+    """Eq. 6: new footsteps without a reference motion."""
+    import time
+
+    from .. import control, fdelta
+    from ..metrics import contact_precision_recall, trajectory_error
+    from ..representation.clip import encode_motion
+
+    if args.lam < 0 or args.sigma < 0:
+        raise UsageError(f"--lam and --sigma must be >= 0, got {args.lam}, {args.sigma}")
+    model, gain = _manifold_and_gain(args)
+    f = fdelta.load(args.contact_checkpoint)
+    clip = _manifold_inputs(args.file, model)
+    base = clip.contacts.astype(np.float32)
+    if args.contacts:
+        target = control.load_pattern(args.contacts, frames=clip.num_frames)
+    elif args.switch_legs:
+        target = control.switch_legs(base)
+    else:
+        if args.add_steps < 1:
+            raise UsageError(f"--add-steps must be at least 1, got {args.add_steps}")
+        target = control.add_steps(base, args.add_steps)
+    t0 = time.perf_counter()
+    feats, h_hat, predicted, rep = control.edit_contacts(model, f, clip.features, clip.hip, target, args.lam,
+                                                         args.sigma, solver=args.solver, max_steps=args.max_steps)
+    feats = np.asarray(feats)
+    seconds = time.perf_counter() - t0
+    motion = _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
+    written = encode_motion(motion, clip.profile, source=str(args.output))
+    tgt = [target.astype(bool)]
+    c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
+    c_lab = contact_precision_recall([written.contacts], tgt)
+    xz, _ = trajectory_error(written.encoded.root_pos, written.encoded.root_yaw, clip.encoded.root_pos, clip.encoded.root_yaw)
+    name = control.RESULT_NAMES[int(rep.result)]
+    status = "converged" if bool(rep.converged) else f"not converged: {name}"
+    report = {"status": status, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
+              "loss_after": float(rep.loss_after), "seconds": round(seconds, 3), "agreement": float(rep.agreement),
+              "target_precision": c_pred.precision, "target_recall": c_pred.recall,
+              "label_precision": c_lab.precision, "label_recall": c_lab.recall, "xz_cm": xz,
+              "lam": args.lam, "sigma": args.sigma, "solver": args.solver, "output": str(args.output)}
+    print_result(report, args.json, width=18)
+    if not bool(rep.converged):
+        import sys
+
+        print(f"jaxcontact: the solve did not converge ({name}); {args.output} holds its last iterate", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -29,16 +29,20 @@ from ..fdelta.model import ContactModel, predict, probability
 from ..manifold.model import ManifoldModel, decode, encode, flat
 from ..representation.features import integrate_hip
 
-__all__ = ["SOLVERS", "EditReport", "eq6_loss", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
+__all__ = ["SOLVERS", "RESULT_NAMES", "EditReport", "eq6_loss", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
            "replace_hip"]
 
 SOLVERS = ("lm", "gauss-newton", "bfgs", "adam")
+# Optimistix's outcomes, by name; an EditReport's ``result`` indexes this tuple (0: successful)
+RESULT_NAMES = tuple(n for n in ("successful", "max_steps_reached", "nonlinear_max_steps_reached",
+                                 "nonlinear_divergence", "nonfinite", "nonfinite_input", "singular", "breakdown",
+                                 "stagnation", "conlim") if hasattr(optx.RESULTS, n))
 
 
 class EditReport(NamedTuple):
     """What the solve did (arrays, so the report is returned from jitted and vmapped calls).
 
-    ``result``: Optimistix's result code (0 = successful; 7 is the step limit); ``steps``: iterations taken;
+    ``result``: Optimistix's outcome as an index into :data:`RESULT_NAMES` (0 = successful); ``steps``: iterations taken;
     ``loss_before`` / ``loss_after``: the Eq. 6 objective at h and at ĥ; ``converged``: ``result == 0``;
     ``agreement``: the share of frames and legs whose f_δ state at ĥ is the target's. A solver can stop
     successfully at a local minimum that does not reach the pattern: judge a solve by both."""
@@ -92,7 +96,7 @@ def edit_hip(fdelta: ContactModel, h, target, lam=1e-3, sigma=1e-2, *, solver="l
     sol = optx.least_squares(_residuals, _solver(solver, rtol, atol), h, args=args, max_steps=max_steps, throw=False)
     before = eq6_loss(fdelta, h, *args[1:])
     after = eq6_loss(fdelta, sol.value, *args[1:])
-    code = jnp.asarray(sol.result._value, jnp.int32)
+    code = jnp.argmax(jnp.stack([sol.result == getattr(optx.RESULTS, n) for n in RESULT_NAMES])).astype(jnp.int32)
     agreement = jnp.mean(predict(fdelta, sol.value) == (target > 0.5))
     return sol.value, EditReport(code, jnp.asarray(sol.stats["num_steps"]), before, after, code == 0, agreement)
 
@@ -141,3 +145,6 @@ def replace_hip(hip, other):
     if G < F:
         raise ValueError(f"the other motion's hip has {G} frames, fewer than the clip's {F} (at 30 fps)")
     return jnp.asarray(other)[:F]
+
+
+decode_along_jit = jax.jit(decode_along)  # compiled once per model and clip length
