@@ -1,7 +1,8 @@
 """A first look at Eq. 6 contact editing on a bundled 4 s walk (the first 120 frames of
-dataset-2_walk_normal_001): switch the legs for a few (λ, σ), then read the contact labels of the written
-animation. Not the issue's experiment (held-out walks, a sweep on validation clips): a probe of where the
-pipeline stands.
+dataset-2_walk_normal_001): switch the legs, then read the contact labels of the written animation. Rows:
+the paper's problem (ĥ free per frame, ``smoothing`` 0) at four (λ, σ), and smooth hip changes (``smoothing``
+3 and 6 frames, this project's departure). Not the issue's experiment (held-out walks, a sweep on validation
+clips): a probe of where the pipeline stands.
 
     python experiments/control_first_look.py
 
@@ -29,11 +30,12 @@ def main():
     target = control.switch_legs(clip.contacts.astype(np.float32))
     rows = []
     out_dir = run_dir("control", "first-look")
-    for lam in (1e-3, 1e-1):
-        for sigma in (1e-2, 1e-4):
+    settings = [(0.0, lam, sigma) for lam in (1e-3, 1e-1) for sigma in (1e-2, 1e-4)] + [(3.0, 1e-1, 1e-2), (6.0, 1e-1, 1e-2)]
+    for smoothing, lam, sigma in settings:
+        if True:
             t = time.perf_counter()
             feats, h_hat, pred, rep = control.edit_contacts(m, f, clip.features, clip.hip, target, lam, sigma,
-                                                            max_steps=100)
+                                                            smoothing=smoothing, max_steps=100)
             feats = np.asarray(feats)
             seconds = time.perf_counter() - t
             motion = _write_decoded(clip, m, feats, out_dir / "edited.bvh", "velocity", m.drift_gain,
@@ -43,7 +45,7 @@ def main():
             fd = contact_precision_recall([np.asarray(pred)], [target.astype(bool)])
             xz, _ = trajectory_error(written.encoded.root_pos, written.encoded.root_yaw, clip.encoded.root_pos,
                                      clip.encoded.root_yaw)
-            rows.append({"lam": lam, "sigma": sigma, "seconds_incl_compile": round(seconds, 2), "steps": int(rep.steps),
+            rows.append({"smoothing": smoothing, "lam": lam, "sigma": sigma, "seconds_incl_compile": round(seconds, 2), "steps": int(rep.steps),
                          "result": control.RESULT_NAMES[int(rep.result)], "agreement": float(rep.agreement),
                          "fdelta_precision": fd.precision, "fdelta_recall": fd.recall,
                          "label_precision": lab.precision, "label_recall": lab.recall, "xz_cm": xz,
@@ -54,8 +56,8 @@ def main():
               "edit": "switch legs", "max_steps": 100, "rows": rows}
     write_json(out_dir / "result.json", result)
     record_run("control", "first-look", status="study", command=result["command"],
-               recipe="Eq. 6 switch-legs edit of one bundled 4 s walk at four (λ, σ): f_δ's states against the labels "
-                      "of the written animation")
+               recipe="Eq. 6 switch-legs edit of one bundled 4 s walk, the paper's per-frame problem at four (λ, σ) "
+                      "and smooth hip changes: f_δ's states against the labels of the written animation")
 
 
 if __name__ == "__main__":

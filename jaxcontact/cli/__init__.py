@@ -148,8 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--switch-legs", action="store_true", help="the clip's contacts with the legs switched")
     what.add_argument("--add-steps", type=int, metavar="N", help="split the N longest stances with a swing")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
-    s.add_argument("--lam", type=float, default=1e-3, help="weight of the path term (λ)")
+    s.add_argument("--lam", type=float, default=1e-1, help="weight of the path term (λ)")
     s.add_argument("--sigma", type=float, default=1e-2, help="weight of the hip-change term (σ)")
+    s.add_argument("--smoothing", type=float, default=3.0, metavar="FRAMES",
+                   help="search smooth hip changes (Gaussian of this many frames; 0: the paper's per-frame ĥ)")
     s.add_argument("--solver", choices=("lm", "gauss-newton", "bfgs", "adam"), default="lm")
     s.add_argument("--max-steps", type=int, default=256)
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")

@@ -191,8 +191,11 @@ def cmd_edit_contacts(args) -> int:
             raise UsageError(f"--add-steps must be at least 1, got {args.add_steps}")
         target = control.add_steps(base, args.add_steps)
     t0 = time.perf_counter()
+    if args.smoothing < 0:
+        raise UsageError(f"--smoothing must be >= 0, got {args.smoothing}")
     feats, h_hat, predicted, rep = control.edit_contacts(model, f, clip.features, clip.hip, target, args.lam,
-                                                         args.sigma, solver=args.solver, max_steps=args.max_steps)
+                                                         args.sigma, smoothing=args.smoothing, solver=args.solver,
+                                                         max_steps=args.max_steps)
     feats = np.asarray(feats)
     seconds = time.perf_counter() - t0
     motion = _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
@@ -207,7 +210,8 @@ def cmd_edit_contacts(args) -> int:
               "loss_after": float(rep.loss_after), "seconds": round(seconds, 3), "agreement": float(rep.agreement),
               "target_precision": c_pred.precision, "target_recall": c_pred.recall,
               "label_precision": c_lab.precision, "label_recall": c_lab.recall, "xz_cm": xz,
-              "lam": args.lam, "sigma": args.sigma, "solver": args.solver, "output": str(args.output)}
+              "lam": args.lam, "sigma": args.sigma, "smoothing": args.smoothing, "solver": args.solver,
+              "output": str(args.output)}
     print_result(report, args.json, width=18)
     if not bool(rep.converged):
         import sys

@@ -27,9 +27,9 @@ import optimistix as optx
 from ..core.batching import window_starts
 from ..fdelta.model import ContactModel, predict, probability
 from ..manifold.model import ManifoldModel, decode, encode, flat
-from ..representation.features import integrate_hip
+from ..representation.features import gaussian_smooth, integrate_hip
 
-__all__ = ["SOLVERS", "RESULT_NAMES", "EditReport", "eq6_loss", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
+__all__ = ["SOLVERS", "RESULT_NAMES", "EditReport", "eq6_loss", "smooth_change", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
            "replace_hip"]
 
 SOLVERS = ("lm", "gauss-newton", "bfgs", "adam")
@@ -43,7 +43,7 @@ class EditReport(NamedTuple):
     """What the solve did (arrays, so the report is returned from jitted and vmapped calls).
 
     ``result``: Optimistix's outcome as an index into :data:`RESULT_NAMES` (0 = successful); ``steps``: iterations taken;
-    ``loss_before`` / ``loss_after``: the Eq. 6 objective at h and at ĥ; ``converged``: ``result == 0``;
+    ``loss_before`` / ``loss_after``: the objective solved (see ``smoothing``) at h and at ĥ; ``converged``: ``result == 0``;
     ``agreement``: the share of frames and legs whose f_δ state at ĥ is the target's. A solver can stop
     successfully at a local minimum that does not reach the pattern: judge a solve by both."""
 
@@ -68,7 +68,7 @@ def _solver(name: str, rtol: float, atol: float):
 
 
 def _residuals(h_hat, args):
-    """Eq. 6 as residuals whose squared sum is the objective."""
+    """Eq. 6 as residuals whose squared sum is the objective (the change term in the hip's own units)."""
     fdelta, h, target, lam, sigma = args
     p_hat, _ = integrate_hip(h_hat)
     p, _ = integrate_hip(h)
@@ -77,28 +77,57 @@ def _residuals(h_hat, args):
             jnp.sqrt(sigma) * (h_hat - h))
 
 
+def smooth_change(fdelta: ContactModel, delta, smoothing: float):
+    """The hip change a smooth edit makes: ``delta (T, 3)`` in units of f_δ's hip std, Gaussian-smoothed over
+    ``smoothing`` frames (σ of the kernel)."""
+    return gaussian_smooth(delta, smoothing, axis=-2) * fdelta.hip_std
+
+
+def _smooth_residuals(delta, args):
+    """Eq. 6 over smooth hip changes ĥ = h + G∗δ·std (the change term in std units)."""
+    fdelta, h, target, lam, sigma, smoothing = args
+    d = smooth_change(fdelta, delta, smoothing)
+    r = _residuals(h + d, (fdelta, h, target, lam, 0.0))
+    return r[0], r[1], jnp.sqrt(sigma) * d / fdelta.hip_std
+
+
 def eq6_loss(fdelta: ContactModel, h_hat, h, target, lam, sigma):
-    """The Eq. 6 objective at ĥ (a scalar)."""
+    """The Eq. 6 objective at ĥ as the paper writes it, the change term in the hip's own units (a scalar)."""
     return sum(jnp.sum(r * r) for r in _residuals(h_hat, (fdelta, h, target, lam, sigma)))
 
 
-@partial(jax.jit, static_argnames=("solver", "max_steps", "rtol", "atol"))
-def edit_hip(fdelta: ContactModel, h, target, lam=1e-3, sigma=1e-2, *, solver="lm", max_steps=256, rtol=1e-5,
-             atol=1e-6):
+@partial(jax.jit, static_argnames=("solver", "max_steps", "rtol", "atol", "smoothing"))
+def edit_hip(fdelta: ContactModel, h, target, lam=1e-1, sigma=1e-2, *, smoothing=3.0, solver="lm", max_steps=256,
+             rtol=1e-5, atol=1e-6):
     """Solve Eq. 6 for the hip signal ``h (T, 3)`` and a target pattern ``(T, 2)`` (0/1, left first):
-    ``(ĥ, EditReport)``. The defaults of λ, σ and the tolerances are provisional: they are to be chosen by a
-    recorded sweep on validation clips."""
+    ``(ĥ, EditReport)``.
+
+    ``smoothing`` 0 is the paper's problem: ĥ free per frame, σ‖ĥ − h‖² in the hip's own units. There f_δ is
+    satisfied by hip changes of about 0.1 cm per frame that the manifold does not follow
+    (``experiments/results/control/first-look/``). ``smoothing`` > 0 (the default, 3 frames; a departure
+    from the paper) searches smooth changes only, ĥ = h + G∗δ·std with G a Gaussian of that many frames and
+    δ in units of f_δ's hip std, and σ weighs the change in those units. λ, σ and the tolerances are
+    provisional until a recorded sweep on validation clips chooses them."""
     h = jnp.asarray(h)
     target = jnp.asarray(target, h.dtype)
     if target.shape != h.shape[:-1] + (2,):
         raise ValueError(f"target must be {h.shape[:-1] + (2,)} for a hip signal of shape {h.shape}, got {target.shape}")
     args = (fdelta, h, target, jnp.asarray(lam, h.dtype), jnp.asarray(sigma, h.dtype))
-    sol = optx.least_squares(_residuals, _solver(solver, rtol, atol), h, args=args, max_steps=max_steps, throw=False)
-    before = eq6_loss(fdelta, h, *args[1:])
-    after = eq6_loss(fdelta, sol.value, *args[1:])
+    if smoothing > 0:
+        sargs = args + (float(smoothing),)
+        sol = optx.least_squares(_smooth_residuals, _solver(solver, rtol, atol), jnp.zeros_like(h), args=sargs,
+                                 max_steps=max_steps, throw=False)
+        h_hat = h + smooth_change(fdelta, sol.value, smoothing)
+        loss = lambda d: sum(jnp.sum(r * r) for r in _smooth_residuals(d, sargs))  # noqa: E731
+        before, after = loss(jnp.zeros_like(h)), loss(sol.value)
+    else:
+        sol = optx.least_squares(_residuals, _solver(solver, rtol, atol), h, args=args, max_steps=max_steps,
+                                 throw=False)
+        h_hat = sol.value
+        before, after = eq6_loss(fdelta, h, *args[1:]), eq6_loss(fdelta, h_hat, *args[1:])
     code = jnp.argmax(jnp.stack([sol.result == getattr(optx.RESULTS, n) for n in RESULT_NAMES])).astype(jnp.int32)
-    agreement = jnp.mean(predict(fdelta, sol.value) == (target > 0.5))
-    return sol.value, EditReport(code, jnp.asarray(sol.stats["num_steps"]), before, after, code == 0, agreement)
+    agreement = jnp.mean(predict(fdelta, h_hat) == (target > 0.5))
+    return h_hat, EditReport(code, jnp.asarray(sol.stats["num_steps"]), before, after, code == 0, agreement)
 
 
 def decode_along(manifold: ManifoldModel, features, hip, new_hip):
@@ -122,13 +151,13 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
     return out / weight[:, None]
 
 
-@partial(jax.jit, static_argnames=("solver", "max_steps"))
-def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-3, sigma=1e-2, *,
-                  solver="lm", max_steps=256):
+@partial(jax.jit, static_argnames=("solver", "max_steps", "smoothing"))
+def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-1, sigma=1e-2, *,
+                  smoothing=3.0, solver="lm", max_steps=256):
     """Reference-free contact editing (Eq. 6): a clip's features ``(F, 12·J)`` or ``(F, J, 12)`` and hip
     ``(F, 3)`` and a target pattern ``(F, 2)`` → ``(features (F, 12·J), ĥ (F, 3), predicted contacts (F, 2),
     EditReport)``; reconstruct with :func:`jaxcontact.decode_clip` along ĥ."""
-    h_hat, report = edit_hip(fdelta, hip, target, lam, sigma, solver=solver, max_steps=max_steps)
+    h_hat, report = edit_hip(fdelta, hip, target, lam, sigma, smoothing=smoothing, solver=solver, max_steps=max_steps)
     return decode_along(manifold, features, hip, h_hat), h_hat, predict(fdelta, h_hat), report
 
 
