@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -27,9 +26,10 @@ def saved_data_config(checkpoint):
     """The dataset configuration a training workdir was built with (defaults otherwise)."""
     from .. import datasets
 
-    if checkpoint and Path(checkpoint).is_dir():
-        cfg_path = Path(checkpoint) / "config.json"
-        saved = json.loads(cfg_path.read_text()).get("data_config") if cfg_path.is_file() else None
+    if checkpoint and (Path(checkpoint) / "config.json").is_file():
+        from ..training import workdir_config
+
+        saved = workdir_config(checkpoint).get("data_config")
         if saved:
             return datasets.DatasetConfig(**saved)
     return datasets.DatasetConfig()

@@ -24,7 +24,7 @@ import numpy as np
 import optax
 import optimistix as optx
 
-from ..core.batching import window_starts
+from ..core.batching import crossfade_ramp, window_starts
 from ..fdelta.model import ContactModel, predict, probability
 from ..manifold.model import ManifoldModel, decode, encode, flat
 from ..representation.features import gaussian_smooth, integrate_hip
@@ -140,7 +140,7 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
     if F < T:
         pad = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], T - F, axis=0)])  # noqa: E731
         return decode_along(manifold, pad(x), pad(jnp.asarray(hip)), pad(jnp.asarray(new_hip)))[:F]
-    ramp = np.minimum(np.arange(1, T + 1), np.arange(T, 0, -1)).astype(np.float32)
+    ramp = crossfade_ramp(T)
     out = jnp.zeros_like(x)
     weight = np.zeros(F, np.float32)
     for s in window_starts(F, T):

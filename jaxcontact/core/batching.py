@@ -11,7 +11,7 @@ from __future__ import annotations
 import jax
 import numpy as np
 
-__all__ = ["bucket_size", "pad_frames", "bucketed", "window_starts", "crossfade"]
+__all__ = ["bucket_size", "pad_frames", "bucketed", "window_starts", "crossfade_ramp", "crossfade"]
 
 
 def bucket_size(n: int, minimum: int = 64) -> int:
@@ -54,11 +54,16 @@ def window_starts(frames: int, window: int) -> list[int]:
     return starts
 
 
+def crossfade_ramp(window: int) -> np.ndarray:
+    """The weight of each frame of a window in a cross-fade: a triangle, 1 at both ends, largest in the middle."""
+    return np.minimum(np.arange(1, window + 1), np.arange(window, 0, -1)).astype(np.float32)
+
+
 def crossfade(frames: int, window: int, pieces, axis: int = -2):
     """Blend overlapping windows ``[(start, x)]`` (``x`` with ``window`` frames on ``axis``) into one array
     of ``frames`` frames: each window is weighted by a triangular ramp (1 at its ends, largest in the middle),
     so every frame is a convex mix of the windows covering it."""
-    ramp = np.minimum(np.arange(1, window + 1), np.arange(window, 0, -1)).astype(np.float32)
+    ramp = crossfade_ramp(window)
     acc, wsum = None, np.zeros(frames, np.float32)
     for s, x in pieces:
         x = np.moveaxis(np.asarray(x, np.float32), axis, -1)
