@@ -44,4 +44,7 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     assert ns["states"].shape == (64, 2) and ns["y"].shape == (64, 252) and ns["pos"].shape == (64, 21, 3)
     assert bool(jnp.all(jnp.isfinite(ns["g"]))) and float(jnp.abs(ns["g"]).max()) > 0
     np.testing.assert_array_equal(ns["states"], ns["p"] > 0.5)
+    assert ns["feats8"].shape == (8, 64, 252) and ns["report8"].agreement.shape == (8,)
+    assert float(ns["report8"].agreement[0]) > 0.9  # the clip's own pattern: f_δ's states are close to it already
+    assert bool(jnp.all(jnp.isfinite(ns["dh"]))) and float(jnp.abs(ns["dh"]).max()) > 0
     assert (tmp_path / "copy.bvh").is_file()

@@ -14,12 +14,15 @@ class UsageError(ValueError):
     """An argument's value is out of range or contradicts another argument (exit status 2)."""
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
-# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.datasets.DATASETS, the profiles and the modes
+# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
+# the contact edit's defaults
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
 DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
+# the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
+EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS = 1e-3, 1.0, 3.0, ("shift", "input")
 
 DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
               "(default: the manifold's own setting; 0 is the paper's rule)")
@@ -55,6 +58,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--predict", action="store_true", help="contacts predicted by f_δ from the hip velocity")
     s.add_argument("--checkpoint", help="f_δ training workdir or .msgpack (default: the bundled model)")
     s.set_defaults(func=_lazy("motion", "cmd_contacts"))
+
+    s = sub.add_parser("render", help="stick figures: a GIF / MP4 animation or a PNG film strip, feet coloured by contact")
+    s.add_argument("files", nargs="+", metavar="FILE", help=".bvh or .bvh.gz files, drawn side by side")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.{gif,png,mp4}")
+    s.add_argument("--contacts", choices=("labels", "predicted"), default="labels",
+                   help="colour the feet by the drawn motion's contact labels (default) or f_δ's prediction from its hip")
+    s.add_argument("--contacts-from", nargs="+", metavar="FILE.json",
+                   help="colour by these patterns instead (the JSON of `contacts --json`, one per FILE)")
+    s.add_argument("--fps", type=float, default=30.0, help="animation: frames per second shown (default 30)")
+    s.add_argument("--every", type=int, metavar="K",
+                   help="animation: draw every K-th frame (default 1); film strip: a skeleton every K frames "
+                        "(default: at each contact change)")
+    s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
+    s.add_argument("--checkpoint", help="f_δ for --contacts predicted (default: the bundled model)")
+    s.set_defaults(func=_lazy("motion", "cmd_render"))
 
     s = sub.add_parser("reconstruct", help="encode into the representation and decode back")
     s.add_argument("file", help="a .bvh or .bvh.gz file")
@@ -148,10 +166,14 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--switch-legs", action="store_true", help="the clip's contacts with the legs switched")
     what.add_argument("--add-steps", type=int, metavar="N", help="split the N longest stances with a swing")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
-    s.add_argument("--lam", type=float, default=1e-1, help="weight of the path term (λ)")
-    s.add_argument("--sigma", type=float, default=1e-2, help="weight of the hip-change term (σ)")
-    s.add_argument("--smoothing", type=float, default=3.0, metavar="FRAMES",
+    s.add_argument("--lam", type=float, default=EDIT_LAM, help=f"weight of the path term (λ, default {EDIT_LAM:g})")
+    s.add_argument("--sigma", type=float, default=EDIT_SIGMA,
+                   help=f"weight of the hip-change term (σ, default {EDIT_SIGMA:g}; per std of the hip when smoothing)")
+    s.add_argument("--smoothing", type=float, default=EDIT_SMOOTHING, metavar="FRAMES",
                    help="search smooth hip changes (Gaussian of this many frames; 0: the paper's per-frame ĥ)")
+    s.add_argument("--start", choices=EDIT_STARTS, default=EDIT_STARTS[0],
+                   help="shift: from the input hip shifted in time to the pattern's gait phase (default); "
+                        "input: from the input hip (the paper's; with --smoothing 0 the paper's whole problem)")
     s.add_argument("--solver", choices=("lm", "gauss-newton", "bfgs", "adam"), default="lm")
     s.add_argument("--max-steps", type=int, default=256)
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
@@ -159,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mode", choices=MODES, default="velocity")
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.add_argument("--json", action="store_true", help="keys: status, steps, loss_before, loss_after, seconds, "
-                   "target_precision, target_recall, label_precision, label_recall, xz_cm")
+                   "target_precision, target_recall, label_precision, label_recall, xz_cm, agreement, reached")
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
     s = sub.add_parser("export", help="write a training workdir's model as a bundled .msgpack with its model card")

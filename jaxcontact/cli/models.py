@@ -193,9 +193,11 @@ def cmd_edit_contacts(args) -> int:
     t0 = time.perf_counter()
     if args.smoothing < 0:
         raise UsageError(f"--smoothing must be >= 0, got {args.smoothing}")
+    if args.start == "shift" and args.smoothing == 0:
+        raise UsageError("--start shift needs --smoothing > 0; the paper's per-frame problem starts from the input (--start input)")
     feats, h_hat, predicted, rep = control.edit_contacts(model, f, clip.features, clip.hip, target, args.lam,
-                                                         args.sigma, smoothing=args.smoothing, solver=args.solver,
-                                                         max_steps=args.max_steps)
+                                                         args.sigma, smoothing=args.smoothing, start=args.start,
+                                                         solver=args.solver, max_steps=args.max_steps)
     feats = np.asarray(feats)
     seconds = time.perf_counter() - t0
     motion = _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
@@ -205,12 +207,15 @@ def cmd_edit_contacts(args) -> int:
     c_lab = contact_precision_recall([written.contacts], tgt)
     xz, _ = trajectory_error(written.encoded.root_pos, written.encoded.root_yaw, clip.encoded.root_pos, clip.encoded.root_yaw)
     name = control.RESULT_NAMES[int(rep.result)]
+    if not bool(rep.reached) and int(rep.result) == 0:
+        name = f"the solver stopped where f_δ agrees with the pattern on {float(rep.agreement):.0%} of frames"
     status = "converged" if bool(rep.converged) else f"not converged: {name}"
     report = {"status": status, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
               "loss_after": float(rep.loss_after), "seconds": round(seconds, 3), "agreement": float(rep.agreement),
+              "reached": bool(rep.reached),
               "target_precision": c_pred.precision, "target_recall": c_pred.recall,
               "label_precision": c_lab.precision, "label_recall": c_lab.recall, "xz_cm": xz,
-              "lam": args.lam, "sigma": args.sigma, "smoothing": args.smoothing, "solver": args.solver,
+              "lam": args.lam, "sigma": args.sigma, "smoothing": args.smoothing, "start": args.start, "solver": args.solver,
               "output": str(args.output)}
     print_result(report, args.json, width=18)
     if not bool(rep.converged):

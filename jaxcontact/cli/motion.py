@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ..io.bvh import load_bvh
+from . import UsageError
 
-__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "load_clip", "motion_info"]
+__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "cmd_render", "load_clip", "motion_info"]
 
 
 def motion_info(path: str) -> dict:
@@ -83,6 +84,42 @@ def cmd_contacts(args) -> int:
         print(f"  {name:<5} stance {c[:, leg].mean():.2f}  {line}")
     if args.plot:
         print(f"  plot written to {args.plot}")
+    return 0
+
+
+def cmd_render(args) -> int:
+    from ..render.animation import figure_of_clip, render_animation, render_strip
+
+    out = Path(args.output)
+    kind = out.suffix.lower()
+    if kind not in (".gif", ".png", ".mp4"):
+        raise UsageError(f"-o {out}: write a .gif, .mp4 (animations) or .png (film strip)")
+    if args.every is not None and args.every < 1:
+        raise UsageError(f"--every must be at least 1, got {args.every}")
+    if args.fps <= 0:
+        raise UsageError(f"--fps must be positive, got {args.fps}")
+    if args.contacts_from and len(args.contacts_from) != len(args.files):
+        raise UsageError(f"--contacts-from: {len(args.contacts_from)} patterns for {len(args.files)} files")
+    clips = [load_clip(f, args.dataset) for f in args.files]
+    if args.contacts_from:
+        from ..control.patterns import load_pattern
+
+        patterns = [load_pattern(p, frames=c.num_frames) for p, c in zip(args.contacts_from, clips)]
+    elif args.contacts == "predicted":
+        from ..fdelta.evaluate import predict_states
+        from ..fdelta.model import load
+
+        f = load(args.checkpoint)
+        patterns = [predict_states(f, c.hip) for c in clips]
+    else:
+        patterns = [c.contacts for c in clips]
+    figs = [figure_of_clip(c, p, Path(name).name.split(".")[0]) for c, p, name in zip(clips, patterns, args.files)]
+    if kind == ".png":
+        render_strip(out, figs, every=args.every)
+    else:
+        render_animation(out, figs, fps=args.fps, every=args.every or 1)
+    print(f"{out}: {len(figs)} motion{'s' if len(figs) > 1 else ''}, feet coloured by "
+          f"{'the given patterns' if args.contacts_from else 'f_δ' if args.contacts == 'predicted' else 'contact labels'}")
     return 0
 
 

@@ -1,9 +1,10 @@
 """Control through the hip signal (main paper §4, Eq. 6): contact editing without a reference motion,
 speed scaling, hip replacement and projection, as pure functions of the model pytrees and arrays.
 
-The contact edit solves, over the hip signal ĥ ``(T, 3)`` from ĥ = h,
+The contact edit solves, over the hip signal ĥ ``(T, 3)`` (the paper: from ĥ = h; by default here from
+:func:`shifted_start`, with smooth changes, see :func:`edit_hip`),
 
-    min  λ ‖proj(ĥ) − proj(h)‖² + ‖f_δ(ĥ) − c_t‖² + σ ‖ĥ − h‖²
+    min  λ ‖proj(ĥ) − proj(h)‖² + ‖f_δ(ĥ) − c_t‖² + σ ‖ĥ − ĥ₀‖²      (ĥ₀ the start; the paper's ĥ₀ = h)
 
 with ``proj`` the integrated ground path (:func:`jaxcontact.representation.integrate_hip`) and f_δ's
 *smooth* probability (:func:`jaxcontact.fdelta.probability`; the paper's HardSigmoid has a zero gradient
@@ -29,7 +30,7 @@ from ..fdelta.model import ContactModel, predict, probability
 from ..manifold.model import ManifoldModel, decode, encode, flat
 from ..representation.features import gaussian_smooth, integrate_hip
 
-__all__ = ["SOLVERS", "RESULT_NAMES", "EditReport", "eq6_loss", "smooth_change", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
+__all__ = ["SOLVERS", "STARTS", "RESULT_NAMES", "EditReport", "eq6_loss", "smooth_change", "change_basis", "knots", "shifted_start", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
            "replace_hip"]
 
 SOLVERS = ("lm", "gauss-newton", "bfgs", "adam")
@@ -43,9 +44,11 @@ class EditReport(NamedTuple):
     """What the solve did (arrays, so the report is returned from jitted and vmapped calls).
 
     ``result``: Optimistix's outcome as an index into :data:`RESULT_NAMES` (0 = successful); ``steps``: iterations taken;
-    ``loss_before`` / ``loss_after``: the objective solved (see ``smoothing``) at h and at ĥ; ``converged``: ``result == 0``;
-    ``agreement``: the share of frames and legs whose f_δ state at ĥ is the target's. A solver can stop
-    successfully at a local minimum that does not reach the pattern: judge a solve by both."""
+    ``loss_before`` / ``loss_after``: the objective solved (see ``smoothing``) at h and at ĥ; ``agreement``: the share
+    of frames and legs whose f_δ state at ĥ is the target's; ``reached``: ``agreement`` at least the solve's
+    ``reach`` (0.95 by default); ``converged``: the solver succeeded *and* reached the pattern. A least-squares
+    solver stops "successfully" at a local minimum that does not reach the pattern (asked for both feet in the
+    air at every other frame, Levenberg-Marquardt stops with 55 % agreement): that is not convergence here."""
 
     result: jax.Array
     steps: jax.Array
@@ -53,6 +56,7 @@ class EditReport(NamedTuple):
     loss_after: jax.Array
     converged: jax.Array
     agreement: jax.Array
+    reached: jax.Array
 
 
 def _solver(name: str, rtol: float, atol: float):
@@ -72,23 +76,59 @@ def _residuals(h_hat, args):
     fdelta, h, target, lam, sigma = args
     p_hat, _ = integrate_hip(h_hat)
     p, _ = integrate_hip(h)
-    return (jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]),
-            probability(fdelta, h_hat) - target,
-            jnp.sqrt(sigma) * (h_hat - h))
+    err = probability(fdelta, h_hat) - target
+    return (jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]), err, jnp.sqrt(sigma) * (h_hat - h))
 
 
-def smooth_change(fdelta: ContactModel, delta, smoothing: float):
-    """The hip change a smooth edit makes: ``delta (T, 3)`` in units of f_δ's hip std, Gaussian-smoothed over
-    ``smoothing`` frames (σ of the kernel)."""
-    return gaussian_smooth(delta, smoothing, axis=-2) * fdelta.hip_std
+def knots(frames: int, smoothing: float) -> np.ndarray:
+    """The frames a smooth change is set at: every ``max(1, int(smoothing))`` frames, and the last frame."""
+    k = np.arange(0, frames, max(1, int(smoothing)))
+    return k if k[-1] == frames - 1 else np.append(k, frames - 1)
+
+
+def change_basis(frames: int, smoothing: float) -> np.ndarray:
+    """``(T, K)`` numpy: column k is a unit impulse at the k-th of the :func:`knots`, Gaussian-smoothed over
+    ``smoothing`` frames (σ; edges replicated, as :func:`jaxcontact.representation.gaussian_smooth`)."""
+    k = knots(frames, smoothing)
+    radius = int(np.ceil(3 * smoothing))
+    w = np.exp(-0.5 * (np.arange(-radius, radius + 1) / smoothing) ** 2)
+    w /= w.sum()
+    src = np.clip(np.arange(frames)[:, None] + np.arange(-radius, radius + 1)[None, :], 0, frames - 1)  # (T, R)
+    impulses = np.zeros((frames, len(k)))
+    impulses[k, np.arange(len(k))] = 1.0
+    return np.einsum("tr,trk->tk", np.broadcast_to(w, src.shape), impulses[src]).astype(np.float32)
+
+
+def smooth_change(fdelta: ContactModel, delta, frames: int, smoothing: float):
+    """The hip change ``(T, 3)`` of a smooth edit: ``delta (K, 3)``, one row per knot in units of f_δ's hip
+    std, through :func:`change_basis` (T = ``frames``)."""
+    return jnp.asarray(change_basis(frames, smoothing)) @ delta * fdelta.hip_std
 
 
 def _smooth_residuals(delta, args):
-    """Eq. 6 over smooth hip changes ĥ = h + G∗δ·std (the change term in std units)."""
-    fdelta, h, target, lam, sigma, smoothing = args
-    d = smooth_change(fdelta, delta, smoothing)
-    r = _residuals(h + d, (fdelta, h, target, lam, 0.0))
-    return r[0], r[1], jnp.sqrt(sigma) * d / fdelta.hip_std
+    """Eq. 6 over smooth hip changes ĥ = ĥ₀ + G∗δ·std from the start ĥ₀ (the change from h in std units)."""
+    fdelta, h, target, lam, sigma, smoothing, h0 = args
+    h_hat = h0 + smooth_change(fdelta, delta, h0.shape[-2], smoothing)
+    r = _residuals(h_hat, (fdelta, h, target, lam, 0.0))
+    return r[0], r[1], jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
+
+
+def shifted_start(fdelta: ContactModel, h, target, max_shift: int = 30, lowpass: float = 12.0):
+    """A start for the solve that is already near the pattern: the input hip ``h (T, 3)`` shifted in time
+    (edges held) by the shift in ±``max_shift`` frames whose f_δ states best agree with ``target (T, 2)``
+    (ties to the smallest shift; 0 keeps h), with its low frequencies (a Gaussian of ``lowpass`` frames,
+    about half a stride) taken from h, so the gait phase moves and the path stays.
+
+    Switching the leading leg of a walk is a shift by one step in time, a change far from h that a local
+    solve from h does not find (``experiments/results/control/``)."""
+    h = jnp.asarray(h)
+    F = h.shape[-2]
+    shifts = np.array(sorted(range(-max_shift, max_shift + 1), key=lambda s: (abs(s), s)))
+    idx = np.clip(np.arange(F)[None, :] + shifts[:, None], 0, F - 1)  # (S, F)
+    states = predict(fdelta, h)
+    agree = jnp.mean(states[idx] == (jnp.asarray(target) > 0.5)[None], axis=(1, 2))
+    h0 = h[jnp.asarray(idx)[jnp.argmax(agree)]]
+    return h0 + gaussian_smooth(h - h0, lowpass, axis=-2)
 
 
 def eq6_loss(fdelta: ContactModel, h_hat, h, target, lam, sigma):
@@ -96,38 +136,60 @@ def eq6_loss(fdelta: ContactModel, h_hat, h, target, lam, sigma):
     return sum(jnp.sum(r * r) for r in _residuals(h_hat, (fdelta, h, target, lam, sigma)))
 
 
-@partial(jax.jit, static_argnames=("solver", "max_steps", "rtol", "atol", "smoothing"))
-def edit_hip(fdelta: ContactModel, h, target, lam=1e-1, sigma=1e-2, *, smoothing=3.0, solver="lm", max_steps=256,
-             rtol=1e-5, atol=1e-6):
+STARTS = ("shift", "input")
+
+
+@partial(jax.jit, static_argnames=("solver", "max_steps", "rtol", "atol", "smoothing", "start", "reach"))
+def edit_hip(fdelta: ContactModel, h, target, lam=1e-3, sigma=1.0, *, smoothing=3.0, start="shift",
+             solver="lm", max_steps=256, rtol=1e-3, atol=1e-4, reach=0.95):
     """Solve Eq. 6 for the hip signal ``h (T, 3)`` and a target pattern ``(T, 2)`` (0/1, left first):
     ``(ĥ, EditReport)``.
 
     ``smoothing`` 0 is the paper's problem: ĥ free per frame, σ‖ĥ − h‖² in the hip's own units. There f_δ is
     satisfied by hip changes of about 0.1 cm per frame that the manifold does not follow
     (``experiments/results/control/first-look/``). ``smoothing`` > 0 (the default, 3 frames; a departure
-    from the paper) searches smooth changes only, ĥ = h + G∗δ·std with G a Gaussian of that many frames and
-    δ in units of f_δ's hip std, and σ weighs the change in those units. λ, σ and the tolerances are
-    provisional until a recorded sweep on validation clips chooses them."""
+    from the paper) searches smooth changes only, ĥ = ĥ₀ + G∗δ·std with G a Gaussian of that many frames and
+    δ impulses at every ``int(smoothing)``-th frame (:func:`change_basis`; a third of the unknowns, which
+    keeps the dense Levenberg-Marquardt step cheap on long clips) in units of f_δ's hip std; σ weighs the
+    change from the start ĥ₀ in those units.
+
+    ``start`` ``"input"`` is the paper's start ĥ = h; ``"shift"`` (the default, a departure) starts from
+    :func:`shifted_start` (smooth mode only), and σ keeps ĥ near that start (a change term measured from h
+    would pull the solve back to the input's gait phase). ``reach``: the share of frames and legs whose f_δ
+    state must be the target's for the report to say ``converged``. ``rtol``, ``atol``: the solver's tolerances
+    on the steps of δ and of the residuals (on walks, 1e-5 / 1e-6 change the final loss by under 0.1 % and take
+    up to 5× the steps)."""
     h = jnp.asarray(h)
     target = jnp.asarray(target, h.dtype)
     if target.shape != h.shape[:-1] + (2,):
         raise ValueError(f"target must be {h.shape[:-1] + (2,)} for a hip signal of shape {h.shape}, got {target.shape}")
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {STARTS}, got {start!r}")
+    if start == "shift" and smoothing <= 0:
+        raise ValueError("start='shift' needs smoothing > 0; the paper's per-frame problem starts from h (start='input')")
     args = (fdelta, h, target, jnp.asarray(lam, h.dtype), jnp.asarray(sigma, h.dtype))
     if smoothing > 0:
-        sargs = args + (float(smoothing),)
-        sol = optx.least_squares(_smooth_residuals, _solver(solver, rtol, atol), jnp.zeros_like(h), args=sargs,
+        h0 = shifted_start(fdelta, h, target) if start == "shift" else h
+        sargs = args + (float(smoothing), h0)
+        delta0 = jnp.zeros((len(knots(h.shape[-2], smoothing)), 3), h.dtype)
+        sol = optx.least_squares(_smooth_residuals, _solver(solver, rtol, atol), delta0, args=sargs,
                                  max_steps=max_steps, throw=False)
-        h_hat = h + smooth_change(fdelta, sol.value, smoothing)
-        loss = lambda d: sum(jnp.sum(r * r) for r in _smooth_residuals(d, sargs))  # noqa: E731
-        before, after = loss(jnp.zeros_like(h)), loss(sol.value)
+        h_hat = h0 + smooth_change(fdelta, sol.value, h.shape[-2], smoothing)
+        # the objective solved (the change term in std units), at h and at the solution
+        loss = lambda x: (sum(jnp.sum(r * r) for r in _residuals(x, args[:4] + (0.0,)))  # noqa: E731
+                          + sigma * jnp.sum(((x - h0) / fdelta.hip_std) ** 2))
+        before, after = loss(h), loss(h_hat)
     else:
         sol = optx.least_squares(_residuals, _solver(solver, rtol, atol), h, args=args, max_steps=max_steps,
                                  throw=False)
         h_hat = sol.value
-        before, after = eq6_loss(fdelta, h, *args[1:]), eq6_loss(fdelta, h_hat, *args[1:])
+        loss = lambda x: sum(jnp.sum(r * r) for r in _residuals(x, args))  # noqa: E731
+        before, after = loss(h), loss(h_hat)
     code = jnp.argmax(jnp.stack([sol.result == getattr(optx.RESULTS, n) for n in RESULT_NAMES])).astype(jnp.int32)
     agreement = jnp.mean(predict(fdelta, h_hat) == (target > 0.5))
-    return h_hat, EditReport(code, jnp.asarray(sol.stats["num_steps"]), before, after, code == 0, agreement)
+    reached = agreement >= reach
+    return h_hat, EditReport(code, jnp.asarray(sol.stats["num_steps"]), before, after, (code == 0) & reached, agreement,
+                             reached)
 
 
 def decode_along(manifold: ManifoldModel, features, hip, new_hip):
@@ -151,13 +213,14 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
     return out / weight[:, None]
 
 
-@partial(jax.jit, static_argnames=("solver", "max_steps", "smoothing"))
-def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-1, sigma=1e-2, *,
-                  smoothing=3.0, solver="lm", max_steps=256):
+@partial(jax.jit, static_argnames=("solver", "max_steps", "smoothing", "start", "reach"))
+def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-3, sigma=1.0, *,
+                  smoothing=3.0, start="shift", solver="lm", max_steps=256, reach=0.95):
     """Reference-free contact editing (Eq. 6): a clip's features ``(F, 12·J)`` or ``(F, J, 12)`` and hip
     ``(F, 3)`` and a target pattern ``(F, 2)`` → ``(features (F, 12·J), ĥ (F, 3), predicted contacts (F, 2),
     EditReport)``; reconstruct with :func:`jaxcontact.decode_clip` along ĥ."""
-    h_hat, report = edit_hip(fdelta, hip, target, lam, sigma, smoothing=smoothing, solver=solver, max_steps=max_steps)
+    h_hat, report = edit_hip(fdelta, hip, target, lam, sigma, smoothing=smoothing, start=start, solver=solver,
+                             max_steps=max_steps, reach=reach)
     return decode_along(manifold, features, hip, h_hat), h_hat, predict(fdelta, h_hat), report
 
 

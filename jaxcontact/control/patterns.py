@@ -58,21 +58,24 @@ def switch_legs(pattern) -> np.ndarray:
 
 
 def add_steps(pattern, n: int = 1, swing: int | None = None) -> np.ndarray:
-    """``n`` more footsteps: each splits the longest stance (either leg, away from the clip's ends) with a
-    swing of ``swing`` frames in its middle (default: the clip's median swing, at least 4 frames)."""
+    """``n`` more footsteps: each splits the longest stance (either leg; the earlier on ties) with a swing of
+    ``swing`` frames in its middle. By default the swing is the clip's median swing, at most half the stance
+    it splits and at least 4 frames (so a walk's stance of 16 frames gets an 8-frame swing, with 4 frames of
+    stance either side)."""
     p = check_pattern(pattern).copy()
     if n < 1:
         raise ValueError(f"add_steps: n must be at least 1, got {n}")
-    if swing is None:
-        swings = [b - a for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 0 and a > 0 and b < len(p)]
-        swing = max(4, int(np.median(swings))) if swings else 8
+    swings = [b - a for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 0 and a > 0 and b < len(p)]
+    median = int(np.median(swings)) if swings else 8
     for _ in range(n):
-        stances = [(b - a, leg, a, b) for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 1]
+        stances = [(b - a, -a, leg, b) for leg in range(2) for v, a, b in runs(p[:, leg]) if v == 1]
         if not stances:
             raise ValueError("add_steps: the pattern has no stance to split")
-        length, leg, a, b = max(stances)
-        if length < swing + 4:
-            raise ValueError(f"add_steps: the longest stance ({length} frames) is too short for a {swing}-frame swing")
+        length, neg_a, leg, b = max(stances)
+        a = -neg_a
+        w = swing if swing is not None else max(4, min(median, length // 2))
+        if length < w + 4:
+            raise ValueError(f"add_steps: the longest stance ({length} frames) is too short for a {w}-frame swing")
         mid = (a + b) // 2
-        p[mid - swing // 2 : mid - swing // 2 + swing, leg] = 0.0
+        p[mid - w // 2 : mid - w // 2 + w, leg] = 0.0
     return p

@@ -28,7 +28,7 @@ def test_edit_contacts_reports_a_solve_cut_short(short_walk, tmp_path, capsys):
     assert rc == 1 and "did not converge (nonlinear_max_steps_reached)" in captured.err
     assert r["status"] == "not converged: nonlinear_max_steps_reached" and r["steps"] == 3
     assert r["loss_after"] < r["loss_before"] and 0 <= r["agreement"] <= 1
-    assert {"target_precision", "target_recall", "label_precision", "label_recall", "xz_cm", "seconds"} <= set(r)
+    assert {"target_precision", "target_recall", "label_precision", "label_recall", "xz_cm", "seconds", "reached"} <= set(r)
     assert load_bvh(out).num_frames == 96  # the last iterate is written, and said to be one
 
 
@@ -38,6 +38,8 @@ def test_edit_contacts_refuses_a_bad_pattern(short_walk, tmp_path, capsys):
     assert rc == 1 and "95 frames, but the clip has 96" in capsys.readouterr().err
     assert not (tmp_path / "e.bvh").exists()
     assert main(["edit-contacts", str(short_walk), "--add-steps", "0", "-o", str(tmp_path / "e.bvh")]) == 2
+    assert main(["edit-contacts", str(short_walk), "--switch-legs", "--smoothing", "0", "-o", str(tmp_path / "e.bvh")]) == 2
+    assert "--start input" in capsys.readouterr().err and not (tmp_path / "e.bvh").exists()
 
 
 def test_project_with_a_scaled_or_borrowed_hip(short_walk, tmp_path, capsys):

@@ -83,3 +83,10 @@ def test_parser_names_match_the_registries():
     assert cli.DATASET_NAMES == datasets.DATASETS
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
     assert cli.MODES == MODES and cli.VARIANTS == VARIANTS
+    import inspect
+
+    from jaxcontact import control
+
+    d = inspect.signature(control.edit_contacts).parameters
+    assert (cli.EDIT_LAM, cli.EDIT_SIGMA, cli.EDIT_SMOOTHING) == (d["lam"].default, d["sigma"].default, d["smoothing"].default)
+    assert cli.EDIT_STARTS == control.STARTS and d["start"].default == control.STARTS[0]

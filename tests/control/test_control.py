@@ -56,6 +56,8 @@ def test_a_footstep_in_a_long_stance_pulls_the_hip(walk):
 
 
 def test_switching_legs_on_a_real_walk(walk):
+    """The default solve (from the shifted start) reaches the switched pattern in f_δ's states, every requested
+    change is there, the path stays, and the report is consistent with the states."""
     f = jc.load_fdelta()
     h = jnp.asarray(walk.hip[:96])
     target = control.switch_legs(walk.contacts[:96])
@@ -63,16 +65,39 @@ def test_switching_legs_on_a_real_walk(walk):
     h_hat, rep = control.edit_hip(f, h, target)
     after = np.asarray(fdelta.predict(f, h_hat))
     assert float(rep.loss_after) < 0.1 * float(rep.loss_before)
-    assert float(rep.agreement) > 0.9 and np.mean(before == target) < 0.6
+    assert bool(rep.converged) and bool(rep.reached) and np.mean(before == target) < 0.6
     assert float(rep.agreement) == pytest.approx(float(np.mean(after == (target > 0.5))))
-    # every requested contact change is there; with the provisional λ, σ a few extra short flickers remain
-    # (precision ≈ 0.5 here), which the sweep on validation clips is to settle
     c = contact_precision_recall([after], [target])
-    assert c.recall > 0.8
+    assert c.recall > 0.9 and c.precision > 0.8
     p0, _ = jc.representation.integrate_hip(h)
     p1, _ = jc.representation.integrate_hip(h_hat)
     assert float(jnp.linalg.norm(p1 - p0, axis=-1).mean()) < 5.0  # the path stays (λ term)
     assert int(rep.steps) > 0 and rep.result.dtype == jnp.int32
+
+
+def test_vmap_over_eight_patterns_equals_single_calls(walk):
+    m, f = jc.load_manifold(), jc.load_fdelta()
+    x, h = jnp.asarray(walk.features[:64]), jnp.asarray(walk.hip[:64])
+    own = walk.contacts[:64].astype(np.float32)
+    targets = np.stack([np.roll(own, k, axis=0) for k in range(0, 16, 2)])  # 8 patterns, own phase moved by 0-14 frames
+    batched = jax.vmap(lambda t: control.edit_contacts(m, f, x, h, t, max_steps=16))(jnp.asarray(targets))
+    for k in range(8):
+        single = control.edit_contacts(m, f, x, h, jnp.asarray(targets[k]), max_steps=16)
+        np.testing.assert_allclose(batched[1][k], single[1], atol=2e-4 * float(jnp.abs(h).max()))  # ĥ
+        np.testing.assert_allclose(batched[0][k], single[0], atol=1e-3 * float(jnp.abs(x).max()))  # decoded features
+        np.testing.assert_array_equal(batched[2][k], single[2])  # predicted states
+        assert int(batched[3].steps[k]) == int(single[3].steps) and int(batched[3].result[k]) == int(single[3].result)
+
+
+def test_a_pattern_out_of_reach_is_not_reported_as_converged(walk):
+    """Both feet off the ground on every other frame: the least-squares solver stops "successfully" at a point
+    where f_δ disagrees with most of the pattern; the report says the pattern was not reached."""
+    f = jc.load_fdelta()
+    h = jnp.asarray(walk.hip[:64])
+    flicker = np.repeat((np.arange(64) % 2)[:, None], 2, axis=1).astype(np.float32)
+    _, rep = control.edit_hip(f, h, flicker)
+    assert not bool(rep.reached) and not bool(rep.converged) and float(rep.agreement) < 0.8
+    assert int(rep.steps) < 256  # the solver itself stopped; the pattern is what was out of reach
 
 
 def test_speed_and_hip_replacement():
@@ -86,3 +111,20 @@ def test_speed_and_hip_replacement():
     np.testing.assert_array_equal(control.replace_hip(h[:4], h), h[:4])
     with pytest.raises(ValueError, match="fewer than the clip's 10"):
         control.replace_hip(h, h[:4])
+
+
+def test_shifted_start_moves_the_phase_and_keeps_the_low_frequencies(walk):
+    """The solve's start for a pattern that is the clip's own f_δ states 7 frames later: the hip 7 frames later
+    (edges held), its low frequencies replaced by the input's, against scipy's Gaussian filter in float64."""
+    from scipy.ndimage import gaussian_filter1d
+
+    f = jc.load_fdelta()
+    h = np.asarray(walk.hip[:120], np.float64)
+    idx = np.clip(np.arange(120) + 7, 0, 119)
+    states = np.asarray(fdelta.predict(f, jnp.asarray(h, jnp.float32))).astype(np.float32)
+    start = np.asarray(control.shifted_start(f, jnp.asarray(h, jnp.float32), states[idx]))
+    want = h[idx] + gaussian_filter1d(h - h[idx], 12.0, axis=0, mode="nearest", truncate=3.0)
+    np.testing.assert_allclose(start, want, atol=2e-5 * np.abs(h).max())
+    # the clip's own states: no shift, the start is h itself
+    np.testing.assert_array_equal(np.asarray(control.shifted_start(f, jnp.asarray(h, jnp.float32), states)),
+                                  h.astype(np.float32))

@@ -1,0 +1,244 @@
+"""Control through the hip on held-out Bandai walks (main paper §4, Table 5).
+
+Three stages, each writing ``experiments/results/control/<stage>/result.json``:
+
+    python experiments/control.py sweep     # choose λ, σ for Eq. 6 on the validation walks
+    python experiments/control.py edit      # switch legs / add one step on the test walks, chosen λ, σ (and the paper's
+                                            # per-frame problem on the first 8)
+    python experiments/control.py table5    # hip scaling 0.5 / 1.5, hip replacing, projection of raw clips and of samples
+
+"Walks" are the straight walks (content ``walk``) of Bandai-Namco 1 and 2, whole clips at 30 fps; validation
+takes are the bundled manifold's own (held out of its training), test takes the dataset's held-out split. Every
+number is read off the reconstructed animation (velocity mode at the manifold's drift gain), as the paper does.
+"""
+
+import argparse
+import json
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from common import RESULTS, bandai_folders, record_run, run_dir, write_json
+
+import jaxcontact as jc
+from jaxcontact import control
+from jaxcontact import datasets as D
+from jaxcontact.core import rotations as rot
+from jaxcontact.manifold import per_joint, project_clip, sample_clip
+from jaxcontact.metrics import contact_precision_recall, foot_skating, trajectory_error
+from jaxcontact.representation.clip import decode_clip, encode_motion
+from jaxcontact.representation.features import Encoded
+
+# the sweep's grid: this project's problem (smooth changes from the shifted start) and the paper's (per frame, from h)
+GRID = [{"smoothing": 3.0, "start": "shift", "lam": lam, "sigma": sigma} for lam in (1e-3, 1e-2) for sigma in (1.0, 10.0)]
+# the paper's problem (ĥ per frame from h) at the best of the first look's four (λ, σ) on a bundled walk; it runs
+# to its step limit (100 steps here: a solve of a 7 s clip at 256 steps takes about 30 s), so it is scored on the
+# test walks only, not swept
+PAPER = {"smoothing": 0.0, "start": "input", "lam": 0.1, "sigma": 0.01, "max_steps": 100}
+EDITS = ("switch-legs", "add-steps")
+RULE = ("max over settings where every solve converged of min(label precision, label recall) over both edits, "
+        "path within 10 cm; ties to the larger σ")
+
+
+def walks(split):
+    ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
+    val = jc.load_manifold().info["validation"]
+    ds = ds.with_validation(val["fraction"], val["seed"])
+    return [ds.sources[i] for i in ds.clip_ids(split) if ds.sources[i].content == "walk"]
+
+
+def load(src, profile):
+    return encode_motion(jc.load_bvh(src.path), profile, source=src.path)
+
+
+def written(clip, m, feats, hip):
+    """The animation D(z, ĥ) reconstructs to, re-encoded (its contact labels, root path)."""
+    enc = clip.encoded
+    e = Encoded(np.asarray(per_joint(m, feats)), np.asarray(hip), enc.root_pos, enc.root_yaw, enc.floor)
+    motion = decode_clip(clip, "velocity", e, m.drift_gain)
+    return encode_motion(motion, clip.profile)
+
+
+def target_of(clip, edit):
+    base = clip.contacts.astype(np.float32)
+    return control.switch_legs(base) if edit == "switch-legs" else control.add_steps(base, 1)
+
+
+def edit_rows(clips, settings, m, f):
+    """Per setting and edit: pooled label / f_δ precision-recall against the pattern, mean path error, solves."""
+    acc = {(i, e): {"label": None, "fdelta": None, "xz": [], "results": [], "steps": [], "seconds": [], "agreement": []}
+           for i in range(len(settings)) for e in EDITS}
+    for n, clip in enumerate(clips):
+        for e in EDITS:
+            tgt = target_of(clip, e)
+            for i, s in enumerate(settings):
+                t = time.perf_counter()
+                feats, h_hat, pred, rep = control.edit_contacts(m, f, clip.features, clip.hip, tgt, s["lam"], s["sigma"],
+                                                                smoothing=s["smoothing"], start=s["start"],
+                                                                max_steps=s.get("max_steps", 256))
+                jax.block_until_ready(feats)
+                a = acc[i, e]
+                a["seconds"].append(time.perf_counter() - t)
+                w = written(clip, m, feats, h_hat)
+                lab = contact_precision_recall([w.contacts], [tgt.astype(bool)])
+                fd = contact_precision_recall([np.asarray(pred)], [tgt.astype(bool)])
+                a["label"] = lab if a["label"] is None else a["label"] + lab
+                a["fdelta"] = fd if a["fdelta"] is None else a["fdelta"] + fd
+                a["xz"].append(trajectory_error(w.encoded.root_pos, w.encoded.root_yaw, clip.encoded.root_pos,
+                                                clip.encoded.root_yaw)[0])
+                a["results"].append(control.RESULT_NAMES[int(rep.result)] if bool(rep.reached) or int(rep.result)
+                                    else "pattern not reached")
+                a["steps"].append(int(rep.steps))
+                a["agreement"].append(float(rep.agreement))
+        print(f"clip {n + 1}/{len(clips)} done", flush=True)
+    rows = []
+    for i, s in enumerate(settings):
+        row = dict(s)
+        for e in EDITS:
+            a = acc[i, e]
+            row[e] = {"label_precision": a["label"].precision, "label_recall": a["label"].recall,
+                      "target_precision": a["fdelta"].precision, "target_recall": a["fdelta"].recall,
+                      "xz_cm": float(np.mean(a["xz"])), "converged": sum(r == "successful" for r in a["results"]),
+                      "solves": len(a["results"]), "not_converged": sorted({r for r in a["results"] if r != "successful"}),
+                      "min_agreement": float(np.min(a["agreement"])), "median_steps": float(np.median(a["steps"])), "median_seconds": float(np.median(a["seconds"])),
+                      "events": a["label"].ref}
+        rows.append(row)
+    return rows
+
+
+def _score(row):
+    ok = all(row[e]["converged"] == row[e]["solves"] and row[e]["xz_cm"] <= 10 for e in EDITS)
+    return (ok, min(min(row[e]["label_precision"], row[e]["label_recall"]) for e in EDITS), row["sigma"])
+
+
+def sweep(args):
+    m, f = jc.load_manifold(), jc.load_fdelta()
+    srcs = walks("val")
+    clips = [load(s, m.profile) for s in srcs]
+    rows = edit_rows(clips, GRID, m, f)
+    best = max(rows, key=_score)
+    out = run_dir("control", "sweep")
+    cmd = "python experiments/control.py sweep"
+    write_json(out / "result.json", {"command": cmd, "split": "val", "clips": [s.path.split("/")[-1] for s in srcs],
+                                     "rule": RULE, "rows": rows, "chosen": best})
+    record_run("control", "sweep", status="study", command=cmd,
+               recipe="Eq. 6 λ, σ chosen on the validation walks for switch-legs and add-one-step edits",
+               chosen={"lam": best["lam"], "sigma": best["sigma"], "smoothing": best["smoothing"], "start": best["start"]})
+    print(json.dumps(best, indent=1))
+
+
+def edit(args):
+    m, f = jc.load_manifold(), jc.load_fdelta()
+    chosen = json.loads((RESULTS / "control" / "sweep" / "result.json").read_text())
+    settings = [{k: chosen["chosen"][k] for k in ("smoothing", "start", "lam", "sigma")}, PAPER]
+    srcs = walks("test")
+    clips = [load(s, m.profile) for s in srcs]
+    rows = edit_rows(clips, settings[:1], m, f)
+    # the paper's per-frame problem costs a dense solve over 3·F unknowns per step: on the first few walks only
+    paper = edit_rows(clips[: args.paper_clips], settings[1:], m, f)[0]
+    paper["clips"] = args.paper_clips
+    rows.append(paper)
+    out = run_dir("control", "edit")
+    cmd = "python experiments/control.py edit"
+    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": [s.path.split("/")[-1] for s in srcs],
+                                     "settings_from": "experiments/results/control/sweep/result.json", "rows": rows})
+    r = rows[0]
+    record_run("control", "edit", status="study", command=cmd,
+               recipe="Eq. 6 contact edits of the test walks with λ, σ chosen on validation, and the paper's per-frame problem",
+               headline={e: {k: round(r[e][k], 3) for k in ("label_precision", "label_recall", "xz_cm")} for e in EDITS})
+    print(json.dumps(rows, indent=1))
+
+
+def _path_metrics(w, pos, yaw):
+    return trajectory_error(w.encoded.root_pos, w.encoded.root_yaw, pos, yaw)
+
+
+def table5(args):
+    """The rows of the paper's Table 5 that need no generator, on the test walks; FMD and SA need the style
+    classifier (not here)."""
+    m = jc.load_manifold()
+    srcs = walks("test")
+    clips = [load(s, m.profile) for s in srcs]
+    feet = lambda w: w.positions[:, list(w.joint_index().feet)] - np.array([0.0, float(w.encoded.floor), 0.0])  # noqa: E731
+    rows = {}
+
+    def add(name, ref_clips, outs, path_refs, note):
+        c = contact_precision_recall([o.contacts for o in outs], [r.contacts for r in ref_clips])
+        xz = [trajectory_error(o.encoded.root_pos, o.encoded.root_yaw, p, y) for o, (p, y) in zip(outs, path_refs)]
+        rows[name] = {"xz_cm": float(np.mean([x[0] for x in xz])), "angle_rad": float(np.mean([x[1] for x in xz])),
+                      "contact_precision": c.precision, "contact_recall": c.recall,
+                      "foot_skating": float(np.mean([foot_skating(feet(o)) for o in outs])), "note": note}
+        print(name, rows[name], flush=True)
+
+    own = [(c.encoded.root_pos, c.encoded.root_yaw) for c in clips]
+    proj = [written(c, m, project_clip(m, c.features, c.hip), c.hip) for c in clips]
+    add("projection of raw clips", clips, proj, own, "z = E(M) (posterior mean), D(z, h); against the clip itself")
+    rows["data"] = {"foot_skating": float(np.mean([foot_skating(feet(c)) for c in clips]))}
+    for s in (0.5, 1.5):
+        outs, refs, ratio = [], [], []
+        for c, p in zip(clips, proj):
+            h = np.asarray(control.scale_speed(c.hip, s))
+            w = written(c, m, control.decode_along_jit(m, c.features, c.hip, h), h)
+            outs.append(w)
+            refs.append(_hip_path(c, h))
+            d = lambda q: float(np.sum(np.linalg.norm(np.diff(q[:, [0, 2]], axis=0), axis=-1)))  # noqa: E731
+            ratio.append(d(w.encoded.root_pos) / d(p.encoded.root_pos))
+        add(f"hip scaling {s:g}", proj, outs, refs,
+            "D(z, s·(v_x, v_z), ω_y); contacts against the unscaled projection, path against the scaled hip's")
+        r = rows[f"hip scaling {s:g}"]
+        within2 = contact_precision_recall([o.contacts for o in outs], [p.contacts for p in proj], tolerance=2)
+        r["contact_precision_within_2_frames"], r["contact_recall_within_2_frames"] = within2.precision, within2.recall
+        r["stance_share"] = float(np.mean([o.contacts.mean() for o in outs]))
+        r["stance_share_unscaled"] = float(np.mean([p.contacts.mean() for p in proj]))
+        rows[f"hip scaling {s:g}"]["distance_ratio"] = float(np.mean(ratio))
+        rows[f"hip scaling {s:g}"]["distance_ratio_min_max"] = [float(np.min(ratio)), float(np.max(ratio))]
+    outs, donors, refs = [], [], []
+    for k, c in enumerate(clips):  # each clip with the next one's hip, both cut to the shorter length
+        d = clips[(k + 1) % len(clips)]
+        n = min(c.num_frames, d.num_frames)
+        c, d = _crop(c, n, m.profile), _crop(d, n, m.profile)
+        h = np.asarray(control.replace_hip(c.hip, d.hip))
+        outs.append(written(c, m, control.decode_along_jit(m, c.features, c.hip, h), h))
+        donors.append(d)
+        refs.append(_hip_path(c, h))  # the donor's hip integrated from the clip's start, where the output starts
+    add("hip replacing", donors, outs, refs, "D(z of the clip, h of the next test walk), both cut to the shorter; contacts against the donor's, "
+        "path against the donor's hip integrated from the clip's start")
+    samples = []
+    for k, c in enumerate(clips):
+        x = np.asarray(sample_clip(m, c.hip, 1, jax.random.PRNGKey(k))[0])
+        samples.append(written(c, m, x, c.hip))
+    add("samples along a test hip", clips, samples, own, "z ~ N(0, I), D(z, h); against the clip that gave h")
+    proj_s = [written(c, m, project_clip(m, per_joint(m, s_.features), s_.hip), s_.hip) for c, s_ in zip(clips, samples)]
+    add("projection of the samples", clips, proj_s, own, "the samples above projected again")
+    out = run_dir("control", "table5")
+    cmd = "python experiments/control.py table5"
+    paper = {"Hip scaling": {"xz_cm": 0.62, "angle_rad": 0.0065, "contact_precision": 0.760, "contact_recall": 0.763, "foot_skating": 0.86},
+             "Hip replacing": {"xz_cm": 0.44, "angle_rad": 0.0044, "contact_precision": 0.927, "contact_recall": 0.908, "foot_skating": 0.57},
+             "Project MP+dec": {"xz_cm": 1.2, "angle_rad": 0.009, "contact_precision": 0.794, "contact_recall": 0.839, "foot_skating": 0.53}}
+    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": [s.path.split("/")[-1] for s in srcs],
+                                     "rows": rows, "paper_table5": paper,
+                                     "note": "the paper applies these to its style-transfer outputs on its own data; here to raw test walks"})
+    record_run("control", "table5", status="study", command=cmd,
+               recipe="Table 5 rows without a generator on the test walks (speed 0.5/1.5, hip replacing, projection)")
+
+
+def _hip_path(clip, h):
+    """The root path a hip signal integrates to, from the clip's first root position and heading."""
+    pos, yaw = jc.representation.integrate_hip(jnp.asarray(h))
+    y0 = float(clip.encoded.root_yaw[0])
+    start = rot.from_yaw(jnp.asarray(y0, jnp.float32))
+    return np.asarray(clip.encoded.root_pos[0] + rot.rotate(start, pos)), np.asarray(yaw) + y0
+
+
+def _crop(clip, frames, profile):
+    mo = clip.motion
+    return encode_motion(mo.replace(rotations=mo.rotations[:frames], translations=mo.translations[:frames]), profile)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("stage", choices=["sweep", "edit", "table5"])
+    ap.add_argument("--paper-clips", type=int, default=8, help="edit: test walks the paper's per-frame problem is scored on")
+    a = ap.parse_args()
+    {"sweep": sweep, "edit": edit, "table5": table5}[a.stage](a)
