@@ -102,7 +102,7 @@ def edit_rows(clips, settings, m, f):
                       "xz_cm": float(np.mean(a["xz"])), "converged": sum(r == "successful" for r in a["results"]),
                       "solves": len(a["results"]), "not_converged": sorted({r for r in a["results"] if r != "successful"}),
                       "min_agreement": float(np.min(a["agreement"])), "median_steps": float(np.median(a["steps"])), "median_seconds": float(np.median(a["seconds"])),
-                      "events": a["label"].ref}
+                      "events": a["label"].reference}
         rows.append(row)
     return rows
 
@@ -114,9 +114,12 @@ def _score(row):
 
 def sweep(args):
     m, f = jc.load_manifold(), jc.load_fdelta()
-    srcs = walks("val")
+    srcs = walks("val")[: args.clips]
     clips = [load(s, m.profile) for s in srcs]
     rows = edit_rows(clips, GRID, m, f)
+    if args.clips is not None:  # a smoke run: nothing recorded
+        print(json.dumps(rows, indent=1))
+        return
     best = max(rows, key=_score)
     out = run_dir("control", "sweep")
     cmd = "python experiments/control.py sweep"
@@ -239,6 +242,7 @@ def _crop(clip, frames, profile):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("stage", choices=["sweep", "edit", "table5"])
+    ap.add_argument("--clips", type=int, help="sweep: only the first N validation walks, printed, not recorded")
     ap.add_argument("--paper-clips", type=int, default=8, help="edit: test walks the paper's per-frame problem is scored on")
     a = ap.parse_args()
     {"sweep": sweep, "edit": edit, "table5": table5}[a.stage](a)
