@@ -128,3 +128,19 @@ def test_shifted_start_moves_the_phase_and_keeps_the_low_frequencies(walk):
     # the clip's own states: no shift, the start is h itself
     np.testing.assert_array_equal(np.asarray(control.shifted_start(f, jnp.asarray(h, jnp.float32), states)),
                                   h.astype(np.float32))
+
+
+def test_change_basis_against_scipy():
+    """The smooth edit's unknowns: impulses at every 3rd frame (and the last), Gaussian-smoothed as scipy does
+    with edges replicated, in float64."""
+    from scipy.ndimage import gaussian_filter1d
+
+    np.testing.assert_array_equal(control.edit.knots(10, 3.0), [0, 3, 6, 9])
+    np.testing.assert_array_equal(control.edit.knots(11, 3.0), [0, 3, 6, 9, 10])
+    np.testing.assert_array_equal(control.edit.knots(5, 0.5), [0, 1, 2, 3, 4])
+    B = control.edit.change_basis(40, 3.0)
+    assert B.shape == (40, 14)
+    for col, k in enumerate(control.edit.knots(40, 3.0)):
+        e = np.zeros(40)
+        e[k] = 1.0
+        np.testing.assert_allclose(B[:, col], gaussian_filter1d(e, 3.0, mode="nearest", truncate=3.0), atol=1e-7)
