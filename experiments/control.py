@@ -25,10 +25,9 @@ import jaxcontact as jc
 from jaxcontact import control
 from jaxcontact import datasets as D
 from jaxcontact.core import rotations as rot
-from jaxcontact.manifold import per_joint, project_clip, sample_clip
+from jaxcontact.manifold import decoded_motion, per_joint, project_clip, sample_clip
 from jaxcontact.metrics import contact_precision_recall, foot_skating, trajectory_error
-from jaxcontact.representation.clip import decode_clip, encode_motion
-from jaxcontact.representation.features import Encoded
+from jaxcontact.representation.clip import encode_motion
 
 # the sweep's grid: this project's problem (smooth changes from the shifted start) and the paper's (per frame, from h)
 GRID = [{"smoothing": 3.0, "start": "shift", "lam": lam, "sigma": sigma} for lam in (1e-3, 1e-2) for sigma in (1.0, 10.0)]
@@ -54,10 +53,7 @@ def load(src, profile):
 
 def written(clip, m, feats, hip):
     """The animation D(z, ĥ) reconstructs to, re-encoded (its contact labels, root path)."""
-    enc = clip.encoded
-    e = Encoded(np.asarray(per_joint(m, feats)), np.asarray(hip), enc.root_pos, enc.root_yaw, enc.floor)
-    motion = decode_clip(clip, "velocity", e, m.drift_gain)
-    return encode_motion(motion, clip.profile)
+    return encode_motion(decoded_motion(m, clip, feats, hip, "velocity", m.drift_gain), clip.profile)
 
 
 def target_of(clip, edit):

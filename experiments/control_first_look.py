@@ -17,7 +17,7 @@ from common import ROOT, record_run, run_dir, write_json
 
 import jaxcontact as jc
 from jaxcontact import control
-from jaxcontact.cli.models import _write_decoded
+from jaxcontact.manifold import decoded_motion
 from jaxcontact.metrics import contact_precision_recall, trajectory_error
 from jaxcontact.representation.clip import encode_motion
 
@@ -38,8 +38,7 @@ def main():
                                                             smoothing=smoothing, max_steps=100)
             feats = np.asarray(feats)
             seconds = time.perf_counter() - t
-            motion = _write_decoded(clip, m, feats, out_dir / "edited.bvh", "velocity", m.drift_gain,
-                                    hip=np.asarray(h_hat))
+            motion = decoded_motion(m, clip, feats, np.asarray(h_hat), "velocity", m.drift_gain)
             written = encode_motion(motion, clip.profile)
             lab = contact_precision_recall([written.contacts], [target.astype(bool)])
             fd = contact_precision_recall([np.asarray(pred)], [target.astype(bool)])
@@ -51,7 +50,6 @@ def main():
                          "label_precision": lab.precision, "label_recall": lab.recall, "xz_cm": xz,
                          "mean_abs_hip_change": [float(v) for v in jnp.abs(h_hat - clip.hip).mean(0)]})
             print(rows[-1], flush=True)
-    (out_dir / "edited.bvh").unlink()
     result = {"command": "python experiments/control_first_look.py", "clip": "dataset-2_walk_normal_001, frames 0-119",
               "edit": "switch legs", "max_steps": 100, "rows": rows}
     write_json(out_dir / "result.json", result)

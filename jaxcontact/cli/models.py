@@ -108,17 +108,11 @@ def _manifold_inputs(path, model):
 
 
 def _write_decoded(clip, model, features, path, mode, drift_gain=0.0, hip=None):
-    """Reconstruct decoded features (along ``hip``, default the clip's own) from the clip's first root
-    position and heading, in its world frame and units, and write them to ``path``."""
+    """Reconstruct decoded features (along ``hip``, default the clip's own) and write them to ``path``."""
     from ..io.bvh import save_bvh
-    from ..manifold import per_joint
-    from ..representation.clip import decode_clip
-    from ..representation.features import Encoded
+    from ..manifold import decoded_motion
 
-    enc = clip.encoded
-    h = enc.hip if hip is None else np.asarray(hip)
-    e = Encoded(np.asarray(per_joint(model, features)), h, enc.root_pos, enc.root_yaw, enc.floor)
-    motion = decode_clip(clip, mode, e, drift_gain)
+    motion = decoded_motion(model, clip, features, hip, mode, drift_gain)
     save_bvh(path, motion)
     return motion
 

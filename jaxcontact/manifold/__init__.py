@@ -8,7 +8,7 @@ pytree and the paper's operations on it as pure functions.
 score it; :data:`CONFIGS` holds the named configurations.
 """
 
-from .clips import project_clip, sample_clip
+from .clips import decoded_motion, project_clip, sample_clip
 from .configs import CONFIGS, ManifoldTrainConfig
 from .evaluate import evaluate_manifold
 from .losses import foot_contact_error, integrated_velocity_error, manifold_loss, smooth_l1, velocity_self_drift
@@ -17,7 +17,7 @@ from .model import (DEFAULT_MANIFOLD, ManifoldModel, animate, decode, encode, fl
 from .train import train_manifold
 
 __all__ = [
-    "CONFIGS", "DEFAULT_MANIFOLD", "ManifoldModel", "ManifoldTrainConfig", "animate", "decode", "encode",
+    "CONFIGS", "DEFAULT_MANIFOLD", "ManifoldModel", "ManifoldTrainConfig", "animate", "decode", "decoded_motion", "encode",
     "evaluate_manifold", "flat", "foot_contact_error", "integrated_velocity_error", "load", "manifold_loss",
     "per_joint", "project", "project_clip", "sample", "sample_clip", "smooth_l1", "train_manifold",
     "velocity_self_drift",

@@ -9,9 +9,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.batching import crossfade, pad_frames, window_starts
-from .model import ManifoldModel, decode, project
+from .model import ManifoldModel, decode, per_joint, project
 
-__all__ = ["project_clip", "sample_clip"]
+__all__ = ["decoded_motion", "project_clip", "sample_clip"]
 
 
 @jax.jit
@@ -67,3 +67,15 @@ def sample_clip(model: ManifoldModel, hip, n: int, rng) -> np.ndarray:
         zz = z[:, s : s + T] if frame_level else z
         pieces.append((s, _decode_window(model, zz, h[s : s + T])))
     return crossfade(F, T, pieces, axis=-2)
+
+
+def decoded_motion(model: ManifoldModel, clip, features, hip=None, mode: str = "velocity", drift_gain: float = 0.0):
+    """Decoded features ``(F, 12·J)`` of ``clip`` (along ``hip``, default the clip's own) reconstructed as a
+    :class:`jaxcontact.Motion` from the clip's first root position and heading, in its world frame and units."""
+    from ..representation.clip import decode_clip
+    from ..representation.features import Encoded
+
+    enc = clip.encoded
+    h = enc.hip if hip is None else np.asarray(hip)
+    e = Encoded(np.asarray(per_joint(model, features)), h, enc.root_pos, enc.root_yaw, enc.floor)
+    return decode_clip(clip, mode, e, drift_gain)
