@@ -119,15 +119,17 @@ def make_optimizer(cfg: TrainConfig) -> optax.GradientTransformation:
 
 
 def make_train_step(loss_fn: Callable, tx: optax.GradientTransformation):
-    """``train_step(state, batch, rng) -> (state, metrics)``: one AdamW step on ``loss_fn``.
+    """``train_step(state, batch, rng[, frozen]) -> (state, metrics)``: one AdamW step on ``loss_fn``
+    (``loss_fn(params, batch, rng[, frozen])``; gradients are taken with respect to ``params`` only, so a
+    ``frozen`` pytree, such as pretrained networks the loss runs through, is an argument and never trained).
 
     The rng of a step is ``fold_in(rng, step)``. A non-finite loss or gradient leaves the state
     unchanged and reports ``finite = False``. Metrics: loss, grad/param/update norms and the aux dict.
     """
 
-    def train_step(state: TrainState, batch, rng):
+    def train_step(state: TrainState, batch, rng, *frozen):
         step_rng = jax.random.fold_in(rng, state.step)
-        (loss, aux), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.params, batch, step_rng)
+        (loss, aux), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.params, batch, step_rng, *frozen)
         updates, opt_state = tx.update(grads, state.opt_state, state.params)
         params = optax.apply_updates(state.params, updates)
         gnorm = optax.tree.norm(grads)
@@ -184,6 +186,7 @@ def fit(
     resume: bool = False,
     callback: Callable[[int, dict], None] | None = None,
     stop_after: int | None = None,
+    frozen: Any = None,
 ):
     """Train and checkpoint. Returns ``(params, last metrics)``.
 
@@ -198,6 +201,8 @@ def fit(
         resume: continue from the latest checkpoint in ``workdir`` (an error if there is none).
         callback: ``callback(step, metrics)`` after every logged step.
         stop_after: stop (after checkpointing) at this step instead of ``config.steps`` (for tests).
+        frozen: a pytree passed to ``loss_fn`` as its fourth argument (replicated, not trained, not
+            checkpointed), e.g. pretrained models the loss goes through; None: ``loss_fn`` takes three.
     """
     import orbax.checkpoint as ocp
 
@@ -235,9 +240,10 @@ def fit(
         _truncate_metrics(metrics_path, int(state.step))
     write_json_atomic(workdir / "config.json", full_config)
 
+    extra = () if frozen is None else (jax.device_put(frozen, replicated),)
     step_fn = jax.jit(
         make_train_step(loss_fn, tx),
-        in_shardings=(replicated, sharded, replicated),
+        in_shardings=(replicated, sharded, replicated) + (replicated,) * len(extra),
         out_shardings=(replicated, replicated),
         donate_argnums=(0,),
     )
@@ -253,7 +259,7 @@ def fit(
             batch = jax.tree_util.tree_map(
                 lambda x: jax.make_array_from_process_local_data(sharded, np.asarray(x)), local
             )
-            state, m = step_fn(state, batch, rng)
+            state, m = step_fn(state, batch, rng, *extra)
             if not bool(m["finite"]):
                 mngr.wait_until_finished()
                 good = mngr.latest_step()

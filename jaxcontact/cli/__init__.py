@@ -7,16 +7,18 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
+__all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "TRANSFER_CONFIGS", "CLASSIFIER_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
 
 
 class UsageError(ValueError):
     """An argument's value is out of range or contradicts another argument (exit status 2)."""
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
-# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
+# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
 # the contact edit's defaults
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
+TRANSFER_CONFIGS = ("cpu", "paper", "tiny")
+CLASSIFIER_CONFIGS = ("default", "tiny")
 DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
@@ -127,6 +129,43 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--resume", action="store_true")
     s.add_argument("--distributed", action="store_true")
     s.set_defaults(func=_lazy("models", "cmd_train_manifold"))
+
+    s = sub.add_parser("train-transfer", help="train the style-transfer generator (manifold and f_δ frozen)")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--manifold", help="the frozen manifold: training workdir or .msgpack (default: the bundled one)")
+    s.add_argument("--contact-net", help="the frozen f_δ: training workdir or .msgpack (default: the bundled one)")
+    s.add_argument("--config", choices=TRANSFER_CONFIGS, default="cpu")
+    s.add_argument("--workdir", required=True)
+    s.add_argument("--steps", type=int)
+    s.add_argument("--resume", action="store_true")
+    s.add_argument("--distributed", action="store_true")
+    s.set_defaults(func=_lazy("transfer", "cmd_train_transfer"))
+
+    s = sub.add_parser("train-style-classifier", help="train the style classifier behind SA and style FMD")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--config", choices=CLASSIFIER_CONFIGS, default="default")
+    s.add_argument("--workdir", required=True)
+    s.add_argument("--steps", type=int)
+    s.add_argument("--resume", action="store_true")
+    s.add_argument("--distributed", action="store_true")
+    s.set_defaults(func=_lazy("transfer", "cmd_train_style_classifier"))
+
+    s = sub.add_parser("transfer", help="style transfer with three dials: style, contact timing, trajectory")
+    s.add_argument("--content", required=True, metavar="A.bvh", help="the motion to restyle")
+    s.add_argument("--style", required=True, metavar="B.bvh", help="the motion whose style is taken")
+    s.add_argument("--contact", metavar="C.bvh", help="the motion whose contact timing --contact-weight dials in "
+                                                     "(default: the style motion)")
+    s.add_argument("--trajectory", metavar="D.bvh", help="the motion whose trajectory --trajectory-weight dials in "
+                                                        "(default: the style motion)")
+    s.add_argument("--style-weight", type=float, default=1.0, metavar="W", help="0: the content's style, 1: the style motion's")
+    s.add_argument("--contact-weight", type=float, default=0.0, metavar="W", help="0: the content's contact timing")
+    s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
+    s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
+    s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")

@@ -15,7 +15,7 @@ from ..core.motion import POSITION_CHANNELS, Motion
 from ..core.profiles import SkeletonProfile
 from ..core.skeleton import Skeleton, global_to_local
 
-__all__ = ["FPS", "prepare", "resample"]
+__all__ = ["FPS", "prepare", "resample", "onto_skeleton"]
 
 FPS = 30.0
 
@@ -93,3 +93,39 @@ def _descendants(skel: Skeleton, j: int) -> list[int]:
         if p in out:
             out.add(i)
     return sorted(out)
+
+
+def onto_skeleton(original: Motion, decoded: Motion) -> Motion:
+    """Put a motion decoded on the prepared skeleton (the profile's root at index 0, the input's units)
+    back onto the ``original`` file's full skeleton: the joints :func:`prepare` dropped above the root
+    (such as Bandai-Namco's static ``joint_Root``) keep their own animation, resampled to the decoded
+    rate (their last frame held if the decoded motion is longer), and the root's local transform is
+    re-expressed relative to its original parent so that its global placement is the decoded one.
+    Channels are the original file's (position channels are added to the root if it had none)."""
+    so, sd = original.skeleton, decoded.skeleton
+    if tuple(so.names) == tuple(sd.names):
+        return decoded
+    missing = [n for n in sd.names if n not in so.names]
+    if missing:
+        raise ValueError(f"the decoded motion's joints {missing} are not in the original skeleton")
+    orig = resample(original, decoded.fps)
+    F = decoded.num_frames
+    idx = np.minimum(np.arange(F), orig.num_frames - 1)
+    rots = np.array(orig.rotations[idx], np.float64)
+    trans = np.array(orig.translations[idx], np.float64)
+    ix = [so.index(n) for n in sd.names]
+    rots[:, ix] = decoded.rotations
+    trans[:, ix] = decoded.translations
+    root = ix[0]
+    parent = so.parents[root]
+    if parent >= 0:
+        with jax.enable_x64(True):
+            gq, gp = orig.replace(rotations=rots, translations=trans).global_transforms()
+        qp = np.asarray(gq[:, parent], np.float64)
+        inv = qp * np.array([1.0, -1.0, -1.0, -1.0])
+        rots[:, root] = rot.np_mul(inv, np.asarray(decoded.rotations[:, 0], np.float64))
+        trans[:, root] = rot.np_rotate(inv, np.asarray(decoded.translations[:, 0], np.float64) - np.asarray(gp[:, parent]))
+    channels = list(original.channels)
+    if not any(c in POSITION_CHANNELS for c in channels[root]):
+        channels[root] = POSITION_CHANNELS + channels[root]
+    return Motion(so, rots, trans, decoded.frame_time, tuple(channels))

@@ -74,12 +74,16 @@ def test_compilation_cache_folder_and_off_switch(monkeypatch, tmp_path):
 
 
 def test_parser_names_match_the_registries():
-    from jaxcontact import cli, datasets, manifold
+    from jaxcontact import cli, datasets, manifold, transfer
     from jaxcontact.core.profiles import PROFILES
     from jaxcontact.nn.manifold import VARIANTS
     from jaxcontact.representation.reconstruct import MODES
 
     assert cli.MANIFOLD_CONFIGS == tuple(sorted(manifold.CONFIGS))
+    assert cli.TRANSFER_CONFIGS == tuple(sorted(transfer.CONFIGS))
+    from jaxcontact import classifier
+
+    assert cli.CLASSIFIER_CONFIGS == tuple(sorted(classifier.CONFIGS))
     assert cli.DATASET_NAMES == datasets.DATASETS
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
     assert cli.MODES == MODES and cli.VARIANTS == VARIANTS

@@ -1,0 +1,199 @@
+"""Style transfer on the Bandai-Namco dataset-2 styles: the classifier, what z carries, the generator.
+
+    python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
+    python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
+    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test]
+    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
+
+Training (resumable, each a committed CLI command; logs in runs/):
+
+    jaxcontact train-style-classifier --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --workdir runs/classifier/default
+    jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config cpu --workdir runs/transfer/cpu
+
+Results go to experiments/results/transfer/<study>/. Pairs come from the test takes of the manifold's split
+(dataset 2, content and style of different labels, seed 0); ``--split val`` uses the validation takes
+(what choices are made on). Models trained on Bandai-Namco data are CC BY-NC 4.0.
+"""
+
+import argparse
+import time
+
+import numpy as np
+from common import RUNS, bandai_folders, record_run, run_dir, write_json
+
+from jaxcontact import datasets as D
+
+
+def _dataset():
+    return D.build_dataset(bandai_folders(), D.DatasetConfig())
+
+
+def cmd_classifier(args):
+    from jaxcontact.classifier import evaluate_classifier, load
+
+    ds = _dataset()
+    model = load(RUNS / "classifier" / args.run)
+    out = {"command": f"python experiments/transfer.py classifier --run {args.run}",
+           "trained_by": f"jaxcontact train-style-classifier --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 "
+                         f"--workdir runs/classifier/{args.run}",
+           "step": model.info.get("step")}
+    for split in ("val", "test"):
+        out[split] = evaluate_classifier(model, ds, split)
+        r = out[split]
+        print(f"{split}: clips {r['clip_accuracy']:.3f} ({r['clips']}), windows {r['window_accuracy']:.3f} ({r['windows']})")
+        for lab, row in zip(r["labels"], r["confusion"]):
+            print(f"  {lab:10s} {row}")
+    write_json(run_dir("transfer", f"classifier-{args.run}") / "result.json", out)
+    record_run("transfer", f"classifier-{args.run}", model="style classifier", status="trained",
+               command=out["trained_by"], headline=f"test clip accuracy {out['test']['clip_accuracy']:.3f}, "
+                                                   f"windows {out['test']['window_accuracy']:.3f}")
+
+
+def _probe(train_x, train_y, test_x, test_y, classes, steps=1500, lr=1e-2, l2=1e-3):
+    """Multinomial logistic regression (a linear probe), standardised inputs, Adam; test accuracy."""
+    import jax
+    import jax.numpy as jnp
+    import optax
+
+    mu, sd = train_x.mean(0), train_x.std(0) + 1e-6
+    xt, xe = (train_x - mu) / sd, (test_x - mu) / sd
+    w = {"W": jnp.zeros((xt.shape[1], classes)), "b": jnp.zeros(classes)}
+    tx = optax.adam(lr)
+    st = tx.init(w)
+
+    @jax.jit
+    def step(w, st):
+        def loss(w):
+            lg = xt @ w["W"] + w["b"]
+            return jnp.mean(optax.softmax_cross_entropy_with_integer_labels(lg, train_y)) + l2 * jnp.sum(w["W"] ** 2)
+
+        g = jax.grad(loss)(w)
+        up, st = tx.update(g, st)
+        return optax.apply_updates(w, up), st
+
+    for _ in range(steps):
+        w, st = step(w, st)
+    acc = lambda x, y: float(np.mean(np.argmax(np.asarray(x @ w["W"] + w["b"]), -1) == y))  # noqa: E731
+    return acc(xt, train_y), acc(xe, test_y)
+
+
+def cmd_probe(args):
+    import jax
+
+    from jaxcontact.classifier import labelled_clips
+    from jaxcontact.manifold import encode, load
+
+    ds = _dataset().with_validation(0.1, 1)
+    m = load()
+    enc = jax.jit(lambda x: encode(m, x)[0])
+    rng = np.random.default_rng(0)
+    feats = {}
+    for split, n in (("train", 4000), ("test", 1500)):
+        clips, y, labels = labelled_clips(ds, split, "dataset-2")
+        lab = np.full(ds.num_clips, -1)
+        lab[clips] = y
+        starts = ds.window_starts(split)
+        starts = starts[lab[starts[:, 0]] >= 0]
+        pick = starts[rng.choice(len(starts), size=min(n, len(starts)), replace=False)]
+        b = ds.gather(pick)
+        mu = np.concatenate([np.asarray(enc(b["features"][k : k + 256])) for k in range(0, len(pick), 256)])
+        h = b["hip"]
+        hip_stats = np.concatenate([h.reshape(len(h), -1), h.mean(1), h.std(1)], axis=1)
+        feats[split] = (mu.reshape(len(mu), -1), hip_stats, lab[pick[:, 0]])
+    out = {"command": "python experiments/transfer.py probe", "labels": list(labels),
+           "windows": {"train": int(len(feats["train"][2])), "test": int(len(feats["test"][2]))}}
+    for name, k in (("mu", 0), ("hip", 1)):
+        tr, te = _probe(feats["train"][k], feats["train"][2], feats["test"][k], feats["test"][2], len(labels))
+        out[name] = {"train_accuracy": tr, "test_accuracy": te}
+        print(f"linear probe from {name}: train {tr:.3f}, held-out test windows {te:.3f}")
+    out["chance"] = float(np.max(np.bincount(feats["test"][2])) / len(feats["test"][2]))
+    write_json(run_dir("transfer", "probe") / "result.json", out)
+
+
+def _load(run, classifier="default"):
+    from jaxcontact.classifier import load as load_clf
+    from jaxcontact.transfer import load
+
+    return load(RUNS / "transfer" / run), load_clf(RUNS / "classifier" / classifier)
+
+
+def cmd_eval(args):
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    ds = _dataset()
+    model, clf = _load(args.run)
+    t0 = time.time()
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
+    res["seconds"] = round(time.time() - t0, 1)
+    res["command"] = f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}"
+    res["step"] = model.info.get("step")
+    write_json(run_dir("transfer", args.run) / f"eval_{args.split}.json", res)
+    for exp in ("style", "contact", "trajectory"):
+        for f, r in res[exp].items():
+            print(f"{exp:10s} {f}: " + "  ".join(f"{k} {v:.3f}" for k, v in r.items() if isinstance(v, float)))
+    print("zswap     1.0: " + "  ".join(f"{k} {v:.3f}" for k, v in res["zswap"].items() if isinstance(v, float)))
+
+
+def cmd_dials(args):
+    """Each dial from 0 to 1 in steps of 0.25 with the other two at 0: its own quantity and the other two."""
+    from jaxcontact.metrics import contact_precision_recall
+    from jaxcontact.transfer.evaluate import draw_pairs, run_pairs
+
+    ds = _dataset()
+    model, clf = _load(args.run)
+    P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
+    grid = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+    def quantities(outs):
+        tgt = P["style_label"][: len(outs)]
+        lg = np.stack([o["logits"] for o in outs])
+        p = np.exp(lg - lg.max(-1, keepdims=True))
+        p /= p.sum(-1, keepdims=True)
+        cs = contact_precision_recall([o["contacts"] for o in outs], [o["style_contacts"] for o in outs])
+        from jaxcontact.representation.features import integrate_hip
+
+        d = []
+        for o in outs:
+            a, _ = integrate_hip(o["hip"])
+            b, _ = integrate_hip(o["style_hip"])
+            d.append(float(np.linalg.norm(np.asarray(a)[:, [0, 2]] - np.asarray(b)[:, [0, 2]], axis=-1).mean()))
+        cc = contact_precision_recall([o["contacts"] for o in outs], [o["content_contacts"] for o in outs])
+        joint = float(np.mean([np.linalg.norm(o["positions"] - o["real_positions"], axis=-1).mean() for o in outs]))
+        return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
+                "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
+                "path_cm_to_trajectory_motion": float(np.mean(d)),
+                "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,
+                "mean_joint_distance_to_content_cm": joint}
+
+    out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}",
+           "pairs": args.pairs, "split": args.split, "note": "the contact and trajectory motion is the style motion"}
+    for dial, idx in (("style", 0), ("contact", 1), ("trajectory", 2)):
+        rows = []
+        for w in grid:
+            weights = [0.0, 0.0, 0.0]
+            weights[idx] = w
+            q = quantities(run_pairs(model, clf, ds, P, tuple(weights)))
+            rows.append({"weight": w, **q})
+            print(f"{dial:10s} {w:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items()))
+        out[dial] = rows
+    write_json(run_dir("transfer", args.run) / f"dials_{args.split}.json", out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("classifier")
+    s.add_argument("--run", default="default")
+    sub.add_parser("probe")
+    for name in ("eval", "dials"):
+        s = sub.add_parser(name)
+        s.add_argument("--run", default="cpu")
+        s.add_argument("--pairs", type=int, default=256 if name == "eval" else 64)
+        s.add_argument("--split", choices=("val", "test"), default="test")
+        s.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()

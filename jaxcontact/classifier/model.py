@@ -1,0 +1,134 @@
+"""The trained style classifier as a pytree, and its predictions as pure functions of it.
+
+Inputs are physical feature windows ``(..., T, J, 12)`` (cm, 30 fps) of the model's skeleton; clips of
+any length are split into windows of the training length (half-overlapping) and their logits averaged."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.batching import pad_frames, window_starts
+from ..core.pytree import Info, bundle
+from ..io.storage import bundle_metadata, load_bundle, save_bundle
+from ..nn.classifier import ClassifierConfig, StyleNet
+from ..transfer.model import hide_root
+
+__all__ = ["StyleClassifier", "DEFAULT_CLASSIFIER", "logits", "embedding", "probabilities", "clip_logits",
+           "clip_embedding", "load", "init_params"]
+
+DEFAULT_CLASSIFIER = Path(__file__).resolve().parents[1] / "data" / "models" / "style_classifier_bandai.msgpack"
+
+
+@bundle("params", "feature_mean", "feature_std")
+@dataclasses.dataclass(frozen=True)
+class StyleClassifier:
+    """``labels``: the style names, in logit order (static); ``window``: the training window length."""
+
+    config: ClassifierConfig
+    params: dict
+    feature_mean: jax.Array | np.ndarray
+    feature_std: jax.Array | np.ndarray
+    labels: tuple[str, ...]
+    window: int = 64
+    info: Info = Info()
+
+    def __post_init__(self):
+        object.__setattr__(self, "labels", tuple(self.labels))
+        if not isinstance(self.info, Info):
+            object.__setattr__(self, "info", Info(self.info))
+
+    def save(self, path) -> None:
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
+        meta = {"model": "style_classifier", "model_config": dataclasses.asdict(self.config),
+                "feature_mean": np.asarray(self.feature_mean).tolist(),
+                "feature_std": np.asarray(self.feature_std).tolist(), "labels": list(self.labels),
+                "window": self.window, "info": self.info.to_dict()}
+        save_bundle(path, params, meta, indent=None)
+
+
+def _input(model: StyleClassifier, features):
+    f = jnp.asarray(features)
+    if f.ndim < 3 or f.shape[-1] != 12:
+        raise ValueError(f"the style classifier takes features (..., T, J, 12), got {f.shape}")
+    x = (hide_root(f) - model.feature_mean) / model.feature_std
+    return x.reshape(x.shape[:-2] + (-1,))
+
+
+def _net_apply(model, x, **kw):
+    lead = x.shape[:-2]
+    out = StyleNet(model.config).apply({"params": model.params}, x.reshape((-1,) + x.shape[-2:]), **kw)
+    return out.reshape(lead + out.shape[1:])
+
+
+def logits(model: StyleClassifier, features):
+    """Physical feature windows ``(..., T, J, 12)`` → class logits ``(..., classes)``."""
+    return _net_apply(model, _input(model, features))
+
+
+def embedding(model: StyleClassifier, features):
+    """The penultimate features ``(..., embedding)`` (what style FMD compares)."""
+    return _net_apply(model, _input(model, features), embed_only=True)
+
+
+def probabilities(model: StyleClassifier, features):
+    return jax.nn.softmax(logits(model, features), axis=-1)
+
+
+@jax.jit
+def _window_logits(model, w):
+    return logits(model, w), embedding(model, w)
+
+
+def _clip_windows(model: StyleClassifier, features) -> np.ndarray:
+    f = np.asarray(features, np.float32)
+    T = model.window
+    f = pad_frames(f, max(len(f), T), axis=0)
+    return np.stack([f[s : s + T] for s in window_starts(len(f), T)])
+
+
+def clip_logits(model: StyleClassifier, features) -> np.ndarray:
+    """A clip of any length ``(F, J, 12)`` → logits ``(classes,)``, the mean over its windows."""
+    lg, _ = _window_logits(model, _clip_windows(model, features))
+    return np.asarray(lg).mean(axis=0)
+
+
+def clip_embedding(model: StyleClassifier, features) -> np.ndarray:
+    """A clip → its embedding ``(embedding,)``, the mean over its windows."""
+    _, e = _window_logits(model, _clip_windows(model, features))
+    return np.asarray(e).mean(axis=0)
+
+
+def init_params(cfg: ClassifierConfig, joints: int, frames: int, rng=None):
+    return StyleNet(cfg).init({"params": jax.random.PRNGKey(0) if rng is None else rng},
+                              jnp.zeros((1, frames, 12 * joints)))["params"]
+
+
+def load(path=None, step=None) -> StyleClassifier:
+    """A training workdir (latest checkpoint or ``step``), a ``.msgpack`` file, or the bundled default."""
+    from ..training import restore_params, workdir_config
+
+    path = Path(path) if path is not None else DEFAULT_CLASSIFIER
+    if path.is_dir():
+        meta = workdir_config(path, "style_classifier")
+        cfg = ClassifierConfig(**meta["model_config"])
+        J = len(meta["feature_mean"])
+        tmpl = jax.eval_shape(lambda: init_params(cfg, J, meta["window"]))
+        params, step = restore_params(path, tmpl, step)
+        info = {"step": step, "workdir": str(path)}
+    else:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no style classifier here (a training workdir or a .msgpack file)")
+        meta = bundle_metadata(path)
+        if meta.get("model") != "style_classifier":
+            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a style classifier")
+        cfg = ClassifierConfig(**meta["model_config"])
+        J = len(meta["feature_mean"])
+        params, _ = load_bundle(path, jax.eval_shape(lambda: init_params(cfg, J, meta["window"])))
+        info = meta.get("info", {})
+    return StyleClassifier(cfg, params, np.asarray(meta["feature_mean"], np.float32),
+                           np.asarray(meta["feature_std"], np.float32), tuple(meta["labels"]), meta["window"], info)

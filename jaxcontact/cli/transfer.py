@@ -1,0 +1,116 @@
+"""Style-transfer commands: training the generator (and, with it, its style classifier)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from . import UsageError
+from .data import build_dataset
+from .progress import StepReporter
+
+__all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "transfer_inputs"]
+
+
+def cmd_train_transfer(args) -> int:
+    from .. import datasets, training
+    from ..fdelta import load as load_fdelta
+    from ..manifold import load as load_manifold
+    from ..transfer import CONFIGS, train_transfer
+
+    training.maybe_initialize_distributed(args.distributed)
+    cfg = CONFIGS[args.config]
+    if args.steps is not None:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    manifold = load_manifold(args.manifold)
+    fdelta = load_fdelta(args.contact_net)
+    ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
+    report = StepReporter(cfg.train.steps, "train transfer", ("loss", "rec", "cyc", "tj", "ctt", "style"))
+    try:
+        train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
+                       run_args={"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
+                                 "data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        report.close()
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
+def cmd_train_style_classifier(args) -> int:
+    from .. import datasets, training
+    from ..classifier import CONFIGS, evaluate_classifier, load, train_classifier
+
+    training.maybe_initialize_distributed(args.distributed)
+    cfg = CONFIGS[args.config]
+    if args.steps is not None:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    ds = build_dataset(args, datasets.DatasetConfig())
+    report = StepReporter(cfg.train.steps, "train style classifier", ("loss", "accuracy"))
+    try:
+        train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                         run_args={"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset})
+    finally:
+        report.close()
+    model = load(args.workdir)
+    if cfg.validation_fraction > 0:
+        res = evaluate_classifier(model, ds, "val", cfg.styles_from, cfg.validation_fraction, cfg.validation_seed)
+        print(f"validation takes: clip accuracy {res['clip_accuracy']:.3f} ({res['clips']} clips), "
+              f"window accuracy {res['window_accuracy']:.3f}")
+    print(f"checkpoints and metrics in {args.workdir}")
+    return 0
+
+
+def transfer_inputs(path, manifold, role: str):
+    """A BVH file as a :class:`~jaxcontact.Clip` on the model's skeleton, and its original motion; a clip
+    on another skeleton or shorter than one window is an error that names the file and both skeletons."""
+    from ..io.bvh import load_bvh
+    from ..representation.clip import encode_motion
+
+    motion = load_bvh(path)
+    clip = encode_motion(motion, manifold.profile, source=str(path))
+    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
+    if have != want:
+        extra = [n for n in have if n not in want]
+        lacking = [n for n in want if n not in have]
+        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
+                                     f"model joints missing: {lacking}" if lacking else "") if x) or "joint order differs"
+        raise ValueError(f"{path} ({role}): its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
+                         f"model's ({manifold.profile}, {len(want)} joints): {what}")
+    if clip.num_frames < manifold.window:
+        raise ValueError(f"{path} ({role}): {clip.num_frames} frames at 30 fps, fewer than the model's "
+                         f"{manifold.window}-frame window")
+    return clip, motion
+
+
+def cmd_transfer(args) -> int:
+    from ..io.bvh import save_bvh
+    from ..manifold import decoded_motion
+    from ..representation.clip import encode_motion
+    from ..representation.prepare import onto_skeleton
+    from ..transfer import load
+    from ..transfer.api import transfer_clip
+    from .progress import print_result
+
+    for name in ("style_weight", "contact_weight", "trajectory_weight"):
+        w = getattr(args, name)
+        if not 0.0 <= w <= 1.0:
+            raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
+    model = load(args.checkpoint)
+    m = model.manifold
+    content, original = transfer_inputs(args.content, m, "content")
+    style, _ = transfer_inputs(args.style, m, "style")
+    contact = transfer_inputs(args.contact, m, "contact")[0] if args.contact else None
+    trajectory = transfer_inputs(args.trajectory, m, "trajectory")[0] if args.trajectory else None
+    pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
+    feats, hip = transfer_clip(model, pair(content), pair(style), pair(contact), pair(trajectory),
+                               style_weight=args.style_weight, contact_weight=args.contact_weight,
+                               trajectory_weight=args.trajectory_weight)
+    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", m.drift_gain))
+    save_bvh(args.output, motion)
+    written = encode_motion(motion, m.profile, source=str(args.output))
+    stance = written.contacts.mean(axis=0)
+    report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
+              "left_stance": float(stance[0]), "right_stance": float(stance[1]),
+              "style_weight": args.style_weight, "contact_weight": args.contact_weight,
+              "trajectory_weight": args.trajectory_weight}
+    print_result(report, args.json, width=18)
+    return 0

@@ -1,0 +1,173 @@
+"""Spatio-temporal graph convolution on the skeleton's own graph (after ST-GCN and Motion Puzzle).
+
+Arrays are channels-last: ``(B, T, V, C)`` with V the nodes of one level (joints, mid nodes or body
+parts). The static graph of a skeleton is a :class:`GraphLevels`: adjacency of each level split by hop
+distance (ST-GCN's "distance" partition) and the pooling / unpooling matrices between levels. Coarser
+levels take their edges from the finer one: two coarse nodes are adjacent when a fine node of one is
+adjacent to (or is) a fine node of the other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import flax.linen as nn
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.bodyparts import BodyGraph
+
+__all__ = ["GraphLevels", "graph_levels", "hop_distance", "distance_partition", "STGCNBlock", "temporal_conv",
+           "instance_norm", "pool_nodes", "pool_time", "upsample_time"]
+
+
+def hop_distance(adjacency: np.ndarray, max_hop: int) -> np.ndarray:
+    """Shortest-path hop counts ``(V, V)`` up to ``max_hop`` (``inf`` beyond) of a 0/1 adjacency."""
+    V = len(adjacency)
+    a = (np.asarray(adjacency) > 0) | np.eye(V, dtype=bool)
+    dist = np.full((V, V), np.inf)
+    reach = np.eye(V, dtype=bool)
+    dist[reach] = 0
+    for d in range(1, max_hop + 1):
+        reach = (reach.astype(int) @ a.astype(int)) > 0
+        dist[reach & np.isinf(dist)] = d
+    return dist
+
+
+def distance_partition(adjacency: np.ndarray, max_hop: int) -> np.ndarray:
+    """ST-GCN's distance partition ``(max_hop + 1, V, V)``: ``A_k[i, j] = [hop(i, j) = k] / deg(j)`` with
+    ``deg(j)`` the number of nodes within ``max_hop`` of j (so each column of ``Σ_k A_k`` sums to one)."""
+    dist = hop_distance(adjacency, max_hop)
+    within = np.isfinite(dist)
+    deg = within.sum(axis=0).astype(np.float64)
+    return np.stack([(dist == k) / deg[None, :] for k in range(max_hop + 1)]).astype(np.float32)
+
+
+@dataclasses.dataclass(frozen=True)
+class GraphLevels:
+    """Static (hashable) graph of one skeleton at three levels: joints, mid nodes, body parts.
+
+    ``adjacency[l]``: ``(K_l, V_l, V_l)`` distance partitions as nested tuples; ``pool[l]``: ``(V_l,
+    V_{l+1})`` averaging from level l to l + 1; ``unpool[l]``: ``(V_{l+1}, V_l)``, each fine node the mean
+    of the coarse nodes it belongs to."""
+
+    adjacency: tuple
+    pool: tuple
+    unpool: tuple
+
+    def A(self, level: int) -> np.ndarray:
+        return np.asarray(self.adjacency[level], np.float32)
+
+    def P(self, level: int) -> np.ndarray:
+        return np.asarray(self.pool[level], np.float32)
+
+    def U(self, level: int) -> np.ndarray:
+        return np.asarray(self.unpool[level], np.float32)
+
+    @property
+    def sizes(self) -> tuple[int, int, int]:
+        return tuple(len(a[0]) for a in self.adjacency)
+
+
+def _as_tuple(a: np.ndarray):
+    return tuple(_as_tuple(x) for x in a) if a.ndim > 1 else tuple(float(v) for v in a)
+
+
+def graph_levels(parents: tuple[int, ...], graph: BodyGraph, max_hops=(2, 1, 1)) -> GraphLevels:
+    """The three levels of a skeleton (``parents``) and its :class:`~jaxcontact.core.bodyparts.BodyGraph`."""
+    J = len(parents)
+    joint = np.zeros((J, J))
+    for j, p in enumerate(parents):
+        if p >= 0:
+            joint[j, p] = joint[p, j] = 1
+    m1 = np.zeros((J, len(graph.mids)))
+    for g, members in enumerate(graph.mids):
+        m1[list(members), g] = 1
+    m2 = np.zeros((len(graph.mids), len(graph.part_mids)))
+    for g, members in enumerate(graph.part_mids):
+        m2[list(members), g] = 1
+
+    def coarse(adj, member):
+        a = member.T @ (adj + np.eye(len(adj))) @ member
+        a = (a > 0).astype(float)
+        np.fill_diagonal(a, 0)
+        return a
+
+    mid = coarse(joint, m1)
+    part = coarse(mid, m2)
+    adjs = [distance_partition(a, h) for a, h in zip((joint, mid, part), max_hops)]
+    pools = [m / m.sum(axis=0, keepdims=True) for m in (m1, m2)]
+    unpools = [(m / m.sum(axis=1, keepdims=True)).T for m in (m1, m2)]
+    return GraphLevels(tuple(_as_tuple(a) for a in adjs), tuple(_as_tuple(p) for p in pools),
+                       tuple(_as_tuple(u) for u in unpools))
+
+
+def instance_norm(x, eps: float = 1e-5, axes=(1, 2)):
+    """Instance normalisation without affine parameters over ``axes`` (time and nodes by default)."""
+    mean = jnp.mean(x, axis=axes, keepdims=True)
+    var = jnp.var(x, axis=axes, keepdims=True)
+    return (x - mean) / jnp.sqrt(var + eps)
+
+
+def pool_nodes(x, P):
+    """``(B, T, V, C)`` averaged onto the coarser level with ``P (V, W)`` (or spread back with an unpooling matrix)."""
+    return jnp.einsum("btvc,vw->btwc", x, jnp.asarray(P, x.dtype))
+
+
+def pool_time(x, factor: int = 2):
+    """Average-pool the time axis (axis 1) by ``factor`` (a remainder is dropped)."""
+    B, T = x.shape[:2]
+    T2 = T // factor
+    return x[:, : T2 * factor].reshape((B, T2, factor) + x.shape[2:]).mean(axis=2)
+
+
+def upsample_time(x, factor: int = 2):
+    """Nearest-neighbour upsampling of the time axis (axis 1)."""
+    return jnp.repeat(x, factor, axis=1)
+
+
+def temporal_conv(x, features: int, kernel: int, name: str):
+    """A ``kernel × 1`` convolution over time with reflect padding, ``(B, T, V, C) -> (B, T, V, features)``
+    (call it inside a compact method: the convolution becomes a submodule ``name`` of that module)."""
+    pad = (kernel - 1) // 2
+    if pad:
+        x = jnp.pad(x, [(0, 0), (pad, kernel - 1 - pad), (0, 0), (0, 0)], mode="reflect")
+    return nn.Conv(features, (kernel, 1), padding="VALID", name=name)(x)
+
+
+class GraphConv(nn.Module):
+    """ST-GCN's spatial convolution: a 1×1 projection to K·C_out channels, then ``Σ_k X_k (A_k ⊙ M_k)``
+    with learnable edge importance M (initialised to one)."""
+
+    features: int
+    A: np.ndarray  # (K, V, V)
+
+    @nn.compact
+    def __call__(self, x):
+        A = jnp.asarray(self.A, x.dtype)
+        K = A.shape[0]
+        m = self.param("edge_importance", nn.initializers.ones, A.shape)
+        h = nn.Dense(K * self.features, name="proj")(x)
+        h = h.reshape(x.shape[:-1] + (K, self.features))
+        return jnp.einsum("btvkc,kvw->btwc", h, A * m)
+
+
+class STGCNBlock(nn.Module):
+    """[instance norm] → LeakyReLU(0.2) → graph conv → temporal conv (kernel ``kernel``, reflect padding).
+    ``residual``: ``x + residual · block(x)`` (needs equal widths)."""
+
+    features: int
+    kernel: int
+    A: np.ndarray
+    norm: bool = False
+    residual: float | None = None
+
+    @nn.compact
+    def __call__(self, x):
+        h = instance_norm(x) if self.norm else x
+        h = nn.leaky_relu(h, 0.2)
+        h = GraphConv(self.features, self.A, name="gcn")(h)
+        h = temporal_conv(h, self.features, self.kernel, "tcn")
+        if self.residual is not None:
+            return x + self.residual * h
+        return h

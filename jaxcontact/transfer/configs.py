@@ -1,0 +1,54 @@
+"""The generator's configurations: :data:`CONFIGS` maps a name to a :class:`TransferTrainConfig`.
+
+* ``paper``: the paper's generator (graph encoders 64 → 128 → 256 → 512 as Motion Puzzle, the trajectory
+  CNN 16 / 32 / 32, AdaIN style width 128, 3 transformer layers of width 256), AdamW lr 1e-4, weight decay
+  1e-4 (the paper's); batch 32 and 100,000 steps (Motion Puzzle's batch, ASSUMED), constant rate.
+* ``cpu``: reduced to train on a 2-core CPU within two hours: graph widths 16 → 32 → 64 → 64, AdaIN
+  width 32, attention width 16, 3 transformer layers of width 128 (FFN 256), no dropout, batch 16,
+  AdamW lr 1e-3 (300 warm-up steps, cosine decay to 5 %, clipping at 1) for 3,000 steps. The rate and
+  schedule follow the ``cpu`` manifold's recipe; they were not compared against the paper's 1e-4 here.
+* ``tiny``: a few steps, for tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..nn.generator import GeneratorConfig
+from ..training import TrainConfig
+from .losses import LossWeights
+
+__all__ = ["TransferTrainConfig", "CONFIGS"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TransferTrainConfig:
+    """``validation_fraction`` / ``validation_seed``: the training takes held out as a ``val`` split (the
+    manifold's own, so neither model trains on them); ``styles_from``: only clips whose take starts with
+    this prefix are used (Bandai dataset 2 carries the seven style labels the experiments use)."""
+
+    model: GeneratorConfig
+    train: TrainConfig
+    weights: LossWeights = LossWeights()
+    validation_fraction: float = 0.1
+    validation_seed: int = 1
+    styles_from: str | None = "dataset-2"
+
+
+CONFIGS = {
+    "paper": TransferTrainConfig(
+        GeneratorConfig(),
+        TrainConfig(steps=100000, batch_size=32, learning_rate=1e-4, weight_decay=1e-4, checkpoint_every=1000,
+                    log_every=100)),
+    "cpu": TransferTrainConfig(
+        GeneratorConfig(channels=(16, 32, 64, 64), style_dim=32, attention_dim=16, width=128, layers=3, ffn=256,
+                        dropout=0.0),
+        TrainConfig(steps=3000, batch_size=16, learning_rate=1e-3, weight_decay=1e-4, warmup_steps=300,
+                    clip_norm=1.0, lr_schedule="cosine", final_lr_fraction=0.05, checkpoint_every=250,
+                    log_every=25)),
+    "tiny": TransferTrainConfig(
+        GeneratorConfig(channels=(4, 8, 8, 8), trajectory=(4, 8, 8), style_dim=8, attention_dim=4, width=16,
+                        layers=1, heads=2, ffn=16, dropout=0.0),
+        TrainConfig(steps=4, batch_size=2, learning_rate=1e-3, weight_decay=1e-4, checkpoint_every=2, log_every=1),
+        validation_fraction=0.0, styles_from=None),
+}

@@ -1,0 +1,209 @@
+"""Evaluating style transfer: the paper's three experiments (style, contact, trajectory) at factors 0.5
+and 1.0 (spec §5.7), and the z-swap baseline, on pairs of held-out windows.
+
+Pairs: a content window and a style window (the manifold's length, about 2 s) from clips of different
+style labels, at seeded random offsets. Every metric is computed on the reconstructed animation
+(velocity-based, the manifold's drift gain):
+
+* ``xz_cm``, ``angle_rad``: the ground path of the output against the reference trajectory (the content's,
+  or in the trajectory experiment at 1.0 the trajectory motion's), both from the same start, averaged
+  over the window's frames (at 0.5 the trajectory experiment has no reference: null, as in the paper);
+* ``sa``: top-1 accuracy of the style classifier against the style motion's label; ``style_probability``:
+  the classifier's mean probability of that label;
+* ``fmd``: the Fréchet distance of the classifier's embeddings, outputs against real held-out windows of
+  the same target labels (one real window per pair, from another clip of the target style when there is one);
+* ``contact_precision``, ``contact_recall``: contact events of the animation against the clip whose
+  contact timing was asked for (the content's; in the contact experiment at 1.0 the style motion's; at
+  0.5 there is no such clip and, as the paper's starred numbers, f_δ(H) of the output is the reference);
+* ``foot_skating``: Fv of the output; ``foot_skating_data``: Fv of the content windows reconstructed the
+  same way.
+
+The experiments' weights (ASSUMED from the paper's text, spec §5.7): style f → (style f, contact 0,
+trajectory 0); contact f → (style 1, contact f from the style motion, trajectory 0); trajectory f →
+(style 1, contact 0, trajectory f from the style motion).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..classifier.model import StyleClassifier
+from ..classifier.model import embedding as clf_embedding
+from ..classifier.model import logits as clf_logits
+from ..classifier.train import labelled_clips
+from ..datasets import WindowDataset
+from ..fdelta import model as fdm
+from ..manifold import model as mm
+from ..metrics import contact_precision_recall, foot_skating, frechet_distance
+from ..representation.contacts import foot_contacts
+from ..representation.features import integrate_hip
+from .api import transfer
+from .model import TransferModel
+
+__all__ = ["EXPERIMENTS", "draw_pairs", "run_pairs", "evaluate_transfer", "experiment_weights", "score"]
+
+EXPERIMENTS = ("style", "contact", "trajectory")
+METRICS = ("xz_cm", "angle_rad", "fmd", "sa", "style_probability", "contact_precision", "contact_recall",
+           "foot_skating", "foot_skating_data")
+
+
+def experiment_weights(experiment: str, factor: float) -> tuple[float, float, float]:
+    """(style, contact, trajectory) weights of one experiment at one factor."""
+    if experiment == "style":
+        return factor, 0.0, 0.0
+    if experiment == "contact":
+        return 1.0, factor, 0.0
+    if experiment == "trajectory":
+        return 1.0, 0.0, factor
+    raise ValueError(f"experiment must be one of {EXPERIMENTS}, got {experiment!r}")
+
+
+def draw_pairs(ds: WindowDataset, split: str, n: int, seed: int = 0, styles_from: str | None = "dataset-2",
+               labels=None, validation_fraction: float = 0.1, validation_seed: int = 1) -> dict:
+    """``n`` (content, style) window pairs from clips of ``split`` with different style labels, and one
+    real window of each pair's target style (from another clip of that style when there is one).
+    Returns starts ``(n, 2)`` for ``content``, ``style``, ``real``, label indices and the labels."""
+    if split == "val":
+        ds = ds.with_validation(validation_fraction, validation_seed)
+    clips, y, labels = labelled_clips(ds, split, styles_from, labels)
+    T = ds.config.window
+    lengths = np.asarray([ds.clip_start[c + 1] - ds.clip_start[c] for c in clips])
+    ok = lengths >= T
+    clips, y, lengths = clips[ok], y[ok], lengths[ok]
+    if len(set(y.tolist())) < 2:
+        raise ValueError(f"pairs need held-out clips of at least two style labels in split {split!r}")
+    rng = np.random.default_rng(seed)
+    out = {"content": [], "style": [], "real": [], "content_label": [], "style_label": []}
+    for _ in range(n):
+        i = rng.integers(len(clips))
+        others = np.nonzero(y != y[i])[0]
+        j = others[rng.integers(len(others))]
+        same = np.nonzero((y == y[j]) & (np.arange(len(clips)) != j))[0]
+        r = same[rng.integers(len(same))] if len(same) else j
+        for key, k in (("content", i), ("style", j), ("real", r)):
+            out[key].append((clips[k], rng.integers(lengths[k] - T + 1)))
+        out["content_label"].append(y[i])
+        out["style_label"].append(y[j])
+    res = {k: np.asarray(v, np.int64) for k, v in out.items()}
+    res["labels"] = labels
+    return res
+
+
+@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap"))
+def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False):
+    m = model.manifold
+    if zswap:  # E(M_s) decoded with h_c, no generator
+        mu, _ = mm.encode(m, sf, sh)
+        feats = mm.per_joint(m, mm.decode(m, mu, ch))
+        hip = ch
+    else:
+        out = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d), style_weight=ws, contact_weight=wc,
+                                                   trajectory_weight=wt))(cf, ch, sf, sh)
+        feats, hip = out.features, out.hip
+    gp = mm.animate(m, feats, hip)
+    real_gp = mm.animate(m, cf, ch)
+    return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
+            "logits": clf_logits(clf, feats), "embedding": clf_embedding(clf, feats),
+            "fdelta": fdm.predict(model.fdelta, hip), "real_positions": real_gp, "features": feats}
+
+
+def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pairs: dict, weights, *, batch: int = 32,
+              zswap: bool = False) -> list[dict]:
+    """The outputs (numpy) of every pair at ``weights`` = (style, contact, trajectory), in batches of a
+    fixed size (one compiled program)."""
+    n = len(pairs["content"])
+    feet = model.manifold.feet()
+    res = []
+    ws, wc, wt = (jnp.float32(w) for w in weights)
+    for k in range(0, n, batch):
+        idx = np.arange(k, min(k + batch, n))
+        pad = np.concatenate([idx, np.repeat(idx[-1:], batch - len(idx))])
+        c = ds.gather(pairs["content"][pad])
+        s = ds.gather(pairs["style"][pad])
+        out = _batch(model, clf, jnp.asarray(c["features"]), jnp.asarray(c["hip"]), jnp.asarray(s["features"]),
+                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=ds.config.eps_v, eps_h=ds.config.eps_h,
+                     zswap=zswap)
+        out = {key: np.asarray(v)[: len(idx)] for key, v in out.items()}
+        for i, p in enumerate(idx):
+            res.append({key: v[i] for key, v in out.items()} | {"content_contacts": c["contacts"][i].astype(bool),
+                                                                "style_contacts": s["contacts"][i].astype(bool),
+                                                                "content_hip": c["hip"][i], "style_hip": s["hip"][i],
+                                                                "content_features": c["features"][i]})
+    return res
+
+
+def _path(hip):
+    pos, yaw = integrate_hip(np.asarray(hip, np.float32))
+    return np.asarray(pos), np.asarray(yaw)
+
+
+def score(outputs: list[dict], pairs: dict, real_embeddings: np.ndarray, *, contact_ref: str = "content",
+          path_ref: str | None = "content") -> dict:
+    """The metrics (module docstring) of a list of outputs; ``contact_ref``: ``content``, ``style`` or
+    ``fdelta`` (the output's own f_δ(H), the paper's starred numbers); ``path_ref``: ``content``,
+    ``style`` or None."""
+    res = {}
+    if path_ref is not None:
+        xz, ang = [], []
+        for o in outputs:
+            pa, ya = _path(o["hip"])
+            pb, yb = _path(o[f"{path_ref}_hip"])
+            xz.append(np.linalg.norm(pa[:, [0, 2]] - pb[:, [0, 2]], axis=-1).mean())
+            ang.append(np.abs(np.angle(np.exp(1j * (ya - yb)))).mean())
+        res["xz_cm"], res["angle_rad"] = float(np.mean(xz)), float(np.mean(ang))
+    else:
+        res["xz_cm"] = res["angle_rad"] = None
+    target = np.asarray(pairs["style_label"][: len(outputs)])
+    logits = np.stack([o["logits"] for o in outputs])
+    prob = np.exp(logits - logits.max(-1, keepdims=True))
+    prob /= prob.sum(-1, keepdims=True)
+    res["sa"] = float(np.mean(np.argmax(logits, -1) == target))
+    res["style_probability"] = float(np.mean(prob[np.arange(len(target)), target]))
+    res["fmd"] = frechet_distance(np.stack([o["embedding"] for o in outputs]), real_embeddings[: len(outputs)])
+    ref_key = {"content": "content_contacts", "style": "style_contacts", "fdelta": "fdelta"}[contact_ref]
+    cc = contact_precision_recall([o["contacts"] for o in outputs], [np.asarray(o[ref_key], bool) for o in outputs])
+    res["contact_precision"], res["contact_recall"] = cc.precision, cc.recall
+    return res
+
+
+def _skating(outputs, feet):
+    fv = [foot_skating(o["positions"][:, list(feet)]) for o in outputs]
+    fd = [foot_skating(o["real_positions"][:, list(feet)]) for o in outputs]
+    return float(np.mean(fv)), float(np.mean(fd))
+
+
+def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, split: str = "test",
+                      pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32) -> dict:
+    """The three experiments at each factor and the z-swap baseline (module docstring), JSON-ready."""
+    P = draw_pairs(ds, split, pairs, seed, labels=clf.labels)
+    real = ds.gather(P["real"])["features"]
+    from ..classifier.model import _window_logits
+
+    real_emb = np.concatenate([np.asarray(_window_logits(clf, real[k : k + batch])[1]) for k in range(0, len(real), batch)])
+    feet = model.manifold.feet()
+    out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
+           "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"])}
+    for exp in EXPERIMENTS:
+        out[exp] = {}
+        for f in factors:
+            res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch)
+            contact_ref = "style" if (exp == "contact" and f == 1.0) else ("fdelta" if exp == "contact" else "content")
+            path_ref = "style" if (exp == "trajectory" and f == 1.0) else (None if exp == "trajectory" else "content")
+            sc = score(res, P, real_emb, contact_ref=contact_ref, path_ref=path_ref)
+            sc["foot_skating"], sc["foot_skating_data"] = _skating(res, feet)
+            sc["contact_reference"], sc["path_reference"] = contact_ref, path_ref
+            if exp == "contact":
+                c2 = contact_precision_recall([o["contacts"] for o in res], [o["content_contacts"] for o in res])
+                sc["contact_precision_vs_content"], sc["contact_recall_vs_content"] = c2.precision, c2.recall
+            if exp == "trajectory" and f == 1.0:
+                sc["xz_cm_vs_content"] = score(res, P, real_emb, path_ref="content")["xz_cm"]
+            out[exp][f"{f:.1f}"] = sc
+    res = run_pairs(model, clf, ds, P, (1.0, 0.0, 0.0), batch=batch, zswap=True)
+    sc = score(res, P, real_emb)
+    sc["foot_skating"], sc["foot_skating_data"] = _skating(res, feet)
+    out["zswap"] = sc
+    return out

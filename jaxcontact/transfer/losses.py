@@ -1,0 +1,119 @@
+"""The generator's training loss, the paper's Eqs. 1–5 (spec §3.2), on the manifold's normalised units.
+
+With G(a, b, c) the motion whose style comes from a, contact timing from b and trajectory from c, and
+(H, z) the generator's hip and latent, the motion is D(z, H) (the frozen manifold decoder):
+
+* L_rec = ‖G_ccc − M_c‖₁ + ‖G_sss − M_s‖₁
+* L_cyc = ‖G(M_c, G_scc, G_scc) − M_c‖₁ + ‖G(G_scc, M_s, M_s) − M_s‖₁
+* L_tj = ‖H_scc − h_c‖² + α_tj ‖proj(H_ssc) − proj(h_c)‖², α_tj = 0.2
+* L_ctt = ‖f_δ(H_scc) − f_δ(h_c)‖² + ‖f_δ(H_ssc) − f_δ(h_s)‖² (the smooth f_δ output: the HardSigmoid's
+  gradient is zero wherever it saturates)
+* L_style = ‖g(E(G_scc)) − g(E(M_s))‖², g(F) = FᵀF / L the Gram matrix of the frozen encoder's μ (L tokens)
+* L = L_rec + 0.5 (L_cyc + L_style + L_tj + L_ctt)
+
+ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
+12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
+(x, z in metres and the heading in radians, from the origin); G(·, G_scc, G_scc) takes the contact code
+of the decoded G_scc and the trajectory code of H_scc. Both G_scc and G_ssc are built every step (the
+paper alternates the contact source; L_tj and L_ctt need both).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax.numpy as jnp
+
+from ..fdelta import model as fdm
+from ..nn.manifold import Manifold
+from ..representation.features import integrate_hip
+from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
+
+__all__ = ["LossWeights", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
+
+
+@dataclasses.dataclass(frozen=True)
+class LossWeights:
+    """The paper's weights (α = 0.5 for every term after L_rec, α_tj = 0.2). ``hip_rec``: weight of
+    ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper)."""
+
+    cyc: float = 0.5
+    style: float = 0.5
+    tj: float = 0.5
+    ctt: float = 0.5
+    alpha_tj: float = 0.2
+    hip_rec: float = 0.0
+
+
+def l1(a, b):
+    return jnp.mean(jnp.abs(a - b))
+
+
+def l2(a, b):
+    return jnp.mean((a - b) ** 2)
+
+
+def gram(F):
+    """``F (..., L, W)`` → ``FᵀF / L`` ``(..., W, W)``."""
+    return jnp.einsum("...lw,...lv->...wv", F, F) / F.shape[-2]
+
+
+def ground_path(hip_raw):
+    """proj(h): ``(x, z)`` in metres and the heading in radians along a raw hip ``(B, T, 3)`` from the origin."""
+    pos, yaw = integrate_hip(hip_raw)
+    return jnp.stack([pos[..., 0] / 100.0, pos[..., 2] / 100.0, yaw], axis=-1)
+
+
+def _mu(model: TransferModel, x):
+    m = model.manifold
+    flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
+    mu, _ = m.net.apply({"params": m.params}, flat, jnp.zeros(flat.shape[:-1] + (3,), flat.dtype),
+                        method=Manifold.encode)
+    return mu
+
+
+def style_loss(model: TransferModel, generated, target):
+    """L_style between two batches of normalised motions ``(B, T, J, 12)``."""
+    return l2(gram(_mu(model, generated)), gram(_mu(model, target)))
+
+
+def transfer_loss(weights: LossWeights = LossWeights()):
+    """``loss_fn(params, batch, rng, frozen) -> (loss, aux)`` for the shared training loop: ``frozen`` is a
+    :class:`TransferModel` whose ``params`` the loop's ``params`` replace (so only the generator gets
+    gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``)."""
+
+    def loss_fn(params, batch, rng, frozen: TransferModel):
+        import jax
+
+        model = dataclasses.replace(frozen, params=params)
+        x_c, h_c, x_s, h_s = batch["x_c"], batch["h_c"], batch["x_s"], batch["h_s"]
+        keys = iter(jax.random.split(rng, 8)) if model.config.dropout > 0 else iter([None] * 8)
+        hip_std = model.manifold.hip_std
+
+        zs_c, zs_s = style_codes(model, x_c), style_codes(model, x_s)
+        zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
+        ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
+
+        def motion(zs, zct, ztj):
+            H, z = generate(model, zs, zct, ztj, rng=next(keys))
+            return decode_motion(model, z, H), H
+
+        y_ccc, H_ccc = motion(zs_c, zct_c, ztj_c)
+        y_sss, H_sss = motion(zs_s, zct_s, ztj_s)
+        y_scc, H_scc = motion(zs_s, zct_c, ztj_c)
+        y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c)
+        rec = l1(y_ccc, x_c) + l1(y_sss, x_s)
+        hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
+        y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc))
+        y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s)
+        cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
+        tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std), ground_path(h_c * hip_std))
+        p = lambda h: fdm.probability(model.fdelta, h * hip_std)  # noqa: E731
+        ctt = l2(p(H_scc), p(h_c)) + l2(p(H_ssc), p(h_s))
+        sty = style_loss(model, y_scc, x_s)
+        loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
+                + weights.ctt * ctt)
+        aux = {"rec": rec, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}
+        return loss, aux
+
+    return loss_fn

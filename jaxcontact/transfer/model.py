@@ -1,0 +1,227 @@
+"""The style-transfer model as a pytree, and the generator's operations as pure functions of it.
+
+:class:`TransferModel` holds the generator's parameters and the normalisation of its graph encoders'
+input (leaves), the frozen manifold and f_δ it decodes and is trained through (nested pytrees), and the
+generator's configuration and skeleton graph (static). Functions here work on one or more windows of the
+manifold's length in the manifold's *normalised* units (features ``(B, T, J, 12)`` as the manifold
+normalises them, hip ``(B, T, 3)`` divided by its std), which is what training uses; whole clips in
+physical units go through :mod:`jaxcontact.transfer.api`.
+
+**Hiding the hip from the graph encoders** (:func:`hide_root`): the 12·J features are in the root frame
+(the hip projected to the floor, turned to the facing direction), but every joint's velocity includes
+the root's travel and turning, and every position carries the hip's height. The encoders therefore see
+
+* positions relative to the hip joint (its height and its sway inside the root frame removed),
+* velocities recomputed as the frame-to-frame change of those positions (motion relative to the moving
+  root frame: no travel, no turning),
+* the hip joint's own position and velocity (now zero), and every joint's orientation axes as they are
+  (they are relative to the facing direction already).
+
+Two motions that differ only in their root path (translation, a constant heading, the hip height) thus
+give the same encoder input.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.bodyparts import body_graph
+from ..core.profiles import get_profile
+from ..core.pytree import Info, bundle
+from ..fdelta import model as fdm
+from ..io.storage import bundle_metadata, load_bundle, save_bundle
+from ..manifold import model as mm
+from ..nn.generator import Generator, GeneratorConfig
+from ..nn.graph import GraphLevels, graph_levels
+from ..nn.manifold import Manifold
+from ..representation.features import next_diff
+
+__all__ = ["TransferModel", "DEFAULT_TRANSFER", "hide_root", "encoder_input", "style_codes", "contact_code",
+           "trajectory_code", "generate", "decode_motion", "init_params", "param_template", "load",
+           "skeleton_graph", "encoder_stats"]
+
+DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
+
+
+def skeleton_graph(skeleton, profile: str) -> GraphLevels:
+    """The generator's graph levels for a prepared skeleton under a profile."""
+    return graph_levels(tuple(skeleton.parents), body_graph(skeleton, get_profile(profile)))
+
+
+@bundle("params", "encoder_mean", "encoder_std", "manifold", "fdelta")
+@dataclasses.dataclass(frozen=True)
+class TransferModel:
+    """A generator with the frozen manifold and f_δ it works through.
+
+    Attributes:
+        config: the generator's configuration (static).
+        params: its parameters.
+        encoder_mean, encoder_std: ``(J, 12)`` normalisation of the graph encoders' hip-hidden input.
+        manifold: the frozen CVAE manifold (decoder D, encoder E for L_style).
+        fdelta: the frozen contact network f_δ.
+        graph: the skeleton's graph levels (static, derived from the manifold's skeleton and profile).
+        info: metadata (model card; static).
+    """
+
+    config: GeneratorConfig
+    params: dict | None
+    encoder_mean: jax.Array | np.ndarray
+    encoder_std: jax.Array | np.ndarray
+    manifold: mm.ManifoldModel
+    fdelta: fdm.ContactModel
+    graph: GraphLevels
+    info: Info = Info()
+
+    def __post_init__(self):
+        if not isinstance(self.info, Info):
+            object.__setattr__(self, "info", Info(self.info))
+
+    @property
+    def net(self) -> Generator:
+        return Generator(self.config, self.graph)
+
+    @property
+    def window(self) -> int:
+        return self.manifold.window
+
+    @property
+    def skeleton(self):
+        return self.manifold.skeleton
+
+    def save(self, path) -> None:
+        """``path`` (.msgpack: the generator's parameters) and ``path.json`` (its configuration, encoder
+        statistics, model card); the manifold and f_δ are saved beside it as ``path`` with the suffixes
+        ``.manifold.msgpack`` and ``.fdelta.msgpack``, so the three always travel together."""
+        path = Path(path)
+        base = path.with_suffix("")
+        self.manifold.save(base.with_suffix(".manifold.msgpack"))
+        self.fdelta.save(base.with_suffix(".fdelta.msgpack"))
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
+        meta = {"model": "transfer", "model_config": dataclasses.asdict(self.config),
+                "encoder_mean": np.asarray(self.encoder_mean).tolist(),
+                "encoder_std": np.asarray(self.encoder_std).tolist(), "info": self.info.to_dict()}
+        save_bundle(path, params, meta, indent=None)
+
+
+# ------------------------------------------------------------------------------ encoder input
+
+
+def hide_root(features):
+    """Physical features ``(..., T, J, 12)`` → the same with the hip hidden (see the module docstring):
+    positions relative to the hip joint, velocities their frame-to-frame change, orientations kept."""
+    f = jnp.asarray(features)
+    pos = f[..., 0:3] - f[..., 0:1, 0:3]
+    vel = next_diff(pos, axis=-3)
+    return jnp.concatenate([pos, vel, f[..., 6:12]], axis=-1)
+
+
+def _physical(model: TransferModel, x):
+    m = model.manifold
+    return mm.per_joint(m, x) * m.feature_std + m.feature_mean
+
+
+def encoder_input(model: TransferModel, x):
+    """Manifold-normalised features (either layout) → the graph encoders' input ``(..., T, J, 12)``."""
+    return (hide_root(_physical(model, x)) - model.encoder_mean) / model.encoder_std
+
+
+def encoder_stats(features: np.ndarray):
+    """``(mean, std)`` ``(J, 12)`` of :func:`hide_root` over physical feature windows ``(N, T, J, 12)``;
+    the std pooled within each 3-vector group (as the dataset's statistics are)."""
+    hid = np.asarray(jax.jit(hide_root)(jnp.asarray(features, jnp.float32)), np.float64)
+    hid = hid.reshape((-1,) + hid.shape[-2:])
+    mean = hid.mean(axis=0)
+    J = mean.shape[0]
+    var = ((hid - mean) ** 2).mean(axis=0).reshape(J, 4, 3).mean(axis=-1)
+    std = np.maximum(np.repeat(np.sqrt(var), 3, axis=-1).reshape(J, 12), 1e-4)
+    return mean.astype(np.float32), std.astype(np.float32)
+
+
+# ------------------------------------------------------------------------------ codes and generation
+
+
+def _apply(model: TransferModel, method, *args, rng=None, **kw):
+    rngs = {"dropout": rng} if rng is not None else {}
+    return model.net.apply({"params": model.params}, *args, method=method, rngs=rngs, **kw)
+
+
+def style_codes(model: TransferModel, x):
+    """z_s (four levels, fine to coarse) of manifold-normalised windows ``(B, T, J, 12)``."""
+    return _apply(model, Generator.style, encoder_input(model, x))
+
+
+def contact_code(model: TransferModel, x):
+    """z_ct ``(B, T/4, 5, C)`` of manifold-normalised windows."""
+    return _apply(model, Generator.contact, encoder_input(model, x))
+
+
+def trajectory_code(model: TransferModel, h):
+    """z_tj ``(B, T/8, C)`` of normalised hip windows ``(B, T, 3)``."""
+    return _apply(model, Generator.trajectory, h)
+
+
+def generate(model: TransferModel, z_s, z_ct, z_tj, rng=None):
+    """``(H, z)``: the normalised hip ``(B, T, 3)`` and the latent ``(B, *latent)`` from the three codes
+    (``rng``: dropout, training only)."""
+    return _apply(model, Generator.generate, z_s, z_ct, z_tj, deterministic=rng is None, rng=rng)
+
+
+def decode_motion(model: TransferModel, z, H):
+    """The frozen manifold decoder D(z, H) on normalised inputs → normalised features ``(B, T, J, 12)``."""
+    m = model.manifold
+    y = m.net.apply({"params": m.params}, z, H, method=Manifold.decode)
+    return y.reshape(y.shape[:-1] + (m.num_joints, 12))
+
+
+# ------------------------------------------------------------------------------ storage
+
+
+def init_params(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int, rng=None):
+    net = Generator(cfg, graph)
+    x = jnp.zeros((1, frames, joints, 12))
+    return net.init({"params": jax.random.PRNGKey(0) if rng is None else rng}, x, x, jnp.zeros((1, frames, 3)))["params"]
+
+
+def param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int):
+    return jax.eval_shape(lambda: init_params(cfg, graph, joints, frames))
+
+
+def config_from_json(d: dict) -> GeneratorConfig:
+    return GeneratorConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
+    """A training workdir (its latest checkpoint or ``step``; the manifold and f_δ it was trained with,
+    unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default."""
+    from ..training import restore_params, workdir_config
+
+    path = Path(path) if path is not None else DEFAULT_TRANSFER
+    if path.is_dir():
+        meta = workdir_config(path, "transfer")
+        manifold = manifold if manifold is not None else mm.load(meta["manifold"])
+        fdelta = fdelta if fdelta is not None else fdm.load(meta["fdelta"])
+        cfg = config_from_json(meta["model_config"])
+        graph = skeleton_graph(manifold.skeleton, manifold.profile)
+        params, step = restore_params(path, param_template(cfg, graph, manifold.num_joints, manifold.window), step)
+        info = {"step": step, "workdir": str(path)}
+    else:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no style-transfer model here (a training workdir or a .msgpack file)")
+        meta = bundle_metadata(path)
+        if meta.get("model") != "transfer":
+            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a style-transfer generator")
+        base = path.with_suffix("")
+        manifold = manifold if manifold is not None else mm.load(base.with_suffix(".manifold.msgpack"))
+        fdelta = fdelta if fdelta is not None else fdm.load(base.with_suffix(".fdelta.msgpack"))
+        cfg = config_from_json(meta["model_config"])
+        graph = skeleton_graph(manifold.skeleton, manifold.profile)
+        params, _ = load_bundle(path, param_template(cfg, graph, manifold.num_joints, manifold.window))
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
+        info = meta.get("info", {})
+    return TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
+                         np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info)

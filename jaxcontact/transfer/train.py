@@ -1,0 +1,94 @@
+"""Training the generator on pairs of windows through the shared loop, with the manifold and f_δ frozen."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import numpy as np
+
+from ..datasets import WindowDataset
+from ..fdelta.model import ContactModel
+from ..manifold.model import ManifoldModel
+from ..training import fit
+from .configs import TransferTrainConfig
+from .losses import transfer_loss
+from .model import TransferModel, encoder_stats, init_params, skeleton_graph
+
+__all__ = ["train_transfer", "TrainingPairs"]
+
+
+@dataclasses.dataclass
+class TrainingPairs:
+    """Content windows (at every start of the training clips) and, for each, a style window of another
+    style label, drawn from the index alone (seeded), so a resumed run sees the same pairs."""
+
+    ds: WindowDataset
+    starts: np.ndarray  # (N, 2) content windows
+    style_of_clip: np.ndarray  # (C,) style label index per clip (-1: not used)
+    by_style: list  # per label, the starts of its training windows
+    seed: int
+
+    @classmethod
+    def build(cls, ds: WindowDataset, split: str, styles_from: str | None, seed: int) -> "TrainingPairs":
+        clips = [c for c in ds.clip_ids(split)
+                 if styles_from is None or ds.sources[c].take.startswith(styles_from)]
+        labels = sorted({ds.sources[c].style for c in clips})
+        if len(labels) < 2:
+            raise ValueError(f"training pairs need clips of at least two style labels, got {labels}")
+        style_of_clip = np.full(ds.num_clips, -1)
+        for c in clips:
+            style_of_clip[c] = labels.index(ds.sources[c].style)
+        all_starts = ds.window_starts(split)
+        starts = all_starts[style_of_clip[all_starts[:, 0]] >= 0]
+        by_style = [starts[style_of_clip[starts[:, 0]] == k] for k in range(len(labels))]
+        out = cls(ds, starts, style_of_clip, by_style, seed)
+        out.labels = labels
+        return out
+
+    def style_partner(self, i: int) -> np.ndarray:
+        rng = np.random.default_rng([self.seed, int(i)])
+        own = self.style_of_clip[self.starts[i, 0]]
+        others = [k for k in range(len(self.by_style)) if k != own and len(self.by_style[k])]
+        k = others[rng.integers(len(others))]
+        return self.by_style[k][rng.integers(len(self.by_style[k]))]
+
+    def batch(self, idx, manifold: ManifoldModel) -> dict:
+        c = self.ds.gather(self.starts[idx])
+        s = self.ds.gather(np.stack([self.style_partner(i) for i in idx]))
+        mean, std, hs = (np.asarray(a) for a in (manifold.feature_mean, manifold.feature_std, manifold.hip_std))
+        return {"x_c": ((c["features"] - mean) / std).astype(np.float32), "h_c": (c["hip"] / hs).astype(np.float32),
+                "x_s": ((s["features"] - mean) / std).astype(np.float32), "h_s": (s["hip"] / hs).astype(np.float32)}
+
+
+def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactModel, workdir, cfg: TransferTrainConfig,
+                   resume=False, callback=None, stop_after=None, run_args=None) -> TransferModel:
+    """Train the generator (the manifold and f_δ stay frozen) on pairs from the training takes of ``ds``
+    (with ``cfg.validation_fraction``, the validation takes are left out); ``ds`` must have the manifold's
+    skeleton and window length."""
+    if tuple(ds.skeleton.names) != tuple(manifold.skeleton.names):
+        raise ValueError(f"the dataset's skeleton {list(ds.skeleton.names)} is not the manifold's "
+                         f"{list(manifold.skeleton.names)}")
+    if ds.config.window != manifold.window:
+        raise ValueError(f"the dataset's windows have {ds.config.window} frames, the manifold's {manifold.window}")
+    ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
+    pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed)
+    gcfg = dataclasses.replace(cfg.model, latent_tokens=manifold.latent_shape(manifold.window)[0],
+                               latent_width=manifold.latent_shape(manifold.window)[1])
+    sample = np.random.default_rng(0).choice(len(pairs.starts), size=min(2048, len(pairs.starts)), replace=False)
+    emean, estd = encoder_stats(ds.gather(pairs.starts[sample])["features"])
+    graph = skeleton_graph(manifold.skeleton, manifold.profile)
+    frozen = TransferModel(gcfg, None, emean, estd, manifold, fdelta, graph)
+    J, T = manifold.num_joints, manifold.window
+    run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
+                  "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
+                  "encoder_std": estd.tolist(), "styles": pairs.labels, "styles_from": cfg.styles_from,
+                  "train_windows": int(len(pairs.starts)),
+                  "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
+                                 "clips": int(len(ds.clip_ids("val")))},
+                  **(run_args or {})}
+    params, last = fit(workdir=workdir, init_params=lambda rng: init_params(gcfg, graph, J, T, rng),
+                       loss_fn=transfer_loss(cfg.weights), get_batch=lambda idx: pairs.batch(idx, manifold),
+                       num_examples=len(pairs.starts), config=cfg.train, run_config=run_config, resume=resume,
+                       callback=callback, stop_after=stop_after, frozen=frozen)
+    return dataclasses.replace(frozen, params=jax.device_get(params), info={"last_metrics": last})
