@@ -167,6 +167,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
+    s = sub.add_parser("eval-transfer", help="the paper's style, contact and trajectory experiments and the z-swap baseline")
+    s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
+    s.add_argument("--classifier", help="style classifier workdir or .msgpack (default: the bundled one)")
+    s.add_argument("--data", nargs="+", required=True)
+    s.add_argument("--dataset", choices=DATASET_NAMES)
+    s.add_argument("--split", choices=("test", "val", "train"), default="test")
+    s.add_argument("--pairs", type=int, default=256)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
+                                                         '"zswap", "pairs", "mode", "drift_gain"')
+    s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))
+
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--data", nargs="+", required=True)
@@ -224,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
     s = sub.add_parser("export", help="write a training workdir's model as a bundled .msgpack with its model card")
-    s.add_argument("model", choices=("fdelta", "manifold"))
+    s.add_argument("model", choices=("fdelta", "manifold", "transfer", "style-classifier"))
     s.add_argument("--checkpoint", required=True, metavar="W", help="the training workdir")
     s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
     s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")

@@ -232,6 +232,10 @@ def cmd_export(args) -> int:
             raise ValueError(f"{args.card}: a model card is a JSON object")
     if not Path(args.checkpoint).is_dir():
         raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
+    if args.model in ("transfer", "style-classifier"):
+        if args.drift_gain is not None or args.step is not None:
+            raise UsageError("--drift-gain and --step apply to manifolds")
+        return _export_transfer_stage(args, card)
     if args.model == "fdelta":
         if args.drift_gain is not None:
             raise UsageError("--drift-gain applies to manifolds")
@@ -249,4 +253,31 @@ def cmd_export(args) -> int:
         model = dataclasses.replace(model, info={**info, **card}, drift_gain=float(gain))
     model.save(args.output)
     print(f"{args.output}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
+    return 0
+
+
+def _export_transfer_stage(args, card) -> int:
+    """The generator (with references to, or copies of, the manifold and f_δ it was trained with) or the
+    style classifier."""
+    from .. import classifier, transfer
+    from ..fdelta.model import DEFAULT_MODEL
+    from ..manifold.model import DEFAULT_MANIFOLD
+    from ..training import workdir_config
+
+    out = Path(args.output)
+    if args.model == "style-classifier":
+        model = classifier.load(args.checkpoint)
+        model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
+        model.save(out)
+    else:
+        model = transfer.load(args.checkpoint)
+        meta = workdir_config(args.checkpoint, "transfer")
+        names = []
+        for key, default in (("manifold", DEFAULT_MANIFOLD), ("fdelta", DEFAULT_MODEL)):
+            src = Path(meta.get(key) or default)
+            same_folder = src.is_file() and src.resolve().parent == out.resolve().parent
+            names.append(src.name if same_folder else None)  # None: a copy is written beside the output
+        model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
+        model.save(out, manifold_file=names[0], fdelta_file=names[1])
+    print(f"{out}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
     return 0

@@ -8,7 +8,7 @@ from . import UsageError
 from .data import build_dataset
 from .progress import StepReporter
 
-__all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "transfer_inputs"]
+__all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer", "transfer_inputs"]
 
 
 def cmd_train_transfer(args) -> int:
@@ -113,4 +113,30 @@ def cmd_transfer(args) -> int:
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
               "trajectory_weight": args.trajectory_weight}
     print_result(report, args.json, width=18)
+    return 0
+
+
+def cmd_eval_transfer(args) -> int:
+    import json
+
+    from .. import datasets
+    from ..classifier import load as load_classifier
+    from ..transfer import load
+    from ..transfer.evaluate import evaluate_transfer
+
+    if args.pairs < 2:
+        raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
+    model = load(args.checkpoint)
+    clf = load_classifier(args.classifier)
+    ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    keys = ("xz_cm", "angle_rad", "fmd", "sa", "contact_precision", "contact_recall", "foot_skating")
+    print(f"{res['pairs']} pairs from the {res['split']} takes; Fv of the data {res['style']['1.0']['foot_skating_data']:.3f}")
+    print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))
+    rows = [(f"{e} {f}", res[e][f]) for e in ("style", "contact", "trajectory") for f in res[e]] + [("z-swap", res["zswap"])]
+    for name, r in rows:
+        print(f"{name:16s}" + "".join(f"{r[k]:18.3f}" if isinstance(r[k], float) else f"{'-':>18s}" for k in keys))
     return 0

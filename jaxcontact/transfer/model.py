@@ -93,18 +93,27 @@ class TransferModel:
     def skeleton(self):
         return self.manifold.skeleton
 
-    def save(self, path) -> None:
+    def save(self, path, manifold_file: str | None = None, fdelta_file: str | None = None) -> None:
         """``path`` (.msgpack: the generator's parameters) and ``path.json`` (its configuration, encoder
-        statistics, model card); the manifold and f_δ are saved beside it as ``path`` with the suffixes
-        ``.manifold.msgpack`` and ``.fdelta.msgpack``, so the three always travel together."""
+        statistics, model card). The manifold and f_δ it works through are either named (``manifold_file``,
+        ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
+        written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``."""
         path = Path(path)
         base = path.with_suffix("")
-        self.manifold.save(base.with_suffix(".manifold.msgpack"))
-        self.fdelta.save(base.with_suffix(".fdelta.msgpack"))
+        if manifold_file is None:
+            manifold_file = base.with_suffix(".manifold.msgpack").name
+            self.manifold.save(path.parent / manifold_file)
+        if fdelta_file is None:
+            fdelta_file = base.with_suffix(".fdelta.msgpack").name
+            self.fdelta.save(path.parent / fdelta_file)
+        for name in (manifold_file, fdelta_file):
+            if not (path.parent / name).is_file():
+                raise FileNotFoundError(f"{path.parent / name}: the model saved with {path} must sit beside it")
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
         meta = {"model": "transfer", "model_config": dataclasses.asdict(self.config),
                 "encoder_mean": np.asarray(self.encoder_mean).tolist(),
-                "encoder_std": np.asarray(self.encoder_std).tolist(), "info": self.info.to_dict()}
+                "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
+                "fdelta_file": fdelta_file, "info": self.info.to_dict()}
         save_bundle(path, params, meta, indent=None)
 
 
@@ -215,9 +224,8 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         meta = bundle_metadata(path)
         if meta.get("model") != "transfer":
             raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a style-transfer generator")
-        base = path.with_suffix("")
-        manifold = manifold if manifold is not None else mm.load(base.with_suffix(".manifold.msgpack"))
-        fdelta = fdelta if fdelta is not None else fdm.load(base.with_suffix(".fdelta.msgpack"))
+        manifold = manifold if manifold is not None else mm.load(path.parent / meta["manifold_file"])
+        fdelta = fdelta if fdelta is not None else fdm.load(path.parent / meta["fdelta_file"])
         cfg = config_from_json(meta["model_config"])
         graph = skeleton_graph(manifold.skeleton, manifold.profile)
         params, _ = load_bundle(path, param_template(cfg, graph, manifold.num_joints, manifold.window))

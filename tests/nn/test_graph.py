@@ -1,0 +1,48 @@
+"""The skeleton graph: ST-GCN's distance partition and the pooling between levels, against hand values."""
+
+import numpy as np
+
+from jaxcontact.core.bodyparts import body_graph
+from jaxcontact.core.profiles import get_profile
+from jaxcontact.nn.graph import distance_partition, graph_levels, hop_distance, pool_time
+
+
+def test_hop_distance_and_partition_of_a_chain_by_hand():
+    # 0 - 1 - 2 - 3: hops from 0 are 0, 1, 2, 3 (inf beyond max_hop 2)
+    a = np.zeros((4, 4))
+    for i in range(3):
+        a[i, i + 1] = a[i + 1, i] = 1
+    d = hop_distance(a, 2)
+    assert d[0].tolist() == [0, 1, 2, np.inf]
+    A = distance_partition(a, 2)
+    assert A.shape == (3, 4, 4)
+    # node 0 reaches {0, 1, 2} within 2 hops: degree 3; node 1 reaches all four: degree 4
+    assert A[0, 0, 0] == np.float32(1 / 3) and A[1, 1, 0] == np.float32(1 / 3) and A[2, 2, 0] == np.float32(1 / 3)
+    assert A[1, 0, 1] == np.float32(1 / 4) and A[1, 2, 1] == np.float32(1 / 4) and A[2, 3, 1] == np.float32(1 / 4)
+    assert A[:, 3, 0].sum() == 0  # 3 hops away: in no partition
+    np.testing.assert_allclose(A.sum(axis=(0, 1)), 1.0, atol=1e-7)
+
+
+def test_levels_of_the_bandai_skeleton():
+    from jaxcontact.manifold import load
+
+    m = load()
+    g = graph_levels(tuple(m.skeleton.parents), body_graph(m.skeleton, get_profile(m.profile)))
+    assert g.sizes == (21, 10, 5)
+    for level, K in ((0, 3), (1, 2), (2, 2)):
+        assert g.A(level).shape[0] == K
+    np.testing.assert_allclose(g.P(0).sum(axis=0), 1.0, atol=1e-6)  # each mid node averages its joints
+    np.testing.assert_allclose(g.U(0).sum(axis=0), 1.0, atol=1e-6)  # each joint gets the mean of its mid nodes
+    # mid nodes: the legs' upper halves share the root joint, their lower halves nothing
+    mid_adj = g.A(1)[1] > 0
+    assert mid_adj[0, 2] and mid_adj[0, 1] and not mid_adj[1, 3]
+    # parts: every part pools the spine's first mid node, so all five touch
+    part_adj = g.A(2)[1] > 0
+    assert part_adj.sum() == 20 and not part_adj.diagonal().any()
+
+
+def test_pool_time_by_hand():
+    x = np.arange(10, dtype=np.float32).reshape(1, 5, 1, 2)  # frames (0,1) (2,3) (4,5) (6,7) (8,9)
+    out = np.asarray(pool_time(x))
+    assert out.shape == (1, 2, 1, 2)
+    np.testing.assert_array_equal(out[0, :, 0], [[1, 2], [5, 6]])  # the fifth frame is dropped

@@ -1,0 +1,182 @@
+"""The style-transfer generator: hiding the hip, the loss terms against hand values, frozen parts, dials,
+vmap and gradients. A tiny, freshly initialised generator on the bundled manifold and f_δ keeps it fast."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import CLIPS, tree_allclose
+
+from jaxcontact import fdelta as FD
+from jaxcontact import manifold as M
+from jaxcontact.core import rotations as rot
+from jaxcontact.io.bvh import load_bvh
+from jaxcontact.representation.clip import encode_motion
+from jaxcontact.transfer import CONFIGS, TransferModel, gram, ground_path, hide_root, transfer_loss
+from jaxcontact.transfer.api import transfer, transfer_clip
+from jaxcontact.transfer.model import contact_code, encoder_stats, init_params, skeleton_graph, style_codes
+
+WALK = CLIPS / "dataset-2_walk_normal_001.bvh.gz"
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    m, f = M.load(), FD.load()
+    clip = encode_motion(load_bvh(WALK), m.profile)
+    cfg = dataclasses.replace(CONFIGS["tiny"].model, latent_tokens=m.latent_shape(64)[0], latent_width=m.latent_shape(64)[1])
+    graph = skeleton_graph(m.skeleton, m.profile)
+    mean, std = encoder_stats(clip.features[None, :256])
+    params = init_params(cfg, graph, m.num_joints, 64, jax.random.PRNGKey(1))
+    return TransferModel(cfg, params, mean, std, m, f, graph), clip
+
+
+def _norm(model, features, hip):
+    m = model.manifold
+    return (jnp.asarray(features) - m.feature_mean) / m.feature_std, jnp.asarray(hip) / m.hip_std
+
+
+def test_gram_and_ground_path_by_hand():
+    F = jnp.array([[1.0, 2.0], [3.0, 4.0]])
+    np.testing.assert_allclose(gram(F), [[5.0, 7.0], [7.0, 10.0]])  # (1·1 + 3·3) / 2, (1·2 + 3·4) / 2, ...
+    # 2 cm per frame forward, no turning: z = 2t cm (in metres), x = 0, heading 0
+    hip = jnp.zeros((1, 5, 3)).at[..., 1].set(2.0)
+    np.testing.assert_allclose(ground_path(hip)[0], np.stack([np.zeros(5), 0.02 * np.arange(5), np.zeros(5)], 1), atol=1e-7)
+    # turn a quarter each frame: heading 0, π/2, π, ...; the first step goes +z, the second +x
+    hip = jnp.array([[[0.0, 100.0, np.pi / 2]] * 3])
+    g = np.asarray(ground_path(hip)[0])
+    np.testing.assert_allclose(g[:, :2], [[0, 0], [0, 1], [1, 1]], atol=1e-6)
+    np.testing.assert_allclose(g[:, 2], [0, np.pi / 2, np.pi], atol=1e-6)
+
+
+def test_hide_root_by_hand():
+    f = np.zeros((3, 2, 12), np.float32)
+    f[:, 0, 0:3] = [[0, 90, 0], [1, 91, 0], [2, 90, 0]]  # the hip sways and bobs
+    f[:, 1, 0:3] = [[10, 50, 0], [11, 51, 1], [12, 50, 3]]
+    f[:, :, 3:6] = 7.0  # travel in the velocities: replaced
+    f[:, :, 6:12] = 0.5
+    h = np.asarray(hide_root(f))
+    np.testing.assert_array_equal(h[:, 0, 0:6], 0)
+    np.testing.assert_array_equal(h[:, 1, 0:3], [[10, -40, 0], [10, -40, 1], [10, -40, 3]])
+    np.testing.assert_array_equal(h[:, 1, 3:6], [[0, 0, 1], [0, 0, 2], [0, 0, 2]])  # last frame repeats
+    np.testing.assert_array_equal(h[..., 6:12], 0.5)
+
+
+def _moved_root(motion, shift_fn, yaw):
+    """The same motion with the root's translation changed by ``shift_fn(t)`` and a constant heading turn."""
+    q = rot.np_from_euler(np.array([0.0, yaw, 0.0]), "XYZ")
+    r = np.array(motion.rotations, np.float64)
+    t = np.array(motion.translations, np.float64)
+    qq = np.broadcast_to(q, (len(r), 4))
+    r[:, 0] = rot.np_mul(qq, r[:, 0])
+    t[:, 0] = rot.np_rotate(qq, t[:, 0]) + shift_fn(np.arange(len(t)))
+    return motion.replace(rotations=r, translations=t)
+
+
+def test_graph_codes_ignore_the_root_path(tiny):
+    model, clip = tiny
+    m = model.manifold
+    raw = load_bvh(WALK)
+    sway = lambda t: np.stack([8 * np.sin(t / 9.0), 5.0 + 0 * t, 0.4 * t + 3 * np.sin(t / 5.0)], 1)  # noqa: E731
+    moved = encode_motion(_moved_root(raw, sway, 0.7), m.profile)
+    a = _norm(model, clip.features[None, :64], clip.hip[None, :64])[0]
+    b = _norm(model, moved.features[None, :64], moved.hip[None, :64])[0]
+    assert np.abs(np.asarray(a - b)[..., 3:6]).max() > 0.1  # the raw velocities do differ (the test has teeth)
+    tree_allclose(contact_code(model, a), contact_code(model, b), atol=2e-4)
+    tree_allclose(style_codes(model, a), style_codes(model, b), atol=2e-4)
+
+
+def test_loss_is_the_papers_weighted_sum(tiny):
+    model, clip = tiny
+    x, h = _norm(model, clip.features[None, :64], clip.hip[None, :64])
+    x2, h2 = _norm(model, clip.features[None, 100:164], clip.hip[None, 100:164])
+    batch = {"x_c": x, "h_c": h, "x_s": x2, "h_s": h2}
+    frozen = dataclasses.replace(model, params=None)
+    loss, aux = transfer_loss()(model.params, batch, jax.random.PRNGKey(0), frozen)
+    want = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
+    np.testing.assert_allclose(loss, want, rtol=1e-6)
+    assert all(float(v) > 0 for v in aux.values() if v is not aux["hip_rec"])
+    # content and style the same window: G_sss = G_ccc, so L_rec is twice the L1 of G_ccc, which the
+    # public transfer() gives by its own path (all weights 0)
+    same = {"x_c": x, "h_c": h, "x_s": x, "h_s": h}
+    _, a2 = transfer_loss()(model.params, same, jax.random.PRNGKey(0), frozen)
+    out = transfer(model, (clip.features[:64], clip.hip[:64]), (clip.features[:64], clip.hip[:64]), style_weight=0.0)
+    y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
+    np.testing.assert_allclose(a2["rec"], 2 * np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))), rtol=1e-4)
+
+
+def test_two_training_steps_move_the_generator_and_leave_the_frozen_parts_bit_identical(tiny, tmp_path):
+    from jaxcontact.training import fit
+
+    model, clip = tiny
+    x, h = _norm(model, clip.features[:192].reshape(3, 64, 21, 12), clip.hip[:192].reshape(3, 64, 3))
+    frozen = dataclasses.replace(model, params=None)
+    before = jax.tree_util.tree_map(np.array, (model.manifold, model.fdelta))
+    batch = {"x_c": x[:2], "h_c": h[:2], "x_s": x[1:], "h_s": h[1:]}
+    cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=2, checkpoint_every=2)
+    params, last = fit(workdir=tmp_path / "w", init_params=lambda rng: model.params, loss_fn=transfer_loss(),
+                       get_batch=lambda idx: {k: np.asarray(v)[np.asarray(idx) % 2] for k, v in batch.items()},
+                       num_examples=2, config=cfg, run_config={"model": "transfer"}, frozen=frozen)
+    assert last["finite"] and np.isfinite(last["loss"]) and last["grad_norm"] > 0
+    # only the generator is trained: the state holds its parameters, and nearly every leaf moved
+    assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(model.params)
+    moved = [not np.array_equal(a, b) for a, b in zip(jax.tree_util.tree_leaves(params), jax.tree_util.tree_leaves(model.params))]
+    assert sum(moved) > 0.9 * len(moved)
+    tree_allclose(jax.tree_util.tree_map(np.array, (model.manifold, model.fdelta)), before)  # bit-identical
+
+
+def test_vmap_over_pairs_equals_single_calls_and_all_weights_zero_ignore_the_others(tiny):
+    model, clip = tiny
+    starts = np.arange(8) * 20
+    f = np.stack([clip.features[s : s + 64] for s in starts])
+    h = np.stack([clip.hip[s : s + 64] for s in starts])
+    fs, hs = f[::-1].copy(), h[::-1].copy()
+    w = jnp.linspace(0.0, 1.0, 8)
+    batched = jax.jit(jax.vmap(lambda a, b, c, d, ws: transfer(model, (a, b), (c, d), style_weight=ws,
+                                                               contact_weight=ws, trajectory_weight=ws)))(f, h, fs, hs, w)
+    one = jax.jit(lambda a, b, c, d, ws: transfer(model, (a, b), (c, d), style_weight=ws, contact_weight=ws,
+                                                  trajectory_weight=ws))
+    for i in range(8):
+        single = one(f[i], h[i], fs[i], hs[i], w[i])
+        tree_allclose(jax.tree_util.tree_map(lambda a: a[i], batched), single, atol=2e-4, rtol=1e-4)
+    # at weight 0 the other motion does not matter
+    a0 = one(f[0], h[0], fs[0], hs[0], 0.0)
+    b0 = one(f[0], h[0], fs[3], hs[3], 0.0)
+    tree_allclose(a0, b0, atol=1e-5)
+
+
+def test_grad_of_joint_positions_wrt_the_contents_local_rotations(tiny):
+    from jaxcontact.core.skeleton import forward_kinematics
+    from jaxcontact.representation.features import encode, joint_index
+
+    model, clip = tiny
+    m = model.manifold
+    mot = clip.motion
+    idx = joint_index(mot.skeleton, clip.profile)
+    lq = jnp.asarray(mot.rotations[:64], jnp.float32)
+    lt = jnp.asarray(mot.translations[:64], jnp.float32)
+    style = (clip.features[100:164], clip.hip[100:164])
+
+    def objective(lq):
+        gq, gp = forward_kinematics(mot.skeleton.parents, lq, lt)
+        enc = encode(gq, gp, idx)
+        out = transfer(model, (enc.features, enc.hip), style, style_weight=0.5)
+        pos = M.animate(m, out.features, out.hip, mode="rotation")
+        return pos[40, m.feet()[0], 1] + pos[20, 5, 0]
+
+    g = jax.grad(objective)(lq)
+    assert np.all(np.isfinite(np.asarray(g))) and float(jnp.abs(g).max()) > 0
+
+
+def test_transfer_clip_any_length_and_errors(tiny):
+    model, clip = tiny
+    F = 150  # not a multiple of the window: cross-faded windows
+    feats, hip = transfer_clip(model, (clip.features[:F], clip.hip[:F]), (clip.features[50:], clip.hip[50:]))
+    assert feats.shape == (F, 21, 12) and hip.shape == (F, 3) and np.isfinite(feats).all()
+    with pytest.raises(ValueError, match="style_weight must be in"):
+        transfer_clip(model, (clip.features, clip.hip), (clip.features, clip.hip), style_weight=1.5)
+    with pytest.raises(ValueError, match="fewer than the model's 64-frame window"):
+        transfer_clip(model, (clip.features, clip.hip), (clip.features[:40], clip.hip[:40]))
+    with pytest.raises(ValueError, match="multiple of 8"):
+        transfer(model, (clip.features[:60], clip.hip[:60]), (clip.features[:60], clip.hip[:60]))
