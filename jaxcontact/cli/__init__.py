@@ -235,6 +235,22 @@ def build_parser() -> argparse.ArgumentParser:
                    "target_precision, target_recall, label_precision, label_recall, xz_cm, agreement, reached")
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
+    s = sub.add_parser("export-torch", help="f_δ or the manifold's decoder as a TorchScript file plain torch loads")
+    s.add_argument("model", choices=("fdelta", "manifold"))
+    s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled model)")
+    s.add_argument("--state-dict", metavar="SD.pt", help="also write the torch twin's state dict here")
+    s.add_argument("-o", "--output", required=True, metavar="FILE.pt")
+    s.set_defaults(func=_lazy("torch_cli", "cmd_export_torch"))
+
+    s = sub.add_parser("import-torch", help="a torch twin's state dict back into a bundled .msgpack model")
+    s.add_argument("state_dict", metavar="STATE_DICT.pt")
+    s.add_argument("--model", choices=("fdelta", "manifold"), default="manifold")
+    s.add_argument("--config", help="the network's configuration (default: that of --like)")
+    s.add_argument("--variant", choices=VARIANTS, default="sequence", help="manifold variant, with --config")
+    s.add_argument("--like", help="the model whose statistics and skeleton it takes (default: the bundled one)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack")
+    s.set_defaults(func=_lazy("torch_cli", "cmd_import_torch"))
+
     s = sub.add_parser("export", help="write a training workdir's model as a bundled .msgpack with its model card")
     s.add_argument("model", choices=("fdelta", "manifold", "transfer", "style-classifier"))
     s.add_argument("--checkpoint", required=True, metavar="W", help="the training workdir")

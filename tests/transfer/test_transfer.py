@@ -106,19 +106,28 @@ def test_loss_is_the_papers_weighted_sum(tiny):
     np.testing.assert_allclose(a2["rec"], 2 * np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))), rtol=1e-4)
 
 
-def test_two_training_steps_move_the_generator_and_leave_the_frozen_parts_bit_identical(tiny, tmp_path):
+def test_overfitting_one_pair_improves_G_ccc_and_leaves_the_frozen_parts_bit_identical(tiny, tmp_path):
     from jaxcontact.training import fit
 
     model, clip = tiny
-    x, h = _norm(model, clip.features[:192].reshape(3, 64, 21, 12), clip.hip[:192].reshape(3, 64, 3))
+    x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
     frozen = dataclasses.replace(model, params=None)
     before = jax.tree_util.tree_map(np.array, (model.manifold, model.fdelta))
-    batch = {"x_c": x[:2], "h_c": h[:2], "x_s": x[1:], "h_s": h[1:]}
-    cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=2, checkpoint_every=2)
+    batch = {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}  # one pair, every step
+    cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=40, batch_size=1, learning_rate=3e-3, checkpoint_every=40,
+                              log_every=40)
     params, last = fit(workdir=tmp_path / "w", init_params=lambda rng: model.params, loss_fn=transfer_loss(),
-                       get_batch=lambda idx: {k: np.asarray(v)[np.asarray(idx) % 2] for k, v in batch.items()},
-                       num_examples=2, config=cfg, run_config={"model": "transfer"}, frozen=frozen)
+                       get_batch=lambda idx: batch, num_examples=1, config=cfg, run_config={"model": "transfer"},
+                       frozen=frozen)
     assert last["finite"] and np.isfinite(last["loss"]) and last["grad_norm"] > 0
+
+    def ccc_error(p):  # G_ccc (every weight 0) against the content, normalised features
+        out = transfer(dataclasses.replace(model, params=p), (clip.features[:64], clip.hip[:64]),
+                       (clip.features[64:128], clip.hip[64:128]), style_weight=0.0)
+        y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
+        return float(np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))))
+
+    assert ccc_error(params) < 0.8 * ccc_error(model.params)
     # only the generator is trained: the state holds its parameters, and nearly every leaf moved
     assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(model.params)
     moved = [not np.array_equal(a, b) for a, b in zip(jax.tree_util.tree_leaves(params), jax.tree_util.tree_leaves(model.params))]

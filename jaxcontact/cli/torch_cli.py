@@ -1,0 +1,74 @@
+"""The PyTorch bridge commands: ``export-torch`` (a TorchScript file plain torch loads) and ``import-torch``
+(a torch state dict back into a bundled model)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from . import UsageError
+
+__all__ = ["cmd_export_torch", "cmd_import_torch"]
+
+
+def _torch():
+    try:
+        import torch
+    except ImportError:
+        raise UsageError("this command needs PyTorch: pip install -e '.[torch]' (torch==2.13.0)") from None
+    return torch
+
+
+def cmd_export_torch(args) -> int:
+    import warnings
+
+    torch = _torch()
+    from .. import fdelta, manifold
+    from ..io.storage import atomic_write
+    from ..torch import export_module, to_torch
+
+    model = fdelta.load(args.checkpoint) if args.model == "fdelta" else manifold.load(args.checkpoint)
+    module = export_module(model)
+    T = 64
+    example = ((torch.zeros(1, T, 3),) if args.model == "fdelta"
+               else (torch.zeros((1,) + model.latent_shape(T)), torch.zeros(1, T, 3)))
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the tracer's notes on shape checks, which hold for any length
+        traced = torch.jit.trace(module, example, check_trace=False)
+    buf = io.BytesIO()
+    torch.jit.save(traced, buf)
+    atomic_write(Path(args.output), buf.getvalue())
+    if args.state_dict:
+        _, sd = to_torch(model)
+        buf = io.BytesIO()
+        torch.save(sd, buf)
+        atomic_write(Path(args.state_dict), buf.getvalue())
+    what = ("raw hip (B, T, 3) -> contact probabilities (B, T, 2), left first" if args.model == "fdelta"
+            else f"(z (B, {', '.join(map(str, model.latent_shape(T)))}), raw hip (B, T, 3)) -> raw features (B, T, {12 * model.num_joints})")
+    print(f"{args.output}: TorchScript, torch.jit.load it; {what}" + (f"; state dict in {args.state_dict}" if args.state_dict else ""))
+    return 0
+
+
+def cmd_import_torch(args) -> int:
+    import dataclasses
+
+    torch = _torch()
+    from .. import fdelta, manifold
+    from ..torch import from_torch
+
+    sd = torch.load(args.state_dict, map_location="cpu", weights_only=True)
+    if not isinstance(sd, dict):
+        raise ValueError(f"{args.state_dict}: not a state dict (a mapping of names to tensors)")
+    if args.model == "fdelta":
+        like = fdelta.load(args.like)
+        cfg = fdelta.CONFIGS[args.config].model
+    else:
+        like = manifold.load(args.like)
+        cfg = dataclasses.replace(manifold.CONFIGS[args.config].model, variant=args.variant) if args.config else like.config
+    if args.model == "fdelta" and args.config is None:
+        cfg = like.config
+    model = from_torch(sd, cfg, like=like)
+    model = dataclasses.replace(model, info={**model.info.to_dict(), "imported_from": str(args.state_dict)})
+    model.save(args.output)
+    print(f"{args.output}: {args.model} from {args.state_dict} (statistics and skeleton of {args.like or 'the bundled model'})")
+    return 0

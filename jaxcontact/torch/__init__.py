@@ -1,0 +1,19 @@
+"""PyTorch twins of the networks (optional: ``pip install -e '.[torch]'``; nothing else in the package
+imports this subpackage): the same f_δ and manifold in torch, weights both ways, self-contained exports,
+and the representation functions the manifold's losses need.
+
+    from jaxcontact.torch import to_torch, from_torch
+    module, state_dict = to_torch(jaxcontact.load_manifold())
+"""
+
+try:
+    import torch  # noqa: F401
+except ImportError as e:  # pragma: no cover - depends on the environment
+    raise ImportError("jaxcontact.torch needs PyTorch: pip install 'jaxcontact[torch]' (torch==2.13.0)") from e
+
+from .convert import DecodeExport, FdeltaExport, export_module, flax_to_state_dict, from_torch, state_dict_to_flax, to_torch
+from .nets import Block, ContactNet, Manifold, Stack
+from .representation import integrate_hip, manifold_loss, velocity_placement
+
+__all__ = ["DecodeExport", "FdeltaExport", "export_module", "flax_to_state_dict", "from_torch", "state_dict_to_flax",
+           "to_torch", "Block", "ContactNet", "Manifold", "Stack", "integrate_hip", "manifold_loss", "velocity_placement"]

@@ -1,0 +1,206 @@
+"""Weights both ways between the Flax models and their torch twins, and self-contained exports.
+
+The mapping is mechanical, leaf by leaf: Dense kernels ``(in, out)`` ↔ ``nn.Linear.weight`` ``(out, in)``;
+Conv kernels ``(k, in, out)`` ↔ ``nn.Conv1d.weight`` ``(out, in, k)``; Flax's separate query / key / value
+projections ``(W, heads, head_dim)`` ↔ rows ``[0:W]``, ``[W:2W]``, ``[2W:3W]`` of ``nn.MultiheadAttention``'s
+fused ``in_proj_weight``, the output projection ``(heads, head_dim, W)`` ↔ ``out_proj.weight``; LayerNorm
+``scale`` ↔ ``weight`` (ε = 1e-6 on both sides); the U-Net stack's ``in_i`` / ``middle`` / ``skip_i`` /
+``out_i`` ↔ ``inputs.i`` / ``middle`` / ``skips.i`` / ``outputs.i``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections import OrderedDict
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..fdelta.model import ContactModel
+from ..fdelta.model import param_template as fdelta_template
+from ..manifold.model import ManifoldModel
+from ..manifold.model import param_template as manifold_template
+from ..nn.contact_net import ContactNetConfig
+from ..nn.manifold import ManifoldConfig
+from .nets import ContactNet, Manifold
+
+__all__ = ["flax_to_state_dict", "state_dict_to_flax", "to_torch", "from_torch", "FdeltaExport", "DecodeExport",
+           "export_module"]
+
+_RENAMES = ((r"^in_(\d+)$", r"inputs.\1"), (r"^out_(\d+)$", r"outputs.\1"), (r"^skip_(\d+)$", r"skips.\1"),
+            (r"^block_(\d+)$", r"blocks.\1"), (r"^extra_(\d+)$", r"extra.\1"), (r"^res_(\d+)$", r"res.\1"))
+_ATTN = ("query", "key", "value")
+
+
+def _module_name(parts: list[str], in_stack: bool) -> str:
+    out = []
+    for p in parts:
+        name = p
+        if in_stack or p.startswith("res_"):
+            for pat, rep in _RENAMES:
+                if re.match(pat, p):
+                    name = re.sub(pat, rep, p)
+                    break
+        out.append(name)
+    return ".".join(out)
+
+
+def _leaves(tree, prefix=()):
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, prefix + (k,))
+        else:
+            yield prefix + (k,), v
+
+
+def _target(path: tuple[str, ...]):
+    """A Flax leaf path → ``(torch name, kind, slot)``; ``slot`` picks q/k/v rows of a fused projection."""
+    *mods, leaf = path
+    in_stack = bool(mods) and mods[0] in ("encoder", "decoder")
+    if len(mods) >= 2 and mods[-2] in ("self_attn", "cross_attn") and mods[-1] in _ATTN + ("out",):
+        base = _module_name(mods[:-1], in_stack)
+        if mods[-1] == "out":
+            return f"{base}.out_proj.{'weight' if leaf == 'kernel' else 'bias'}", "attn_out_" + leaf, None
+        return f"{base}.in_proj_{'weight' if leaf == 'kernel' else 'bias'}", "attn_in_" + leaf, _ATTN.index(mods[-1])
+    base = _module_name(mods, in_stack)
+    name = {"kernel": "weight", "scale": "weight", "bias": "bias"}.get(leaf)
+    if name is None:  # a bare parameter (positional embedding, tokens, phases)
+        return _module_name(mods + [leaf], in_stack), "param", None
+    return f"{base}.{name}" if base else name, leaf, None
+
+
+def flax_to_state_dict(params) -> "OrderedDict[str, torch.Tensor]":
+    """Flax parameters of f_δ or the manifold → the twin's ``state_dict`` (float32 or float64 as given)."""
+    out: dict = {}
+    fused: dict = {}
+    for path, v in _leaves(params):
+        a = np.asarray(v)
+        name, kind, slot = _target(path)
+        if kind == "kernel":
+            t = a.T if a.ndim == 2 else np.transpose(a, (2, 1, 0))
+        elif kind == "attn_in_kernel":  # (W, H, D) → rows of (3W, W)
+            t = a.reshape(a.shape[0], -1).T
+        elif kind == "attn_in_bias":
+            t = a.reshape(-1)
+        elif kind == "attn_out_kernel":  # (H, D, W) → (W, H·D)
+            t = a.reshape(-1, a.shape[-1]).T
+        else:
+            t = a
+        if slot is None:
+            out[name] = torch.from_numpy(np.array(t, order="C"))
+        else:
+            fused.setdefault(name, [None, None, None])[slot] = t
+    for name, parts in fused.items():
+        out[name] = torch.from_numpy(np.array(np.concatenate(parts, axis=0), order="C"))
+    return OrderedDict(sorted(out.items()))
+
+
+def state_dict_to_flax(state_dict, template) -> dict:
+    """A twin's ``state_dict`` → Flax parameters shaped like ``template`` (arrays or ShapeDtypeStructs);
+    a missing or mis-shaped tensor is an error naming it."""
+    sd = {k: v.detach().cpu().numpy() if isinstance(v, torch.Tensor) else np.asarray(v) for k, v in state_dict.items()}
+    used = set()
+
+    def fill(tree, prefix=()):
+        res = {}
+        for k, v in tree.items():
+            if isinstance(v, dict):
+                res[k] = fill(v, prefix + (k,))
+                continue
+            name, kind, slot = _target(prefix + (k,))
+            if name not in sd:
+                raise KeyError(f"the state dict has no {name!r} (for the Flax parameter {'/'.join(prefix + (k,))})")
+            used.add(name)
+            t = sd[name]
+            shape = tuple(v.shape)
+            if slot is not None:
+                W = t.shape[0] // 3
+                t = t[slot * W : (slot + 1) * W]
+            if kind == "kernel":
+                a = t.T if len(shape) == 2 else np.transpose(t, (2, 1, 0))
+            elif kind == "attn_in_kernel":
+                a = t.T.reshape(shape)
+            elif kind in ("attn_in_bias", "attn_out_kernel"):
+                a = (t.T if kind == "attn_out_kernel" else t).reshape(shape)
+            else:
+                a = t
+            if tuple(a.shape) != shape:
+                raise ValueError(f"{name}: shape {tuple(t.shape)} does not fit the Flax parameter "
+                                 f"{'/'.join(prefix + (k,))} of shape {shape}")
+            res[k] = np.asarray(a, dtype=np.dtype(v.dtype))
+        return res
+
+    params = fill(template)
+    extra = sorted(set(sd) - used)
+    if extra:
+        raise KeyError(f"the state dict has tensors this model does not: {extra}")
+    return params
+
+
+def to_torch(model, dtype=torch.float32):
+    """A bundled f_δ (:class:`~jaxcontact.fdelta.ContactModel`) or manifold
+    (:class:`~jaxcontact.manifold.ManifoldModel`) → ``(module, state_dict)``, the module in eval mode with
+    the weights loaded."""
+    if isinstance(model, ContactModel):
+        module = ContactNet(model.config)
+    elif isinstance(model, ManifoldModel):
+        module = Manifold(model.config, 12 * model.num_joints)
+    else:
+        raise TypeError(f"to_torch takes a ContactModel or a ManifoldModel, got {type(model).__name__}")
+    sd = flax_to_state_dict(model.params)
+    module.load_state_dict(sd)
+    return module.to(dtype).eval(), OrderedDict((k, v.to(dtype)) for k, v in module.state_dict().items())
+
+
+def from_torch(state_dict, config, like=None, **fields):
+    """A twin's ``state_dict`` and its config (:class:`ContactNetConfig` or :class:`ManifoldConfig`) → the
+    pytree model. The statistics and skeleton come from ``like`` (a model of the same kind, e.g. the one
+    exported) or from ``fields`` (``hip_std`` for f_δ; ``feature_mean``, ``feature_std``, ``hip_std``,
+    ``skeleton``, ``profile`` for the manifold)."""
+    if isinstance(config, ContactNetConfig):
+        params = state_dict_to_flax(state_dict, fdelta_template(config))
+        base = like if like is not None else ContactModel(config, None, fields.pop("hip_std"))
+        return dataclasses.replace(base, config=config, params=params, **fields)
+    if isinstance(config, ManifoldConfig):
+        if like is None:
+            like = ManifoldModel(config, None, fields.pop("feature_mean"), fields.pop("feature_std"),
+                                 fields.pop("hip_std"), fields.pop("skeleton"), fields.pop("profile"))
+        params = state_dict_to_flax(state_dict, manifold_template(config, like.num_joints))
+        return dataclasses.replace(like, config=config, params=params, **fields)
+    raise TypeError(f"from_torch takes a ContactNetConfig or a ManifoldConfig, got {type(config).__name__}")
+
+
+class FdeltaExport(nn.Module):
+    """Raw hip ``(B, T, 3)`` → the paper's contact probabilities ``(B, T, 2)`` (HardSigmoid, left first)."""
+
+    def __init__(self, net: ContactNet, hip_std):
+        super().__init__()
+        self.net = net
+        self.register_buffer("hip_std", torch.as_tensor(np.asarray(hip_std), dtype=torch.float32))
+
+    def forward(self, hip):
+        return torch.clamp(self.net(hip / self.hip_std) / 6.0 + 0.5, 0.0, 1.0)
+
+
+class DecodeExport(nn.Module):
+    """``(z, raw hip (B, T, 3))`` → raw features ``(B, T, 12·J)`` (the manifold's ``decode``)."""
+
+    def __init__(self, net: Manifold, feature_mean, feature_std, hip_std):
+        super().__init__()
+        self.net = net
+        self.register_buffer("feature_mean", torch.as_tensor(np.asarray(feature_mean).reshape(-1), dtype=torch.float32))
+        self.register_buffer("feature_std", torch.as_tensor(np.asarray(feature_std).reshape(-1), dtype=torch.float32))
+        self.register_buffer("hip_std", torch.as_tensor(np.asarray(hip_std), dtype=torch.float32))
+
+    def forward(self, z, hip):
+        return self.net.decode(z, hip / self.hip_std) * self.feature_std + self.feature_mean
+
+
+def export_module(model):
+    """The self-contained module for ``jaxcontact export-torch`` (normalisation inside), in eval mode."""
+    module, _ = to_torch(model)
+    if isinstance(model, ContactModel):
+        return FdeltaExport(module, model.hip_std).eval()
+    return DecodeExport(module, model.feature_mean, model.feature_std, model.hip_std).eval()
