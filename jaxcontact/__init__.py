@@ -30,13 +30,13 @@ from .representation.clip import Clip, decode_clip, encode_motion
 
 __version__ = "0.1.0"
 
-_SUBPACKAGES = ("control", "core", "datasets", "fdelta", "io", "manifold", "metrics", "nn", "render",
-                "representation", "training")
+_SUBPACKAGES = ("classifier", "control", "core", "datasets", "fdelta", "io", "manifold", "metrics", "nn", "render",
+                "representation", "training", "transfer")
 
 __all__ = [
     "BvhError", "Clip", "Motion", "Skeleton", "decode_clip", "default_channels", "encode_motion",
     "forward_kinematics", "forward_kinematics_loop", "global_to_local", "load_bvh", "load_fdelta",
-    "load_manifold", "parse_bvh", "rotations", "save_bvh", *_SUBPACKAGES,
+    "load_manifold", "load_transfer", "load_style_classifier", "parse_bvh", "rotations", "save_bvh", *_SUBPACKAGES,
 ]
 
 
@@ -54,6 +54,23 @@ def load_manifold(checkpoint=None):
     ``.msgpack`` file; the bundled default (trained on Bandai-Namco, CC BY-NC 4.0) when ``checkpoint`` is
     None."""
     from .manifold import load
+
+    return load(checkpoint)
+
+
+def load_transfer(checkpoint=None):
+    """The style-transfer model (a :class:`jaxcontact.transfer.TransferModel` pytree, with the frozen
+    manifold and f_δ it decodes through) of a training workdir or ``.msgpack`` file; the bundled default
+    (trained on Bandai-Namco, CC BY-NC 4.0) when ``checkpoint`` is None."""
+    from .transfer import load
+
+    return load(checkpoint)
+
+
+def load_style_classifier(checkpoint=None):
+    """The style classifier (a :class:`jaxcontact.classifier.StyleClassifier` pytree) behind SA and style
+    FMD; the bundled default (trained on Bandai-Namco dataset 2, CC BY-NC 4.0) when ``checkpoint`` is None."""
+    from .classifier import load
 
     return load(checkpoint)
 

@@ -18,7 +18,7 @@ from ..io.storage import bundle_metadata, load_bundle, save_bundle
 from ..nn.classifier import ClassifierConfig, StyleNet
 from ..transfer.model import hide_root
 
-__all__ = ["StyleClassifier", "DEFAULT_CLASSIFIER", "logits", "embedding", "probabilities", "clip_logits",
+__all__ = ["StyleClassifier", "DEFAULT_CLASSIFIER", "classifier_input", "window_outputs", "logits", "embedding", "probabilities", "clip_logits",
            "clip_embedding", "load", "init_params"]
 
 DEFAULT_CLASSIFIER = Path(__file__).resolve().parents[1] / "data" / "models" / "style_classifier_bandai.msgpack"
@@ -51,7 +51,8 @@ class StyleClassifier:
         save_bundle(path, params, meta, indent=None)
 
 
-def _input(model: StyleClassifier, features):
+def classifier_input(model: StyleClassifier, features):
+    """Physical features ``(..., T, J, 12)`` → the network's input ``(..., T, J·12)``: hip hidden, normalised."""
     f = jnp.asarray(features)
     if f.ndim < 3 or f.shape[-1] != 12:
         raise ValueError(f"the style classifier takes features (..., T, J, 12), got {f.shape}")
@@ -67,20 +68,22 @@ def _net_apply(model, x, **kw):
 
 def logits(model: StyleClassifier, features):
     """Physical feature windows ``(..., T, J, 12)`` → class logits ``(..., classes)``."""
-    return _net_apply(model, _input(model, features))
+    return _net_apply(model, classifier_input(model, features))
 
 
 def embedding(model: StyleClassifier, features):
     """The penultimate features ``(..., embedding)`` (what style FMD compares)."""
-    return _net_apply(model, _input(model, features), embed_only=True)
+    return _net_apply(model, classifier_input(model, features), embed_only=True)
 
 
 def probabilities(model: StyleClassifier, features):
+    """Physical feature windows ``(..., T, J, 12)`` → class probabilities ``(..., classes)`` (softmax)."""
     return jax.nn.softmax(logits(model, features), axis=-1)
 
 
 @jax.jit
-def _window_logits(model, w):
+def window_outputs(model, w):
+    """Logits and embeddings of a batch of windows ``(B, T, J, 12)`` (one compiled program per shape)."""
     return logits(model, w), embedding(model, w)
 
 
@@ -93,17 +96,18 @@ def _clip_windows(model: StyleClassifier, features) -> np.ndarray:
 
 def clip_logits(model: StyleClassifier, features) -> np.ndarray:
     """A clip of any length ``(F, J, 12)`` → logits ``(classes,)``, the mean over its windows."""
-    lg, _ = _window_logits(model, _clip_windows(model, features))
+    lg, _ = window_outputs(model, _clip_windows(model, features))
     return np.asarray(lg).mean(axis=0)
 
 
 def clip_embedding(model: StyleClassifier, features) -> np.ndarray:
     """A clip → its embedding ``(embedding,)``, the mean over its windows."""
-    _, e = _window_logits(model, _clip_windows(model, features))
+    _, e = window_outputs(model, _clip_windows(model, features))
     return np.asarray(e).mean(axis=0)
 
 
 def init_params(cfg: ClassifierConfig, joints: int, frames: int, rng=None):
+    """Freshly initialised parameters for ``joints`` joints and windows of ``frames``."""
     return StyleNet(cfg).init({"params": jax.random.PRNGKey(0) if rng is None else rng},
                               jnp.zeros((1, frames, 12 * joints)))["params"]
 

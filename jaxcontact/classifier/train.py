@@ -66,9 +66,9 @@ def train_classifier(ds: WindowDataset, workdir, cfg: ClassifierTrainConfig = CO
     frozen = StyleClassifier(model_cfg, None, mean, std, labels, T)
 
     def loss_fn(params, batch, rng, fz):
-        from .model import _input
+        from .model import classifier_input
 
-        x = _input(fz, batch["features"])
+        x = classifier_input(fz, batch["features"])
         lg = net.apply({"params": params}, x, deterministic=False, rngs={"dropout": rng})
         loss = jnp.mean(optax.softmax_cross_entropy_with_integer_labels(lg, batch["label"]))
         return loss, {"accuracy": jnp.mean(jnp.argmax(lg, -1) == batch["label"])}
@@ -93,7 +93,7 @@ def evaluate_classifier(model: StyleClassifier, ds: WindowDataset, split: str = 
                         validation_seed: int = 1) -> dict:
     """Accuracy on the windows (stride grid) and on whole clips (mean logits) of ``split``, with the
     clip confusion matrix (rows: true label, columns: predicted, in ``labels`` order)."""
-    from .model import _window_logits
+    from .model import window_outputs
 
     if split == "val":
         ds = ds.with_validation(validation_fraction, validation_seed)
@@ -108,7 +108,7 @@ def evaluate_classifier(model: StyleClassifier, ds: WindowDataset, split: str = 
         T = model.window
         if len(f) >= T:
             ws = np.stack([f[s : s + T] for s in range(0, len(f) - T + 1, T // 2)])
-            wl, _ = _window_logits(model, ws)
+            wl, _ = window_outputs(model, ws)
             win_right += int(np.sum(np.argmax(np.asarray(wl), -1) == lab))
             win_total += len(ws)
     per_label = {labels[k]: float(conf[k, k] / max(conf[k].sum(), 1)) for k in range(n)}

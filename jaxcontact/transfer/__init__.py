@@ -1,5 +1,8 @@
-"""Style transfer: the generator G(M_s, M_ct, M_h) decoded through the frozen manifold (main paper §3)."""
+"""Style transfer: the generator G(M_s, M_ct, M_h) decoded through the frozen manifold (main paper §3),
+with three dials (:func:`transfer`, :func:`transfer_clip`); the evaluation of the paper's experiments is in
+:mod:`jaxcontact.transfer.evaluate`."""
 
+from .api import Transferred, transfer, transfer_clip
 from .configs import CONFIGS, TransferTrainConfig
 from .losses import LossWeights, gram, ground_path, style_loss, transfer_loss
 from .model import (DEFAULT_TRANSFER, TransferModel, contact_code, decode_motion, encoder_input, generate, hide_root,
@@ -8,4 +11,5 @@ from .train import TrainingPairs, train_transfer
 
 __all__ = ["CONFIGS", "TransferTrainConfig", "LossWeights", "gram", "ground_path", "style_loss", "transfer_loss",
            "DEFAULT_TRANSFER", "TransferModel", "contact_code", "decode_motion", "encoder_input", "generate",
-           "hide_root", "load", "style_codes", "trajectory_code", "TrainingPairs", "train_transfer"]
+           "hide_root", "load", "style_codes", "trajectory_code", "TrainingPairs", "train_transfer", "Transferred",
+           "transfer", "transfer_clip"]

@@ -181,9 +181,9 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     """The three experiments at each factor and the z-swap baseline (module docstring), JSON-ready."""
     P = draw_pairs(ds, split, pairs, seed, labels=clf.labels)
     real = ds.gather(P["real"])["features"]
-    from ..classifier.model import _window_logits
+    from ..classifier.model import window_outputs
 
-    real_emb = np.concatenate([np.asarray(_window_logits(clf, real[k : k + batch])[1]) for k in range(0, len(real), batch)])
+    real_emb = np.concatenate([np.asarray(window_outputs(clf, real[k : k + batch])[1]) for k in range(0, len(real), batch)])
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"])}

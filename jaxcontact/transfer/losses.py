@@ -13,7 +13,9 @@ With G(a, b, c) the motion whose style comes from a, contact timing from b and t
 
 ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
 12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
-(x, z in metres and the heading in radians, from the origin); G(·, G_scc, G_scc) takes the contact code
+from the origin, x and z in units of ``LossWeights.path_unit_cm`` (10 cm) and the heading in radians (in
+metres the term was about 1 % of the loss and the generator took the path from the contact code instead of
+z_tj: on validation pairs after 1,000 steps, the contact experiment's path was 61 cm from the content's); G(·, G_scc, G_scc) takes the contact code
 of the decoded G_scc and the trajectory code of H_scc. Both G_scc and G_ssc are built every step (the
 paper alternates the contact source; L_tj and L_ctt need both).
 """
@@ -35,7 +37,8 @@ __all__ = ["LossWeights", "gram", "ground_path", "style_loss", "transfer_loss", 
 @dataclasses.dataclass(frozen=True)
 class LossWeights:
     """The paper's weights (α = 0.5 for every term after L_rec, α_tj = 0.2). ``hip_rec``: weight of
-    ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper)."""
+    ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper).
+    ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it)."""
 
     cyc: float = 0.5
     style: float = 0.5
@@ -43,6 +46,7 @@ class LossWeights:
     ctt: float = 0.5
     alpha_tj: float = 0.2
     hip_rec: float = 0.0
+    path_unit_cm: float = 10.0
 
 
 def l1(a, b):
@@ -58,10 +62,11 @@ def gram(F):
     return jnp.einsum("...lw,...lv->...wv", F, F) / F.shape[-2]
 
 
-def ground_path(hip_raw):
-    """proj(h): ``(x, z)`` in metres and the heading in radians along a raw hip ``(B, T, 3)`` from the origin."""
+def ground_path(hip_raw, unit_cm: float = 10.0):
+    """proj(h): ``(x, z)`` in units of ``unit_cm`` and the heading in radians along a raw hip ``(B, T, 3)``
+    from the origin."""
     pos, yaw = integrate_hip(hip_raw)
-    return jnp.stack([pos[..., 0] / 100.0, pos[..., 2] / 100.0, yaw], axis=-1)
+    return jnp.stack([pos[..., 0] / unit_cm, pos[..., 2] / unit_cm, yaw], axis=-1)
 
 
 def _mu(model: TransferModel, x):
@@ -107,7 +112,8 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc))
         y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s)
         cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
-        tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std), ground_path(h_c * hip_std))
+        u = weights.path_unit_cm
+        tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
         p = lambda h: fdm.probability(model.fdelta, h * hip_std)  # noqa: E731
         ctt = l2(p(H_scc), p(h_c)) + l2(p(H_ssc), p(h_s))
         sty = style_loss(model, y_scc, x_s)

@@ -40,12 +40,13 @@ def _norm(model, features, hip):
 def test_gram_and_ground_path_by_hand():
     F = jnp.array([[1.0, 2.0], [3.0, 4.0]])
     np.testing.assert_allclose(gram(F), [[5.0, 7.0], [7.0, 10.0]])  # (1·1 + 3·3) / 2, (1·2 + 3·4) / 2, ...
-    # 2 cm per frame forward, no turning: z = 2t cm (in metres), x = 0, heading 0
+    # 2 cm per frame forward, no turning: z = 2t cm (in metres, then in the default 10 cm), x = 0, heading 0
     hip = jnp.zeros((1, 5, 3)).at[..., 1].set(2.0)
-    np.testing.assert_allclose(ground_path(hip)[0], np.stack([np.zeros(5), 0.02 * np.arange(5), np.zeros(5)], 1), atol=1e-7)
+    np.testing.assert_allclose(ground_path(hip, 100.0)[0], np.stack([np.zeros(5), 0.02 * np.arange(5), np.zeros(5)], 1), atol=1e-7)
+    np.testing.assert_allclose(ground_path(hip)[0, :, 1], 0.2 * np.arange(5), atol=1e-6)
     # turn a quarter each frame: heading 0, π/2, π, ...; the first step goes +z, the second +x
     hip = jnp.array([[[0.0, 100.0, np.pi / 2]] * 3])
-    g = np.asarray(ground_path(hip)[0])
+    g = np.asarray(ground_path(hip, 100.0)[0])
     np.testing.assert_allclose(g[:, :2], [[0, 0], [0, 1], [1, 1]], atol=1e-6)
     np.testing.assert_allclose(g[:, 2], [0, np.pi / 2, np.pi], atol=1e-6)
 

@@ -1,0 +1,222 @@
+"""JAX against PyTorch on the same networks, shapes, threads and dtype (float32), in one run.
+
+    python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip]
+
+Rows:
+* ``fdelta-train``: f_δ training step (forward, backward, AdamW) on a batch of 256 × 64 frames;
+* ``cpu-train`` / ``paper-train``: the manifold's training step (its β-VAE loss with the configuration's
+  own terms; the ``cpu`` batch 32, the ``paper`` batch 128, windows of 64 frames);
+* ``decode``: the bundled manifold decoding a batch of 32 windows;
+* ``fdelta-clip``: f_δ over a 10 s clip (300 frames).
+
+JAX: one ``jax.jit`` program per row (the step donates its state). Torch: eager, and ``torch.compile``
+(default mode). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
+time is the first call's minus the median. Torch runs on as many threads as XLA's CPU backend uses
+(``torch.set_num_threads(os.cpu_count())``). Run it alone: the figures are wall-clock seconds.
+"""
+
+import argparse
+import os
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+import torch
+
+from jaxcontact import fdelta as FD
+from jaxcontact import manifold as M
+from jaxcontact.fdelta import CONFIGS as FCONFIGS
+from jaxcontact.manifold import CONFIGS as MCONFIGS
+from jaxcontact.manifold.losses import manifold_loss
+from jaxcontact.manifold.model import init_params as manifold_init
+from jaxcontact.nn.contact_net import ContactNet as JContactNet
+from jaxcontact.nn.contact_net import surrogate_bce
+from jaxcontact.nn.manifold import Manifold as JManifold
+from jaxcontact.torch import flax_to_state_dict, to_torch
+from jaxcontact.torch.nets import ContactNet, Manifold
+from jaxcontact.torch.representation import manifold_loss as torch_manifold_loss
+
+J = 21
+
+
+def timed(fn, repeats):
+    t = time.perf_counter()
+    fn()
+    first = time.perf_counter() - t
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    med = float(np.median(ts))
+    return max(first - med, 0.0), med
+
+
+def jax_block(x):
+    jax.block_until_ready(x)
+    return x
+
+
+def row_fdelta_train(repeats):
+    cfg = FCONFIGS["paper"]
+    net = JContactNet(cfg.model)
+    from jaxcontact.fdelta.model import init_params
+
+    params = init_params(cfg.model)
+    rng = np.random.default_rng(0)
+    h = rng.normal(size=(256, 64, 3)).astype(np.float32)
+    y = (rng.random((256, 64, 2)) > 0.5).astype(np.float32)
+    tx = optax.adamw(1e-4, weight_decay=1e-2)
+
+    @jax.jit
+    def step(p, s, h, y):
+        g = jax.grad(lambda p: jnp.mean(surrogate_bce(net.apply({"params": p}, h), y)))(p)
+        u, s = tx.update(g, s, p)
+        return optax.apply_updates(p, u), s
+
+    state = [params, tx.init(params)]
+    hj, yj = jnp.asarray(h), jnp.asarray(y)
+
+    def jrun():
+        state[0], state[1] = jax_block(step(state[0], state[1], hj, yj))
+
+    tnet = ContactNet(cfg.model)
+    tnet.load_state_dict(flax_to_state_dict(params))
+    opt = torch.optim.AdamW(tnet.parameters(), lr=1e-4, weight_decay=1e-2)
+    ht, yt = torch.from_numpy(h), torch.from_numpy(y)
+
+    def tloss(net):
+        z = net(ht) * (2.0 / 3.0)
+        return torch.mean(torch.clamp(z, min=0) - z * yt + torch.log1p(torch.exp(-z.abs())))
+
+    return jrun, _torch_steps(tnet, opt, tloss)
+
+
+def _torch_steps(tnet, opt, tloss):
+    def eager():
+        opt.zero_grad(set_to_none=True)
+        tloss(tnet).backward()
+        opt.step()
+
+    compiled_net = torch.compile(tnet)
+
+    def compiled():
+        opt.zero_grad(set_to_none=True)
+        tloss(compiled_net).backward()
+        opt.step()
+
+    return eager, compiled
+
+
+def row_manifold_train(name, repeats):
+    tc = MCONFIGS[name]
+    cfg = tc.model
+    B, T = tc.train.batch_size, 64
+    net = JManifold(cfg, 12 * J)
+    params = manifold_init(cfg, J)
+    bundled = M.load()
+    stats = (np.asarray(bundled.feature_mean), np.asarray(bundled.feature_std), np.asarray(bundled.hip_std))
+    feet = bundled.feet()
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(B, T, 12 * J)).astype(np.float32)
+    h = rng.normal(size=(B, T, 3)).astype(np.float32)
+    lf = manifold_loss(net, cfg, stats, feet, 0.5)
+    tx = optax.adamw(1e-4, weight_decay=1e-2)
+
+    @jax.jit
+    def step(p, s, batch, key):
+        g = jax.grad(lambda p: lf(p, batch, key)[0])(p)
+        u, s = tx.update(g, s, p)
+        return optax.apply_updates(p, u), s
+
+    state = [params, tx.init(params)]
+    batch = {"x": jnp.asarray(x), "h": jnp.asarray(h)}
+    key = jax.random.PRNGKey(0)
+
+    def jrun():
+        state[0], state[1] = jax_block(step(state[0], state[1], batch, key))
+
+    tnet = Manifold(cfg, 12 * J)
+    tnet.load_state_dict(flax_to_state_dict(params))
+    tnet.train()
+    opt = torch.optim.AdamW(tnet.parameters(), lr=1e-4, weight_decay=1e-2)
+    xt, ht = torch.from_numpy(x), torch.from_numpy(h)
+    ts = tuple(torch.from_numpy(np.array(s)) for s in stats)
+    eps = torch.randn((B,) + M.model.latent_shape(cfg, T))
+
+    def tloss(net_):
+        return torch_manifold_loss(net_, cfg, xt, ht, eps, ts, feet, 0.5)[0]
+
+    return jrun, _torch_steps(tnet, opt, tloss)
+
+
+def row_decode(repeats):
+    m = M.load()
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=(32,) + m.latent_shape(64)).astype(np.float32)
+    h = rng.normal(size=(32, 64, 3)).astype(np.float32)
+    dec = jax.jit(M.decode)
+    zj, hj = jnp.asarray(z), jnp.asarray(h)
+    tnet, _ = to_torch(m)
+    zt, ht = torch.from_numpy(z), torch.from_numpy(h / np.asarray(m.hip_std))
+    comp = torch.compile(tnet.decode)
+
+    def eager():
+        with torch.no_grad():
+            tnet.decode(zt, ht)
+
+    def compiled():
+        with torch.no_grad():
+            comp(zt, ht)
+
+    return (lambda: jax_block(dec(m, zj, hj))), (eager, compiled)
+
+
+def row_fdelta_clip(repeats):
+    f = FD.load()
+    h = np.random.default_rng(0).normal(size=(1, 300, 3)).astype(np.float32)
+    prob = jax.jit(FD.hard_probability)
+    hj = jnp.asarray(h)
+    tnet, _ = to_torch(f)
+    ht = torch.from_numpy(h / np.asarray(f.hip_std))
+    comp = torch.compile(tnet)
+
+    def eager():
+        with torch.no_grad():
+            torch.clamp(tnet(ht) / 6 + 0.5, 0, 1)
+
+    def compiled():
+        with torch.no_grad():
+            torch.clamp(comp(ht) / 6 + 0.5, 0, 1)
+
+    return (lambda: jax_block(prob(f, hj))), (eager, compiled)
+
+
+ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),
+        "paper-train": lambda r: row_manifold_train("paper", r), "decode": row_decode, "fdelta-clip": row_fdelta_clip}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--rows", nargs="+", default=list(ROWS), choices=list(ROWS))
+    args = ap.parse_args()
+    torch.set_num_threads(os.cpu_count())
+    print(f"device: {jax.devices()[0].device_kind} ({jax.default_backend()}), torch {torch.__version__} on "
+          f"{torch.get_num_threads()} threads, float32, median of {args.repeats} warm calls")
+    print(f"{'row':14s} {'jax s':>9s} {'eager s':>9s} {'compile s':>10s} | {'jax compile':>11s} {'torch.compile':>13s} | "
+          f"JAX vs best torch")
+    for name in args.rows:
+        jrun, (eager, compiled) = ROWS[name](args.repeats)
+        jc, jt = timed(jrun, args.repeats)
+        _, et = timed(eager, args.repeats)
+        tc, ct = timed(compiled, args.repeats)
+        best = min(et, ct)
+        print(f"{name:14s} {jt:9.4f} {et:9.4f} {ct:10.4f} | {jc:10.1f}s {tc:12.1f}s | {best / jt:.2f}× "
+              f"({'JAX faster' if jt < best else 'torch faster'})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
