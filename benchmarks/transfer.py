@@ -82,7 +82,7 @@ def bench_transfer(checkpoint, style_path, repeats):
     c = (content.features[:300], content.hip[:300])
     s = (style.features[:300], style.hip[:300])
     compile_s, warm = _median_time(lambda: transfer_clip(model, c, s), repeats)
-    print(f"transfer_clip, 10 s content and style ({len(c[1])} frames): compile {compile_s:.1f} s | warm {warm:.3f} s "
+    print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames): compile {compile_s:.1f} s | warm {warm:.3f} s "
           f"(median of {repeats})")
 
 

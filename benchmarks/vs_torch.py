@@ -9,8 +9,8 @@ Rows:
 * ``decode``: the bundled manifold decoding a batch of 32 windows;
 * ``fdelta-clip``: f_δ over a 10 s clip (300 frames).
 
-JAX: one ``jax.jit`` program per row (the step donates its state). Torch: eager, and ``torch.compile``
-(default mode). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
+JAX: one ``jax.jit`` program per row. Torch: eager, and ``torch.compile`` (default mode) of the loss function
+(training rows) or of the forward (inference rows). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
 time is the first call's minus the median. Torch runs on as many threads as XLA's CPU backend uses
 (``torch.set_num_threads(os.cpu_count())``). Run it alone: the figures are wall-clock seconds.
 """
@@ -100,11 +100,11 @@ def _torch_steps(tnet, opt, tloss):
         tloss(tnet).backward()
         opt.step()
 
-    compiled_net = torch.compile(tnet)
+    compiled_loss = torch.compile(tloss)  # the whole loss (a manifold's encode and decode are not its forward)
 
     def compiled():
         opt.zero_grad(set_to_none=True)
-        tloss(compiled_net).backward()
+        compiled_loss(tnet).backward()
         opt.step()
 
     return eager, compiled

@@ -16,6 +16,7 @@ STUDIES = {
     "manifold": "the CVAE motion manifold and its ablations (main paper §3.2, Table 1; supplement §2.1)",
     "representation": "the motion representation and contact labels",
     "control": "control through the hip (main paper §4, Eq. 6)",
+    "transfer": "style transfer: the generator, the style classifier, what z carries (main paper §3, Tables 3 and 5)",
     "benchmarks": "benchmark outputs",
 }
 STATUS_ORDER = ("shipped", "ablation", "study", "benchmark", "superseded", "attempt")

@@ -4,6 +4,7 @@
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test]
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
+    python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
 
 Training (resumable, each a committed CLI command; logs in runs/):
 
@@ -152,16 +153,18 @@ def cmd_dials(args):
         cs = contact_precision_recall([o["contacts"] for o in outs], [o["style_contacts"] for o in outs])
         from jaxcontact.representation.features import integrate_hip
 
-        d = []
+        d, dc = [], []
         for o in outs:
             a, _ = integrate_hip(o["hip"])
             b, _ = integrate_hip(o["style_hip"])
+            c, _ = integrate_hip(o["content_hip"])
             d.append(float(np.linalg.norm(np.asarray(a)[:, [0, 2]] - np.asarray(b)[:, [0, 2]], axis=-1).mean()))
+            dc.append(float(np.linalg.norm(np.asarray(a)[:, [0, 2]] - np.asarray(c)[:, [0, 2]], axis=-1).mean()))
         cc = contact_precision_recall([o["contacts"] for o in outs], [o["content_contacts"] for o in outs])
         joint = float(np.mean([np.linalg.norm(o["positions"] - o["real_positions"], axis=-1).mean() for o in outs]))
         return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
                 "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
-                "path_cm_to_trajectory_motion": float(np.mean(d)),
+                "path_cm_to_trajectory_motion": float(np.mean(d)), "path_cm_to_content": float(np.mean(dc)),
                 "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,
                 "mean_joint_distance_to_content_cm": joint}
 
@@ -179,12 +182,78 @@ def cmd_dials(args):
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}.json", out)
 
 
+def cmd_bundle(args):
+    """Export the generator and the classifier into the package with their model cards, then record the
+    numbers the test suite re-checks on its small subset of held-out takes."""
+    import subprocess
+
+    from common import LICENCE, ROOT
+
+    models = ROOT / "jaxcontact" / "data" / "models"
+    ev = json_load(run_dir("transfer", args.run) / "eval_test.json")
+    clf_res = json_load(run_dir("transfer", f"classifier-{args.classifier}") / "result.json")
+    cards = {
+        "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
+                                   "validation takes left out), with the bundled manifold and f_δ frozen",
+                     "licence": LICENCE, "config": "cpu",
+                     "command": "jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 "
+                                f"--config cpu --workdir runs/transfer/{args.run}",
+                     "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
+                     "evaluated_by": ev["command"]},
+        "style-classifier": {"trained_on": "Bandai-Namco dataset 2 training split (validation takes left out)",
+                             "licence": LICENCE, "command": clf_res["trained_by"],
+                             "held_out": {k: clf_res["test"][k] for k in ("clip_accuracy", "window_accuracy", "clips",
+                                                                          "windows", "labels", "confusion")}},
+    }
+    for kind, ckpt, out in (("transfer", RUNS / "transfer" / args.run, models / "transfer_bandai.msgpack"),
+                            ("style-classifier", RUNS / "classifier" / args.classifier,
+                             models / "style_classifier_bandai.msgpack")):
+        card = run_dir("transfer", args.run if kind == "transfer" else f"classifier-{args.classifier}") / "card.json"
+        write_json(card, cards[kind])
+        subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out)],
+                       check=True)
+    record_reference()
+
+
+def json_load(path):
+    import json
+
+    return json.loads(path.read_text())
+
+
+def record_reference():
+    """The bundled generator and classifier on the test suite's subset of held-out takes (recorded into
+    tests/data/bundled_subset_reference.json, which tests/test_bundled_models.py re-checks)."""
+    import json
+
+    import jaxcontact as jc
+    from common import ROOT
+    from jaxcontact.classifier import evaluate_classifier
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    ref_path = ROOT / "tests" / "data" / "bundled_subset_reference.json"
+    ref = json.loads(ref_path.read_text())
+    sources = D.discover(bandai_folders())
+    by_take = {s.take: s for s in sources}
+    sub = D.build_dataset(sources=[by_take[t] for t in ref["takes"]])
+    model, clf = jc.load_transfer(), jc.load_style_classifier()
+    c = evaluate_classifier(clf, sub, "all")
+    ref["classifier"] = {k: c[k] for k in ("clip_accuracy", "window_accuracy", "clips", "windows")}
+    t = evaluate_transfer(model, clf, sub, split="all", pairs=8, seed=0)
+    ref["transfer"] = {"pairs": 8, "split": "all", "seed": 0, "style_1.0": t["style"]["1.0"], "zswap": t["zswap"]}
+    write_json(ref_path, ref)
+    print(f"recorded the bundled generator and classifier on the subset into {ref_path}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("classifier")
     s.add_argument("--run", default="default")
     sub.add_parser("probe")
+    s = sub.add_parser("bundle")
+    s.add_argument("--run", default="cpu")
+    s.add_argument("--classifier", default="default")
     for name in ("eval", "dials"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
@@ -192,7 +261,7 @@ def main():
         s.add_argument("--split", choices=("val", "test"), default="test")
         s.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials}[args.cmd](args)
+    {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "bundle": cmd_bundle}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,7 @@
-"""The bundled f_δ and manifold reproduce numbers recorded before the package was reorganised, on a
-small held-out subset (the whole test split: ``python experiments/check_bundled.py``)."""
+"""The bundled models reproduce numbers recorded with them, on a small held-out subset: f_δ and the
+manifold those recorded before the package was reorganised (the whole test split:
+``python experiments/check_bundled.py``), the style classifier and generator those recorded when they were
+bundled."""
 
 import json
 from pathlib import Path
@@ -43,3 +45,25 @@ def test_bundled_manifold_reproduces_its_recorded_numbers(subset):
                         "reconstruction_cm", "projection_contact_precision", "projection_contact_recall",
                         "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall"))
     assert (got["mode"], got["drift_gain"], got["events"]) == ("velocity", ref["drift_gain"], ref["events"])
+
+
+def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers(subset):
+    """Recorded with the bundled files by ``python experiments/transfer.py bundle`` (the whole test split:
+    ``experiments/results/transfer/``)."""
+    from jaxcontact.classifier import evaluate_classifier
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    clf = jc.load_style_classifier()
+    got = evaluate_classifier(clf, subset, "all")
+    ref = REFERENCE["classifier"]
+    assert (got["clips"], got["windows"]) == (ref["clips"], ref["windows"])
+    for k in ("clip_accuracy", "window_accuracy"):
+        assert got[k] == pytest.approx(ref[k], abs=1e-3), k
+    ref = REFERENCE["transfer"]
+    got = evaluate_transfer(jc.load_transfer(), clf, subset, split=ref["split"], pairs=ref["pairs"], seed=ref["seed"])
+    for part, want in (("style", ref["style_1.0"]), ("zswap", ref["zswap"])):
+        have = got[part]["1.0"] if part == "style" else got[part]
+        for k in ("xz_cm", "angle_rad", "sa", "style_probability", "contact_precision", "contact_recall",
+                  "foot_skating", "foot_skating_data"):
+            assert have[k] == pytest.approx(want[k], abs=1e-3), (part, k)
+        assert have["fmd"] == pytest.approx(want["fmd"], rel=1e-3), (part, "fmd")

@@ -124,8 +124,9 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
         if w is None:
             raise ValueError(f"the {name} motion has {len(h)} frames, fewer than the model's {T}-frame window")
         wins[name] = w
-    weights = dict(style_weight=jnp.float32(style_weight), contact_weight=jnp.float32(contact_weight),
-                   trajectory_weight=jnp.float32(trajectory_weight))
+    # plain floats: traced (one program for every value), as a user's jax.jit(transfer) sees them
+    weights = dict(style_weight=float(style_weight), contact_weight=float(contact_weight),
+                   trajectory_weight=float(trajectory_weight))
     feats, hips = [], []
     for k, (s, cw) in enumerate(wins["content"]):
         pick = {n: wins[n][k % len(wins[n])][1] for n in ("style", "contact", "trajectory")}

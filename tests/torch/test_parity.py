@@ -45,6 +45,17 @@ def _manifold_params(cfg, dtype):
     return jax.tree_util.tree_map(lambda a: np.asarray(a, dtype), p)
 
 
+def _jax_round_trip(net, params, x, h):
+    """μ, log σ², z = μ + 0.3 and D(z, h), in one compiled program (eager Flax dispatches op by op)."""
+
+    def f(p, a, b):
+        mu, lv = net.apply({"params": p}, a, b, method=JManifold.encode)
+        z = mu + 0.3
+        return mu, lv, z, net.apply({"params": p}, z, b, method=JManifold.decode)
+
+    return jax.jit(f)(params, jnp.asarray(x), jnp.asarray(h))
+
+
 @pytest.mark.parametrize("name", sorted(MANIFOLD_CONFIGS) + ["bundled"])
 def test_manifold_forward_and_weights_both_ways(name, x64):
     cfg = M.load().config if name == "bundled" else MANIFOLD_CONFIGS[name]
@@ -59,9 +70,7 @@ def test_manifold_forward_and_weights_both_ways(name, x64):
         x = rng.normal(size=(2, T, 12 * J)).astype(dtype)
         h = rng.normal(size=(2, T, 3)).astype(dtype)
         jnet = JManifold(cfg, 12 * J)
-        mu, lv = jnet.apply({"params": params}, jnp.asarray(x), jnp.asarray(h), method=JManifold.encode)
-        z = mu + 0.3
-        y = jnet.apply({"params": params}, z, jnp.asarray(h), method=JManifold.decode)
+        mu, lv, z, y = _jax_round_trip(jnet, params, x, h)
         with torch.no_grad():
             tmu, tlv = net.encode(torch.from_numpy(x), torch.from_numpy(h))
             ty = net.decode(torch.from_numpy(np.array(z)), torch.from_numpy(h))
@@ -98,12 +107,14 @@ def test_bundled_models_round_trip_through_to_torch_and_from_torch():
 
 
 def test_manifold_loss_gradients_and_one_adamw_step_agree():
-    """The bundled manifold's loss (β-VAE + its integrated-velocity and foot-contact terms) on the same
-    batch and noise: loss, gradients of every parameter, and the parameters after one AdamW step."""
+    """The manifold's loss with every term on (β-VAE, integrated velocity, foot contact; the bundled model's
+    statistics, a tiny network) on the same batch and noise: loss, gradients of every parameter, and the
+    parameters after one AdamW step."""
     import optax
 
-    model = M.load()
-    cfg = model.config
+    bundled = M.load()
+    cfg = dataclasses.replace(TINY, velocity_integral_weight=0.02, foot_contact_weight=0.5, beta=0.1)
+    model = dataclasses.replace(bundled, config=cfg, params=manifold_init(cfg, J, jax.random.PRNGKey(5)))
     net = JManifold(cfg, 12 * J)
     rng = np.random.default_rng(2)
     B, T = 2, 32
@@ -113,7 +124,7 @@ def test_manifold_loss_gradients_and_one_adamw_step_agree():
     feet, eps_v = model.feet(), 0.5
     key = jax.random.PRNGKey(7)
     lf = jax_manifold_loss(net, cfg, stats, feet, eps_v)
-    (loss, aux), g = jax.value_and_grad(lf, has_aux=True)(model.params, {"x": x, "h": h}, key)
+    (loss, aux), g = jax.jit(jax.value_and_grad(lf, has_aux=True))(model.params, {"x": x, "h": h}, key)
     k_z, _ = jax.random.split(key)  # the loss's own noise, drawn as it draws it
     eps = np.asarray(jax.random.normal(k_z, (B,) + model.latent_shape(T)))
 
@@ -129,8 +140,7 @@ def test_manifold_loss_gradients_and_one_adamw_step_agree():
 
     lr, wd = 1e-3, 1e-2
     tx = optax.adamw(lr, weight_decay=wd)
-    up, _ = tx.update(g, tx.init(model.params), model.params)
-    new = optax.apply_updates(model.params, up)
+    new = jax.jit(lambda p, g: optax.apply_updates(p, tx.update(g, tx.init(p), p)[0]))(model.params, g)
     # the same state: the same gradients (JAX's, whose agreement with torch's is checked above; on the first
     # step Adam divides each gradient by its own magnitude, which turns float32 noise in gradients near zero
     # into whole steps of the learning rate)

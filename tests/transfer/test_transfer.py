@@ -84,8 +84,8 @@ def test_graph_codes_ignore_the_root_path(tiny):
     a = _norm(model, clip.features[None, :64], clip.hip[None, :64])[0]
     b = _norm(model, moved.features[None, :64], moved.hip[None, :64])[0]
     assert np.abs(np.asarray(a - b)[..., 3:6]).max() > 0.1  # the raw velocities do differ (the test has teeth)
-    tree_allclose(contact_code(model, a), contact_code(model, b), atol=2e-4)
-    tree_allclose(style_codes(model, a), style_codes(model, b), atol=2e-4)
+    codes = jax.jit(lambda x: (contact_code(model, x), style_codes(model, x)))
+    tree_allclose(codes(a), codes(b), atol=2e-4)
 
 
 def test_loss_is_the_papers_weighted_sum(tiny):
@@ -94,15 +94,16 @@ def test_loss_is_the_papers_weighted_sum(tiny):
     x2, h2 = _norm(model, clip.features[None, 100:164], clip.hip[None, 100:164])
     batch = {"x_c": x, "h_c": h, "x_s": x2, "h_s": h2}
     frozen = dataclasses.replace(model, params=None)
-    loss, aux = transfer_loss()(model.params, batch, jax.random.PRNGKey(0), frozen)
+    lf = jax.jit(transfer_loss())
+    loss, aux = lf(model.params, batch, jax.random.PRNGKey(0), frozen)
     want = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
     np.testing.assert_allclose(loss, want, rtol=1e-6)
     assert all(float(v) > 0 for v in aux.values() if v is not aux["hip_rec"])
     # content and style the same window: G_sss = G_ccc, so L_rec is twice the L1 of G_ccc, which the
     # public transfer() gives by its own path (all weights 0)
     same = {"x_c": x, "h_c": h, "x_s": x, "h_s": h}
-    _, a2 = transfer_loss()(model.params, same, jax.random.PRNGKey(0), frozen)
-    out = transfer(model, (clip.features[:64], clip.hip[:64]), (clip.features[:64], clip.hip[:64]), style_weight=0.0)
+    _, a2 = lf(model.params, same, jax.random.PRNGKey(0), frozen)
+    out = jax.jit(transfer)(model, (clip.features[:64], clip.hip[:64]), (clip.features[:64], clip.hip[:64]), style_weight=0.0)
     y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
     np.testing.assert_allclose(a2["rec"], 2 * np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))), rtol=1e-4)
 
@@ -115,16 +116,18 @@ def test_overfitting_one_pair_improves_G_ccc_and_leaves_the_frozen_parts_bit_ide
     frozen = dataclasses.replace(model, params=None)
     before = jax.tree_util.tree_map(np.array, (model.manifold, model.fdelta))
     batch = {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}  # one pair, every step
-    cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=40, batch_size=1, learning_rate=3e-3, checkpoint_every=40,
-                              log_every=40)
+    cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=20, batch_size=1, learning_rate=5e-3, checkpoint_every=20,
+                              log_every=20)
     params, last = fit(workdir=tmp_path / "w", init_params=lambda rng: model.params, loss_fn=transfer_loss(),
                        get_batch=lambda idx: batch, num_examples=1, config=cfg, run_config={"model": "transfer"},
                        frozen=frozen)
     assert last["finite"] and np.isfinite(last["loss"]) and last["grad_norm"] > 0
 
+    ccc = jax.jit(lambda m: transfer(m, (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128]),
+                                     style_weight=0.0))
+
     def ccc_error(p):  # G_ccc (every weight 0) against the content, normalised features
-        out = transfer(dataclasses.replace(model, params=p), (clip.features[:64], clip.hip[:64]),
-                       (clip.features[64:128], clip.hip[64:128]), style_weight=0.0)
+        out = ccc(dataclasses.replace(model, params=p))
         y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
         return float(np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))))
 
@@ -175,7 +178,7 @@ def test_grad_of_joint_positions_wrt_the_contents_local_rotations(tiny):
         pos = M.animate(m, out.features, out.hip, mode="rotation")
         return pos[40, m.feet()[0], 1] + pos[20, 5, 0]
 
-    g = jax.grad(objective)(lq)
+    g = jax.jit(jax.grad(objective))(lq)
     assert np.all(np.isfinite(np.asarray(g))) and float(jnp.abs(g).max()) > 0
 
 
