@@ -107,7 +107,8 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         y_sss, H_sss = motion(zs_s, zct_s, ztj_s)
         y_scc, H_scc = motion(zs_s, zct_c, ztj_c)
         y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c)
-        rec = l1(y_ccc, x_c) + l1(y_sss, x_s)
+        rec_content = l1(y_ccc, x_c)
+        rec = rec_content + l1(y_sss, x_s)
         hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
         y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc))
         y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s)
@@ -119,7 +120,7 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         sty = style_loss(model, y_scc, x_s)
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
                 + weights.ctt * ctt)
-        aux = {"rec": rec, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}
+        aux = {"rec": rec, "rec_content": rec_content, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}
         return loss, aux
 
     return loss_fn

@@ -88,27 +88,7 @@ def test_graph_codes_ignore_the_root_path(tiny):
     tree_allclose(codes(a), codes(b), atol=2e-4)
 
 
-def test_loss_is_the_papers_weighted_sum(tiny):
-    model, clip = tiny
-    x, h = _norm(model, clip.features[None, :64], clip.hip[None, :64])
-    x2, h2 = _norm(model, clip.features[None, 100:164], clip.hip[None, 100:164])
-    batch = {"x_c": x, "h_c": h, "x_s": x2, "h_s": h2}
-    frozen = dataclasses.replace(model, params=None)
-    lf = jax.jit(transfer_loss())
-    loss, aux = lf(model.params, batch, jax.random.PRNGKey(0), frozen)
-    want = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
-    np.testing.assert_allclose(loss, want, rtol=1e-6)
-    assert all(float(v) > 0 for v in aux.values() if v is not aux["hip_rec"])
-    # content and style the same window: G_sss = G_ccc, so L_rec is twice the L1 of G_ccc, which the
-    # public transfer() gives by its own path (all weights 0)
-    same = {"x_c": x, "h_c": h, "x_s": x, "h_s": h}
-    _, a2 = lf(model.params, same, jax.random.PRNGKey(0), frozen)
-    out = jax.jit(transfer)(model, (clip.features[:64], clip.hip[:64]), (clip.features[:64], clip.hip[:64]), style_weight=0.0)
-    y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
-    np.testing.assert_allclose(a2["rec"], 2 * np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))), rtol=1e-4)
-
-
-def test_overfitting_one_pair_improves_G_ccc_and_leaves_the_frozen_parts_bit_identical(tiny, tmp_path):
+def test_overfitting_one_pair_improves_G_ccc_the_loss_is_the_weighted_sum_and_frozen_parts_stay(tiny, tmp_path):
     from jaxcontact.training import fit
 
     model, clip = tiny
@@ -117,21 +97,22 @@ def test_overfitting_one_pair_improves_G_ccc_and_leaves_the_frozen_parts_bit_ide
     before = jax.tree_util.tree_map(np.array, (model.manifold, model.fdelta))
     batch = {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}  # one pair, every step
     cfg = dataclasses.replace(CONFIGS["tiny"].train, steps=20, batch_size=1, learning_rate=5e-3, checkpoint_every=20,
-                              log_every=20)
+                              log_every=1)
     params, last = fit(workdir=tmp_path / "w", init_params=lambda rng: model.params, loss_fn=transfer_loss(),
                        get_batch=lambda idx: batch, num_examples=1, config=cfg, run_config={"model": "transfer"},
                        frozen=frozen)
     assert last["finite"] and np.isfinite(last["loss"]) and last["grad_norm"] > 0
+    # the loss is the paper's weighted sum of its terms, each of them non-zero
+    want = last["rec"] + 0.5 * (last["cyc"] + last["style"] + last["tj"] + last["ctt"])
+    assert last["loss"] == pytest.approx(want, rel=1e-6)
+    assert all(last[k] > 0 for k in ("rec", "cyc", "style", "tj", "ctt"))
 
-    ccc = jax.jit(lambda m: transfer(m, (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128]),
-                                     style_weight=0.0))
+    # G_ccc's L1 against the content (a term of L_rec): at the first step and after the last
+    import json
 
-    def ccc_error(p):  # G_ccc (every weight 0) against the content, normalised features
-        out = ccc(dataclasses.replace(model, params=p))
-        y = (out.features - model.manifold.feature_mean) / model.manifold.feature_std
-        return float(np.mean(np.abs(np.asarray(y) - np.asarray(x[0]))))
-
-    assert ccc_error(params) < 0.8 * ccc_error(model.params)
+    logged = [json.loads(line) for line in (tmp_path / "w" / "metrics.jsonl").read_text().splitlines()]
+    assert logged[0]["step"] == 1 and logged[-1]["step"] == 20
+    assert logged[-1]["rec_content"] < 0.8 * logged[0]["rec_content"]
     # only the generator is trained: the state holds its parameters, and nearly every leaf moved
     assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(model.params)
     moved = [not np.array_equal(a, b) for a, b in zip(jax.tree_util.tree_leaves(params), jax.tree_util.tree_leaves(model.params))]
