@@ -59,14 +59,15 @@ def cmd_import_torch(args) -> int:
     sd = torch.load(args.state_dict, map_location="cpu", weights_only=True)
     if not isinstance(sd, dict):
         raise ValueError(f"{args.state_dict}: not a state dict (a mapping of names to tensors)")
-    if args.model == "fdelta":
-        like = fdelta.load(args.like)
-        cfg = fdelta.CONFIGS[args.config].model
-    else:
-        like = manifold.load(args.like)
-        cfg = dataclasses.replace(manifold.CONFIGS[args.config].model, variant=args.variant) if args.config else like.config
-    if args.model == "fdelta" and args.config is None:
-        cfg = like.config
+    stage = fdelta if args.model == "fdelta" else manifold
+    like = stage.load(args.like)
+    cfg = like.config  # the network of the model the statistics come from, unless --config names another
+    if args.config:
+        if args.config not in stage.CONFIGS:
+            raise UsageError(f"--config {args.config}: the {args.model} configurations are {sorted(stage.CONFIGS)}")
+        cfg = stage.CONFIGS[args.config].model
+        if args.model == "manifold":
+            cfg = dataclasses.replace(cfg, variant=args.variant)
     model = from_torch(sd, cfg, like=like)
     model = dataclasses.replace(model, info={**model.info.to_dict(), "imported_from": str(args.state_dict)})
     model.save(args.output)

@@ -28,6 +28,7 @@ class TrainingPairs:
     style_of_clip: np.ndarray  # (C,) style label index per clip (-1: not used)
     by_style: list  # per label, the starts of its training windows
     seed: int
+    labels: tuple[str, ...] = ()
 
     @classmethod
     def build(cls, ds: WindowDataset, split: str, styles_from: str | None, seed: int) -> "TrainingPairs":
@@ -42,9 +43,7 @@ class TrainingPairs:
         all_starts = ds.window_starts(split)
         starts = all_starts[style_of_clip[all_starts[:, 0]] >= 0]
         by_style = [starts[style_of_clip[starts[:, 0]] == k] for k in range(len(labels))]
-        out = cls(ds, starts, style_of_clip, by_style, seed)
-        out.labels = labels
-        return out
+        return cls(ds, starts, style_of_clip, by_style, seed, tuple(labels))
 
     def style_partner(self, i: int) -> np.ndarray:
         rng = np.random.default_rng([self.seed, int(i)])
@@ -82,7 +81,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     J, T = manifold.num_joints, manifold.window
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
-                  "encoder_std": estd.tolist(), "styles": pairs.labels, "styles_from": cfg.styles_from,
+                  "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,
                   "train_windows": int(len(pairs.starts)),
                   "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
                                  "clips": int(len(ds.clip_ids("val")))},
