@@ -12,7 +12,7 @@ The package reads as the pipeline, one stage a subpackage:
   functions that use them, with their training and evaluation;
 * :mod:`jaxcontact.training`: the shared training loop; :mod:`jaxcontact.metrics`: the paper's metrics;
 * :mod:`jaxcontact.control`: editing through the hip; :mod:`jaxcontact.render`: figures;
-  :mod:`jaxcontact.cli`: the ``jaxcontact`` command.
+  :mod:`jaxcontact.demo`: the demo on the bundled clips; :mod:`jaxcontact.cli`: the ``jaxcontact`` command.
 
 The model stages (and Flax, Optax, Orbax) are imported on first use, so reading BVH files and labelling
 contacts stays light.
@@ -30,7 +30,7 @@ from .representation.clip import Clip, decode_clip, encode_motion
 
 __version__ = "0.1.0"
 
-_SUBPACKAGES = ("classifier", "control", "core", "datasets", "fdelta", "io", "manifold", "metrics", "nn", "render",
+_SUBPACKAGES = ("classifier", "control", "core", "datasets", "demo", "fdelta", "io", "manifold", "metrics", "nn", "render",
                 "representation", "training", "transfer")
 
 __all__ = [

@@ -32,6 +32,27 @@ def fixture_clips():
     return sorted(p for p in CLIPS.iterdir() if p.name.endswith((".bvh", ".bvh.gz")))
 
 
+def fresh_params(template, seed=0):
+    """Freshly initialised parameters with the shapes of ``template`` (a pytree of ShapeDtypeStructs, e.g. from
+    ``jax.eval_shape``), without running the network: kernels LeCun-normal (std 1/√fan-in), biases 0, norm
+    scales and graph edge weights 1, other leaves (learned tokens) N(0, 0.02²); what the Flax initialisers give,
+    in a fraction of a second (the generator's own init takes 10-16 s on CPU, op by op or compiled)."""
+    rng = np.random.default_rng(seed)
+
+    def leaf(path, t):
+        name = str(getattr(path[-1], "key", path[-1]))
+        if name == "kernel":
+            fan_in = int(np.prod(t.shape[:-1]))
+            return (rng.standard_normal(t.shape) / np.sqrt(fan_in)).astype(t.dtype)
+        if name == "bias":
+            return np.zeros(t.shape, t.dtype)
+        if name in ("scale", "edge_importance"):
+            return np.ones(t.shape, t.dtype)
+        return (0.02 * rng.standard_normal(t.shape)).astype(t.dtype)
+
+    return jax.tree_util.tree_map_with_path(leaf, template)
+
+
 def tree_allclose(a, b, *, rtol=0.0, atol=0.0, equal_nan=False):
     """Assert that two pytrees have the same structure and leaves equal within ``atol + rtol·|b|``
     (exactly equal by default), reporting the first leaf path and its largest difference."""

@@ -60,7 +60,8 @@ def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers
     for k in ("clip_accuracy", "window_accuracy"):
         assert got[k] == pytest.approx(ref[k], abs=1e-3), k
     ref = REFERENCE["transfer"]
-    got = evaluate_transfer(jc.load_transfer(), clf, subset, split=ref["split"], pairs=ref["pairs"], seed=ref["seed"])
+    got = evaluate_transfer(jc.load_transfer(), clf, subset, split=ref["split"], pairs=ref["pairs"], seed=ref["seed"],
+                            experiments=("style",), factors=(1.0,), batch=ref["pairs"])
     for part, want in (("style", ref["style_1.0"]), ("zswap", ref["zswap"])):
         have = got[part]["1.0"] if part == "style" else got[part]
         for k in ("xz_cm", "angle_rad", "sa", "style_probability", "contact_precision", "contact_recall",

@@ -9,7 +9,7 @@ import pytest
 import jaxcontact as jc
 
 STAGES = ["core", "io", "representation", "datasets", "nn", "fdelta", "manifold", "training", "metrics", "control",
-          "render", "cli", "transfer", "classifier"]
+          "render", "cli", "transfer", "classifier", "demo"]
 
 
 def test_names_scripts_rely_on():

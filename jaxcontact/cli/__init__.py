@@ -47,6 +47,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-compile-cache", action="store_true",
                    help="do not use JAX's persistent compilation cache (also JAXCONTACT_COMPILATION_CACHE=off)")
     sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("demo", help="the main job on the bundled clips: style transfer, the three dials, speed, hip swap, "
+                                    "a contact edit, a projection; BVH, GIFs and an index.html")
+    s.add_argument("--out", default="jaxcontact-demo", metavar="DIR", help="where to write (default ./jaxcontact-demo/)")
+    s.add_argument("--seconds", type=float, default=4.0, metavar="S",
+                   help="length each bundled clip is cut to (default 4; at least the model's 2 s window)")
+    s.add_argument("--every", type=int, default=2, metavar="K", help="GIF: draw every K-th frame (default 2)")
+    s.set_defaults(func=_lazy("demo", "cmd_demo"))
+
     s = sub.add_parser("info", help="describe a BVH file (joints, channels, frames, fps)")
     s.add_argument("file", help="a .bvh or .bvh.gz file")
     s.add_argument("--json", action="store_true", help="print JSON (keys: frames, fps, joints, ...)")

@@ -19,7 +19,7 @@ import numpy as np
 from ..io.storage import atomic_write
 
 __all__ = ["CONTACT_COLOR", "SWING_COLOR", "Figure", "figure_of_clip", "draw_frame", "render_animation", "render_strip",
-           "strip_frames", "update_frame"]
+           "strip_frames", "update_frame", "aligned"]
 
 CONTACT_COLOR = "#d62728"  # a foot on the ground
 SWING_COLOR = "#1f77b4"  # a foot in the air
@@ -97,19 +97,20 @@ def draw_frame(ax, figs, frame: int, offsets, trail: bool = True):
     return out
 
 
-def _frame_axes(ax, centre, radius, title=""):
+def _frame_axes(ax, centre, radius, top, title=""):
+    """Equal units on the three axes: a floor square of side 2·radius, heights up to ``top`` cm."""
     cx, cz = centre
     ax.set_xlim(cx - radius, cx + radius)
     ax.set_ylim(cz - radius, cz + radius)
-    ax.set_zlim(0, 2 * radius * 0.9)
+    ax.set_zlim(0, top)
     gx = np.linspace(cx - radius, cx + radius, 9)
     gz = np.linspace(cz - radius, cz + radius, 9)
     for g in gx:
         ax.plot([g, g], [gz[0], gz[-1]], [0, 0], color="#e0e0e0", lw=0.6)
     for g in gz:
         ax.plot([gx[0], gx[-1]], [g, g], [0, 0], color="#e0e0e0", lw=0.6)
-    ax.set_box_aspect((1, 1, 0.9))
-    ax.view_init(elev=18, azim=-60)
+    ax.set_box_aspect((1, 1, top / (2 * radius)), zoom=1.5)
+    ax.view_init(elev=15, azim=-60)
     ax.set_axis_off()
     if title:
         ax.set_title(title, fontsize=9)
@@ -120,9 +121,13 @@ def _offsets(figs):
 
 
 def _radius(figs, offsets):
-    span = max(float(np.ptp(f.positions[..., 1])) for f in figs)
+    """Half the side of the floor square the camera shows: the figures side by side with a margin."""
     side = max(abs(o[0]) for o in offsets)
-    return max(span * 0.75, side + 60.0, 100.0)
+    return max(side + 70.0, 110.0)
+
+
+def _top(figs):
+    return 1.25 * max(float(f.positions[..., 1].max()) for f in figs)
 
 
 def render_animation(path, figs, fps: float = 30.0, every: int = 1, size: float = 4.0, dpi: int = 80) -> Path:
@@ -149,7 +154,9 @@ def render_animation(path, figs, fps: float = 30.0, every: int = 1, size: float 
     fig.subplots_adjust(0, 0, 1, 1)
     title = "   |   ".join(f.name for f in figs if f.name)
     root0 = np.mean([f.positions[0, 0] + o for f, o in zip(figs, offsets)], axis=0)
-    _frame_axes(ax, (float(root0[0]), -float(root0[2])), radius, title)
+    _frame_axes(ax, (float(root0[0]), -float(root0[2])), radius, _top(figs))
+    if title:  # in the figure, not the axes: a 3D axes' title falls outside a frame filled edge to edge
+        fig.text(0.5, 0.97, title, ha="center", va="top", fontsize=9)
     grid = ax.lines[:]  # the floor grid, moved with the camera
     grid_xy = [(ln.get_data_3d()[0] - root0[0], ln.get_data_3d()[1] + root0[2]) for ln in grid]
     arts = draw_frame(ax, figs, 0, offsets)
@@ -273,6 +280,15 @@ def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: i
     plt.close(fig)
     atomic_write(path, buf.getvalue())
     return path
+
+
+def aligned(f: Figure) -> Figure:
+    """The figure moved to start at the origin and turned about the vertical so that its root travels along
+    +z (from the first to the last frame): motions recorded in different places and headings then walk side by
+    side in :func:`render_animation`."""
+    g = _along_x(f)  # root along +x from the origin; a quarter turn more takes +x to +z
+    p = g.positions
+    return dataclasses.replace(f, positions=np.stack([-p[..., 2], p[..., 1], p[..., 0]], axis=-1))
 
 
 def _along_x(f: Figure) -> Figure:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..io.storage import atomic_write
 
-__all__ = ["plot_hip_contacts", "plot_contact_check"]
+__all__ = ["plot_hip_contacts", "plot_contact_check", "plot_contact_timelines"]
 
 
 def _figure(*args, **kw):
@@ -77,4 +77,30 @@ def plot_contact_check(path, heights, speeds, contacts, names, fps=30.0, title="
         ax.grid(True, which="both", alpha=0.3)
     axes[-1].set_xlabel(f"frame ({fps:g} fps); shaded: contact")
     axes[0].set_title(title)
+    return _save(plt, fig, path)
+
+
+def plot_contact_timelines(path, rows, fps=30.0, title=""):
+    """Contact timelines, one row per ``(name, contacts (F, 2))``: the left leg's stance intervals as an upper
+    bar and the right leg's as a lower bar, time along x (rows of different lengths share the axis)."""
+    if not rows:
+        raise ValueError("plot_contact_timelines: no rows to draw")
+    for name, c in rows:
+        if np.ndim(c) != 2 or np.shape(c)[1] != 2:
+            raise ValueError(f"plot_contact_timelines: row {name!r} must be (frames, 2), got {np.shape(c)}")
+    F = max(len(c) for _, c in rows)
+    plt, (fig, ax) = _figure(figsize=(10, 0.45 * len(rows) + 1.0))
+    for k, (name, c) in enumerate(rows):
+        y = len(rows) - 1 - k
+        _bars(ax, np.asarray(c)[:, 0], y + 0.52, 0.36, "tab:green", "left foot" if k == 0 else None)
+        _bars(ax, np.asarray(c)[:, 1], y + 0.12, 0.36, "tab:purple", "right foot" if k == 0 else None)
+    ax.set_yticks(np.arange(len(rows)) + 0.5)
+    ax.set_yticklabels([name for name, _ in rows][::-1], fontsize=8)
+    ax.set_ylim(0, len(rows))
+    ax.set_xlim(0, F)
+    ax.set_xlabel(f"frame ({fps:g} fps)")
+    ax.legend(loc="upper right", fontsize=7, ncol=2, bbox_to_anchor=(1.0, 1.0 + 0.9 / (len(rows) + 1)))
+    ax.grid(True, axis="x", alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9, loc="left")
     return _save(plt, fig, path)

@@ -177,8 +177,13 @@ def _skating(outputs, feet):
 
 
 def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, split: str = "test",
-                      pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32) -> dict:
-    """The three experiments at each factor and the z-swap baseline (module docstring), JSON-ready."""
+                      pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32,
+                      experiments=EXPERIMENTS) -> dict:
+    """The three experiments (or those named in ``experiments``) at each factor and the z-swap baseline (module
+    docstring), JSON-ready. ``batch``: pairs per compiled call (the numbers do not depend on it)."""
+    unknown = [e for e in experiments if e not in EXPERIMENTS]
+    if unknown:
+        raise ValueError(f"unknown experiments {unknown}; they are {EXPERIMENTS}")
     P = draw_pairs(ds, split, pairs, seed, labels=clf.labels)
     real = ds.gather(P["real"])["features"]
     from ..classifier.model import window_outputs
@@ -187,7 +192,7 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"])}
-    for exp in EXPERIMENTS:
+    for exp in experiments:
         out[exp] = {}
         for f in factors:
             res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch)

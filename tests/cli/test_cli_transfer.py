@@ -5,10 +5,9 @@ of a generator beside its manifold and f_δ. A tiny, freshly initialised generat
 import dataclasses
 import json
 
-import jax
 import numpy as np
 import pytest
-from helpers import CLIPS
+from helpers import CLIPS, fresh_params
 
 from jaxcontact import fdelta as FD
 from jaxcontact import load_bvh, save_bvh
@@ -16,7 +15,7 @@ from jaxcontact import manifold as M
 from jaxcontact.cli import main
 from jaxcontact.representation.clip import encode_motion
 from jaxcontact.transfer import CONFIGS, TransferModel
-from jaxcontact.transfer.model import encoder_stats, init_params, skeleton_graph
+from jaxcontact.transfer.model import encoder_stats, param_template, skeleton_graph
 
 WALK = CLIPS / "dataset-2_walk_normal_001.bvh.gz"
 
@@ -28,7 +27,7 @@ def tiny_model(tmp_path_factory):
     cfg = dataclasses.replace(CONFIGS["tiny"].model, latent_tokens=m.latent_shape(64)[0], latent_width=m.latent_shape(64)[1])
     graph = skeleton_graph(m.skeleton, m.profile)
     mean, std = encoder_stats(clip.features[None, :256])
-    model = TransferModel(cfg, init_params(cfg, graph, m.num_joints, 64, jax.random.PRNGKey(2)), mean, std, m, f, graph)
+    model = TransferModel(cfg, fresh_params(param_template(cfg, graph, m.num_joints, 64), 2), mean, std, m, f, graph)
     path = tmp_path_factory.mktemp("model") / "tiny.msgpack"
     model.save(path)  # writes tiny.manifold.msgpack and tiny.fdelta.msgpack beside it
     return path

@@ -7,7 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import CLIPS, tree_allclose
+from helpers import CLIPS, fresh_params, tree_allclose
 
 from jaxcontact import fdelta as FD
 from jaxcontact import manifold as M
@@ -16,7 +16,7 @@ from jaxcontact.io.bvh import load_bvh
 from jaxcontact.representation.clip import encode_motion
 from jaxcontact.transfer import CONFIGS, TransferModel, gram, ground_path, hide_root, transfer_loss
 from jaxcontact.transfer.api import transfer, transfer_clip
-from jaxcontact.transfer.model import contact_code, encoder_stats, init_params, skeleton_graph, style_codes
+from jaxcontact.transfer.model import contact_code, encoder_stats, param_template, skeleton_graph, style_codes
 
 WALK = CLIPS / "dataset-2_walk_normal_001.bvh.gz"
 
@@ -28,7 +28,7 @@ def tiny():
     cfg = dataclasses.replace(CONFIGS["tiny"].model, latent_tokens=m.latent_shape(64)[0], latent_width=m.latent_shape(64)[1])
     graph = skeleton_graph(m.skeleton, m.profile)
     mean, std = encoder_stats(clip.features[None, :256])
-    params = init_params(cfg, graph, m.num_joints, 64, jax.random.PRNGKey(1))
+    params = fresh_params(param_template(cfg, graph, m.num_joints, 64), 1)
     return TransferModel(cfg, params, mean, std, m, f, graph), clip
 
 

@@ -1,0 +1,329 @@
+"""The demo behind ``jaxcontact demo``: the main job on the bundled clips and models, written to a folder
+with a page that shows it.
+
+On the bundled held-out Bandai-Namco walks (a normal walk as the content, elderly, feminine and exhausted
+walks as the other motions), :func:`run_demo` makes
+
+* style transfer of the normal walk in each of the three styles (style dial 1, the others 0);
+* each dial alone at 0, 0.5 and 1 (style: elderly; contact timing: the exhausted walk's; trajectory: the
+  feminine walk's path);
+* a speed change (the hip's ground speed × 1.5), a hip swap (the elderly walk decoded along the normal
+  walk's hip), a contact edit (the leading leg switched, Eq. 6) and the projection of a raw dataset-1 walk;
+
+and writes for each a BVH file on the input's own skeleton, a GIF of it beside its inputs, film strips of
+two of them, a contact-timeline figure and ``index.html`` with the metrics of each: contact
+precision-recall of the written animation's labels against the motion whose timing was asked for, the
+path's distance from the path asked for, and the style classifier's probability of the style label.
+
+Library code: it prints nothing; ``progress(message)`` is called before each step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import html
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .io.storage import atomic_write
+
+__all__ = ["DEMO_CLIPS", "DemoItem", "run_demo", "write_index"]
+
+DEMO_CLIPS = {
+    "content": "dataset-2_walk_normal_017",
+    "elderly": "dataset-2_walk_elderly_012",
+    "feminine": "dataset-2_walk_feminine_001",
+    "exhausted": "dataset-2_walk_exhausted_005",
+    "raw": "dataset-1_walk_normal_001",
+}
+DIAL_VALUES = (0.0, 0.5, 1.0)
+
+
+@dataclasses.dataclass
+class DemoItem:
+    """One output of the demo: its ``key`` (file stem), a title, what it shows, the files written (relative
+    to the demo folder) and its metrics (name → number or text)."""
+
+    key: str
+    title: str
+    description: str
+    bvh: str
+    gif: str
+    inputs: tuple
+    metrics: dict
+    group: str
+
+
+CLIPS_DIR = Path(__file__).parent / "data" / "clips"
+
+
+def _clip_path(name: str) -> Path:
+    return CLIPS_DIR / f"{name}.bvh.gz"
+
+
+def _path_xz(hip_a, hip_b) -> float:
+    """Mean ground distance (cm) between the paths two hip signals integrate to, both from the origin."""
+    from .representation.features import integrate_hip
+
+    pa, _ = integrate_hip(np.asarray(hip_a, np.float32))
+    pb, _ = integrate_hip(np.asarray(hip_b, np.float32))
+    F = min(len(pa), len(pb))
+    return float(np.linalg.norm(np.asarray(pa)[:F, [0, 2]] - np.asarray(pb)[:F, [0, 2]], axis=-1).mean())
+
+
+def _pr(pred, ref) -> tuple[float, float]:
+    from .metrics import contact_precision_recall
+
+    F = min(len(pred), len(ref))
+    c = contact_precision_recall([np.asarray(pred[:F], bool)], [np.asarray(ref[:F], bool)])
+    return c.precision, c.recall
+
+
+def _travelled(hip) -> float:
+    from .representation.features import integrate_hip
+
+    p, _ = integrate_hip(np.asarray(hip, np.float32))
+    p = np.asarray(p)
+    return float(np.linalg.norm(np.diff(p[:, [0, 2]], axis=0), axis=-1).sum())
+
+
+def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dict:
+    """Run the demo into the folder ``out`` (made if missing) and return its manifest (also written as
+    ``out/demo.json``): ``{"items": [...], "timeline": ..., "strips": [...], "index": ..., "seconds": ...}``.
+
+    ``seconds``: the length each bundled clip is cut to (at least the manifold's 2 s window); ``every``:
+    GIF frame step (2: 15 frames per second of motion)."""
+    from . import classifier as clf_mod
+    from . import control, transfer
+    from .io.bvh import load_bvh, save_bvh
+    from .manifold import decoded_motion, project_clip
+    from .render.animation import aligned, figure_of_clip, render_animation, render_strip
+    from .render.plots import plot_contact_timelines
+    from .representation.clip import encode_motion
+    from .representation.prepare import onto_skeleton
+
+    say = progress or (lambda msg: None)
+    t_start = time.perf_counter()
+    say("loading the bundled models")
+    model = transfer.load()
+    m, fd = model.manifold, model.fdelta
+    clf = clf_mod.load()
+    frames = int(round(seconds * 30))
+    if frames < m.window:
+        raise ValueError(f"seconds={seconds:g}: the clips must be at least the model's {m.window}-frame window "
+                         f"({m.window / 30:g} s)")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for sub in ("bvh", "gif"):
+        (out / sub).mkdir(exist_ok=True)
+
+    say("reading the bundled clips")
+    originals, clips = {}, {}
+    for key, name in DEMO_CLIPS.items():
+        motion = load_bvh(_clip_path(name))
+        n = min(motion.num_frames, int(round(frames * motion.fps / 30.0)) + 1)
+        motion = motion.replace(rotations=motion.rotations[:n], translations=motion.translations[:n])
+        originals[key] = motion
+        clips[key] = encode_motion(motion, m.profile, source=name)
+    label_of = {key: clf.labels.index(key) for key in ("elderly", "feminine", "exhausted") if key in clf.labels}
+    label_of["content"] = clf.labels.index("normal")
+
+    def style_prob(feats, key):
+        lg = clf_mod.clip_logits(clf, feats)
+        p = np.exp(lg - lg.max())
+        p /= p.sum()
+        return float(p[label_of[key]]), clf.labels[int(np.argmax(p))]
+
+    def pair(key):
+        c = clips[key]
+        return c.features, c.hip
+
+    items: list[DemoItem] = []
+    written: dict[str, object] = {}
+
+    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn):
+        """Reconstruct ``feats`` along ``hip`` from ``base``'s start, write BVH, measure, render."""
+        motion = onto_skeleton(originals[base], decoded_motion(m, clips[base], feats, hip, "velocity", m.drift_gain))
+        bvh = out / "bvh" / f"{key}.bvh"
+        save_bvh(bvh, motion)
+        clip = encode_motion(motion, m.profile, source=str(bvh))
+        written[key] = clip
+        metrics = metrics_fn(clip)
+        gif = out / "gif" / f"{key}.gif"
+        figs = [aligned(figure_of_clip(clips[k], name=k)) for k in inputs] + [aligned(figure_of_clip(clip, name=key))]
+        render_animation(gif, figs, fps=30.0, every=every, size=3.2, dpi=72)
+        items.append(DemoItem(key, title, description, f"bvh/{key}.bvh", f"gif/{key}.gif", tuple(inputs),
+                              metrics, group))
+
+    def transfer_metrics(style_key, contact_key="content", path_key="content"):
+        def fn(clip):
+            p, r = _pr(clip.contacts, clips[contact_key].contacts)
+            prob, top = style_prob(clip.features, style_key)
+            res = {f"contacts vs {contact_key} (P / R)": [round(p, 3), round(r, 3)],
+                   f"path from {path_key}'s (cm)": round(_path_xz(clip.hip, clips[path_key].hip), 1),
+                   f"P({style_key if style_key != 'content' else 'normal'})": round(prob, 3),
+                   "classified as": top}
+            return res
+        return fn
+
+    # style transfer in three styles
+    for key in ("elderly", "feminine", "exhausted"):
+        say(f"style transfer: normal walk → {key}")
+        f, h = transfer.transfer_clip(model, pair("content"), pair(key), style_weight=1.0)
+        finish(f"style_{key}", f"Normal walk in the {key} style",
+               f"Style dial 1, contact and trajectory dials 0: the {key} walk's style on the normal walk's contact "
+               "timing and path.", "style transfer", "content", f, h, ["content", key], transfer_metrics(key))
+
+    # each dial alone at 0, 0.5, 1
+    dials = (("style", "elderly", "style_weight", "the elderly walk's style"),
+             ("contact", "exhausted", "contact_weight", "the exhausted walk's contact timing"),
+             ("trajectory", "feminine", "trajectory_weight", "the feminine walk's path"))
+    for dial, other, arg, what in dials:
+        for w in DIAL_VALUES:
+            say(f"{dial} dial at {w:g}")
+            f, h = transfer.transfer_clip(model, pair("content"), pair(other), **{"style_weight": 0.0, arg: w})
+            ck = other if dial == "contact" else "content"
+            pk = other if dial == "trajectory" else "content"
+
+            def metrics(clip, other=other, ck=ck, pk=pk, dial=dial):
+                res = transfer_metrics(other if dial == "style" else "content", ck, pk)(clip)
+                if dial != "style":  # how far from the content too, so the dial's motion shows
+                    if dial == "contact":
+                        p, r = _pr(clip.contacts, clips["content"].contacts)
+                        res["contacts vs content (P / R)"] = [round(p, 3), round(r, 3)]
+                    else:
+                        res["path from content's (cm)"] = round(_path_xz(clip.hip, clips["content"].hip), 1)
+                return res
+
+            finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
+                   f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.",
+                   f"{dial} dial", "content", f, h, ["content", other], metrics)
+
+    # control through the hip
+    say("speed × 1.5")
+    c = clips["content"]
+    hip15 = np.asarray(control.scale_speed(c.hip, 1.5))
+    f = np.asarray(control.decode_along_jit(m, c.features, c.hip, hip15))
+
+    def speed_metrics(clip):
+        p, r = _pr(clip.contacts, c.contacts)
+        return {"distance / input's": round(_travelled(clip.hip) / max(_travelled(c.hip), 1e-6), 3),
+                "contacts vs input (P / R)": [round(p, 3), round(r, 3)]}
+
+    finish("speed_1.5", "Speed × 1.5", "The normal walk's own latents decoded along its hip with the ground speed "
+           "scaled by 1.5 (turning kept).", "control", "content", f, hip15, ["content"], speed_metrics)
+
+    say("hip swap: the elderly walk along the normal walk's hip")
+    e = clips["elderly"]
+    n = min(len(e.hip), len(c.hip))  # the donor hip cut to the clip (replace_hip refuses a shorter one)
+    hip_sw = np.asarray(control.replace_hip(e.hip[:n], c.hip))
+    f = np.asarray(control.decode_along_jit(m, e.features[:n], e.hip[:n], hip_sw))
+
+    def swap_metrics(clip):
+        p, r = _pr(clip.contacts, c.contacts)
+        prob, top = style_prob(clip.features, "elderly")
+        return {"contacts vs hip donor (P / R)": [round(p, 3), round(r, 3)],
+                "path from hip donor's (cm)": round(_path_xz(clip.hip, c.hip), 1),
+                "P(elderly)": round(prob, 3), "classified as": top}
+
+    finish("hip_swap", "Hip swap", "The elderly walk's latents decoded along the normal walk's hip: timing and "
+           "path follow the donor hip.", "control", "elderly", f, hip_sw, ["elderly", "content"], swap_metrics)
+
+    say("contact edit: switch the leading leg (Eq. 6)")
+    target = control.switch_legs(c.contacts.astype(np.float32))
+    f, h_hat, predicted, rep = control.edit_contacts(m, fd, c.features, c.hip, target)
+    f, h_hat = np.asarray(f), np.asarray(h_hat)
+
+    def edit_metrics(clip):
+        p, r = _pr(clip.contacts, target)
+        name = control.RESULT_NAMES[int(rep.result)]
+        return {"contacts vs pattern (P / R)": [round(p, 3), round(r, 3)],
+                "path from input's (cm)": round(_path_xz(clip.hip, c.hip), 1),
+                "solve": "converged" if bool(rep.converged) else f"not converged ({name})", "solver steps": int(rep.steps)}
+
+    finish("switch_legs", "Contact edit: legs switched", "Eq. 6 through f_δ, no reference motion: the left foot "
+           "steps when the right one did and the other way round.", "control", "content", f, h_hat, ["content"],
+           edit_metrics)
+
+    say("projection of a raw clip")
+    r_ = clips["raw"]
+    f = project_clip(m, r_.features, r_.hip)
+
+    def proj_metrics(clip):
+        from .metrics import foot_skating
+
+        p, r = _pr(clip.contacts, r_.contacts)
+        feet = list(r_.joint_index().feet)
+        fv = lambda cl: foot_skating(np.asarray(cl.positions)[:, feet] - np.array([0.0, float(cl.encoded.floor), 0.0]))  # noqa: E731
+        return {"contacts vs input (P / R)": [round(p, 3), round(r, 3)],
+                "path from input's (cm)": round(_path_xz(clip.hip, r_.hip), 1),
+                "foot skating Fv (input, output)": [round(fv(r_), 3), round(fv(clip), 3)]}
+
+    finish("projection", "Projection onto the manifold", "A raw dataset-1 walk encoded and decoded along its own "
+           "hip (clean-up).", "control", "raw", f, None, ["raw"], proj_metrics)
+
+    say("film strips and the contact timeline")
+    strips = []
+    for key, inputs in (("style_elderly", ["content"]), ("switch_legs", ["content"])):
+        png = out / f"strip_{key}.png"
+        render_strip(png, [figure_of_clip(clips[k], name=k) for k in inputs] + [figure_of_clip(written[key], name=key)])
+        strips.append(png.name)
+    rows = [("content: labels", c.contacts), ("switch legs: requested", target),
+            ("switch legs: f_δ(ĥ)", np.asarray(predicted)), ("switch legs: written", written["switch_legs"].contacts)]
+    rows += [(f"style {k}: written", written[f"style_{k}"].contacts) for k in ("elderly", "feminine", "exhausted")]
+    rows += [("exhausted: labels", clips["exhausted"].contacts), ("contact dial 1: written", written["dial_contact_1"].contacts)]
+    plot_contact_timelines(out / "timeline.png", rows, title="Foot contacts (30 fps): left and right per row")
+
+    manifest = {"items": [dataclasses.asdict(i) for i in items], "timeline": "timeline.png", "strips": strips,
+                "clips": DEMO_CLIPS, "seconds_of_motion": seconds, "index": "index.html",
+                "wall_seconds": round(time.perf_counter() - t_start, 1)}
+    write_index(out, manifest)
+    atomic_write(out / "demo.json", json.dumps(manifest, indent=2).encode())
+    return manifest
+
+
+def _shown(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return " / ".join(_shown(x) for x in v)
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 10 else f"{v:.1f}"
+    return str(v)
+
+
+def write_index(out, manifest: dict) -> Path:
+    """``out/index.html``: every item's GIF with its metrics, the film strips and the timeline; relative
+    links only, no scripts, so it opens from the file system in any browser."""
+    esc = html.escape
+    groups: dict[str, list] = {}
+    for it in manifest["items"]:
+        groups.setdefault(it["group"], []).append(it)
+    parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
+             "<title>jaxcontact demo</title>",
+             "<style>body{font-family:sans-serif;margin:1.5em;color:#222}"
+             ".row{display:flex;flex-wrap:wrap;gap:1em}.card{border:1px solid #ddd;padding:.6em;width:330px}"
+             ".card img{width:100%}table{border-collapse:collapse;font-size:.85em}td{padding:1px 6px}"
+             "h2{margin-top:1.4em}.wide img{max-width:100%}</style></head><body>",
+             "<h1>jaxcontact demo</h1>",
+             "<p>Bundled held-out Bandai-Namco walks (CC BY-NC 4.0) through the bundled models. In each animation the "
+             "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
+             "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>"]
+    for group, its in groups.items():
+        parts.append(f"<h2>{esc(group.capitalize())}</h2><div class=\"row\">")
+        for it in its:
+            rows = "".join(f"<tr><td>{esc(str(k))}</td><td>{esc(_shown(v))}</td></tr>" for k, v in it["metrics"].items())
+            parts.append(f"<div class=\"card\"><h3>{esc(it['title'])}</h3><img src=\"{esc(it['gif'])}\" "
+                         f"alt=\"{esc(it['title'])}\"><p>{esc(it['description'])}</p><p>inputs: "
+                         f"{esc(', '.join(it['inputs']))} · <a href=\"{esc(it['bvh'])}\">{esc(it['bvh'])}</a></p>"
+                         f"<table>{rows}</table></div>")
+        parts.append("</div>")
+    parts.append("<h2>Film strips</h2><div class=\"wide\">")
+    parts += [f"<p><img src=\"{esc(s)}\" alt=\"{esc(s)}\"></p>" for s in manifest["strips"]]
+    parts.append(f"</div><h2>Contact timeline</h2><div class=\"wide\"><img src=\"{esc(manifest['timeline'])}\" "
+                 "alt=\"contact timeline\"></div>")
+    parts.append("</body></html>")
+    path = Path(out) / "index.html"
+    atomic_write(path, "\n".join(parts).encode())
+    return path

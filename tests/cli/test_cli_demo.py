@@ -1,0 +1,100 @@
+"""``jaxcontact demo`` on short cuts of the bundled clips: every file the page refers to exists and is what it
+says, the BVH files are on the content's whole skeleton, and the numbers shown are the ones a reader can
+recompute from the written files."""
+
+import json
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+from helpers import CLIPS
+from PIL import Image
+
+from jaxcontact import load_bvh
+from jaxcontact.cli import main
+from jaxcontact.cli.motion import load_clip
+from jaxcontact.demo import DEMO_CLIPS, write_index
+from jaxcontact.metrics import contact_precision_recall
+
+KEYS = {"style_elderly", "style_feminine", "style_exhausted", *(f"dial_{d}_{w}" for d in ("style", "contact", "trajectory")
+                                                               for w in ("0", "0.5", "1")),
+        "speed_1.5", "hip_swap", "switch_legs", "projection"}
+
+
+class Links(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.links = [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.images.append(a["src"])
+        if tag == "a":
+            self.links.append(a["href"])
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "d"
+    rc = main(["--no-compile-cache", "demo", "--out", str(out), "--seconds", "2.2", "--every", "15"])
+    assert rc == 0
+    return out, json.loads((out / "demo.json").read_text())
+
+
+def test_the_page_refers_to_files_that_exist(demo):
+    out, manifest = demo
+    page = Links()
+    page.feed((out / "index.html").read_text())
+    assert {i["key"] for i in manifest["items"]} == KEYS
+    # one animation per item, the two film strips and the timeline; one BVH link per item
+    assert len(page.images) == len(KEYS) + 3 and len(page.links) == len(KEYS)
+    for ref in page.images + page.links:
+        assert not ref.startswith(("/", "http")) and (out / ref).is_file(), ref
+    frames = 66  # 2.2 s at 30 fps
+    for it in manifest["items"]:
+        gif = Image.open(out / it["gif"])
+        assert gif.format == "GIF" and gif.n_frames == -(-frames // 15), it["gif"]  # every 15th frame
+    for png in manifest["strips"] + [manifest["timeline"]]:
+        assert Image.open(out / png).format == "PNG"
+
+
+def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(demo):
+    out, manifest = demo
+    items = {i["key"]: i for i in manifest["items"]}
+    content = load_bvh(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz")
+    for it in items.values():
+        m = load_bvh(out / it["bvh"])
+        assert m.skeleton.names == content.skeleton.names and abs(m.fps - 30.0) < 1e-3  # joint_Root kept
+    # the contact numbers on the page are the written file's labels against the content's, event by event
+    c = load_clip(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz")
+    for key in ("style_elderly", "dial_style_0", "dial_trajectory_1"):
+        w = load_clip(out / items[key]["bvh"])
+        F = min(w.num_frames, 66)
+        want = contact_precision_recall([w.contacts[:F]], [c.contacts[:F]])
+        got = items[key]["metrics"]["contacts vs content (P / R)"]
+        np.testing.assert_allclose(got, [want.precision, want.recall], atol=1e-3)
+    # all dials at 0 gives the content back; the styled walk is classified as its style
+    assert min(items["dial_style_0"]["metrics"]["contacts vs content (P / R)"]) >= 0.85
+    assert items["style_feminine"]["metrics"]["classified as"] == "feminine"
+    # the sped-up walk travels about 1.5 times as far
+    assert abs(items["speed_1.5"]["metrics"]["distance / input's"] - 1.5) < 0.15
+
+
+def test_index_escapes_what_it_shows(tmp_path):
+    manifest = {"items": [{"key": "a", "title": "<b>x</b>", "description": "d & e", "bvh": "bvh/a.bvh",
+                           "gif": "gif/a.gif", "inputs": ["content"], "metrics": {"P < R": [0.5, 0.25]},
+                           "group": "g"}],
+                "strips": [], "timeline": "timeline.png"}
+    text = write_index(tmp_path, manifest).read_text()
+    assert "<b>x</b>" not in text and "&lt;b&gt;x&lt;/b&gt;" in text and "d &amp; e" in text
+    assert "P &lt; R" in text and "0.5 / 0.25" in text
+
+
+def test_demo_refuses_bad_arguments(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["demo", "--out", str(f)]) == 1  # a file, not a folder
+    assert main(["demo", "--out", str(tmp_path / "d"), "--every", "0"]) == 2
+    assert main(["demo", "--out", str(tmp_path / "d"), "--seconds", "1"]) == 1  # shorter than the 2 s window
+    assert not (tmp_path / "d").exists() or not any((tmp_path / "d").iterdir())
