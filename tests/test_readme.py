@@ -16,10 +16,10 @@ def test_ci_runs_the_readme_test_command():
     assert test_cmd in ci.splitlines()
 
 
-def test_readme_main_command_names_a_bundled_file():
+def test_readme_main_command_runs_the_demo():
+    """The first command ends in ``jaxcontact demo`` (tests/cli/test_cli_demo.py runs it on short clips)."""
     main_cmd, _ = readme_commands()
-    path = main_cmd.split("jaxcontact ", 1)[1].split()[-1]
-    assert (ROOT / path).is_file(), path
+    assert main_cmd.split("&&")[-1].split() == ["jaxcontact", "demo"]
 
 
 def readme_python_blocks():
