@@ -1,13 +1,15 @@
-"""Re-check the bundled f_δ and manifold against the held-out numbers recorded when they were trained, on
-the whole test split of the Bandai-Namco take split (the test suite checks a small subset).
+"""Re-check the bundled models against the held-out numbers recorded when they were trained, on the whole
+test split of the Bandai-Namco take split (the test suite checks a small subset).
 
-    python experiments/check_bundled.py [--tolerance 1e-4]
+    python experiments/check_bundled.py [--models fdelta manifold classifier transfer] [--tolerance 1e-4]
 
 Recorded numbers: f_δ, its model card (experiments/results/fdelta/paper-bandai/card.json, the same as the
 bundled .json); the manifold at its bundled drift gain, its card; and at k = 0 (the paper's rule), the
 run's result.json. Writes experiments/results/fdelta/paper-bandai/check.json and
 experiments/results/manifold/sequence-cpu/check.json; exits non-zero if any number differs by more than
-the tolerance.
+the tolerance. The style classifier and the generator are checked against their model cards (test clips
+and windows; the 256 test pairs of the three experiments and the z-swap), written to
+experiments/results/transfer/classifier-default/check.json and experiments/results/transfer/cpu/check.json.
 """
 
 import argparse
@@ -23,6 +25,7 @@ from jaxcontact.fdelta import clip_arrays, evaluate_contact
 from jaxcontact.manifold import evaluate_manifold
 
 FDELTA_KEYS = ("precision", "recall", "scaled_precision", "scaled_recall")
+MODELS = ("fdelta", "manifold", "classifier", "transfer")
 MANIFOLD_KEYS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
                  "reconstruction_cm", "projection_contact_precision", "projection_contact_recall",
                  "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall")
@@ -35,27 +38,69 @@ def compare(name, got, ref, keys, tol):
     return {"rows": rows, "max_difference": worst, "passed": worst <= tol}
 
 
+TRANSFER_KEYS = ("xz_cm", "angle_rad", "sa", "style_probability", "fmd", "contact_precision", "contact_recall",
+                 "foot_skating", "foot_skating_data")
+
+
+def check_fdelta_manifold(ds, models, tol):
+    ok = True
+    fd, mf = jc.load_fdelta(), jc.load_manifold()
+    if "fdelta" in models:
+        out_f = {"command": "python experiments/check_bundled.py",
+                 "test": compare("f_δ", evaluate_contact(fd, clip_arrays(ds, "test")), fd.info["held_out"], FDELTA_KEYS, tol)}
+        write_json(RESULTS / "fdelta" / "paper-bandai" / "check.json", out_f)
+        ok &= out_f["test"]["passed"]
+    if "manifold" in models:
+        t0 = time.time()
+        at_k = evaluate_manifold(mf, ds, split="test")
+        at_0 = evaluate_manifold(mf, ds, split="test", drift_gain=0.0)
+        recorded_0 = json.loads((RESULTS / "manifold" / "sequence-cpu" / "result.json").read_text())["held_out"]
+        out_m = {"command": "python experiments/check_bundled.py",
+                 f"k={mf.drift_gain:g}": compare(f"manifold, k = {mf.drift_gain:g}", at_k, mf.info["held_out"], MANIFOLD_KEYS, tol),
+                 "k=0": compare("manifold, k = 0", at_0, recorded_0, MANIFOLD_KEYS, tol),
+                 "seconds": round(time.time() - t0, 1)}
+        write_json(RESULTS / "manifold" / "sequence-cpu" / "check.json", out_m)
+        ok &= all(v["passed"] for k, v in out_m.items() if k.startswith("k="))
+    return ok
+
+
+def check_classifier_transfer(ds, models, tol):
+    from jaxcontact.classifier import evaluate_classifier
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    ok = True
+    clf = jc.load_style_classifier()
+    if "classifier" in models:
+        got = evaluate_classifier(clf, ds, "test")
+        ref = clf.info["held_out"]
+        out = {"command": "python experiments/check_bundled.py --models classifier",
+               "test": compare("style classifier", got, ref, ("clip_accuracy", "window_accuracy"), tol),
+               "confusion_equal": got["confusion"] == ref["confusion"]}
+        write_json(RESULTS / "transfer" / "classifier-default" / "check.json", out)
+        ok &= out["test"]["passed"] and out["confusion_equal"]
+    if "transfer" in models:
+        t0 = time.time()
+        model = jc.load_transfer()
+        ref = model.info["held_out"]
+        got = evaluate_transfer(model, clf, ds, split=ref["split"], pairs=ref["pairs"])
+        out = {"command": "python experiments/check_bundled.py --models transfer"}
+        for exp in ("style", "contact", "trajectory"):
+            for f in got[exp]:
+                out[f"{exp} {f}"] = compare(f"generator, {exp} {f}", got[exp][f], ref[exp][f], TRANSFER_KEYS, tol)
+        out["zswap"] = compare("z-swap", got["zswap"], ref["zswap"], TRANSFER_KEYS, tol)
+        out["seconds"] = round(time.time() - t0, 1)
+        write_json(RESULTS / "transfer" / "cpu" / "check.json", out)
+        ok &= all(v["passed"] for v in out.values() if isinstance(v, dict))
+    return ok
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS))
     ap.add_argument("--tolerance", type=float, default=1e-4)
     args = ap.parse_args()
-    t0 = time.time()
-    fd, mf = jc.load_fdelta(), jc.load_manifold()
     ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
-    out_f = {"command": "python experiments/check_bundled.py",
-             "test": compare("f_δ", evaluate_contact(fd, clip_arrays(ds, "test")), fd.info["held_out"], FDELTA_KEYS,
-                             args.tolerance)}
-    write_json(RESULTS / "fdelta" / "paper-bandai" / "check.json", out_f)
-    at_k = evaluate_manifold(mf, ds, split="test")
-    at_0 = evaluate_manifold(mf, ds, split="test", drift_gain=0.0)
-    recorded_0 = json.loads((RESULTS / "manifold" / "sequence-cpu" / "result.json").read_text())["held_out"]
-    out_m = {"command": "python experiments/check_bundled.py",
-             f"k={mf.drift_gain:g}": compare(f"manifold, k = {mf.drift_gain:g}", at_k, mf.info["held_out"], MANIFOLD_KEYS,
-                                             args.tolerance),
-             "k=0": compare("manifold, k = 0", at_0, recorded_0, MANIFOLD_KEYS, args.tolerance),
-             "seconds": round(time.time() - t0, 1)}
-    write_json(RESULTS / "manifold" / "sequence-cpu" / "check.json", out_m)
-    ok = out_f["test"]["passed"] and all(v["passed"] for k, v in out_m.items() if k.startswith("k="))
+    ok = check_fdelta_manifold(ds, args.models, args.tolerance) & check_classifier_transfer(ds, args.models, args.tolerance)
     sys.exit(0 if ok else 1)
 
 

@@ -29,7 +29,8 @@ def readme_python_blocks():
 
 def test_readme_python_examples_run(tmp_path, monkeypatch):
     """Each Python example of the README runs as written (from the project root, files written to a
-    temporary folder), and the pytree example's claims hold."""
+    temporary folder), and the pytree example's claims hold: among them, the vmapped contact edit over eight
+    patterns equals eight single calls."""
     import jax.numpy as jnp
     import numpy as np
 
@@ -47,4 +48,14 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     assert ns["feats8"].shape == (8, 64, 252) and ns["report8"].agreement.shape == (8,)
     assert float(ns["report8"].agreement[0]) > 0.9  # the clip's own pattern: f_δ's states are close to it already
     assert bool(jnp.all(jnp.isfinite(ns["dh"]))) and float(jnp.abs(ns["dh"]).max()) > 0
+    # jax.vmap(edit_contacts) over the 8 patterns equals 8 single calls (ĥ, decoded features, states, reports)
+    from jaxcontact import control
+
+    m, f, x, h = ns["m"], ns["f"], ns["x"], ns["h"]
+    for k in range(8):
+        single = control.edit_contacts(m, f, x, h, ns["targets"][k], max_steps=16)
+        np.testing.assert_allclose(ns["h_hat8"][k], single[1], atol=2e-4 * float(jnp.abs(h).max()))
+        np.testing.assert_allclose(ns["feats8"][k], single[0], atol=1e-3 * float(jnp.abs(x).max()))
+        np.testing.assert_array_equal(ns["states8"][k], single[2])
+        assert int(ns["report8"].steps[k]) == int(single[3].steps) and int(ns["report8"].result[k]) == int(single[3].result)
     assert (tmp_path / "copy.bvh").is_file()

@@ -37,7 +37,7 @@ class Links(HTMLParser):
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "d"
-    rc = main(["--no-compile-cache", "demo", "--out", str(out), "--seconds", "2.2", "--every", "15"])
+    rc = main(["--no-compile-cache", "demo", "--out", str(out), "--seconds", "2.2", "--every", "33"])
     assert rc == 0
     return out, json.loads((out / "demo.json").read_text())
 
@@ -54,7 +54,7 @@ def test_the_page_refers_to_files_that_exist(demo):
     frames = 66  # 2.2 s at 30 fps
     for it in manifest["items"]:
         gif = Image.open(out / it["gif"])
-        assert gif.format == "GIF" and gif.n_frames == -(-frames // 15), it["gif"]  # every 15th frame
+        assert gif.format == "GIF" and gif.n_frames == -(-frames // 33), it["gif"]  # every 33rd frame
     for png in manifest["strips"] + [manifest["timeline"]]:
         assert Image.open(out / png).format == "PNG"
 

@@ -75,20 +75,6 @@ def test_switching_legs_on_a_real_walk(walk):
     assert int(rep.steps) > 0 and rep.result.dtype == jnp.int32
 
 
-def test_vmap_over_eight_patterns_equals_single_calls(walk):
-    m, f = jc.load_manifold(), jc.load_fdelta()
-    x, h = jnp.asarray(walk.features[:64]), jnp.asarray(walk.hip[:64])
-    own = walk.contacts[:64].astype(np.float32)
-    targets = np.stack([np.roll(own, k, axis=0) for k in range(0, 16, 2)])  # 8 patterns, own phase moved by 0-14 frames
-    batched = jax.vmap(lambda t: control.edit_contacts(m, f, x, h, t, max_steps=16))(jnp.asarray(targets))
-    for k in range(8):
-        single = control.edit_contacts(m, f, x, h, jnp.asarray(targets[k]), max_steps=16)
-        np.testing.assert_allclose(batched[1][k], single[1], atol=2e-4 * float(jnp.abs(h).max()))  # ĥ
-        np.testing.assert_allclose(batched[0][k], single[0], atol=1e-3 * float(jnp.abs(x).max()))  # decoded features
-        np.testing.assert_array_equal(batched[2][k], single[2])  # predicted states
-        assert int(batched[3].steps[k]) == int(single[3].steps) and int(batched[3].result[k]) == int(single[3].result)
-
-
 def test_a_pattern_out_of_reach_is_not_reported_as_converged(walk):
     """Both feet off the ground on every other frame: the least-squares solver stops "successfully" at a point
     where f_δ disagrees with most of the pattern; the report says the pattern was not reached."""

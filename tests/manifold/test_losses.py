@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import CLIPS
+from helpers import CLIPS, fresh_params
 
 from jaxcontact.manifold.configs import CONFIGS
 from jaxcontact.nn.manifold import Manifold, kl_divergence
@@ -31,7 +31,7 @@ def test_loss_reduces_the_kl_as_configured(reduction):
     cfg = dataclasses.replace(CONFIGS["tiny"].model, beta=0.5, kl_reduction=reduction)
     net = Manifold(cfg, 24)
     x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 24)), jnp.ones((3, 10, 3))
-    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    params = fresh_params(jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]))
     loss, aux = manifold_loss(net, cfg)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
     mu, logvar = (np.asarray(a, np.float64) for a in net.apply({"params": params}, x, h, method=Manifold.encode))
     kl = 0.5 * (mu**2 + np.exp(logvar) - 1.0 - logvar)  # (3, 2, 32) by hand
@@ -112,7 +112,7 @@ def test_loss_adds_the_weighted_integrated_velocity_term():
     J = 2
     net = Manifold(cfg, 12 * J)
     x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 12 * J)), 0.1 * jnp.ones((3, 10, 3))
-    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    params = fresh_params(jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]))
     stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
     with pytest.raises(ValueError, match="normalisation stats"):
         manifold_loss(net, cfg)
@@ -174,7 +174,7 @@ def test_prior_rows_get_only_the_self_drift_and_foot_terms():
     J = 2
     net = Manifold(cfg, 12 * J)
     x, h = jax.random.normal(jax.random.PRNGKey(1), (4, 10, 12 * J)), 0.1 * jnp.ones((4, 10, 3))
-    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    params = fresh_params(jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]))
     stats = (np.zeros((J, 12)), np.full((J, 12), 2.0), np.ones(3))
     fn = jax.jit(manifold_loss(net, cfg, stats, (1,), 4.0))  # compiled once, called four times
     loss, aux = fn(params, {"x": x, "h": h}, jax.random.PRNGKey(2))

@@ -1,0 +1,121 @@
+"""Retrain every bundled default on the shared Bandai-Namco training split and write it into the package.
+
+    python experiments/train_defaults.py                    # every stage, in order, resuming where it stopped
+    python experiments/train_defaults.py --stages classifier transfer
+    python experiments/train_defaults.py --dry-run          # print the commands, run nothing
+
+Stages, each a list of the committed commands the bundled models were made with (the model cards in
+``jaxcontact/data/models/*.json`` name them):
+
+1. ``fdelta``: f_δ, 20,000 steps (``experiments/fdelta.py``), exported with its card.
+2. ``manifold``: the sequence-level ``cpu`` manifold, 12,000 steps (``experiments/manifold.py``), its drift
+   gain chosen on validation takes (``experiments/manifold_select.py``; the gain is read from the selection
+   it writes), exported with its card.
+3. ``classifier``: the style classifier (``jaxcontact train-style-classifier``) and its held-out accuracy.
+4. ``transfer``: the ``cpu`` generator trained with the bundled manifold and f_δ frozen (so after stages 1-2)
+   (``jaxcontact train-transfer``), its held-out evaluation, then both it and the classifier exported into the
+   package with their cards and the test suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
+
+Training commands resume from their workdirs in ``runs/`` (orbax checkpoints), so a stopped run picks up
+where it was; a stage that finished is recorded in ``runs/train_defaults.json`` with the SHA-256 of the files
+it wrote and is skipped next time (``--force`` reruns it). Every model trained here on Bandai-Namco data is
+CC BY-NC 4.0, as the data; the cards say so. The generator's 3,000 steps took 62 min on this project's
+2-core CPU; the manifold's 12,000 steps are the longest stage (run in resumed parts; its log is in
+``experiments/results/manifold/sequence-cpu/``).
+"""
+
+import argparse
+import hashlib
+import json
+import subprocess
+import sys
+import time
+
+from common import RESULTS, ROOT, RUNS, bandai_folders
+
+from jaxcontact.io.storage import atomic_write
+
+MODELS = ROOT / "jaxcontact" / "data" / "models"
+STATE = RUNS / "train_defaults.json"
+STAGES = ("fdelta", "manifold", "classifier", "transfer")
+PY = sys.executable
+
+
+def _data_args():
+    return ["--data", *[str(p) for p in bandai_folders()]]
+
+
+def _chosen_gain() -> str:
+    sel = json.loads((RESULTS / "manifold" / "sequence-cpu" / "selection.json").read_text())
+    return f"{sel['chosen_drift_gain']:g}"
+
+
+def stage_commands(stage: str):
+    """The commands of a stage (callables stand for values read from an earlier command's output), and the
+    package files it writes."""
+    jc = ["jaxcontact"]
+    if stage == "fdelta":
+        return [[PY, "experiments/fdelta.py", "--steps", "20000", "--resume"],
+                jc + ["export", "fdelta", "--checkpoint", "runs/fdelta/paper-bandai", "--card",
+                      "experiments/results/fdelta/paper-bandai/card.json", "-o", "jaxcontact/data/models/fdelta_bandai.msgpack"]
+                ], ["fdelta_bandai.msgpack", "fdelta_bandai.json"]
+    if stage == "manifold":
+        return [[PY, "experiments/manifold.py", "--variant", "sequence", "--config", "cpu", "--steps", "12000", "--run",
+                 "sequence-cpu", "--keep-checkpoints", "25", "--resume"],
+                [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", "sequence-cpu", "--gains", "0",
+                 "0.05", "0.1", "0.2", "0.3"],
+                jc + ["export", "manifold", "--checkpoint", "runs/manifold/sequence-cpu", "--card",
+                      "experiments/results/manifold/sequence-cpu/card.json", "--drift-gain", _chosen_gain, "-o",
+                      "jaxcontact/data/models/manifold_bandai.msgpack"]
+                ], ["manifold_bandai.msgpack", "manifold_bandai.json"]
+    if stage == "classifier":
+        return [jc + ["train-style-classifier", *_data_args(), "--workdir", "runs/classifier/default", "--resume"],
+                [PY, "experiments/transfer.py", "classifier", "--run", "default"]], []
+    if stage == "transfer":
+        return [jc + ["train-transfer", *_data_args(), "--config", "cpu", "--workdir", "runs/transfer/cpu", "--resume"],
+                [PY, "experiments/transfer.py", "eval", "--run", "cpu"],
+                [PY, "experiments/transfer.py", "bundle", "--run", "cpu", "--classifier", "default"]
+                ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
+                    "style_classifier_bandai.json"]
+    raise ValueError(f"unknown stage {stage!r}; the stages are {STAGES}")
+
+
+def sha256(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def resolved(cmd, dry: bool):
+    return [("<from the selection>" if dry else a()) if callable(a) else a for a in cmd]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--stages", nargs="+", choices=STAGES, default=list(STAGES))
+    ap.add_argument("--dry-run", action="store_true", help="print the commands and run nothing")
+    ap.add_argument("--force", action="store_true", help="rerun stages recorded as finished")
+    args = ap.parse_args()
+    state = json.loads(STATE.read_text()) if STATE.is_file() else {}
+    for stage in [s for s in STAGES if s in args.stages]:
+        cmds, outputs = stage_commands(stage)
+        if stage in state and not args.force and not args.dry_run:
+            print(f"[{stage}] finished {state[stage]['finished']}; skipped (--force reruns it)")
+            continue
+        t0 = time.time()
+        for cmd in cmds:
+            shown = resolved(cmd, args.dry_run)
+            print(f"[{stage}] {' '.join(shown)}", flush=True)
+            if not args.dry_run:
+                subprocess.run(shown, check=True, cwd=ROOT)
+        if args.dry_run:
+            continue
+        state[stage] = {"finished": time.strftime("%Y-%m-%d %H:%M:%S"), "hours": round((time.time() - t0) / 3600, 2),
+                        "commands": [" ".join(resolved(c, False)) for c in cmds],
+                        "wrote": {f"jaxcontact/data/models/{n}": sha256(MODELS / n) for n in outputs}}
+        STATE.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(STATE, json.dumps(state, indent=2).encode())
+    if not args.dry_run:
+        print(f"stages recorded in {STATE}; re-check every bundled model: python experiments/check_bundled.py")
+
+
+if __name__ == "__main__":
+    main()
