@@ -72,7 +72,7 @@ def edit_rows(clips, settings, m, f):
                 t = time.perf_counter()
                 feats, h_hat, pred, rep = control.edit_contacts(m, f, clip.features, clip.hip, tgt, s["lam"], s["sigma"],
                                                                 smoothing=s["smoothing"], start=s["start"],
-                                                                max_steps=s.get("max_steps", 256))
+                                                                max_steps=s.get("max_steps", 1024))
                 jax.block_until_ready(feats)
                 a = acc[i, e]
                 a["seconds"].append(time.perf_counter() - t)

@@ -124,7 +124,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     originals, clips = {}, {}
     for key, name in DEMO_CLIPS.items():
         motion = load_bvh(_clip_path(name))
-        n = min(motion.num_frames, int(round(frames * motion.fps / 30.0)) + 1)
+        n = min(motion.num_frames, int(round(frames * motion.fps / 30.0)))  # ``frames`` at 30 fps
         motion = motion.replace(rotations=motion.rotations[:n], translations=motion.translations[:n])
         originals[key] = motion
         clips[key] = encode_motion(motion, m.profile, source=name)

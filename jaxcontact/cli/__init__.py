@@ -24,7 +24,7 @@ PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
-EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS = 1e-3, 1.0, 3.0, ("shift", "input")
+EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 
 DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
               "(default: the manifold's own setting; 0 is the paper's rule)")
@@ -234,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="shift: from the input hip shifted in time to the pattern's gait phase (default); "
                         "input: from the input hip (the paper's; with --smoothing 0 the paper's whole problem)")
     s.add_argument("--solver", choices=("lm", "gauss-newton", "bfgs", "adam"), default="lm")
-    s.add_argument("--max-steps", type=int, default=256)
+    s.add_argument("--max-steps", type=int, default=EDIT_MAX_STEPS)
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
     s.add_argument("--mode", choices=MODES, default="velocity")

@@ -141,7 +141,7 @@ STARTS = ("shift", "input")
 
 @partial(jax.jit, static_argnames=("solver", "max_steps", "rtol", "atol", "smoothing", "start", "reach"))
 def edit_hip(fdelta: ContactModel, h, target, lam=1e-3, sigma=1.0, *, smoothing=3.0, start="shift",
-             solver="lm", max_steps=256, rtol=1e-3, atol=1e-4, reach=0.95):
+             solver="lm", max_steps=1024, rtol=1e-3, atol=1e-4, reach=0.95):
     """Solve Eq. 6 for the hip signal ``h (T, 3)`` and a target pattern ``(T, 2)`` (0/1, left first):
     ``(ĥ, EditReport)``.
 
@@ -215,7 +215,7 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
 
 @partial(jax.jit, static_argnames=("solver", "max_steps", "smoothing", "start", "reach"))
 def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-3, sigma=1.0, *,
-                  smoothing=3.0, start="shift", solver="lm", max_steps=256, reach=0.95):
+                  smoothing=3.0, start="shift", solver="lm", max_steps=1024, reach=0.95):
     """Reference-free contact editing (Eq. 6): a clip's features ``(F, 12·J)`` or ``(F, J, 12)`` and hip
     ``(F, 3)`` and a target pattern ``(F, 2)`` → ``(features (F, 12·J), ĥ (F, 3), predicted contacts (F, 2),
     EditReport)``; reconstruct with :func:`jaxcontact.decode_clip` along ĥ."""

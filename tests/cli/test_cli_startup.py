@@ -92,5 +92,7 @@ def test_parser_names_match_the_registries():
     from jaxcontact import control
 
     d = inspect.signature(control.edit_contacts).parameters
-    assert (cli.EDIT_LAM, cli.EDIT_SIGMA, cli.EDIT_SMOOTHING) == (d["lam"].default, d["sigma"].default, d["smoothing"].default)
+    assert (cli.EDIT_LAM, cli.EDIT_SIGMA, cli.EDIT_SMOOTHING, cli.EDIT_MAX_STEPS) == (
+        d["lam"].default, d["sigma"].default, d["smoothing"].default, d["max_steps"].default)
+    assert inspect.signature(control.edit_hip).parameters["max_steps"].default == cli.EDIT_MAX_STEPS
     assert cli.EDIT_STARTS == control.STARTS and d["start"].default == control.STARTS[0]
