@@ -19,7 +19,7 @@ import numpy as np
 from ..io.storage import atomic_write
 
 __all__ = ["CONTACT_COLOR", "SWING_COLOR", "Figure", "figure_of_clip", "draw_frame", "render_animation", "render_strip",
-           "strip_frames", "update_frame", "aligned"]
+           "strip_figure", "strip_frames", "update_frame", "aligned"]
 
 CONTACT_COLOR = "#d62728"  # a foot on the ground
 SWING_COLOR = "#1f77b4"  # a foot in the air
@@ -248,6 +248,18 @@ def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: i
         raise ValueError(f"{path}: a film strip is a .png")
     if not path.parent.is_dir():
         raise FileNotFoundError(f"{path}: the folder {path.parent} does not exist")
+    plt = _pyplot()
+    fig = strip_figure(figs, every, size)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+    return path
+
+
+def strip_figure(figs, every: int | None = None, size: float = 2.4):
+    """The matplotlib figure :func:`render_strip` saves (the caller closes it). Each foot marker's ``gid`` is
+    ``"<name>:<frame>:<left|right>"``, so what was drawn can be read back."""
     figs = [_along_x(f) for f in figs]
     plt = _pyplot()
     xs = [_oblique(f.positions)[0] for f in figs]
@@ -275,11 +287,7 @@ def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: i
         ax.set_axis_off()
         if f.name:
             ax.set_title(f.name, fontsize=9)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
-    return path
+    return fig
 
 
 def aligned(f: Figure) -> Figure:

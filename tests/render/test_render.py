@@ -11,7 +11,8 @@ from matplotlib.colors import to_rgba
 
 import jaxcontact as jc
 from jaxcontact.cli import main
-from jaxcontact.render import CONTACT_COLOR, SWING_COLOR, draw_frame, figure_of_clip, render_animation, strip_frames, update_frame
+from jaxcontact.render import (CONTACT_COLOR, SWING_COLOR, aligned, draw_frame, figure_of_clip, plot_contact_timelines, render_animation,
+                               strip_figure, strip_frames, update_frame)
 
 matplotlib.use("Agg")
 
@@ -50,6 +51,43 @@ def test_foot_colours_follow_the_labels_frame_by_frame(walk):
     fresh = draw_frame(f.add_subplot(projection="3d"), [fig], 17, [np.zeros(3)])
     assert [_colour(m) for m in fresh["feet"][0]] == [on if v else off for v in c[17]]
     plt.close(f)
+
+
+def test_film_strip_feet_follow_the_labels(walk):
+    import matplotlib.pyplot as plt
+
+    fig = figure_of_clip(walk, name="walk")
+    c = walk.contacts.astype(int)
+    on, off = tuple(np.round(to_rgba(CONTACT_COLOR), 4)), tuple(np.round(to_rgba(SWING_COLOR), 4))
+    f = strip_figure([fig])
+    seen = {}
+    for art in f.axes[0].collections:
+        if art.get_gid():
+            name, t, leg = art.get_gid().split(":")
+            seen[int(t), leg] = _colour(art)
+    plt.close(f)
+    assert sorted({t for t, _ in seen}) == strip_frames(fig)  # a skeleton at every contact change, both feet
+    for (t, leg), colour in seen.items():
+        assert colour == (on if c[t, 0 if leg == "left" else 1] else off), (t, leg)
+
+
+def test_aligned_figures_start_at_the_origin_and_walk_along_z():
+    # a two-joint figure walking along -x from (50, 0, 20), its second joint 10 cm to its left (+z)
+    t = np.arange(5.0)
+    root = np.stack([50.0 - 10.0 * t, np.full(5, 90.0), np.full(5, 20.0)], axis=1)
+    pos = np.stack([root, root + [0.0, 0.0, 10.0]], axis=1)
+    f = aligned(jc.render.Figure(pos, (-1, 0), np.zeros((5, 2), np.int8), (0, 1, 0, 1)))
+    # by hand: a half turn takes the walk to +x, a quarter turn (x → z) to +z; the left side ends at +x
+    np.testing.assert_allclose(f.positions[:, 0], np.stack([np.zeros(5), np.full(5, 90.0), 10.0 * t], axis=1), atol=1e-9)
+    np.testing.assert_allclose(f.positions[:, 1] - f.positions[:, 0], np.tile([10.0, 0.0, 0.0], (5, 1)), atol=1e-9)
+
+
+def test_contact_timelines_refuse_bad_rows(tmp_path):
+    with pytest.raises(ValueError, match="row 'a' must be \\(frames, 2\\)"):
+        plot_contact_timelines(tmp_path / "t.png", [("a", np.zeros((5, 3)))])
+    with pytest.raises(ValueError, match="no rows"):
+        plot_contact_timelines(tmp_path / "t.png", [])
+    assert plot_contact_timelines(tmp_path / "t.png", [("a", np.ones((5, 2))), ("b", np.zeros((7, 2)))]).is_file()
 
 
 def test_strip_frames_by_hand():
