@@ -1,6 +1,7 @@
 """JAX against PyTorch on the same networks, shapes, threads and dtype (float32), in one run.
 
     python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip]
+                                  [--remedy donate fused-attention]
 
 Rows:
 * ``fdelta-train``: f_δ training step (forward, backward, AdamW) on a batch of 256 × 64 frames;
@@ -13,6 +14,11 @@ JAX: one ``jax.jit`` program per row. Torch: eager, and ``torch.compile`` (defau
 (training rows) or of the forward (inference rows). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
 time is the first call's minus the median. Torch runs on as many threads as XLA's CPU backend uses
 (``torch.set_num_threads(os.cpu_count())``). Run it alone: the figures are wall-clock seconds.
+
+Remedies tried on the JAX side (``--remedy``, each changes only how the JAX rows run): ``donate``, the
+training steps donate the parameters and optimiser state (XLA updates them in place); ``fused-attention``,
+every attention layer calls ``jax.nn.dot_product_attention`` (XLA's fused attention) instead of Flax's
+einsum-softmax-einsum (layers with active dropout keep Flax's). XLA CPU flags go through ``XLA_FLAGS``.
 """
 
 import argparse
@@ -39,6 +45,33 @@ from jaxcontact.torch.nets import ContactNet, Manifold
 from jaxcontact.torch.representation import manifold_loss as torch_manifold_loss
 
 J = 21
+
+
+DONATE = {}
+
+
+def jit_step(fn):
+    """The JAX training step, compiled once; with the ``donate`` remedy its parameters and state are donated."""
+    return jax.jit(fn, donate_argnums=(0, 1) if DONATE.get("on") else ())
+
+
+def use_fused_attention():
+    """Every ``flax.linen.MultiHeadDotProductAttention`` built from now on attends through
+    ``jax.nn.dot_product_attention`` (same parameters and layout: batch, length, heads, features)."""
+    import functools
+
+    import flax.linen as nn
+
+    base = nn.MultiHeadDotProductAttention
+    flax_attention = nn.dot_product_attention
+
+    def fused(query, key, value, bias=None, mask=None, *, dropout_rate=0.0, deterministic=True, **kw):
+        if dropout_rate > 0.0 and not deterministic:
+            return flax_attention(query, key, value, bias=bias, mask=mask, dropout_rate=dropout_rate,
+                                  deterministic=deterministic, **kw)
+        return jax.nn.dot_product_attention(query, key, value, bias=bias, mask=mask)
+
+    nn.MultiHeadDotProductAttention = functools.partial(base, attention_fn=fused)
 
 
 def timed(fn, repeats):
@@ -70,12 +103,12 @@ def row_fdelta_train(repeats):
     y = (rng.random((256, 64, 2)) > 0.5).astype(np.float32)
     tx = optax.adamw(1e-4, weight_decay=1e-2)
 
-    @jax.jit
     def step(p, s, h, y):
         g = jax.grad(lambda p: jnp.mean(surrogate_bce(net.apply({"params": p}, h), y)))(p)
         u, s = tx.update(g, s, p)
         return optax.apply_updates(p, u), s
 
+    step = jit_step(step)
     state = [params, tx.init(params)]
     hj, yj = jnp.asarray(h), jnp.asarray(y)
 
@@ -125,12 +158,12 @@ def row_manifold_train(name, repeats):
     lf = manifold_loss(net, cfg, stats, feet, 0.5)
     tx = optax.adamw(1e-4, weight_decay=1e-2)
 
-    @jax.jit
     def step(p, s, batch, key):
         g = jax.grad(lambda p: lf(p, batch, key)[0])(p)
         u, s = tx.update(g, s, p)
         return optax.apply_updates(p, u), s
 
+    step = jit_step(step)
     state = [params, tx.init(params)]
     batch = {"x": jnp.asarray(x), "h": jnp.asarray(h)}
     key = jax.random.PRNGKey(0)
@@ -202,10 +235,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--rows", nargs="+", default=list(ROWS), choices=list(ROWS))
+    ap.add_argument("--remedy", nargs="*", default=[], choices=("donate", "fused-attention"),
+                    help="JAX-side remedies to apply (module docstring)")
     args = ap.parse_args()
+    DONATE["on"] = "donate" in args.remedy
+    if "fused-attention" in args.remedy:
+        use_fused_attention()
     torch.set_num_threads(os.cpu_count())
     print(f"device: {jax.devices()[0].device_kind} ({jax.default_backend()}), torch {torch.__version__} on "
-          f"{torch.get_num_threads()} threads, float32, median of {args.repeats} warm calls")
+          f"{torch.get_num_threads()} threads, float32, median of {args.repeats} warm calls; JAX remedies: "
+          f"{', '.join(args.remedy) or 'none'}; XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
     print(f"{'row':14s} {'jax s':>9s} {'eager s':>9s} {'compile s':>10s} | {'jax compile':>11s} {'torch.compile':>13s} | "
           f"JAX vs best torch")
     for name in args.rows:

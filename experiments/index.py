@@ -60,6 +60,11 @@ def headline(study, folder):
     return ""
 
 
+def _steps(rec):
+    """Steps a run recorded in its run.json (studies without a training say nothing)."""
+    return f"{rec['steps']:,}" if rec.get("steps") else "–"
+
+
 def steps_of(study, folder, res):
     if res and res.get("steps"):
         return f"{res['steps']:,}"
@@ -111,8 +116,8 @@ def main():
             status = rec["status"] + (f" as `{rec['bundled_as']}`" if rec.get("bundled_as") else "")
             rows.append((STATUS_ORDER.index(rec["status"]) if rec["status"] in STATUS_ORDER else 99, run_dir.name,
                          f"| [`{run_dir.name}`](results/{study}/{run_dir.name}/) | {status} | {rec.get('recipe', '')} | "
-                         f"{steps_of(study, run_dir, res) if study in ('fdelta', 'manifold') else '–'} | "
-                         f"{headline(study, run_dir)} | {'`' + cmd + '`' if cmd else ''} |"))
+                         f"{steps_of(study, run_dir, res) if study in ('fdelta', 'manifold') else _steps(rec)} | "
+                         f"{headline(study, run_dir) or rec.get('headline', '')} | {'`' + cmd + '`' if cmd else ''} |"))
         lines += [r[2] for r in sorted(rows)] + [""]
     (ROOT / "experiments" / "README.md").write_text("\n".join(lines))
     print("\n".join(lines))
