@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.bvh import load_bvh
 from . import UsageError
 from .data import build_dataset, saved_data_config
 from .progress import StepReporter, print_result
@@ -98,13 +97,9 @@ def cmd_eval_manifold(args) -> int:
 
 
 def _manifold_inputs(path, model):
-    from ..representation.clip import encode_motion
+    from .motion import model_clip
 
-    clip = encode_motion(load_bvh(path), model.profile, source=str(path))
-    if clip.motion.skeleton.names != model.skeleton.names:
-        raise ValueError(f"{path}: its skeleton ({clip.profile.name}, {len(clip.motion.skeleton.names)} joints) "
-                         f"is not the manifold's ({model.profile}, {len(model.skeleton.names)} joints)")
-    return clip
+    return model_clip(path, model)[0]
 
 
 def _write_decoded(clip, model, features, path, mode, drift_gain=0.0, hip=None):

@@ -11,7 +11,7 @@ import numpy as np
 from ..io.bvh import load_bvh
 from . import UsageError
 
-__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "cmd_render", "load_clip", "motion_info"]
+__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "cmd_render", "load_clip", "model_clip", "motion_info"]
 
 
 def motion_info(path: str) -> dict:
@@ -60,6 +60,29 @@ def load_clip(path, dataset=None):
     from ..representation.clip import encode_motion
 
     return encode_motion(load_bvh(path), dataset, source=str(path))
+
+
+def model_clip(path, manifold, role: str | None = None, min_frames: int | None = None):
+    """A BVH file as a :class:`~jaxcontact.Clip` on ``manifold``'s skeleton profile, and its original motion. A
+    clip on another skeleton is an error naming the file (and its ``role``), both skeletons and the joints that
+    differ; with ``min_frames``, so is a shorter clip (at 30 fps)."""
+    from ..representation.clip import encode_motion
+
+    motion = load_bvh(path)
+    clip = encode_motion(motion, manifold.profile, source=str(path))
+    what_file = f"{path} ({role})" if role else f"{path}"
+    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
+    if have != want:
+        extra = [n for n in have if n not in want]
+        lacking = [n for n in want if n not in have]
+        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
+                                     f"model joints missing: {lacking}" if lacking else "") if x) or "joint order differs"
+        raise ValueError(f"{what_file}: its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
+                         f"model's ({manifold.profile}, {len(want)} joints): {what}")
+    if min_frames is not None and clip.num_frames < min_frames:
+        raise ValueError(f"{what_file}: {clip.num_frames} frames at 30 fps, fewer than the model's "
+                         f"{min_frames}-frame window")
+    return clip, motion
 
 
 def cmd_contacts(args) -> int:

@@ -62,23 +62,9 @@ def cmd_train_style_classifier(args) -> int:
 def transfer_inputs(path, manifold, role: str):
     """A BVH file as a :class:`~jaxcontact.Clip` on the model's skeleton, and its original motion; a clip
     on another skeleton or shorter than one window is an error that names the file and both skeletons."""
-    from ..io.bvh import load_bvh
-    from ..representation.clip import encode_motion
+    from .motion import model_clip
 
-    motion = load_bvh(path)
-    clip = encode_motion(motion, manifold.profile, source=str(path))
-    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
-    if have != want:
-        extra = [n for n in have if n not in want]
-        lacking = [n for n in want if n not in have]
-        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
-                                     f"model joints missing: {lacking}" if lacking else "") if x) or "joint order differs"
-        raise ValueError(f"{path} ({role}): its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
-                         f"model's ({manifold.profile}, {len(want)} joints): {what}")
-    if clip.num_frames < manifold.window:
-        raise ValueError(f"{path} ({role}): {clip.num_frames} frames at 30 fps, fewer than the model's "
-                         f"{manifold.window}-frame window")
-    return clip, motion
+    return model_clip(path, manifold, role, min_frames=manifold.window)
 
 
 def cmd_transfer(args) -> int:
