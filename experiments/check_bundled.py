@@ -32,7 +32,10 @@ MANIFOLD_KEYS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating
 
 
 def compare(name, got, ref, keys, tol):
-    rows = [{"metric": k, "recorded": ref[k], "now": got[k], "difference": abs(got[k] - ref[k])} for k in keys]
+    def diff(a, b):  # a metric an experiment does not define (None) must stay undefined
+        return 0.0 if a is None and b is None else float("inf") if a is None or b is None else abs(a - b)
+
+    rows = [{"metric": k, "recorded": ref[k], "now": got[k], "difference": diff(got[k], ref[k])} for k in keys]
     worst = max(r["difference"] for r in rows)
     print(f"{name}: largest difference {worst:.2e} over {len(rows)} numbers" + ("" if worst <= tol else "  FAILED"))
     return {"rows": rows, "max_difference": worst, "passed": worst <= tol}
