@@ -212,6 +212,7 @@ def cmd_bundle(args):
         write_json(card, cards[kind])
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out)],
                        check=True)
+        record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
     record_reference()
 
 
