@@ -307,7 +307,8 @@ def write_index(out, manifest: dict) -> Path:
              ".card img{width:100%}table{border-collapse:collapse;font-size:.85em}td{padding:1px 6px}"
              "h2{margin-top:1.4em}.wide img{max-width:100%}</style></head><body>",
              "<h1>jaxcontact demo</h1>",
-             "<p>Bundled held-out Bandai-Namco walks (CC BY-NC 4.0) through the bundled models. In each animation the "
+             "<p>Bundled Bandai-Namco walks (CC BY-NC 4.0; the dataset-2 ones are held-out test takes) through the bundled "
+             "models, each cut to the same length. In each animation the "
              "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
              "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>"]
     for group, its in groups.items():
