@@ -92,7 +92,8 @@ def _travelled(hip) -> float:
 
 def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dict:
     """Run the demo into the folder ``out`` (made if missing) and return its manifest (also written as
-    ``out/demo.json``): ``{"items": [...], "timeline": ..., "strips": [...], "index": ..., "seconds": ...}``.
+    ``out/demo.json``): ``{"items": [...], "timeline": ..., "strips": [...], "clips": ..., "index": ...,
+    "seconds_of_motion": ..., "wall_seconds": ...}``, each item a :class:`DemoItem` as a dict.
 
     ``seconds``: the length each bundled clip is cut to (at least the manifold's 2 s window); ``every``:
     GIF frame step (2: 15 frames per second of motion)."""
