@@ -143,7 +143,11 @@ def _torch_steps(tnet, opt, tloss):
     return eager, compiled
 
 
-def row_manifold_train(name, repeats):
+def manifold_case(name):
+    """The manifold configuration ``name``'s training loss in JAX and in torch, on the same synthetic batch
+    (its configuration's batch size × 64 frames, Bandai's 21 joints) and the same fresh weights:
+    ``(cfg, params, jax_loss(params, batch, key) -> scalar, batch, key, torch net (train mode),
+    torch_loss(net) -> scalar)``."""
     tc = MCONFIGS[name]
     cfg = tc.model
     B, T = tc.train.batch_size, 64
@@ -156,25 +160,12 @@ def row_manifold_train(name, repeats):
     x = rng.normal(size=(B, T, 12 * J)).astype(np.float32)
     h = rng.normal(size=(B, T, 3)).astype(np.float32)
     lf = manifold_loss(net, cfg, stats, feet, 0.5)
-    tx = optax.adamw(1e-4, weight_decay=1e-2)
-
-    def step(p, s, batch, key):
-        g = jax.grad(lambda p: lf(p, batch, key)[0])(p)
-        u, s = tx.update(g, s, p)
-        return optax.apply_updates(p, u), s
-
-    step = jit_step(step)
-    state = [params, tx.init(params)]
     batch = {"x": jnp.asarray(x), "h": jnp.asarray(h)}
     key = jax.random.PRNGKey(0)
-
-    def jrun():
-        state[0], state[1] = jax_block(step(state[0], state[1], batch, key))
 
     tnet = Manifold(cfg, 12 * J)
     tnet.load_state_dict(flax_to_state_dict(params))
     tnet.train()
-    opt = torch.optim.AdamW(tnet.parameters(), lr=1e-4, weight_decay=1e-2)
     xt, ht = torch.from_numpy(x), torch.from_numpy(h)
     ts = tuple(torch.from_numpy(np.array(s)) for s in stats)
     eps = torch.randn((B,) + M.model.latent_shape(cfg, T))
@@ -182,6 +173,25 @@ def row_manifold_train(name, repeats):
     def tloss(net_):
         return torch_manifold_loss(net_, cfg, xt, ht, eps, ts, feet, 0.5)[0]
 
+    return cfg, params, (lambda p, b, k: lf(p, b, k)[0]), batch, key, tnet, tloss
+
+
+def row_manifold_train(name, repeats):
+    _, params, jloss, batch, key, tnet, tloss = manifold_case(name)
+    tx = optax.adamw(1e-4, weight_decay=1e-2)
+
+    def step(p, s, batch, key):
+        g = jax.grad(jloss)(p, batch, key)
+        u, s = tx.update(g, s, p)
+        return optax.apply_updates(p, u), s
+
+    step = jit_step(step)
+    state = [params, tx.init(params)]
+
+    def jrun():
+        state[0], state[1] = jax_block(step(state[0], state[1], batch, key))
+
+    opt = torch.optim.AdamW(tnet.parameters(), lr=1e-4, weight_decay=1e-2)
     return jrun, _torch_steps(tnet, opt, tloss)
 
 

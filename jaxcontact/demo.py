@@ -65,13 +65,14 @@ def _clip_path(name: str) -> Path:
 
 
 def _path_xz(hip_a, hip_b) -> float:
-    """Mean ground distance (cm) between the paths two hip signals integrate to, both from the origin."""
+    """Mean ground distance (cm) between the paths two hip signals integrate to, both from the origin, over
+    the frames they share."""
+    from .metrics import trajectory_error
     from .representation.features import integrate_hip
 
-    pa, _ = integrate_hip(np.asarray(hip_a, np.float32))
-    pb, _ = integrate_hip(np.asarray(hip_b, np.float32))
-    F = min(len(pa), len(pb))
-    return float(np.linalg.norm(np.asarray(pa)[:F, [0, 2]] - np.asarray(pb)[:F, [0, 2]], axis=-1).mean())
+    F = min(len(hip_a), len(hip_b))
+    (pa, ya), (pb, yb) = (integrate_hip(np.asarray(h[:F], np.float32)) for h in (hip_a, hip_b))
+    return trajectory_error(pa, ya, pb, yb)[0]
 
 
 def _pr(pred, ref) -> tuple[float, float]:

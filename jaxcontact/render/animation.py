@@ -97,7 +97,7 @@ def draw_frame(ax, figs, frame: int, offsets, trail: bool = True):
     return out
 
 
-def _frame_axes(ax, centre, radius, top, title=""):
+def _frame_axes(ax, centre, radius, top):
     """Equal units on the three axes: a floor square of side 2·radius, heights up to ``top`` cm."""
     cx, cz = centre
     ax.set_xlim(cx - radius, cx + radius)
@@ -112,8 +112,6 @@ def _frame_axes(ax, centre, radius, top, title=""):
     ax.set_box_aspect((1, 1, top / (2 * radius)), zoom=1.5)
     ax.view_init(elev=15, azim=-60)
     ax.set_axis_off()
-    if title:
-        ax.set_title(title, fontsize=9)
 
 
 def _offsets(figs):
