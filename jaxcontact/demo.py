@@ -312,7 +312,12 @@ def write_index(out, manifest: dict) -> Path:
              "<p>Bundled Bandai-Namco walks (CC BY-NC 4.0; the dataset-2 ones are held-out test takes) through the bundled "
              "models, each cut to the same length. In each animation the "
              "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
-             "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>"]
+             "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>",
+             "<p>Where this departs from the paper: the bundled models are reduced <code>cpu</code> configurations; every "
+             "motion is reconstructed from its velocities with the manifold's drift gain k = 0.05 (the paper's rule is "
+             "k = 0); the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
+             "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
+             "frame from h). The project README reports the paper's rule beside each of these on held-out data.</p>"]
     for group, its in groups.items():
         parts.append(f"<h2>{esc(group.capitalize())}</h2><div class=\"row\">")
         for it in its:
