@@ -137,48 +137,18 @@ def cmd_eval(args):
 
 def cmd_dials(args):
     """Each dial from 0 to 1 in steps of 0.25 with the other two at 0: its own quantity and the other two."""
-    from jaxcontact.metrics import contact_precision_recall
-    from jaxcontact.transfer.evaluate import draw_pairs, run_pairs
+    from jaxcontact.transfer.evaluate import dial_sweep, draw_pairs
 
     ds = _dataset()
     model, clf = _load(args.run)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
-    grid = (0.0, 0.25, 0.5, 0.75, 1.0)
-
-    def quantities(outs):
-        tgt = P["style_label"][: len(outs)]
-        lg = np.stack([o["logits"] for o in outs])
-        p = np.exp(lg - lg.max(-1, keepdims=True))
-        p /= p.sum(-1, keepdims=True)
-        cs = contact_precision_recall([o["contacts"] for o in outs], [o["style_contacts"] for o in outs])
-        from jaxcontact.representation.features import integrate_hip
-
-        d, dc = [], []
-        for o in outs:
-            a, _ = integrate_hip(o["hip"])
-            b, _ = integrate_hip(o["style_hip"])
-            c, _ = integrate_hip(o["content_hip"])
-            d.append(float(np.linalg.norm(np.asarray(a)[:, [0, 2]] - np.asarray(b)[:, [0, 2]], axis=-1).mean()))
-            dc.append(float(np.linalg.norm(np.asarray(a)[:, [0, 2]] - np.asarray(c)[:, [0, 2]], axis=-1).mean()))
-        cc = contact_precision_recall([o["contacts"] for o in outs], [o["content_contacts"] for o in outs])
-        joint = float(np.mean([np.linalg.norm(o["positions"] - o["real_positions"], axis=-1).mean() for o in outs]))
-        return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
-                "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
-                "path_cm_to_trajectory_motion": float(np.mean(d)), "path_cm_to_content": float(np.mean(dc)),
-                "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,
-                "mean_joint_distance_to_content_cm": joint}
-
     out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}",
            "pairs": args.pairs, "split": args.split, "note": "the contact and trajectory motion is the style motion"}
-    for dial, idx in (("style", 0), ("contact", 1), ("trajectory", 2)):
-        rows = []
-        for w in grid:
-            weights = [0.0, 0.0, 0.0]
-            weights[idx] = w
-            q = quantities(run_pairs(model, clf, ds, P, tuple(weights)))
-            rows.append({"weight": w, **q})
-            print(f"{dial:10s} {w:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items()))
-        out[dial] = rows
+    out |= dial_sweep(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), P["style_label"],
+                      eps=(ds.config.eps_v, ds.config.eps_h))
+    for dial in ("style", "contact", "trajectory"):
+        for q in out[dial]:
+            print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}.json", out)
 
 

@@ -19,16 +19,29 @@ def cmd_train_transfer(args) -> int:
 
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS[args.config]
-    if args.steps is not None:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    overrides = {k: v for k, v in (("steps", args.steps), ("learning_rate", args.learning_rate),
+                                    ("warmup_steps", args.warmup_steps), ("seed", args.seed)) if v is not None}
+    try:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+    except ValueError as e:
+        raise UsageError(f"train-transfer: {e}") from None
     manifold = load_manifold(args.manifold)
     fdelta = load_fdelta(args.contact_net)
+    start = None
+    if args.init_from is not None:
+        if args.resume:
+            raise UsageError("train-transfer: --init-from starts a new run; --resume continues one (not both)")
+        from ..transfer import load as load_transfer
+
+        start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
     ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
     report = StepReporter(cfg.train.steps, "train transfer", ("loss", "rec", "cyc", "tj", "ctt", "style"))
     try:
         train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
+                       init_from=start,
                        run_args={"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
-                                 "data": [str(d) for d in args.data], "dataset": args.dataset})
+                                 "data": [str(d) for d in args.data], "dataset": args.dataset,
+                                 **({"init_from_path": str(args.init_from)} if args.init_from else {})})
     finally:
         report.close()
     print(f"checkpoints and metrics in {args.workdir}")

@@ -44,7 +44,8 @@ from ..representation.features import integrate_hip
 from .api import transfer
 from .model import TransferModel
 
-__all__ = ["EXPERIMENTS", "draw_pairs", "run_pairs", "evaluate_transfer", "experiment_weights", "score"]
+__all__ = ["EXPERIMENTS", "DIAL_GRID", "dial_quantities", "dial_sweep", "draw_pairs", "run_pairs", "run_windows",
+           "evaluate_transfer", "experiment_weights", "score"]
 
 EXPERIMENTS = ("style", "contact", "trajectory")
 METRICS = ("xz_cm", "angle_rad", "fmd", "sa", "style_probability", "contact_precision", "contact_recall",
@@ -115,25 +116,87 @@ def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pai
               zswap: bool = False) -> list[dict]:
     """The outputs (numpy) of every pair at ``weights`` = (style, contact, trajectory), in batches of a
     fixed size (one compiled program)."""
-    n = len(pairs["content"])
+    res = []
+    for k in range(0, len(pairs["content"]), batch):
+        sel = pairs["content"][k : k + batch], pairs["style"][k : k + batch]
+        res += run_windows(model, clf, *(ds.gather(x) for x in sel), weights, batch=batch, zswap=zswap,
+                           eps=(ds.config.eps_v, ds.config.eps_h))
+    return res
+
+
+def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, weights, *, batch: int = 32,
+                zswap: bool = False, eps=None) -> list[dict]:
+    """:func:`run_pairs` on windows given as arrays: ``content`` and ``style`` hold ``features`` (N, T, J,
+    12), ``hip`` (N, T, 3) and ``contacts`` (N, T, 2) of N pairs, with the manifold's window length T;
+    ``eps``: the contact labels' (velocity, height) thresholds, by default the datasets'."""
+    from ..datasets import DatasetConfig
+
+    eps_v, eps_h = eps if eps is not None else (DatasetConfig().eps_v, DatasetConfig().eps_h)
+    n = len(content["hip"])
+    if len(style["hip"]) != n:
+        raise ValueError(f"{n} content windows but {len(style['hip'])} style windows")
+    if np.shape(content["hip"])[1:] != (model.window, 3) or np.shape(style["hip"])[1:] != (model.window, 3):
+        raise ValueError(f"windows must have the manifold's {model.window} frames: content {np.shape(content['hip'])}, "
+                         f"style {np.shape(style['hip'])}")
     feet = model.manifold.feet()
     res = []
     ws, wc, wt = (jnp.float32(w) for w in weights)
     for k in range(0, n, batch):
         idx = np.arange(k, min(k + batch, n))
         pad = np.concatenate([idx, np.repeat(idx[-1:], batch - len(idx))])
-        c = ds.gather(pairs["content"][pad])
-        s = ds.gather(pairs["style"][pad])
+        c = {key: np.asarray(v)[pad] for key, v in content.items()}
+        s = {key: np.asarray(v)[pad] for key, v in style.items()}
         out = _batch(model, clf, jnp.asarray(c["features"]), jnp.asarray(c["hip"]), jnp.asarray(s["features"]),
-                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=ds.config.eps_v, eps_h=ds.config.eps_h,
-                     zswap=zswap)
+                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=eps_v, eps_h=eps_h, zswap=zswap)
         out = {key: np.asarray(v)[: len(idx)] for key, v in out.items()}
-        for i, p in enumerate(idx):
+        for i in range(len(idx)):
             res.append({key: v[i] for key, v in out.items()} | {"content_contacts": c["contacts"][i].astype(bool),
                                                                 "style_contacts": s["contacts"][i].astype(bool),
                                                                 "content_hip": c["hip"][i], "style_hip": s["hip"][i],
                                                                 "content_features": c["features"][i]})
     return res
+
+
+DIAL_GRID = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
+def dial_quantities(outputs: list[dict], style_label) -> dict:
+    """What each dial moves, over ``outputs`` of :func:`run_windows` whose other motion (style, contact and
+    trajectory alike) is the style window: ``style_probability`` (the classifier's probability of
+    ``style_label``, one per output), ``contact_f1_vs_contact_motion`` (pooled contact-event F1 against
+    the other motion), ``path_cm_to_trajectory_motion`` (mean ground distance of the integrated hips, same
+    start); and the content's own: ``path_cm_to_content``, ``contact_precision_vs_content``,
+    ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``."""
+    tgt = np.asarray(style_label)[: len(outputs)]
+    lg = np.stack([o["logits"] for o in outputs])
+    p = np.exp(lg - lg.max(-1, keepdims=True))
+    p /= p.sum(-1, keepdims=True)
+    cs = contact_precision_recall([o["contacts"] for o in outputs], [o["style_contacts"] for o in outputs])
+    cc = contact_precision_recall([o["contacts"] for o in outputs], [o["content_contacts"] for o in outputs])
+    dist = lambda a, b: float(np.linalg.norm(_path(a)[0][:, [0, 2]] - _path(b)[0][:, [0, 2]], axis=-1).mean())  # noqa: E731
+    return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
+            "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
+            "path_cm_to_trajectory_motion": float(np.mean([dist(o["hip"], o["style_hip"]) for o in outputs])),
+            "path_cm_to_content": float(np.mean([dist(o["hip"], o["content_hip"]) for o in outputs])),
+            "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,
+            "mean_joint_distance_to_content_cm": float(np.mean([np.linalg.norm(o["positions"] - o["real_positions"], axis=-1).mean()
+                                                                for o in outputs]))}
+
+
+def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, style_label, *,
+               grid=DIAL_GRID, batch: int = 32, eps=None) -> dict:
+    """Each dial over ``grid`` with the other two at 0, the style window being the other motion of all three:
+    ``{"style": [{"weight": w, **dial_quantities}, ...], "contact": ..., "trajectory": ...}``."""
+    out = {}
+    for dial, i in (("style", 0), ("contact", 1), ("trajectory", 2)):
+        rows = []
+        for w in grid:
+            weights = [0.0, 0.0, 0.0]
+            weights[i] = float(w)
+            res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps)
+            rows.append({"weight": float(w), **dial_quantities(res, style_label)})
+        out[dial] = rows
+    return out
 
 
 def _path(hip):

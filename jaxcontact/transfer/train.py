@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..datasets import WindowDataset
@@ -61,10 +64,15 @@ class TrainingPairs:
 
 
 def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactModel, workdir, cfg: TransferTrainConfig,
-                   resume=False, callback=None, stop_after=None, run_args=None) -> TransferModel:
+                   resume=False, callback=None, stop_after=None, run_args=None, init_from=None) -> TransferModel:
     """Train the generator (the manifold and f_δ stay frozen) on pairs from the training takes of ``ds``
     (with ``cfg.validation_fraction``, the validation takes are left out); ``ds`` must have the manifold's
-    skeleton and window length."""
+    skeleton and window length.
+
+    ``init_from``: a trained :class:`TransferModel` to start from instead of a random initialisation (a
+    continued run with its own learning-rate schedule and a fresh optimiser state). It must have this run's
+    generator configuration, frozen models' skeleton and encoder statistics; its step and origin are
+    recorded in ``config.json`` under ``init_from``."""
     if tuple(ds.skeleton.names) != tuple(manifold.skeleton.names):
         raise ValueError(f"the dataset's skeleton {list(ds.skeleton.names)} is not the manifold's "
                          f"{list(manifold.skeleton.names)}")
@@ -79,15 +87,42 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     graph = skeleton_graph(manifold.skeleton, manifold.profile)
     frozen = TransferModel(gcfg, None, emean, estd, manifold, fdelta, graph)
     J, T = manifold.num_joints, manifold.window
+    init = lambda rng: init_params(gcfg, graph, J, T, rng)
+    init_record = {}
+    if init_from is not None:
+        init, init_record = _initial_from(init_from, frozen)
+    elif resume and (Path(workdir) / "config.json").is_file():  # a continued run keeps its origin on resume
+        saved = json.loads((Path(workdir) / "config.json").read_text())
+        init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,
                   "train_windows": int(len(pairs.starts)),
                   "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
                                  "clips": int(len(ds.clip_ids("val")))},
-                  **(run_args or {})}
-    params, last = fit(workdir=workdir, init_params=lambda rng: init_params(gcfg, graph, J, T, rng),
+                  **init_record, **(run_args or {})}
+    params, last = fit(workdir=workdir, init_params=init,
                        loss_fn=transfer_loss(cfg.weights), get_batch=lambda idx: pairs.batch(idx, manifold),
                        num_examples=len(pairs.starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after, frozen=frozen)
     return dataclasses.replace(frozen, params=jax.device_get(params), info={"last_metrics": last})
+
+
+def _initial_from(model: TransferModel, frozen: TransferModel):
+    """``(init_params, record)`` starting a run from ``model``'s parameters, after checking that it is
+    the generator this run would build."""
+    if model.config != frozen.config:
+        raise ValueError(f"the model to start from has the generator configuration {model.config}, this run "
+                         f"{frozen.config}")
+    if tuple(model.manifold.skeleton.names) != tuple(frozen.manifold.skeleton.names):
+        raise ValueError(f"the model to start from is on the skeleton {list(model.manifold.skeleton.names)}, "
+                         f"this run on {list(frozen.manifold.skeleton.names)}")
+    for name, a, b in (("mean", model.encoder_mean, frozen.encoder_mean), ("std", model.encoder_std, frozen.encoder_std)):
+        if np.asarray(a).shape != np.asarray(b).shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
+            raise ValueError(f"the model to start from was trained with other encoder statistics ({name}); "
+                             "it was trained on other data or another split")
+    params = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), model.params)
+    info = model.info or {}
+    record = {"init_from": {"workdir": info.get("workdir"), "step": info.get("step"),
+                            "encoder_stats_max_diff": float(np.max(np.abs(np.asarray(model.encoder_mean) - frozen.encoder_mean)))}}
+    return (lambda rng: params), record

@@ -70,3 +70,40 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
     err = capsys.readouterr().err
     assert "angry_13_000.bvh.gz" in err and "not a bandai skeleton" in err
     assert not out.exists()
+
+
+
+def test_train_transfer_smoke_resume_and_init_from(tmp_path, monkeypatch, capsys):
+    """Two steps of `train-transfer --config tiny`, resumed to three, then a continued run started from it
+    (--init-from): it starts from the trained parameters, not a fresh initialisation, and records where it
+    came from; the manifold and f_δ are untouched."""
+    import jax
+
+    from jaxcontact.transfer import load as load_transfer
+
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
+    data = [str(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), str(CLIPS / "dataset-2_walk_elderly_012.bvh.gz")]
+    w, w2 = tmp_path / "w", tmp_path / "w2"
+    base = ["train-transfer", "--data", *data, "--config", "tiny"]
+    assert main([*base, "--workdir", str(w), "--steps", "2"]) == 0
+    assert main([*base, "--workdir", str(w), "--steps", "3", "--resume"]) == 0
+    logged = [json.loads(line) for line in (w / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in logged] == [1, 2, 3] and all(r["finite"] for r in logged)
+    first = load_transfer(w)
+    assert first.info["step"] == 3
+    assert main([*base, "--workdir", str(w2), "--init-from", str(w), "--resume"]) == 2
+    assert "not both" in capsys.readouterr().err
+    assert main([*base, "--workdir", str(w2), "--init-from", str(w), "--steps", "1"]) == 0
+    cont = load_transfer(w2)
+    assert cont.info["step"] == 1
+    # Adam's first step moves every parameter by the learning rate (1e-3: m̂/√v̂ = ±1, or 0 where the
+    # gradient is 0) plus lr·wd·|p|; a fresh initialisation would be ~0.1 away
+    a = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(cont.params)])
+    b = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(first.params)])
+    assert np.abs(a - b).max() <= 1e-3 * (1 + 1e-4 * np.abs(b).max()) * 1.001
+    assert np.median(np.abs(a - b)) > 5e-4  # and it did take the step
+    saved = json.loads((w2 / "config.json").read_text())
+    assert saved["init_from"]["step"] == 3 and saved["init_from"]["workdir"] == str(w)
+    assert saved["init_from_path"] == str(w)
+    bundled = jax.tree_util.tree_leaves((M.load(), FD.load()))
+    assert all(np.array_equal(x, y) for x, y in zip(jax.tree_util.tree_leaves((cont.manifold, cont.fdelta)), bundled))
