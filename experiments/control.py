@@ -26,7 +26,7 @@ from jaxcontact import control
 from jaxcontact import datasets as D
 from jaxcontact.core import rotations as rot
 from jaxcontact.manifold import decoded_motion, per_joint, project_clip, sample_clip
-from jaxcontact.metrics import contact_precision_recall, foot_skating, trajectory_error
+from jaxcontact.metrics import contact_precision_recall, event_offsets, foot_skating, trajectory_error
 from jaxcontact.representation.clip import encode_motion
 
 # the sweep's grid: this project's problem (smooth changes from the shifted start) and the paper's (per frame, from h)
@@ -188,6 +188,12 @@ def table5(args):
         r = rows[f"hip scaling {s:g}"]
         within2 = contact_precision_recall([o.contacts for o in outs], [p.contacts for p in proj], tolerance=2)
         r["contact_precision_within_2_frames"], r["contact_recall_within_2_frames"] = within2.precision, within2.recall
+        off = [event_offsets(o.contacts, q.contacts) for o, q in zip(outs, proj)]
+        for kind in ("touch_down", "lift_off"):  # the stance's ends: where the events move, and by how much
+            o = np.concatenate([x[kind] for x in off])
+            r[f"{kind}_offset_frames_mean"] = float(o.mean())
+            r[f"{kind}_offset_within_1_frame"] = float(np.mean(np.abs(o) <= 1))
+        r["events_unmatched_within_5_frames"] = int(sum(x["unmatched"] for x in off))
         r["stance_share"] = float(np.mean([o.contacts.mean() for o in outs]))
         r["stance_share_unscaled"] = float(np.mean([p.contacts.mean() for p in proj]))
         rows[f"hip scaling {s:g}"]["distance_ratio"] = float(np.mean(ratio))

@@ -18,6 +18,7 @@ Results go to experiments/results/transfer/<study>/. Pairs come from the test ta
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 from common import RUNS, bandai_folders, record_run, run_dir, write_json
@@ -166,8 +167,7 @@ def cmd_bundle(args):
         "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
                                    "validation takes left out), with the bundled manifold and f_δ frozen",
                      "licence": LICENCE, "config": "cpu",
-                     "command": "jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 "
-                                f"--config cpu --workdir runs/transfer/{args.run}",
+                     "command": _train_commands(args.run),
                      "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
                      "evaluated_by": ev["command"]},
         "style-classifier": {"trained_on": "Bandai-Namco dataset 2 training split (validation takes left out)",
@@ -184,6 +184,21 @@ def cmd_bundle(args):
                        check=True)
         record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
     record_reference()
+
+
+def _train_commands(run):
+    """The commands that trained ``runs/transfer/<run>``: its own and, for a run continued from another
+    (``--init-from``), those of the run it started from first."""
+    cfg = json_load(RUNS / "transfer" / run / "config.json")
+    t = cfg["train"]
+    cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
+           f"--workdir runs/transfer/{run}")
+    if "init_from_path" not in cfg:
+        return cmd
+    parent = Path(cfg["init_from_path"]).name
+    cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
+            f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}")
+    return f"{_train_commands(parent)} && {cmd}"
 
 
 def json_load(path):

@@ -21,6 +21,7 @@ __all__ = [
     "contact_events",
     "match_events",
     "contact_precision_recall",
+    "event_offsets",
     "foot_skating",
     "trajectory_error",
     "frechet_distance",
@@ -82,6 +83,25 @@ def match_events(pred, ref, tolerance: int = 1) -> int:
             used_r.add(j)
             n += 1
     return n
+
+
+def event_offsets(pred, ref, max_offset: int = 5) -> dict:
+    """Where a prediction's contact events sit relative to the reference's: for every reference event, the
+    signed frame offset (predicted − reference) of the nearest predicted event of the same leg and kind
+    within ``max_offset`` frames (the earlier one on a tie). ``pred`` and ``ref`` are ``(F, L)`` binary
+    contacts. Returns ``{"touch_down": offsets, "lift_off": offsets, "unmatched": count}`` (integer
+    arrays); a stance that lengthens at both ends shows as negative touch-down and positive lift-off
+    offsets."""
+    ep, er = contact_events(pred), contact_events(ref)
+    out = {1: [], -1: []}
+    unmatched = 0
+    for leg, kind, frame in er:
+        cands = sorted((abs(f - frame), f - frame) for l, k, f in ep if l == leg and k == kind and abs(f - frame) <= max_offset)
+        if cands:
+            out[kind].append(cands[0][1])
+        else:
+            unmatched += 1
+    return {"touch_down": np.asarray(out[1], int), "lift_off": np.asarray(out[-1], int), "unmatched": unmatched}
 
 
 def contact_precision_recall(pred_clips, ref_clips, tolerance: int = 1) -> ContactCounts:

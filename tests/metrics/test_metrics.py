@@ -156,3 +156,24 @@ def test_closest_first_matching_where_in_order_matching_differs():
         shifted = np.concatenate([np.repeat(ref[:1], shift, axis=0), ref[:-shift]])
         r = M.contact_precision_recall([shifted], [ref])
         assert (r.matched, r.predicted, r.reference) == (matched, predicted, 8), shift
+
+
+def test_event_offsets_by_hand():
+    from jaxcontact.metrics import event_offsets
+
+    ref = np.zeros((20, 2), int)
+    ref[5:10, 0] = 1  # left: down at 5, up at 10
+    ref[12:15, 1] = 1  # right: down at 12, up at 15
+    pred = np.zeros((20, 2), int)
+    pred[4:12, 0] = 1  # one frame early, two late
+    pred[1:3, 1] = 1  # a right stance far from the reference's (beyond 5 frames of 12 and 15: both unmatched)
+    pred[16:18, 0] = 1  # a left stance with no reference event near
+    r = event_offsets(pred, ref)
+    assert r["touch_down"].tolist() == [-1] and r["lift_off"].tolist() == [2] and r["unmatched"] == 2
+    # the nearest of two, the earlier on a tie; offsets beyond max_offset count as unmatched
+    pred = np.zeros((20, 2), int)
+    pred[3:4, 0] = 1
+    pred[7:8, 0] = 1  # down at 3 and at 7 (both 2 from 5): the earlier; up at 4 and 8 (6 and 2 from 10)
+    r = event_offsets(pred, ref, max_offset=5)
+    assert r["touch_down"].tolist() == [-2] and r["lift_off"].tolist() == [-2] and r["unmatched"] == 2
+    assert event_offsets(pred, ref, max_offset=1)["unmatched"] == 4
