@@ -17,7 +17,7 @@ class UsageError(ValueError):
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
 # the contact edit's defaults
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
-TRANSFER_CONFIGS = ("cpu", "paper", "tiny")
+TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")
 DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu")

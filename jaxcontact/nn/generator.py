@@ -52,7 +52,9 @@ class GeneratorConfig:
     ``attention_dim``: the query/key width of the body-part attention (ASSUMED 64). ``width``, ``layers``,
     ``heads``, ``ffn``, ``dropout``: the transformer (3 layers of width 256 in the paper; heads, FFN and
     dropout ASSUMED from the manifold). ``latent_tokens``, ``latent_width``: the manifold's latent shape
-    (set from the manifold the generator is trained with).
+    (set from the manifold the generator is trained with). ``hip_residual``: False is the paper's head (a
+    linear layer gives H); True (a departure) adds that layer's output to the hip signal the trajectory
+    code was made from (``hip_base`` of :meth:`Generator.generate`), so the head predicts a correction.
     """
 
     channels: tuple[int, int, int, int] = (64, 128, 256, 512)
@@ -68,6 +70,7 @@ class GeneratorConfig:
     latent_tokens: int = 8
     latent_width: int = 256
     max_frames: int = 256
+    hip_residual: bool = False
 
     def __post_init__(self):
         for name in ("channels", "kernels", "trajectory"):
@@ -223,8 +226,10 @@ class Generator(nn.Module):
     def trajectory(self, h):
         return self.trajectory_cnn(h)
 
-    def generate(self, z_s, z_ct, z_tj, *, deterministic=True):
+    def generate(self, z_s, z_ct, z_tj, *, hip_base=None, deterministic=True):
         c = self.cfg
+        if c.hip_residual and hip_base is None:
+            raise ValueError("a generator with hip_residual=True needs hip_base, the hip signal z_tj was made from")
         B, T4, P, _ = z_ct.shape
         T = 4 * T4
         if T > c.max_frames:
@@ -243,7 +248,9 @@ class Generator(nn.Module):
         f = jnp.concatenate([f, jnp.broadcast_to(self.tokens, (B,) + self.tokens.shape)], axis=1)
         for blk in self.blocks:
             f = blk(f, deterministic=deterministic)
-        return self.hip_head(f[:, :T]), self.z_head(f[:, T:])
+        H = self.hip_head(f[:, :T])
+        return (H + hip_base if c.hip_residual else H), self.z_head(f[:, T:])
 
     def __call__(self, x_s, x_ct, h, *, deterministic=True):
-        return self.generate(self.style(x_s), self.contact(x_ct), self.trajectory(h), deterministic=deterministic)
+        return self.generate(self.style(x_s), self.contact(x_ct), self.trajectory(h), hip_base=h,
+                             deterministic=deterministic)

@@ -86,7 +86,7 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     z_ct = lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
     z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
-    H, z = generate(model, z_s, z_ct, z_tj)
+    H, z = generate(model, z_s, z_ct, z_tj, hip_base=lerp_codes(hc, ht, trajectory_weight))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     return Transferred(y * m.feature_std + m.feature_mean, H[0] * m.hip_std, z[0])

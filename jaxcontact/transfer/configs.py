@@ -7,6 +7,9 @@
   width 32, attention width 16, 3 transformer layers of width 128 (FFN 256), no dropout, batch 16,
   AdamW lr 1e-3 (300 warm-up steps, cosine decay to 5 %, clipping at 1) for 3,000 steps. The rate and
   schedule follow the ``cpu`` manifold's recipe; they were not compared against the paper's 1e-4 here.
+* ``cpu-residual``: ``cpu`` with the ``hip_residual`` departure (the hip head predicts a correction to
+  the trajectory motion's hip signal instead of the signal itself, :class:`GeneratorConfig`); the paper's
+  head is ``cpu``'s.
 * ``tiny``: a few steps, for tests.
 """
 
@@ -35,17 +38,18 @@ class TransferTrainConfig:
     styles_from: str | None = "dataset-2"
 
 
+_CPU_MODEL = GeneratorConfig(channels=(16, 32, 64, 64), style_dim=32, attention_dim=16, width=128, layers=3, ffn=256,
+                             dropout=0.0)
+_CPU_TRAIN = TrainConfig(steps=3000, batch_size=16, learning_rate=1e-3, weight_decay=1e-4, warmup_steps=300,
+                         clip_norm=1.0, lr_schedule="cosine", final_lr_fraction=0.05, checkpoint_every=250, log_every=25)
+
 CONFIGS = {
     "paper": TransferTrainConfig(
         GeneratorConfig(),
         TrainConfig(steps=100000, batch_size=32, learning_rate=1e-4, weight_decay=1e-4, checkpoint_every=1000,
                     log_every=100)),
-    "cpu": TransferTrainConfig(
-        GeneratorConfig(channels=(16, 32, 64, 64), style_dim=32, attention_dim=16, width=128, layers=3, ffn=256,
-                        dropout=0.0),
-        TrainConfig(steps=3000, batch_size=16, learning_rate=1e-3, weight_decay=1e-4, warmup_steps=300,
-                    clip_norm=1.0, lr_schedule="cosine", final_lr_fraction=0.05, checkpoint_every=250,
-                    log_every=25)),
+    "cpu": TransferTrainConfig(_CPU_MODEL, _CPU_TRAIN),
+    "cpu-residual": TransferTrainConfig(dataclasses.replace(_CPU_MODEL, hip_residual=True), _CPU_TRAIN),
     "tiny": TransferTrainConfig(
         GeneratorConfig(channels=(4, 8, 8, 8), trajectory=(4, 8, 8), style_dim=8, attention_dim=4, width=16,
                         layers=1, heads=2, ffn=16, dropout=0.0),

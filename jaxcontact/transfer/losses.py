@@ -97,21 +97,22 @@ def transfer_loss(weights: LossWeights = LossWeights()):
 
         zs_c, zs_s = style_codes(model, x_c), style_codes(model, x_s)
         zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
+
         ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
 
-        def motion(zs, zct, ztj):
-            H, z = generate(model, zs, zct, ztj, rng=next(keys))
+        def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from
+            H, z = generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
             return decode_motion(model, z, H), H
 
-        y_ccc, H_ccc = motion(zs_c, zct_c, ztj_c)
-        y_sss, H_sss = motion(zs_s, zct_s, ztj_s)
-        y_scc, H_scc = motion(zs_s, zct_c, ztj_c)
-        y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c)
+        y_ccc, H_ccc = motion(zs_c, zct_c, ztj_c, h_c)
+        y_sss, H_sss = motion(zs_s, zct_s, ztj_s, h_s)
+        y_scc, H_scc = motion(zs_s, zct_c, ztj_c, h_c)
+        y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c, h_c)
         rec_content = l1(y_ccc, x_c)
         rec = rec_content + l1(y_sss, x_s)
         hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
-        y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc))
-        y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s)
+        y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc), H_scc)
+        y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s, h_s)
         cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
         u = weights.path_unit_cm
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))

@@ -174,10 +174,12 @@ def trajectory_code(model: TransferModel, h):
     return _apply(model, Generator.trajectory, h)
 
 
-def generate(model: TransferModel, z_s, z_ct, z_tj, rng=None):
+def generate(model: TransferModel, z_s, z_ct, z_tj, hip_base=None, rng=None):
     """``(H, z)``: the normalised hip ``(B, T, 3)`` and the latent ``(B, *latent)`` from the three codes
-    (``rng``: dropout, training only)."""
-    return _apply(model, Generator.generate, z_s, z_ct, z_tj, deterministic=rng is None, rng=rng)
+    (``rng``: dropout, training only). ``hip_base``: the normalised hip signal z_tj was made from (needed,
+    and added to the head's output, only with the ``hip_residual`` departure; ignored otherwise)."""
+    base = hip_base if model.config.hip_residual else None
+    return _apply(model, Generator.generate, z_s, z_ct, z_tj, hip_base=base, deterministic=rng is None, rng=rng)
 
 
 def decode_motion(model: TransferModel, z, H):

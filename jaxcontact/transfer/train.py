@@ -111,9 +111,11 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
 def _initial_from(model: TransferModel, frozen: TransferModel):
     """``(init_params, record)`` starting a run from ``model``'s parameters, after checking that it is
     the generator this run would build."""
-    if model.config != frozen.config:
+    to_residual = not model.config.hip_residual and frozen.config.hip_residual
+    if dataclasses.replace(model.config, hip_residual=frozen.config.hip_residual) != frozen.config or (
+            model.config.hip_residual and not frozen.config.hip_residual):
         raise ValueError(f"the model to start from has the generator configuration {model.config}, this run "
-                         f"{frozen.config}")
+                         f"{frozen.config} (only the paper's hip head can be continued as a residual one)")
     if tuple(model.manifold.skeleton.names) != tuple(frozen.manifold.skeleton.names):
         raise ValueError(f"the model to start from is on the skeleton {list(model.manifold.skeleton.names)}, "
                          f"this run on {list(frozen.manifold.skeleton.names)}")
@@ -122,7 +124,9 @@ def _initial_from(model: TransferModel, frozen: TransferModel):
             raise ValueError(f"the model to start from was trained with other encoder statistics ({name}); "
                              "it was trained on other data or another split")
     params = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), model.params)
+    if to_residual:  # a zero correction: the continued run starts with H = the trajectory motion's hip
+        params = {**params, "hip_head": jax.tree_util.tree_map(jnp.zeros_like, params["hip_head"])}
     info = model.info or {}
-    record = {"init_from": {"workdir": info.get("workdir"), "step": info.get("step"),
+    record = {"init_from": {"workdir": info.get("workdir"), "step": info.get("step"), "hip_head_zeroed": bool(to_residual),
                             "encoder_stats_max_diff": float(np.max(np.abs(np.asarray(model.encoder_mean) - frozen.encoder_mean)))}}
     return (lambda rng: params), record
