@@ -45,6 +45,19 @@ def _data_args():
     return ["--data", *[str(p) for p in bandai_folders()]]
 
 
+def _resume(workdir, init_from=None):
+    """At run time: ``--resume`` when ``workdir`` has checkpoints; otherwise nothing, or ``--init-from``
+    for a run continued from another."""
+
+    def flag():
+        if (ROOT / workdir / "checkpoints").is_dir() and any((ROOT / workdir / "checkpoints").iterdir()):
+            return ["--resume"]
+        return [] if init_from is None else ["--init-from", init_from]
+
+    flag.dry = f"[--resume{'' if init_from is None else ' | --init-from ' + init_from}]"
+    return flag
+
+
 def _chosen_gain() -> str:
     sel = json.loads((RESULTS / "manifold" / "sequence-cpu" / "selection.json").read_text())
     return f"{sel['chosen_drift_gain']:g}"
@@ -55,13 +68,13 @@ def stage_commands(stage: str):
     package files it writes."""
     jc = ["jaxcontact"]
     if stage == "fdelta":
-        return [[PY, "experiments/fdelta.py", "--steps", "20000", "--resume"],
+        return [[PY, "experiments/fdelta.py", "--steps", "20000", _resume("runs/fdelta/paper-bandai")],
                 jc + ["export", "fdelta", "--checkpoint", "runs/fdelta/paper-bandai", "--card",
                       "experiments/results/fdelta/paper-bandai/card.json", "-o", "jaxcontact/data/models/fdelta_bandai.msgpack"]
                 ], ["fdelta_bandai.msgpack", "fdelta_bandai.json"]
     if stage == "manifold":
         return [[PY, "experiments/manifold.py", "--variant", "sequence", "--config", "cpu", "--steps", "12000", "--run",
-                 "sequence-cpu", "--keep-checkpoints", "25", "--resume"],
+                 "sequence-cpu", "--keep-checkpoints", "25", _resume("runs/manifold/sequence-cpu")],
                 [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", "sequence-cpu", "--gains", "0",
                  "0.05", "0.1", "0.2", "0.3"],
                 jc + ["export", "manifold", "--checkpoint", "runs/manifold/sequence-cpu", "--card",
@@ -69,10 +82,12 @@ def stage_commands(stage: str):
                       "jaxcontact/data/models/manifold_bandai.msgpack"]
                 ], ["manifold_bandai.msgpack", "manifold_bandai.json"]
     if stage == "classifier":
-        return [jc + ["train-style-classifier", *_data_args(), "--workdir", "runs/classifier/default", "--resume"],
+        return [jc + ["train-style-classifier", *_data_args(), "--workdir", "runs/classifier/default",
+                      _resume("runs/classifier/default")],
                 [PY, "experiments/transfer.py", "classifier", "--run", "default"]], []
     if stage == "transfer":
-        return [jc + ["train-transfer", *_data_args(), "--config", "cpu", "--workdir", "runs/transfer/cpu", "--resume"],
+        return [jc + ["train-transfer", *_data_args(), "--config", "cpu", "--workdir", "runs/transfer/cpu",
+                      _resume("runs/transfer/cpu")],
                 [PY, "experiments/transfer.py", "eval", "--run", "cpu"],
                 [PY, "experiments/transfer.py", "bundle", "--run", "cpu", "--classifier", "default"]
                 ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
@@ -85,7 +100,14 @@ def sha256(path) -> str:
 
 
 def resolved(cmd, dry: bool):
-    return [("<from the selection>" if dry else a()) if callable(a) else a for a in cmd]
+    out = []
+    for a in cmd:
+        if callable(a):
+            v = getattr(a, "dry", "<from the selection>") if dry else a()
+            out += v if isinstance(v, list) else [v]
+        else:
+            out.append(a)
+    return out
 
 
 def main():
