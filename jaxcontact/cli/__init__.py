@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--learning-rate", type=float, help="peak learning rate (default: the configuration's)")
     s.add_argument("--warmup-steps", type=int, help="linear warm-up steps (default: the configuration's)")
     s.add_argument("--seed", type=int, help="data order and pairing seed (default: the configuration's)")
+    s.add_argument("--checkpoint-every", type=int, help="steps between checkpoints (default: the configuration's)")
     s.add_argument("--init-from", metavar="W",
                    help="start from this trained generator (workdir or .msgpack) with a fresh optimiser and schedule")
     s.add_argument("--resume", action="store_true")

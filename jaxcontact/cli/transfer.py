@@ -20,7 +20,8 @@ def cmd_train_transfer(args) -> int:
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS[args.config]
     overrides = {k: v for k, v in (("steps", args.steps), ("learning_rate", args.learning_rate),
-                                    ("warmup_steps", args.warmup_steps), ("seed", args.seed)) if v is not None}
+                                    ("warmup_steps", args.warmup_steps), ("seed", args.seed),
+                                    ("checkpoint_every", args.checkpoint_every)) if v is not None}
     try:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
     except ValueError as e:

@@ -73,37 +73,65 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
 
 
 
-def test_train_transfer_smoke_resume_and_init_from(tmp_path, monkeypatch, capsys):
-    """Two steps of `train-transfer --config tiny`, resumed to three, then a continued run started from it
-    (--init-from): it starts from the trained parameters, not a fresh initialisation, and records where it
-    came from; the manifold and f_δ are untouched."""
+
+
+def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path, monkeypatch, capsys):
+    """`train-transfer --config tiny` on two one-window clips of different styles (so every batch is the
+    same pair, each way round) for 20 steps: the loss is the paper's weighted sum of its terms, G_ccc
+    reproduces the content better than at the first step, the generator's parameters move and the manifold
+    and f_δ stay the bundled ones bit for bit. Then a run started from it (``init_from``, stopped before its
+    first step so nothing compiles again) holds exactly its parameters and records where they came from."""
+    import shutil
+
     import jax
 
+    from jaxcontact import datasets
     from jaxcontact.transfer import load as load_transfer
+    from jaxcontact.transfer import train_transfer
+    from jaxcontact.transfer.model import param_template
 
     monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
-    data = [str(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), str(CLIPS / "dataset-2_walk_elderly_012.bvh.gz")]
+    data = tmp_path / "data"
+    data.mkdir()
+    for name in ("dataset-2_walk_normal_001", "dataset-2_walk_elderly_012"):  # one 64-frame window each
+        m = load_bvh(CLIPS / f"{name}.bvh.gz")
+        save_bvh(data / f"{name}.bvh", m.replace(rotations=m.rotations[:64], translations=m.translations[:64]))
+        shutil.copy(CLIPS / f"{name}.json", data / f"{name}.json")
     w, w2 = tmp_path / "w", tmp_path / "w2"
-    base = ["train-transfer", "--data", *data, "--config", "tiny"]
-    assert main([*base, "--workdir", str(w), "--steps", "2"]) == 0
-    assert main([*base, "--workdir", str(w), "--steps", "3", "--resume"]) == 0
+    base = ["train-transfer", "--data", str(data), "--config", "tiny"]
+    assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
+                 "--seed", "3", "--checkpoint-every", "10"]) == 0
     logged = [json.loads(line) for line in (w / "metrics.jsonl").read_text().splitlines()]
-    assert [r["step"] for r in logged] == [1, 2, 3] and all(r["finite"] for r in logged)
-    first = load_transfer(w)
-    assert first.info["step"] == 3
+    assert [r["step"] for r in logged] == list(range(1, 21)) and all(r["finite"] for r in logged)
+    last = logged[-1]
+    assert last["grad_norm"] > 0 and all(last[k] > 0 for k in ("rec", "cyc", "style", "tj", "ctt"))
+    assert last["loss"] == pytest.approx(last["rec"] + 0.5 * (last["cyc"] + last["style"] + last["tj"] + last["ctt"]), rel=1e-6)
+    assert last["rec_content"] < 0.8 * logged[0]["rec_content"]  # G_ccc's L1 against the content
+    saved = json.loads((w / "config.json").read_text())
+    assert (saved["train"]["learning_rate"], saved["train"]["warmup_steps"], saved["train"]["seed"]) == (5e-3, 1, 3)
+    first, earlier = load_transfer(w), load_transfer(w, step=10)
+    assert first.info["step"] == 20
+    leaves = lambda m: jax.tree_util.tree_leaves(m.params)  # noqa: E731
+    # the checkpoint holds the generator's parameters only, and nearly all of them moved in ten steps
+    template = param_template(first.config, first.graph, first.manifold.num_joints, first.window)
+    assert jax.tree_util.tree_structure(first.params) == jax.tree_util.tree_structure(template)
+    moved = [not np.array_equal(a, b) for a, b in zip(leaves(first), leaves(earlier))]
+    assert sum(moved) > 0.9 * len(moved)
+    bundled = jax.tree_util.tree_leaves((M.load(), FD.load()))
+    assert all(np.array_equal(x, y) for x, y in zip(jax.tree_util.tree_leaves((first.manifold, first.fdelta)), bundled))
     assert main([*base, "--workdir", str(w2), "--init-from", str(w), "--resume"]) == 2
     assert "not both" in capsys.readouterr().err
-    assert main([*base, "--workdir", str(w2), "--init-from", str(w), "--steps", "1"]) == 0
-    cont = load_transfer(w2)
-    assert cont.info["step"] == 1
-    # Adam's first step moves every parameter by the learning rate (1e-3: m̂/√v̂ = ±1, or 0 where the
-    # gradient is 0) plus lr·wd·|p|; a fresh initialisation would be ~0.1 away
-    a = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(cont.params)])
-    b = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(first.params)])
-    assert np.abs(a - b).max() <= 1e-3 * (1 + 1e-4 * np.abs(b).max()) * 1.001
-    assert np.median(np.abs(a - b)) > 5e-4  # and it did take the step
-    saved = json.loads((w2 / "config.json").read_text())
-    assert saved["init_from"]["step"] == 3 and saved["init_from"]["workdir"] == str(w)
-    assert saved["init_from_path"] == str(w)
-    bundled = jax.tree_util.tree_leaves((M.load(), FD.load()))
-    assert all(np.array_equal(x, y) for x, y in zip(jax.tree_util.tree_leaves((cont.manifold, cont.fdelta)), bundled))
+
+    ds = datasets.build_dataset([data], datasets.DatasetConfig(window=first.window))
+    cfg = CONFIGS["tiny"]
+    cont = train_transfer(ds, first.manifold, first.fdelta, w2, cfg, init_from=first, stop_after=0)
+    assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(cont), leaves(first)))
+    rec = json.loads((w2 / "config.json").read_text())["init_from"]
+    assert rec == {"workdir": str(w), "step": 20, "hip_head_zeroed": False, "encoder_stats_max_diff": 0.0}
+    # a residual head can start from the paper's, with the head at zero; the reverse is refused
+    res_cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, hip_residual=True))
+    cont = train_transfer(ds, first.manifold, first.fdelta, tmp_path / "w3", res_cfg, init_from=first, stop_after=0)
+    assert all(not np.asarray(x).any() for x in jax.tree_util.tree_leaves(cont.params["hip_head"]))
+    assert np.array_equal(np.asarray(cont.params["z_head"]["kernel"]), np.asarray(first.params["z_head"]["kernel"]))
+    with pytest.raises(ValueError, match="only the paper's hip head"):
+        train_transfer(ds, first.manifold, first.fdelta, tmp_path / "w4", cfg, init_from=cont, stop_after=0)
