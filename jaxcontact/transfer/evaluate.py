@@ -38,7 +38,7 @@ from ..classifier.train import labelled_clips
 from ..datasets import WindowDataset
 from ..fdelta import model as fdm
 from ..manifold import model as mm
-from ..metrics import contact_precision_recall, foot_skating, frechet_distance
+from ..metrics import contact_precision_recall, foot_skating, frechet_distance, trajectory_error
 from ..representation.contacts import foot_contacts
 from ..representation.features import integrate_hip
 from .api import transfer
@@ -168,12 +168,10 @@ def dial_quantities(outputs: list[dict], style_label) -> dict:
     start); and the content's own: ``path_cm_to_content``, ``contact_precision_vs_content``,
     ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``."""
     tgt = np.asarray(style_label)[: len(outputs)]
-    lg = np.stack([o["logits"] for o in outputs])
-    p = np.exp(lg - lg.max(-1, keepdims=True))
-    p /= p.sum(-1, keepdims=True)
+    p = _softmax(np.stack([o["logits"] for o in outputs]))
     cs = contact_precision_recall([o["contacts"] for o in outputs], [o["style_contacts"] for o in outputs])
     cc = contact_precision_recall([o["contacts"] for o in outputs], [o["content_contacts"] for o in outputs])
-    dist = lambda a, b: float(np.linalg.norm(_path(a)[0][:, [0, 2]] - _path(b)[0][:, [0, 2]], axis=-1).mean())  # noqa: E731
+    dist = lambda a, b: trajectory_error(*_path(a), *_path(b))[0]  # noqa: E731
     return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
             "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
             "path_cm_to_trajectory_motion": float(np.mean([dist(o["hip"], o["style_hip"]) for o in outputs])),
@@ -199,6 +197,11 @@ def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style:
     return out
 
 
+def _softmax(logits):
+    p = np.exp(logits - logits.max(-1, keepdims=True))
+    return p / p.sum(-1, keepdims=True)
+
+
 def _path(hip):
     pos, yaw = integrate_hip(np.asarray(hip, np.float32))
     return np.asarray(pos), np.asarray(yaw)
@@ -222,8 +225,7 @@ def score(outputs: list[dict], pairs: dict, real_embeddings: np.ndarray, *, cont
         res["xz_cm"] = res["angle_rad"] = None
     target = np.asarray(pairs["style_label"][: len(outputs)])
     logits = np.stack([o["logits"] for o in outputs])
-    prob = np.exp(logits - logits.max(-1, keepdims=True))
-    prob /= prob.sum(-1, keepdims=True)
+    prob = _softmax(logits)
     res["sa"] = float(np.mean(np.argmax(logits, -1) == target))
     res["style_probability"] = float(np.mean(prob[np.arange(len(target)), target]))
     res["fmd"] = frechet_distance(np.stack([o["embedding"] for o in outputs]), real_embeddings[: len(outputs)])

@@ -97,7 +97,6 @@ def transfer_loss(weights: LossWeights = LossWeights()):
 
         zs_c, zs_s = style_codes(model, x_c), style_codes(model, x_s)
         zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
-
         ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
 
         def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import jax
@@ -13,7 +12,7 @@ import numpy as np
 from ..datasets import WindowDataset
 from ..fdelta.model import ContactModel
 from ..manifold.model import ManifoldModel
-from ..training import fit
+from ..training import fit, workdir_config
 from .configs import TransferTrainConfig
 from .losses import transfer_loss
 from .model import TransferModel, encoder_stats, init_params, skeleton_graph
@@ -92,7 +91,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     if init_from is not None:
         init, init_record = _initial_from(init_from, frozen)
     elif resume and (Path(workdir) / "config.json").is_file():  # a continued run keeps its origin on resume
-        saved = json.loads((Path(workdir) / "config.json").read_text())
+        saved = workdir_config(workdir, "transfer")
         init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
@@ -112,8 +111,8 @@ def _initial_from(model: TransferModel, frozen: TransferModel):
     """``(init_params, record)`` starting a run from ``model``'s parameters, after checking that it is
     the generator this run would build."""
     to_residual = not model.config.hip_residual and frozen.config.hip_residual
-    if dataclasses.replace(model.config, hip_residual=frozen.config.hip_residual) != frozen.config or (
-            model.config.hip_residual and not frozen.config.hip_residual):
+    same_otherwise = dataclasses.replace(model.config, hip_residual=frozen.config.hip_residual) == frozen.config
+    if not same_otherwise or (model.config.hip_residual and not frozen.config.hip_residual):
         raise ValueError(f"the model to start from has the generator configuration {model.config}, this run "
                          f"{frozen.config} (only the paper's hip head can be continued as a residual one)")
     if tuple(model.manifold.skeleton.names) != tuple(frozen.manifold.skeleton.names):
