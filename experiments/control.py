@@ -6,6 +6,8 @@ Three stages, each writing ``experiments/results/control/<stage>/result.json``:
     python experiments/control.py edit      # switch legs / add one step on the test walks, chosen λ, σ (and the paper's
                                             # per-frame problem on the first 8)
     python experiments/control.py table5    # hip scaling 0.5 / 1.5, hip replacing, projection of raw clips and of samples
+    python experiments/control.py duty      # stance share against walking speed in the data and under hip scaling, and
+                                            # the scaled walks' contact P/R under the three readings of the contact rule
 
 "Walks" are the straight walks (content ``walk``) of Bandai-Namco 1 and 2, whole clips at 30 fps; validation
 takes are the bundled manifold's own (held out of its training), test takes the dataset's held-out split. Every
@@ -228,6 +230,64 @@ def table5(args):
                recipe="Table 5 rows without a generator on the test walks (speed 0.5/1.5, hip replacing, projection)")
 
 
+READINGS = {"project (1 cm², 5 cm above rest)": (1.0, 5.0),
+            "paper, cm (0.02 cm², 10 cm)": (0.02, 10.0),
+            "paper, m (0.02 m² = 200 cm², 10 cm)": (200.0, 10.0)}
+
+
+def duty(args):
+    """Does the manifold change the stance share with speed as the data does? (1) Over the training walks,
+    the stance share (the project's labels) against the mean ground speed; (2) on the test walks, the
+    projection and the ×0.5 / ×1.5 hip-scaled outputs, where their speed and stance share sit against (1);
+    (3) the scaled outputs' contact P/R against the unscaled projection under each reading of supplement
+    Eq. 2 (labels recomputed on the same animations)."""
+    m = jc.load_manifold()
+    speed = lambda c: float(np.sum(np.linalg.norm(np.diff(c.encoded.root_pos[:, [0, 2]], axis=0), axis=-1))  # noqa: E731
+                            / (c.num_frames - 1) * 30.0)
+    data = [(speed(c), float(c.contacts.mean())) for c in (load(s, m.profile) for s in walks("train"))]
+    v, st = np.array(data).T
+    slope, icpt = np.polyfit(v, st, 1)
+    bins = np.quantile(v, [0, 0.25, 0.5, 0.75, 1.0])
+    binned = [{"speed_cm_s": [float(a), float(b)], "clips": int(np.sum((v >= a) & (v <= b))),
+               "stance_share": float(st[(v >= a) & (v <= b)].mean())} for a, b in zip(bins[:-1], bins[1:])]
+    rows = {"data (training walks)": {"clips": len(v), "pearson_r": float(np.corrcoef(v, st)[0, 1]),
+                                      "fit": {"stance_per_100_cm_s": float(slope * 100), "intercept": float(icpt)},
+                                      "quartiles": binned}}
+    clips = [load(s, m.profile) for s in walks("test")]
+    motions = {1.0: [decoded_motion(m, c, project_clip(m, c.features, c.hip), c.hip, "velocity", m.drift_gain)
+                     for c in clips]}
+    for s in (0.5, 1.5):
+        motions[s] = []
+        for c in clips:
+            h = np.asarray(control.scale_speed(c.hip, s))
+            motions[s].append(decoded_motion(m, c, control.decode_along_jit(m, c.features, c.hip, h), h, "velocity",
+                                             m.drift_gain))
+    for s, ms in motions.items():
+        ws = [encode_motion(mo, m.profile) for mo in ms]
+        vs = np.array([speed(w) for w in ws])
+        sh = np.array([w.contacts.mean() for w in ws])
+        r = {"speed_cm_s": float(vs.mean()), "stance_share": float(sh.mean()),
+             "stance_share_the_data_fit_gives": float(np.mean(icpt + slope * vs))}
+        if s != 1.0:
+            for name, (ev, eh) in READINGS.items():
+                lab = lambda mo: encode_motion(mo, m.profile, eps_v=ev, eps_h=eh).contacts  # noqa: E731
+                ref = [lab(mo) for mo in motions[1.0]]
+                got = [lab(mo) for mo in ms]
+                c = contact_precision_recall(got, ref)
+                r[name] = {"contact_precision": c.precision, "contact_recall": c.recall,
+                           "stance_share": float(np.mean([g.mean() for g in got])),
+                           "stance_share_unscaled": float(np.mean([q.mean() for q in ref]))}
+        rows["projection" if s == 1.0 else f"hip scaling {s:g}"] = r
+        print(s, r, flush=True)
+    out = run_dir("control", "duty")
+    cmd = "python experiments/control.py duty"
+    write_json(out / "result.json", {"command": cmd, "rows": rows, "readings": {k: {"eps_v_cm2": a, "eps_h_cm": b}
+                                                                                 for k, (a, b) in READINGS.items()}})
+    record_run("control", "duty", status="study", command=cmd,
+               recipe="stance share against speed in the training walks, under hip scaling on the test walks, and the "
+                      "scaled walks' contact P/R under three readings of the contact rule")
+
+
 def _hip_path(clip, h):
     """The root path a hip signal integrates to, from the clip's first root position and heading."""
     pos, yaw = jc.representation.integrate_hip(jnp.asarray(h))
@@ -243,8 +303,8 @@ def _crop(clip, frames, profile):
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("stage", choices=["sweep", "edit", "table5"])
+    ap.add_argument("stage", choices=["sweep", "edit", "table5", "duty"])
     ap.add_argument("--clips", type=int, help="sweep: only the first N validation walks, printed, not recorded")
     ap.add_argument("--paper-clips", type=int, default=8, help="edit: test walks the paper's per-frame problem is scored on")
     a = ap.parse_args()
-    {"sweep": sweep, "edit": edit, "table5": table5}[a.stage](a)
+    {"sweep": sweep, "edit": edit, "table5": table5, "duty": duty}[a.stage](a)

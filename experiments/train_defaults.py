@@ -13,13 +13,15 @@ Stages, each a list of the committed commands the bundled models were made with 
    it writes), exported with its card.
 3. ``classifier``: the style classifier (``jaxcontact train-style-classifier``) and its held-out accuracy.
 4. ``transfer``: the ``cpu`` generator trained with the bundled manifold and f_δ frozen (so after stages 1-2)
-   (``jaxcontact train-transfer``), its held-out evaluation, then both it and the classifier exported into the
-   package with their cards and the test suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
+   (``jaxcontact train-transfer``) and its held-out evaluation (the paper's hip head), then that run continued
+   with the two departures the bundled generator has (``--init-from``: 2,500 steps with a residual hip head,
+   then 400 with the style loss weighted 100) and its evaluation, then both it and the classifier exported into the package with their
+   cards and the test suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
 
 Training commands resume from their workdirs in ``runs/`` (orbax checkpoints), so a stopped run picks up
 where it was; a stage that finished is recorded in ``runs/train_defaults.json`` with the SHA-256 of the files
 it wrote and is skipped next time (``--force`` reruns it). Every model trained here on Bandai-Namco data is
-CC BY-NC 4.0, as the data; the cards say so. The generator's 3,000 steps took 62 min on this project's
+CC BY-NC 4.0, as the data; the cards say so. The generator's three runs took 62 + 52 + 9.5 min on this project's
 2-core CPU; the manifold's 12,000 steps are the longest stage (run in resumed parts; its log is in
 ``experiments/results/manifold/sequence-cpu/``).
 """
@@ -30,6 +32,7 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from common import RESULTS, ROOT, RUNS, bandai_folders
 
@@ -38,6 +41,9 @@ from jaxcontact.io.storage import atomic_write
 MODELS = ROOT / "jaxcontact" / "data" / "models"
 STATE = RUNS / "train_defaults.json"
 STAGES = ("fdelta", "manifold", "classifier", "transfer")
+# the bundled generator: the cpu run (the paper's head) continued with a residual hip head, then with the style
+# loss weighted 100: two departures (experiments/results/transfer/README.md)
+BUNDLED_TRANSFER = "runs/transfer/cpu-residual-then-style"
 PY = sys.executable
 
 
@@ -89,7 +95,14 @@ def stage_commands(stage: str):
         return [jc + ["train-transfer", *_data_args(), "--config", "cpu", "--workdir", "runs/transfer/cpu",
                       _resume("runs/transfer/cpu")],
                 [PY, "experiments/transfer.py", "eval", "--run", "cpu"],
-                [PY, "experiments/transfer.py", "bundle", "--run", "cpu", "--classifier", "default"]
+                jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "2500", "--learning-rate",
+                      "3e-4", "--warmup-steps", "100", "--seed", "1", "--workdir", "runs/transfer/cpu-residual",
+                      _resume("runs/transfer/cpu-residual", init_from="runs/transfer/cpu")],
+                jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "400", "--learning-rate",
+                      "3e-4", "--warmup-steps", "50", "--seed", "2", "--loss-weight", "style=100", "--workdir",
+                      BUNDLED_TRANSFER, _resume(BUNDLED_TRANSFER, init_from="runs/transfer/cpu-residual")],
+                [PY, "experiments/transfer.py", "eval", "--run", Path(BUNDLED_TRANSFER).name],
+                [PY, "experiments/transfer.py", "bundle", "--run", Path(BUNDLED_TRANSFER).name, "--classifier", "default"]
                 ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
                     "style_classifier_bandai.json"]
     raise ValueError(f"unknown stage {stage!r}; the stages are {STAGES}")

@@ -166,7 +166,8 @@ def cmd_bundle(args):
     cards = {
         "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
                                    "validation takes left out), with the bundled manifold and f_δ frozen",
-                     "licence": LICENCE, "config": "cpu",
+                     "licence": LICENCE, "config": json_load(RUNS / "transfer" / args.run / "config.json")["config"],
+                     "loss_weights": json_load(RUNS / "transfer" / args.run / "config.json")["weights"],
                      "command": _train_commands(args.run),
                      "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
                      "evaluated_by": ev["command"]},
@@ -189,15 +190,18 @@ def cmd_bundle(args):
 def _train_commands(run):
     """The commands that trained ``runs/transfer/<run>``: its own and, for a run continued from another
     (``--init-from``), those of the run it started from first."""
+    from jaxcontact.transfer.losses import LossWeights
+
     cfg = json_load(RUNS / "transfer" / run / "config.json")
     t = cfg["train"]
     cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
            f"--workdir runs/transfer/{run}")
+    weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items() if v != getattr(LossWeights(), k))
     if "init_from_path" not in cfg:
-        return cmd
+        return cmd + weights
     parent = Path(cfg["init_from_path"]).name
     cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
-            f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}")
+            f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}") + weights
     return f"{_train_commands(parent)} && {cmd}"
 
 

@@ -280,7 +280,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     plot_contact_timelines(out / "timeline.png", rows, title="Foot contacts (30 fps): left and right per row")
 
     manifest = {"items": [dataclasses.asdict(i) for i in items], "timeline": "timeline.png", "strips": strips,
-                "clips": DEMO_CLIPS, "seconds_of_motion": seconds, "index": "index.html",
+                "clips": DEMO_CLIPS, "generator_departures": transfer.departures(model),
+                "seconds_of_motion": seconds, "index": "index.html",
                 "wall_seconds": round(time.perf_counter() - t_start, 1)}
     write_index(out, manifest)
     atomic_write(out / "demo.json", json.dumps(manifest, indent=2).encode())
@@ -317,7 +318,8 @@ def write_index(out, manifest: dict) -> Path:
              "motion is reconstructed from its velocities with the manifold's drift gain k = 0.05 (the paper's rule is "
              "k = 0); the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
              "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
-             "frame from h). The project README reports the paper's rule beside each of these on held-out data.</p>"]
+             "frame from h)" + "".join(f"; {esc(d)}" for d in manifest.get("generator_departures", ())) +
+             ". The project README reports the paper's rule beside each of these on held-out data.</p>"]
     for group, its in groups.items():
         parts.append(f"<h2>{esc(group.capitalize())}</h2><div class=\"row\">")
         for it in its:

@@ -23,7 +23,8 @@ def cmd_train_transfer(args) -> int:
                                     ("warmup_steps", args.warmup_steps), ("seed", args.seed),
                                     ("checkpoint_every", args.checkpoint_every)) if v is not None}
     try:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides),
+                                  weights=_loss_weights(cfg.weights, args.loss_weight))
     except ValueError as e:
         raise UsageError(f"train-transfer: {e}") from None
     manifold = load_manifold(args.manifold)
@@ -47,6 +48,23 @@ def cmd_train_transfer(args) -> int:
         report.close()
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
+
+
+def _loss_weights(weights, items):
+    """``weights`` with ``NAME=VALUE`` overrides (``--loss-weight``)."""
+    names = [f.name for f in dataclasses.fields(weights)]
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in names:
+            raise ValueError(f"--loss-weight {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--loss-weight {item!r}: {value!r} is not a number") from None
+        if out[name] < 0 or (name == "path_unit_cm" and out[name] == 0):
+            raise ValueError(f"--loss-weight {item!r}: must be {'> 0' if name == 'path_unit_cm' else '>= 0'}")
+    return dataclasses.replace(weights, **out)
 
 
 def cmd_train_style_classifier(args) -> int:

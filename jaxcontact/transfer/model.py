@@ -202,6 +202,23 @@ def param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames
     return jax.eval_shape(lambda: init_params(cfg, graph, joints, frames))
 
 
+def departures(model: TransferModel) -> list[str]:
+    """How this generator departs from the paper's method, from its configuration and the loss weights it
+    was trained with (``info["loss_weights"]``, recorded by training and carried into exported files):
+    one sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
+    from .losses import LossWeights
+
+    out = []
+    if model.config.hip_residual:
+        out.append("the hip head predicts a correction to the hip signal the trajectory code was made from (the "
+                   "paper's head predicts the whole signal)")
+    paper = LossWeights()
+    for k, v in ((model.info or {}).get("loss_weights") or {}).items():
+        if k != "path_unit_cm" and getattr(paper, k, v) != v:
+            out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
+    return out
+
+
 def config_from_json(d: dict) -> GeneratorConfig:
     return GeneratorConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
@@ -219,7 +236,7 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         cfg = config_from_json(meta["model_config"])
         graph = skeleton_graph(manifold.skeleton, manifold.profile)
         params, step = restore_params(path, param_template(cfg, graph, manifold.num_joints, manifold.window), step)
-        info = {"step": step, "workdir": str(path)}
+        info = {"step": step, "workdir": str(path), **({"loss_weights": meta["weights"]} if "weights" in meta else {})}
     else:
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no style-transfer model here (a training workdir or a .msgpack file)")

@@ -93,6 +93,9 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     elif resume and (Path(workdir) / "config.json").is_file():  # a continued run keeps its origin on resume
         saved = workdir_config(workdir, "transfer")
         init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
+        if "weights" in saved and saved["weights"] != dataclasses.asdict(cfg.weights):
+            raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
+                             f"{dataclasses.asdict(cfg.weights)}; a resumed run keeps its loss")
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,

@@ -2,6 +2,7 @@
 says, the BVH files are on the content's whole skeleton, and the numbers shown are the ones a reader can
 recompute from the written files."""
 
+import html
 import json
 from html.parser import HTMLParser
 
@@ -57,6 +58,12 @@ def test_the_page_refers_to_files_that_exist(demo):
         assert gif.format == "GIF" and gif.n_frames == -(-frames // 33), it["gif"]  # every 33rd frame
     for png in manifest["strips"] + [manifest["timeline"]]:
         assert Image.open(out / png).format == "PNG"
+    # the bundled generator's departures from the paper, read from its configuration and card, are named
+    assert manifest["generator_departures"] == [
+        "the hip head predicts a correction to the hip signal the trajectory code was made from (the paper's head "
+        "predicts the whole signal)", "the style loss term is weighted 100 (the paper: 0.5)"]
+    text = html.unescape((out / "index.html").read_text())
+    assert all(d in text for d in manifest["generator_departures"])
 
 
 def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(demo):

@@ -121,6 +121,13 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert all(np.array_equal(x, y) for x, y in zip(jax.tree_util.tree_leaves((first.manifold, first.fdelta)), bundled))
     assert main([*base, "--workdir", str(w2), "--init-from", str(w), "--resume"]) == 2
     assert "not both" in capsys.readouterr().err
+    assert main([*base, "--workdir", str(w2), "--loss-weight", "styl=2"]) == 2
+    assert "NAME one of cyc, style" in capsys.readouterr().err
+    # a resumed run keeps its loss: other weights are refused before anything trains
+    assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
+                 "--seed", "3", "--checkpoint-every", "10", "--resume", "--loss-weight", "style=2"]) == 1
+    assert "a resumed run keeps its loss" in capsys.readouterr().err
+    assert saved["weights"]["style"] == 0.5
 
     ds = datasets.build_dataset([data], datasets.DatasetConfig(window=first.window))
     cfg = CONFIGS["tiny"]

@@ -166,3 +166,22 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
 
     with pytest.raises(ValueError, match="needs hip_base"):
         res.net.apply({"params": params}, None, None, None, method=Generator.generate)
+
+
+def test_departures_name_the_residual_head_and_reweighted_losses():
+    """The sentences the demo page and model cards show: the paper's generator has none; a residual head
+    and a loss weight other than the paper's 0.5 are named with the paper's value (the path unit is an
+    assumption stated elsewhere, not listed)."""
+    from types import SimpleNamespace
+
+    from jaxcontact.transfer import departures
+
+    paper = SimpleNamespace(config=SimpleNamespace(hip_residual=False),
+                            info={"loss_weights": {"cyc": 0.5, "style": 0.5, "path_unit_cm": 10.0}})
+    assert departures(paper) == []
+    ours = SimpleNamespace(config=SimpleNamespace(hip_residual=True),
+                           info={"loss_weights": {"cyc": 0.5, "style": 100.0, "alpha_tj": 0.2, "path_unit_cm": 1.0}})
+    got = departures(ours)
+    assert len(got) == 2 and "correction" in got[0]
+    assert got[1] == "the style loss term is weighted 100 (the paper: 0.5)"
+    assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={})) == []
