@@ -9,11 +9,13 @@ run's result.json. Writes experiments/results/fdelta/paper-bandai/check.json and
 experiments/results/manifold/sequence-cpu/check.json; exits non-zero if any number differs by more than
 the tolerance. The style classifier and the generator are checked against their model cards (test clips
 and windows; the 256 test pairs of the three experiments and the z-swap), written to
-experiments/results/transfer/classifier-default/check.json and experiments/results/transfer/cpu/check.json.
+experiments/results/transfer/classifier-default/check.json and experiments/results/transfer/<run>/check.json (the
+generator's run, read from its card).
 """
 
 import argparse
 import json
+import re
 import sys
 import time
 
@@ -92,7 +94,8 @@ def check_classifier_transfer(ds, models, tol):
                 out[f"{exp} {f}"] = compare(f"generator, {exp} {f}", got[exp][f], ref[exp][f], TRANSFER_KEYS, tol)
         out["zswap"] = compare("z-swap", got["zswap"], ref["zswap"], TRANSFER_KEYS, tol)
         out["seconds"] = round(time.time() - t0, 1)
-        write_json(RESULTS / "transfer" / "cpu" / "check.json", out)
+        run = re.search(r"--run (\S+)", model.info.get("evaluated_by", "")).group(1)  # the run it was exported from
+        write_json(RESULTS / "transfer" / run / "check.json", out)
         ok &= all(v["passed"] for v in out.values() if isinstance(v, dict))
     return ok
 
