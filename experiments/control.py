@@ -8,6 +8,8 @@ Three stages, each writing ``experiments/results/control/<stage>/result.json``:
     python experiments/control.py table5    # hip scaling 0.5 / 1.5, hip replacing, projection of raw clips and of samples
     python experiments/control.py duty      # stance share against walking speed in the data and under hip scaling, and
                                             # the scaled walks' contact P/R under the three readings of the contact rule
+    python experiments/control.py keep-timing --clips 8   # hip scaling followed by Eq. 6 towards the unscaled
+                                            # timing, on validation walks: does f_δ's agreement carry to the labels?
 
 "Walks" are the straight walks (content ``walk``) of Bandai-Namco 1 and 2, whole clips at 30 fps; validation
 takes are the bundled manifold's own (held out of its training), test takes the dataset's held-out split. Every
@@ -288,6 +290,47 @@ def duty(args):
                       "scaled walks' contact P/R under three readings of the contact rule")
 
 
+def keep_timing(args):
+    """Scale the hip by 0.5 / 1.5, then solve Eq. 6 (``edit_hip``) from the scaled hip towards the unscaled
+    projection's contact labels, decode and label the written animation: contact P/R against the unscaled
+    projection, the distance ratio, convergence and the stance share, at the chosen (λ, σ) and σ = 10, on the
+    first ``--clips`` validation walks (a probe, not a test-walk result)."""
+    m, fd = jc.load_manifold(), jc.load_fdelta()
+    clips = [load(s, m.profile) for s in walks("val")[: args.clips or None]]
+    proj = [written(c, m, project_clip(m, c.features, c.hip), c.hip) for c in clips]
+    dist = lambda q: float(np.sum(np.linalg.norm(np.diff(q[:, [0, 2]], axis=0), axis=-1)))  # noqa: E731
+    chosen = json.loads((RESULTS / "control" / "sweep" / "result.json").read_text())["chosen"]
+    rows = []
+    for s in (0.5, 1.5):
+        for lam, sigma in ((chosen["lam"], chosen["sigma"]), (chosen["lam"], 10.0)):
+            outs, ratio, conv = [], [], 0
+            for c, p in zip(clips, proj):
+                hs = np.asarray(control.scale_speed(c.hip, s))
+                hh, rep = control.edit_hip(fd, hs, p.contacts.astype(np.float32), lam, sigma)
+                hh = np.asarray(hh)
+                w = written(c, m, control.decode_along_jit(m, c.features, c.hip, hh), hh)
+                outs.append(w)
+                ratio.append(dist(w.encoded.root_pos) / dist(p.encoded.root_pos))
+                conv += bool(rep.converged)
+            cp = contact_precision_recall([o.contacts for o in outs], [p.contacts for p in proj])
+            plain = []
+            for c in clips:
+                hs = np.asarray(control.scale_speed(c.hip, s))
+                plain.append(written(c, m, control.decode_along_jit(m, c.features, c.hip, hs), hs))
+            cq = contact_precision_recall([o.contacts for o in plain], [p.contacts for p in proj])
+            rows.append({"scale": s, "lam": lam, "sigma": sigma, "contact_precision": cp.precision,
+                         "contact_recall": cp.recall, "plain_scaling_precision": cq.precision,
+                         "plain_scaling_recall": cq.recall, "distance_ratio": float(np.mean(ratio)),
+                         "converged": conv, "clips": len(clips),
+                         "stance_share": float(np.mean([o.contacts.mean() for o in outs])),
+                         "stance_share_unscaled": float(np.mean([p.contacts.mean() for p in proj]))})
+            print(rows[-1], flush=True)
+    cmd = f"python experiments/control.py keep-timing --clips {args.clips}"
+    write_json(run_dir("control", "keep-timing") / "result.json", {"command": cmd, "split": "val", "rows": rows})
+    record_run("control", "keep-timing", status="study", command=cmd,
+               recipe="hip scaling then Eq. 6 towards the unscaled timing, on validation walks")
+
+
 def _hip_path(clip, h):
     """The root path a hip signal integrates to, from the clip's first root position and heading."""
     pos, yaw = jc.representation.integrate_hip(jnp.asarray(h))
@@ -303,8 +346,8 @@ def _crop(clip, frames, profile):
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("stage", choices=["sweep", "edit", "table5", "duty"])
-    ap.add_argument("--clips", type=int, help="sweep: only the first N validation walks, printed, not recorded")
+    ap.add_argument("stage", choices=["sweep", "edit", "table5", "duty", "keep-timing"])
+    ap.add_argument("--clips", type=int, help="sweep: only the first N validation walks, printed, not recorded; keep-timing: the first N")
     ap.add_argument("--paper-clips", type=int, default=8, help="edit: test walks the paper's per-frame problem is scored on")
     a = ap.parse_args()
-    {"sweep": sweep, "edit": edit, "table5": table5, "duty": duty}[a.stage](a)
+    {"sweep": sweep, "edit": edit, "table5": table5, "duty": duty, "keep-timing": keep_timing}[a.stage](a)
