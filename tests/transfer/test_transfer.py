@@ -146,7 +146,7 @@ def test_transfer_clip_any_length_and_errors(tiny):
 
 def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     """The ``hip_residual`` departure: with its head at zero, H is the trajectory motion's hip (lerped with
-    the trajectory dial, worked out here with numpy), and the loss's hip terms vanish. Without the base the
+    the trajectory dial, worked out here with numpy), and the loss's hip terms vanish (to rounding). Without the base the
     generator refuses."""
     model, clip = tiny
     cfg = dataclasses.replace(model.config, hip_residual=True)
@@ -159,9 +159,10 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     assert np.abs(H - want).max() < 1e-5 * max(1.0, np.abs(want).max())
     assert np.abs(want - np.asarray(a[1])).max() > 1e-2  # and the mix is not the content's hip alone
     x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
-    _, aux = transfer_loss()(params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}, jax.random.PRNGKey(0),
-                             dataclasses.replace(res, params=None))
-    assert float(aux["tj"]) == 0.0 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
+    # compiled (8 s) rather than eager (18 s); XLA may fuse the two identical path integrations differently
+    _, aux = jax.jit(transfer_loss())(params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]},
+                                      jax.random.PRNGKey(0), dataclasses.replace(res, params=None))
+    assert float(aux["tj"]) < 1e-10 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
     from jaxcontact.nn.generator import Generator
 
     with pytest.raises(ValueError, match="needs hip_base"):
