@@ -35,19 +35,10 @@ def pytest_unconfigure(config):
         shutil.rmtree(os.environ["JAXCONTACT_TEST_XLA_CACHE"], ignore_errors=True)
 
 
-# modules holding the suite's longest tests (``--durations``), run first so that two workers finish together
-# rather than one waiting on a long test picked up last; the order of everything else is kept
-SLOW_FIRST = ("cli/test_cli_transfer.py", "test_readme.py", "transfer/test_transfer.py", "cli/test_cli_demo.py",
-              "cli/test_cli_models.py", "transfer/test_dials.py", "manifold/test_manifold.py", "test_bundled_models.py")
-
-
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if "mocap" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.shared)
-    rank = {m: k for k, m in enumerate(SLOW_FIRST)}
-    module = lambda item: item.nodeid.split("::")[0].removeprefix("tests/")  # noqa: E731
-    items[:] = sorted(items, key=lambda item: rank.get(module(item), len(rank)))
 
 
 @pytest.fixture(scope="session")
