@@ -185,14 +185,16 @@ def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style:
                grid=DIAL_GRID, batch: int = 32, eps=None) -> dict:
     """Each dial over ``grid`` with the other two at 0, the style window being the other motion of all three:
     ``{"style": [{"weight": w, **dial_quantities}, ...], "contact": ..., "trajectory": ...}``."""
-    out = {}
+    out, done = {}, {}
     for dial, i in (("style", 0), ("contact", 1), ("trajectory", 2)):
         rows = []
         for w in grid:
             weights = [0.0, 0.0, 0.0]
             weights[i] = float(w)
-            res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps)
-            rows.append({"weight": float(w), **dial_quantities(res, style_label)})
+            if tuple(weights) not in done:  # the all-zero point is shared by the three dials
+                res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps)
+                done[tuple(weights)] = dial_quantities(res, style_label)
+            rows.append({"weight": float(w), **done[tuple(weights)]})
         out[dial] = rows
     return out
 

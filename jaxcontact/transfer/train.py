@@ -77,6 +77,11 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
                          f"{list(manifold.skeleton.names)}")
     if ds.config.window != manifold.window:
         raise ValueError(f"the dataset's windows have {ds.config.window} frames, the manifold's {manifold.window}")
+    if resume and (Path(workdir) / "config.json").is_file():  # refused before anything is built
+        saved = workdir_config(workdir, "transfer")
+        if "weights" in saved and saved["weights"] != dataclasses.asdict(cfg.weights):
+            raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
+                             f"{dataclasses.asdict(cfg.weights)}; a resumed run keeps its loss")
     ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
     pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed)
     gcfg = dataclasses.replace(cfg.model, latent_tokens=manifold.latent_shape(manifold.window)[0],
@@ -93,9 +98,6 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     elif resume and (Path(workdir) / "config.json").is_file():  # a continued run keeps its origin on resume
         saved = workdir_config(workdir, "transfer")
         init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
-        if "weights" in saved and saved["weights"] != dataclasses.asdict(cfg.weights):
-            raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
-                             f"{dataclasses.asdict(cfg.weights)}; a resumed run keeps its loss")
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,

@@ -125,12 +125,17 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert "NAME one of cyc, style" in capsys.readouterr().err
     # a resumed run keeps its loss: other weights are refused before anything trains
     assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
-                 "--seed", "3", "--checkpoint-every", "10", "--resume", "--loss-weight", "style=2"]) == 1
+                 "--seed", "3", "--checkpoint-every", "10", "--resume", "--loss-weight", "style=2"]) == 2
     assert "a resumed run keeps its loss" in capsys.readouterr().err
     assert saved["weights"]["style"] == 0.5
 
     ds = datasets.build_dataset([data], datasets.DatasetConfig(window=first.window))
     cfg = CONFIGS["tiny"]
+    from jaxcontact.transfer import LossWeights
+
+    with pytest.raises(ValueError, match="a resumed run keeps its loss"):  # the library refuses it too
+        train_transfer(ds, first.manifold, first.fdelta, w, dataclasses.replace(cfg, weights=LossWeights(style=2.0)),
+                       resume=True)
     cont = train_transfer(ds, first.manifold, first.fdelta, w2, cfg, init_from=first, stop_after=0)
     assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(cont), leaves(first)))
     rec = json.loads((w2 / "config.json").read_text())["init_from"]
