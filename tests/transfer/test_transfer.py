@@ -154,7 +154,7 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     res = dataclasses.replace(model, config=cfg, params=params)
     a, b = (clip.features[:64], clip.hip[:64]), (clip.features[100:164], clip.hip[100:164])
     w = 0.3  # both motions' hips in the mix
-    H = np.asarray(transfer(res, a, b, style_weight=0.7, contact_weight=0.2, trajectory_weight=w).hip)
+    H = np.asarray(jax.jit(transfer)(res, a, b, style_weight=0.7, contact_weight=0.2, trajectory_weight=w).hip)  # 3 s, eager 12
     want = (1 - w) * np.asarray(a[1], np.float64) + w * np.asarray(b[1], np.float64)
     assert np.abs(H - want).max() < 1e-5 * max(1.0, np.abs(want).max())
     assert np.abs(want - np.asarray(a[1])).max() > 1e-2  # and the mix is not the content's hip alone
