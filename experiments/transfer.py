@@ -153,6 +153,26 @@ def cmd_dials(args):
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}.json", out)
 
 
+def cmd_per_style(args):
+    """SA of style transfer at 1.0 and of the z-swap, by the style motion's label, on the eval pairs."""
+    from jaxcontact.transfer.evaluate import draw_pairs, run_windows
+
+    ds = _dataset()
+    model, clf = _load(args.run)
+    P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
+    lab = np.asarray(P["style_label"])
+    out = {"command": f"python experiments/transfer.py per-style --run {args.run} --pairs {args.pairs} --split {args.split}",
+           "pairs": args.pairs, "split": args.split}
+    for name, zswap in (("style_1.0", False), ("zswap", True)):
+        res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0), zswap=zswap)
+        pred = np.array([int(np.argmax(r["logits"])) for r in res])
+        out[name] = {"sa": float(np.mean(pred == lab)),
+                     "by_style": {clf.labels[k]: {"right": int(np.sum((pred == lab) & (lab == k))), "pairs": int(np.sum(lab == k))}
+                                  for k in range(len(clf.labels))}}
+        print(name, f"SA {out[name]['sa']:.3f}", {k: f"{v['right']}/{v['pairs']}" for k, v in out[name]["by_style"].items()})
+    write_json(run_dir("transfer", args.run) / f"per_style_{args.split}.json", out)
+
+
 def cmd_bundle(args):
     """Export the generator and the classifier into the package with their model cards, then record the
     numbers the test suite re-checks on its small subset of held-out takes."""
@@ -244,14 +264,15 @@ def main():
     s = sub.add_parser("bundle")
     s.add_argument("--run", default="cpu")
     s.add_argument("--classifier", default="default")
-    for name in ("eval", "dials"):
+    for name in ("eval", "dials", "per-style"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
-        s.add_argument("--pairs", type=int, default=256 if name == "eval" else 64)
+        s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
         s.add_argument("--split", choices=("val", "test"), default="test")
         s.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "bundle": cmd_bundle}[args.cmd](args)
+    {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
+     "bundle": cmd_bundle}[args.cmd](args)
 
 
 if __name__ == "__main__":
