@@ -153,6 +153,11 @@ def edit(args):
     print(json.dumps(rows, indent=1))
 
 
+def _path_length(root_pos):
+    """Ground distance travelled (cm) along a root path ``(F, 3)``."""
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(root_pos)[:, [0, 2]], axis=0), axis=-1)))
+
+
 def _path_metrics(w, pos, yaw):
     return trajectory_error(w.encoded.root_pos, w.encoded.root_yaw, pos, yaw)
 
@@ -185,8 +190,7 @@ def table5(args):
             w = written(c, m, control.decode_along_jit(m, c.features, c.hip, h), h)
             outs.append(w)
             refs.append(_hip_path(c, h))
-            d = lambda q: float(np.sum(np.linalg.norm(np.diff(q[:, [0, 2]], axis=0), axis=-1)))  # noqa: E731
-            ratio.append(d(w.encoded.root_pos) / d(p.encoded.root_pos))
+            ratio.append(_path_length(w.encoded.root_pos) / _path_length(p.encoded.root_pos))
         add(f"hip scaling {s:g}", proj, outs, refs,
             "D(z, s·(v_x, v_z), ω_y); contacts against the unscaled projection, path against the scaled hip's")
         r = rows[f"hip scaling {s:g}"]
@@ -244,8 +248,7 @@ def duty(args):
     (3) the scaled outputs' contact P/R against the unscaled projection under each reading of supplement
     Eq. 2 (labels recomputed on the same animations)."""
     m = jc.load_manifold()
-    speed = lambda c: float(np.sum(np.linalg.norm(np.diff(c.encoded.root_pos[:, [0, 2]], axis=0), axis=-1))  # noqa: E731
-                            / (c.num_frames - 1) * 30.0)
+    speed = lambda c: _path_length(c.encoded.root_pos) / (c.num_frames - 1) * 30.0  # noqa: E731
     data = [(speed(c), float(c.contacts.mean())) for c in (load(s, m.profile) for s in walks("train"))]
     v, st = np.array(data).T
     slope, icpt = np.polyfit(v, st, 1)
@@ -264,6 +267,8 @@ def duty(args):
             h = np.asarray(control.scale_speed(c.hip, s))
             motions[s].append(decoded_motion(m, c, control.decode_along_jit(m, c.features, c.hip, h), h, "velocity",
                                              m.drift_gain))
+    label = lambda mo, ev, eh: encode_motion(mo, m.profile, eps_v=ev, eps_h=eh).contacts  # noqa: E731
+    unscaled = {name: [label(mo, ev, eh) for mo in motions[1.0]] for name, (ev, eh) in READINGS.items()}
     for s, ms in motions.items():
         ws = [encode_motion(mo, m.profile) for mo in ms]
         vs = np.array([speed(w) for w in ws])
@@ -272,9 +277,7 @@ def duty(args):
              "stance_share_the_data_fit_gives": float(np.mean(icpt + slope * vs))}
         if s != 1.0:
             for name, (ev, eh) in READINGS.items():
-                lab = lambda mo: encode_motion(mo, m.profile, eps_v=ev, eps_h=eh).contacts  # noqa: E731
-                ref = [lab(mo) for mo in motions[1.0]]
-                got = [lab(mo) for mo in ms]
+                ref, got = unscaled[name], [label(mo, ev, eh) for mo in ms]
                 c = contact_precision_recall(got, ref)
                 r[name] = {"contact_precision": c.precision, "contact_recall": c.recall,
                            "stance_share": float(np.mean([g.mean() for g in got])),
@@ -298,10 +301,14 @@ def keep_timing(args):
     m, fd = jc.load_manifold(), jc.load_fdelta()
     clips = [load(s, m.profile) for s in walks("val")[: args.clips or None]]
     proj = [written(c, m, project_clip(m, c.features, c.hip), c.hip) for c in clips]
-    dist = lambda q: float(np.sum(np.linalg.norm(np.diff(q[:, [0, 2]], axis=0), axis=-1)))  # noqa: E731
     chosen = json.loads((RESULTS / "control" / "sweep" / "result.json").read_text())["chosen"]
     rows = []
     for s in (0.5, 1.5):
+        plain = []  # plain scaling, the reference the solves are compared with
+        for c in clips:
+            hs = np.asarray(control.scale_speed(c.hip, s))
+            plain.append(written(c, m, control.decode_along_jit(m, c.features, c.hip, hs), hs))
+        cq = contact_precision_recall([o.contacts for o in plain], [p.contacts for p in proj])
         for lam, sigma in ((chosen["lam"], chosen["sigma"]), (chosen["lam"], 10.0)):
             outs, ratio, conv = [], [], 0
             for c, p in zip(clips, proj):
@@ -310,14 +317,9 @@ def keep_timing(args):
                 hh = np.asarray(hh)
                 w = written(c, m, control.decode_along_jit(m, c.features, c.hip, hh), hh)
                 outs.append(w)
-                ratio.append(dist(w.encoded.root_pos) / dist(p.encoded.root_pos))
+                ratio.append(_path_length(w.encoded.root_pos) / _path_length(p.encoded.root_pos))
                 conv += bool(rep.converged)
             cp = contact_precision_recall([o.contacts for o in outs], [p.contacts for p in proj])
-            plain = []
-            for c in clips:
-                hs = np.asarray(control.scale_speed(c.hip, s))
-                plain.append(written(c, m, control.decode_along_jit(m, c.features, c.hip, hs), hs))
-            cq = contact_precision_recall([o.contacts for o in plain], [p.contacts for p in proj])
             rows.append({"scale": s, "lam": lam, "sigma": sigma, "contact_precision": cp.precision,
                          "contact_recall": cp.recall, "plain_scaling_precision": cq.precision,
                          "plain_scaling_recall": cq.recall, "distance_ratio": float(np.mean(ratio)),

@@ -182,12 +182,12 @@ def cmd_bundle(args):
 
     models = ROOT / "jaxcontact" / "data" / "models"
     ev = json_load(run_dir("transfer", args.run) / "eval_test.json")
+    run_cfg = json_load(RUNS / "transfer" / args.run / "config.json")
     clf_res = json_load(run_dir("transfer", f"classifier-{args.classifier}") / "result.json")
     cards = {
         "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
                                    "validation takes left out), with the bundled manifold and f_δ frozen",
-                     "licence": LICENCE, "config": json_load(RUNS / "transfer" / args.run / "config.json")["config"],
-                     "loss_weights": json_load(RUNS / "transfer" / args.run / "config.json")["weights"],
+                     "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
                      "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
                      "evaluated_by": ev["command"]},

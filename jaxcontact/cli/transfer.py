@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
-from pathlib import Path
 
 from . import UsageError
 from .data import build_dataset
@@ -29,12 +27,13 @@ def cmd_train_transfer(args) -> int:
                                   weights=_loss_weights(cfg.weights, args.loss_weight))
     except ValueError as e:
         raise UsageError(f"train-transfer: {e}") from None
-    saved = Path(args.workdir) / "config.json"
-    if args.resume and saved.is_file():  # before the data are read: a resumed run keeps its loss
-        was = json.loads(saved.read_text()).get("weights")
-        if was is not None and was != dataclasses.asdict(cfg.weights):
-            raise UsageError(f"train-transfer: {args.workdir} was trained with the loss weights {was}, not "
-                             f"{dataclasses.asdict(cfg.weights)}; a resumed run keeps its loss")
+    if args.resume:  # before the data are read
+        from ..transfer.train import resumed_config
+
+        try:
+            resumed_config(args.workdir, cfg.weights)
+        except ValueError as e:
+            raise UsageError(f"train-transfer: {e}") from None
     manifold = load_manifold(args.manifold)
     fdelta = load_fdelta(args.contact_net)
     start = None

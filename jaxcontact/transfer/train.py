@@ -77,11 +77,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
                          f"{list(manifold.skeleton.names)}")
     if ds.config.window != manifold.window:
         raise ValueError(f"the dataset's windows have {ds.config.window} frames, the manifold's {manifold.window}")
-    if resume and (Path(workdir) / "config.json").is_file():  # refused before anything is built
-        saved = workdir_config(workdir, "transfer")
-        if "weights" in saved and saved["weights"] != dataclasses.asdict(cfg.weights):
-            raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
-                             f"{dataclasses.asdict(cfg.weights)}; a resumed run keeps its loss")
+    saved = resumed_config(workdir, cfg.weights) if resume else None  # refused before anything is built
     ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
     pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed)
     gcfg = dataclasses.replace(cfg.model, latent_tokens=manifold.latent_shape(manifold.window)[0],
@@ -95,8 +91,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     init_record = {}
     if init_from is not None:
         init, init_record = _initial_from(init_from, frozen)
-    elif resume and (Path(workdir) / "config.json").is_file():  # a continued run keeps its origin on resume
-        saved = workdir_config(workdir, "transfer")
+    elif saved is not None:  # a continued run keeps its origin on resume
         init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
@@ -110,6 +105,18 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
                        num_examples=len(pairs.starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after, frozen=frozen)
     return dataclasses.replace(frozen, params=jax.device_get(params), info={"last_metrics": last})
+
+
+def resumed_config(workdir, weights) -> dict | None:
+    """The ``config.json`` of a run to resume in ``workdir`` (None when there is none yet), after checking
+    that it was trained with the loss ``weights``: a resumed run keeps its loss."""
+    if not (Path(workdir) / "config.json").is_file():
+        return None
+    saved = workdir_config(workdir, "transfer")
+    if "weights" in saved and saved["weights"] != dataclasses.asdict(weights):
+        raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
+                         f"{dataclasses.asdict(weights)}; a resumed run keeps its loss")
+    return saved
 
 
 def _initial_from(model: TransferModel, frozen: TransferModel):
