@@ -112,11 +112,25 @@ def cmd_probe(args):
     write_json(run_dir("transfer", "probe") / "result.json", out)
 
 
+def _classifier_path(name="default"):
+    """``runs/classifier/<name>``, or, where that workdir is not on this machine, the bundled classifier when
+    its card says it was trained there (the export keeps the float32 parameters, so the numbers are the same)."""
+    from jaxcontact.classifier import DEFAULT_CLASSIFIER
+
+    work = RUNS / "classifier" / name
+    if work.is_dir():
+        return work
+    bundled = json_load(DEFAULT_CLASSIFIER.with_suffix(".json"))
+    if bundled.get("info", {}).get("command", "").endswith(f"--workdir runs/classifier/{name}"):
+        return DEFAULT_CLASSIFIER
+    raise FileNotFoundError(f"{work}: no such classifier run, and the bundled classifier was not trained there")
+
+
 def _load(run, classifier="default"):
     from jaxcontact.classifier import load as load_clf
     from jaxcontact.transfer import load
 
-    return load(RUNS / "transfer" / run), load_clf(RUNS / "classifier" / classifier)
+    return load(RUNS / "transfer" / run), load_clf(_classifier_path(classifier))
 
 
 def cmd_eval(args):
@@ -196,9 +210,10 @@ def cmd_bundle(args):
                              "held_out": {k: clf_res["test"][k] for k in ("clip_accuracy", "window_accuracy", "clips",
                                                                           "windows", "labels", "confusion")}},
     }
-    for kind, ckpt, out in (("transfer", RUNS / "transfer" / args.run, models / "transfer_bandai.msgpack"),
-                            ("style-classifier", RUNS / "classifier" / args.classifier,
-                             models / "style_classifier_bandai.msgpack")):
+    exports = [("transfer", RUNS / "transfer" / args.run, models / "transfer_bandai.msgpack")]
+    if _classifier_path(args.classifier).is_dir():  # otherwise the bundled classifier is that run's already
+        exports.append(("style-classifier", RUNS / "classifier" / args.classifier, models / "style_classifier_bandai.msgpack"))
+    for kind, ckpt, out in exports:
         card = run_dir("transfer", args.run if kind == "transfer" else f"classifier-{args.classifier}") / "card.json"
         write_json(card, cards[kind])
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out)],
@@ -217,8 +232,13 @@ def _train_commands(run):
     cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
            f"--workdir runs/transfer/{run}")
     weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items() if v != getattr(LossWeights(), k))
-    if "init_from_path" not in cfg:
-        return cmd + weights
+    if "init_from_path" not in cfg:  # the configuration's recipe, with what the command line changed
+        from jaxcontact.transfer import CONFIGS
+
+        own = CONFIGS[cfg["config"]].train
+        flags = (("steps", "--steps"), ("learning_rate", "--learning-rate"), ("warmup_steps", "--warmup-steps"),
+                 ("seed", "--seed"))
+        return cmd + "".join(f" {flag} {t[k]:g}" for k, flag in flags if t[k] != getattr(own, k)) + weights
     parent = Path(cfg["init_from_path"]).name
     cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
             f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}") + weights

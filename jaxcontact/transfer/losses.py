@@ -11,6 +11,14 @@ With G(a, b, c) the motion whose style comes from a, contact timing from b and t
 * L_style = ‖g(E(G_scc)) − g(E(M_s))‖², g(F) = FᵀF / L the Gram matrix of the frozen encoder's μ (L tokens)
 * L = L_rec + 0.5 (L_cyc + L_style + L_tj + L_ctt)
 
+A departure, off by default (``LossWeights.foot`` = 0, as in the paper, which has no such term): a foot-sliding
+term L_foot on G_scc, the motion the style experiment evaluates. With p the global positions of the four
+foot joints of the animated G_scc (cm) and h those joints' heights in the animated content M_c, whose
+contact timing G_scc is asked to keep, L_foot is the mean over frames and joints of
+w · ‖p_xz(t+1) − p_xz(t)‖, w = clamp(2 − 2^(h̄/2.5 cm), 0, 1) with h̄ the mean height over the two frames: the
+foot-skating measure Fv (``metrics.foot_skating``) with its height weights taken from the content rather
+than from the output, so that lifting the output's feet does not lower it.
+
 ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
 12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
 from the origin, x and z in units of ``LossWeights.path_unit_cm`` (10 cm) and the heading in radians (in
@@ -31,14 +39,15 @@ from ..nn.manifold import Manifold
 from ..representation.features import integrate_hip
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
-__all__ = ["LossWeights", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
+__all__ = ["LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
 
 
 @dataclasses.dataclass(frozen=True)
 class LossWeights:
     """The paper's weights (α = 0.5 for every term after L_rec, α_tj = 0.2). ``hip_rec``: weight of
     ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper).
-    ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it)."""
+    ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it). ``foot``: weight
+    of the foot-sliding term L_foot (a departure: the paper has none; 0 leaves it out of the loss)."""
 
     cyc: float = 0.5
     style: float = 0.5
@@ -47,6 +56,7 @@ class LossWeights:
     alpha_tj: float = 0.2
     hip_rec: float = 0.0
     path_unit_cm: float = 10.0
+    foot: float = 0.0
 
 
 def l1(a, b):
@@ -55,6 +65,20 @@ def l1(a, b):
 
 def l2(a, b):
     return jnp.mean((a - b) ** 2)
+
+
+def foot_slide(positions, reference_heights, height_limit: float = 2.5):
+    """L_foot: ``positions (..., T, K, 3)`` of foot joints in cm (floor at y = 0) and the heights
+    ``(..., T, K)`` in cm of the same joints in the motion whose contacts they should keep → the mean over
+    frames and joints of w · ‖Δp_xz‖ (cm per frame), w = clamp(2 − 2^(h̄/H), 0, 1) from the reference heights
+    (no gradient flows into them). The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
+    import jax
+
+    h = jax.lax.stop_gradient(reference_heights)
+    d = positions[..., 1:, :, :] - positions[..., :-1, :, :]
+    v = jnp.sqrt(d[..., 0] ** 2 + d[..., 2] ** 2 + 1e-8)
+    w = jnp.clip(2.0 - 2.0 ** (0.5 * (h[..., 1:, :] + h[..., :-1, :]) / height_limit), 0.0, 1.0)
+    return jnp.mean(w * v)
 
 
 def gram(F):
@@ -121,6 +145,21 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
                 + weights.ctt * ctt)
         aux = {"rec": rec, "rec_content": rec_content, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}
+        if weights.foot > 0:  # the departure; without it the loss has no animation in it
+            aux["foot"] = _foot_term(model, y_scc, H_scc, x_c, h_c)
+            loss = loss + weights.foot * aux["foot"]
         return loss, aux
 
     return loss_fn
+
+
+def _foot_term(model: TransferModel, y, H, x_c, h_c):
+    """L_foot of the normalised output ``(y, H)`` against the normalised content ``(x_c, h_c)``."""
+    from ..manifold import model as mm
+
+    m = model.manifold
+    feet = list(m.feet())
+    raw = lambda x: x * m.feature_std + m.feature_mean  # noqa: E731
+    out = mm.animate(m, raw(y), H * m.hip_std)[..., feet, :]
+    ref = mm.animate(m, raw(x_c), h_c * m.hip_std)[..., feet, 1]
+    return foot_slide(out, ref)

@@ -214,7 +214,10 @@ def departures(model: TransferModel) -> list[str]:
                    "paper's head predicts the whole signal)")
     paper = LossWeights()
     for k, v in ((model.info or {}).get("loss_weights") or {}).items():
-        if k != "path_unit_cm" and getattr(paper, k, v) != v:
+        if k == "foot" and v > 0:
+            out.append(f"a foot-sliding term (Fv with the content's foot heights as weights), not in the paper, "
+                       f"is added to the loss with weight {v:g}")
+        elif k != "path_unit_cm" and getattr(paper, k, v) != v:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
     return out
 

@@ -113,7 +113,9 @@ def resumed_config(workdir, weights) -> dict | None:
     if not (Path(workdir) / "config.json").is_file():
         return None
     saved = workdir_config(workdir, "transfer")
-    if "weights" in saved and saved["weights"] != dataclasses.asdict(weights):
+    # a weight added to LossWeights after the run was made is at its default there
+    recorded = {**dataclasses.asdict(type(weights)()), **saved["weights"]} if "weights" in saved else None
+    if recorded is not None and recorded != dataclasses.asdict(weights):
         raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
                          f"{dataclasses.asdict(weights)}; a resumed run keeps its loss")
     return saved

@@ -14,7 +14,7 @@ from jaxcontact import manifold as M
 from jaxcontact.core import rotations as rot
 from jaxcontact.io.bvh import load_bvh
 from jaxcontact.representation.clip import encode_motion
-from jaxcontact.transfer import CONFIGS, TransferModel, gram, ground_path, hide_root, transfer_loss
+from jaxcontact.transfer import CONFIGS, LossWeights, TransferModel, foot_slide, gram, ground_path, hide_root, transfer_loss
 from jaxcontact.transfer.api import transfer, transfer_clip
 from jaxcontact.transfer.model import contact_code, encoder_stats, param_template, skeleton_graph, style_codes
 
@@ -49,6 +49,22 @@ def test_gram_and_ground_path_by_hand():
     g = np.asarray(ground_path(hip, 100.0)[0])
     np.testing.assert_allclose(g[:, :2], [[0, 0], [0, 1], [1, 1]], atol=1e-6)
     np.testing.assert_allclose(g[:, 2], [0, np.pi / 2, np.pi], atol=1e-6)
+
+
+def test_foot_slide_by_hand():
+    """L_foot (the departure): Fv's weights from the reference heights, the output's horizontal steps."""
+    p = np.zeros((3, 2, 3))
+    p[:, 0, 0] = [0.0, 3.0, 3.0]  # joint 0: 3 cm along x, then still
+    p[:, 1, 2] = [0.0, 0.0, 4.0]  # joint 1: still, then 4 cm along z
+    p[:, :, 1] = 40.0  # the output's own height does not matter
+    ref = np.array([[0.0, 2.5], [0.0, 0.0], [2.5, 1.25]])  # reference heights (cm) per frame and joint
+    # weights 2 − 2^(h̄/2.5): joint 0 frames (0,1) h̄ 0 → 1, (1,2) h̄ 1.25 → 2 − √2; joint 1 h̄ 1.25 → 2 − √2, h̄ 0.625 → 2 − 2^¼
+    want = (3.0 * 1.0 + 0.0 + 0.0 + 4.0 * (2 - 2 ** 0.25)) / 4
+    got = foot_slide(jnp.asarray(p), jnp.asarray(ref))
+    assert abs(float(got) - want) < 1e-4
+    g_p, g_h = jax.grad(foot_slide, argnums=(0, 1))(jnp.asarray(p, jnp.float32), jnp.asarray(ref, jnp.float32))
+    assert np.all(np.isfinite(g_p)) and np.abs(g_p).max() > 0.1 and np.abs(g_h).max() == 0  # none into the reference
+    assert abs(float(g_p[1, 0, 0]) - (1.0 / 4)) < 1e-3  # ∂/∂x of joint 0 at frame 1: +1 · w / 4 (its next step is 0)
 
 
 def test_hide_root_by_hand():
@@ -160,9 +176,12 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     assert np.abs(want - np.asarray(a[1])).max() > 1e-2  # and the mix is not the content's hip alone
     x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
     # compiled (8 s) rather than eager (18 s); XLA may fuse the two identical path integrations differently
-    _, aux = jax.jit(transfer_loss())(params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]},
-                                      jax.random.PRNGKey(0), dataclasses.replace(res, params=None))
+    # with the foot-sliding departure on, weighted 2: the total is the paper's sum plus 2 L_foot
+    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0)))(params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]},
+                                                            jax.random.PRNGKey(0), dataclasses.replace(res, params=None))
     assert float(aux["tj"]) < 1e-10 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
+    paper = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
+    assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - 2.0 * aux["foot"])) < 1e-5 * float(loss)
     from jaxcontact.nn.generator import Generator
 
     with pytest.raises(ValueError, match="needs hip_base"):
@@ -186,3 +205,6 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
     assert len(got) == 2 and "correction" in got[0]
     assert got[1] == "the style loss term is weighted 100 (the paper: 0.5)"
     assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={})) == []
+    foot = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 1.0}}))
+    assert len(foot) == 1 and "foot-sliding term" in foot[0] and "weight 1" in foot[0]
+    assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 0.0}})) == []
