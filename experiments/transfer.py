@@ -4,6 +4,7 @@
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test]
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
+    python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
 
 Training (resumable, each a committed CLI command; logs in runs/):
@@ -17,6 +18,7 @@ Results go to experiments/results/transfer/<study>/. Pairs come from the test ta
 """
 
 import argparse
+import re
 import time
 from pathlib import Path
 
@@ -126,11 +128,25 @@ def _classifier_path(name="default"):
     raise FileNotFoundError(f"{work}: no such classifier run, and the bundled classifier was not trained there")
 
 
+def _generator_path(run):
+    """``runs/transfer/<run>``, or, where that workdir is not on this machine, the bundled generator when it
+    was exported from that run (float32, the same parameters)."""
+    from jaxcontact.transfer import DEFAULT_TRANSFER
+
+    work = RUNS / "transfer" / run
+    if work.is_dir():
+        return work
+    exported = re.search(r"--run (\S+)", json_load(DEFAULT_TRANSFER.with_suffix(".json")).get("info", {}).get("evaluated_by", ""))
+    if exported and exported.group(1) == run:
+        return DEFAULT_TRANSFER
+    raise FileNotFoundError(f"{work}: no such generator run, and the bundled generator was not exported from it")
+
+
 def _load(run, classifier="default"):
     from jaxcontact.classifier import load as load_clf
     from jaxcontact.transfer import load
 
-    return load(RUNS / "transfer" / run), load_clf(_classifier_path(classifier))
+    return load(_generator_path(run)), load_clf(_classifier_path(classifier))
 
 
 def cmd_eval(args):
@@ -187,6 +203,35 @@ def cmd_per_style(args):
     write_json(run_dir("transfer", args.run) / f"per_style_{args.split}.json", out)
 
 
+def cmd_feet(args):
+    """Where the feet are, style transfer at 1.0 against the content (the data), on the eval pairs: Fv, the
+    heights of the four foot joints, the share of frames with one below Fv's 2.5 cm, and the median height
+    of a leg's lowest joint on the content's stance frames. A lower Fv with feet hovering above 2.5 cm is
+    not less skating."""
+    from jaxcontact.metrics import foot_skating
+    from jaxcontact.transfer.evaluate import draw_pairs, run_windows
+
+    ds = _dataset()
+    model, clf = _load(args.run)
+    P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
+    res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0),
+                      eps=(ds.config.eps_v, ds.config.eps_h))
+    feet = list(model.manifold.feet())
+    stance = np.stack([r["content_contacts"] for r in res])
+    out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}",
+           "pairs": args.pairs, "split": args.split, "feet": feet}
+    for name, key in (("output", "positions"), ("data", "real_positions")):
+        p = np.stack([r[key][:, feet] for r in res])
+        h = p[..., 1]
+        out[name] = {"foot_skating": float(np.mean([foot_skating(x) for x in p])),
+                     "height_percentiles_cm": dict(zip(("5", "25", "50"), np.percentile(h, [5, 25, 50]).round(3).tolist())),
+                     "frames_with_a_foot_joint_below_2.5cm": float(np.mean(h.min(-1) < 2.5)),
+                     "stance_lowest_joint_median_cm": [float(np.median(h[..., 2 * k:2 * k + 2].min(-1)[stance[..., k]]))
+                                                       for k in range(2)]}
+        print(name, out[name])
+    write_json(run_dir("transfer", args.run) / f"feet_{args.split}.json", out)
+
+
 def cmd_bundle(args):
     """Export the generator and the classifier into the package with their model cards, then record the
     numbers the test suite re-checks on its small subset of held-out takes."""
@@ -227,6 +272,8 @@ def _train_commands(run):
     (``--init-from``), those of the run it started from first."""
     from jaxcontact.transfer.losses import LossWeights
 
+    if not (RUNS / "transfer" / run / "config.json").is_file():  # a run no longer here: its card's chain
+        return json_load(run_dir("transfer", run) / "card.json")["command"]
     cfg = json_load(RUNS / "transfer" / run / "config.json")
     t = cfg["train"]
     cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
@@ -239,7 +286,7 @@ def _train_commands(run):
         flags = (("steps", "--steps"), ("learning_rate", "--learning-rate"), ("warmup_steps", "--warmup-steps"),
                  ("seed", "--seed"))
         return cmd + "".join(f" {flag} {t[k]:g}" for k, flag in flags if t[k] != getattr(own, k)) + weights
-    parent = Path(cfg["init_from_path"]).name
+    parent = Path(cfg["init_from_path"]).name.removesuffix(".msgpack")  # a workdir, or the file exported from one
     cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
             f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}") + weights
     return f"{_train_commands(parent)} && {cmd}"
@@ -284,7 +331,7 @@ def main():
     s = sub.add_parser("bundle")
     s.add_argument("--run", default="cpu")
     s.add_argument("--classifier", default="default")
-    for name in ("eval", "dials", "per-style"):
+    for name in ("eval", "dials", "per-style", "feet"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
@@ -292,7 +339,7 @@ def main():
         s.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "bundle": cmd_bundle}[args.cmd](args)
+     "feet": cmd_feet, "bundle": cmd_bundle}[args.cmd](args)
 
 
 if __name__ == "__main__":
