@@ -13,11 +13,14 @@ With G(a, b, c) the motion whose style comes from a, contact timing from b and t
 
 A departure, off by default (``LossWeights.foot`` = 0, as in the paper, which has no such term): a foot-sliding
 term L_foot on G_scc, the motion the style experiment evaluates. With p the global positions of the four
-foot joints of the animated G_scc (cm), L_foot is the mean over frames and joints of
-w · ‖p_xz(t+1) − p_xz(t)‖ with w = max(w(h_out), w(h_c)), w(h) = clamp(2 − 2^(h̄/2.5 cm), 0, 1), h̄ a joint's mean
-height over the two frames, h_out the output's and h_c the animated content M_c's, whose contact timing G_scc
-is asked to keep: the foot-skating measure Fv (``metrics.foot_skating``) where the output's feet are near the
-floor, and also wherever the content's are, so that lifting the output's feet off a stance does not lower it.
+foot joints of the animated G_scc (cm) and h those joints' heights in the animated content M_c, whose
+contact timing G_scc is asked to keep, L_foot is the mean over frames and joints of
+w · ‖p_xz(t+1) − p_xz(t)‖, w = clamp(2 − 2^(h̄/2.5 cm), 0, 1) with h̄ the mean height over the two frames: the
+foot-skating measure Fv (``metrics.foot_skating``) with its height weights taken from the content rather
+than from the output, so that lifting the output's feet does not lower it (weighted by the larger of the
+output's and the content's weights instead, 400 steps from the bundled generator lifted its feet about 2.7 cm
+off the floor on stance frames, under Fv's 2.5 cm, and Fv fell to 0.17 × the data's;
+``experiments/results/transfer/README.md``).
 
 ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
 12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
@@ -70,15 +73,14 @@ def l2(a, b):
 def foot_slide(positions, reference_heights, height_limit: float = 2.5):
     """L_foot: ``positions (..., T, K, 3)`` of foot joints in cm (floor at y = 0) and the heights
     ``(..., T, K)`` in cm of the same joints in the motion whose contacts they should keep → the mean over
-    frames and joints of w · ‖Δp_xz‖ (cm per frame), w = max(w(own heights), w(reference heights)),
-    w(h) = clamp(2 − 2^(h̄/H), 0, 1) with h̄ the mean of the two frames (no gradient flows into the reference).
-    The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
+    frames and joints of w · ‖Δp_xz‖ (cm per frame), w = clamp(2 − 2^(h̄/H), 0, 1) from the reference heights
+    (no gradient flows into them). The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
     import jax
 
-    weight = lambda h: jnp.clip(2.0 - 2.0 ** (0.5 * (h[..., 1:, :] + h[..., :-1, :]) / height_limit), 0.0, 1.0)  # noqa: E731
-    w = jnp.maximum(weight(positions[..., 1]), weight(jax.lax.stop_gradient(reference_heights)))
+    h = jax.lax.stop_gradient(reference_heights)
     d = positions[..., 1:, :, :] - positions[..., :-1, :, :]
     v = jnp.sqrt(d[..., 0] ** 2 + d[..., 2] ** 2 + 1e-8)
+    w = jnp.clip(2.0 - 2.0 ** (0.5 * (h[..., 1:, :] + h[..., :-1, :]) / height_limit), 0.0, 1.0)
     return jnp.mean(w * v)
 
 

@@ -52,8 +52,7 @@ def test_gram_and_ground_path_by_hand():
 
 
 def test_foot_slide_by_hand():
-    """L_foot (the departure): the output's horizontal steps, weighted by Fv's weight of the output's own
-    heights or of the reference heights, whichever is larger."""
+    """L_foot (the departure): Fv's weights from the reference heights, the output's horizontal steps."""
     p = np.zeros((3, 2, 3))
     p[:, 0, 0] = [0.0, 3.0, 3.0]  # joint 0: 3 cm along x, then still
     p[:, 1, 2] = [0.0, 0.0, 4.0]  # joint 1: still, then 4 cm along z
@@ -66,11 +65,6 @@ def test_foot_slide_by_hand():
     g_p, g_h = jax.grad(foot_slide, argnums=(0, 1))(jnp.asarray(p, jnp.float32), jnp.asarray(ref, jnp.float32))
     assert np.all(np.isfinite(g_p)) and np.abs(g_p).max() > 0.1 and np.abs(g_h).max() == 0  # none into the reference
     assert abs(float(g_p[1, 0, 0]) - (1.0 / 4)) < 1e-3  # ∂/∂x of joint 0 at frame 1: +1 · w / 4 (its next step is 0)
-    # where the output's own foot is lower than the reference's, its own height sets the weight
-    low = p.copy()
-    low[:, 1, 1] = 0.0  # joint 1 on the floor: its 4 cm step now weighs 1, not 2 − 2^¼
-    want = (3.0 * 1.0 + 4.0 * 1.0) / 4
-    assert abs(float(foot_slide(jnp.asarray(low), jnp.asarray(ref))) - want) < 1e-4
 
 
 def test_hide_root_by_hand():
