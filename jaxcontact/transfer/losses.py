@@ -11,7 +11,8 @@ With G(a, b, c) the motion whose style comes from a, contact timing from b and t
 * L_style = ‖g(E(G_scc)) − g(E(M_s))‖², g(F) = FᵀF / L the Gram matrix of the frozen encoder's μ (L tokens)
 * L = L_rec + 0.5 (L_cyc + L_style + L_tj + L_ctt)
 
-A departure, off by default (``LossWeights.foot`` = 0, as in the paper, which has no such term): a foot-sliding
+A departure, off by default (``LossWeights.foot`` = 0, as in the paper, which has no such term and argues
+against constraining foot velocity, supplement §3.3.1, because it also carries style): a foot-sliding
 term L_foot on G_scc, the motion the style experiment evaluates. With p the global positions of the four
 foot joints of the animated G_scc (cm) and h those joints' heights in the animated content M_c, whose
 contact timing G_scc is asked to keep, L_foot is the mean over frames and joints of
