@@ -220,8 +220,12 @@ def cmd_feet(args):
     stance = np.stack([r["content_contacts"] for r in res])
     out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}",
            "pairs": args.pairs, "split": args.split, "feet": feet}
-    for name, key in (("output", "positions"), ("data", "real_positions")):
-        p = np.stack([r[key][:, feet] for r in res])
+    positions = {"output": np.stack([r["positions"][:, feet] for r in res]),
+                 "data": np.stack([r["real_positions"][:, feet] for r in res])}
+    positions |= _decoded_feet(model, ds.gather(P["content"]), ds.gather(P["style"]), feet)
+    out["note"] = ("output: D(z, H) of the generator; output_z_on_content_hip: its z decoded along the content's own hip; "
+                   "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content")
+    for name, p in positions.items():
         h = p[..., 1]
         out[name] = {"foot_skating": float(np.mean([foot_skating(x) for x in p])),
                      "height_percentiles_cm": dict(zip(("5", "25", "50"), np.percentile(h, [5, 25, 50]).round(3).tolist())),
@@ -230,6 +234,32 @@ def cmd_feet(args):
                                                        for k in range(2)]}
         print(name, out[name])
     write_json(run_dir("transfer", args.run) / f"feet_{args.split}.json", out)
+
+
+def _decoded_feet(model, content, style, feet, batch=32):
+    """Foot-joint positions of the generator's z decoded along the content's hip, of the manifold's own
+    reconstruction of the content and of the z-swap, all animated like the output."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxcontact.manifold import model as mm
+    from jaxcontact.transfer import transfer
+
+    @jax.jit
+    def run(model, cf, ch, sf, sh):
+        m = model.manifold
+        z = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d)).z)(cf, ch, sf, sh)
+        decode = lambda lat: mm.animate(m, mm.per_joint(m, mm.decode(m, lat, ch)), ch)[..., jnp.asarray(feet), :]  # noqa: E731
+        return {"output_z_on_content_hip": decode(z), "manifold_reconstruction": decode(mm.encode(m, cf, ch)[0]),
+                "zswap": decode(mm.encode(m, sf, sh)[0])}
+
+    n = len(content["hip"])
+    parts = []
+    for k in range(0, n, batch):
+        idx = np.minimum(np.arange(k, k + batch), n - 1)  # one shape: the last batch repeats its last pair
+        got = run(model, *(jnp.asarray(d[key][idx]) for d in (content, style) for key in ("features", "hip")))
+        parts.append({key: np.asarray(v)[: min(batch, n - k)] for key, v in got.items()})
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
 def cmd_bundle(args):
