@@ -44,7 +44,7 @@ def cmd_train_transfer(args) -> int:
 
         start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
     ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
-    report = StepReporter(cfg.train.steps, "train transfer", ("loss", "rec", "cyc", "tj", "ctt", "style") + (("foot",) if cfg.weights.foot > 0 else ()))
+    report = StepReporter(cfg.train.steps, "train transfer", ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent") if getattr(cfg.weights, k) > 0))
     try:
         train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
                        init_from=start,

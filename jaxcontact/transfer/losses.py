@@ -23,6 +23,11 @@ output's and the content's weights instead, 400 steps from the bundled generator
 off the floor on stance frames, under Fv's 2.5 cm, and Fv fell to 0.17 × the data's;
 ``experiments/results/transfer/README.md``).
 
+A second departure, off by default (``LossWeights.latent`` = 0): a latent term L_z = ‖z_ccc − μ(M_c)‖² +
+‖z_sss − μ(M_s)‖² (means over elements, no gradient into μ, the frozen encoder's posterior mean with the
+motion's own hip), which keeps the generator's z where the encoder puts real motions: decoded along the
+content's own hip, the bundled generator's z skates more than the encoder's μ of a real motion does.
+
 ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
 12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
 from the origin, x and z in units of ``LossWeights.path_unit_cm`` (10 cm) and the heading in radians (in
@@ -51,7 +56,8 @@ class LossWeights:
     """The paper's weights (α = 0.5 for every term after L_rec, α_tj = 0.2). ``hip_rec``: weight of
     ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper).
     ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it). ``foot``: weight
-    of the foot-sliding term L_foot (a departure: the paper has none; 0 leaves it out of the loss)."""
+    of the foot-sliding term L_foot, ``latent`` of the latent term L_z (departures: the paper has neither; 0
+    leaves a term out of the loss)."""
 
     cyc: float = 0.5
     style: float = 0.5
@@ -61,6 +67,7 @@ class LossWeights:
     hip_rec: float = 0.0
     path_unit_cm: float = 10.0
     foot: float = 0.0
+    latent: float = 0.0
 
 
 def l1(a, b):
@@ -127,12 +134,16 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
         ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
 
+        latents = []
+
         def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from
             H, z = generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
+            latents.append(z)
             return decode_motion(model, z, H), H
 
         y_ccc, H_ccc = motion(zs_c, zct_c, ztj_c, h_c)
         y_sss, H_sss = motion(zs_s, zct_s, ztj_s, h_s)
+        z_ccc, z_sss = latents
         y_scc, H_scc = motion(zs_s, zct_c, ztj_c, h_c)
         y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c, h_c)
         rec_content = l1(y_ccc, x_c)
@@ -152,6 +163,9 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         if weights.foot > 0:  # the departure; without it the loss has no animation in it
             aux["foot"] = _foot_term(model, y_scc, H_scc, x_c, h_c)
             loss = loss + weights.foot * aux["foot"]
+        if weights.latent > 0:
+            aux["latent"] = l2(z_ccc, _posterior_mean(model, x_c, h_c)) + l2(z_sss, _posterior_mean(model, x_s, h_s))
+            loss = loss + weights.latent * aux["latent"]
         return loss, aux
 
     return loss_fn
@@ -167,3 +181,13 @@ def _foot_term(model: TransferModel, y, H, x_c, h_c):
     out = mm.animate(m, raw(y), H * m.hip_std)[..., feet, :]
     ref = mm.animate(m, raw(x_c), h_c * m.hip_std)[..., feet, 1]
     return foot_slide(out, ref)
+
+
+def _posterior_mean(model: TransferModel, x, h):
+    """The frozen encoder's μ of normalised features ``(B, T, J, 12)`` with their normalised hip, no gradient."""
+    import jax
+
+    m = model.manifold
+    flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
+    mu, _ = m.net.apply({"params": m.params}, flat, h, method=Manifold.encode)
+    return jax.lax.stop_gradient(mu)

@@ -217,6 +217,9 @@ def departures(model: TransferModel) -> list[str]:
         if k == "foot" and v > 0:
             out.append(f"a foot-sliding term (Fv with the content's foot heights as weights), not in the paper, "
                        f"is added to the loss with weight {v:g}")
+        elif k == "latent" and v > 0:
+            out.append(f"a latent term (the generator's z against the encoder's μ of the real motion), not in the "
+                       f"paper, is added to the loss with weight {v:g}")
         elif k != "path_unit_cm" and getattr(paper, k, v) != v:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
     return out

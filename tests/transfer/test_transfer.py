@@ -176,12 +176,20 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     assert np.abs(want - np.asarray(a[1])).max() > 1e-2  # and the mix is not the content's hip alone
     x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
     # compiled (8 s) rather than eager (18 s); XLA may fuse the two identical path integrations differently
-    # with the foot-sliding departure on, weighted 2: the total is the paper's sum plus 2 L_foot
-    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0)))(params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]},
-                                                            jax.random.PRNGKey(0), dataclasses.replace(res, params=None))
+    # with the foot-sliding and latent departures on, weighted 2 and 3: the paper's sum plus 2 L_foot + 3 L_z
+    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0)))(
+        params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}, jax.random.PRNGKey(0),
+        dataclasses.replace(res, params=None))
     assert float(aux["tj"]) < 1e-10 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
     paper = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
-    assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - 2.0 * aux["foot"])) < 1e-5 * float(loss)
+    assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - 2.0 * aux["foot"] - 3.0 * aux["latent"])) < 1e-5 * float(loss)
+    # L_z against G_ccc's and G_sss's latents (all weights 0) and the manifold's posterior means, in numpy
+    c, s_ = (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128])
+    z_ccc, z_sss = (np.asarray(jax.jit(transfer)(res, u, v, style_weight=0.0, contact_weight=0.0, trajectory_weight=0.0).z,
+                               np.float64) for u, v in ((c, s_), (s_, c)))
+    mu = [np.asarray(M.encode(model.manifold, f.reshape(64, -1), hh)[0], np.float64) for f, hh in (c, s_)]
+    want = np.mean((z_ccc - mu[0]) ** 2) + np.mean((z_sss - mu[1]) ** 2)
+    assert want > 1e-3 and abs(float(aux["latent"]) - want) < 1e-4 * want
     from jaxcontact.nn.generator import Generator
 
     with pytest.raises(ValueError, match="needs hip_base"):
@@ -208,3 +216,5 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
     foot = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 1.0}}))
     assert len(foot) == 1 and "foot-sliding term" in foot[0] and "weight 1" in foot[0]
     assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 0.0}})) == []
+    latent = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"latent": 0.5}}))
+    assert len(latent) == 1 and "latent term" in latent[0] and "weight 0.5" in latent[0]
