@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 
 from ..fdelta import model as fdm
@@ -83,8 +84,6 @@ def foot_slide(positions, reference_heights, height_limit: float = 2.5):
     ``(..., T, K)`` in cm of the same joints in the motion whose contacts they should keep → the mean over
     frames and joints of w · ‖Δp_xz‖ (cm per frame), w = clamp(2 − 2^(h̄/H), 0, 1) from the reference heights
     (no gradient flows into them). The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
-    import jax
-
     h = jax.lax.stop_gradient(reference_heights)
     d = positions[..., 1:, :, :] - positions[..., :-1, :, :]
     v = jnp.sqrt(d[..., 0] ** 2 + d[..., 2] ** 2 + 1e-8)
@@ -104,11 +103,13 @@ def ground_path(hip_raw, unit_cm: float = 10.0):
     return jnp.stack([pos[..., 0] / unit_cm, pos[..., 2] / unit_cm, yaw], axis=-1)
 
 
-def _mu(model: TransferModel, x):
+def _mu(model: TransferModel, x, h=None):
+    """The frozen encoder's μ of normalised features ``(B, T, J, 12)`` and their normalised hip (zeros when
+    None, as L_style uses it)."""
     m = model.manifold
     flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
-    mu, _ = m.net.apply({"params": m.params}, flat, jnp.zeros(flat.shape[:-1] + (3,), flat.dtype),
-                        method=Manifold.encode)
+    h = jnp.zeros(flat.shape[:-1] + (3,), flat.dtype) if h is None else h
+    mu, _ = m.net.apply({"params": m.params}, flat, h, method=Manifold.encode)
     return mu
 
 
@@ -123,8 +124,6 @@ def transfer_loss(weights: LossWeights = LossWeights()):
     gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``)."""
 
     def loss_fn(params, batch, rng, frozen: TransferModel):
-        import jax
-
         model = dataclasses.replace(frozen, params=params)
         x_c, h_c, x_s, h_s = batch["x_c"], batch["h_c"], batch["x_s"], batch["h_s"]
         keys = iter(jax.random.split(rng, 8)) if model.config.dropout > 0 else iter([None] * 8)
@@ -134,23 +133,19 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
         ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
 
-        latents = []
-
         def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from
             H, z = generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
-            latents.append(z)
-            return decode_motion(model, z, H), H
+            return decode_motion(model, z, H), H, z
 
-        y_ccc, H_ccc = motion(zs_c, zct_c, ztj_c, h_c)
-        y_sss, H_sss = motion(zs_s, zct_s, ztj_s, h_s)
-        z_ccc, z_sss = latents
-        y_scc, H_scc = motion(zs_s, zct_c, ztj_c, h_c)
-        y_ssc, H_ssc = motion(zs_s, zct_s, ztj_c, h_c)
+        y_ccc, H_ccc, z_ccc = motion(zs_c, zct_c, ztj_c, h_c)
+        y_sss, H_sss, z_sss = motion(zs_s, zct_s, ztj_s, h_s)
+        y_scc, H_scc, _ = motion(zs_s, zct_c, ztj_c, h_c)
+        y_ssc, H_ssc, _ = motion(zs_s, zct_s, ztj_c, h_c)
         rec_content = l1(y_ccc, x_c)
         rec = rec_content + l1(y_sss, x_s)
         hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
-        y_cyc_c, _ = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc), H_scc)
-        y_cyc_s, _ = motion(style_codes(model, y_scc), zct_s, ztj_s, h_s)
+        y_cyc_c = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc), H_scc)[0]
+        y_cyc_s = motion(style_codes(model, y_scc), zct_s, ztj_s, h_s)[0]
         cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
         u = weights.path_unit_cm
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
@@ -164,7 +159,8 @@ def transfer_loss(weights: LossWeights = LossWeights()):
             aux["foot"] = _foot_term(model, y_scc, H_scc, x_c, h_c)
             loss = loss + weights.foot * aux["foot"]
         if weights.latent > 0:
-            aux["latent"] = l2(z_ccc, _posterior_mean(model, x_c, h_c)) + l2(z_sss, _posterior_mean(model, x_s, h_s))
+            target = lambda x, h: jax.lax.stop_gradient(_mu(model, x, h))  # noqa: E731
+            aux["latent"] = l2(z_ccc, target(x_c, h_c)) + l2(z_sss, target(x_s, h_s))
             loss = loss + weights.latent * aux["latent"]
         return loss, aux
 
@@ -182,12 +178,3 @@ def _foot_term(model: TransferModel, y, H, x_c, h_c):
     ref = mm.animate(m, raw(x_c), h_c * m.hip_std)[..., feet, 1]
     return foot_slide(out, ref)
 
-
-def _posterior_mean(model: TransferModel, x, h):
-    """The frozen encoder's μ of normalised features ``(B, T, J, 12)`` with their normalised hip, no gradient."""
-    import jax
-
-    m = model.manifold
-    flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
-    mu, _ = m.net.apply({"params": m.params}, flat, h, method=Manifold.encode)
-    return jax.lax.stop_gradient(mu)
