@@ -15,16 +15,16 @@ generator's run, read from its card).
 
 import argparse
 import json
-import re
 import sys
 import time
 
-from common import RESULTS, bandai_folders, write_json
+from common import RESULTS, bandai_folders, bundled_run, write_json
 
 import jaxcontact as jc
 from jaxcontact import datasets as D
 from jaxcontact.fdelta import clip_arrays, evaluate_contact
 from jaxcontact.manifold import evaluate_manifold
+from jaxcontact.transfer import DEFAULT_TRANSFER
 
 FDELTA_KEYS = ("precision", "recall", "scaled_precision", "scaled_recall")
 MODELS = ("fdelta", "manifold", "classifier", "transfer")
@@ -94,7 +94,7 @@ def check_classifier_transfer(ds, models, tol):
                 out[f"{exp} {f}"] = compare(f"generator, {exp} {f}", got[exp][f], ref[exp][f], TRANSFER_KEYS, tol)
         out["zswap"] = compare("z-swap", got["zswap"], ref["zswap"], TRANSFER_KEYS, tol)
         out["seconds"] = round(time.time() - t0, 1)
-        run = re.search(r"--run (\S+)", model.info.get("evaluated_by", "")).group(1)  # the run it was exported from
+        run = bundled_run(DEFAULT_TRANSFER)  # the run it was exported from
         write_json(RESULTS / "transfer" / run / "check.json", out)
         ok &= all(v["passed"] for v in out.values() if isinstance(v, dict))
     return ok

@@ -34,6 +34,28 @@ def workdir(study: str, run: str) -> Path:
     return RUNS / study / run
 
 
+def bundled_run(bundle: Path) -> str | None:
+    """The name of the training workdir a bundled model was exported from, read off its card: the ``--run`` of
+    the command that evaluated it (a generator), else the ``--workdir`` of the command that trained it."""
+    import re
+
+    info = json.loads(Path(bundle).with_suffix(".json").read_text()).get("info", {})
+    found = re.search(r"--run (\S+)", info.get("evaluated_by", "")) or re.search(r"--workdir runs/\w+/(\S+)$",
+                                                                                 info.get("command", ""))
+    return found.group(1) if found else None
+
+
+def workdir_or_bundled(study: str, run: str, bundle: Path) -> Path:
+    """``runs/<study>/<run>``, or, where that workdir is not on this machine, the bundled file exported from
+    it (float32: the same parameters)."""
+    work = RUNS / study / run
+    if work.is_dir():
+        return work
+    if bundled_run(bundle) == run:
+        return Path(bundle)
+    raise FileNotFoundError(f"{work}: no such run here, and {Path(bundle).name} was not exported from it")
+
+
 def record_run(study: str, run: str, **fields) -> None:
     """Merge ``fields`` into ``<run>/run.json`` (recipe, steps, status, command, headline numbers) that
     ``experiments/index.py`` lists."""

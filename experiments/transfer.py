@@ -18,12 +18,11 @@ Results go to experiments/results/transfer/<study>/. Pairs come from the test ta
 """
 
 import argparse
-import re
 import time
 from pathlib import Path
 
 import numpy as np
-from common import RUNS, bandai_folders, record_run, run_dir, write_json
+from common import RUNS, bandai_folders, record_run, run_dir, workdir_or_bundled, write_json
 
 from jaxcontact import datasets as D
 
@@ -114,39 +113,14 @@ def cmd_probe(args):
     write_json(run_dir("transfer", "probe") / "result.json", out)
 
 
-def _classifier_path(name="default"):
-    """``runs/classifier/<name>``, or, where that workdir is not on this machine, the bundled classifier when
-    its card says it was trained there (the export keeps the float32 parameters, so the numbers are the same)."""
-    from jaxcontact.classifier import DEFAULT_CLASSIFIER
-
-    work = RUNS / "classifier" / name
-    if work.is_dir():
-        return work
-    bundled = json_load(DEFAULT_CLASSIFIER.with_suffix(".json"))
-    if bundled.get("info", {}).get("command", "").endswith(f"--workdir runs/classifier/{name}"):
-        return DEFAULT_CLASSIFIER
-    raise FileNotFoundError(f"{work}: no such classifier run, and the bundled classifier was not trained there")
-
-
-def _generator_path(run):
-    """``runs/transfer/<run>``, or, where that workdir is not on this machine, the bundled generator when it
-    was exported from that run (float32, the same parameters)."""
-    from jaxcontact.transfer import DEFAULT_TRANSFER
-
-    work = RUNS / "transfer" / run
-    if work.is_dir():
-        return work
-    exported = re.search(r"--run (\S+)", json_load(DEFAULT_TRANSFER.with_suffix(".json")).get("info", {}).get("evaluated_by", ""))
-    if exported and exported.group(1) == run:
-        return DEFAULT_TRANSFER
-    raise FileNotFoundError(f"{work}: no such generator run, and the bundled generator was not exported from it")
-
-
 def _load(run, classifier="default"):
+    """The generator and classifier of those runs (their workdirs, or the bundled files exported from them)."""
+    from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
-    from jaxcontact.transfer import load
+    from jaxcontact.transfer import DEFAULT_TRANSFER, load
 
-    return load(_generator_path(run)), load_clf(_classifier_path(classifier))
+    return (load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER)),
+            load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER)))
 
 
 def cmd_eval(args):
@@ -209,23 +183,19 @@ def cmd_feet(args):
     of a leg's lowest joint on the content's stance frames. A lower Fv with feet hovering above 2.5 cm is
     not less skating."""
     from jaxcontact.metrics import foot_skating
-    from jaxcontact.transfer.evaluate import draw_pairs, run_windows
+    from jaxcontact.transfer.evaluate import draw_pairs
 
     ds = _dataset()
     model, clf = _load(args.run)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
-    res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0),
-                      eps=(ds.config.eps_v, ds.config.eps_h))
+    content, style = ds.gather(P["content"]), ds.gather(P["style"])
     feet = list(model.manifold.feet())
-    stance = np.stack([r["content_contacts"] for r in res])
+    stance = np.asarray(content["contacts"]).astype(bool)
     out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}",
-           "pairs": args.pairs, "split": args.split, "feet": feet}
-    positions = {"output": np.stack([r["positions"][:, feet] for r in res]),
-                 "data": np.stack([r["real_positions"][:, feet] for r in res])}
-    positions |= _decoded_feet(model, ds.gather(P["content"]), ds.gather(P["style"]), feet)
-    out["note"] = ("output: D(z, H) of the generator; output_z_on_content_hip: its z decoded along the content's own hip; "
-                   "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content")
-    for name, p in positions.items():
+           "pairs": args.pairs, "split": args.split, "feet": feet,
+           "note": "output: D(z, H) of the generator; output_z_on_content_hip: its z decoded along the content's own hip; "
+                   "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content"}
+    for name, p in _feet_positions(model, content, style, feet).items():
         h = p[..., 1]
         out[name] = {"foot_skating": float(np.mean([foot_skating(x) for x in p])),
                      "height_percentiles_cm": dict(zip(("5", "25", "50"), np.percentile(h, [5, 25, 50]).round(3).tolist())),
@@ -236,9 +206,10 @@ def cmd_feet(args):
     write_json(run_dir("transfer", args.run) / f"feet_{args.split}.json", out)
 
 
-def _decoded_feet(model, content, style, feet, batch=32):
-    """Foot-joint positions of the generator's z decoded along the content's hip, of the manifold's own
-    reconstruction of the content and of the z-swap, all animated like the output."""
+def _feet_positions(model, content, style, feet, batch=32):
+    """Foot-joint positions, animated as the evaluation animates its outputs, of the generator's output
+    (style 1, the other dials 0), of its z decoded along the content's hip, of the manifold's own
+    reconstruction of the content, of the z-swap and of the content itself."""
     import jax
     import jax.numpy as jnp
 
@@ -248,10 +219,11 @@ def _decoded_feet(model, content, style, feet, batch=32):
     @jax.jit
     def run(model, cf, ch, sf, sh):
         m = model.manifold
-        z = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d)).z)(cf, ch, sf, sh)
-        decode = lambda lat: mm.animate(m, mm.per_joint(m, mm.decode(m, lat, ch)), ch)[..., jnp.asarray(feet), :]  # noqa: E731
-        return {"output_z_on_content_hip": decode(z), "manifold_reconstruction": decode(mm.encode(m, cf, ch)[0]),
-                "zswap": decode(mm.encode(m, sf, sh)[0])}
+        g = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d)))(cf, ch, sf, sh)
+        ft = lambda x, h: mm.animate(m, x, h)[..., jnp.asarray(feet), :]  # noqa: E731
+        decode = lambda lat: ft(mm.per_joint(m, mm.decode(m, lat, ch)), ch)  # noqa: E731
+        return {"output": ft(g.features, g.hip), "data": ft(cf, ch), "output_z_on_content_hip": decode(g.z),
+                "manifold_reconstruction": decode(mm.encode(m, cf, ch)[0]), "zswap": decode(mm.encode(m, sf, sh)[0])}
 
     n = len(content["hip"])
     parts = []
@@ -286,7 +258,7 @@ def cmd_bundle(args):
                                                                           "windows", "labels", "confusion")}},
     }
     exports = [("transfer", RUNS / "transfer" / args.run, models / "transfer_bandai.msgpack")]
-    if _classifier_path(args.classifier).is_dir():  # otherwise the bundled classifier is that run's already
+    if (RUNS / "classifier" / args.classifier).is_dir():  # otherwise the bundled classifier is that run's already
         exports.append(("style-classifier", RUNS / "classifier" / args.classifier, models / "style_classifier_bandai.msgpack"))
     for kind, ckpt, out in exports:
         card = run_dir("transfer", args.run if kind == "transfer" else f"classifier-{args.classifier}") / "card.json"

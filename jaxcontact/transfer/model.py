@@ -214,15 +214,19 @@ def departures(model: TransferModel) -> list[str]:
                    "paper's head predicts the whole signal)")
     paper = LossWeights()
     for k, v in ((model.info or {}).get("loss_weights") or {}).items():
-        if k == "foot" and v > 0:
-            out.append(f"a foot-sliding term (Fv with the content's foot heights as weights), not in the paper, "
-                       f"is added to the loss with weight {v:g}")
-        elif k == "latent" and v > 0:
-            out.append(f"a latent term (the generator's z against the encoder's μ of the real motion), not in the "
-                       f"paper, is added to the loss with weight {v:g}")
-        elif k != "path_unit_cm" and getattr(paper, k, v) != v:
+        if k == "path_unit_cm" or getattr(paper, k, v) == v:
+            continue
+        if getattr(paper, k) == 0:  # a term the paper's loss does not have
+            out.append(f"{_ADDED_TERMS.get(k, f'the {k} term')}, not in the paper, is added to the loss with weight {v:g}")
+        else:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
     return out
+
+
+# what the loss terms outside the paper's are, as departures() names them
+_ADDED_TERMS = {"foot": "a foot-sliding term (Fv with the content's foot heights as weights)",
+                "latent": "a latent term (the generator's z against the encoder's μ of the real motion)",
+                "hip_rec": "a hip reconstruction term (‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁)"}
 
 
 def config_from_json(d: dict) -> GeneratorConfig:
