@@ -161,8 +161,9 @@ class BodyPartAttention(nn.Module):
         q = nn.Dense(self.dim, name="query")(x)
         k = nn.Dense(self.dim, name="key")(s)
         v = nn.Dense(C, name="value")(s)
-        w = jax.nn.softmax(jnp.einsum("btvd,bsvd->bvts", q, k) / math.sqrt(self.dim), axis=-1)
-        o = jnp.einsum("bvts,bsvc->btvc", w, v)
+        q, k, v = (jnp.swapaxes(a, 1, 2) for a in (q, k, v))  # (B, V, T, ·): batched over nodes
+        w = jax.nn.softmax(jnp.einsum("bvtd,bvsd->bvts", q, k) / math.sqrt(self.dim), axis=-1)
+        o = jnp.swapaxes(jnp.einsum("bvts,bvsc->bvtc", w, v), 1, 2)
         return x + nn.Dense(C, name="out")(o)
 
 

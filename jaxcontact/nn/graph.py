@@ -12,12 +12,13 @@ from __future__ import annotations
 import dataclasses
 
 import flax.linen as nn
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from ..core.bodyparts import BodyGraph
 
-__all__ = ["GraphLevels", "graph_levels", "hop_distance", "distance_partition", "STGCNBlock", "temporal_conv",
+__all__ = ["GraphLevels", "graph_levels", "hop_distance", "distance_partition", "STGCNBlock", "TemporalConv", "temporal_conv",
            "instance_norm", "pool_nodes", "pool_time", "upsample_time"]
 
 
@@ -126,13 +127,36 @@ def upsample_time(x, factor: int = 2):
     return jnp.repeat(x, factor, axis=1)
 
 
+class TemporalConv(nn.Module):
+    """A ``kernel × 1`` convolution over time, no padding: ``(B, T, V, C) -> (B, T - kernel + 1, V, features)``.
+
+    Its parameters are ``flax.linen.Conv``'s with kernel size ``(kernel, 1)`` (``kernel (kernel, 1, C,
+    features)``, ``bias``, the same initialisers), so files saved from that layer load here; it computes the
+    same convolution as a one-dimensional one over time with the nodes moved into the batch, because XLA's
+    CPU backend differentiates the ``(kernel, 1)`` two-dimensional form about seven times more slowly
+    (``benchmarks/transfer.py``)."""
+
+    features: int
+    kernel: int
+
+    @nn.compact
+    def __call__(self, x):
+        B, T, V, C = x.shape
+        w = self.param("kernel", nn.initializers.lecun_normal(), (self.kernel, 1, C, self.features))
+        b = self.param("bias", nn.initializers.zeros_init(), (self.features,))
+        x, w, b = nn.dtypes.promote_dtype(x, w, b)
+        y = jnp.transpose(x, (0, 2, 1, 3)).reshape(B * V, T, C)
+        y = jax.lax.conv_general_dilated(y, w[:, 0], (1,), "VALID", dimension_numbers=("NWC", "WIO", "NWC"))
+        return jnp.transpose(y.reshape(B, V, T - self.kernel + 1, self.features), (0, 2, 1, 3)) + b
+
+
 def temporal_conv(x, features: int, kernel: int, name: str):
     """A ``kernel × 1`` convolution over time with reflect padding, ``(B, T, V, C) -> (B, T, V, features)``
     (call it inside a compact method: the convolution becomes a submodule ``name`` of that module)."""
     pad = (kernel - 1) // 2
     if pad:
         x = jnp.pad(x, [(0, 0), (pad, kernel - 1 - pad), (0, 0), (0, 0)], mode="reflect")
-    return nn.Conv(features, (kernel, 1), padding="VALID", name=name)(x)
+    return TemporalConv(features, kernel, name=name)(x)
 
 
 class GraphConv(nn.Module):

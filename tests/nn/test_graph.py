@@ -46,3 +46,41 @@ def test_pool_time_by_hand():
     out = np.asarray(pool_time(x))
     assert out.shape == (1, 2, 1, 2)
     np.testing.assert_array_equal(out[0, :, 0], [[1, 2], [5, 6]])  # the fifth frame is dropped
+
+
+def _conv_reference(x, kernel, bias, k):
+    """numpy float64: reflect padding by (k - 1) // 2 in front and k - 1 - that behind, then
+    y[b, t, v] = Σ_i x_pad[b, t + i, v] @ kernel[i, 0] + bias."""
+    pad = (k - 1) // 2
+    xp = np.pad(x, [(0, 0), (pad, k - 1 - pad), (0, 0), (0, 0)], mode="reflect")
+    T = x.shape[1]
+    return sum(np.einsum("btvc,cf->btvf", xp[:, i : i + T], kernel[i, 0]) for i in range(k)) + bias
+
+
+def test_temporal_conv_against_numpy_and_flax_conv_parameters():
+    import flax.linen as nn
+    import jax
+    import jax.numpy as jnp
+
+    from jaxcontact.nn.graph import temporal_conv
+
+    class Net(nn.Module):
+        k: int
+
+        @nn.compact
+        def __call__(self, x):
+            return temporal_conv(x, 5, self.k, "tcn")
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(2, 11, 4, 3))
+    for k in (1, 3, 4, 7):  # odd kernels, an even one (one more frame of padding behind) and none
+        p = Net(k).init(jax.random.PRNGKey(0), jnp.zeros((1, 11, 4, 3)))["params"]["tcn"]
+        # a file saved from flax.linen.Conv with kernel size (k, 1) has these parameters, of these shapes
+        ref = nn.Conv(5, (k, 1), padding="VALID").init(jax.random.PRNGKey(0), jnp.zeros((1, 11, 4, 3)))["params"]
+        assert jax.tree_util.tree_map(np.shape, p) == jax.tree_util.tree_map(np.shape, ref) == {"kernel": (k, 1, 3, 5), "bias": (5,)}
+        kernel, bias = rng.normal(size=(k, 1, 3, 5)), rng.normal(size=5)
+        params = {"tcn": {"kernel": jnp.asarray(kernel, jnp.float32), "bias": jnp.asarray(bias, jnp.float32)}}
+        out = np.asarray(Net(k).apply({"params": params}, jnp.asarray(x, jnp.float32)), np.float64)
+        want = _conv_reference(x, kernel, bias, k)
+        assert out.shape == (2, 11, 4, 5)
+        np.testing.assert_allclose(out, want, rtol=0, atol=1e-5 * np.abs(want).max())
