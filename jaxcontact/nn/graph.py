@@ -133,8 +133,9 @@ class TemporalConv(nn.Module):
     Its parameters are ``flax.linen.Conv``'s with kernel size ``(kernel, 1)`` (``kernel (kernel, 1, C,
     features)``, ``bias``, the same initialisers), so files saved from that layer load here; it computes the
     same convolution as a one-dimensional one over time with the nodes moved into the batch, because XLA's
-    CPU backend differentiates the ``(kernel, 1)`` two-dimensional form about seven times more slowly
-    (``benchmarks/transfer.py``)."""
+    CPU backend differentiates the ``(kernel, 1)`` two-dimensional form about seven times more slowly (batch
+    16, 64 frames, 21 nodes, 32 channels, kernel 7 on a 2-core CPU: 71 ms against 9.5 ms for the value and
+    both gradients; the ``cpu`` generator's training step in ``benchmarks/transfer.py``: 1.73 → 1.34 s)."""
 
     features: int
     kernel: int
