@@ -177,4 +177,3 @@ def _foot_term(model: TransferModel, y, H, x_c, h_c):
     out = mm.animate(m, raw(y), H * m.hip_std)[..., feet, :]
     ref = mm.animate(m, raw(x_c), h_c * m.hip_std)[..., feet, 1]
     return foot_slide(out, ref)
-
