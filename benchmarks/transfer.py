@@ -5,11 +5,12 @@ time of ``transfer_clip`` on a 10 s clip.
 
 Training step: forward, backward and AdamW update of the paper's loss (G_ccc, G_sss, G_scc, G_ssc and both
 cycles through the frozen bundled manifold and f_δ) on a batch of the configuration's size (random windows
-of the manifold's length), jitted once; compile time is the first call's minus a warm call's, the step time
-the median of ``--repeats`` warm calls. Transfer: the bundled walk's first 300 frames (10 s at 30 fps) as
-content and a 10 s styled walk as style, with the generator ``--checkpoint`` (default: the bundled one),
-windows cross-faded; the median of ``--repeats`` warm calls. Run it alone: the figures are wall-clock
-seconds on whatever else the machine is doing.
+of the manifold's length), jitted once with the frozen models as an argument, as the training loop passes
+them; compile time is the first call's minus a warm call's, the step time the median of ``--repeats`` warm
+calls. Transfer: the bundled walk's first 300 frames (10 s at 30 fps) as content and a 10 s styled walk as
+style, with the generator ``--checkpoint`` (default: the bundled one), windows cross-faded; the median of
+``--repeats`` warm calls. Run it alone: the figures are wall-clock seconds on whatever else the machine is
+doing.
 """
 
 import argparse
@@ -60,13 +61,13 @@ def bench_step(name, repeats):
     lf = transfer_loss(cfg.weights)
 
     @jax.jit
-    def step(p, s, key):
+    def step(p, s, key, frozen):  # the frozen models are an argument, as in the training loop, not constants
         (loss, _), g = jax.value_and_grad(lf, has_aux=True)(p, batch, key, frozen)
         up, s = tx.update(g, s, p)
         return optax.apply_updates(p, up), s, loss
 
     state = tx.init(params)
-    compile_s, warm = _median_time(lambda: step(params, state, jax.random.PRNGKey(0)), repeats)
+    compile_s, warm = _median_time(lambda: step(params, state, jax.random.PRNGKey(0), frozen), repeats)
     n = sum(int(np.prod(a.shape)) for a in jax.tree_util.tree_leaves(params))
     print(f"train step {name:5s}: batch {B} × {T} frames, {n / 1e6:.2f} M parameters | compile {compile_s:.1f} s | "
           f"step {warm:.3f} s (median of {repeats})")

@@ -2,10 +2,11 @@
 
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
-    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test]
+    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K]  # eval_<split>[_<pairs>][_k<K>].json
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
+    python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
 
 Training (resumable, each a committed CLI command; logs in runs/):
 
@@ -14,10 +15,12 @@ Training (resumable, each a committed CLI command; logs in runs/):
 
 Results go to experiments/results/transfer/<study>/. Pairs come from the test takes of the manifold's split
 (dataset 2, content and style of different labels, seed 0); ``--split val`` uses the validation takes
-(what choices are made on). Models trained on Bandai-Namco data are CC BY-NC 4.0.
+(what choices are made on). Evaluations are compared at 64 validation and 256 test pairs; another count
+goes to its own file. Models trained on Bandai-Namco data are CC BY-NC 4.0.
 """
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -128,12 +131,18 @@ def cmd_eval(args):
 
     ds = _dataset()
     model, clf = _load(args.run)
+    if args.drift_gain is not None:  # reconstruct at another drift gain than the manifold's own
+        model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))
     t0 = time.time()
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
     res["seconds"] = round(time.time() - t0, 1)
-    res["command"] = f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}"
+    res["command"] = (f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}"
+                      + ("" if args.drift_gain is None else f" --drift-gain {args.drift_gain:g}"))
     res["step"] = model.info.get("step")
-    write_json(run_dir("transfer", args.run) / f"eval_{args.split}.json", res)
+    usual = {"val": 64, "test": 256}[args.split]  # the pair counts every run is compared at
+    name = (f"eval_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}")
+            + ("" if args.drift_gain is None else f"_k{args.drift_gain:g}"))
+    write_json(run_dir("transfer", args.run) / f"{name}.json", res)
     for exp in ("style", "contact", "trajectory"):
         for f, r in res[exp].items():
             print(f"{exp:10s} {f}: " + "  ".join(f"{k} {v:.3f}" for k, v in r.items() if isinstance(v, float)))
@@ -269,6 +278,29 @@ def cmd_bundle(args):
     record_reference()
 
 
+def cmd_recard(args):
+    """Re-write the bundled generator's model card from its run's current ``eval_test.json`` (after the
+    evaluation itself changed; the parameters are not touched), then re-record the numbers the test suite
+    re-checks."""
+    import json
+
+    from common import ROOT
+    from jaxcontact.io.storage import atomic_write
+
+    ev = json_load(run_dir("transfer", args.run) / "eval_test.json")
+    held = {"held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
+            "evaluated_by": ev["command"]}
+    card_path = run_dir("transfer", args.run) / "card.json"
+    write_json(card_path, {**json_load(card_path), **held})
+    bundled = ROOT / "jaxcontact" / "data" / "models" / "transfer_bandai.json"
+    meta = json_load(bundled)
+    if meta["info"].get("command") != json_load(card_path)["command"]:
+        raise SystemExit(f"{bundled} was not exported from run {args.run}")
+    meta["info"].update(held)
+    atomic_write(bundled, json.dumps(meta).encode())
+    record_reference()
+
+
 def _train_commands(run):
     """The commands that trained ``runs/transfer/<run>``: its own and, for a run continued from another
     (``--init-from``), those of the run it started from first."""
@@ -333,15 +365,19 @@ def main():
     s = sub.add_parser("bundle")
     s.add_argument("--run", default="cpu")
     s.add_argument("--classifier", default="default")
+    s = sub.add_parser("recard")
+    s.add_argument("--run", default="cpu-residual-then-style")
     for name in ("eval", "dials", "per-style", "feet"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
         s.add_argument("--split", choices=("val", "test"), default="test")
         s.add_argument("--seed", type=int, default=0)
+        if name == "eval":
+            s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain (default: the manifold's own)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "feet": cmd_feet, "bundle": cmd_bundle}[args.cmd](args)
+     "feet": cmd_feet, "bundle": cmd_bundle, "recard": cmd_recard}[args.cmd](args)
 
 
 if __name__ == "__main__":

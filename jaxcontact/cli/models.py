@@ -19,12 +19,9 @@ __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_e
 def _run_training(args, train_fn, cfg, desc, keys) -> int:
     """Build the dataset, then ``train_fn(ds, workdir, cfg, ...)`` with a step reporter."""
     ds = build_dataset(args, cfg.data)
-    report = StepReporter(cfg.train.steps, desc, keys)
-    try:
+    with StepReporter(cfg.train.steps, desc, keys) as report:
         train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
                  data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
-    finally:
-        report.close()
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 

@@ -44,7 +44,8 @@ class StageProgress:
 
 
 class StepReporter:
-    """A tqdm bar over training steps on a terminal, plain lines otherwise."""
+    """A tqdm bar over training steps on a terminal, plain lines otherwise; a context manager that closes
+    the bar however the training ends (``with StepReporter(...) as report: train(..., callback=report)``)."""
 
     def __init__(self, total, desc, keys):
         self.keys = keys
@@ -66,3 +67,11 @@ class StepReporter:
     def close(self):
         if self.bar is not None:
             self.bar.close()
+            self.bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False

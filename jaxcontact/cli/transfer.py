@@ -44,15 +44,13 @@ def cmd_train_transfer(args) -> int:
 
         start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
     ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
-    report = StepReporter(cfg.train.steps, "train transfer", ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent") if getattr(cfg.weights, k) > 0))
-    try:
+    keys = ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent") if getattr(cfg.weights, k) > 0)
+    with StepReporter(cfg.train.steps, "train transfer", keys) as report:
         train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
                        init_from=start,
                        run_args={"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
                                  "data": [str(d) for d in args.data], "dataset": args.dataset,
                                  **({"init_from_path": str(args.init_from)} if args.init_from else {})})
-    finally:
-        report.close()
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 
@@ -83,12 +81,9 @@ def cmd_train_style_classifier(args) -> int:
     if args.steps is not None:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
     ds = build_dataset(args, datasets.DatasetConfig())
-    report = StepReporter(cfg.train.steps, "train style classifier", ("loss", "accuracy"))
-    try:
+    with StepReporter(cfg.train.steps, "train style classifier", ("loss", "accuracy")) as report:
         train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,
                          run_args={"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset})
-    finally:
-        report.close()
     model = load(args.workdir)
     if cfg.validation_fraction > 0:
         res = evaluate_classifier(model, ds, "val", cfg.styles_from, cfg.validation_fraction, cfg.validation_seed)

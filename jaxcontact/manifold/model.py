@@ -31,7 +31,8 @@ from ..io.storage import bundle_metadata, load_bundle, save_bundle, skeleton_fro
 from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
 from ..representation.reconstruct import decode as reconstruct_decode
 
-__all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate", "flat",
+__all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate",
+           "animation_features", "flat",
            "per_joint", "load", "init_params", "param_template"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parents[1] / "data" / "models" / "manifold_bandai.msgpack"
@@ -213,6 +214,26 @@ def project(model: ManifoldModel, x, h):
     """Onto the manifold: ``decode(encode(x, h).mu, h)``, raw features ``(..., T, 12·J)``."""
     mu, _ = encode(model, x, h)
     return decode(model, mu, h)
+
+
+def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+    """The 12·J features ``(..., T, J, 12)`` of the animation that features ``x`` and hip ``h`` reconstruct
+    to, encoded the way the data are (:func:`jaxcontact.representation.features.encode`: floor, facing
+    direction and velocities measured on the animated joints): what a classifier of the saved animation
+    sees, rather than the decoded features, which velocity-based reconstruction does not follow exactly."""
+    from ..core.skeleton import forward_kinematics
+    from ..representation.features import encode as encode_features
+    from ..representation.features import joint_index
+
+    drift_gain = model.drift_gain if drift_gain is None else drift_gain
+    f = per_joint(model, x)
+    lead = f.shape[:-3]
+    lq, root, _ = reconstruct_decode(f, h, model.skeleton.offsets, jnp.zeros(lead + (3,), f.dtype),
+                                     jnp.zeros(lead, f.dtype), parents=model.skeleton.parents,
+                                     main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
+    t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, f.dtype), lq.shape[:-1] + (3,))
+    gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))
+    return encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features
 
 
 def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None):

@@ -9,9 +9,12 @@ style labels, at seeded random offsets. Every metric is computed on the reconstr
   or in the trajectory experiment at 1.0 the trajectory motion's), both from the same start, averaged
   over the window's frames (at 0.5 the trajectory experiment has no reference: null, as in the paper);
 * ``sa``: top-1 accuracy of the style classifier against the style motion's label; ``style_probability``:
-  the classifier's mean probability of that label;
+  the classifier's mean probability of that label. The classifier sees the animation re-encoded as the
+  data are (:func:`jaxcontact.manifold.model.animation_features`), not the decoded features, which the
+  velocity-based animation does not follow exactly;
 * ``fmd``: the Fréchet distance of the classifier's embeddings, outputs against real held-out windows of
-  the same target labels (one real window per pair, from another clip of the target style when there is one);
+  the same target labels (one real window per pair, from another clip of the target style when there is
+  one), both reconstructed and re-encoded the same way;
 * ``contact_precision``, ``contact_recall``: contact events of the animation against the clip whose
   contact timing was asked for (the content's; in the contact experiment at 1.0 the style motion's; at
   0.5 there is no such clip and, as the paper's starred numbers, f_δ(H) of the output is the reference);
@@ -107,9 +110,16 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, w
         feats, hip = out.features, out.hip
     gp = mm.animate(m, feats, hip)
     real_gp = mm.animate(m, cf, ch)
+    anim = mm.animation_features(m, feats, hip)  # the classifier judges the animation, as saved
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
-            "logits": clf_logits(clf, feats), "embedding": clf_embedding(clf, feats),
+            "logits": clf_logits(clf, anim), "embedding": clf_embedding(clf, anim),
             "fdelta": fdm.predict(model.fdelta, hip), "real_positions": real_gp, "features": feats}
+
+
+@jax.jit
+def _real_embedding(model: TransferModel, clf: StyleClassifier, features, hip):
+    """The classifier's embeddings of real windows, reconstructed and re-encoded as the outputs are."""
+    return clf_embedding(clf, mm.animation_features(model.manifold, features, hip))
 
 
 def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pairs: dict, weights, *, batch: int = 32,
@@ -252,10 +262,9 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     if unknown:
         raise ValueError(f"unknown experiments {unknown}; they are {EXPERIMENTS}")
     P = draw_pairs(ds, split, pairs, seed, labels=clf.labels)
-    real = ds.gather(P["real"])["features"]
-    from ..classifier.model import window_outputs
-
-    real_emb = np.concatenate([np.asarray(window_outputs(clf, real[k : k + batch])[1]) for k in range(0, len(real), batch)])
+    real = ds.gather(P["real"])
+    real_emb = np.concatenate([np.asarray(_real_embedding(model, clf, real["features"][k : k + batch], real["hip"][k : k + batch]))
+                               for k in range(0, len(real["hip"]), batch)])
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"])}

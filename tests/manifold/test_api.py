@@ -89,3 +89,23 @@ def test_project_clip_cross_fades_windows_exactly(model, walk):
     t = 50  # in both windows: weights min(t+1, 64-t) and min(t-31, 96-t)
     a, b = min(t + 1, 64 - t), min(t - 32 + 1, 96 - t)
     np.testing.assert_allclose(out[t], (a * w0[t] + b * w1[t - 32]) / (a + b), atol=1e-4)
+
+
+def test_animation_features_reencode_the_animation_not_the_decoded_features(model, walk):
+    """Exact features (the BVH's own, encoded by the data pipeline) come back from their animation at any
+    drift gain; features whose velocities and orientations say "stand still" give an animation that stands
+    still, whatever their positions say (k = 0 integrates the velocities only)."""
+    from jaxcontact.manifold.model import animation_features
+
+    f, h = np.asarray(walk.features), np.asarray(walk.hip)
+    for k in (0.0, 0.05):
+        got = np.asarray(animation_features(model, f, h, drift_gain=k))
+        err = np.abs(got - f)
+        assert err[..., 0:3].max() < 2e-3 and err[..., 3:6].max() < 2e-3 and err[..., 6:].max() < 2e-4, (k, err.max())
+    still = f.copy()
+    still[..., 3:6] = 0.0
+    still[..., 6:12] = still[:1, :, 6:12]
+    got = np.asarray(animation_features(model, still, np.zeros_like(h), drift_gain=0.0))
+    assert np.abs(got[..., 3:6]).max() < 1e-3  # the animation's own velocities
+    assert np.abs(got[..., 0:3] - got[:1, :, 0:3]).max() < 1e-3  # one pose throughout
+    assert np.abs(still[..., 0:3] - still[:1, :, 0:3]).max() > 10.0  # though the decoded positions walk
