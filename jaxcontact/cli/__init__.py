@@ -192,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--split", choices=("test", "val", "train"), default="test")
     s.add_argument("--pairs", type=int, default=256)
     s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
                                                          '"zswap", "pairs", "mode", "drift_gain"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))

@@ -146,7 +146,11 @@ def cmd_eval_transfer(args) -> int:
 
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
+    if args.drift_gain is not None and not 0.0 <= args.drift_gain <= 1.0:
+        raise UsageError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
     model = load(args.checkpoint)
+    if args.drift_gain is not None:
+        model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))
     clf = load_classifier(args.classifier)
     ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
@@ -154,7 +158,8 @@ def cmd_eval_transfer(args) -> int:
         print(json.dumps(res))
         return 0
     keys = ("xz_cm", "angle_rad", "fmd", "sa", "contact_precision", "contact_recall", "foot_skating")
-    print(f"{res['pairs']} pairs from the {res['split']} takes; Fv of the data {res['style']['1.0']['foot_skating_data']:.3f}")
+    print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}; Fv of the data "
+          f"{res['style']['1.0']['foot_skating_data']:.3f}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))
     rows = [(f"{e} {f}", res[e][f]) for e in ("style", "contact", "trajectory") for f in res[e]] + [("z-swap", res["zswap"])]
     for name, r in rows:

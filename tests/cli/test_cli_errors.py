@@ -81,6 +81,8 @@ def test_bad_checkpoints(tmp_path, capsys):
         (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint", str(tmp_path / "nothing")], 1, "no manifold here"),
         (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--drift-gain", "2"], 2, "--drift-gain must be in [0, 1]"),
         (["sample", "--hip-from", WALK, "-n", "0", "--out", str(tmp_path / "s")], 2, "-n must be at least 1"),
+        (["eval-transfer", "--data", str(CLIPS), "--drift-gain", "-0.1"], 2, "--drift-gain must be in [0, 1], got -0.1"),
+        (["eval-transfer", "--data", str(CLIPS), "--pairs", "1"], 2, "--pairs must be at least 2"),
         (["export", "manifold", "--checkpoint", str(tmp_path / "empty"), "-o", str(tmp_path / "x.msgpack")], 1,
          "no config.json"),
     ]
