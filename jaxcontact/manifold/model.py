@@ -26,9 +26,11 @@ import numpy as np
 from ..core.bodyparts import body_graph, main_children
 from ..core.profiles import get_profile
 from ..core.pytree import Info, bundle
-from ..core.skeleton import Skeleton
+from ..core.skeleton import Skeleton, forward_kinematics
 from ..io.storage import bundle_metadata, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
 from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
+from ..representation.features import encode as encode_features
+from ..representation.features import joint_index
 from ..representation.reconstruct import decode as reconstruct_decode
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate",
@@ -221,10 +223,6 @@ def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", dr
     to, encoded the way the data are (:func:`jaxcontact.representation.features.encode`: floor, facing
     direction and velocities measured on the animated joints): what a classifier of the saved animation
     sees, rather than the decoded features, which velocity-based reconstruction does not follow exactly."""
-    from ..core.skeleton import forward_kinematics
-    from ..representation.features import encode as encode_features
-    from ..representation.features import joint_index
-
     drift_gain = model.drift_gain if drift_gain is None else drift_gain
     f = per_joint(model, x)
     lead = f.shape[:-3]
