@@ -13,6 +13,12 @@ __all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "TRANSFER_C
 class UsageError(ValueError):
     """An argument's value is out of range or contradicts another argument (exit status 2)."""
 
+
+def check_drift_gain(gain) -> None:
+    """``--drift-gain`` (None: the model's own) must be in [0, 1]."""
+    if gain is not None and not 0.0 <= gain <= 1.0:
+        raise UsageError(f"--drift-gain must be in [0, 1], got {gain}")
+
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
 # the contact edit's defaults
@@ -180,7 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--contact-weight", type=float, default=0.0, metavar="W", help="0: the content's contact timing")
     s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
-    s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights")
+    s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
+    s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, drift_gain")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import UsageError
+from . import UsageError, check_drift_gain
 from .data import build_dataset, saved_data_config
 from .progress import StepReporter, print_result
 
@@ -68,17 +68,12 @@ def cmd_train_manifold(args) -> int:
                          ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"))
 
 
-def _check_gain(gain):
-    if gain is not None and not 0.0 <= gain <= 1.0:
-        raise UsageError(f"--drift-gain must be in [0, 1], got {gain}")
-
-
 def _manifold_and_gain(args):
     """The manifold of ``--checkpoint`` and the drift gain to reconstruct with (``--drift-gain``, checked
     before anything loads, else the model's own)."""
     from ..manifold import load
 
-    _check_gain(args.drift_gain)
+    check_drift_gain(args.drift_gain)
     model = load(args.checkpoint)
     return model, (model.drift_gain if args.drift_gain is None else args.drift_gain)
 
@@ -216,7 +211,7 @@ def cmd_export(args) -> int:
     """A training workdir's checkpoint as a bundled ``.msgpack`` + ``.json`` with its model card."""
     from .. import fdelta, manifold
 
-    _check_gain(args.drift_gain)
+    check_drift_gain(args.drift_gain)
     card = {}
     if args.card:
         card = json.loads(Path(args.card).read_text())

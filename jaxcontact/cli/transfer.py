@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from . import UsageError
+from . import UsageError, check_drift_gain
 from .data import build_dataset
 from .progress import StepReporter
 
@@ -114,8 +114,10 @@ def cmd_transfer(args) -> int:
         w = getattr(args, name)
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
+    check_drift_gain(args.drift_gain)
     model = load(args.checkpoint)
     m = model.manifold
+    gain = m.drift_gain if args.drift_gain is None else args.drift_gain
     content, original = transfer_inputs(args.content, m, "content")
     style, _ = transfer_inputs(args.style, m, "style")
     contact = transfer_inputs(args.contact, m, "contact")[0] if args.contact else None
@@ -124,14 +126,14 @@ def cmd_transfer(args) -> int:
     feats, hip = transfer_clip(model, pair(content), pair(style), pair(contact), pair(trajectory),
                                style_weight=args.style_weight, contact_weight=args.contact_weight,
                                trajectory_weight=args.trajectory_weight)
-    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", m.drift_gain))
+    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", gain))
     save_bvh(args.output, motion)
     written = encode_motion(motion, m.profile, source=str(args.output))
     stance = written.contacts.mean(axis=0)
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
-              "trajectory_weight": args.trajectory_weight}
+              "trajectory_weight": args.trajectory_weight, "drift_gain": float(gain)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -146,8 +148,7 @@ def cmd_eval_transfer(args) -> int:
 
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
-    if args.drift_gain is not None and not 0.0 <= args.drift_gain <= 1.0:
-        raise UsageError(f"--drift-gain must be in [0, 1], got {args.drift_gain}")
+    check_drift_gain(args.drift_gain)
     model = load(args.checkpoint)
     if args.drift_gain is not None:
         model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))

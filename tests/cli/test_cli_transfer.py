@@ -50,6 +50,7 @@ def test_transfer_writes_the_contents_whole_skeleton(tiny_model, clips, tmp_path
                "--checkpoint", str(tiny_model), "--style-weight", "0.5", "--json", "-o", str(out)])
     r = json.loads(capsys.readouterr().out)
     assert rc == 0 and r["frames"] == 100 and r["joints"] == 22 and 0 <= r["left_stance"] <= 1
+    assert r["drift_gain"] == M.load().drift_gain  # the manifold's own unless --drift-gain says otherwise
     written, content = load_bvh(out), load_bvh(clips / "content.bvh")
     assert written.skeleton.names == content.skeleton.names and written.num_frames == 100
     assert abs(written.fps - 30.0) < 1e-3
@@ -64,6 +65,8 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
     base = ["transfer", "--content", str(clips / "content.bvh"), "--checkpoint", str(tiny_model), "-o", str(out)]
     assert main(base + ["--style", str(clips / "style.bvh"), "--contact-weight", "-0.1"]) == 2
     assert "--contact-weight must be in [0, 1], got -0.1" in capsys.readouterr().err
+    assert main(base + ["--style", str(clips / "style.bvh"), "--drift-gain", "1.5"]) == 2
+    assert "--drift-gain must be in [0, 1], got 1.5" in capsys.readouterr().err
     assert main(base + ["--style", str(clips / "short.bvh")]) == 1
     assert "short.bvh (style): 40 frames at 30 fps, fewer than the model's 64-frame window" in capsys.readouterr().err
     assert main(base + ["--style", str(CLIPS / "angry_13_000.bvh.gz")]) == 1
