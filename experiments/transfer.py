@@ -313,14 +313,16 @@ def _train_commands(run):
     cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
            f"--workdir runs/transfer/{run}")
     weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items() if v != getattr(LossWeights(), k))
-    if "init_from_path" not in cfg:  # the configuration's recipe, with what the command line changed
+    # where a continued run started: ``init_from.path`` (``init_from_path`` in runs made before it)
+    origin = cfg.get("init_from", {}).get("path") or cfg.get("init_from_path")
+    if origin is None:  # the configuration's recipe, with what the command line changed
         from jaxcontact.transfer import CONFIGS
 
         own = CONFIGS[cfg["config"]].train
         flags = (("steps", "--steps"), ("learning_rate", "--learning-rate"), ("warmup_steps", "--warmup-steps"),
                  ("seed", "--seed"))
         return cmd + "".join(f" {flag} {t[k]:g}" for k, flag in flags if t[k] != getattr(own, k)) + weights
-    parent = Path(cfg["init_from_path"]).name.removesuffix(".msgpack")  # a workdir, or the file exported from one
+    parent = Path(origin).name.removesuffix(".msgpack")  # a workdir, or the file exported from one
     cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
             f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}") + weights
     return f"{_train_commands(parent)} && {cmd}"

@@ -43,14 +43,14 @@ def cmd_train_transfer(args) -> int:
         from ..transfer import load as load_transfer
 
         start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
+        start = dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})  # recorded as given
     ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
     keys = ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent") if getattr(cfg.weights, k) > 0)
     with StepReporter(cfg.train.steps, "train transfer", keys) as report:
         train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
                        init_from=start,
                        run_args={"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
-                                 "data": [str(d) for d in args.data], "dataset": args.dataset,
-                                 **({"init_from_path": str(args.init_from)} if args.init_from else {})})
+                                 "data": [str(d) for d in args.data], "dataset": args.dataset})
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 

@@ -226,13 +226,8 @@ def score(outputs: list[dict], pairs: dict, real_embeddings: np.ndarray, *, cont
     ``style`` or None."""
     res = {}
     if path_ref is not None:
-        xz, ang = [], []
-        for o in outputs:
-            pa, ya = _path(o["hip"])
-            pb, yb = _path(o[f"{path_ref}_hip"])
-            xz.append(np.linalg.norm(pa[:, [0, 2]] - pb[:, [0, 2]], axis=-1).mean())
-            ang.append(np.abs(np.angle(np.exp(1j * (ya - yb)))).mean())
-        res["xz_cm"], res["angle_rad"] = float(np.mean(xz)), float(np.mean(ang))
+        xz, ang = np.mean([trajectory_error(*_path(o["hip"]), *_path(o[f"{path_ref}_hip"])) for o in outputs], axis=0)
+        res["xz_cm"], res["angle_rad"] = float(xz), float(ang)
     else:
         res["xz_cm"] = res["angle_rad"] = None
     target = np.asarray(pairs["style_label"][: len(outputs)])

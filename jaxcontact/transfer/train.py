@@ -71,7 +71,8 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     ``init_from``: a trained :class:`TransferModel` to start from instead of a random initialisation (a
     continued run with its own learning-rate schedule and a fresh optimiser state). It must have this run's
     generator configuration, frozen models' skeleton and encoder statistics; its step and origin are
-    recorded in ``config.json`` under ``init_from``."""
+    recorded in ``config.json`` under ``init_from``, with where it came from: its ``info["path"]`` where the
+    caller put one (the command line puts the ``--init-from`` argument there), else its training workdir."""
     if tuple(ds.skeleton.names) != tuple(manifold.skeleton.names):
         raise ValueError(f"the dataset's skeleton {list(ds.skeleton.names)} is not the manifold's "
                          f"{list(manifold.skeleton.names)}")
@@ -92,7 +93,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     if init_from is not None:
         init, init_record = _initial_from(init_from, frozen)
     elif saved is not None:  # a continued run keeps its origin on resume
-        init_record = {k: saved[k] for k in ("init_from", "init_from_path") if k in saved}
+        init_record = {"init_from": saved["init_from"]} if "init_from" in saved else {}
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,
@@ -140,6 +141,6 @@ def _initial_from(model: TransferModel, frozen: TransferModel):
     if to_residual:  # a zero correction: the continued run starts with H = the trajectory motion's hip
         params = {**params, "hip_head": jax.tree_util.tree_map(jnp.zeros_like, params["hip_head"])}
     info = model.info or {}
-    record = {"init_from": {"workdir": info.get("workdir"), "step": info.get("step"), "hip_head_zeroed": bool(to_residual),
+    record = {"init_from": {"path": info.get("path", info.get("workdir")), "step": info.get("step"), "hip_head_zeroed": bool(to_residual),
                             "encoder_stats_max_diff": float(np.max(np.abs(np.asarray(model.encoder_mean) - frozen.encoder_mean)))}}
     return (lambda rng: params), record

@@ -139,10 +139,18 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     with pytest.raises(ValueError, match="a resumed run keeps its loss"):  # the library refuses it too
         train_transfer(ds, first.manifold, first.fdelta, w, dataclasses.replace(cfg, weights=LossWeights(style=2.0)),
                        resume=True)
-    cont = train_transfer(ds, first.manifold, first.fdelta, w2, cfg, init_from=first, stop_after=0)
-    assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(cont), leaves(first)))
-    rec = json.loads((w2 / "config.json").read_text())["init_from"]
-    assert rec == {"workdir": str(w), "step": 20, "hip_head_zeroed": False, "encoder_stats_max_diff": 0.0}
+    # continued from the command line (stopped before its first step, so nothing compiles again): the
+    # parameters are exactly the first run's, and where they came from is recorded once, as given
+    import jaxcontact.transfer as T
+
+    real, made = T.train_transfer, []
+    monkeypatch.setattr(T, "train_transfer", lambda *a, **kw: made.append(real(*a, **kw, stop_after=0)) or made[-1])
+    assert main([*base, "--workdir", str(w2), "--init-from", str(w)]) == 0
+    monkeypatch.setattr(T, "train_transfer", real)
+    assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(made[0]), leaves(first)))
+    saved2 = json.loads((w2 / "config.json").read_text())
+    assert saved2["init_from"] == {"path": str(w), "step": 20, "hip_head_zeroed": False, "encoder_stats_max_diff": 0.0}
+    assert [k for k in saved2 if "init" in k] == ["init_from"]
     # a residual head can start from the paper's, with the head at zero; the reverse is refused
     res_cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, hip_residual=True))
     cont = train_transfer(ds, first.manifold, first.fdelta, tmp_path / "w3", res_cfg, init_from=first, stop_after=0)
