@@ -2,7 +2,7 @@
 
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
-    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K]  # eval_<split>[_<pairs>][_k<K>].json
+    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project]  # eval_<split>[_<pairs>][_k<K>][_projected].json
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
@@ -134,14 +134,15 @@ def cmd_eval(args):
     if args.drift_gain is not None:  # reconstruct at another drift gain than the manifold's own
         model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))
     t0 = time.time()
-    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project)
     res["seconds"] = round(time.time() - t0, 1)
     res["command"] = (f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}"
-                      + ("" if args.drift_gain is None else f" --drift-gain {args.drift_gain:g}"))
+                      + ("" if args.drift_gain is None else f" --drift-gain {args.drift_gain:g}")
+                      + (" --project" if args.project else ""))
     res["step"] = model.info.get("step")
     usual = {"val": 64, "test": 256}[args.split]  # the pair counts every run is compared at
     name = (f"eval_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}")
-            + ("" if args.drift_gain is None else f"_k{args.drift_gain:g}"))
+            + ("" if args.drift_gain is None else f"_k{args.drift_gain:g}") + ("_projected" if args.project else ""))
     write_json(run_dir("transfer", args.run) / f"{name}.json", res)
     for exp in ("style", "contact", "trajectory"):
         for f, r in res[exp].items():
@@ -377,6 +378,8 @@ def main():
         s.add_argument("--seed", type=int, default=0)
         if name == "eval":
             s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain (default: the manifold's own)")
+            s.add_argument("--project", action="store_true",
+                           help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
      "feet": cmd_feet, "bundle": cmd_bundle, "recard": cmd_recard}[args.cmd](args)

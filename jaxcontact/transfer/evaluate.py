@@ -97,8 +97,9 @@ def draw_pairs(ds: WindowDataset, split: str, n: int, seed: int = 0, styles_from
     return res
 
 
-@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap"))
-def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False):
+@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap", "project"))
+def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False,
+           project=False):
     m = model.manifold
     if zswap:  # E(M_s) decoded with h_c, no generator
         mu, _ = mm.encode(m, sf, sh)
@@ -108,6 +109,8 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, w
         out = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d), style_weight=ws, contact_weight=wc,
                                                    trajectory_weight=wt))(cf, ch, sf, sh)
         feats, hip = out.features, out.hip
+    if project:  # the output once more through the manifold: E along its own hip, μ decoded along it
+        feats = mm.per_joint(m, mm.project(m, feats, hip))
     gp = mm.animate(m, feats, hip)
     real_gp = mm.animate(m, cf, ch)
     anim = mm.animation_features(m, feats, hip)  # the classifier judges the animation, as saved
@@ -123,19 +126,20 @@ def _real_embedding(model: TransferModel, clf: StyleClassifier, features, hip):
 
 
 def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pairs: dict, weights, *, batch: int = 32,
-              zswap: bool = False) -> list[dict]:
+              zswap: bool = False, project: bool = False) -> list[dict]:
     """The outputs (numpy) of every pair at ``weights`` = (style, contact, trajectory), in batches of a
-    fixed size (one compiled program)."""
+    fixed size (one compiled program). ``project``: each output put through the manifold once more (the
+    encoder's μ of it along its own hip, decoded along that hip), a post-process probe, not the paper's."""
     res = []
     for k in range(0, len(pairs["content"]), batch):
         sel = pairs["content"][k : k + batch], pairs["style"][k : k + batch]
         res += run_windows(model, clf, *(ds.gather(x) for x in sel), weights, batch=batch, zswap=zswap,
-                           eps=(ds.config.eps_v, ds.config.eps_h))
+                           eps=(ds.config.eps_v, ds.config.eps_h), project=project)
     return res
 
 
 def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, weights, *, batch: int = 32,
-                zswap: bool = False, eps=None) -> list[dict]:
+                zswap: bool = False, eps=None, project: bool = False) -> list[dict]:
     """:func:`run_pairs` on windows given as arrays: ``content`` and ``style`` hold ``features`` (N, T, J,
     12), ``hip`` (N, T, 3) and ``contacts`` (N, T, 2) of N pairs, with the manifold's window length T;
     ``eps``: the contact labels' (velocity, height) thresholds, by default the datasets'."""
@@ -157,7 +161,8 @@ def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style
         c = {key: np.asarray(v)[pad] for key, v in content.items()}
         s = {key: np.asarray(v)[pad] for key, v in style.items()}
         out = _batch(model, clf, jnp.asarray(c["features"]), jnp.asarray(c["hip"]), jnp.asarray(s["features"]),
-                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=eps_v, eps_h=eps_h, zswap=zswap)
+                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=eps_v, eps_h=eps_h, zswap=zswap,
+                     project=project)
         out = {key: np.asarray(v)[: len(idx)] for key, v in out.items()}
         for i in range(len(idx)):
             res.append({key: v[i] for key, v in out.items()} | {"content_contacts": c["contacts"][i].astype(bool),
@@ -250,9 +255,10 @@ def _skating(outputs, feet):
 
 def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, split: str = "test",
                       pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32,
-                      experiments=EXPERIMENTS) -> dict:
+                      experiments=EXPERIMENTS, project: bool = False) -> dict:
     """The three experiments (or those named in ``experiments``) at each factor and the z-swap baseline (module
-    docstring), JSON-ready. ``batch``: pairs per compiled call (the numbers do not depend on it)."""
+    docstring), JSON-ready. ``batch``: pairs per compiled call (the numbers do not depend on it).
+    ``project``: the experiments' outputs projected once more (:func:`run_pairs`; the z-swap as it is)."""
     unknown = [e for e in experiments if e not in EXPERIMENTS]
     if unknown:
         raise ValueError(f"unknown experiments {unknown}; they are {EXPERIMENTS}")
@@ -262,11 +268,12 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
                                for k in range(0, len(real["hip"]), batch)])
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
-           "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"])}
+           "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"]),
+           **({"outputs_projected": True} if project else {})}
     for exp in experiments:
         out[exp] = {}
         for f in factors:
-            res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch)
+            res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch, project=project)
             contact_ref = "style" if (exp == "contact" and f == 1.0) else ("fdelta" if exp == "contact" else "content")
             path_ref = "style" if (exp == "trajectory" and f == 1.0) else (None if exp == "trajectory" else "content")
             sc = score(res, P, real_emb, contact_ref=contact_ref, path_ref=path_ref)
