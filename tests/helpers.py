@@ -32,11 +32,13 @@ def fixture_clips():
     return sorted(p for p in CLIPS.iterdir() if p.name.endswith((".bvh", ".bvh.gz")))
 
 
-def fresh_params(template, seed=0):
+def fresh_params(template, seed=0, spread=0.0):
     """Freshly initialised parameters with the shapes of ``template`` (a pytree of ShapeDtypeStructs, e.g. from
     ``jax.eval_shape``), without running the network: kernels LeCun-normal (std 1/√fan-in), biases 0, norm
     scales and graph edge weights 1, other leaves (learned tokens) N(0, 0.02²); what the Flax initialisers give,
-    in a fraction of a second (the generator's own init takes 10-16 s on CPU, op by op or compiled)."""
+    in a fraction of a second (the generator's own init takes 10-16 s on CPU, op by op or compiled).
+    ``spread`` > 0 adds N(0, spread²) to the biases, scales and edge weights, so that no leaf is a constant
+    and a parameter put in the wrong place changes the output (what weight-conversion tests need)."""
     rng = np.random.default_rng(seed)
 
     def leaf(path, t):
@@ -44,10 +46,11 @@ def fresh_params(template, seed=0):
         if name == "kernel":
             fan_in = int(np.prod(t.shape[:-1]))
             return (rng.standard_normal(t.shape) / np.sqrt(fan_in)).astype(t.dtype)
+        noise = spread * rng.standard_normal(t.shape) if spread else 0.0
         if name == "bias":
-            return np.zeros(t.shape, t.dtype)
+            return (np.zeros(t.shape) + noise).astype(t.dtype)
         if name in ("scale", "edge_importance"):
-            return np.ones(t.shape, t.dtype)
+            return (np.ones(t.shape) + noise).astype(t.dtype)
         return (0.02 * rng.standard_normal(t.shape)).astype(t.dtype)
 
     return jax.tree_util.tree_map_with_path(leaf, template)

@@ -11,6 +11,8 @@ import pytest
 
 torch = pytest.importorskip("torch", reason="PyTorch is not installed (pip install -e '.[torch]')")
 
+from helpers import fresh_params  # noqa: E402
+
 from jaxcontact import fdelta as FD  # noqa: E402
 from jaxcontact import manifold as M  # noqa: E402
 from jaxcontact.fdelta import CONFIGS as FCONFIGS  # noqa: E402
@@ -18,6 +20,7 @@ from jaxcontact.fdelta.model import init_params as fdelta_init  # noqa: E402
 from jaxcontact.manifold import CONFIGS as MCONFIGS  # noqa: E402
 from jaxcontact.manifold.losses import manifold_loss as jax_manifold_loss  # noqa: E402
 from jaxcontact.manifold.model import init_params as manifold_init  # noqa: E402
+from jaxcontact.manifold.model import param_template as manifold_template  # noqa: E402
 from jaxcontact.nn.contact_net import ContactNet as JContactNet  # noqa: E402
 from jaxcontact.nn.manifold import Manifold as JManifold  # noqa: E402
 from jaxcontact.torch import flax_to_state_dict, from_torch, state_dict_to_flax, to_torch  # noqa: E402
@@ -41,8 +44,10 @@ def _rel(a, b):
 
 
 def _manifold_params(cfg, dtype):
-    p = manifold_init(cfg, J, jax.random.PRNGKey(3))
-    return jax.tree_util.tree_map(lambda a: np.asarray(a, dtype), p)
+    """Random parameters of every leaf, biases and norm scales included (Flax's init leaves biases at 0, which
+    would hide a bias put in the wrong place), without compiling the network's init."""
+    return fresh_params(jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(t.shape, dtype),
+                                               manifold_template(cfg, J)), 3, spread=0.1)
 
 
 def _jax_round_trip(net, params, x, h):
