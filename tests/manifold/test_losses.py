@@ -32,7 +32,7 @@ def test_loss_reduces_the_kl_as_configured(reduction):
     net = Manifold(cfg, 24)
     x, h = jax.random.normal(jax.random.PRNGKey(1), (3, 10, 24)), jnp.ones((3, 10, 3))
     params = fresh_params(jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]))
-    loss, aux = manifold_loss(net, cfg)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    loss, aux = jax.jit(manifold_loss(net, cfg))(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
     mu, logvar = (np.asarray(a, np.float64) for a in net.apply({"params": params}, x, h, method=Manifold.encode))
     kl = 0.5 * (mu**2 + np.exp(logvar) - 1.0 - logvar)  # (3, 2, 32) by hand
     np.testing.assert_allclose(aux["kl"], kl.mean(), rtol=1e-5)
@@ -118,9 +118,9 @@ def test_loss_adds_the_weighted_integrated_velocity_term():
         manifold_loss(net, cfg)
     with pytest.raises(ValueError, match="the foot joints and eps_v"):
         manifold_loss(net, cfg, stats)
-    loss, aux = manifold_loss(net, cfg, stats, (1,), 4.0)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    loss, aux = jax.jit(manifold_loss(net, cfg, stats, (1,), 4.0))(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
     plain = dataclasses.replace(cfg, velocity_integral_weight=0.0, foot_contact_weight=0.0)
-    base, _ = manifold_loss(net, plain)(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
+    base, _ = jax.jit(manifold_loss(net, plain))(params, {"x": x, "h": h}, jax.random.PRNGKey(2))
     np.testing.assert_allclose(loss, base + 0.7 * aux["velocity_drift"] + 0.3 * aux["foot_contact"], rtol=1e-5)
     assert float(aux["velocity_drift"]) > 0 and float(aux["foot_contact"]) > 0
 
@@ -141,7 +141,8 @@ def test_velocity_self_drift_against_a_float64_loop_and_a_real_clip():
     hip_std = np.array([2.0, 2.0, 0.1])
     y = rng.normal(size=(B, T, 12 * J))
     h = rng.normal(size=(B, T, 3))
-    got = np.asarray(velocity_self_drift(jnp.asarray(y, jnp.float32), jnp.asarray(h, jnp.float32), mean, std, hip_std))
+    drift = jax.jit(velocity_self_drift)  # compiled: op by op it takes seconds
+    got = np.asarray(drift(jnp.asarray(y, jnp.float32), jnp.asarray(h, jnp.float32), mean, std, hip_std))
     for b in range(B):
         f = y[b].reshape(T, J, 12) * std + mean
         hb = h[b] * hip_std
@@ -160,8 +161,8 @@ def test_velocity_self_drift_against_a_float64_loop_and_a_real_clip():
     feats, hip = np.asarray(clip.encoded.features)[:64], np.asarray(clip.encoded.hip)[:64]
     J = feats.shape[1]
     mean, std, hip_std = np.zeros((J, 12)), np.full((J, 12), 10.0), np.ones(3)
-    d = np.asarray(velocity_self_drift(jnp.asarray(feats.reshape(1, 64, -1) / 10.0, jnp.float32),
-                                       jnp.asarray(hip[None], jnp.float32), mean, std, hip_std))
+    d = np.asarray(drift(jnp.asarray(feats.reshape(1, 64, -1) / 10.0, jnp.float32),
+                         jnp.asarray(hip[None], jnp.float32), mean, std, hip_std))
     assert np.abs(d * 10.0).max() < 1e-2  # cm
 
 

@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import fresh_params
 
 from jaxcontact.manifold import CONFIGS as PRESETS
 from jaxcontact.manifold.configs import CONFIGS
@@ -26,14 +27,16 @@ def tiny(variant="sequence"):
 def test_shapes_and_jit(variant):
     net = Manifold(tiny(variant), 24)
     x, h = jnp.ones((3, 20, 24)), jnp.ones((3, 20, 3))
-    params = net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]
+    # random parameters of the init's shapes (Flax's init, run op by op, takes seconds; it is not under test)
+    params = fresh_params(jax.eval_shape(lambda: net.init({"params": jax.random.PRNGKey(0)}, x, h)["params"]), 0, spread=0.1)
     mu, logvar = jax.jit(lambda p, x, h: net.apply({"params": p}, x, h, method=Manifold.encode))(params, x, h)
     expect = (3, 20, 4) if variant == "frame" else (3, 2, 32)
     assert mu.shape == logvar.shape == expect == (3,) + net.latent_shape(20)
-    y = jax.jit(lambda p, z, h: net.apply({"params": p}, z, h, method=Manifold.decode))(params, mu, h)
+    decode = jax.jit(lambda p, z, h: net.apply({"params": p}, z, h, method=Manifold.decode))
+    y = decode(params, mu, h)
     assert y.shape == (3, 20, 24)
     # the hip conditions the decoder, except in the no-hip (MLD) variant
-    y2 = net.apply({"params": params}, mu, h * 2.0, method=Manifold.decode)
+    y2 = decode(params, mu, h * 2.0)
     if variant == "nohip":
         np.testing.assert_allclose(y2, y, atol=1e-6)
         assert "query" not in params
