@@ -20,7 +20,6 @@ goes to its own file. Models trained on Bandai-Namco data are CC BY-NC 4.0.
 """
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -131,8 +130,7 @@ def cmd_eval(args):
 
     ds = _dataset()
     model, clf = _load(args.run)
-    if args.drift_gain is not None:  # reconstruct at another drift gain than the manifold's own
-        model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))
+    model = model.with_drift_gain(args.drift_gain)  # None: the manifold's own
     t0 = time.time()
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project)
     res["seconds"] = round(time.time() - t0, 1)

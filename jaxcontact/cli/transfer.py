@@ -115,9 +115,8 @@ def cmd_transfer(args) -> int:
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
     check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint)
+    model = load(args.checkpoint).with_drift_gain(args.drift_gain)
     m = model.manifold
-    gain = m.drift_gain if args.drift_gain is None else args.drift_gain
     content, original = transfer_inputs(args.content, m, "content")
     style, _ = transfer_inputs(args.style, m, "style")
     contact = transfer_inputs(args.contact, m, "contact")[0] if args.contact else None
@@ -126,14 +125,14 @@ def cmd_transfer(args) -> int:
     feats, hip = transfer_clip(model, pair(content), pair(style), pair(contact), pair(trajectory),
                                style_weight=args.style_weight, contact_weight=args.contact_weight,
                                trajectory_weight=args.trajectory_weight)
-    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", gain))
+    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", m.drift_gain))
     save_bvh(args.output, motion)
     written = encode_motion(motion, m.profile, source=str(args.output))
     stance = written.contacts.mean(axis=0)
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
-              "trajectory_weight": args.trajectory_weight, "drift_gain": float(gain)}
+              "trajectory_weight": args.trajectory_weight, "drift_gain": float(m.drift_gain)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -149,9 +148,7 @@ def cmd_eval_transfer(args) -> int:
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
     check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint)
-    if args.drift_gain is not None:
-        model = dataclasses.replace(model, manifold=dataclasses.replace(model.manifold, drift_gain=args.drift_gain))
+    model = load(args.checkpoint).with_drift_gain(args.drift_gain)
     clf = load_classifier(args.classifier)
     ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)

@@ -34,7 +34,7 @@ from ..representation.features import joint_index
 from ..representation.reconstruct import decode as reconstruct_decode
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate",
-           "animation_features", "flat",
+           "animate_and_encode", "animation_features", "flat",
            "per_joint", "load", "init_params", "param_template"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parents[1] / "data" / "models" / "manifold_bandai.msgpack"
@@ -218,33 +218,39 @@ def project(model: ManifoldModel, x, h):
     return decode(model, mu, h)
 
 
-def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
-    """The 12·J features ``(..., T, J, 12)`` of the animation that features ``x`` and hip ``h`` reconstruct
-    to, encoded the way the data are (:func:`jaxcontact.representation.features.encode`: floor, facing
-    direction and velocities measured on the animated joints): what a classifier of the saved animation
-    sees, rather than the decoded features, which velocity-based reconstruction does not follow exactly."""
-    drift_gain = model.drift_gain if drift_gain is None else drift_gain
-    f = per_joint(model, x)
-    lead = f.shape[:-3]
-    lq, root, _ = reconstruct_decode(f, h, model.skeleton.offsets, jnp.zeros(lead + (3,), f.dtype),
-                                     jnp.zeros(lead, f.dtype), parents=model.skeleton.parents,
-                                     main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
-    t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, f.dtype), lq.shape[:-1] + (3,))
-    gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))
-    return encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features
-
-
-def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None):
-    """Features (either layout) and hip → global joint positions ``(..., T, J, 3)`` in cm with the floor at
-    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own)."""
+def _reconstructed(model: ManifoldModel, x, h, start_pos, start_yaw, mode, drift_gain):
+    """:func:`jaxcontact.representation.reconstruct.decode` of features (either layout) and hip:
+    ``(local rotations, root positions, global positions)``."""
     drift_gain = model.drift_gain if drift_gain is None else drift_gain
     f = per_joint(model, x)
     lead = f.shape[:-3]
     sp = jnp.zeros(lead + (3,), f.dtype) if start_pos is None else start_pos
     sy = jnp.zeros(lead, f.dtype) if start_yaw is None else start_yaw
-    _, _, gp = reconstruct_decode(f, h, model.skeleton.offsets, sp, sy, parents=model.skeleton.parents,
-                                  main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
-    return gp
+    return reconstruct_decode(f, h, model.skeleton.offsets, sp, sy, parents=model.skeleton.parents,
+                              main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
+
+
+def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+    """``(positions, features)`` of one reconstruction: what :func:`animate` and
+    :func:`animation_features` give, without reconstructing twice."""
+    lq, root, _ = _reconstructed(model, x, h, None, None, mode, drift_gain)
+    t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,))
+    gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))  # the rotations too
+    return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features
+
+
+def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+    """The 12·J features ``(..., T, J, 12)`` of the animation that features ``x`` and hip ``h`` reconstruct
+    to, encoded the way the data are (:func:`jaxcontact.representation.features.encode`: floor, facing
+    direction and velocities measured on the animated joints): what a classifier of the saved animation
+    sees, rather than the decoded features, which velocity-based reconstruction does not follow exactly."""
+    return animate_and_encode(model, x, h, mode=mode, drift_gain=drift_gain)[1]
+
+
+def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None):
+    """Features (either layout) and hip → global joint positions ``(..., T, J, 3)`` in cm with the floor at
+    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own)."""
+    return _reconstructed(model, x, h, start_pos, start_yaw, mode, drift_gain)[2]
 
 
 # ------------------------------------------------------------------------------ storage

@@ -111,9 +111,8 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, w
         feats, hip = out.features, out.hip
     if project:  # the output once more through the manifold: E along its own hip, μ decoded along it
         feats = mm.per_joint(m, mm.project(m, feats, hip))
-    gp = mm.animate(m, feats, hip)
+    gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
     real_gp = mm.animate(m, cf, ch)
-    anim = mm.animation_features(m, feats, hip)  # the classifier judges the animation, as saved
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
             "logits": clf_logits(clf, anim), "embedding": clf_embedding(clf, anim),
             "fdelta": fdm.predict(model.fdelta, hip), "real_positions": real_gp, "features": feats}

@@ -89,6 +89,12 @@ class TransferModel:
     def window(self) -> int:
         return self.manifold.window
 
+    def with_drift_gain(self, gain: float | None) -> "TransferModel":
+        """This model reconstructing its outputs at drift gain ``gain`` (None: the manifold's own)."""
+        if gain is None:
+            return self
+        return dataclasses.replace(self, manifold=dataclasses.replace(self.manifold, drift_gain=float(gain)))
+
     @property
     def skeleton(self):
         return self.manifold.skeleton
