@@ -2,7 +2,10 @@
 forward kinematics against the independent reader in tests/bvh_reference.py (float64 and float32), and the
 three reconstruction modes against that reader's positions.
 
-    python experiments/check_all_clips.py [--sets bandai-namco-1 bandai-namco-2 xia-cmu 100style-excerpt]
+    python experiments/check_all_clips.py [--sets bandai-namco-1 bandai-namco-2 xia-cmu 100style-excerpt bundled]
+
+``bundled`` is the package's own clips (jaxcontact/data/clips), each in the three modes at the suite's
+fixture tolerance (2e-3 cm; the suite runs 10 of those 15 clip-mode pairs).
 
 Writes experiments/results/representation/all-clips/result.json (the worst error of each check per set and
 the clip it came from) and exits non-zero when a check exceeds the suite's tolerance.
@@ -28,6 +31,8 @@ from jaxcontact.representation.clip import decode_clip, encode_motion  # noqa: E
 
 # the suite's tolerances
 LIMITS = {"round_trip": 1e-5, "fk64": 1e-9, "fk32": 1e-3, "reconstruction_cm": 5e-3}
+BUNDLED_LIMITS = {**LIMITS, "reconstruction_cm": 2e-3}
+BUNDLED = ROOT / "jaxcontact" / "data" / "clips"
 
 
 def check(path: Path, reconstruct: bool, tmp: Path) -> dict:
@@ -59,16 +64,18 @@ def check(path: Path, reconstruct: bool, tmp: Path) -> dict:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sets", nargs="+", default=["bandai-namco-1", "bandai-namco-2", "xia-cmu", "100style-excerpt"])
+    ap.add_argument("--sets", nargs="+", default=["bandai-namco-1", "bandai-namco-2", "xia-cmu", "100style-excerpt", "bundled"])
     args = ap.parse_args()
     mocap = D.mocap_dir()
     t0 = time.time()
-    result, failed = {"command": "python experiments/check_all_clips.py", "limits": LIMITS, "sets": {}}, []
+    result, failed = {"command": "python experiments/check_all_clips.py", "limits": LIMITS,
+                      "bundled_limits": BUNDLED_LIMITS, "sets": {}}, []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.sets:
-            files = sorted(p for p in (mocap / name).rglob("*") if p.name.endswith((".bvh", ".bvh.gz")))
+            folder, limits = (BUNDLED, BUNDLED_LIMITS) if name == "bundled" else (mocap / name, LIMITS)
+            files = sorted(p for p in folder.rglob("*") if p.name.endswith((".bvh", ".bvh.gz")))
             if not files:
-                sys.exit(f"no BVH files under {mocap / name}")
+                sys.exit(f"no BVH files under {folder}")
             worst = {}
             for f in files:
                 for k, v in check(f, name != "xia-cmu", Path(tmp)).items():
@@ -76,8 +83,8 @@ def main():
                         worst[k] = (v, f.name)
             result["sets"][name] = {"clips": len(files), **{k: {"worst": v, "clip": c} for k, (v, c) in worst.items()}}
             for k, (v, c) in worst.items():
-                print(f"{name:18s} {k:18s} worst {v:.2e} ({c})" + ("  OVER THE LIMIT" if v > LIMITS[k] else ""))
-                if v > LIMITS[k]:
+                print(f"{name:18s} {k:18s} worst {v:.2e} ({c})" + ("  OVER THE LIMIT" if v > limits[k] else ""))
+                if v > limits[k]:
                     failed.append((name, k, c))
     result["seconds"] = round(time.time() - t0, 1)
     result["passed"] = not failed

@@ -35,10 +35,24 @@ def pytest_unconfigure(config):
         shutil.rmtree(os.environ["JAXCONTACT_TEST_XLA_CACHE"], ignore_errors=True)
 
 
+# The modules with the longest tests (most of their time is compiling), longest first. They are run first so
+# that the two xdist workers end together: collected in path order, tests/transfer/ came last and kept one
+# worker busy for a minute after the other had finished.
+HEAVY_FIRST = ["cli/test_cli_transfer.py", "transfer/test_transfer.py", "test_readme.py", "cli/test_cli_models.py",
+               "cli/test_cli_demo.py", "test_bundled_models.py", "transfer/test_dials.py", "manifold/test_manifold.py",
+               "torch/test_parity.py", "representation/test_reconstruct.py"]
+
+
+def _heavy_rank(item):
+    path = item.nodeid.split("::")[0].removeprefix("tests/")
+    return HEAVY_FIRST.index(path) if path in HEAVY_FIRST else len(HEAVY_FIRST)
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if "mocap" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.shared)
+    items.sort(key=_heavy_rank)  # stable: the order inside a module is kept
 
 
 @pytest.fixture(scope="session")

@@ -51,6 +51,15 @@ from .model import TransferModel, contact_code, decode_motion, generate, style_c
 
 __all__ = ["LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
 
+# The loss calls the generator and the decoder six times, each graph encoder three times and f_δ four times, on
+# the same shapes. Called through these compiled functions, each is traced once per compile of the training
+# step instead of at every call: tracing and lowering the ``cpu`` step took 7-8 s instead of 14 s here, with
+# the same loss and gradient and the same run time per step (2.07-2.09 s; its XLA compile, about 50 s, varied
+# as much as it changed).
+_style_codes, _contact_code, _trajectory_code = jax.jit(style_codes), jax.jit(contact_code), jax.jit(trajectory_code)
+_generate, _decode_motion = jax.jit(generate), jax.jit(decode_motion)
+_probability = jax.jit(fdm.probability)
+
 
 @dataclasses.dataclass(frozen=True)
 class LossWeights:
@@ -129,13 +138,13 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         keys = iter(jax.random.split(rng, 8)) if model.config.dropout > 0 else iter([None] * 8)
         hip_std = model.manifold.hip_std
 
-        zs_c, zs_s = style_codes(model, x_c), style_codes(model, x_s)
-        zct_c, zct_s = contact_code(model, x_c), contact_code(model, x_s)
-        ztj_c, ztj_s = trajectory_code(model, h_c), trajectory_code(model, h_s)
+        zs_c, zs_s = _style_codes(model, x_c), _style_codes(model, x_s)
+        zct_c, zct_s = _contact_code(model, x_c), _contact_code(model, x_s)
+        ztj_c, ztj_s = _trajectory_code(model, h_c), _trajectory_code(model, h_s)
 
         def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from
-            H, z = generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
-            return decode_motion(model, z, H), H, z
+            H, z = _generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
+            return _decode_motion(model, z, H), H, z
 
         y_ccc, H_ccc, z_ccc = motion(zs_c, zct_c, ztj_c, h_c)
         y_sss, H_sss, z_sss = motion(zs_s, zct_s, ztj_s, h_s)
@@ -144,12 +153,12 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         rec_content = l1(y_ccc, x_c)
         rec = rec_content + l1(y_sss, x_s)
         hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
-        y_cyc_c = motion(zs_c, contact_code(model, y_scc), trajectory_code(model, H_scc), H_scc)[0]
-        y_cyc_s = motion(style_codes(model, y_scc), zct_s, ztj_s, h_s)[0]
+        y_cyc_c = motion(zs_c, _contact_code(model, y_scc), _trajectory_code(model, H_scc), H_scc)[0]
+        y_cyc_s = motion(_style_codes(model, y_scc), zct_s, ztj_s, h_s)[0]
         cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
         u = weights.path_unit_cm
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
-        p = lambda h: fdm.probability(model.fdelta, h * hip_std)  # noqa: E731
+        p = lambda h: _probability(model.fdelta, h * hip_std)  # noqa: E731
         ctt = l2(p(H_scc), p(h_c)) + l2(p(H_ssc), p(h_s))
         sty = style_loss(model, y_scc, x_s)
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj

@@ -246,12 +246,14 @@ GRAD_CASES = {
 }
 
 
-@pytest.mark.parametrize("name", list(GRAD_CASES))
-def test_gradients_finite(name):
-    fn, x = GRAD_CASES[name]
-    for dtype in (jnp.float64, jnp.float32):
-        g = jax.jit(jax.grad(fn))(x.astype(dtype))
-        assert np.all(np.isfinite(np.asarray(g))), (name, g)
+@pytest.mark.parametrize("dtype", [jnp.float64, jnp.float32])
+def test_gradients_finite(dtype):
+    """Every case's gradient at its singular point, all of them in one compiled program per dtype."""
+    grads = jax.jit(lambda xs: {k: jax.grad(fn)(xs[k]) for k, (fn, _) in GRAD_CASES.items()})(
+        {k: x.astype(dtype) for k, (_, x) in GRAD_CASES.items()})
+    bad = {k: np.asarray(g) for k, g in grads.items() if not np.all(np.isfinite(np.asarray(g)))}
+    assert not bad, bad
+    assert all(g.dtype == dtype for g in grads.values())
 
 
 def test_gradient_matches_finite_differences():

@@ -21,8 +21,14 @@ def reconstruction_errors(path, mode):
     return np.linalg.norm(got - ref[:, cols], axis=-1)
 
 
-@pytest.mark.parametrize("name", FIXTURES)
-@pytest.mark.parametrize("mode", ["rotation", "position", "velocity"])
+# each mode on each of the three skeletons (Bandai, Xia/CMU, 100STYLE), every fixture twice: 10 of the 15
+# pairs (all of them and every other bundled and shared clip: ``python experiments/check_all_clips.py``)
+FIXTURE_MODES = [(FIXTURES[0], "rotation"), (FIXTURES[2], "rotation"), (FIXTURES[4], "rotation"),
+                 (FIXTURES[1], "position"), (FIXTURES[3], "position"), (FIXTURES[4], "position"),
+                 (FIXTURES[0], "velocity"), (FIXTURES[1], "velocity"), (FIXTURES[3], "velocity"), (FIXTURES[2], "velocity")]
+
+
+@pytest.mark.parametrize("name,mode", FIXTURE_MODES)
 def test_reconstruction_on_fixtures(name, mode):
     """Every joint of every frame comes back to the independent reader's FK within 2e-3 cm (float32; the
     measured worst is 4e-4 cm)."""
