@@ -162,7 +162,12 @@ def temporal_conv(x, features: int, kernel: int, name: str):
 
 class GraphConv(nn.Module):
     """ST-GCN's spatial convolution: a 1×1 projection to K·C_out channels, then ``Σ_k X_k (A_k ⊙ M_k)``
-    with learnable edge importance M (initialised to one)."""
+    with learnable edge importance M (initialised to one).
+
+    With fewer input channels than output channels the sum over the graph comes first and the projection
+    after (the same parameters and result, to float rounding): XLA then transposes the narrower tensor. On
+    the ``cpu`` generator, whose graph encoders take 12 channels to 16, ``benchmarks/transfer.py`` gave 2.02 s
+    per training step instead of 2.29 s (nothing else running)."""
 
     features: int
     A: np.ndarray  # (K, V, V)
@@ -170,11 +175,28 @@ class GraphConv(nn.Module):
     @nn.compact
     def __call__(self, x):
         A = jnp.asarray(self.A, x.dtype)
-        K = A.shape[0]
+        K, F, C = A.shape[0], self.features, x.shape[-1]
         m = self.param("edge_importance", nn.initializers.ones, A.shape)
-        h = nn.Dense(K * self.features, name="proj")(x)
-        h = h.reshape(x.shape[:-1] + (K, self.features))
-        return jnp.einsum("btvkc,kvw->btwc", h, A * m)
+        kernel, bias = _Projection(K * F, name="proj")(C)
+        Am = A * m
+        if C < F:  # narrower input: sum over the graph first (XLA transposes the smaller tensor), then project
+            y = jnp.einsum("btvi,kvw->btwki", x, Am)
+            return (jnp.einsum("btwki,ikf->btwf", y, kernel.reshape(C, K, F))
+                    + jnp.einsum("kvw,kf->wf", Am, bias.reshape(K, F)))
+        h = (x @ kernel + bias).reshape(x.shape[:-1] + (K, F))
+        return jnp.einsum("btvkc,kvw->btwc", h, Am)
+
+
+class _Projection(nn.Module):
+    """The 1×1 projection's parameters, as ``nn.Dense(features)`` names and initialises them."""
+
+    features: int
+
+    @nn.compact
+    def __call__(self, inputs: int):
+        kernel = self.param("kernel", nn.initializers.lecun_normal(), (inputs, self.features))
+        bias = self.param("bias", nn.initializers.zeros_init(), (self.features,))
+        return kernel, bias
 
 
 class STGCNBlock(nn.Module):

@@ -84,3 +84,35 @@ def test_temporal_conv_against_numpy_and_flax_conv_parameters():
         want = _conv_reference(x, kernel, bias, k)
         assert out.shape == (2, 11, 4, 5)
         np.testing.assert_allclose(out, want, rtol=0, atol=1e-5 * np.abs(want).max())
+
+
+def test_graph_conv_against_a_numpy_loop_in_both_orders():
+    """ST-GCN's spatial convolution Σ_k (A_k ⊙ M_k)ᵀ over the joints of the 1×1 projection's k-th slice, against
+    a float64 loop, with a narrower input (summed over the graph first) and a wider one (projected first); the
+    parameters are ``nn.Dense``'s (``proj/kernel``, ``proj/bias``) and the edge importance, all drawn at random."""
+    import flax.linen as nn
+    import jax
+    import jax.numpy as jnp
+
+    from jaxcontact.nn.graph import GraphConv
+
+    rng = np.random.default_rng(5)
+    K, V, F = 3, 6, 4
+    A = rng.uniform(0.0, 1.0, size=(K, V, V)) * (rng.uniform(size=(K, V, V)) < 0.5)
+    for C in (2, 7):  # narrower and wider than F
+        x = rng.normal(size=(2, 5, V, C))
+        conv = GraphConv(F, A.astype(np.float32))
+        template = conv.init(jax.random.PRNGKey(0), jnp.zeros((1, 5, V, C), jnp.float32))["params"]
+        dense = nn.Dense(K * F).init(jax.random.PRNGKey(0), jnp.zeros((1, C)))["params"]
+        assert jax.tree_util.tree_map(np.shape, template["proj"]) == jax.tree_util.tree_map(np.shape, dense)
+        W, b, M = rng.normal(size=(C, K * F)), rng.normal(size=K * F), rng.uniform(0.5, 1.5, size=(K, V, V))
+        params = {"proj": {"kernel": jnp.asarray(W, jnp.float32), "bias": jnp.asarray(b, jnp.float32)},
+                  "edge_importance": jnp.asarray(M, jnp.float32)}
+        out = np.asarray(jax.jit(conv.apply)({"params": params}, jnp.asarray(x, jnp.float32)), np.float64)
+        want = np.zeros((2, 5, V, F))
+        for k in range(K):
+            h = x @ W[:, k * F : (k + 1) * F] + b[k * F : (k + 1) * F]  # (2, 5, V, F)
+            for v in range(V):
+                for w in range(V):
+                    want[:, :, w] += A[k, v, w] * M[k, v, w] * h[:, :, v]
+        np.testing.assert_allclose(out, want, rtol=0, atol=2e-5 * np.abs(want).max())
