@@ -2,14 +2,19 @@ import os
 import shutil
 import tempfile
 
-# The suite spends most of its time compiling small XLA programs. LLVM's optimisation level 0 cuts the
-# compile time and leaves the arithmetic as it is (every tolerance holds; the bundled models reproduce their
-# recorded numbers to 1e-4). Processes the tests start inherit it. JAXCONTACT_TEST_OPTIMIZE=1 keeps XLA's
-# defaults. Set before anything starts a JAX backend.
-if os.environ.get("JAXCONTACT_TEST_OPTIMIZE") != "1" and "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = " ".join(filter(None, [os.environ.get("XLA_FLAGS", ""),
-                                                     "--xla_backend_optimization_level=0",
-                                                     "--xla_llvm_disable_expensive_passes=true"]))
+# The suite spends most of its time compiling XLA programs, most of them small. For the tests XLA compiles
+# with LLVM's optimisation level 0 and its element-wise IR emitters instead of the MLIR fusion emitters: the
+# same computation (fused a little differently), results that differ from the defaults' by float32 rounding
+# (about 5e-7 relative on the bundled generator's output), in about 40 % less time for the whole suite (most
+# of it is in the many small and middling programs, where the fusion emitters' fixed cost per fusion
+# dominates). Processes the tests start inherit the flags. A flag already in XLA_FLAGS is left as given;
+# JAXCONTACT_TEST_OPTIMIZE=1 keeps XLA's defaults. Set before anything starts a JAX backend.
+TEST_XLA_FLAGS = {"--xla_backend_optimization_level": "0", "--xla_llvm_disable_expensive_passes": "true",
+                  "--xla_cpu_use_fusion_emitters": "false"}
+if os.environ.get("JAXCONTACT_TEST_OPTIMIZE") != "1":
+    _given = os.environ.get("XLA_FLAGS", "")
+    os.environ["XLA_FLAGS"] = " ".join(filter(None, [_given] + [f"{k}={v}" for k, v in TEST_XLA_FLAGS.items()
+                                                               if k not in _given]))
 
 # One persistent compilation cache for the whole run, empty at its start: the xdist workers and the processes
 # the tests start share what any of them compiled (the same f_δ training step in four processes, the bundled
