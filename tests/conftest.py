@@ -5,10 +5,11 @@ import tempfile
 # The suite spends most of its time compiling XLA programs, most of them small. For the tests XLA compiles
 # with LLVM's optimisation level 0 and its element-wise IR emitters instead of the MLIR fusion emitters: the
 # same computation (fused a little differently), results that differ from the defaults' by float32 rounding
-# (about 5e-7 relative on the bundled generator's output), in about 40 % less time for the whole suite (most
-# of it is in the many small and middling programs, where the fusion emitters' fixed cost per fusion
-# dominates). Processes the tests start inherit the flags. A flag already in XLA_FLAGS is left as given;
-# JAXCONTACT_TEST_OPTIMIZE=1 keeps XLA's defaults. Set before anything starts a JAX backend.
+# (about 5e-7 relative on the bundled generator's output). On a 2-core machine the suite took 12 m 22 s with
+# XLA's defaults, 8 m 51 s with LLVM's level 0 alone and 5 m 05 s with both; the emitters save most on the
+# many small and middling programs, where the fusion emitters' fixed cost per fusion dominates. Processes the
+# tests start inherit the flags. A flag already in XLA_FLAGS is left as given; JAXCONTACT_TEST_OPTIMIZE=1
+# keeps XLA's defaults. Set before anything starts a JAX backend.
 TEST_XLA_FLAGS = {"--xla_backend_optimization_level": "0", "--xla_llvm_disable_expensive_passes": "true",
                   "--xla_cpu_use_fusion_emitters": "false"}
 if os.environ.get("JAXCONTACT_TEST_OPTIMIZE") != "1":
