@@ -10,7 +10,8 @@
 * ``cpu-residual``: ``cpu`` with the ``hip_residual`` departure (the hip head predicts a correction to
   the trajectory motion's hip signal instead of the signal itself, :class:`GeneratorConfig`); the paper's
   head is ``cpu``'s.
-* ``tiny``: a few steps, for tests.
+* ``tiny``: a few steps, for tests; its loss stacks the motions along the batch (``stack_motions``),
+  which compiles in less than half the time.
 """
 
 from __future__ import annotations
@@ -28,7 +29,9 @@ __all__ = ["TransferTrainConfig", "CONFIGS"]
 class TransferTrainConfig:
     """``validation_fraction`` / ``validation_seed``: the training takes held out as a ``val`` split (the
     manifold's own, so neither model trains on them); ``styles_from``: only clips whose take starts with
-    this prefix are used (Bandai dataset 2 carries the seven style labels the experiments use)."""
+    this prefix are used (Bandai dataset 2 carries the seven style labels the experiments use);
+    ``stack_motions``: the loss runs each network on its inputs stacked along the batch (the same loss to
+    rounding; faster to compile, slower per step on a CPU: see :func:`jaxcontact.transfer.transfer_loss`)."""
 
     model: GeneratorConfig
     train: TrainConfig
@@ -36,6 +39,7 @@ class TransferTrainConfig:
     validation_fraction: float = 0.1
     validation_seed: int = 1
     styles_from: str | None = "dataset-2"
+    stack_motions: bool = False
 
 
 _CPU_MODEL = GeneratorConfig(channels=(16, 32, 64, 64), style_dim=32, attention_dim=16, width=128, layers=3, ffn=256,
@@ -54,5 +58,5 @@ CONFIGS = {
         GeneratorConfig(channels=(4, 8, 8, 8), trajectory=(4, 8, 8), style_dim=8, attention_dim=4, width=16,
                         layers=1, heads=2, ffn=16, dropout=0.0),
         TrainConfig(steps=4, batch_size=2, learning_rate=1e-3, weight_decay=1e-4, checkpoint_every=2, log_every=1),
-        validation_fraction=0.0, styles_from=None),
+        validation_fraction=0.0, styles_from=None, stack_motions=True),
 }

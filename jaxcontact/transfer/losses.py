@@ -100,6 +100,18 @@ def foot_slide(positions, reference_heights, height_limit: float = 2.5):
     return jnp.mean(w * v)
 
 
+def _cat(*trees):
+    """Pytrees of arrays with the same structure → one, their leaves concatenated along the batch axis."""
+    return jax.tree_util.tree_map(lambda *a: jnp.concatenate(a, axis=0), *trees)
+
+
+def _split(tree, n: int):
+    """The inverse of :func:`_cat` for ``n`` equal parts: a list of ``n`` pytrees."""
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    parts = [jnp.split(a, n, axis=0) for a in leaves]
+    return [jax.tree_util.tree_unflatten(treedef, [p[i] for p in parts]) for i in range(n)]
+
+
 def gram(F):
     """``F (..., L, W)`` → ``FᵀF / L`` ``(..., W, W)``."""
     return jnp.einsum("...lw,...lv->...wv", F, F) / F.shape[-2]
@@ -127,10 +139,26 @@ def style_loss(model: TransferModel, generated, target):
     return l2(gram(_mu(model, generated)), gram(_mu(model, target)))
 
 
-def transfer_loss(weights: LossWeights = LossWeights()):
+def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
     """``loss_fn(params, batch, rng, frozen) -> (loss, aux)`` for the shared training loop: ``frozen`` is a
     :class:`TransferModel` whose ``params`` the loop's ``params`` replace (so only the generator gets
-    gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``)."""
+    gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``).
+
+    ``stack``: run each network once per round on its inputs stacked along the batch (the four motions
+    G_ccc, G_sss, G_scc, G_ssc together, then the two cycles; each encoder on the content and the style
+    together; f_δ on its four hips at once) instead of once per input. None of the networks mixes the samples
+    of a batch, so the loss and its gradient are the same to float rounding. XLA then compiles one copy of
+    each network per round instead of one per call: the ``tiny`` training step compiled in 18-20 s instead of
+    49 s with the test suite's compile flags. On a 2-core CPU the unstacked calls run side by side and the
+    stacked step is slower (``cpu-residual``, batch 16, the two steps interleaved in one process: 2.27 against
+    1.71 s per step, medians of 12), so the training configurations leave it off and ``tiny`` (tests and smoke
+    runs) turns it on (``TransferTrainConfig.stack_motions``)."""
+
+    def run(fn, model, *inputs):
+        """``[fn(model, a) for a in inputs]``, as one call on the stacked inputs with ``stack``."""
+        if not stack:
+            return [fn(model, a) for a in inputs]
+        return _split(fn(model, _cat(*inputs)), len(inputs))
 
     def loss_fn(params, batch, rng, frozen: TransferModel):
         model = dataclasses.replace(frozen, params=params)
@@ -138,29 +166,31 @@ def transfer_loss(weights: LossWeights = LossWeights()):
         keys = iter(jax.random.split(rng, 8)) if model.config.dropout > 0 else iter([None] * 8)
         hip_std = model.manifold.hip_std
 
-        zs_c, zs_s = _style_codes(model, x_c), _style_codes(model, x_s)
-        zct_c, zct_s = _contact_code(model, x_c), _contact_code(model, x_s)
-        ztj_c, ztj_s = _trajectory_code(model, h_c), _trajectory_code(model, h_s)
+        zs_c, zs_s = run(_style_codes, model, x_c, x_s)
+        zct_c, zct_s = run(_contact_code, model, x_c, x_s)
+        ztj_c, ztj_s = run(_trajectory_code, model, h_c, h_s)
 
-        def motion(zs, zct, ztj, h_tj):  # h_tj: the hip ztj was made from
+        def generate_and_decode(model, codes):  # codes: (zs, zct, ztj, h_tj), h_tj the hip ztj was made from
+            zs, zct, ztj, h_tj = codes
             H, z = _generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
             return _decode_motion(model, z, H), H, z
 
-        y_ccc, H_ccc, z_ccc = motion(zs_c, zct_c, ztj_c, h_c)
-        y_sss, H_sss, z_sss = motion(zs_s, zct_s, ztj_s, h_s)
-        y_scc, H_scc, _ = motion(zs_s, zct_c, ztj_c, h_c)
-        y_ssc, H_ssc, _ = motion(zs_s, zct_s, ztj_c, h_c)
+        (y_ccc, H_ccc, z_ccc), (y_sss, H_sss, z_sss), (y_scc, H_scc, _), (y_ssc, H_ssc, _) = run(
+            generate_and_decode, model, (zs_c, zct_c, ztj_c, h_c), (zs_s, zct_s, ztj_s, h_s), (zs_s, zct_c, ztj_c, h_c),
+            (zs_s, zct_s, ztj_c, h_c))
         rec_content = l1(y_ccc, x_c)
         rec = rec_content + l1(y_sss, x_s)
         hip_rec = l1(H_ccc, h_c) + l1(H_sss, h_s)
-        y_cyc_c = motion(zs_c, _contact_code(model, y_scc), _trajectory_code(model, H_scc), H_scc)[0]
-        y_cyc_s = motion(_style_codes(model, y_scc), zct_s, ztj_s, h_s)[0]
+        (y_cyc_c, _, _), (y_cyc_s, _, _) = run(
+            generate_and_decode, model, (zs_c, _contact_code(model, y_scc), _trajectory_code(model, H_scc), H_scc),
+            (_style_codes(model, y_scc), zct_s, ztj_s, h_s))
         cyc = l1(y_cyc_c, x_c) + l1(y_cyc_s, x_s)
         u = weights.path_unit_cm
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
-        p = lambda h: _probability(model.fdelta, h * hip_std)  # noqa: E731
-        ctt = l2(p(H_scc), p(h_c)) + l2(p(H_ssc), p(h_s))
-        sty = style_loss(model, y_scc, x_s)
+        p_scc, p_c, p_ssc, p_s = run(lambda fd, h: _probability(fd, h * hip_std), model.fdelta, H_scc, h_c, H_ssc, h_s)
+        ctt = l2(p_scc, p_c) + l2(p_ssc, p_s)
+        mu_scc, mu_s = run(_mu, model, y_scc, x_s)
+        sty = l2(gram(mu_scc), gram(mu_s))
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
                 + weights.ctt * ctt)
         aux = {"rec": rec, "rec_content": rec_content, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}

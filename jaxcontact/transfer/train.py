@@ -95,14 +95,15 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     elif saved is not None:  # a continued run keeps its origin on resume
         init_record = {"init_from": saved["init_from"]} if "init_from" in saved else {}
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
-                  "weights": dataclasses.asdict(cfg.weights), "encoder_mean": emean.tolist(),
+                  "weights": dataclasses.asdict(cfg.weights), "stack_motions": cfg.stack_motions, "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,
                   "train_windows": int(len(pairs.starts)),
                   "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
                                  "clips": int(len(ds.clip_ids("val")))},
                   **init_record, **(run_args or {})}
     params, last = fit(workdir=workdir, init_params=init,
-                       loss_fn=transfer_loss(cfg.weights), get_batch=lambda idx: pairs.batch(idx, manifold),
+                       loss_fn=transfer_loss(cfg.weights, stack=cfg.stack_motions),
+                       get_batch=lambda idx: pairs.batch(idx, manifold),
                        num_examples=len(pairs.starts), config=cfg.train, run_config=run_config, resume=resume,
                        callback=callback, stop_after=stop_after, frozen=frozen)
     return dataclasses.replace(frozen, params=jax.device_get(params), info={"last_metrics": last})

@@ -177,9 +177,16 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
     # compiled (8 s) rather than eager (18 s); XLA may fuse the two identical path integrations differently
     # with the foot-sliding and latent departures on, weighted 2 and 3: the paper's sum plus 2 L_foot + 3 L_z
-    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0)))(
-        params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}, jax.random.PRNGKey(0),
-        dataclasses.replace(res, params=None))
+    args = (params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}, jax.random.PRNGKey(0),
+            dataclasses.replace(res, params=None))
+    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0)))(*args)
+    # the stacked loss (each network once per round on its inputs stacked along the batch) is the same sum:
+    # a content or style input put in the wrong place of a stack would move these terms by far more
+    loss_st, aux_st = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0), stack=True))(*args)
+    assert aux_st.keys() == aux.keys()
+    for k in ("rec", "cyc", "style", "ctt", "foot", "latent"):
+        assert abs(float(aux_st[k]) - float(aux[k])) < 1e-5 * float(aux[k]), k
+    assert abs(float(loss_st) - float(loss)) < 1e-5 * float(loss) and float(aux_st["tj"]) < 1e-10
     assert float(aux["tj"]) < 1e-10 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
     paper = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
     assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - 2.0 * aux["foot"] - 3.0 * aux["latent"])) < 1e-5 * float(loss)
