@@ -45,7 +45,7 @@ def cmd_train_transfer(args) -> int:
         start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
         start = dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})  # recorded as given
     ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
-    keys = ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent") if getattr(cfg.weights, k) > 0)
+    keys = ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent", "latent_self") if getattr(cfg.weights, k) > 0)
     with StepReporter(cfg.train.steps, "train transfer", keys) as report:
         train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
                        init_from=start,

@@ -28,6 +28,11 @@ A second departure, off by default (``LossWeights.latent`` = 0): a latent term L
 motion's own hip), which keeps the generator's z where the encoder puts real motions: decoded along the
 content's own hip, the bundled generator's z skates more than the encoder's μ of a real motion does.
 
+A third departure, off by default (``LossWeights.latent_self`` = 0): a self-consistency term L_zs =
+‖z_scc − μ(G_scc)‖² (mean over elements, no gradient into μ), G_scc's latent against the frozen encoder's
+posterior mean of the motion it decodes to (with H_scc as its hip): it asks for a z that the encoder would
+give back for its own motion, without pulling it towards the content's or the style's.
+
 ASSUMED where the paper is silent: the norms are means over elements; motion terms on the normalised
 12·J features, hip terms on the normalised hip; proj(·) is the ground path that integrating the hip gives
 from the origin, x and z in units of ``LossWeights.path_unit_cm`` (10 cm) and the heading in radians (in
@@ -66,8 +71,8 @@ class LossWeights:
     """The paper's weights (α = 0.5 for every term after L_rec, α_tj = 0.2). ``hip_rec``: weight of
     ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper).
     ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it). ``foot``: weight
-    of the foot-sliding term L_foot, ``latent`` of the latent term L_z (departures: the paper has neither; 0
-    leaves a term out of the loss)."""
+    of the foot-sliding term L_foot, ``latent`` of the latent term L_z, ``latent_self`` of the self-consistency
+    term L_zs (departures: the paper has none of them; 0 leaves a term out of the loss)."""
 
     cyc: float = 0.5
     style: float = 0.5
@@ -78,6 +83,7 @@ class LossWeights:
     path_unit_cm: float = 10.0
     foot: float = 0.0
     latent: float = 0.0
+    latent_self: float = 0.0
 
 
 def l1(a, b):
@@ -175,7 +181,7 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
             H, z = _generate(model, zs, zct, ztj, hip_base=h_tj, rng=next(keys))
             return _decode_motion(model, z, H), H, z
 
-        (y_ccc, H_ccc, z_ccc), (y_sss, H_sss, z_sss), (y_scc, H_scc, _), (y_ssc, H_ssc, _) = run(
+        (y_ccc, H_ccc, z_ccc), (y_sss, H_sss, z_sss), (y_scc, H_scc, z_scc), (y_ssc, H_ssc, _) = run(
             generate_and_decode, model, (zs_c, zct_c, ztj_c, h_c), (zs_s, zct_s, ztj_s, h_s), (zs_s, zct_c, ztj_c, h_c),
             (zs_s, zct_s, ztj_c, h_c))
         rec_content = l1(y_ccc, x_c)
@@ -201,6 +207,9 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
             target = lambda x, h: jax.lax.stop_gradient(_mu(model, x, h))  # noqa: E731
             aux["latent"] = l2(z_ccc, target(x_c, h_c)) + l2(z_sss, target(x_s, h_s))
             loss = loss + weights.latent * aux["latent"]
+        if weights.latent_self > 0:
+            aux["latent_self"] = l2(z_scc, jax.lax.stop_gradient(_mu(model, y_scc, H_scc)))
+            loss = loss + weights.latent_self * aux["latent_self"]
         return loss, aux
 
     return loss_fn

@@ -232,6 +232,7 @@ def departures(model: TransferModel) -> list[str]:
 # what the loss terms outside the paper's are, as departures() names them
 _ADDED_TERMS = {"foot": "a foot-sliding term (Fv with the content's foot heights as weights)",
                 "latent": "a latent term (the generator's z against the encoder's μ of the real motion)",
+                "latent_self": "a self-consistency term (G_scc's z against the encoder's μ of its own motion)",
                 "hip_rec": "a hip reconstruction term (‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁)"}
 
 

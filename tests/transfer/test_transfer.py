@@ -176,20 +176,23 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     assert np.abs(want - np.asarray(a[1])).max() > 1e-2  # and the mix is not the content's hip alone
     x, h = _norm(model, clip.features[:128].reshape(2, 64, 21, 12), clip.hip[:128].reshape(2, 64, 3))
     # compiled (8 s) rather than eager (18 s); XLA may fuse the two identical path integrations differently
-    # with the foot-sliding and latent departures on, weighted 2 and 3: the paper's sum plus 2 L_foot + 3 L_z
+    # with the foot-sliding, latent and self-consistency departures on, weighted 2, 3 and 4: the paper's sum
+    # plus 2 L_foot + 3 L_z + 4 L_zs
     args = (params, {"x_c": x[:1], "h_c": h[:1], "x_s": x[1:], "h_s": h[1:]}, jax.random.PRNGKey(0),
             dataclasses.replace(res, params=None))
-    loss, aux = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0)))(*args)
+    weights = LossWeights(foot=2.0, latent=3.0, latent_self=4.0)
+    loss, aux = jax.jit(transfer_loss(weights))(*args)
     # the stacked loss (each network once per round on its inputs stacked along the batch) is the same sum:
     # a content or style input put in the wrong place of a stack would move these terms by far more
-    loss_st, aux_st = jax.jit(transfer_loss(LossWeights(foot=2.0, latent=3.0), stack=True))(*args)
+    loss_st, aux_st = jax.jit(transfer_loss(weights, stack=True))(*args)
     assert aux_st.keys() == aux.keys()
-    for k in ("rec", "cyc", "style", "ctt", "foot", "latent"):
+    for k in ("rec", "cyc", "style", "ctt", "foot", "latent", "latent_self"):
         assert abs(float(aux_st[k]) - float(aux[k])) < 1e-5 * float(aux[k]), k
     assert abs(float(loss_st) - float(loss)) < 1e-5 * float(loss) and float(aux_st["tj"]) < 1e-10
     assert float(aux["tj"]) < 1e-10 and float(aux["hip_rec"]) == 0.0 and float(aux["ctt"]) > 0
     paper = aux["rec"] + 0.5 * (aux["cyc"] + aux["style"] + aux["tj"] + aux["ctt"])
-    assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - 2.0 * aux["foot"] - 3.0 * aux["latent"])) < 1e-5 * float(loss)
+    extra = 2.0 * aux["foot"] + 3.0 * aux["latent"] + 4.0 * aux["latent_self"]
+    assert float(aux["foot"]) > 0.01 and abs(float(loss - paper - extra)) < 1e-5 * float(loss)
     # L_z against G_ccc's and G_sss's latents (all weights 0) and the manifold's posterior means, in numpy
     c, s_ = (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128])
     z_ccc, z_sss = (np.asarray(jax.jit(transfer)(res, u, v, style_weight=0.0, contact_weight=0.0, trajectory_weight=0.0).z,
@@ -197,6 +200,12 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     mu = [np.asarray(M.encode(model.manifold, f.reshape(64, -1), hh)[0], np.float64) for f, hh in (c, s_)]
     want = np.mean((z_ccc - mu[0]) ** 2) + np.mean((z_sss - mu[1]) ** 2)
     assert want > 1e-3 and abs(float(aux["latent"]) - want) < 1e-4 * want
+    # L_zs: G_scc's latent (style weight 1, the others 0) against the encoder's μ of the motion it decodes to
+    c1, s1 = (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128])
+    out = jax.jit(transfer)(res, c1, s1, style_weight=1.0, contact_weight=0.0, trajectory_weight=0.0)
+    mu_out = np.asarray(M.encode(model.manifold, np.asarray(out.features).reshape(64, -1), np.asarray(out.hip))[0], np.float64)
+    want_self = np.mean((np.asarray(out.z, np.float64) - mu_out) ** 2)
+    assert want_self > 1e-3 and abs(float(aux["latent_self"]) - want_self) < 1e-4 * want_self
     from jaxcontact.nn.generator import Generator
 
     with pytest.raises(ValueError, match="needs hip_base"):
