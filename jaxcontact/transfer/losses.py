@@ -45,6 +45,7 @@ paper alternates the contact source; L_tj and L_ctt need both).
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -140,9 +141,17 @@ def _mu(model: TransferModel, x, h=None):
     return mu
 
 
-def style_loss(model: TransferModel, generated, target):
-    """L_style between two batches of normalised motions ``(B, T, J, 12)``."""
-    return l2(gram(_mu(model, generated)), gram(_mu(model, target)))
+def _run(fn, model, *inputs, stack: bool = False):
+    """``[fn(model, a) for a in inputs]``; with ``stack``, one call on the inputs stacked along the batch."""
+    if not stack:
+        return [fn(model, a) for a in inputs]
+    return _split(fn(model, _cat(*inputs)), len(inputs))
+
+
+def style_loss(model: TransferModel, generated, target, *, stack: bool = False):
+    """L_style between two batches of normalised motions ``(B, T, J, 12)`` (``stack``: one encoder call on both)."""
+    mu_generated, mu_target = _run(_mu, model, generated, target, stack=stack)
+    return l2(gram(mu_generated), gram(mu_target))
 
 
 def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
@@ -160,11 +169,7 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
     1.71 s per step, medians of 12), so the training configurations leave it off and ``tiny`` (tests and smoke
     runs) turns it on (``TransferTrainConfig.stack_motions``)."""
 
-    def run(fn, model, *inputs):
-        """``[fn(model, a) for a in inputs]``, as one call on the stacked inputs with ``stack``."""
-        if not stack:
-            return [fn(model, a) for a in inputs]
-        return _split(fn(model, _cat(*inputs)), len(inputs))
+    run = functools.partial(_run, stack=stack)
 
     def loss_fn(params, batch, rng, frozen: TransferModel):
         model = dataclasses.replace(frozen, params=params)
@@ -195,8 +200,7 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
         p_scc, p_c, p_ssc, p_s = run(lambda fd, h: _probability(fd, h * hip_std), model.fdelta, H_scc, h_c, H_ssc, h_s)
         ctt = l2(p_scc, p_c) + l2(p_ssc, p_s)
-        mu_scc, mu_s = run(_mu, model, y_scc, x_s)
-        sty = l2(gram(mu_scc), gram(mu_s))
+        sty = style_loss(model, y_scc, x_s, stack=stack)
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
                 + weights.ctt * ctt)
         aux = {"rec": rec, "rec_content": rec_content, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}

@@ -201,8 +201,7 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
     want = np.mean((z_ccc - mu[0]) ** 2) + np.mean((z_sss - mu[1]) ** 2)
     assert want > 1e-3 and abs(float(aux["latent"]) - want) < 1e-4 * want
     # L_zs: G_scc's latent (style weight 1, the others 0) against the encoder's μ of the motion it decodes to
-    c1, s1 = (clip.features[:64], clip.hip[:64]), (clip.features[64:128], clip.hip[64:128])
-    out = jax.jit(transfer)(res, c1, s1, style_weight=1.0, contact_weight=0.0, trajectory_weight=0.0)
+    out = jax.jit(transfer)(res, c, s_, style_weight=1.0, contact_weight=0.0, trajectory_weight=0.0)
     mu_out = np.asarray(M.encode(model.manifold, np.asarray(out.features).reshape(64, -1), np.asarray(out.hip))[0], np.float64)
     want_self = np.mean((np.asarray(out.z, np.float64) - mu_out) ** 2)
     assert want_self > 1e-3 and abs(float(aux["latent_self"]) - want_self) < 1e-4 * want_self
