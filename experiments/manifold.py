@@ -31,13 +31,13 @@ from jaxcontact.manifold import evaluate_manifold, load as load_manifold, train_
 
 # flags that override a field of the model config / the training config (each flag is named after its field)
 MODEL_FLAGS = ("velocity_integral_weight", "foot_contact_weight", "beta", "kl_reduction", "prior_fraction")
-TRAIN_FLAGS = ("steps", "lr_schedule", "final_lr_fraction", "keep_checkpoints")
+TRAIN_FLAGS = ("steps", "lr_schedule", "final_lr_fraction", "keep_checkpoints", "learning_rate", "warmup_steps")
 
 
 def _command(args) -> str:
     """The command line that reproduces this run, with the flags it was given."""
     parts = ["python experiments/manifold.py", f"--variant {args.variant}", f"--config {args.config}"]
-    for dest in ("steps", "run", *MODEL_FLAGS, "validation_fraction", *TRAIN_FLAGS[1:]):
+    for dest in ("steps", "run", *MODEL_FLAGS, "validation_fraction", *TRAIN_FLAGS[1:], "init_from"):
         v = getattr(args, dest)
         if v is not None and v != "":
             parts.append(f"--{dest.replace('_', '-')} {v:g}" if isinstance(v, float) else f"--{dest.replace('_', '-')} {v}")
@@ -64,6 +64,10 @@ def main():
     ap.add_argument("--lr-schedule", choices=("constant", "cosine"), help="override the config's learning-rate schedule")
     ap.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
     ap.add_argument("--keep-checkpoints", type=int, help="keep this many checkpoints (default: the config's)")
+    ap.add_argument("--learning-rate", type=float, help="override the config's peak learning rate")
+    ap.add_argument("--warmup-steps", type=int, help="override the config's warm-up steps")
+    ap.add_argument("--init-from", metavar="W", help="start from this manifold (a workdir or a .msgpack file, e.g. the "
+                    "bundled one) instead of a random initialisation, with a fresh optimiser state")
     ap.add_argument("--step", type=int, help="with --eval-only: evaluate this kept checkpoint (writes <name>_<step>steps.json)")
     args = ap.parse_args()
     if args.step and not args.eval_only:
@@ -89,7 +93,11 @@ def main():
               f"{prior}|g| {m['grad_norm']:.3f}  {time.time() - t0:7.1f} s", flush=True)
 
     if not args.eval_only:
-        train_manifold(ds, workdir, cfg, resume=args.resume, callback=report,
+        start = None
+        if args.init_from and not args.resume:  # a resumed run has its start in its checkpoints already
+            start = load_manifold(args.init_from)
+            start = dataclasses.replace(start, info={**start.info, "path": args.init_from})  # recorded as given
+        train_manifold(ds, workdir, cfg, resume=args.resume, callback=report, init_from=start,
                        data_args={"data": ["bandai-namco-1", "bandai-namco-2"]})
     train_s = time.time() - t0
     model = load_manifold(workdir, step=args.step)

@@ -115,32 +115,45 @@ def cmd_probe(args):
     write_json(run_dir("transfer", "probe") / "result.json", out)
 
 
-def _load(run, classifier="default"):
-    """The generator and classifier of those runs (their workdirs, or the bundled files exported from them)."""
+def _load(run, classifier="default", manifold=None, drift_gain=None):
+    """The generator and classifier of those runs (their workdirs, or the bundled files exported from them);
+    ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
+    trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own)."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
+    from jaxcontact.manifold import load as load_manifold
     from jaxcontact.transfer import DEFAULT_TRANSFER, load
 
-    return (load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER)),
-            load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER)))
+    m = None if manifold is None else load_manifold(manifold)
+    model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m)
+    return (model.with_drift_gain(drift_gain), load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER)))
+
+
+def _variant(args) -> tuple[str, str]:
+    """(command-line flags, file-name suffix) of the options that change what an evaluation measures."""
+    flags, suffix = "", ""
+    if getattr(args, "drift_gain", None) is not None:
+        flags, suffix = flags + f" --drift-gain {args.drift_gain:g}", suffix + f"_k{args.drift_gain:g}"
+    if getattr(args, "manifold", None) is not None:
+        flags, suffix = flags + f" --manifold {args.manifold}", suffix + f"_manifold-{Path(args.manifold).stem}"
+    if getattr(args, "project", False):
+        flags, suffix = flags + " --project", suffix + "_projected"
+    return flags, suffix
 
 
 def cmd_eval(args):
     from jaxcontact.transfer.evaluate import evaluate_transfer
 
     ds = _dataset()
-    model, clf = _load(args.run)
-    model = model.with_drift_gain(args.drift_gain)  # None: the manifold's own
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
     t0 = time.time()
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project)
     res["seconds"] = round(time.time() - t0, 1)
-    res["command"] = (f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}"
-                      + ("" if args.drift_gain is None else f" --drift-gain {args.drift_gain:g}")
-                      + (" --project" if args.project else ""))
+    res["command"] = f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}" + flags
     res["step"] = model.info.get("step")
     usual = {"val": 64, "test": 256}[args.split]  # the pair counts every run is compared at
-    name = (f"eval_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}")
-            + ("" if args.drift_gain is None else f"_k{args.drift_gain:g}") + ("_projected" if args.project else ""))
+    name = f"eval_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}") + suffix
     write_json(run_dir("transfer", args.run) / f"{name}.json", res)
     for exp in ("style", "contact", "trajectory"):
         for f, r in res[exp].items():
@@ -194,12 +207,13 @@ def cmd_feet(args):
     from jaxcontact.transfer.evaluate import draw_pairs
 
     ds = _dataset()
-    model, clf = _load(args.run)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
     content, style = ds.gather(P["content"]), ds.gather(P["style"])
     feet = list(model.manifold.feet())
     stance = np.asarray(content["contacts"]).astype(bool)
-    out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}",
+    out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split, "feet": feet,
            "note": "output: D(z, H) of the generator; output_z_on_content_hip: its z decoded along the content's own hip; "
                    "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content"}
@@ -211,7 +225,7 @@ def cmd_feet(args):
                      "stance_lowest_joint_median_cm": [float(np.median(h[..., 2 * k:2 * k + 2].min(-1)[stance[..., k]]))
                                                        for k in range(2)]}
         print(name, out[name])
-    write_json(run_dir("transfer", args.run) / f"feet_{args.split}.json", out)
+    write_json(run_dir("transfer", args.run) / f"feet_{args.split}{suffix}.json", out)
 
 
 def _feet_positions(model, content, style, feet, batch=32):
@@ -374,8 +388,11 @@ def main():
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
         s.add_argument("--split", choices=("val", "test"), default="test")
         s.add_argument("--seed", type=int, default=0)
-        if name == "eval":
+        if name in ("eval", "feet"):
             s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain (default: the manifold's own)")
+            s.add_argument("--manifold", metavar="W", help="decode through this manifold (a workdir or a file) instead "
+                           "of the generator's own (a probe: the generator was trained through its own)")
+        if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()

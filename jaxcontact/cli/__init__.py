@@ -140,6 +140,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=int)
     s.add_argument("--lr-schedule", choices=("constant", "cosine"), help="default: the config's")
     s.add_argument("--final-lr-fraction", type=float, help="cosine: the last step's learning rate / the peak")
+    s.add_argument("--learning-rate", type=float, help="peak learning rate (default: the configuration's)")
+    s.add_argument("--warmup-steps", type=int, help="linear warm-up steps (default: the configuration's)")
+    s.add_argument("--init-from", metavar="W",
+                   help="start from this trained manifold (workdir or .msgpack) with a fresh optimiser and schedule")
     s.add_argument("--resume", action="store_true")
     s.add_argument("--distributed", action="store_true")
     s.set_defaults(func=_lazy("models", "cmd_train_manifold"))

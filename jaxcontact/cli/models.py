@@ -16,12 +16,12 @@ __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_e
            "cmd_project", "cmd_edit_contacts", "cmd_export"]
 
 
-def _run_training(args, train_fn, cfg, desc, keys) -> int:
-    """Build the dataset, then ``train_fn(ds, workdir, cfg, ...)`` with a step reporter."""
+def _run_training(args, train_fn, cfg, desc, keys, **extra) -> int:
+    """Build the dataset, then ``train_fn(ds, workdir, cfg, ..., **extra)`` with a step reporter."""
     ds = build_dataset(args, cfg.data)
     with StepReporter(cfg.train.steps, desc, keys) as report:
         train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
-                 data_args={"data": [str(d) for d in args.data], "dataset": args.dataset})
+                 data_args={"data": [str(d) for d in args.data], "dataset": args.dataset}, **extra)
     print(f"checkpoints and metrics in {args.workdir}")
     return 0
 
@@ -62,10 +62,25 @@ def cmd_train_manifold(args) -> int:
     cfg = CONFIGS[args.config]
     cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, variant=args.variant))
     overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
-                                   ("final_lr_fraction", args.final_lr_fraction)) if v is not None}
+                                   ("final_lr_fraction", args.final_lr_fraction), ("learning_rate", args.learning_rate),
+                                   ("warmup_steps", args.warmup_steps)) if v is not None}
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+    start = None
+    if args.init_from is not None:
+        if args.resume:
+            raise UsageError("train-manifold: --init-from starts a new run; --resume continues one (not both)")
+        from ..manifold import load
+
+        start = load(args.init_from)
+        start = dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})  # recorded as given
+        try:  # before the data are read: the network must be the one this run builds
+            from ..manifold.train import check_network
+
+            check_network(start, cfg)
+        except ValueError as e:
+            raise UsageError(f"train-manifold: {e}") from None
     return _run_training(args, train_manifold, cfg, f"train manifold ({args.variant})",
-                         ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"))
+                         ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"), init_from=start)
 
 
 def _manifold_and_gain(args):

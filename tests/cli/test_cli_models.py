@@ -45,6 +45,23 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "3",
                  "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 1  # the checkpoint disagrees
     assert "decays its learning rate until step 2" in capsys.readouterr().err
+    # --init-from: a new run starting from w's weights (learning rate 0: they come back unchanged)
+    w2 = str(tmp_path / "w2")
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w2, "--steps", "1",
+                 "--init-from", w, "--learning-rate", "0", "--warmup-steps", "0"]) == 0
+    from helpers import tree_allclose
+
+    from jaxcontact.manifold import load as load_manifold
+
+    tree_allclose(load_manifold(w2).params, load_manifold(w).params, atol=0)
+    started = json.loads((tmp_path / "w2" / "config.json").read_text())
+    assert started["init_from"]["path"] == w and started["init_from"]["step"] == 2 and started["train"]["learning_rate"] == 0
+    capsys.readouterr()
+    assert main(["train-manifold", "--data", *clips, "--config", "cpu", "--workdir", str(tmp_path / "w3"),
+                 "--init-from", w]) == 2  # refused before the data are read
+    assert "another network than this run's" in capsys.readouterr().err and not (tmp_path / "w3").exists()
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w2, "--init-from", w, "--resume"]) == 2
+    assert "--init-from starts a new run" in capsys.readouterr().err
     assert main(["eval-manifold", "--checkpoint", w, "--data", *clips, "--samples", "2", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert {"contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
@@ -69,10 +86,6 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
     assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file
     # export: the workdir's weights as a bundle with a model card; the card's numbers must be of the bundle's gain
-    from helpers import tree_allclose
-
-    from jaxcontact.manifold import load as load_manifold
-
     card = tmp_path / "card.json"
     card.write_text(json.dumps({"licence": "CC BY-NC 4.0", "held_out": {"drift_gain": 0.1, "contact_precision": 0.5}}))
     assert main(["export", "manifold", "--checkpoint", w, "--card", str(card), "--drift-gain", "0.2",

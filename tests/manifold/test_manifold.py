@@ -104,3 +104,29 @@ def test_bundled_manifold_follows_the_hip_of_a_walk():
     feats = model.sample_clip(hip, n, jax.random.PRNGKey(0))
     c = contact_precision_recall(list(np.asarray(feature_contacts(per_joint(model, feats), feet))), [ref] * n)
     assert c.precision > 0.8 and c.recall > 0.8, (c.precision, c.recall)
+
+
+def test_training_can_start_from_a_trained_manifold(fixture_dataset, tmp_path):
+    ds = fixture_dataset
+    cfg = PRESETS["tiny"]
+    J = len(ds.skeleton.names)
+    params = manifold.model.init_params(cfg.model, J, jax.random.PRNGKey(123))  # not the loop's own seed
+    start = manifold.ManifoldModel(cfg.model, params, ds.stats.feature_mean, ds.stats.feature_std, ds.stats.hip_std,
+                                   ds.skeleton, ds.profile, {"path": "start.msgpack", "step": 7}, cfg.data.window)
+    # a loss-only field may differ (here the prior rows); the network may not
+    run = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, prior_fraction=0.25))
+    got = train_manifold(ds, tmp_path / "a", run, init_from=start, stop_after=0)
+    tree_allclose(got.params, params, atol=0)
+    own = manifold.model.init_params(cfg.model, J, jax.random.fold_in(jax.random.PRNGKey(cfg.train.seed), 10**6))
+    assert max(float(np.abs(np.asarray(a) - np.asarray(b)).max())
+               for a, b in zip(jax.tree_util.tree_leaves(own), jax.tree_util.tree_leaves(params))) > 1e-2
+    import json
+    saved = json.loads((tmp_path / "a" / "config.json").read_text())
+    assert saved["init_from"]["path"] == "start.msgpack" and saved["init_from"]["step"] == 7
+    assert saved["model_config"]["prior_fraction"] == 0.25 and saved["init_from"]["model_config"]["prior_fraction"] == 0.0
+    wider = dataclasses.replace(start, config=dataclasses.replace(cfg.model, width=64))
+    with pytest.raises(ValueError, match=r"another network than this run's.*'width': \(64, 32\)"):
+        train_manifold(ds, tmp_path / "b", cfg, init_from=wider)
+    other = dataclasses.replace(start, feature_std=np.asarray(ds.stats.feature_std) * 1.1)
+    with pytest.raises(ValueError, match="another feature std"):
+        train_manifold(ds, tmp_path / "c", cfg, init_from=other)
