@@ -166,16 +166,17 @@ def cmd_dials(args):
     from jaxcontact.transfer.evaluate import dial_sweep, draw_pairs
 
     ds = _dataset()
-    model, clf = _load(args.run)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
-    out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}",
+    out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split, "note": "the contact and trajectory motion is the style motion"}
     out |= dial_sweep(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), P["style_label"],
                       eps=(ds.config.eps_v, ds.config.eps_h))
     for dial in ("style", "contact", "trajectory"):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
-    write_json(run_dir("transfer", args.run) / f"dials_{args.split}.json", out)
+    write_json(run_dir("transfer", args.run) / f"dials_{args.split}{suffix}.json", out)
 
 
 def cmd_per_style(args):
@@ -183,10 +184,11 @@ def cmd_per_style(args):
     from jaxcontact.transfer.evaluate import draw_pairs, run_windows
 
     ds = _dataset()
-    model, clf = _load(args.run)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
     lab = np.asarray(P["style_label"])
-    out = {"command": f"python experiments/transfer.py per-style --run {args.run} --pairs {args.pairs} --split {args.split}",
+    out = {"command": f"python experiments/transfer.py per-style --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split}
     for name, zswap in (("style_1.0", False), ("zswap", True)):
         res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0), zswap=zswap)
@@ -195,7 +197,7 @@ def cmd_per_style(args):
                      "by_style": {clf.labels[k]: {"right": int(np.sum((pred == lab) & (lab == k))), "pairs": int(np.sum(lab == k))}
                                   for k in range(len(clf.labels))}}
         print(name, f"SA {out[name]['sa']:.3f}", {k: f"{v['right']}/{v['pairs']}" for k, v in out[name]["by_style"].items()})
-    write_json(run_dir("transfer", args.run) / f"per_style_{args.split}.json", out)
+    write_json(run_dir("transfer", args.run) / f"per_style_{args.split}{suffix}.json", out)
 
 
 def cmd_feet(args):
@@ -264,16 +266,21 @@ def cmd_bundle(args):
     from common import LICENCE, ROOT
 
     models = ROOT / "jaxcontact" / "data" / "models"
-    ev = json_load(run_dir("transfer", args.run) / "eval_test.json")
+    _, suffix = _variant(args)
+    ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
     run_cfg = json_load(RUNS / "transfer" / args.run / "config.json")
+    through = ("the bundled manifold" if args.manifold is None else
+               f"the manifold {Path(args.manifold).name} (its card says how it was made)")
     clf_res = json_load(run_dir("transfer", f"classifier-{args.classifier}") / "result.json")
     cards = {
         "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
-                                   "validation takes left out), with the bundled manifold and f_δ frozen",
+                                   f"validation takes left out), with {through} and the bundled f_δ frozen",
                      "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
                      "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
-                     "evaluated_by": ev["command"]},
+                     "evaluated_by": ev["command"],
+                     **({} if args.manifold is None else {"manifold_made_by": json_load(
+                         Path(args.manifold).with_suffix(".json"))["info"]["command"]})},
         "style-classifier": {"trained_on": "Bandai-Namco dataset 2 training split (validation takes left out)",
                              "licence": LICENCE, "command": clf_res["trained_by"],
                              "held_out": {k: clf_res["test"][k] for k in ("clip_accuracy", "window_accuracy", "clips",
@@ -285,7 +292,8 @@ def cmd_bundle(args):
     for kind, ckpt, out in exports:
         card = run_dir("transfer", args.run if kind == "transfer" else f"classifier-{args.classifier}") / "card.json"
         write_json(card, cards[kind])
-        subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out)],
+        named = ["--manifold", str(args.manifold)] if kind == "transfer" and args.manifold is not None else []
+        subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out), *named],
                        check=True)
         record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
     record_reference()
@@ -300,7 +308,8 @@ def cmd_recard(args):
     from common import ROOT
     from jaxcontact.io.storage import atomic_write
 
-    ev = json_load(run_dir("transfer", args.run) / "eval_test.json")
+    _, suffix = _variant(args)
+    ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
     held = {"held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
             "evaluated_by": ev["command"]}
     card_path = run_dir("transfer", args.run) / "card.json"
@@ -325,6 +334,8 @@ def _train_commands(run):
     t = cfg["train"]
     cmd = (f"jaxcontact train-transfer --data <mocap>/bandai-namco-1 <mocap>/bandai-namco-2 --config {cfg['config']} "
            f"--workdir runs/transfer/{run}")
+    if cfg.get("manifold"):  # trained through another manifold than the bundled one
+        cmd += f" --manifold {cfg['manifold']}"
     weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items() if v != getattr(LossWeights(), k))
     # where a continued run started: ``init_from.path`` (``init_from_path`` in runs made before it)
     origin = cfg.get("init_from", {}).get("path") or cfg.get("init_from_path")
@@ -335,10 +346,13 @@ def _train_commands(run):
         flags = (("steps", "--steps"), ("learning_rate", "--learning-rate"), ("warmup_steps", "--warmup-steps"),
                  ("seed", "--seed"))
         return cmd + "".join(f" {flag} {t[k]:g}" for k, flag in flags if t[k] != getattr(own, k)) + weights
-    parent = Path(origin).name.removesuffix(".msgpack")  # a workdir, or the file exported from one
-    cmd += (f" --init-from runs/transfer/{parent} --steps {t['steps']} --learning-rate {t['learning_rate']:g} "
-            f"--warmup-steps {t['warmup_steps']} --seed {t['seed']}") + weights
-    return f"{_train_commands(parent)} && {cmd}"
+    steps = (f" --steps {t['steps']} --learning-rate {t['learning_rate']:g} --warmup-steps {t['warmup_steps']} "
+             f"--seed {t['seed']}") + weights
+    meta = Path(origin).with_suffix(".json")
+    if Path(origin).suffix == ".msgpack" and meta.is_file():  # an exported file: the chain it was exported with
+        return f"{json_load(meta)['info']['command']} && {cmd} --init-from {origin}{steps}"
+    parent = Path(origin).name  # a workdir
+    return f"{_train_commands(parent)} && {cmd} --init-from runs/transfer/{parent}{steps}"
 
 
 def json_load(path):
@@ -380,18 +394,21 @@ def main():
     s = sub.add_parser("bundle")
     s.add_argument("--run", default="cpu")
     s.add_argument("--classifier", default="default")
+    s.add_argument("--manifold", metavar="FILE", help="the manifold file in the package, exported from the run's "
+                   "manifold workdir, that the bundled generator names (its evaluation read from eval_test_manifold-<stem>.json)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
+    s.add_argument("--manifold", metavar="FILE", help="as for bundle")
     for name in ("eval", "dials", "per-style", "feet"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
         s.add_argument("--split", choices=("val", "test"), default="test")
         s.add_argument("--seed", type=int, default=0)
-        if name in ("eval", "feet"):
-            s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain (default: the manifold's own)")
-            s.add_argument("--manifold", metavar="W", help="decode through this manifold (a workdir or a file) instead "
-                           "of the generator's own (a probe: the generator was trained through its own)")
+        s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain (default: the manifold's own)")
+        s.add_argument("--manifold", metavar="W", help="decode through this manifold (a workdir or a file) instead of "
+                       "the one the generator's run names, e.g. the file exported from that run's manifold workdir, "
+                       "which carries its drift gain")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

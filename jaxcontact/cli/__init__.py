@@ -286,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
     s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")
     s.add_argument("--drift-gain", type=float, metavar="K", help="manifold: the drift gain the model carries")
+    s.add_argument("--manifold", metavar="FILE.msgpack",
+                   help="transfer: a manifold file beside OUT, exported from the manifold workdir the generator was "
+                        "trained with, to name instead of writing a copy (its weights must be that manifold's)")
     s.add_argument("--card", metavar="CARD.json",
                    help="model card merged into the metadata (data, licence, command, held-out numbers)")
     s.set_defaults(func=_lazy("models", "cmd_export"))

@@ -234,6 +234,8 @@ def cmd_export(args) -> int:
             raise ValueError(f"{args.card}: a model card is a JSON object")
     if not Path(args.checkpoint).is_dir():
         raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
+    if args.manifold is not None and args.model != "transfer":
+        raise UsageError("--manifold applies to the transfer generator")
     if args.model in ("transfer", "style-classifier"):
         if args.drift_gain is not None or args.step is not None:
             raise UsageError("--drift-gain and --step apply to manifolds")
@@ -258,6 +260,27 @@ def cmd_export(args) -> int:
     return 0
 
 
+def _same_manifold(path: Path, trained: "object", out: Path) -> str:
+    """The name of ``path``, a manifold file beside ``out``, after checking that it holds the weights,
+    statistics and skeleton of ``trained`` (the manifold the generator was trained through)."""
+    import jax
+
+    from ..manifold import load
+
+    if not path.is_file() or path.resolve().parent != out.resolve().parent:
+        raise ValueError(f"--manifold {path}: the manifold file must already sit beside {out}")
+    got = load(path)
+    a, b = jax.tree_util.tree_leaves(got.params), jax.tree_util.tree_leaves(trained.params)
+    same = (got.config == trained.config and tuple(got.skeleton.names) == tuple(trained.skeleton.names)
+            and len(a) == len(b) and all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(a, b))
+            and all(np.array_equal(np.asarray(getattr(got, k)), np.asarray(getattr(trained, k)))
+                    for k in ("feature_mean", "feature_std", "hip_std")))
+    if not same:
+        raise ValueError(f"--manifold {path}: not the manifold the generator was trained with (its weights, "
+                         "statistics, configuration or skeleton differ)")
+    return path.name
+
+
 def _export_transfer_stage(args, card) -> int:
     """The generator (with references to, or copies of, the manifold and f_δ it was trained with) or the
     style classifier."""
@@ -279,6 +302,8 @@ def _export_transfer_stage(args, card) -> int:
             src = Path(meta.get(key) or default)
             same_folder = src.is_file() and src.resolve().parent == out.resolve().parent
             names.append(src.name if same_folder else None)  # None: a copy is written beside the output
+        if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
+            names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
         model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
         model.save(out, manifold_file=names[0], fdelta_file=names[1])
     print(f"{out}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")

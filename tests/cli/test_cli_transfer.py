@@ -158,3 +158,21 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert np.array_equal(np.asarray(cont.params["z_head"]["kernel"]), np.asarray(first.params["z_head"]["kernel"]))
     with pytest.raises(ValueError, match="only the paper's hip head"):
         train_transfer(ds, first.manifold, first.fdelta, tmp_path / "w4", cfg, init_from=cont, stop_after=0)
+    # export names a manifold file already beside the output when it holds the run's manifold, else refuses
+    out = tmp_path / "out"
+    out.mkdir()
+    M.load().save(out / "m.msgpack")
+    other = M.load()
+    other = dataclasses.replace(other, params=jax.tree_util.tree_map(lambda a: np.asarray(a) * 1.0001, other.params))
+    other.save(out / "other.msgpack")
+    capsys.readouterr()
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "other.msgpack"),
+                 "-o", str(out / "g.msgpack")]) == 1
+    assert "not the manifold the generator was trained with" in capsys.readouterr().err
+    assert not (out / "g.msgpack").exists()
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
+                 "-o", str(out / "g.msgpack")]) == 0
+    assert json.loads((out / "g.json").read_text())["manifold_file"] == "m.msgpack"
+    assert not (out / "g.manifold.msgpack").exists()
+    back = load_transfer(out / "g.msgpack")
+    assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(back), leaves(first)))
