@@ -45,17 +45,22 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w, "--steps", "3",
                  "--lr-schedule", "cosine", "--final-lr-fraction", "0.1", "--resume"]) == 1  # the checkpoint disagrees
     assert "decays its learning rate until step 2" in capsys.readouterr().err
-    # --init-from: a new run starting from w's weights (learning rate 0: they come back unchanged)
-    w2 = str(tmp_path / "w2")
-    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w2, "--steps", "1",
-                 "--init-from", w, "--learning-rate", "0", "--warmup-steps", "0"]) == 0
+    # --init-from: a new run starting from w's weights (stopped before its first step, so nothing compiles
+    # again: they come back unchanged)
+    import jaxcontact.manifold as JM
     from helpers import tree_allclose
 
     from jaxcontact.manifold import load as load_manifold
 
-    tree_allclose(load_manifold(w2).params, load_manifold(w).params, atol=0)
+    w2 = str(tmp_path / "w2")
+    real, made = JM.train_manifold, []
+    monkeypatch.setattr(JM, "train_manifold", lambda *a, **kw: made.append(real(*a, **kw, stop_after=0)) or made[-1])
+    assert main(["train-manifold", "--data", *clips, "--config", "tiny", "--workdir", w2, "--steps", "5",
+                 "--init-from", w, "--learning-rate", "0.002", "--warmup-steps", "0"]) == 0
+    monkeypatch.setattr(JM, "train_manifold", real)
+    tree_allclose(made[0].params, load_manifold(w).params, atol=0)
     started = json.loads((tmp_path / "w2" / "config.json").read_text())
-    assert started["init_from"]["path"] == w and started["init_from"]["step"] == 2 and started["train"]["learning_rate"] == 0
+    assert started["init_from"]["path"] == w and started["init_from"]["step"] == 2 and started["train"]["learning_rate"] == 0.002
     capsys.readouterr()
     assert main(["train-manifold", "--data", *clips, "--config", "cpu", "--workdir", str(tmp_path / "w3"),
                  "--init-from", w]) == 2  # refused before the data are read
