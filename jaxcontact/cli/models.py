@@ -260,7 +260,7 @@ def cmd_export(args) -> int:
     return 0
 
 
-def _same_manifold(path: Path, trained: "object", out: Path) -> str:
+def _same_manifold(path: Path, trained, out: Path) -> str:
     """The name of ``path``, a manifold file beside ``out``, after checking that it holds the weights,
     statistics and skeleton of ``trained`` (the manifold the generator was trained through)."""
     import jax

@@ -98,10 +98,12 @@ def _initial_from(model: ManifoldModel, cfg: ManifoldTrainConfig, ds: WindowData
                          f"this run's data on {list(ds.skeleton.names)}")
     for name, a, b in (("feature mean", model.feature_mean, ds.stats.feature_mean),
                        ("feature std", model.feature_std, ds.stats.feature_std), ("hip std", model.hip_std, ds.stats.hip_std)):
-        if np.asarray(a).shape != np.asarray(b).shape or not np.allclose(a, b, rtol=1e-4, atol=1e-5):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape:
+            raise ValueError(f"the manifold to start from has a {name} of shape {a.shape}, this run's data {b.shape}")
+        if not np.allclose(a, b, rtol=1e-4, atol=1e-5):
             raise ValueError(f"the manifold to start from was trained with another {name} (largest difference "
-                             f"{float(np.max(np.abs(np.asarray(a) - np.asarray(b)))):.3g}); it was trained on other data "
-                             "or another split")
+                             f"{float(np.max(np.abs(a - b))):.3g}); it was trained on other data or another split")
     params = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), model.params)
     info = model.info or {}
     record = {"init_from": {"path": info.get("path", info.get("workdir")), "step": info.get("step"),
