@@ -180,7 +180,9 @@ def cmd_dials(args):
 
 
 def cmd_per_style(args):
-    """SA of style transfer at 1.0 and of the z-swap, by the style motion's label, on the eval pairs."""
+    """SA of style transfer at 1.0 and of the z-swap, by the style motion's label, on the eval pairs, with
+    each label's foot skating (Fv of the outputs, and of the content windows reconstructed as the data's)."""
+    from jaxcontact.metrics import foot_skating
     from jaxcontact.transfer.evaluate import draw_pairs, run_windows
 
     ds = _dataset()
@@ -193,10 +195,16 @@ def cmd_per_style(args):
     for name, zswap in (("style_1.0", False), ("zswap", True)):
         res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0), zswap=zswap)
         pred = np.array([int(np.argmax(r["logits"])) for r in res])
-        out[name] = {"sa": float(np.mean(pred == lab)),
-                     "by_style": {clf.labels[k]: {"right": int(np.sum((pred == lab) & (lab == k))), "pairs": int(np.sum(lab == k))}
+        feet = list(model.manifold.feet())
+        fv, fd = (np.array([foot_skating(r[key][:, feet]) for r in res]) for key in ("positions", "real_positions"))
+        out[name] = {"sa": float(np.mean(pred == lab)), "foot_skating": float(fv.mean()), "foot_skating_data": float(fd.mean()),
+                     "by_style": {clf.labels[k]: {"right": int(np.sum((pred == lab) & (lab == k))), "pairs": int(np.sum(lab == k)),
+                                                  "foot_skating": float(fv[lab == k].mean()) if np.any(lab == k) else None,
+                                                  "foot_skating_data": float(fd[lab == k].mean()) if np.any(lab == k) else None}
                                   for k in range(len(clf.labels))}}
-        print(name, f"SA {out[name]['sa']:.3f}", {k: f"{v['right']}/{v['pairs']}" for k, v in out[name]["by_style"].items()})
+        print(name, f"SA {out[name]['sa']:.3f}  Fv {out[name]['foot_skating'] / out[name]['foot_skating_data']:.2f}x",
+              {k: f"{v['right']}/{v['pairs']} Fv {v['foot_skating'] / v['foot_skating_data']:.2f}x"
+               for k, v in out[name]["by_style"].items() if v["pairs"]})
     write_json(run_dir("transfer", args.run) / f"per_style_{args.split}{suffix}.json", out)
 
 

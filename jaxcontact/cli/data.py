@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
-from .progress import StageProgress, print_result
+from .progress import StageProgress, StepReporter, print_result
 
-__all__ = ["cmd_dataset", "build_dataset", "saved_data_config"]
+__all__ = ["cmd_dataset", "build_dataset", "saved_data_config", "run_training", "training_start"]
 
 
 def build_dataset(args, cfg, quiet=False):
@@ -20,6 +21,29 @@ def build_dataset(args, cfg, quiet=False):
         return datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
     finally:
         prog.close()
+
+
+def run_training(args, data_config, steps: int, desc: str, keys, train):
+    """Build the dataset of ``args`` with ``data_config``, then ``train(ds, report)`` under a step reporter
+    of ``steps`` showing ``keys``; the dataset is returned (the workdir is named after training ends)."""
+    ds = build_dataset(args, data_config)
+    with StepReporter(steps, desc, keys) as report:
+        train(ds, report)
+    print(f"checkpoints and metrics in {args.workdir}")
+    return ds
+
+
+def training_start(args, command: str, load):
+    """The trained model ``--init-from`` names, loaded by ``load`` and recorded with its path as given
+    (``None`` without the flag); with ``--resume`` as well, a usage error names ``command``."""
+    if args.init_from is None:
+        return None
+    if args.resume:
+        from . import UsageError
+
+        raise UsageError(f"{command}: --init-from starts a new run; --resume continues one (not both)")
+    start = load(args.init_from)
+    return dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})
 
 
 def saved_data_config(checkpoint):

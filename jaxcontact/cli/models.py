@@ -9,20 +9,19 @@ from pathlib import Path
 import numpy as np
 
 from . import UsageError, check_drift_gain
-from .data import build_dataset, saved_data_config
-from .progress import StepReporter, print_result
+from .data import build_dataset, run_training, saved_data_config, training_start
+from .progress import print_result
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
            "cmd_project", "cmd_edit_contacts", "cmd_export"]
 
 
 def _run_training(args, train_fn, cfg, desc, keys, **extra) -> int:
-    """Build the dataset, then ``train_fn(ds, workdir, cfg, ..., **extra)`` with a step reporter."""
-    ds = build_dataset(args, cfg.data)
-    with StepReporter(cfg.train.steps, desc, keys) as report:
-        train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
-                 data_args={"data": [str(d) for d in args.data], "dataset": args.dataset}, **extra)
-    print(f"checkpoints and metrics in {args.workdir}")
+    """``train_fn(ds, workdir, cfg, ..., **extra)`` on the dataset of ``args``, with a step reporter."""
+    run_training(args, cfg.data, cfg.train.steps, desc, keys,
+                 lambda ds, report: train_fn(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                                             data_args={"data": [str(d) for d in args.data], "dataset": args.dataset},
+                                             **extra))
     return 0
 
 
@@ -65,14 +64,10 @@ def cmd_train_manifold(args) -> int:
                                    ("final_lr_fraction", args.final_lr_fraction), ("learning_rate", args.learning_rate),
                                    ("warmup_steps", args.warmup_steps)) if v is not None}
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
-    start = None
-    if args.init_from is not None:
-        if args.resume:
-            raise UsageError("train-manifold: --init-from starts a new run; --resume continues one (not both)")
-        from ..manifold import load
+    from ..manifold import load
 
-        start = load(args.init_from)
-        start = dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})  # recorded as given
+    start = training_start(args, "train-manifold", load)
+    if start is not None:
         try:  # before the data are read: the network must be the one this run builds
             from ..manifold.train import check_network
 

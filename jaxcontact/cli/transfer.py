@@ -5,8 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from . import UsageError, check_drift_gain
-from .data import build_dataset
-from .progress import StepReporter
+from .data import build_dataset, run_training, training_start
 
 __all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer", "transfer_inputs"]
 
@@ -36,22 +35,15 @@ def cmd_train_transfer(args) -> int:
             raise UsageError(f"train-transfer: {e}") from None
     manifold = load_manifold(args.manifold)
     fdelta = load_fdelta(args.contact_net)
-    start = None
-    if args.init_from is not None:
-        if args.resume:
-            raise UsageError("train-transfer: --init-from starts a new run; --resume continues one (not both)")
-        from ..transfer import load as load_transfer
+    from ..transfer import load as load_transfer
 
-        start = load_transfer(args.init_from, manifold=manifold, fdelta=fdelta)
-        start = dataclasses.replace(start, info={**start.info, "path": str(args.init_from)})  # recorded as given
-    ds = build_dataset(args, datasets.DatasetConfig(window=manifold.window))
+    start = training_start(args, "train-transfer", lambda path: load_transfer(path, manifold=manifold, fdelta=fdelta))
     keys = ("loss", "rec", "cyc", "tj", "ctt", "style") + tuple(k for k in ("foot", "latent", "latent_self") if getattr(cfg.weights, k) > 0)
-    with StepReporter(cfg.train.steps, "train transfer", keys) as report:
-        train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume, callback=report,
-                       init_from=start,
-                       run_args={"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
-                                 "data": [str(d) for d in args.data], "dataset": args.dataset})
-    print(f"checkpoints and metrics in {args.workdir}")
+    run_args = {"manifold": args.manifold, "fdelta": args.contact_net, "config": args.config,
+                "data": [str(d) for d in args.data], "dataset": args.dataset}
+    run_training(args, datasets.DatasetConfig(window=manifold.window), cfg.train.steps, "train transfer", keys,
+                 lambda ds, report: train_transfer(ds, manifold, fdelta, args.workdir, cfg, resume=args.resume,
+                                                   callback=report, init_from=start, run_args=run_args))
     return 0
 
 
@@ -80,16 +72,15 @@ def cmd_train_style_classifier(args) -> int:
     cfg = CONFIGS[args.config]
     if args.steps is not None:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
-    ds = build_dataset(args, datasets.DatasetConfig())
-    with StepReporter(cfg.train.steps, "train style classifier", ("loss", "accuracy")) as report:
-        train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,
-                         run_args={"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset})
+    run_args = {"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset}
+    ds = run_training(args, datasets.DatasetConfig(), cfg.train.steps, "train style classifier", ("loss", "accuracy"),
+                      lambda ds, report: train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,
+                                                          run_args=run_args))
     model = load(args.workdir)
     if cfg.validation_fraction > 0:
         res = evaluate_classifier(model, ds, "val", cfg.styles_from, cfg.validation_fraction, cfg.validation_seed)
         print(f"validation takes: clip accuracy {res['clip_accuracy']:.3f} ({res['clips']} clips), "
               f"window accuracy {res['window_accuracy']:.3f}")
-    print(f"checkpoints and metrics in {args.workdir}")
     return 0
 
 

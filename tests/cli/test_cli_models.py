@@ -106,3 +106,36 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 1
     assert "skeleton" in capsys.readouterr().err
+
+
+def test_train_style_classifier_learns_the_fixture_styles_and_resumes(tmp_path, monkeypatch, capsys):
+    """`train-style-classifier --config tiny` on the five dataset-2 fixture clips (four styles, the labels
+    read from their JSON files): the labels are those four, sorted; the loss falls and each clip's windows
+    are classified as its own style after 80 steps; the run records its data; ``--resume`` continues the
+    step count where it stopped, and ``--resume`` of an empty workdir is refused."""
+    from jaxcontact import datasets
+    from jaxcontact.classifier import load
+    from jaxcontact.classifier.model import clip_logits
+    from jaxcontact.cli import main
+
+    monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
+    names = ["elderly_012", "exhausted_005", "feminine_001", "normal_001", "normal_017"]
+    clips = [str(CLIPS / f"dataset-2_walk_{n}.bvh.gz") for n in names]
+    w = tmp_path / "w"
+    base = ["train-style-classifier", "--data", *clips, "--config", "tiny", "--workdir", str(w)]
+    assert main([*base, "--steps", "60"]) == 0
+    assert f"checkpoints and metrics in {w}" in capsys.readouterr().out
+    assert main([*base, "--steps", "80", "--resume"]) == 0
+    logged = [json.loads(line) for line in (w / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in logged] == list(range(1, 81))
+    assert np.mean([r["loss"] for r in logged[-10:]]) < 0.5 * np.mean([r["loss"] for r in logged[:10]])
+    model = load(w)
+    assert model.labels == ("elderly", "exhausted", "feminine", "normal") and model.info["step"] == 80
+    saved = json.loads((w / "config.json").read_text())
+    assert saved["data"] == clips and saved["config"] == "tiny" and saved["labels"] == list(model.labels)
+    ds = datasets.build_dataset(clips, datasets.DatasetConfig())
+    for c, n in enumerate(names):
+        assert model.labels[int(np.argmax(clip_logits(model, ds.features[ds.clip_slice(c)])))] == n.split("_")[0]
+    capsys.readouterr()
+    assert main([*base[:-1], str(tmp_path / "empty"), "--resume"]) == 1
+    assert "no checkpoint to resume from" in capsys.readouterr().err
