@@ -205,7 +205,9 @@ def cmd_per_style(args):
         print(name, f"SA {out[name]['sa']:.3f}  Fv {out[name]['foot_skating'] / out[name]['foot_skating_data']:.2f}x",
               {k: f"{v['right']}/{v['pairs']} Fv {v['foot_skating'] / v['foot_skating_data']:.2f}x"
                for k, v in out[name]["by_style"].items() if v["pairs"]})
-    write_json(run_dir("transfer", args.run) / f"per_style_{args.split}{suffix}.json", out)
+    usual = {"val": 64, "test": 256}[args.split]  # as eval's file names
+    write_json(run_dir("transfer", args.run) / (f"per_style_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}")
+                                                + f"{suffix}.json"), out)
 
 
 def cmd_feet(args):
