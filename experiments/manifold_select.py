@@ -9,6 +9,12 @@ never trained on, and the test takes are not looked at until the gain is fixed. 
 highest min(contact precision, contact recall) of prior samples on the validation windows wins (ties:
 the smaller gain). Writes experiments/results/manifold/<run>/selection.json (selection_<step>steps.json with
 --step).
+
+    python experiments/manifold_select.py --run sequence-cpu-prior-rows-ft --step 500 --card
+
+writes the model card a kept checkpoint is exported with (card_<step>steps.json: the run's training command,
+the checkpoint's step, and the test numbers at the gain its selection chose), from the selection file,
+evaluating nothing.
 """
 
 import argparse
@@ -32,7 +38,10 @@ def main():
     ap.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.05, 0.1, 0.2, 0.3])
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--step", type=int, help="a kept checkpoint step (default: the latest)")
+    ap.add_argument("--card", action="store_true", help="write the checkpoint's model card from its selection file")
     args = ap.parse_args()
+    if args.card:
+        return write_card(args.run, args.step)
     workdir = run_workdir("manifold", args.run)
     model = load_manifold(workdir, step=args.step)
     val = model.info.get("validation")
@@ -61,6 +70,26 @@ def main():
         "val": rows, "chosen_drift_gain": best["drift_gain"], "test": test,
     }
     write_json(run_dir("manifold", args.run) / (f"selection_{args.step}steps.json" if args.step else "selection.json"), out)
+
+
+def write_card(run: str, step: int | None):
+    """The model card of the run's checkpoint of ``step`` (the latest without it) at its selection's gain."""
+    results = run_dir("manifold", run)
+    name = f"selection_{step}steps.json" if step else "selection.json"
+    if not (results / name).is_file():
+        sys.exit(f"{results / name} does not exist: run the selection first")
+    sel = json.loads((results / name).read_text())
+    base = json.loads((results / "card.json").read_text())  # written by experiments/manifold.py
+    card = {"trained_on": base["trained_on"], "licence": base["licence"],
+            "command": base["command"] + (f" (its checkpoint of step {sel['workdir_step']})" if step else ""),
+            "checkpoint_of_step": sel["workdir_step"], "held_out": sel["test"],
+            "drift_gain_selection": {"command": sel["command"], "rule": sel["rule"], "chosen": sel["chosen_drift_gain"],
+                                     "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall",
+                                                                "foot_skating", "foot_skating_data")} for r in sel["val"]]},
+            "validation": sel["validation"]}
+    out = results / (f"card_{step}steps.json" if step else "card.json")
+    write_json(out, card)
+    print(f"{out}: held-out numbers at drift gain {sel['chosen_drift_gain']:g}")
 
 
 if __name__ == "__main__":
