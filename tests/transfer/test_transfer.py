@@ -233,3 +233,28 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
     assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 0.0}})) == []
     latent = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"latent": 0.5}}))
     assert len(latent) == 1 and "latent term" in latent[0] and "weight 0.5" in latent[0]
+
+
+def test_evaluation_projects_each_output_along_its_own_hip(tiny):
+    """``run_windows(project=True)`` (the evaluation's post-process probe) decodes the encoder's μ of each
+    output along that output's own hip, worked out here from the unprojected outputs with the manifold's
+    encoder and decoder; the hip and the content's reconstruction are left as they are."""
+    from jaxcontact import classifier as C
+    from jaxcontact.transfer.evaluate import run_windows
+
+    model, clip = tiny
+    m = model.manifold
+    win = lambda s: {"features": np.stack([clip.features[a : a + 64] for a in s]).reshape(len(s), 64, m.num_joints, 12),  # noqa: E731
+                     "hip": np.stack([clip.hip[a : a + 64] for a in s]), "contacts": np.stack([clip.contacts[a : a + 64] for a in s])}
+    content, style = win([0, 40]), win([100, 130])
+    clf = C.load()
+    plain = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2)
+    projected = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, project=True)
+    for p, q in zip(plain, projected):
+        x = np.asarray(p["features"]).reshape(64, -1)
+        mu, _ = M.encode(m, x, p["hip"])
+        want = np.asarray(M.decode(m, mu, p["hip"])).reshape(q["features"].shape)
+        assert np.abs(want - x.reshape(want.shape)).max() > 1e-2  # projecting does move the output
+        assert np.abs(q["features"] - want).max() < 1e-4 * max(1.0, np.abs(want).max())
+        np.testing.assert_array_equal(q["hip"], p["hip"])
+        np.testing.assert_array_equal(q["real_positions"], p["real_positions"])
