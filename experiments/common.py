@@ -68,3 +68,13 @@ def record_run(study: str, run: str, **fields) -> None:
 def write_json(path: Path, obj) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(obj, indent=2) + "\n")
+
+
+def selection_card(sel: dict) -> dict:
+    """The model card's fields from a drift-gain selection (experiments/manifold_select.py): the test numbers
+    at the chosen gain and how it was chosen."""
+    return {"held_out": sel["test"],  # scored once at the chosen gain
+            "drift_gain_selection": {
+                "command": sel["command"], "rule": sel["rule"], "chosen": sel["chosen_drift_gain"],
+                "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall", "foot_skating",
+                                           "foot_skating_data")} for r in sel["val"]]}}

@@ -22,7 +22,7 @@ import json
 import shutil
 import time
 
-from common import LICENCE, TRAINED_ON, bandai_folders, record_run, run_dir, workdir as run_workdir, write_json
+from common import LICENCE, TRAINED_ON, bandai_folders, record_run, run_dir, selection_card, workdir as run_workdir, write_json
 
 from jaxcontact import datasets as D
 from jaxcontact.manifold import CONFIGS as PRESETS
@@ -132,12 +132,7 @@ def main():
     card = {"trained_on": TRAINED_ON, "licence": LICENCE, "command": out["command"], "held_out": res}
     selection = results / "selection.json"
     if selection.exists():  # the drift gain chosen on the validation takes (experiments/manifold_select.py)
-        sel = json.loads(selection.read_text())
-        card["held_out"] = sel["test"]  # scored once at the chosen gain
-        card["drift_gain_selection"] = {
-            "command": sel["command"], "rule": sel["rule"], "chosen": sel["chosen_drift_gain"],
-            "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall", "foot_skating",
-                                       "foot_skating_data")} for r in sel["val"]]}
+        card.update(selection_card(json.loads(selection.read_text())))
     if "validation" in model.info:
         card["validation"] = model.info["validation"]
     write_json(results / "card.json", card)

@@ -22,7 +22,7 @@ import json
 import sys
 import time
 
-from common import bandai_folders, run_dir, workdir as run_workdir, write_json
+from common import bandai_folders, run_dir, selection_card, workdir as run_workdir, write_json
 
 from jaxcontact import datasets as D
 from jaxcontact.manifold import evaluate_manifold, load as load_manifold
@@ -82,11 +82,7 @@ def write_card(run: str, step: int | None):
     base = json.loads((results / "card.json").read_text())  # written by experiments/manifold.py
     card = {"trained_on": base["trained_on"], "licence": base["licence"],
             "command": base["command"] + (f" (its checkpoint of step {sel['workdir_step']})" if step else ""),
-            "checkpoint_of_step": sel["workdir_step"], "held_out": sel["test"],
-            "drift_gain_selection": {"command": sel["command"], "rule": sel["rule"], "chosen": sel["chosen_drift_gain"],
-                                     "val": [{k: r[k] for k in ("drift_gain", "contact_precision", "contact_recall",
-                                                                "foot_skating", "foot_skating_data")} for r in sel["val"]]},
-            "validation": sel["validation"]}
+            "checkpoint_of_step": sel["workdir_step"], **selection_card(sel), "validation": sel["validation"]}
     out = results / (f"card_{step}steps.json" if step else "card.json")
     write_json(out, card)
     print(f"{out}: held-out numbers at drift gain {sel['chosen_drift_gain']:g}")

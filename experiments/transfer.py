@@ -152,8 +152,7 @@ def cmd_eval(args):
     res["seconds"] = round(time.time() - t0, 1)
     res["command"] = f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}" + flags
     res["step"] = model.info.get("step")
-    usual = {"val": 64, "test": 256}[args.split]  # the pair counts every run is compared at
-    name = f"eval_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}") + suffix
+    name = f"eval_{args.split}{_pairs_suffix(args)}{suffix}"
     write_json(run_dir("transfer", args.run) / f"{name}.json", res)
     for exp in ("style", "contact", "trajectory"):
         for f, r in res[exp].items():
@@ -182,8 +181,7 @@ def cmd_dials(args):
 def cmd_per_style(args):
     """SA of style transfer at 1.0 and of the z-swap, by the style motion's label, on the eval pairs, with
     each label's foot skating (Fv of the outputs, and of the content windows reconstructed as the data's)."""
-    from jaxcontact.metrics import foot_skating
-    from jaxcontact.transfer.evaluate import draw_pairs, run_windows
+    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
@@ -195,8 +193,7 @@ def cmd_per_style(args):
     for name, zswap in (("style_1.0", False), ("zswap", True)):
         res = run_windows(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), (1.0, 0.0, 0.0), zswap=zswap)
         pred = np.array([int(np.argmax(r["logits"])) for r in res])
-        feet = list(model.manifold.feet())
-        fv, fd = (np.array([foot_skating(r[key][:, feet]) for r in res]) for key in ("positions", "real_positions"))
+        fv, fd = pair_skating(res, model.manifold.feet())
         out[name] = {"sa": float(np.mean(pred == lab)), "foot_skating": float(fv.mean()), "foot_skating_data": float(fd.mean()),
                      "by_style": {clf.labels[k]: {"right": int(np.sum((pred == lab) & (lab == k))), "pairs": int(np.sum(lab == k)),
                                                   "foot_skating": float(fv[lab == k].mean()) if np.any(lab == k) else None,
@@ -205,9 +202,7 @@ def cmd_per_style(args):
         print(name, f"SA {out[name]['sa']:.3f}  Fv {out[name]['foot_skating'] / out[name]['foot_skating_data']:.2f}x",
               {k: f"{v['right']}/{v['pairs']} Fv {v['foot_skating'] / v['foot_skating_data']:.2f}x"
                for k, v in out[name]["by_style"].items() if v["pairs"]})
-    usual = {"val": 64, "test": 256}[args.split]  # as eval's file names
-    write_json(run_dir("transfer", args.run) / (f"per_style_{args.split}" + ("" if args.pairs == usual else f"_{args.pairs}")
-                                                + f"{suffix}.json"), out)
+    write_json(run_dir("transfer", args.run) / f"per_style_{args.split}{_pairs_suffix(args)}{suffix}.json", out)
 
 
 def cmd_feet(args):
@@ -363,6 +358,11 @@ def _train_commands(run):
         return f"{json_load(meta)['info']['command']} && {cmd} --init-from {origin}{steps}"
     parent = Path(origin).name  # a workdir
     return f"{_train_commands(parent)} && {cmd} --init-from runs/transfer/{parent}{steps}"
+
+
+def _pairs_suffix(args) -> str:
+    """The file-name part for a pair count other than the one every run is compared at (64 on val, 256 on test)."""
+    return "" if args.pairs == {"val": 64, "test": 256}[args.split] else f"_{args.pairs}"
 
 
 def json_load(path):

@@ -246,9 +246,16 @@ def score(outputs: list[dict], pairs: dict, real_embeddings: np.ndarray, *, cont
     return res
 
 
+def pair_skating(outputs, feet) -> tuple[np.ndarray, np.ndarray]:
+    """Fv of each output of :func:`run_pairs` / :func:`run_windows` and of its content window reconstructed
+    the same way, over the ``feet`` joints: two arrays of one value per pair."""
+    fv = np.array([foot_skating(o["positions"][:, list(feet)]) for o in outputs])
+    fd = np.array([foot_skating(o["real_positions"][:, list(feet)]) for o in outputs])
+    return fv, fd
+
+
 def _skating(outputs, feet):
-    fv = [foot_skating(o["positions"][:, list(feet)]) for o in outputs]
-    fd = [foot_skating(o["real_positions"][:, list(feet)]) for o in outputs]
+    fv, fd = pair_skating(outputs, feet)
     return float(np.mean(fv)), float(np.mean(fd))
 
 
