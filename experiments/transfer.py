@@ -2,8 +2,9 @@
 
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
-    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project]  # eval_<split>[_<pairs>][_k<K>][_projected].json
-    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test]
+    python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
+        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>].json
+    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L]
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
@@ -138,6 +139,8 @@ def _variant(args) -> tuple[str, str]:
         flags, suffix = flags + f" --manifold {args.manifold}", suffix + f"_manifold-{Path(args.manifold).stem}"
     if getattr(args, "project", False):
         flags, suffix = flags + " --project", suffix + "_projected"
+    if getattr(args, "lock_feet", None) is not None:
+        flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet}"
     return flags, suffix
 
 
@@ -148,7 +151,8 @@ def cmd_eval(args):
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
     flags, suffix = _variant(args)
     t0 = time.time()
-    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project)
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project,
+                            lock=args.lock_feet)
     res["seconds"] = round(time.time() - t0, 1)
     res["command"] = f"python experiments/transfer.py eval --run {args.run} --pairs {args.pairs} --split {args.split}" + flags
     res["step"] = model.info.get("step")
@@ -171,7 +175,7 @@ def cmd_dials(args):
     out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split, "note": "the contact and trajectory motion is the style motion"}
     out |= dial_sweep(model, clf, ds.gather(P["content"]), ds.gather(P["style"]), P["style_label"],
-                      eps=(ds.config.eps_v, ds.config.eps_h))
+                      eps=(ds.config.eps_v, ds.config.eps_h), lock=args.lock_feet)
     for dial in ("style", "contact", "trajectory"):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
@@ -419,6 +423,10 @@ def main():
         s.add_argument("--manifold", metavar="W", help="decode through this manifold (a workdir or a file) instead of "
                        "the one the generator's run names, e.g. the file exported from that run's manifold workdir, "
                        "which carries its drift gain")
+        if name in ("eval", "dials"):
+            s.add_argument("--lock-feet", choices=("fdelta", "content"),
+                           help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
+                                "(the post-process the paper compares against, its Table 4; not its method)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

@@ -191,7 +191,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
     s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
-    s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, drift_gain")
+    s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
+                   "through f_δ (a post-process the paper compares against, not its method)")
+    s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
+                   "drift_gain, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
@@ -204,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--pairs", type=int, default=256)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
+    s.add_argument("--lock-feet", choices=("fdelta", "content"), help="lock the outputs' feet by IK on f_δ(H) of the output "
+                   "or on the content's contacts (the post-process of the paper's Table 4, not its method)")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
                                                          '"zswap", "pairs", "mode", "drift_gain"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))

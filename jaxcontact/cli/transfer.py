@@ -116,14 +116,24 @@ def cmd_transfer(args) -> int:
     feats, hip = transfer_clip(model, pair(content), pair(style), pair(contact), pair(trajectory),
                                style_weight=args.style_weight, contact_weight=args.contact_weight,
                                trajectory_weight=args.trajectory_weight)
-    motion = onto_skeleton(original, decoded_motion(m, content, feats, hip, "velocity", m.drift_gain))
+    motion = decoded_motion(m, content, feats, hip, "velocity", m.drift_gain)
+    if args.lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
+        import numpy as np
+
+        from ..fdelta import predict
+        from ..representation.footlock import RADIUS_CM, lock_motion
+
+        held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
+        motion = lock_motion(motion, content.profile.foot_indices(motion.skeleton), held,
+                             radius=RADIUS_CM / content.profile.scale)
+    motion = onto_skeleton(original, motion)
     save_bvh(args.output, motion)
     written = encode_motion(motion, m.profile, source=str(args.output))
     stance = written.contacts.mean(axis=0)
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
-              "trajectory_weight": args.trajectory_weight, "drift_gain": float(m.drift_gain)}
+              "trajectory_weight": args.trajectory_weight, "drift_gain": float(m.drift_gain), "feet_locked": bool(args.lock_feet)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -142,13 +152,15 @@ def cmd_eval_transfer(args) -> int:
     model = load(args.checkpoint).with_drift_gain(args.drift_gain)
     clf = load_classifier(args.classifier)
     ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
-    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed)
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, lock=args.lock_feet)
     if args.json:
         print(json.dumps(res))
         return 0
     keys = ("xz_cm", "angle_rad", "fmd", "sa", "contact_precision", "contact_recall", "foot_skating")
+    locked = f"; the outputs' feet locked on {'f_δ(H)' if args.lock_feet == 'fdelta' else 'the content’s contacts'}" \
+        if args.lock_feet else ""
     print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}; Fv of the data "
-          f"{res['style']['1.0']['foot_skating_data']:.3f}")
+          f"{res['style']['1.0']['foot_skating_data']:.3f}{locked}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))
     rows = [(f"{e} {f}", res[e][f]) for e in ("style", "contact", "trajectory") for f in res[e]] + [("z-swap", res["zswap"])]
     for name, r in rows:

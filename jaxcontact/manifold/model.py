@@ -30,6 +30,7 @@ from ..core.skeleton import Skeleton, forward_kinematics
 from ..io.storage import bundle_metadata, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
 from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
 from ..representation.features import encode as encode_features
+from ..representation.footlock import HALF_LIFE, RADIUS_CM, leg_chains, lock_feet
 from ..representation.features import joint_index
 from ..representation.reconstruct import decode as reconstruct_decode
 
@@ -230,10 +231,21 @@ def _reconstructed(model: ManifoldModel, x, h, start_pos, start_yaw, mode, drift
                               main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
 
 
-def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+def lock(model: ManifoldModel, lq, root, contacts, half_life: float = HALF_LIFE, radius: float | None = RADIUS_CM):
+    """:func:`jaxcontact.representation.footlock.lock_feet` on a reconstruction of this model's skeleton:
+    ``contacts (..., T, 2)`` (left, right), ``radius`` in cm → ``(local rotations, global positions)``."""
+    t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,)).at[..., 0, :].set(root)
+    return lock_feet(lq, t, contacts, parents=model.skeleton.parents, legs=leg_chains(model.skeleton, model.feet()),
+                     half_life=float(half_life), radius=None if radius is None else float(radius))
+
+
+def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None, lock_contacts=None):
     """``(positions, features)`` of one reconstruction: what :func:`animate` and
-    :func:`animation_features` give, without reconstructing twice."""
+    :func:`animation_features` give, without reconstructing twice. ``lock_contacts (..., T, 2)``: the feet
+    locked on those contacts after reconstruction (:func:`lock`, an IK post-process, not the paper's)."""
     lq, root, _ = _reconstructed(model, x, h, None, None, mode, drift_gain)
+    if lock_contacts is not None:
+        lq = lock(model, lq, root, lock_contacts)[0]
     t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,))
     gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))  # the rotations too
     return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features
@@ -247,10 +259,13 @@ def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", dr
     return animate_and_encode(model, x, h, mode=mode, drift_gain=drift_gain)[1]
 
 
-def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None):
+def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None,
+            lock_contacts=None):
     """Features (either layout) and hip → global joint positions ``(..., T, J, 3)`` in cm with the floor at
-    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own)."""
-    return _reconstructed(model, x, h, start_pos, start_yaw, mode, drift_gain)[2]
+    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own;
+    ``lock_contacts``: see :func:`animate_and_encode`)."""
+    lq, root, gp = _reconstructed(model, x, h, start_pos, start_yaw, mode, drift_gain)
+    return gp if lock_contacts is None else lock(model, lq, root, lock_contacts)[1]
 
 
 # ------------------------------------------------------------------------------ storage

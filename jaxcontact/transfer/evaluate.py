@@ -24,6 +24,11 @@ style labels, at seeded random offsets. Every metric is computed on the reconstr
 The experiments' weights (ASSUMED from the paper's text, spec §5.7): style f → (style f, contact 0,
 trajectory 0); contact f → (style 1, contact f from the style motion, trajectory 0); trajectory f →
 (style 1, contact 0, trajectory f from the style motion).
+
+``lock`` (:data:`LOCKS`, off by default): the outputs' feet locked by IK after reconstruction
+(:mod:`jaxcontact.representation.footlock`), on f_δ(H) of the output or on the content's contact labels:
+the post-process the paper compares its method against (its Table 4), not its method. The content windows
+that ``foot_skating_data`` and FMD's real windows come from, and the z-swap, are not locked.
 """
 
 from __future__ import annotations
@@ -47,12 +52,15 @@ from ..representation.features import integrate_hip
 from .api import transfer
 from .model import TransferModel
 
-__all__ = ["EXPERIMENTS", "DIAL_GRID", "dial_quantities", "dial_sweep", "draw_pairs", "run_pairs", "run_windows",
+__all__ = ["EXPERIMENTS", "DIAL_GRID", "LOCKS", "dial_quantities", "dial_sweep", "draw_pairs", "run_pairs", "run_windows",
            "evaluate_transfer", "experiment_weights", "score"]
 
 EXPERIMENTS = ("style", "contact", "trajectory")
 METRICS = ("xz_cm", "angle_rad", "fmd", "sa", "style_probability", "contact_precision", "contact_recall",
            "foot_skating", "foot_skating_data")
+
+
+LOCKS = (None, "fdelta", "content")  # no foot locking; locked on the output's f_δ(H); on the content's contacts
 
 
 def experiment_weights(experiment: str, factor: float) -> tuple[float, float, float]:
@@ -97,9 +105,9 @@ def draw_pairs(ds: WindowDataset, split: str, n: int, seed: int = 0, styles_from
     return res
 
 
-@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap", "project"))
-def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False,
-           project=False):
+@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap", "project", "lock"))
+def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False,
+           project=False, lock=None):
     m = model.manifold
     if zswap:  # E(M_s) decoded with h_c, no generator
         mu, _ = mm.encode(m, sf, sh)
@@ -111,7 +119,8 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, sf, sh, ws, wc, w
         feats, hip = out.features, out.hip
     if project:  # the output once more through the manifold: E along its own hip, μ decoded along it
         feats = mm.per_joint(m, mm.project(m, feats, hip))
-    gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
+    held = None if lock is None else (fdm.predict(model.fdelta, hip) if lock == "fdelta" else cc)
+    gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held)  # the classifier judges the animation
     real_gp = mm.animate(m, cf, ch)
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
             "logits": clf_logits(clf, anim), "embedding": clf_embedding(clf, anim),
@@ -125,26 +134,29 @@ def _real_embedding(model: TransferModel, clf: StyleClassifier, features, hip):
 
 
 def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pairs: dict, weights, *, batch: int = 32,
-              zswap: bool = False, project: bool = False) -> list[dict]:
+              zswap: bool = False, project: bool = False, lock: str | None = None) -> list[dict]:
     """The outputs (numpy) of every pair at ``weights`` = (style, contact, trajectory), in batches of a
     fixed size (one compiled program). ``project``: each output put through the manifold once more (the
-    encoder's μ of it along its own hip, decoded along that hip), a post-process probe, not the paper's."""
+    encoder's μ of it along its own hip, decoded along that hip), a post-process probe, not the paper's;
+    ``lock``: the feet locked after reconstruction (:data:`LOCKS`, module docstring)."""
     res = []
     for k in range(0, len(pairs["content"]), batch):
         sel = pairs["content"][k : k + batch], pairs["style"][k : k + batch]
         res += run_windows(model, clf, *(ds.gather(x) for x in sel), weights, batch=batch, zswap=zswap,
-                           eps=(ds.config.eps_v, ds.config.eps_h), project=project)
+                           eps=(ds.config.eps_v, ds.config.eps_h), project=project, lock=lock)
     return res
 
 
 def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, weights, *, batch: int = 32,
-                zswap: bool = False, eps=None, project: bool = False) -> list[dict]:
+                zswap: bool = False, eps=None, project: bool = False, lock: str | None = None) -> list[dict]:
     """:func:`run_pairs` on windows given as arrays: ``content`` and ``style`` hold ``features`` (N, T, J,
     12), ``hip`` (N, T, 3) and ``contacts`` (N, T, 2) of N pairs, with the manifold's window length T;
     ``eps``: the contact labels' (velocity, height) thresholds, by default the datasets'."""
     from ..datasets import DatasetConfig
 
     eps_v, eps_h = eps if eps is not None else (DatasetConfig().eps_v, DatasetConfig().eps_h)
+    if lock not in LOCKS:
+        raise ValueError(f"lock must be one of {LOCKS}, got {lock!r}")
     n = len(content["hip"])
     if len(style["hip"]) != n:
         raise ValueError(f"{n} content windows but {len(style['hip'])} style windows")
@@ -159,9 +171,9 @@ def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style
         pad = np.concatenate([idx, np.repeat(idx[-1:], batch - len(idx))])
         c = {key: np.asarray(v)[pad] for key, v in content.items()}
         s = {key: np.asarray(v)[pad] for key, v in style.items()}
-        out = _batch(model, clf, jnp.asarray(c["features"]), jnp.asarray(c["hip"]), jnp.asarray(s["features"]),
-                     jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=eps_v, eps_h=eps_h, zswap=zswap,
-                     project=project)
+        out = _batch(model, clf, jnp.asarray(c["features"]), jnp.asarray(c["hip"]), jnp.asarray(c["contacts"], bool),
+                     jnp.asarray(s["features"]), jnp.asarray(s["hip"]), ws, wc, wt, feet=feet, eps_v=eps_v, eps_h=eps_h,
+                     zswap=zswap, project=project, lock=lock)
         out = {key: np.asarray(v)[: len(idx)] for key, v in out.items()}
         for i in range(len(idx)):
             res.append({key: v[i] for key, v in out.items()} | {"content_contacts": c["contacts"][i].astype(bool),
@@ -196,9 +208,10 @@ def dial_quantities(outputs: list[dict], style_label) -> dict:
 
 
 def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, style_label, *,
-               grid=DIAL_GRID, batch: int = 32, eps=None) -> dict:
+               grid=DIAL_GRID, batch: int = 32, eps=None, lock: str | None = None) -> dict:
     """Each dial over ``grid`` with the other two at 0, the style window being the other motion of all three:
-    ``{"style": [{"weight": w, **dial_quantities}, ...], "contact": ..., "trajectory": ...}``."""
+    ``{"style": [{"weight": w, **dial_quantities}, ...], "contact": ..., "trajectory": ...}`` (``lock``: see
+    :func:`run_windows`)."""
     out, done = {}, {}
     for dial, i in (("style", 0), ("contact", 1), ("trajectory", 2)):
         rows = []
@@ -206,7 +219,7 @@ def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style:
             weights = [0.0, 0.0, 0.0]
             weights[i] = float(w)
             if tuple(weights) not in done:  # the all-zero point is shared by the three dials
-                res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps)
+                res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps, lock=lock)
                 done[tuple(weights)] = dial_quantities(res, style_label)
             rows.append({"weight": float(w), **done[tuple(weights)]})
         out[dial] = rows
@@ -261,10 +274,11 @@ def _skating(outputs, feet):
 
 def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, split: str = "test",
                       pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32,
-                      experiments=EXPERIMENTS, project: bool = False) -> dict:
+                      experiments=EXPERIMENTS, project: bool = False, lock: str | None = None) -> dict:
     """The three experiments (or those named in ``experiments``) at each factor and the z-swap baseline (module
     docstring), JSON-ready. ``batch``: pairs per compiled call (the numbers do not depend on it).
-    ``project``: the experiments' outputs projected once more (:func:`run_pairs`; the z-swap as it is)."""
+    ``project``: the experiments' outputs projected once more (:func:`run_pairs`; the z-swap as it is);
+    ``lock``: their feet locked (module docstring)."""
     unknown = [e for e in experiments if e not in EXPERIMENTS]
     if unknown:
         raise ValueError(f"unknown experiments {unknown}; they are {EXPERIMENTS}")
@@ -275,11 +289,11 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"]),
-           **({"outputs_projected": True} if project else {})}
+           **({"outputs_projected": True} if project else {}), **({"feet_locked_on": lock} if lock else {})}
     for exp in experiments:
         out[exp] = {}
         for f in factors:
-            res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch, project=project)
+            res = run_pairs(model, clf, ds, P, experiment_weights(exp, f), batch=batch, project=project, lock=lock)
             contact_ref = "style" if (exp == "contact" and f == 1.0) else ("fdelta" if exp == "contact" else "content")
             path_ref = "style" if (exp == "trajectory" and f == 1.0) else (None if exp == "trajectory" else "content")
             sc = score(res, P, real_emb, contact_ref=contact_ref, path_ref=path_ref)

@@ -60,6 +60,32 @@ def test_transfer_writes_the_contents_whole_skeleton(tiny_model, clips, tmp_path
     assert np.linalg.norm(gw[0, 1, [0, 2]] - gc[0, 1, [0, 2]]) < 1.0  # Hips on the floor plane, cm
 
 
+def test_transfer_lock_feet_changes_only_the_legs_and_skates_less(tiny_model, clips, tmp_path, capsys):
+    """``--lock-feet``: the written file differs from the plain output in the legs' rotations only (every
+    other channel as written without it), and its feet move less over the ground."""
+    from jaxcontact.core.profiles import get_profile
+    from jaxcontact.metrics import foot_skating
+
+    outs = {}
+    for flag in ([], ["--lock-feet"]):
+        out = tmp_path / f"o{len(flag)}.bvh"
+        assert main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
+                     "--checkpoint", str(tiny_model), "--json", "-o", str(out)] + flag) == 0
+        assert json.loads(capsys.readouterr().out)["feet_locked"] is bool(flag)
+        outs[bool(flag)] = load_bvh(out)
+    plain, locked = outs[False], outs[True]
+    names = plain.skeleton.names
+    legs = [names.index(f"{b}_{s}") for s in "LR" for b in ("UpperLeg", "LowerLeg", "Foot")]
+    rest = [j for j in range(len(names)) if j not in legs]
+    np.testing.assert_array_equal(locked.rotations[:, rest], plain.rotations[:, rest])
+    np.testing.assert_array_equal(locked.translations, plain.translations)
+    assert np.abs(locked.rotations[:, legs] - plain.rotations[:, legs]).max() > 1e-3
+    feet = list(get_profile("bandai").foot_indices(plain.skeleton))
+    # the feet's mean ground speed, every frame counted (a fresh generator's feet need not touch the floor)
+    speed = lambda m: foot_skating(m.global_positions()[:, feet], height_limit=1e6)  # noqa: E731
+    assert speed(locked) < speed(plain), (speed(locked), speed(plain))
+
+
 def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_path, capsys):
     out = tmp_path / "o.bvh"
     base = ["transfer", "--content", str(clips / "content.bvh"), "--checkpoint", str(tiny_model), "-o", str(out)]

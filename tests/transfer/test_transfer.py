@@ -235,20 +235,30 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
     assert len(latent) == 1 and "latent term" in latent[0] and "weight 0.5" in latent[0]
 
 
-def test_evaluation_projects_each_output_along_its_own_hip(tiny):
-    """``run_windows(project=True)`` (the evaluation's post-process probe) decodes the encoder's μ of each
-    output along that output's own hip, worked out here from the unprojected outputs with the manifold's
-    encoder and decoder; the hip and the content's reconstruction are left as they are."""
+@pytest.fixture(scope="module")
+def evaluated_pair(tiny):
+    """Two content and two style windows of the bundled walk, and the plain evaluation outputs of style
+    transfer at 1.0 through the tiny generator: ``(model, classifier, content, style, outputs)``."""
     from jaxcontact import classifier as C
     from jaxcontact.transfer.evaluate import run_windows
 
     model, clip = tiny
-    m = model.manifold
-    win = lambda s: {"features": np.stack([clip.features[a : a + 64] for a in s]).reshape(len(s), 64, m.num_joints, 12),  # noqa: E731
+    J = model.manifold.num_joints
+    win = lambda s: {"features": np.stack([clip.features[a : a + 64] for a in s]).reshape(len(s), 64, J, 12),  # noqa: E731
                      "hip": np.stack([clip.hip[a : a + 64] for a in s]), "contacts": np.stack([clip.contacts[a : a + 64] for a in s])}
     content, style = win([0, 40]), win([100, 130])
     clf = C.load()
-    plain = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2)
+    return model, clf, content, style, run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2)
+
+
+def test_evaluation_projects_each_output_along_its_own_hip(evaluated_pair):
+    """``run_windows(project=True)`` (the evaluation's post-process probe) decodes the encoder's μ of each
+    output along that output's own hip, worked out here from the unprojected outputs with the manifold's
+    encoder and decoder; the hip and the content's reconstruction are left as they are."""
+    from jaxcontact.transfer.evaluate import run_windows
+
+    model, clf, content, style, plain = evaluated_pair
+    m = model.manifold
     projected = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, project=True)
     for p, q in zip(plain, projected):
         x = np.asarray(p["features"]).reshape(64, -1)
@@ -258,3 +268,32 @@ def test_evaluation_projects_each_output_along_its_own_hip(tiny):
         assert np.abs(q["features"] - want).max() < 1e-4 * max(1.0, np.abs(want).max())
         np.testing.assert_array_equal(q["hip"], p["hip"])
         np.testing.assert_array_equal(q["real_positions"], p["real_positions"])
+
+
+def test_evaluation_locks_the_feet_on_the_outputs_fdelta_contacts(evaluated_pair):
+    """``run_windows(lock="fdelta")``: each output's animation is the unlocked one with its feet locked on
+    f_δ(H) of the output's own hip (worked out here with f_δ and the footlock function); hip, features and
+    the content's reconstruction are left as they are, and an unknown lock is refused."""
+    from jaxcontact.fdelta import predict
+    from jaxcontact.representation.footlock import RADIUS_CM, held_targets
+    from jaxcontact.transfer.evaluate import run_windows
+
+    model, clf, content, style, plain = evaluated_pair
+    m = model.manifold
+    locked = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock="fdelta")
+    par, off = m.skeleton.parents, np.asarray(m.skeleton.offsets)
+    for p, q in zip(plain, locked):
+        c = np.asarray(predict(model.fdelta, p["hip"]))
+        assert c.any()
+        for leg, ankle in enumerate((m.feet()[0], m.feet()[2])):
+            knee, upper = par[ankle], par[par[ankle]]
+            want = p["positions"][:, ankle].copy()
+            want[:, [0, 2]] = np.asarray(held_targets(want[:, None, [0, 2]], c[:, leg], radius=RADIUS_CM))[:, 0]
+            reach = np.linalg.norm(off[knee]) + np.linalg.norm(off[ankle]) - 0.05
+            ok = np.linalg.norm(want - q["positions"][:, upper], axis=-1) < reach  # a target the leg reaches
+            assert ok.mean() > 0.5 and np.abs(q["positions"][ok, ankle] - want[ok]).max() < 0.01
+        assert np.abs(q["positions"] - p["positions"]).max() > 0.1
+        for k in ("hip", "features", "real_positions"):
+            np.testing.assert_array_equal(q[k], p[k])
+    with pytest.raises(ValueError, match="lock must be one of"):
+        run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock="feet")
