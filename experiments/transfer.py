@@ -5,6 +5,7 @@
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
         # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>].json
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L]
+    python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
@@ -180,6 +181,77 @@ def cmd_dials(args):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}{suffix}.json", out)
+
+
+LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
+
+
+def _lock_pull_on_real_windows(model, ds, pairs, seed):
+    """How far the lock pulls real motion: the content windows of the validation pairs, reconstructed as the
+    outputs are and locked on their own contact labels at the default half-life, for each leash of the grid
+    (and 2 cm): the legs' joints' displacement (mean, 99th percentile, max, cm), the share of frames with a
+    knee straighter than 2°, and Fv before and after."""
+    import jax.numpy as jnp
+
+    from jaxcontact.manifold import model as mm
+    from jaxcontact.metrics import foot_skating
+    from jaxcontact.representation.footlock import HALF_LIFE, leg_chains
+    from jaxcontact.transfer.evaluate import draw_pairs
+
+    m = model.manifold
+    w = ds.gather(draw_pairs(ds, "val", pairs, seed)["content"])
+    lq, root, gp = mm._reconstructed(m, jnp.asarray(w["features"]), jnp.asarray(w["hip"]), None, None, "velocity", None)
+    legs = leg_chains(m.skeleton, m.feet())
+    joints = sorted({j for leg in legs for j in leg[:3]} | {leg[3] for leg in legs})
+    fv = lambda g: float(np.mean([foot_skating(np.asarray(x)[:, list(m.feet())]) for x in g]))  # noqa: E731
+
+    def straight(g):
+        out = []
+        for up, kn, an, _ in legs:
+            a, b = g[..., kn, :] - g[..., up, :], g[..., an, :] - g[..., kn, :]
+            cos = (a * b).sum(-1) / np.linalg.norm(a, axis=-1) / np.linalg.norm(b, axis=-1)
+            out.append(np.degrees(np.arccos(np.clip(cos, -1, 1))) < 2.0)
+        return float(np.mean(out))
+
+    gp0 = np.asarray(gp)
+    rows = [{"radius_cm": "unlocked", "straight_knee_share": straight(gp0), "fv": fv(gp0)}]
+    for r in (None, 5.0, 2.0):
+        gp1 = np.asarray(mm.lock(m, lq, root, jnp.asarray(w["contacts"], bool), HALF_LIFE, r)[1])
+        d = np.linalg.norm(gp1 - gp0, axis=-1)[..., joints]
+        rows.append({"radius_cm": r, "leg_move_mean_cm": float(d.mean()), "leg_move_p99_cm": float(np.percentile(d, 99)),
+                     "leg_move_max_cm": float(d.max()), "straight_knee_share": straight(gp1), "fv": fv(gp1)})
+    for row in rows:
+        print("real windows: " + "  ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()))
+    return {"what": "the pairs' content windows locked on their own contact labels", "rows": rows}
+
+
+def cmd_lock_select(args):
+    """Style transfer at 1.0 with the feet locked on f_δ(H) (the IK post-process of the paper's Table 4, not
+    its method), over a grid of the lock's half-life and leash, on validation pairs: how much each setting
+    moves Fv, SA, FMD and the contacts, beside the unlocked output and the footlock module's defaults."""
+    from jaxcontact.representation.footlock import HALF_LIFE, RADIUS_CM
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    ds = _dataset()
+    model, clf = _load(args.run)
+    keys = ("sa", "fmd", "contact_precision", "contact_recall", "xz_cm", "foot_skating", "foot_skating_data")
+    rows = []
+    settings = [None] + [("fdelta", h, r) for h in LOCK_GRID["half_life"] for r in LOCK_GRID["radius_cm"]]
+    for lock in settings:
+        r = evaluate_transfer(model, clf, ds, split="val", pairs=args.pairs, seed=args.seed, experiments=("style",),
+                              factors=(1.0,), lock=lock)["style"]["1.0"]
+        row = {"half_life": None if lock is None else lock[1], "radius_cm": None if lock is None else lock[2],
+               "locked": lock is not None, **{k: r[k] for k in keys}, "fv_ratio": r["foot_skating"] / r["foot_skating_data"]}
+        rows.append(row)
+        print("  ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()))
+    out = {"command": f"python experiments/transfer.py lock-select --run {args.run} --pairs {args.pairs}",
+           "split": "val", "pairs": args.pairs, "experiment": "style 1.0", "lock_on": "fdelta",
+           "defaults": {"half_life": HALF_LIFE, "radius_cm": RADIUS_CM}, "rows": rows,
+           "real_windows": _lock_pull_on_real_windows(model, ds, args.pairs, args.seed),
+           "note": "a post-process the paper compares against, not its method; the defaults were set before this "
+                   "grid was run (the leash from the pull it puts on real validation windows locked on their own "
+                   "labels), and the grid is for how much the numbers depend on them"}
+    write_json(run_dir("transfer", args.run) / f"lock_select_val{'' if args.pairs == 64 else f'_{args.pairs}'}.json", out)
 
 
 def cmd_per_style(args):
@@ -413,6 +485,10 @@ def main():
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
+    s = sub.add_parser("lock-select")
+    s.add_argument("--run", default="cpu-residual-then-style")
+    s.add_argument("--pairs", type=int, default=64)
+    s.add_argument("--seed", type=int, default=0)
     for name in ("eval", "dials", "per-style", "feet"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
@@ -432,7 +508,7 @@ def main():
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "feet": cmd_feet, "bundle": cmd_bundle, "recard": cmd_recard}[args.cmd](args)
+     "feet": cmd_feet, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
 
 
 if __name__ == "__main__":

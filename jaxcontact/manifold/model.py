@@ -239,13 +239,15 @@ def lock(model: ManifoldModel, lq, root, contacts, half_life: float = HALF_LIFE,
                      half_life=float(half_life), radius=None if radius is None else float(radius))
 
 
-def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None, lock_contacts=None):
+def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None, lock_contacts=None,
+                       half_life: float = HALF_LIFE, radius: float | None = RADIUS_CM):
     """``(positions, features)`` of one reconstruction: what :func:`animate` and
     :func:`animation_features` give, without reconstructing twice. ``lock_contacts (..., T, 2)``: the feet
-    locked on those contacts after reconstruction (:func:`lock`, an IK post-process, not the paper's)."""
+    locked on those contacts after reconstruction (:func:`lock` with ``half_life`` and ``radius``, an IK
+    post-process, not the paper's)."""
     lq, root, _ = _reconstructed(model, x, h, None, None, mode, drift_gain)
     if lock_contacts is not None:
-        lq = lock(model, lq, root, lock_contacts)[0]
+        lq = lock(model, lq, root, lock_contacts, half_life, radius)[0]
     t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,))
     gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))  # the rotations too
     return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features

@@ -26,7 +26,8 @@ trajectory 0); contact f → (style 1, contact f from the style motion, trajecto
 (style 1, contact 0, trajectory f from the style motion).
 
 ``lock`` (:data:`LOCKS`, off by default): the outputs' feet locked by IK after reconstruction
-(:mod:`jaxcontact.representation.footlock`), on f_δ(H) of the output or on the content's contact labels:
+(:mod:`jaxcontact.representation.footlock`, its default half-life and leash unless ``(source, half_life,
+radius_cm)`` is given), on f_δ(H) of the output or on the content's contact labels:
 the post-process the paper compares its method against (its Table 4), not its method. The content windows
 that ``foot_skating_data`` and FMD's real windows come from, and the z-swap, are not locked.
 """
@@ -61,6 +62,17 @@ METRICS = ("xz_cm", "angle_rad", "fmd", "sa", "style_probability", "contact_prec
 
 
 LOCKS = (None, "fdelta", "content")  # no foot locking; locked on the output's f_δ(H); on the content's contacts
+
+
+def _lock_setting(lock):
+    """``lock`` as ``(source, half_life, radius_cm)`` or None: a :data:`LOCKS` name takes the footlock
+    module's defaults; a tuple names all three."""
+    from ..representation.footlock import HALF_LIFE, RADIUS_CM
+
+    source, rest = (lock[0], tuple(lock[1:])) if isinstance(lock, tuple) else (lock, (HALF_LIFE, RADIUS_CM))
+    if source not in LOCKS or len(rest) != 2 or (source is None and isinstance(lock, tuple)):
+        raise ValueError(f"lock must be one of {LOCKS} or (source, half_life, radius_cm), got {lock!r}")
+    return None if source is None else (source, float(rest[0]), None if rest[1] is None else float(rest[1]))
 
 
 def experiment_weights(experiment: str, factor: float) -> tuple[float, float, float]:
@@ -119,8 +131,12 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
         feats, hip = out.features, out.hip
     if project:  # the output once more through the manifold: E along its own hip, μ decoded along it
         feats = mm.per_joint(m, mm.project(m, feats, hip))
-    held = None if lock is None else (fdm.predict(model.fdelta, hip) if lock == "fdelta" else cc)
-    gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held)  # the classifier judges the animation
+    if lock is None:
+        gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
+    else:
+        source, half_life, radius = lock
+        held = fdm.predict(model.fdelta, hip) if source == "fdelta" else cc
+        gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held, half_life=half_life, radius=radius)
     real_gp = mm.animate(m, cf, ch)
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
             "logits": clf_logits(clf, anim), "embedding": clf_embedding(clf, anim),
@@ -134,7 +150,7 @@ def _real_embedding(model: TransferModel, clf: StyleClassifier, features, hip):
 
 
 def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pairs: dict, weights, *, batch: int = 32,
-              zswap: bool = False, project: bool = False, lock: str | None = None) -> list[dict]:
+              zswap: bool = False, project: bool = False, lock: str | tuple | None = None) -> list[dict]:
     """The outputs (numpy) of every pair at ``weights`` = (style, contact, trajectory), in batches of a
     fixed size (one compiled program). ``project``: each output put through the manifold once more (the
     encoder's μ of it along its own hip, decoded along that hip), a post-process probe, not the paper's;
@@ -148,15 +164,14 @@ def run_pairs(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, pai
 
 
 def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, weights, *, batch: int = 32,
-                zswap: bool = False, eps=None, project: bool = False, lock: str | None = None) -> list[dict]:
+                zswap: bool = False, eps=None, project: bool = False, lock: str | tuple | None = None) -> list[dict]:
     """:func:`run_pairs` on windows given as arrays: ``content`` and ``style`` hold ``features`` (N, T, J,
     12), ``hip`` (N, T, 3) and ``contacts`` (N, T, 2) of N pairs, with the manifold's window length T;
     ``eps``: the contact labels' (velocity, height) thresholds, by default the datasets'."""
     from ..datasets import DatasetConfig
 
     eps_v, eps_h = eps if eps is not None else (DatasetConfig().eps_v, DatasetConfig().eps_h)
-    if lock not in LOCKS:
-        raise ValueError(f"lock must be one of {LOCKS}, got {lock!r}")
+    lock = _lock_setting(lock)
     n = len(content["hip"])
     if len(style["hip"]) != n:
         raise ValueError(f"{n} content windows but {len(style['hip'])} style windows")
@@ -208,7 +223,7 @@ def dial_quantities(outputs: list[dict], style_label) -> dict:
 
 
 def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, style_label, *,
-               grid=DIAL_GRID, batch: int = 32, eps=None, lock: str | None = None) -> dict:
+               grid=DIAL_GRID, batch: int = 32, eps=None, lock: str | tuple | None = None) -> dict:
     """Each dial over ``grid`` with the other two at 0, the style window being the other motion of all three:
     ``{"style": [{"weight": w, **dial_quantities}, ...], "contact": ..., "trajectory": ...}`` (``lock``: see
     :func:`run_windows`)."""
@@ -274,7 +289,7 @@ def _skating(outputs, feet):
 
 def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowDataset, split: str = "test",
                       pairs: int = 256, seed: int = 0, factors=(0.5, 1.0), batch: int = 32,
-                      experiments=EXPERIMENTS, project: bool = False, lock: str | None = None) -> dict:
+                      experiments=EXPERIMENTS, project: bool = False, lock: str | tuple | None = None) -> dict:
     """The three experiments (or those named in ``experiments``) at each factor and the z-swap baseline (module
     docstring), JSON-ready. ``batch``: pairs per compiled call (the numbers do not depend on it).
     ``project``: the experiments' outputs projected once more (:func:`run_pairs`; the z-swap as it is);
@@ -289,7 +304,8 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"]),
-           **({"outputs_projected": True} if project else {}), **({"feet_locked_on": lock} if lock else {})}
+           **({"outputs_projected": True} if project else {}),
+           **({"feet_locked": dict(zip(("on", "half_life", "radius_cm"), _lock_setting(lock)))} if lock else {})}
     for exp in experiments:
         out[exp] = {}
         for f in factors:
