@@ -141,7 +141,7 @@ def _variant(args) -> tuple[str, str]:
     if getattr(args, "project", False):
         flags, suffix = flags + " --project", suffix + "_projected"
     if getattr(args, "lock_feet", None) is not None:
-        flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet}"
+        flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet.replace('|', '-or-')}"
     return flags, suffix
 
 
@@ -228,7 +228,8 @@ def _lock_pull_on_real_windows(model, ds, pairs, seed):
 def cmd_lock_select(args):
     """Style transfer at 1.0 with the feet locked on f_δ(H) (the IK post-process of the paper's Table 4, not
     its method), over a grid of the lock's half-life and leash, on validation pairs: how much each setting
-    moves Fv, SA, FMD and the contacts, beside the unlocked output and the footlock module's defaults."""
+    moves Fv, SA, FMD and the contacts, beside the unlocked output and the footlock module's defaults; then
+    the defaults with the other contact sources (the output's own labels, either, the content's)."""
     from jaxcontact.representation.footlock import HALF_LIFE, RADIUS_CM
     from jaxcontact.transfer.evaluate import evaluate_transfer
 
@@ -237,15 +238,17 @@ def cmd_lock_select(args):
     keys = ("sa", "fmd", "contact_precision", "contact_recall", "xz_cm", "foot_skating", "foot_skating_data")
     rows = []
     settings = [None] + [("fdelta", h, r) for h in LOCK_GRID["half_life"] for r in LOCK_GRID["radius_cm"]]
+    settings += [(src, HALF_LIFE, RADIUS_CM) for src in ("self", "fdelta|self", "content")]
     for lock in settings:
         r = evaluate_transfer(model, clf, ds, split="val", pairs=args.pairs, seed=args.seed, experiments=("style",),
                               factors=(1.0,), lock=lock)["style"]["1.0"]
-        row = {"half_life": None if lock is None else lock[1], "radius_cm": None if lock is None else lock[2],
+        row = {"on": None if lock is None else lock[0], "half_life": None if lock is None else lock[1],
+               "radius_cm": None if lock is None else lock[2],
                "locked": lock is not None, **{k: r[k] for k in keys}, "fv_ratio": r["foot_skating"] / r["foot_skating_data"]}
         rows.append(row)
         print("  ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()))
     out = {"command": f"python experiments/transfer.py lock-select --run {args.run} --pairs {args.pairs}",
-           "split": "val", "pairs": args.pairs, "experiment": "style 1.0", "lock_on": "fdelta",
+           "split": "val", "pairs": args.pairs, "experiment": "style 1.0",
            "defaults": {"half_life": HALF_LIFE, "radius_cm": RADIUS_CM}, "rows": rows,
            "real_windows": _lock_pull_on_real_windows(model, ds, args.pairs, args.seed),
            "note": "a post-process the paper compares against, not its method; the defaults were set before this "
@@ -500,7 +503,7 @@ def main():
                        "the one the generator's run names, e.g. the file exported from that run's manifold workdir, "
                        "which carries its drift gain")
         if name in ("eval", "dials"):
-            s.add_argument("--lock-feet", choices=("fdelta", "content"),
+            s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
         if name == "eval":

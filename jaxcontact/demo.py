@@ -101,10 +101,13 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
+    from .fdelta import predict as fdelta_predict
     from .manifold import decoded_motion, project_clip
+    from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
     from .representation.clip import encode_motion
+    from .representation.footlock import RADIUS_CM, lock_motion
     from .representation.prepare import onto_skeleton
 
     say = progress or (lambda msg: None)
@@ -143,12 +146,23 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         c = clips[key]
         return c.features, c.hip
 
+    def fv(clip):
+        """Foot skating Fv (cm per frame) of a clip's feet on its own floor."""
+        feet = list(clip.joint_index().feet)
+        return float(foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0])))
+
     items: list[DemoItem] = []
     written: dict[str, object] = {}
 
-    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn):
-        """Reconstruct ``feats`` along ``hip`` from ``base``'s start, write BVH, measure, render."""
-        motion = onto_skeleton(originals[base], decoded_motion(m, clips[base], feats, hip, "velocity", m.drift_gain))
+    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn, lock_feet=False):
+        """Reconstruct ``feats`` along ``hip`` from ``base``'s start (the feet locked on f_δ(hip) if asked),
+        write BVH, measure, render."""
+        motion = decoded_motion(m, clips[base], feats, hip, "velocity", m.drift_gain)
+        if lock_feet:
+            held = np.asarray(fdelta_predict(fd, np.asarray(hip, np.float32)))
+            motion = lock_motion(motion, clips[base].profile.foot_indices(motion.skeleton), held,
+                                 radius=RADIUS_CM / clips[base].profile.scale)
+        motion = onto_skeleton(originals[base], motion)
         bvh = out / "bvh" / f"{key}.bvh"
         save_bvh(bvh, motion)
         clip = encode_motion(motion, m.profile, source=str(bvh))
@@ -171,13 +185,24 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
             return res
         return fn
 
-    # style transfer in three styles
+    # style transfer in three styles, and the last once more with its feet locked
     for key in ("elderly", "feminine", "exhausted"):
         say(f"style transfer: normal walk → {key}")
         f, h = transfer.transfer_clip(model, pair("content"), pair(key), style_weight=1.0)
         finish(f"style_{key}", f"Normal walk in the {key} style",
                f"Style dial 1, contact and trajectory dials 0: the {key} walk's style on the normal walk's contact "
                "timing and path.", "style transfer", "content", f, h, ["content", key], transfer_metrics(key))
+    say("style transfer with the feet locked")
+
+    def locked_metrics(clip):
+        return transfer_metrics("exhausted")(clip) | {
+            "foot skating Fv (content, without the lock, locked)": [round(fv(clips["content"]), 3),
+                                                                    round(fv(written["style_exhausted"]), 3), round(fv(clip), 3)]}
+
+    finish("style_exhausted_locked", "The exhausted style with the feet locked",
+           "The same output with its feet locked by IK on the contacts f_δ reads from its hip (jaxcontact transfer "
+           "--lock-feet): a post-process the paper compares its method against, not part of it.", "style transfer",
+           "content", f, h, ["content", "exhausted"], locked_metrics, lock_feet=True)
 
     # each dial alone at 0, 0.5, 1
     dials = (("style", "elderly", "style_weight", "the elderly walk's style"),
@@ -255,11 +280,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     f = project_clip(m, r_.features, r_.hip)
 
     def proj_metrics(clip):
-        from .metrics import foot_skating
-
         p, r = _pr(clip.contacts, r_.contacts)
-        feet = list(r_.joint_index().feet)
-        fv = lambda cl: foot_skating(np.asarray(cl.positions)[:, feet] - np.array([0.0, float(cl.encoded.floor), 0.0]))  # noqa: E731
         return {"contacts vs input (P / R)": [round(p, 3), round(r, 3)],
                 "path from input's (cm)": round(_path_xz(clip.hip, r_.hip), 1),
                 "foot skating Fv (input, output)": [round(fv(r_), 3), round(fv(clip), 3)]}

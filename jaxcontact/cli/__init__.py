@@ -207,8 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--pairs", type=int, default=256)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
-    s.add_argument("--lock-feet", choices=("fdelta", "content"), help="lock the outputs' feet by IK on f_δ(H) of the output "
-                   "or on the content's contacts (the post-process of the paper's Table 4, not its method)")
+    s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"), help="lock the outputs' feet by IK on f_δ(H) of the output "
+                   "(fdelta), on the content's contacts (content), on the unlocked animation's own labels (self) or on either of "
+                   "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
                                                          '"zswap", "pairs", "mode", "drift_gain"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))

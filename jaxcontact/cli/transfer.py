@@ -157,8 +157,9 @@ def cmd_eval_transfer(args) -> int:
         print(json.dumps(res))
         return 0
     keys = ("xz_cm", "angle_rad", "fmd", "sa", "contact_precision", "contact_recall", "foot_skating")
-    locked = f"; the outputs' feet locked on {'f_δ(H)' if args.lock_feet == 'fdelta' else 'the content’s contacts'}" \
-        if args.lock_feet else ""
+    sources = {"fdelta": "f_δ(H)", "content": "the content's contacts", "self": "their own contact labels",
+               "fdelta|self": "f_δ(H) or their own contact labels"}
+    locked = f"; the outputs' feet locked on {sources[args.lock_feet]}" if args.lock_feet else ""
     print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}; Fv of the data "
           f"{res['style']['1.0']['foot_skating_data']:.3f}{locked}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))

@@ -27,7 +27,8 @@ trajectory 0); contact f → (style 1, contact f from the style motion, trajecto
 
 ``lock`` (:data:`LOCKS`, off by default): the outputs' feet locked by IK after reconstruction
 (:mod:`jaxcontact.representation.footlock`, its default half-life and leash unless ``(source, half_life,
-radius_cm)`` is given), on f_δ(H) of the output or on the content's contact labels:
+radius_cm)`` is given), on f_δ(H) of the output, on the content's contact labels, on the unlocked animation's
+own labels (``self``) or on either of f_δ(H) and those (``fdelta|self``):
 the post-process the paper compares its method against (its Table 4), not its method. The content windows
 that ``foot_skating_data`` and FMD's real windows come from, and the z-swap, are not locked.
 """
@@ -61,7 +62,9 @@ METRICS = ("xz_cm", "angle_rad", "fmd", "sa", "style_probability", "contact_prec
            "foot_skating", "foot_skating_data")
 
 
-LOCKS = (None, "fdelta", "content")  # no foot locking; locked on the output's f_δ(H); on the content's contacts
+# no foot locking; locked on the output's f_δ(H); on the content's contacts; on the unlocked animation's own
+# contact labels (as a clean-up of any motion would); on either of the first and the last
+LOCKS = (None, "fdelta", "content", "self", "fdelta|self")
 
 
 def _lock_setting(lock):
@@ -135,7 +138,13 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
         gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
     else:
         source, half_life, radius = lock
-        held = fdm.predict(model.fdelta, hip) if source == "fdelta" else cc
+        if source == "content":
+            held = cc
+        else:
+            held = fdm.predict(model.fdelta, hip) if source != "self" else None
+            if source in ("self", "fdelta|self"):  # the unlocked animation's own contact labels
+                own = foot_contacts(mm.animate(m, feats, hip), feet, eps_v, eps_h)
+                held = own if held is None else held | own
         gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held, half_life=half_life, radius=radius)
     real_gp = mm.animate(m, cf, ch)
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,

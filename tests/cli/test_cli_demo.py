@@ -17,7 +17,7 @@ from jaxcontact.cli.motion import load_clip
 from jaxcontact.demo import DEMO_CLIPS, write_index
 from jaxcontact.metrics import contact_precision_recall
 
-KEYS = {"style_elderly", "style_feminine", "style_exhausted", *(f"dial_{d}_{w}" for d in ("style", "contact", "trajectory")
+KEYS = {"style_elderly", "style_feminine", "style_exhausted", "style_exhausted_locked", *(f"dial_{d}_{w}" for d in ("style", "contact", "trajectory")
                                                                for w in ("0", "0.5", "1")),
         "speed_1.5", "hip_swap", "switch_legs", "projection"}
 
@@ -84,6 +84,19 @@ def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(d
     # all dials at 0 gives the content back; the styled walk is classified as its style
     assert min(items["dial_style_0"]["metrics"]["contacts vs content (P / R)"]) >= 0.85
     assert items["style_feminine"]["metrics"]["classified as"] == "feminine"
+    # the locked output differs from the plain one in the legs only, and the Fv shown are the written files'
+    # (on these 2.2 s cuts the lock need not lower it: f_δ's contacts and the decoded feet can disagree)
+    from jaxcontact.metrics import foot_skating
+
+    plain, locked = (load_clip(out / items[k]["bvh"]) for k in ("style_exhausted", "style_exhausted_locked"))
+    legs = [plain.motion.skeleton.names.index(f"{b}_{s}") for s in "LR" for b in ("UpperLeg", "LowerLeg", "Foot")]
+    rest = [j for j in range(plain.motion.num_joints) if j not in legs]
+    np.testing.assert_allclose(locked.motion.rotations[:, rest], plain.motion.rotations[:, rest], atol=1e-6)
+    feet = list(plain.joint_index().feet)
+    fv = lambda cl: foot_skating(np.asarray(cl.positions)[:, feet] - [0.0, float(cl.encoded.floor), 0.0])  # noqa: E731
+    shown = items["style_exhausted_locked"]["metrics"]["foot skating Fv (content, without the lock, locked)"]
+    np.testing.assert_allclose(shown[1:], [fv(plain), fv(locked)], atol=1e-3)
+    assert np.abs(locked.motion.rotations[:, legs] - plain.motion.rotations[:, legs]).max() > 1e-3
     # the sped-up walk travels about 1.5 times as far
     assert abs(items["speed_1.5"]["metrics"]["distance / input's"] - 1.5) < 0.15
 

@@ -270,30 +270,32 @@ def test_evaluation_projects_each_output_along_its_own_hip(evaluated_pair):
         np.testing.assert_array_equal(q["real_positions"], p["real_positions"])
 
 
-def test_evaluation_locks_the_feet_on_the_outputs_fdelta_contacts(evaluated_pair):
-    """``run_windows(lock="fdelta")``: each output's animation is the unlocked one with its feet locked on
-    f_δ(H) of the output's own hip (worked out here with f_δ and the footlock function); hip, features and
-    the content's reconstruction are left as they are, and an unknown lock is refused."""
+def test_evaluation_locks_the_feet_on_the_outputs_contacts(evaluated_pair):
+    """``run_windows(lock="fdelta")`` and ``lock="self"``: each output's animation is the unlocked one with
+    its feet locked on f_δ(H) of the output's own hip, or on its unlocked animation's own contact labels
+    (worked out here with f_δ and the footlock function); hip, features and the content's reconstruction are
+    left as they are, and an unknown lock is refused."""
     from jaxcontact.fdelta import predict
     from jaxcontact.representation.footlock import RADIUS_CM, held_targets
     from jaxcontact.transfer.evaluate import run_windows
 
     model, clf, content, style, plain = evaluated_pair
     m = model.manifold
-    locked = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock="fdelta")
     par, off = m.skeleton.parents, np.asarray(m.skeleton.offsets)
-    for p, q in zip(plain, locked):
-        c = np.asarray(predict(model.fdelta, p["hip"]))
-        assert c.any()
-        for leg, ankle in enumerate((m.feet()[0], m.feet()[2])):
-            knee, upper = par[ankle], par[par[ankle]]
-            want = p["positions"][:, ankle].copy()
-            want[:, [0, 2]] = np.asarray(held_targets(want[:, None, [0, 2]], c[:, leg], radius=RADIUS_CM))[:, 0]
-            reach = np.linalg.norm(off[knee]) + np.linalg.norm(off[ankle]) - 0.05
-            ok = np.linalg.norm(want - q["positions"][:, upper], axis=-1) < reach  # a target the leg reaches
-            assert ok.mean() > 0.5 and np.abs(q["positions"][ok, ankle] - want[ok]).max() < 0.01
-        assert np.abs(q["positions"] - p["positions"]).max() > 0.1
-        for k in ("hip", "features", "real_positions"):
-            np.testing.assert_array_equal(q[k], p[k])
+    for source in ("fdelta", "self"):
+        locked = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock=source)
+        for p, q in zip(plain, locked):
+            c = np.asarray(predict(model.fdelta, p["hip"])) if source == "fdelta" else p["contacts"]
+            assert c.any()
+            for leg, ankle in enumerate((m.feet()[0], m.feet()[2])):
+                knee, upper = par[ankle], par[par[ankle]]
+                want = p["positions"][:, ankle].copy()
+                want[:, [0, 2]] = np.asarray(held_targets(want[:, None, [0, 2]], c[:, leg], radius=RADIUS_CM))[:, 0]
+                reach = np.linalg.norm(off[knee]) + np.linalg.norm(off[ankle]) - 0.05
+                ok = np.linalg.norm(want - q["positions"][:, upper], axis=-1) < reach  # a target the leg reaches
+                assert ok.mean() > 0.5 and np.abs(q["positions"][ok, ankle] - want[ok]).max() < 0.01, source
+            assert np.abs(q["positions"] - p["positions"]).max() > 0.1
+            for k in ("hip", "features", "real_positions"):
+                np.testing.assert_array_equal(q[k], p[k])
     with pytest.raises(ValueError, match="lock must be one of"):
         run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock="feet")
