@@ -1,5 +1,6 @@
 """Style-transfer speed: the generator's training step (``cpu`` and ``paper`` configurations) and the warm
-time of ``transfer_clip`` on a 10 s clip.
+time of ``transfer_clip`` on a 10 s clip, and of locking that output's feet as ``jaxcontact transfer
+--lock-feet`` does.
 
     python benchmarks/transfer.py [--repeats 5] [--configs cpu paper]
 
@@ -84,6 +85,25 @@ def bench_transfer(checkpoint, style_path, repeats):
     s = (style.features[:300], style.hip[:300])
     compile_s, warm = _median_time(lambda: transfer_clip(model, c, s), repeats)
     print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames): compile {compile_s:.1f} s | warm {warm:.3f} s "
+          f"(median of {repeats})")
+    # the foot lock of `jaxcontact transfer --lock-feet` on that output: f_δ of its hip, then the IK
+    from jaxcontact.fdelta import predict
+    from jaxcontact.manifold import decoded_motion
+    from jaxcontact.representation.footlock import RADIUS_CM, lock_motion
+
+    feats, hip = transfer_clip(model, c, s)
+    m = model.manifold
+    raw = jc.load_bvh(CLIP)
+    clip = jc.encode_motion(raw.replace(rotations=raw.rotations[:300], translations=raw.translations[:300]), m.profile)
+    motion = decoded_motion(m, clip, feats, hip, "velocity", m.drift_gain)
+    feet = clip.profile.foot_indices(motion.skeleton)
+
+    def locked():
+        held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
+        return lock_motion(motion, feet, held, radius=RADIUS_CM / clip.profile.scale).rotations
+
+    compile_s, warm = _median_time(locked, repeats)
+    print(f"foot lock of that output (f_δ of its hip, then lock_motion): compile {compile_s:.1f} s | warm {warm:.3f} s "
           f"(median of {repeats})")
 
 
