@@ -59,7 +59,7 @@ def leg_chains(skeleton: Skeleton, feet) -> tuple[tuple[int, int, int, int], ...
     return tuple(out)
 
 
-def held_targets(xz, contact, half_life: float = 4.0, radius: float | None = None):
+def held_targets(xz, contact, half_life: float = HALF_LIFE, radius: float | None = None):
     """Held ground positions: ``xz (..., F, K, 2)`` (K joints of one leg), ``contact (..., F)`` booleans →
     ``(..., F, K, 2)``. On a contact the position of its first frame is held; after it, the offset from the
     animation decays by half every ``half_life`` frames (the release frame, the first without contact, still
@@ -109,7 +109,7 @@ def two_bone_ik(a, b, target, l1, l2, pole_hint):
 
 
 @partial(jax.jit, static_argnames=("parents", "legs", "half_life", "radius"))
-def lock_feet(local_rotations, local_translations, contacts, *, parents, legs, half_life: float = 4.0,
+def lock_feet(local_rotations, local_translations, contacts, *, parents, legs, half_life: float = HALF_LIFE,
               radius: float | None = None):
     """Lock the feet of an animation on its contacts (module docstring).
 
@@ -119,7 +119,8 @@ def lock_feet(local_rotations, local_translations, contacts, *, parents, legs, h
         contacts: ``(..., F, L)`` booleans (or values > 0.5), one column per leg of ``legs``.
         parents: the skeleton's parents; legs: :func:`leg_chains` (static).
         half_life: frames over which a released foot's offset halves (static).
-        radius: the leash of a held position, in the translations' units (static; :func:`held_targets`).
+        radius: the leash of a held position, in the translations' units (static; :func:`held_targets`;
+            None: no leash; :data:`RADIUS_CM` is the commands' and :func:`jaxcontact.manifold.model.lock`'s).
 
     Returns:
         ``(local rotations, global positions (..., F, J, 3))`` of the locked animation; the translations
@@ -156,16 +157,22 @@ def lock_feet(local_rotations, local_translations, contacts, *, parents, legs, h
     return lq, gp
 
 
-def lock_motion(motion: Motion, feet, contacts, half_life: float = 4.0, radius: float | None = None) -> Motion:
-    """:func:`lock_feet` on a :class:`~jaxcontact.Motion` (y up; ``radius`` in its units): ``feet`` (left
-    ankle, left toe, right ankle, right toe) indices, ``contacts (F, 2)`` → the same motion with its legs'
-    rotations locked."""
+def lock_motion(motion: Motion, feet, contacts, half_life: float = HALF_LIFE, radius: float | None = None) -> Motion:
+    """:func:`lock_feet` on a :class:`~jaxcontact.Motion` (y up; ``radius`` in its units, e.g. ``RADIUS_CM /
+    profile.scale``): ``feet`` (left ankle, left toe, right ankle, right toe) indices, ``contacts (F, 2)`` →
+    the same motion with its legs' rotations locked (computed in float32; every rotation the lock leaves
+    alone keeps the input's own values)."""
     legs = leg_chains(motion.skeleton, feet)
     c = np.asarray(contacts)
     if c.shape != (motion.num_frames, len(legs)):
         raise ValueError(f"contacts must be ({motion.num_frames}, {len(legs)}) for a {motion.num_frames}-frame motion, "
                          f"got {c.shape}")
-    lq, _ = lock_feet(jnp.asarray(motion.rotations, jnp.float32), jnp.asarray(motion.translations, jnp.float32),
-                      jnp.asarray(c > 0.5), parents=tuple(motion.skeleton.parents), legs=legs, half_life=float(half_life),
+    q32 = np.asarray(motion.rotations, np.float32)
+    lq, _ = lock_feet(jnp.asarray(q32), jnp.asarray(motion.translations, jnp.float32), jnp.asarray(c > 0.5),
+                      parents=tuple(motion.skeleton.parents), legs=legs, half_life=float(half_life),
                       radius=None if radius is None else float(radius))
-    return dataclasses.replace(motion, rotations=np.asarray(lq, np.float64))
+    lq = np.asarray(lq)
+    out = np.array(motion.rotations, copy=True)
+    changed = np.any(lq != q32, axis=-1)
+    out[changed] = lq[changed]
+    return dataclasses.replace(motion, rotations=out)

@@ -130,3 +130,28 @@ def test_leg_chains_of_a_bvh_skeleton_and_bad_input():
         lock_feet(lq, t, np.zeros((13, 2), bool), parents=PARENTS, legs=((2, 3, 4, 5), (6, 7, 8, 9)))
     with pytest.raises(ValueError, match=rf"contacts must be \({m.num_frames}, 2\)"):
         lock_motion(m, get_profile("bandai").foot_indices(skel), np.zeros((5, 2), bool))
+
+
+def test_lock_motion_on_a_bvh_walk_keeps_every_other_value():
+    """A bundled walk (30 fps, cm) locked on its own contact labels with a 5 cm leash: every rotation the
+    lock leaves alone keeps the file's float64 value, the legs do change, and on each contact after its
+    first frame the ankles move less over the ground than in the file."""
+    from jaxcontact.representation.clip import encode_motion
+
+    m = load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz")
+    clip = encode_motion(m)
+    feet = get_profile("bandai").foot_indices(m.skeleton)
+    out = lock_motion(m, feet, clip.contacts, radius=5.0)
+    names = m.skeleton.names
+    legs = [names.index(f"{b}_{s}") for s in "LR" for b in ("UpperLeg", "LowerLeg", "Foot")]
+    rest = [j for j in range(len(names)) if j not in legs]
+    assert out.rotations.dtype == np.float64
+    np.testing.assert_array_equal(out.rotations[:, rest], m.rotations[:, rest])
+    np.testing.assert_array_equal(out.translations, m.translations)
+    assert np.abs(out.rotations[:, legs] - m.rotations[:, legs]).max() > 1e-4
+    before, after = m.global_positions(), out.global_positions()
+    for leg, ankle in enumerate(feet[0::2]):
+        c = clip.contacts[:, leg]
+        held = c[1:] & c[:-1]  # frame steps inside a contact
+        step = lambda g: np.linalg.norm(np.diff(g[:, ankle, [0, 2]], axis=0), axis=-1)[held]  # noqa: E731
+        assert held.sum() > 20 and step(after).mean() < 0.5 * step(before).mean(), (step(after).mean(), step(before).mean())
