@@ -20,8 +20,8 @@ def check_drift_gain(gain) -> None:
         raise UsageError(f"--drift-gain must be in [0, 1], got {gain}")
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
-# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes and
-# the contact edit's defaults
+# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes,
+# the contact edit's defaults and the foot lock's
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
 TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")
@@ -31,6 +31,8 @@ MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
+# the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
+LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
 DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
               "(default: the manifold's own setting; 0 is the paper's rule)")
@@ -74,6 +76,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--predict", action="store_true", help="contacts predicted by f_δ from the hip velocity")
     s.add_argument("--checkpoint", help="f_δ training workdir or .msgpack (default: the bundled model)")
     s.set_defaults(func=_lazy("motion", "cmd_contacts"))
+
+    s = sub.add_parser("lock-feet", help="plant the feet by IK on a motion's contacts (a clean-up post-process, "
+                       "not the paper's method)")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.bvh", help="written at 30 fps on the file's own skeleton")
+    s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
+    s.add_argument("--predict", action="store_true", help="lock on f_δ's contacts from the hip velocity instead of the labels")
+    s.add_argument("--checkpoint", help="f_δ for --predict (default: the bundled model)")
+    s.add_argument("--half-life", type=float, default=LOCK_HALF_LIFE, metavar="N",
+                   help=f"frames over which a released foot's offset from the animation halves (default {LOCK_HALF_LIFE:g})")
+    s.add_argument("--leash", type=float, default=LOCK_LEASH_CM, metavar="CM",
+                   help=f"a held foot the animation moves further from than this is dragged along (default {LOCK_LEASH_CM:g} cm)")
+    s.add_argument("--json", action="store_true", help="keys: output, frames, fps, contacts, left_stance, right_stance, "
+                   "foot_skating_before, foot_skating_after")
+    s.set_defaults(func=_lazy("motion", "cmd_lock_feet"))
 
     s = sub.add_parser("render", help="stick figures: a GIF / MP4 animation or a PNG film strip, feet coloured by contact")
     s.add_argument("files", nargs="+", metavar="FILE", help=".bvh or .bvh.gz files, drawn side by side")

@@ -110,6 +110,40 @@ def cmd_contacts(args) -> int:
     return 0
 
 
+def cmd_lock_feet(args) -> int:
+    """Foot locking by IK on a BVH file's own contacts (or f_δ's), written at 30 fps on its own skeleton."""
+    from ..io.bvh import save_bvh
+    from ..metrics import foot_skating
+    from ..representation.footlock import lock_motion
+    from ..representation.prepare import resample
+    from .progress import print_result
+
+    if args.half_life < 0 or args.leash <= 0:
+        raise UsageError(f"--half-life must be >= 0 and --leash positive, got {args.half_life:g} and {args.leash:g}")
+    original = load_bvh(args.file)
+    clip = load_clip(args.file, args.dataset)
+    held = clip.contacts
+    if args.predict:
+        from ..fdelta.evaluate import predict_states
+        from ..fdelta.model import load
+
+        held = predict_states(load(args.checkpoint), clip.hip)
+    motion = resample(original, 30.0)  # the clip's frames, on the file's whole skeleton and in its units
+    if motion.num_frames != clip.num_frames:
+        raise RuntimeError(f"{args.file}: {motion.num_frames} frames at 30 fps against the clip's {clip.num_frames}")
+    feet = clip.profile.foot_indices(motion.skeleton)
+    locked = lock_motion(motion, feet, held, half_life=args.half_life, radius=args.leash / clip.profile.scale)
+    save_bvh(args.output, locked)
+    floor = np.array([0.0, float(clip.encoded.floor), 0.0])
+    fv = lambda m: foot_skating(m.global_positions()[:, list(feet)] * clip.profile.scale - floor)  # noqa: E731
+    report = {"output": str(args.output), "frames": locked.num_frames, "fps": 30.0,
+              "contacts": "predicted by f_δ" if args.predict else "labels",
+              "left_stance": float(np.mean(held[:, 0])), "right_stance": float(np.mean(held[:, 1])),
+              "foot_skating_before": fv(motion), "foot_skating_after": fv(locked)}
+    print_result(report, args.json, width=20)
+    return 0
+
+
 def cmd_render(args) -> int:
     from ..render.animation import figure_of_clip, render_animation, render_strip
 

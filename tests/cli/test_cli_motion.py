@@ -1,4 +1,4 @@
-"""The motion commands (info, contacts, reconstruct): values against the library and the data."""
+"""The motion commands (info, contacts, reconstruct, lock-feet): values against the library and the data."""
 
 import json
 import re
@@ -69,3 +69,55 @@ def test_reconstruct_writes_the_decoded_clip_and_reports_its_error(mode, tmp_pat
     err = np.linalg.norm(back.global_positions() - ref[:, [names.index(n) for n in back.skeleton.names]], axis=-1)
     assert err.max() < 2e-3
     assert abs(float(m.group(1)) - err.mean()) < 1e-4 and abs(float(m.group(2)) - err.max()) < 1e-4
+
+
+@pytest.mark.parametrize("name", ["dataset-2_walk_normal_001.bvh.gz", "angry_13_000.bvh.gz", "Neutral_FW_first300.bvh.gz"])
+def test_lock_feet_plants_the_feet_and_leaves_the_rest(name, tmp_path, capsys):
+    """``lock-feet`` on each skeleton (Bandai, CMU, 100STYLE): 30 fps on the file's whole skeleton, every
+    joint but the legs' where the independent reader puts it, the ankles moving less than half as much over
+    the ground inside each labelled contact, and the reported Fv lower after than before."""
+    from helpers import reference_30fps_cm
+
+    from jaxcontact.cli import main
+    from jaxcontact.representation.clip import encode_motion
+
+    f = CLIPS / name
+    out = tmp_path / "l.bvh"
+    assert main(["lock-feet", str(f), "-o", str(out), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    clip = encode_motion(load_bvh(f))
+    back = load_bvh(out)
+    assert back.skeleton.names == load_bvh(f).skeleton.names and abs(back.fps - 30.0) < 1e-3
+    assert r["frames"] == back.num_frames == clip.num_frames and r["contacts"] == "labels"
+    names, ref = reference_30fps_cm(f)
+    got = back.global_positions() * clip.profile.scale
+    ref = ref[:, [names.index(n) for n in back.skeleton.names]]
+    feet = clip.profile.foot_indices(back.skeleton)
+    par = back.skeleton.parents
+    legs = {j for a in feet[0::2] for j in (par[a], a)} | set(feet[1::2])  # knees, ankles, toes (and below)
+    legs |= {j for j in range(len(names)) if any(p in legs for p in _ancestors(par, j))}
+    rest = [j for j in range(len(back.skeleton.names)) if j not in legs]
+    assert np.linalg.norm(got[:, rest] - ref[:, rest], axis=-1).max() < 2e-3
+    for leg, ankle in enumerate(feet[0::2]):
+        held = clip.contacts[1:, leg] & clip.contacts[:-1, leg]
+        step = lambda g: np.linalg.norm(np.diff(g[:, ankle, [0, 2]], axis=0), axis=-1)[held]  # noqa: E731
+        assert held.sum() >= 5 and step(got).mean() < 0.5 * step(ref).mean(), (leg, step(got).mean(), step(ref).mean())
+    assert r["foot_skating_after"] < r["foot_skating_before"]
+
+
+def _ancestors(parents, j):
+    out = []
+    while parents[j] >= 0:
+        j = parents[j]
+        out.append(j)
+    return out
+
+
+def test_lock_feet_refuses_bad_settings_and_writes_nothing(tmp_path, capsys):
+    from jaxcontact.cli import main
+
+    out = tmp_path / "l.bvh"
+    assert main(["lock-feet", str(CLIPS / "angry_13_000.bvh.gz"), "-o", str(out), "--leash", "0"]) == 2
+    assert "--half-life must be >= 0 and --leash positive, got 4 and 0" in capsys.readouterr().err and not out.exists()
+    assert main(["lock-feet", str(CLIPS / "angry_13_000.bvh.gz"), "-o", str(out), "--half-life", "-1"]) == 2
+    assert "--half-life must be >= 0 and --leash positive, got -1 and 5" in capsys.readouterr().err and not out.exists()
