@@ -186,6 +186,22 @@ def cmd_dials(args):
 LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
 
 
+def _lock_per_pair(model, clf, ds, pairs, seed):
+    """Style 1.0 on the validation pairs, per pair: how many outputs skate more with the default lock on
+    f_δ(H) than without it, and the largest rise (Fv in cm per frame, the feet on the model's floor)."""
+    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_pairs
+
+    P = draw_pairs(ds, "val", pairs, seed, labels=clf.labels)
+    feet = model.manifold.feet()
+    plain = pair_skating(run_pairs(model, clf, ds, P, (1.0, 0.0, 0.0)), feet)[0]
+    locked = pair_skating(run_pairs(model, clf, ds, P, (1.0, 0.0, 0.0), lock="fdelta"), feet)[0]
+    rise = locked - plain
+    out = {"pairs": int(len(plain)), "locked_skates_more": int(np.sum(rise > 1e-4)), "largest_rise": float(rise.max()),
+           "largest_fall": float(-rise.min()), "median_change": float(np.median(rise))}
+    print("per pair: " + "  ".join(f"{k} {v}" for k, v in out.items()))
+    return out
+
+
 def _lock_pull_on_real_windows(model, ds, pairs, seed):
     """How far the lock pulls real motion: the content windows of the validation pairs, reconstructed as the
     outputs are and locked on their own contact labels at the default half-life, for each leash of the grid
@@ -251,6 +267,7 @@ def cmd_lock_select(args):
            "split": "val", "pairs": args.pairs, "experiment": "style 1.0",
            "defaults": {"half_life": HALF_LIFE, "radius_cm": RADIUS_CM}, "rows": rows,
            "real_windows": _lock_pull_on_real_windows(model, ds, args.pairs, args.seed),
+           "per_pair": _lock_per_pair(model, clf, ds, args.pairs, args.seed),
            "note": "a post-process the paper compares against, not its method; the defaults were set before this "
                    "grid was run (the leash from the pull it puts on real validation windows locked on their own "
                    "labels), and the grid is for how much the numbers depend on them"}

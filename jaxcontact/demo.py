@@ -146,10 +146,12 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         c = clips[key]
         return c.features, c.hip
 
-    def fv(clip):
-        """Foot skating Fv (cm per frame) of a clip's feet on its own floor."""
+    def fv(clip, floor=None):
+        """Foot skating Fv (cm per frame) of a clip's feet on ``floor`` (cm; default the floor its own encoding
+        finds)."""
         feet = list(clip.joint_index().feet)
-        return float(foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0])))
+        floor = float(clip.encoded.floor) if floor is None else floor
+        return float(foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, floor, 0.0])))
 
     items: list[DemoItem] = []
     written: dict[str, object] = {}
@@ -195,9 +197,12 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     say("style transfer with the feet locked")
 
     def locked_metrics(clip):
+        # both outputs on the content's floor, where the model puts them (a floor found again from each file
+        # would move with the feet the lock lifts where a held foot is out of reach)
+        floor = float(clips["content"].encoded.floor)
         return transfer_metrics("exhausted")(clip) | {
-            "foot skating Fv (content, without the lock, locked)": [round(fv(clips["content"]), 3),
-                                                                    round(fv(written["style_exhausted"]), 3), round(fv(clip), 3)]}
+            "foot skating Fv (content, without the lock, locked)": [
+                round(fv(clips["content"]), 3), round(fv(written["style_exhausted"], floor), 3), round(fv(clip, floor), 3)]}
 
     finish("style_exhausted_locked", "The exhausted style with the feet locked",
            "The same output with its feet locked by IK on the contacts f_δ reads from its hip (jaxcontact transfer "

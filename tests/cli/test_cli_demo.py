@@ -85,18 +85,23 @@ def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(d
     assert min(items["dial_style_0"]["metrics"]["contacts vs content (P / R)"]) >= 0.85
     assert items["style_feminine"]["metrics"]["classified as"] == "feminine"
     # the locked output differs from the plain one in the legs only, and the Fv shown are the written files'
-    # (on these 2.2 s cuts the lock need not lower it: f_δ's contacts and the decoded feet can disagree)
+    # on the content's floor: lower with the lock on this cut (0.321 → 0.244 when written)
     from jaxcontact.metrics import foot_skating
+    from jaxcontact.representation.clip import encode_motion
 
     plain, locked = (load_clip(out / items[k]["bvh"]) for k in ("style_exhausted", "style_exhausted_locked"))
     legs = [plain.motion.skeleton.names.index(f"{b}_{s}") for s in "LR" for b in ("UpperLeg", "LowerLeg", "Foot")]
     rest = [j for j in range(plain.motion.num_joints) if j not in legs]
     np.testing.assert_allclose(locked.motion.rotations[:, rest], plain.motion.rotations[:, rest], atol=1e-6)
     feet = list(plain.joint_index().feet)
-    fv = lambda cl: foot_skating(np.asarray(cl.positions)[:, feet] - [0.0, float(cl.encoded.floor), 0.0])  # noqa: E731
+    cm = load_bvh(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz")
+    cut = cm.replace(rotations=cm.rotations[:66], translations=cm.translations[:66])  # the demo's 2.2 s cut
+    floor = float(encode_motion(cut, "bandai").encoded.floor)  # the content's: the outputs are placed on its floor
+    fv = lambda cl: foot_skating(np.asarray(cl.positions)[:, feet] - [0.0, floor, 0.0])  # noqa: E731
     shown = items["style_exhausted_locked"]["metrics"]["foot skating Fv (content, without the lock, locked)"]
     np.testing.assert_allclose(shown[1:], [fv(plain), fv(locked)], atol=1e-3)
     assert np.abs(locked.motion.rotations[:, legs] - plain.motion.rotations[:, legs]).max() > 1e-3
+    assert shown[2] < 0.9 * shown[1]
     # the sped-up walk travels about 1.5 times as far
     assert abs(items["speed_1.5"]["metrics"]["distance / input's"] - 1.5) < 0.15
 
