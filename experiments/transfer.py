@@ -319,7 +319,8 @@ def cmd_feet(args):
     out = {"command": f"python experiments/transfer.py feet --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split, "feet": feet,
            "note": "output: D(z, H) of the generator; output_z_on_content_hip: its z decoded along the content's own hip; "
-                   "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content"}
+                   "manifold_reconstruction: E(M_c) decoded along h_c; zswap: E(M_s) decoded along h_c; data: the content; "
+                   "output_feet_locked: the output with its feet locked by IK on f_δ(H) (a post-process, not the paper's)"}
     for name, p in _feet_positions(model, content, style, feet).items():
         h = p[..., 1]
         out[name] = {"foot_skating": float(np.mean([foot_skating(x) for x in p])),
@@ -333,11 +334,13 @@ def cmd_feet(args):
 
 def _feet_positions(model, content, style, feet, batch=32):
     """Foot-joint positions, animated as the evaluation animates its outputs, of the generator's output
-    (style 1, the other dials 0), of its z decoded along the content's hip, of the manifold's own
+    (style 1, the other dials 0), of that output with its feet locked on f_δ(H) (the footlock defaults), of its
+    z decoded along the content's hip, of the manifold's own
     reconstruction of the content, of the z-swap and of the content itself."""
     import jax
     import jax.numpy as jnp
 
+    from jaxcontact.fdelta import predict
     from jaxcontact.manifold import model as mm
     from jaxcontact.transfer import transfer
 
@@ -347,8 +350,11 @@ def _feet_positions(model, content, style, feet, batch=32):
         g = jax.vmap(lambda a, b, c, d: transfer(model, (a, b), (c, d)))(cf, ch, sf, sh)
         ft = lambda x, h: mm.animate(m, x, h)[..., jnp.asarray(feet), :]  # noqa: E731
         decode = lambda lat: ft(mm.per_joint(m, mm.decode(m, lat, ch)), ch)  # noqa: E731
-        return {"output": ft(g.features, g.hip), "data": ft(cf, ch), "output_z_on_content_hip": decode(g.z),
-                "manifold_reconstruction": decode(mm.encode(m, cf, ch)[0]), "zswap": decode(mm.encode(m, sf, sh)[0])}
+        held = predict(model.fdelta, g.hip)
+        locked = mm.animate(m, g.features, g.hip, lock_contacts=held)[..., jnp.asarray(feet), :]
+        return {"output": ft(g.features, g.hip), "output_feet_locked": locked, "data": ft(cf, ch),
+                "output_z_on_content_hip": decode(g.z), "manifold_reconstruction": decode(mm.encode(m, cf, ch)[0]),
+                "zswap": decode(mm.encode(m, sf, sh)[0])}
 
     n = len(content["hip"])
     parts = []

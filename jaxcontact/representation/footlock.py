@@ -6,13 +6,16 @@ style, and that its manifold should make it unnecessary. It is here so that the 
 and as a tool for an animator who wants planted feet whatever the model gives.
 
 For each leg, a contact signal (one per frame: the frames on which that leg's foot should stay put) fixes
-the ground position (x, z) of its ankle and toe at the frame the contact starts and holds it until the
-contact ends; the heights stay the animation's, so a heel may still lift while the toe is held. When a
-contact ends the held position is released smoothly: the offset between the held position and the
-animation's decays by half every ``half_life`` frames. The leg is then posed to reach the held ankle with
-an analytic two-bone IK (upper and lower leg, bone lengths kept, the knee bending in the plane the
-animation's knee gives), and the foot is turned by the smallest rotation that aims it at the held toe.
-Every other joint's local rotation, and the root's path, are left as they are.
+the ground position (x, z) of its toe at the frame the contact starts and holds it until the contact ends;
+the ankle goes where the animated foot puts it from the held toe, so the foot keeps its animated
+orientation and every height stays the animation's (a heel may lift and the foot roll about its toe; no
+foot is lifted to reach a hold, which would lower Fv by raising the feet rather than by planting them).
+When a contact ends the held position is released smoothly: its offset from the animation halves every
+``half_life`` frames. A hold the leg could reach only by straightening the knee past the animation's own
+extension and past :data:`STRAIGHTEST` of its length slides towards the animation just enough
+(:func:`within_reach`). The leg is posed to reach the ankle's target with an analytic two-bone IK (upper
+and lower leg, bone lengths kept, the knee bending in the plane the animation's knee gives). Every other
+joint's local rotation, and the root's path, are left as they are.
 
 :func:`lock_feet` is pure, jit-able, works over any leading batch axes and is differentiable (it is a
 composition of smooth functions away from a fully stretched leg, and of ``where`` selects).
@@ -31,10 +34,12 @@ from ..core import rotations as rot
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton, forward_kinematics
 
-__all__ = ["HALF_LIFE", "RADIUS_CM", "held_targets", "leg_chains", "lock_feet", "lock_motion", "two_bone_ik"]
+__all__ = ["HALF_LIFE", "RADIUS_CM", "STRAIGHTEST", "held_targets", "leg_chains", "lock_feet", "lock_motion",
+           "two_bone_ik", "within_reach"]
 
 HALF_LIFE = 4.0  # frames (at 30 fps) over which a released foot's offset halves, by default
 RADIUS_CM = 5.0  # the leash of a held foot, by default: no pose is pulled further than this
+STRAIGHTEST = 0.998  # a hold never asks the hip-to-ankle distance for more of the leg's length (knee ≈ 7°)
 
 
 def leg_chains(skeleton: Skeleton, feet) -> tuple[tuple[int, int, int, int], ...]:
@@ -89,6 +94,22 @@ def held_targets(xz, contact, half_life: float = HALF_LIFE, radius: float | None
     return jnp.moveaxis(out, 0, -3)
 
 
+def within_reach(a, held, anim, reach):
+    """A held point slid towards the animation's just enough to lie within ``reach`` of the hip joint ``a``:
+    ``held + s · (anim − held)`` with the smallest s in [0, 1] that gives a distance of at most ``reach``
+    (1 when even the animation's point is further). Points ``(..., 3)``, ``reach (..., 1)``; returns the
+    point and s ``(..., 1)``."""
+    w, v = held - a, anim - held
+    vv = jnp.sum(v * v, -1, keepdims=True)
+    wv = jnp.sum(w * v, -1, keepdims=True)
+    c = jnp.sum(w * w, -1, keepdims=True) - reach * reach
+    slide = (c > 0) & (vv > 1e-12)
+    disc = jnp.where(slide, jnp.maximum(wv * wv - vv * c, 1e-12), 1.0)  # safe values where unused (finite grads)
+    s = (-wv - jnp.sqrt(disc)) / jnp.where(slide, vv, 1.0)
+    s = jnp.where(c <= 0, 0.0, jnp.where(slide, jnp.clip(s, 0.0, 1.0), 1.0))
+    return held + s * v, s
+
+
 def two_bone_ik(a, b, target, l1, l2, pole_hint):
     """Knee and ankle positions reaching ``target`` from the hip joint ``a`` with bone lengths ``l1``, ``l2``,
     the knee in the plane of ``a``, ``target`` and the animation's knee ``b`` (``pole_hint`` breaks the tie
@@ -135,19 +156,26 @@ def lock_feet(local_rotations, local_translations, contacts, *, parents, legs, h
     gq, gp = forward_kinematics(parents, lq, t)
     forward = rot.rotate(gq[..., 0, :], jnp.array([0.0, 0.0, 1.0], lq.dtype))
     for i, (up, kn, an, toe) in enumerate(legs):
-        held = held_targets(gp[..., [an, toe], :][..., [0, 2]], c[..., i], half_life, radius)
-        tgt = gp[..., [an, toe], :].at[..., [0, 2]].set(held)
+        # the toe's ground position held; the ankle where the animated foot puts it from there
+        held = held_targets(gp[..., [toe], :][..., [0, 2]], c[..., i], half_life, radius)[..., 0, :]
         a, b, cc = gp[..., up, :], gp[..., kn, :], gp[..., an, :]
+        foot = gp[..., toe, :] - cc
+        ankle_t = gp[..., toe, :].at[..., [0, 2]].set(held) - foot
         l1 = rot.safe_norm(t[..., kn, :], keepdims=True)
         l2 = rot.safe_norm(t[..., an, :], keepdims=True)
-        knee, ankle = two_bone_ik(a, b, tgt[..., 0, :], l1, l2, forward)
+        # no hold the leg cannot reach, and none that straightens the knee past the animation's own or past
+        # STRAIGHTEST of its reach: the hold slides towards the animation instead, so heights stay exact
+        full = l1 + l2
+        reach = jnp.minimum(full - 2e-4, jnp.maximum(rot.safe_norm(cc - a, keepdims=True), STRAIGHTEST * full))
+        ankle_t, _ = within_reach(a, ankle_t, cc, reach)
+        knee, ankle = two_bone_ik(a, b, ankle_t, l1, l2, forward)
         s1 = rot.between(b - a, knee - a)
         g_up = rot.mul(s1, gq[..., up, :])
         s2 = rot.between(rot.rotate(s1, cc - b), ankle - knee)
         g_kn = rot.mul(s2, rot.mul(s1, gq[..., kn, :]))
-        g_an = rot.mul(rot.between(gp[..., toe, :] - cc, tgt[..., 1, :] - ankle), gq[..., an, :])
+        g_an = gq[..., an, :]  # the foot keeps its animated orientation, so the toe lands on its hold
         # frames whose targets are the animation's own keep their rotations bit for bit
-        moved = jnp.any(jnp.abs(held - gp[..., [an, toe], :][..., [0, 2]]) > 1e-6, axis=(-2, -1))[..., None]
+        moved = jnp.any(jnp.abs(ankle_t - cc) > 1e-6, axis=-1, keepdims=True)
         for j, q in ((up, rot.inv_mul(gq[..., parents[up], :], g_up)), (kn, rot.inv_mul(g_up, g_kn)),
                      (an, rot.inv_mul(g_kn, g_an))):
             old = lq[..., j, :]

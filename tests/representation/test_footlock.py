@@ -72,7 +72,7 @@ def _sliding(frames=14):
 
 
 def test_locked_feet_stay_put_on_contact_and_the_rest_is_untouched():
-    """Left leg in contact on frames 3-8: its ankle (13, 14, 0) and toe (13, 8, 12) keep their ground
+    """Left leg in contact on frames 3-8: its toe (13, 8, 12) and so its ankle (13, 14, 0) keep their ground
     position on those frames (heights as animated), the release frame 9 keeps it, and frame 10 is at
     10 + 10 − 6 · 2^(−1/2) along x (half-life 2); bone lengths are the skeleton's; the right leg, the spine and
     the root are as animated."""
@@ -135,7 +135,7 @@ def test_leg_chains_of_a_bvh_skeleton_and_bad_input():
 def test_lock_motion_on_a_bvh_walk_keeps_every_other_value():
     """A bundled walk (30 fps, cm) locked on its own contact labels with a 5 cm leash: every rotation the
     lock leaves alone keeps the file's float64 value, the legs do change, and on each contact after its
-    first frame the ankles move less over the ground than in the file."""
+    first frame the toes (the held joints) move less over the ground than in the file."""
     from jaxcontact.representation.clip import encode_motion
 
     m = load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz")
@@ -150,8 +150,64 @@ def test_lock_motion_on_a_bvh_walk_keeps_every_other_value():
     np.testing.assert_array_equal(out.translations, m.translations)
     assert np.abs(out.rotations[:, legs] - m.rotations[:, legs]).max() > 1e-4
     before, after = m.global_positions(), out.global_positions()
-    for leg, ankle in enumerate(feet[0::2]):
+    for leg, toe in enumerate(feet[1::2]):
         c = clip.contacts[:, leg]
         held = c[1:] & c[:-1]  # frame steps inside a contact
-        step = lambda g: np.linalg.norm(np.diff(g[:, ankle, [0, 2]], axis=0), axis=-1)[held]  # noqa: E731
+        step = lambda g: np.linalg.norm(np.diff(g[:, toe, [0, 2]], axis=0), axis=-1)[held]  # noqa: E731
         assert held.sum() > 20 and step(after).mean() < 0.5 * step(before).mean(), (step(after).mean(), step(before).mean())
+
+
+def test_within_reach_against_hand_values():
+    """Reach 1 from the origin: a hold at (2, 0, 0) with the animation at the origin slides half-way to
+    (1, 0, 0); one within reach stays; with the animation out of reach too, the animation's point; from
+    (0, 2, 0) towards (1, 0, 0) the path (s, 2 − 2s) meets the unit sphere first at s = 0.6 (5s² − 8s + 3 = 0)."""
+    from jaxcontact.representation.footlock import within_reach
+
+    a, r = np.zeros(3, np.float32), np.ones(1, np.float32)
+    cases = [((2, 0, 0), (0, 0, 0), (1, 0, 0), 0.5), ((0.5, 0, 0), (0, 0, 0), (0.5, 0, 0), 0.0),
+             ((3, 0, 0), (2, 0, 0), (2, 0, 0), 1.0), ((0, 2, 0), (1, 0, 0), (0.6, 0.8, 0), 0.6)]
+    for held, anim, want, s_want in cases:
+        p, s = within_reach(a, np.float32(held), np.float32(anim), r)
+        np.testing.assert_allclose(np.asarray(p), want, atol=1e-5)
+        np.testing.assert_allclose(np.asarray(s), [s_want], atol=1e-5)
+
+
+def test_a_hold_out_of_reach_slides_and_never_lifts_the_foot():
+    """The left leg held from frame 2 to 24 while the root walks on 1 cm per frame: the ankle stays at
+    (12, 14) in x, y while the hip joint is within 0.998 of the leg's length of it (to frame 17); after that
+    it slides along, at exactly that distance (x = hip − √((0.998 L)² − 76²)), and its height is the
+    animation's 14 cm on every frame, the toe's its 8 cm: no hold lifts the foot or locks the knee straight."""
+    from jaxcontact.representation.footlock import STRAIGHTEST
+
+    lq, t = _sliding(frames=26)
+    c = np.zeros((26, 2), bool)
+    c[2:25, 0] = True
+    legs = ((2, 3, 4, 5), (6, 7, 8, 9))
+    _, gp = lock_feet(lq, t, c, parents=PARENTS, legs=legs, half_life=2.0)
+    gp = np.asarray(gp)
+    L = np.linalg.norm(OFFSETS[3]) + np.linalg.norm(OFFSETS[4])
+    gap = np.sqrt((STRAIGHTEST * L) ** 2 - 76.0 ** 2)
+    np.testing.assert_allclose(gp[:, [4, 5], 1], np.broadcast_to([14.0, 8.0], (26, 2)), atol=1e-3)  # ankle, toe
+    np.testing.assert_allclose(gp[2:18, 4, 0], 12.0, atol=2e-3)
+    hip_x = np.arange(26) + 10.0
+    np.testing.assert_allclose(gp[18:25, 4, 0], hip_x[18:25] - gap, atol=2e-3)
+    assert 17 - 2 < gap < 18 - 2  # so frame 17 is the last one held in place
+
+
+def test_a_pitching_foot_rolls_about_its_held_toe():
+    """The left foot held from the first frame while it pitches about x by 3° a frame (the root still): the
+    toe keeps frame 0's ground position and the animation's height, and the ankle goes where the animated foot
+    puts it from there, at the animation's height too (the foot rolls about its toe)."""
+    lq, t = _sliding(frames=10)
+    t[:, 0] = [0.0, 90.0, 0.0]
+    th = np.radians(3.0 * np.arange(10))
+    lq[:, 4] = np.stack([np.cos(th / 2), np.sin(th / 2), 0 * th, 0 * th], -1)
+    c = np.zeros((10, 2), bool)
+    c[:, 0] = True
+    _, gp = forward_kinematics(PARENTS, lq, t)
+    _, gp2 = lock_feet(lq, t, c, parents=PARENTS, legs=((2, 3, 4, 5), (6, 7, 8, 9)))
+    gp, gp2 = np.asarray(gp), np.asarray(gp2)
+    assert np.ptp(gp[:, 5, 2]) > 1.0  # the animation's toe does move along z
+    np.testing.assert_allclose(gp2[:, 5, [0, 2]], np.broadcast_to(gp[0, 5, [0, 2]], (10, 2)), atol=2e-3)
+    np.testing.assert_allclose(gp2[:, [4, 5], 1], gp[:, [4, 5], 1], atol=1e-3)
+    np.testing.assert_allclose(gp2[:, 5] - gp2[:, 4], gp[:, 5] - gp[:, 4], atol=2e-3)  # the foot as animated

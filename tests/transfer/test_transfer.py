@@ -272,9 +272,9 @@ def test_evaluation_projects_each_output_along_its_own_hip(evaluated_pair):
 
 def test_evaluation_locks_the_feet_on_the_outputs_contacts(evaluated_pair):
     """``run_windows(lock="fdelta")`` and ``lock="self"``: each output's animation is the unlocked one with
-    its feet locked on f_δ(H) of the output's own hip, or on its unlocked animation's own contact labels
-    (worked out here with f_δ and the footlock function); hip, features and the content's reconstruction are
-    left as they are, and an unknown lock is refused."""
+    its toes held on f_δ(H) of the output's own hip, or on its unlocked animation's own contact labels
+    (worked out here with f_δ and the footlock function), every foot height as it was; hip, features and the
+    content's reconstruction are left as they are, and an unknown lock is refused."""
     from jaxcontact.fdelta import predict
     from jaxcontact.representation.footlock import RADIUS_CM, held_targets
     from jaxcontact.transfer.evaluate import run_windows
@@ -287,13 +287,15 @@ def test_evaluation_locks_the_feet_on_the_outputs_contacts(evaluated_pair):
         for p, q in zip(plain, locked):
             c = np.asarray(predict(model.fdelta, p["hip"])) if source == "fdelta" else p["contacts"]
             assert c.any()
-            for leg, ankle in enumerate((m.feet()[0], m.feet()[2])):
+            for leg, (ankle, toe) in enumerate(((m.feet()[0], m.feet()[1]), (m.feet()[2], m.feet()[3]))):
                 knee, upper = par[ankle], par[par[ankle]]
-                want = p["positions"][:, ankle].copy()
+                want = p["positions"][:, toe].copy()  # the toe held, at its own height
                 want[:, [0, 2]] = np.asarray(held_targets(want[:, None, [0, 2]], c[:, leg], radius=RADIUS_CM))[:, 0]
-                reach = np.linalg.norm(off[knee]) + np.linalg.norm(off[ankle]) - 0.05
-                ok = np.linalg.norm(want - q["positions"][:, upper], axis=-1) < reach  # a target the leg reaches
-                assert ok.mean() > 0.5 and np.abs(q["positions"][ok, ankle] - want[ok]).max() < 0.01, source
+                ankle_want = want - (p["positions"][:, toe] - p["positions"][:, ankle])  # the foot as animated
+                reach = 0.99 * (np.linalg.norm(off[knee]) + np.linalg.norm(off[ankle]))
+                ok = np.linalg.norm(ankle_want - q["positions"][:, upper], axis=-1) < reach  # a hold the leg reaches
+                assert ok.mean() > 0.5 and np.abs(q["positions"][ok, toe] - want[ok]).max() < 0.01, source
+                np.testing.assert_allclose(q["positions"][:, [ankle, toe], 1], p["positions"][:, [ankle, toe], 1], atol=1e-3)
             assert np.abs(q["positions"] - p["positions"]).max() > 0.1
             for k in ("hip", "features", "real_positions"):
                 np.testing.assert_array_equal(q[k], p[k])
