@@ -87,20 +87,15 @@ def bench_transfer(checkpoint, style_path, repeats):
     print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames): compile {compile_s:.1f} s | warm {warm:.3f} s "
           f"(median of {repeats})")
     # the foot lock of `jaxcontact transfer --lock-feet` on that output: f_δ of its hip, then the IK
-    from jaxcontact.fdelta import predict
     from jaxcontact.manifold import decoded_motion
-    from jaxcontact.representation.footlock import RADIUS_CM, lock_motion
+    from jaxcontact.transfer.api import lock_output_feet
 
     feats, hip = transfer_clip(model, c, s)
     m = model.manifold
     raw = jc.load_bvh(CLIP)
     clip = jc.encode_motion(raw.replace(rotations=raw.rotations[:300], translations=raw.translations[:300]), m.profile)
     motion = decoded_motion(m, clip, feats, hip, "velocity", m.drift_gain)
-    feet = clip.profile.foot_indices(motion.skeleton)
-
-    def locked():
-        held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
-        return lock_motion(motion, feet, held, radius=RADIUS_CM / clip.profile.scale).rotations
+    locked = lambda: lock_output_feet(model, clip, motion, hip).rotations  # noqa: E731
 
     compile_s, warm = _median_time(locked, repeats)
     print(f"foot lock of that output (f_δ of its hip, then lock_motion): compile {compile_s:.1f} s | warm {warm:.3f} s "

@@ -101,13 +101,11 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
-    from .fdelta import predict as fdelta_predict
     from .manifold import decoded_motion, project_clip
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
     from .representation.clip import encode_motion
-    from .representation.footlock import RADIUS_CM, lock_motion
     from .representation.prepare import onto_skeleton
 
     say = progress or (lambda msg: None)
@@ -161,9 +159,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         write BVH, measure, render."""
         motion = decoded_motion(m, clips[base], feats, hip, "velocity", m.drift_gain)
         if lock_feet:
-            held = np.asarray(fdelta_predict(fd, np.asarray(hip, np.float32)))
-            motion = lock_motion(motion, clips[base].profile.foot_indices(motion.skeleton), held,
-                                 radius=RADIUS_CM / clips[base].profile.scale)
+            motion = transfer.lock_output_feet(model, clips[base], motion, hip)
         motion = onto_skeleton(originals[base], motion)
         bvh = out / "bvh" / f"{key}.bvh"
         save_bvh(bvh, motion)

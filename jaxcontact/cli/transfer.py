@@ -118,14 +118,9 @@ def cmd_transfer(args) -> int:
                                trajectory_weight=args.trajectory_weight)
     motion = decoded_motion(m, content, feats, hip, "velocity", m.drift_gain)
     if args.lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
-        import numpy as np
+        from ..transfer.api import lock_output_feet
 
-        from ..fdelta import predict
-        from ..representation.footlock import RADIUS_CM, lock_motion
-
-        held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
-        motion = lock_motion(motion, content.profile.foot_indices(motion.skeleton), held,
-                             radius=RADIUS_CM / content.profile.scale)
+        motion = lock_output_feet(model, content, motion, hip)
     motion = onto_skeleton(original, motion)
     save_bvh(args.output, motion)
     written = encode_motion(motion, m.profile, source=str(args.output))

@@ -242,10 +242,13 @@ def lock(model: ManifoldModel, lq, root, contacts, half_life: float = HALF_LIFE,
 def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None, lock_contacts=None,
                        half_life: float = HALF_LIFE, radius: float | None = RADIUS_CM):
     """``(positions, features)`` of one reconstruction: what :func:`animate` and
-    :func:`animation_features` give, without reconstructing twice. ``lock_contacts (..., T, 2)``: the feet
-    locked on those contacts after reconstruction (:func:`lock` with ``half_life`` and ``radius``, an IK
+    :func:`animation_features` give, without reconstructing twice. ``lock_contacts (..., T, 2)`` (or a
+    function of the unlocked animation's global positions that gives them): the feet locked on those
+    contacts after reconstruction (:func:`lock` with ``half_life`` and ``radius``, an IK
     post-process, not the paper's)."""
-    lq, root, _ = _reconstructed(model, x, h, None, None, mode, drift_gain)
+    lq, root, gp = _reconstructed(model, x, h, None, None, mode, drift_gain)
+    if callable(lock_contacts):  # contacts worked out from the unlocked animation's positions
+        lock_contacts = lock_contacts(gp)
     if lock_contacts is not None:
         lq = lock(model, lq, root, lock_contacts, half_life, radius)[0]
     t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,))

@@ -32,7 +32,7 @@ from ..core.batching import crossfade, window_starts
 from ..nn.generator import TIME_FACTOR
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
-__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes"]
+__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet"]
 
 
 class Transferred(NamedTuple):
@@ -135,3 +135,15 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
         hips.append((s, np.asarray(out.hip)))
     F = len(np.asarray(content[1]))
     return crossfade(F, T, feats, axis=-3), crossfade(F, T, hips, axis=-2)
+
+
+def lock_output_feet(model: TransferModel, clip, motion, hip):
+    """The feet of ``motion`` (an output decoded from ``clip``'s start, on its prepared skeleton and in its
+    units, as :func:`jaxcontact.manifold.decoded_motion` gives it) locked by IK on f_δ of its hip signal
+    ``hip (F, 3)`` with the footlock defaults: what ``jaxcontact transfer --lock-feet`` writes (a post-process
+    the paper compares against, not its method)."""
+    from ..fdelta import predict
+    from ..representation.footlock import RADIUS_CM, lock_motion
+
+    held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
+    return lock_motion(motion, clip.profile.foot_indices(motion.skeleton), held, radius=RADIUS_CM / clip.profile.scale)

@@ -138,13 +138,9 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
         gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
     else:
         source, half_life, radius = lock
-        if source == "content":
-            held = cc
-        else:
-            held = fdm.predict(model.fdelta, hip) if source != "self" else None
-            if source in ("self", "fdelta|self"):  # the unlocked animation's own contact labels
-                own = foot_contacts(mm.animate(m, feats, hip), feet, eps_v, eps_h)
-                held = own if held is None else held | own
+        own = lambda g: foot_contacts(g, feet, eps_v, eps_h)  # noqa: E731  (the unlocked animation's labels)
+        held = {"content": cc, "fdelta": fdm.predict(model.fdelta, hip), "self": own,
+                "fdelta|self": lambda g: fdm.predict(model.fdelta, hip) | own(g)}[source]
         gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held, half_life=half_life, radius=radius)
     real_gp = mm.animate(m, cf, ch)
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
