@@ -7,6 +7,7 @@
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
+    python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test]   # speed, cadence, stride by style; outputs' step lengths
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
 
@@ -332,6 +333,121 @@ def cmd_feet(args):
     write_json(run_dir("transfer", args.run) / f"feet_{args.split}{suffix}.json", out)
 
 
+def _step_length(positions, ankles):
+    """Per window: the 90th percentile over frames of the horizontal distance between the two ankles (cm),
+    ``positions (N, T, J, 3)`` in any frame turned about the vertical (the root frame or the world)."""
+    d = positions[..., ankles[0], :] - positions[..., ankles[1], :]
+    return np.percentile(np.hypot(d[..., 0], d[..., 2]), 90, axis=-1)
+
+
+def _fv_by_phase(positions, stance, legs, height_limit=2.5):
+    """Fv of ``positions (N, T, K, 3)`` (foot joints, cm, floor at 0) split by the contact labels ``stance (N, T,
+    2)``: per window ``(stance part, swing part)``, each the mean over all frame steps and joints of Fv's
+    weighted displacement on the steps whose leg is in contact at both ends (or not), so the two add up to
+    Fv (``jaxcontact.metrics.foot_skating``). ``legs``: each joint's leg."""
+    p = np.asarray(positions, np.float64)
+    v = np.linalg.norm(p[:, 1:, :, [0, 2]] - p[:, :-1, :, [0, 2]], axis=-1)
+    h = 0.5 * (p[:, 1:, :, 1] + p[:, :-1, :, 1])
+    wv = v * np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
+    st = np.asarray(stance, bool)[..., list(legs)]
+    both = st[:, 1:] & st[:, :-1]
+    return np.mean(wv * both, axis=(1, 2)), np.mean(wv * ~both, axis=(1, 2))
+
+
+def _swing_clearance(positions, stance):
+    """Per window: the median over frames where a leg is not in contact of its lowest foot joint's height
+    (cm), ``positions (N, T, 4, 3)`` of the two legs' foot joints in ``manifold.feet()``'s order."""
+    low = np.minimum(positions[..., 0::2, 1], positions[..., 1::2, 1])  # (N, T, 2): each leg's lowest joint
+    swing = ~np.asarray(stance, bool)
+    return np.array([np.median(lo[sw]) if np.any(sw) else np.nan for lo, sw in zip(low, swing)])
+
+
+def cmd_gait(args):
+    """Gait by style label: in the data (dataset-2 clips of the training takes, whole clips), walking speed,
+    cadence (contact onsets per second per leg), stride (speed over cadence), stance share, hip height and
+    step length; then on the eval pairs, style transfer at 1.0 and the z-swap, each output's step length and
+    Fv (over its content's reconstructed, as pair_skating gives them), by the style motion's label and by
+    whether the classifier reads that label, with Fv split into the frames where the content's leg is in
+    contact and the rest. An output that keeps its content's path and contact timing
+    keeps its content's stride if its feet are planted."""
+    import jax
+
+    from jaxcontact.manifold import model as mm
+    from jaxcontact.representation.prepare import FPS as fps
+    from jaxcontact.transfer import CONFIGS
+    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
+
+    ds = _dataset()
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
+    names = list(model.manifold.skeleton.names)
+    feet = list(model.manifold.feet())
+    ankles = (feet[0], feet[2])  # each leg's first foot joint
+    out = {"command": f"python experiments/transfer.py gait --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
+           "ankles": [names[a] for a in ankles], "data": {}}
+    split = CONFIGS["cpu"]
+    train = ds.with_validation(split.validation_fraction, split.validation_seed)  # the generator's training takes
+    for c in train.clip_ids("train"):
+        src = ds.sources[c]
+        if not src.take.startswith("dataset-2") or src.style not in clf.labels:
+            continue
+        sl = ds.clip_slice(c)
+        h, ct, f = ds.hip[sl], ds.contacts[sl].astype(int), ds.features[sl]
+        speed = float(np.mean(np.hypot(h[:, 0], h[:, 1])) * fps)
+        cadence = float(np.mean([(np.diff(ct[:, k]) == 1).sum() for k in range(2)]) / (len(h) / fps))
+        step = float(_step_length(f[None, :, :, 0:3], ankles)[0])
+        row = out["data"].setdefault(src.content, {}).setdefault(src.style, {"clips": 0, "values": []})
+        row["clips"] += 1
+        row["values"].append([speed, cadence, speed / max(cadence, 1e-6), float(ct.mean()), float(f[:, 0, 1].mean()), step])
+    keys = ("speed_cm_s", "cadence_per_s", "stride_cm", "stance_share", "hip_height_cm", "step_length_cm")
+    for content, rows in out["data"].items():
+        for style, row in rows.items():
+            v = np.asarray(row.pop("values"))
+            row.update({k: float(np.median(v[:, i])) for i, k in enumerate(keys)})
+            print(f"data {content:16s} {style:10s}", {k: round(row[k], 2) for k in keys}, row["clips"], "clips")
+    P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
+    lab = np.asarray(P["style_label"])
+    content, style = ds.gather(P["content"]), ds.gather(P["style"])
+    step_content, step_style = _step_length(content["features"][..., 0:3], ankles), _step_length(style["features"][..., 0:3], ankles)
+    legs = [0, 0, 1, 1]  # the feet joints' legs, in manifold.feet()'s order
+    # the style motions themselves, animated as the outputs are, split by their own contacts
+    style_pos = np.asarray(jax.jit(mm.animate)(model.manifold, style["features"], style["hip"]))[..., feet, :]
+    style_st, style_sw = _fv_by_phase(style_pos, style["contacts"], legs)
+    style_clear = _swing_clearance(style_pos, style["contacts"])
+    for name, zswap in (("style_1.0", False), ("zswap", True)):
+        res = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), zswap=zswap)
+        right = np.array([int(np.argmax(r["logits"])) for r in res]) == lab
+        fv, fd = pair_skating(res, feet)
+        pos = np.stack([r["positions"] for r in res])
+        step = _step_length(pos, ankles)
+        out_st, out_sw = _fv_by_phase(pos[..., feet, :], content["contacts"], legs)
+        real_pos = np.stack([r["real_positions"] for r in res])[..., feet, :]
+        real_st, real_sw = _fv_by_phase(real_pos, content["contacts"], legs)
+        out_clear, real_clear = _swing_clearance(pos[..., feet, :], content["contacts"]), _swing_clearance(real_pos, content["contacts"])
+        by = {}
+        for k, label in enumerate(clf.labels):
+            sel = lab == k
+            if not np.any(sel):
+                continue
+            row = {"pairs": int(sel.sum()), "right": int(np.sum(right & sel)),
+                   "step_length_cm": {"content": float(np.median(step_content[sel])), "style_motion": float(np.median(step_style[sel]))}}
+            for part, m in (("read_right", sel & right), ("read_wrong", sel & ~right)):
+                if np.any(m):
+                    row["step_length_cm"][f"output_{part}"] = float(np.median(step[m]))
+                    row[f"fv_over_content_{part}"] = float(fv[m].mean() / fd[m].mean())
+            row["fv_on_content_stance_swing"] = {"output": [float(out_st[sel].mean()), float(out_sw[sel].mean())],
+                                                  "content_reconstructed": [float(real_st[sel].mean()), float(real_sw[sel].mean())],
+                                                  "style_motion_own_contacts": [float(style_st[sel].mean()), float(style_sw[sel].mean())]}
+            row["swing_clearance_cm"] = {"output": float(np.nanmean(out_clear[sel])), "content_reconstructed": float(np.nanmean(real_clear[sel])),
+                                         "style_motion_own_contacts": float(np.nanmean(style_clear[sel]))}
+            row["speed_cm_s"] = {"content": float(np.mean(np.hypot(content["hip"][sel, :, 0], content["hip"][sel, :, 1])) * fps),
+                                 "style_motion": float(np.mean(np.hypot(style["hip"][sel, :, 0], style["hip"][sel, :, 1])) * fps)}
+            by[label] = row
+            print(name, f"{label:10s} {row['right']:3d}/{row['pairs']:3d}", row)
+        out[name] = {"sa": float(right.mean()), "by_style": by}
+    write_json(run_dir("transfer", args.run) / f"gait_{args.split}{_pairs_suffix(args)}{suffix}.json", out)
+
+
 def _feet_positions(model, content, style, feet, batch=32):
     """Foot-joint positions, animated as the evaluation animates its outputs, of the generator's output
     (style 1, the other dials 0), of that output with its feet locked on f_δ(H) (the footlock defaults), of its
@@ -515,7 +631,7 @@ def main():
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
     s.add_argument("--seed", type=int, default=0)
-    for name in ("eval", "dials", "per-style", "feet"):
+    for name in ("eval", "dials", "per-style", "feet", "gait"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
@@ -534,7 +650,7 @@ def main():
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "feet": cmd_feet, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
+     "feet": cmd_feet, "gait": cmd_gait, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
 
 
 if __name__ == "__main__":
