@@ -7,7 +7,7 @@
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
-    python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test]   # speed, cadence, stride by style; outputs' step lengths
+    python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
 
@@ -368,8 +368,7 @@ def cmd_gait(args):
     step length; then on the eval pairs, style transfer at 1.0 and the z-swap, each output's step length and
     Fv (over its content's reconstructed, as pair_skating gives them), by the style motion's label and by
     whether the classifier reads that label, with Fv split into the frames where the content's leg is in
-    contact and the rest. An output that keeps its content's path and contact timing
-    keeps its content's stride if its feet are planted."""
+    contact and the rest (``--lock-feet``: the outputs, not the z-swap, with their feet locked by IK)."""
     import jax
 
     from jaxcontact.manifold import model as mm
@@ -415,7 +414,7 @@ def cmd_gait(args):
     style_st, style_sw = _fv_by_phase(style_pos, style["contacts"], legs)
     style_clear = _swing_clearance(style_pos, style["contacts"])
     for name, zswap in (("style_1.0", False), ("zswap", True)):
-        res = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), zswap=zswap)
+        res = run_windows(model, clf, content, style, (1.0, 0.0, 0.0), zswap=zswap, lock=None if zswap else args.lock_feet)
         right = np.array([int(np.argmax(r["logits"])) for r in res]) == lab
         fv, fd = pair_skating(res, feet)
         pos = np.stack([r["positions"] for r in res])
@@ -641,7 +640,7 @@ def main():
         s.add_argument("--manifold", metavar="W", help="decode through this manifold (a workdir or a file) instead of "
                        "the one the generator's run names, e.g. the file exported from that run's manifold workdir, "
                        "which carries its drift gain")
-        if name in ("eval", "dials"):
+        if name in ("eval", "dials", "gait"):
             s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
