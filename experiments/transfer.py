@@ -340,18 +340,13 @@ def _step_length(positions, ankles):
     return np.percentile(np.hypot(d[..., 0], d[..., 2]), 90, axis=-1)
 
 
-def _fv_by_phase(positions, stance, legs, height_limit=2.5):
-    """Fv of ``positions (N, T, K, 3)`` (foot joints, cm, floor at 0) split by the contact labels ``stance (N, T,
-    2)``: per window ``(stance part, swing part)``, each the mean over all frame steps and joints of Fv's
-    weighted displacement on the steps whose leg is in contact at both ends (or not), so the two add up to
-    Fv (``jaxcontact.metrics.foot_skating``). ``legs``: each joint's leg."""
-    p = np.asarray(positions, np.float64)
-    v = np.linalg.norm(p[:, 1:, :, [0, 2]] - p[:, :-1, :, [0, 2]], axis=-1)
-    h = 0.5 * (p[:, 1:, :, 1] + p[:, :-1, :, 1])
-    wv = v * np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
-    st = np.asarray(stance, bool)[..., list(legs)]
-    both = st[:, 1:] & st[:, :-1]
-    return np.mean(wv * both, axis=(1, 2)), np.mean(wv * ~both, axis=(1, 2))
+def _fv_by_phase(positions, stance, legs):
+    """``metrics.foot_skating_by_contact`` of each window: ``positions (N, T, K, 3)``, ``stance (N, T, 2)`` →
+    two arrays ``(N,)``, the part on contact frames and the part in the air."""
+    from jaxcontact.metrics import foot_skating_by_contact
+
+    parts = np.array([foot_skating_by_contact(p, c, legs) for p, c in zip(positions, stance)])
+    return parts[:, 0], parts[:, 1]
 
 
 def _swing_clearance(positions, stance):

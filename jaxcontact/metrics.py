@@ -23,6 +23,7 @@ __all__ = [
     "contact_precision_recall",
     "event_offsets",
     "foot_skating",
+    "foot_skating_by_contact",
     "trajectory_error",
     "frechet_distance",
     "fmd_velocity",
@@ -131,6 +132,31 @@ def foot_skating(positions, height_limit: float = 2.5) -> float:
     h = 0.5 * (p[1:, :, 1] + p[:-1, :, 1])
     w = np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
     return float(np.mean(v * w))
+
+
+def foot_skating_by_contact(positions, contacts, legs, height_limit: float = 2.5) -> tuple[float, float]:
+    """Fv of :func:`foot_skating` split by contact labels: ``positions (F, K, 3)`` of foot joints (cm, floor at
+    y = 0, 30 fps), ``contacts (F, L)`` (0/1 or bool, per leg) and ``legs`` the leg index of each of the K
+    joints → ``(on contact, in the air)``: the weighted displacement of each frame step summed where the
+    joint's leg is in contact at both of its frames, and elsewhere, each over all frame steps and joints, so
+    the two add up to Fv. The contacts may be another motion's (those a transfer was asked to keep)."""
+    p = np.asarray(positions, np.float64)
+    c = np.asarray(contacts).astype(bool)
+    legs = np.asarray(legs, int)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
+    if c.ndim != 2 or c.shape[0] != p.shape[0]:
+        raise ValueError(f"contacts must be (frames, legs) with the positions' {p.shape[0]} frames, got {c.shape}")
+    if legs.shape != (p.shape[1],) or legs.min(initial=0) < 0 or legs.max(initial=0) >= c.shape[1]:
+        raise ValueError(f"legs must give one of the {c.shape[1]} legs for each of the {p.shape[1]} joints, got {legs.tolist()}")
+    if p.shape[0] < 2:
+        return 0.0, 0.0
+    v = np.linalg.norm(p[1:, :, [0, 2]] - p[:-1, :, [0, 2]], axis=-1)
+    h = 0.5 * (p[1:, :, 1] + p[:-1, :, 1])
+    wv = v * np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
+    st = c[:, legs]
+    both = st[1:] & st[:-1]
+    return float(np.mean(wv * both)), float(np.mean(wv * ~both))
 
 
 def trajectory_error(pos_a, yaw_a, pos_b, yaw_b) -> tuple[float, float]:

@@ -113,6 +113,32 @@ def test_foot_skating_by_hand():
     assert M.foot_skating(q) == 0.0
 
 
+def test_foot_skating_by_contact_by_hand():
+    # leg 0: an ankle and a toe sliding 1 cm per frame on the floor; leg 1: an ankle sliding 2 cm per frame
+    # at h = 1.25 cm (weight 2 − √2). Leg 0 is in contact on frames 0–2, leg 1 on frames 2–4.
+    F = 5
+    p = np.zeros((F, 3, 3))
+    p[:, 0, 0] = p[:, 1, 0] = np.arange(F)
+    p[:, 2, 2] = 2.0 * np.arange(F)
+    p[:, 2, 1] = 1.25
+    c = np.zeros((F, 2), int)
+    c[0:3, 0] = 1
+    c[2:5, 1] = 1
+    on, air = M.foot_skating_by_contact(p, c, [0, 0, 1])
+    w = 2 - np.sqrt(2)
+    # 4 steps × 3 joints = 12: leg 0 on contact at steps 0–1 (2 joints × 2 steps × 1 cm), in the air at steps 2–3;
+    # leg 1 in the air at steps 0–1, on contact at steps 2–3 (2 steps × 2w cm)
+    assert on == pytest.approx((4 + 4 * w) / 12) and air == pytest.approx((4 + 4 * w) / 12)
+    assert on + air == pytest.approx(M.foot_skating(p))
+    c[:, 1] = 0  # a contact must hold at both frames of a step: leg 1 never in contact now
+    on, air = M.foot_skating_by_contact(p, c, [0, 0, 1])
+    assert on == pytest.approx(4 / 12) and air == pytest.approx((4 + 8 * w) / 12)
+    with pytest.raises(ValueError, match="legs"):
+        M.foot_skating_by_contact(p, c, [0, 0, 2])
+    with pytest.raises(ValueError, match="frames"):
+        M.foot_skating_by_contact(p, c[:4], [0, 0, 1])
+
+
 def test_trajectory_error_by_hand():
     a = np.zeros((4, 3))
     b = np.zeros((4, 3))
