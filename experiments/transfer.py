@@ -340,6 +340,11 @@ def _step_length(positions, ankles):
     return np.percentile(np.hypot(d[..., 0], d[..., 2]), 90, axis=-1)
 
 
+def _speed(hip, fps):
+    """Mean ground speed (cm/s) of hip signals ``(..., F, 3)`` (v_x, v_z in cm per frame, ω)."""
+    return float(np.mean(np.hypot(hip[..., 0], hip[..., 1])) * fps)
+
+
 def _fv_by_phase(positions, stance, legs):
     """``metrics.foot_skating_by_contact`` of each window: ``positions (N, T, K, 3)``, ``stance (N, T, 2)`` →
     two arrays ``(N,)``, the part on contact frames and the part in the air."""
@@ -367,6 +372,7 @@ def cmd_gait(args):
     import jax
 
     from jaxcontact.manifold import model as mm
+    from jaxcontact.metrics import contact_events
     from jaxcontact.representation.prepare import FPS as fps
     from jaxcontact.transfer import CONFIGS
     from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
@@ -387,8 +393,9 @@ def cmd_gait(args):
             continue
         sl = ds.clip_slice(c)
         h, ct, f = ds.hip[sl], ds.contacts[sl].astype(int), ds.features[sl]
-        speed = float(np.mean(np.hypot(h[:, 0], h[:, 1])) * fps)
-        cadence = float(np.mean([(np.diff(ct[:, k]) == 1).sum() for k in range(2)]) / (len(h) / fps))
+        speed = _speed(h, fps)
+        touch_downs = sum(kind == 1 for _, kind, _ in contact_events(ct))
+        cadence = float(touch_downs / ct.shape[1] / (len(h) / fps))
         step = float(_step_length(f[None, :, :, 0:3], ankles)[0])
         row = out["data"].setdefault(src.content, {}).setdefault(src.style, {"clips": 0, "values": []})
         row["clips"] += 1
@@ -434,8 +441,7 @@ def cmd_gait(args):
                                                   "style_motion_own_contacts": [float(style_st[sel].mean()), float(style_sw[sel].mean())]}
             row["swing_clearance_cm"] = {"output": float(np.nanmean(out_clear[sel])), "content_reconstructed": float(np.nanmean(real_clear[sel])),
                                          "style_motion_own_contacts": float(np.nanmean(style_clear[sel]))}
-            row["speed_cm_s"] = {"content": float(np.mean(np.hypot(content["hip"][sel, :, 0], content["hip"][sel, :, 1])) * fps),
-                                 "style_motion": float(np.mean(np.hypot(style["hip"][sel, :, 0], style["hip"][sel, :, 1])) * fps)}
+            row["speed_cm_s"] = {"content": _speed(content["hip"][sel], fps), "style_motion": _speed(style["hip"][sel], fps)}
             by[label] = row
             print(name, f"{label:10s} {row['right']:3d}/{row['pairs']:3d}", row)
         out[name] = {"sa": float(right.mean()), "by_style": by}

@@ -128,10 +128,15 @@ def foot_skating(positions, height_limit: float = 2.5) -> float:
         raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
     if p.shape[0] < 2:
         return 0.0
+    return float(np.mean(_weighted_steps(p, height_limit)))
+
+
+def _weighted_steps(p, height_limit):
+    """Fv's terms ``(F − 1, K)``: each frame step's horizontal displacement of each joint, weighted by
+    clamp(2 − 2^(h/H), 0, 1) with h the joint's mean height over the step's two frames."""
     v = np.linalg.norm(p[1:, :, [0, 2]] - p[:-1, :, [0, 2]], axis=-1)
     h = 0.5 * (p[1:, :, 1] + p[:-1, :, 1])
-    w = np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
-    return float(np.mean(v * w))
+    return v * np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
 
 
 def foot_skating_by_contact(positions, contacts, legs, height_limit: float = 2.5) -> tuple[float, float]:
@@ -151,9 +156,7 @@ def foot_skating_by_contact(positions, contacts, legs, height_limit: float = 2.5
         raise ValueError(f"legs must give one of the {c.shape[1]} legs for each of the {p.shape[1]} joints, got {legs.tolist()}")
     if p.shape[0] < 2:
         return 0.0, 0.0
-    v = np.linalg.norm(p[1:, :, [0, 2]] - p[:-1, :, [0, 2]], axis=-1)
-    h = 0.5 * (p[1:, :, 1] + p[:-1, :, 1])
-    wv = v * np.clip(2.0 - 2.0 ** (h / height_limit), 0.0, 1.0)
+    wv = _weighted_steps(p, height_limit)
     st = c[:, legs]
     both = st[1:] & st[:-1]
     return float(np.mean(wv * both)), float(np.mean(wv * ~both))

@@ -139,8 +139,13 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
     else:
         source, half_life, radius = lock
         own = lambda g: foot_contacts(g, feet, eps_v, eps_h)  # noqa: E731  (the unlocked animation's labels)
-        held = {"content": cc, "fdelta": fdm.predict(model.fdelta, hip), "self": own,
-                "fdelta|self": lambda g: fdm.predict(model.fdelta, hip) | own(g)}[source]
+        if source == "content":
+            held = cc
+        elif source == "self":
+            held = own
+        else:
+            predicted = fdm.predict(model.fdelta, hip)
+            held = predicted if source == "fdelta" else lambda g: predicted | own(g)
         gp, anim = mm.animate_and_encode(m, feats, hip, lock_contacts=held, half_life=half_life, radius=radius)
     real_gp = mm.animate(m, cf, ch)
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
