@@ -123,12 +123,18 @@ def foot_skating(positions, height_limit: float = 2.5) -> float:
     """Fv: ``positions (F, K, 3)`` of foot joints in cm with the floor at y = 0, 30 fps. Per frame the
     horizontal displacement v_f (cm per frame) is weighted by clamp(2 − 2^(h/H), 0, 1), h the mean height
     of the two frames; the mean over frames and joints."""
-    p = np.asarray(positions, np.float64)
-    if p.ndim != 3 or p.shape[-1] != 3:
-        raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
+    p = _foot_positions(positions)
     if p.shape[0] < 2:
         return 0.0
     return float(np.mean(_weighted_steps(p, height_limit)))
+
+
+def _foot_positions(positions) -> np.ndarray:
+    """``positions`` as a float64 ``(F, K, 3)`` array, or a ValueError naming the shape it has."""
+    p = np.asarray(positions, np.float64)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
+    return p
 
 
 def _weighted_steps(p, height_limit):
@@ -145,11 +151,9 @@ def foot_skating_by_contact(positions, contacts, legs, height_limit: float = 2.5
     joints → ``(on contact, in the air)``: the weighted displacement of each frame step summed where the
     joint's leg is in contact at both of its frames, and elsewhere, each over all frame steps and joints, so
     the two add up to Fv. The contacts may be another motion's (those a transfer was asked to keep)."""
-    p = np.asarray(positions, np.float64)
+    p = _foot_positions(positions)
     c = np.asarray(contacts).astype(bool)
     legs = np.asarray(legs, int)
-    if p.ndim != 3 or p.shape[-1] != 3:
-        raise ValueError(f"positions must be (frames, joints, 3), got {p.shape}")
     if c.ndim != 2 or c.shape[0] != p.shape[0]:
         raise ValueError(f"contacts must be (frames, legs) with the positions' {p.shape[0]} frames, got {c.shape}")
     if legs.shape != (p.shape[1],) or legs.min(initial=0) < 0 or legs.max(initial=0) >= c.shape[1]:
