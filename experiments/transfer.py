@@ -559,7 +559,9 @@ def _train_commands(run):
            f"--workdir runs/transfer/{run}")
     if cfg.get("manifold"):  # trained through another manifold than the bundled one
         cmd += f" --manifold {cfg['manifold']}"
-    weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items() if v != getattr(LossWeights(), k))
+    weights = "".join(f" --loss-weight {k}={v:g}" for k, v in cfg["weights"].items()
+                      if k != "style_labels" and v != getattr(LossWeights(), k))
+    weights += "".join(f" --loss-weight style.{label}={w:g}" for label, w in cfg["weights"].get("style_labels", []))
     # where a continued run started: ``init_from.path`` (``init_from_path`` in runs made before it)
     origin = cfg.get("init_from", {}).get("path") or cfg.get("init_from_path")
     if origin is None:  # the configuration's recipe, with what the command line changed

@@ -178,8 +178,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, help="data order and pairing seed (default: the configuration's)")
     s.add_argument("--checkpoint-every", type=int, help="steps between checkpoints (default: the configuration's)")
     s.add_argument("--loss-weight", action="append", default=[], metavar="NAME=VALUE",
-                   help="override one of the loss's weights (cyc, style, tj, ctt, alpha_tj, hip_rec, path_unit_cm; foot, latent: the foot-sliding and latent terms, 0 in the paper); "
-                        "repeatable; the paper's are the default")
+                   help="override one of the loss's weights (cyc, style, tj, ctt, alpha_tj, hip_rec, path_unit_cm; foot, latent, "
+                        "latent_self: terms the paper does not have, 0 there; style.LABEL: L_style's weight on the pairs "
+                        "whose style motion has LABEL, 1 in the paper); repeatable; the paper's are the default")
     s.add_argument("--init-from", metavar="W",
                    help="start from this trained generator (workdir or .msgpack) with a fresh optimiser and schedule")
     s.add_argument("--resume", action="store_true")

@@ -49,19 +49,25 @@ def cmd_train_transfer(args) -> int:
 
 def _loss_weights(weights, items):
     """``weights`` with ``NAME=VALUE`` overrides (``--loss-weight``)."""
-    names = [f.name for f in dataclasses.fields(weights)]
-    out = {}
+    names = [f.name for f in dataclasses.fields(weights) if f.name != "style_labels"]
+    out, by_label = {}, dict(weights.style_labels)
     for item in items:
         name, sep, value = item.partition("=")
-        if not sep or name not in names:
-            raise ValueError(f"--loss-weight {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}")
+        label = name.partition("style.")[2] if name.startswith("style.") else None
+        if not sep or (name not in names and not label):
+            raise ValueError(f"--loss-weight {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}, "
+                             "or style.LABEL (L_style on the pairs whose style motion has that label)")
         try:
-            out[name] = float(value)
+            number = float(value)
         except ValueError:
             raise ValueError(f"--loss-weight {item!r}: {value!r} is not a number") from None
-        if out[name] < 0 or (name == "path_unit_cm" and out[name] == 0):
+        if number < 0 or (name == "path_unit_cm" and number == 0):
             raise ValueError(f"--loss-weight {item!r}: must be {'> 0' if name == 'path_unit_cm' else '>= 0'}")
-    return dataclasses.replace(weights, **out)
+        if label:
+            by_label[label] = number
+        else:
+            out[name] = number
+    return dataclasses.replace(weights, **out, style_labels=tuple(sorted(by_label.items())))
 
 
 def cmd_train_style_classifier(args) -> int:

@@ -73,7 +73,9 @@ class LossWeights:
     ‖H_ccc − h_c‖₁ + ‖H_sss − h_s‖₁ added to L_rec (the spec's optional term; 0 in the paper).
     ``path_unit_cm``: the length unit of proj(·) in L_tj (ASSUMED; the paper does not give it). ``foot``: weight
     of the foot-sliding term L_foot, ``latent`` of the latent term L_z, ``latent_self`` of the self-consistency
-    term L_zs (departures: the paper has none of them; 0 leaves a term out of the loss)."""
+    term L_zs (departures: the paper has none of them; 0 leaves a term out of the loss). ``style_labels``:
+    ``(label, weight)`` pairs weighting L_style on the pairs whose style motion has that label (a departure;
+    the pairs of the other labels weigh 1, and empty is the paper's loss)."""
 
     cyc: float = 0.5
     style: float = 0.5
@@ -85,6 +87,10 @@ class LossWeights:
     foot: float = 0.0
     latent: float = 0.0
     latent_self: float = 0.0
+    style_labels: tuple[tuple[str, float], ...] = ()
+
+    def __post_init__(self):  # from JSON the pairs come back as lists
+        object.__setattr__(self, "style_labels", tuple((str(k), float(w)) for k, w in self.style_labels))
 
 
 def l1(a, b):
@@ -148,16 +154,22 @@ def _run(fn, model, *inputs, stack: bool = False):
     return _split(fn(model, _cat(*inputs)), len(inputs))
 
 
-def style_loss(model: TransferModel, generated, target, *, stack: bool = False):
-    """L_style between two batches of normalised motions ``(B, T, J, 12)`` (``stack``: one encoder call on both)."""
+def style_loss(model: TransferModel, generated, target, *, stack: bool = False, pair_weights=None):
+    """L_style between two batches of normalised motions ``(B, T, J, 12)`` (``stack``: one encoder call on both).
+    ``pair_weights (B,)``: each pair's squared Gram difference weighted by it (the mean over the batch of
+    w · ‖·‖², so weights of 1 give the paper's term)."""
     mu_generated, mu_target = _run(_mu, model, generated, target, stack=stack)
-    return l2(gram(mu_generated), gram(mu_target))
+    if pair_weights is None:
+        return l2(gram(mu_generated), gram(mu_target))
+    per_pair = jnp.mean((gram(mu_generated) - gram(mu_target)) ** 2, axis=(-2, -1))
+    return jnp.mean(pair_weights * per_pair)
 
 
 def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
     """``loss_fn(params, batch, rng, frozen) -> (loss, aux)`` for the shared training loop: ``frozen`` is a
     :class:`TransferModel` whose ``params`` the loop's ``params`` replace (so only the generator gets
-    gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``).
+    gradients); ``batch`` holds normalised ``x_c, h_c, x_s, h_s`` (features ``(B, T, J, 12)``, hip ``(B, T, 3)``)
+    and, where L_style is weighted by label, ``w_style (B,)``.
 
     ``stack``: run each network once per round on its inputs stacked along the batch (the four motions
     G_ccc, G_sss, G_scc, G_ssc together, then the two cycles; each encoder on the content and the style
@@ -200,7 +212,7 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
         tj = l2(H_scc, h_c) + weights.alpha_tj * l2(ground_path(H_ssc * hip_std, u), ground_path(h_c * hip_std, u))
         p_scc, p_c, p_ssc, p_s = run(lambda fd, h: _probability(fd, h * hip_std), model.fdelta, H_scc, h_c, H_ssc, h_s)
         ctt = l2(p_scc, p_c) + l2(p_ssc, p_s)
-        sty = style_loss(model, y_scc, x_s, stack=stack)
+        sty = style_loss(model, y_scc, x_s, stack=stack, pair_weights=batch.get("w_style"))
         loss = (rec + weights.hip_rec * hip_rec + weights.cyc * cyc + weights.style * sty + weights.tj * tj
                 + weights.ctt * ctt)
         aux = {"rec": rec, "rec_content": rec_content, "hip_rec": hip_rec, "cyc": cyc, "tj": tj, "ctt": ctt, "style": sty}

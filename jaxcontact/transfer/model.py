@@ -220,6 +220,10 @@ def departures(model: TransferModel) -> list[str]:
                    "paper's head predicts the whole signal)")
     paper = LossWeights()
     for k, v in ((model.info or {}).get("loss_weights") or {}).items():
+        if k == "style_labels":
+            out += [f"L_style is weighted {float(w):g} on the pairs whose style motion is {label} (the paper "
+                    "weighs every pair alike)" for label, w in v if float(w) != 1]
+            continue
         if k == "path_unit_cm" or getattr(paper, k, v) == v:
             continue
         if getattr(paper, k) == 0:  # a term the paper's loss does not have

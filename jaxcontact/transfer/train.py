@@ -31,9 +31,11 @@ class TrainingPairs:
     by_style: list  # per label, the starts of its training windows
     seed: int
     labels: tuple[str, ...] = ()
+    label_weights: np.ndarray | None = None  # (labels,) L_style's weight by the style window's label
 
     @classmethod
-    def build(cls, ds: WindowDataset, split: str, styles_from: str | None, seed: int) -> "TrainingPairs":
+    def build(cls, ds: WindowDataset, split: str, styles_from: str | None, seed: int,
+              style_labels=()) -> "TrainingPairs":
         clips = [c for c in ds.clip_ids(split)
                  if styles_from is None or ds.sources[c].take.startswith(styles_from)]
         labels = sorted({ds.sources[c].style for c in clips})
@@ -45,7 +47,16 @@ class TrainingPairs:
         all_starts = ds.window_starts(split)
         starts = all_starts[style_of_clip[all_starts[:, 0]] >= 0]
         by_style = [starts[style_of_clip[starts[:, 0]] == k] for k in range(len(labels))]
-        return cls(ds, starts, style_of_clip, by_style, seed, tuple(labels))
+        weights = None
+        if style_labels:
+            unknown = sorted({k for k, _ in style_labels} - set(labels))
+            if unknown:
+                raise ValueError(f"L_style is weighted for the style labels {unknown}, which the training pairs do "
+                                 f"not have (they have {labels})")
+            weights = np.ones(len(labels), np.float32)
+            for k, w in style_labels:
+                weights[labels.index(k)] = w
+        return cls(ds, starts, style_of_clip, by_style, seed, tuple(labels), weights)
 
     def style_partner(self, i: int) -> np.ndarray:
         rng = np.random.default_rng([self.seed, int(i)])
@@ -56,10 +67,14 @@ class TrainingPairs:
 
     def batch(self, idx, manifold: ManifoldModel) -> dict:
         c = self.ds.gather(self.starts[idx])
-        s = self.ds.gather(np.stack([self.style_partner(i) for i in idx]))
+        partners = np.stack([self.style_partner(i) for i in idx])
+        s = self.ds.gather(partners)
         mean, std, hs = (np.asarray(a) for a in (manifold.feature_mean, manifold.feature_std, manifold.hip_std))
-        return {"x_c": ((c["features"] - mean) / std).astype(np.float32), "h_c": (c["hip"] / hs).astype(np.float32),
-                "x_s": ((s["features"] - mean) / std).astype(np.float32), "h_s": (s["hip"] / hs).astype(np.float32)}
+        out = {"x_c": ((c["features"] - mean) / std).astype(np.float32), "h_c": (c["hip"] / hs).astype(np.float32),
+               "x_s": ((s["features"] - mean) / std).astype(np.float32), "h_s": (s["hip"] / hs).astype(np.float32)}
+        if self.label_weights is not None:
+            out["w_style"] = self.label_weights[self.style_of_clip[partners[:, 0]]]
+        return out
 
 
 def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactModel, workdir, cfg: TransferTrainConfig,
@@ -80,7 +95,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
         raise ValueError(f"the dataset's windows have {ds.config.window} frames, the manifold's {manifold.window}")
     saved = resumed_config(workdir, cfg.weights) if resume else None  # refused before anything is built
     ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
-    pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed)
+    pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed, cfg.weights.style_labels)
     gcfg = dataclasses.replace(cfg.model, latent_tokens=manifold.latent_shape(manifold.window)[0],
                                latent_width=manifold.latent_shape(manifold.window)[1])
     sample = np.random.default_rng(0).choice(len(pairs.starts), size=min(2048, len(pairs.starts)), replace=False)
@@ -116,7 +131,9 @@ def resumed_config(workdir, weights) -> dict | None:
         return None
     saved = workdir_config(workdir, "transfer")
     # a weight added to LossWeights after the run was made is at its default there
-    recorded = {**dataclasses.asdict(type(weights)()), **saved["weights"]} if "weights" in saved else None
+    recorded = saved.get("weights")
+    if recorded is not None and not set(recorded) - {f.name for f in dataclasses.fields(weights)}:
+        recorded = dataclasses.asdict(type(weights)(**recorded))
     if recorded is not None and recorded != dataclasses.asdict(weights):
         raise ValueError(f"{workdir} was trained with the loss weights {saved['weights']}, not "
                          f"{dataclasses.asdict(weights)}; a resumed run keeps its loss")

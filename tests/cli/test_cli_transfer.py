@@ -115,6 +115,7 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     import jax
 
     from jaxcontact import datasets
+    from jaxcontact.transfer import LossWeights
     from jaxcontact.transfer import load as load_transfer
     from jaxcontact.transfer import train_transfer
     from jaxcontact.transfer.model import param_template
@@ -156,11 +157,37 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
                  "--seed", "3", "--checkpoint-every", "10", "--resume", "--loss-weight", "style=2"]) == 2
     assert "a resumed run keeps its loss" in capsys.readouterr().err
-    assert saved["weights"]["style"] == 0.5
+    assert saved["weights"]["style"] == 0.5 and saved["weights"]["style_labels"] == []
+    assert main([*base, "--workdir", str(w2), "--loss-weight", "style.=2"]) == 2
+    assert "style.LABEL" in capsys.readouterr().err
+    assert not w2.exists()
 
+    # L_style weighted by the style motion's label (a departure): the weights each batch carries are the
+    # partner's label's, the others 1; a label the pairs lack is refused; a run saved with label weights
+    # (lists in its JSON) resumes with the same ones and refuses others
+    from jaxcontact.cli.transfer import _loss_weights
+    from jaxcontact.transfer.train import TrainingPairs, resumed_config
+
+    lw = _loss_weights(LossWeights(), ["style=100", "style.normal=3", "style.elderly=2", "style.normal=4"])
+    assert lw.style == 100.0 and lw.style_labels == (("elderly", 2.0), ("normal", 4.0))
     ds = datasets.build_dataset([data], datasets.DatasetConfig(window=first.window))
+    pairs = TrainingPairs.build(ds, "train", None, 0, (("elderly", 2.5),))
+    assert pairs.labels == ("elderly", "normal") and len(pairs.starts) == 2
+    batch = pairs.batch(np.array([0, 1, 1]), first.manifold)
+    content_label = [pairs.labels[pairs.style_of_clip[pairs.starts[i, 0]]] for i in (0, 1, 1)]
+    assert batch["w_style"].tolist() == [1.0 if c == "elderly" else 2.5 for c in content_label]  # the partner's label
+    assert "w_style" not in TrainingPairs.build(ds, "train", None, 0).batch(np.array([0]), first.manifold)
+    with pytest.raises(ValueError, match=r"style labels \['active'\], which the training pairs do not have"):
+        TrainingPairs.build(ds, "train", None, 0, (("active", 2.0),))
+    w5 = tmp_path / "w5"
+    w5.mkdir()
+    (w5 / "config.json").write_text(json.dumps({"model": "transfer", "weights": dataclasses.asdict(lw)}))
+    assert json.loads((w5 / "config.json").read_text())["weights"]["style_labels"] == [["elderly", 2.0], ["normal", 4.0]]
+    assert resumed_config(w5, lw)["model"] == "transfer"
+    with pytest.raises(ValueError, match="a resumed run keeps its loss"):
+        resumed_config(w5, dataclasses.replace(lw, style_labels=(("elderly", 2.0),)))
+
     cfg = CONFIGS["tiny"]
-    from jaxcontact.transfer import LossWeights
 
     with pytest.raises(ValueError, match="a resumed run keeps its loss"):  # the library refuses it too
         train_transfer(ds, first.manifold, first.fdelta, w, dataclasses.replace(cfg, weights=LossWeights(style=2.0)),

@@ -233,6 +233,35 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
     assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"foot": 0.0}})) == []
     latent = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"latent": 0.5}}))
     assert len(latent) == 1 and "latent term" in latent[0] and "weight 0.5" in latent[0]
+    # L_style weighted by label, as a run's JSON gives it back (lists); weights of 1 are the paper's
+    by_label = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False),
+                                          info={"loss_weights": {"style_labels": [["active", 2.0], ["normal", 1.0]]}}))
+    assert by_label == ["L_style is weighted 2 on the pairs whose style motion is active (the paper weighs every pair alike)"]
+    assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"style_labels": []}})) == []
+
+
+def test_style_loss_weighted_by_pair_against_numpy(tiny):
+    """L_style with per-pair weights: the mean over pairs of w · mean((g(μ_gen) − g(μ_target))²), the
+    frozen encoder's μ (hip zeroed, as L_style has it) from the manifold's public ``encode`` and the Gram
+    matrices in float64 numpy; weights of 1 give the paper's term."""
+    from jaxcontact.transfer import style_loss
+
+    model, clip = tiny
+    x, _ = _norm(model, clip.features[:256].reshape(4, 64, 21, 12), clip.hip[:256].reshape(4, 64, 3))
+    gen, target = x[:2], x[2:]
+    m = model.manifold
+    raw = np.asarray(x) * np.asarray(m.feature_std) + np.asarray(m.feature_mean)
+    mu = [np.asarray(M.encode(m, raw[i].reshape(64, -1))[0], np.float64)
+          for i in range(4)]
+    g = [u.T @ u / u.shape[0] for u in mu]
+    per_pair = np.array([np.mean((g[0] - g[2]) ** 2), np.mean((g[1] - g[3]) ** 2)])
+    assert per_pair.min() > 1e-4 and abs(per_pair[0] - per_pair[1]) > 0.1 * per_pair.max()
+    w = np.array([3.0, 0.5])
+    got = float(style_loss(model, gen, target, pair_weights=jnp.asarray(w, jnp.float32)))
+    assert abs(got - np.mean(w * per_pair)) < 1e-4 * np.mean(w * per_pair)
+    plain = float(style_loss(model, gen, target))
+    assert abs(plain - per_pair.mean()) < 1e-4 * per_pair.mean()
+    assert abs(float(style_loss(model, gen, target, pair_weights=jnp.ones(2))) - plain) < 1e-6 * plain
 
 
 @pytest.fixture(scope="module")
