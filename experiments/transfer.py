@@ -500,7 +500,8 @@ def cmd_bundle(args):
                                    f"validation takes left out), with {through} and the bundled f_δ frozen",
                      "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
-                     "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
+                     "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode",
+                                                     "drift_gain")},
                      "evaluated_by": ev["command"],
                      **({} if args.manifold is None else {"manifold_made_by": json_load(
                          Path(args.manifold).with_suffix(".json"))["info"]["command"]})},
@@ -516,6 +517,8 @@ def cmd_bundle(args):
         card = run_dir("transfer", args.run if kind == "transfer" else f"classifier-{args.classifier}") / "card.json"
         write_json(card, cards[kind])
         named = ["--manifold", str(args.manifold)] if kind == "transfer" and args.manifold is not None else []
+        if kind == "transfer" and args.drift_gain is not None:  # the gain its numbers were measured at
+            named += ["--drift-gain", f"{args.drift_gain:g}"]
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out), *named],
                        check=True)
         record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
@@ -533,7 +536,8 @@ def cmd_recard(args):
 
     _, suffix = _variant(args)
     ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
-    held = {"held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split")},
+    held = {"held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode",
+                                            "drift_gain")},
             "evaluated_by": ev["command"]}
     card_path = run_dir("transfer", args.run) / "card.json"
     write_json(card_path, {**json_load(card_path), **held})
@@ -626,9 +630,12 @@ def main():
     s.add_argument("--classifier", default="default")
     s.add_argument("--manifold", metavar="FILE", help="the manifold file in the package, exported from the run's "
                    "manifold workdir, that the bundled generator names (its evaluation read from eval_test_manifold-<stem>.json)")
+    s.add_argument("--drift-gain", type=float, help="the drift gain the generator's file carries, its evaluation "
+                   "read from eval_test_k<K>.json (default: the manifold's own)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
+    s.add_argument("--drift-gain", type=float, help="as for bundle")
     s = sub.add_parser("lock-select")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)

@@ -101,6 +101,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
+    from . import manifold as manifold_module
     from .manifold import decoded_motion, project_clip
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
@@ -113,6 +114,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     say("loading the bundled models")
     model = transfer.load()
     m, fd = model.manifold, model.fdelta
+    # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
+    m_own = manifold_module.load()
     clf = clf_mod.load()
     frames = int(round(seconds * 30))
     if frames < m.window:
@@ -154,10 +157,11 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     items: list[DemoItem] = []
     written: dict[str, object] = {}
 
-    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn, lock_feet=False):
-        """Reconstruct ``feats`` along ``hip`` from ``base``'s start (the feet locked on f_δ(hip) if asked),
-        write BVH, measure, render."""
-        motion = decoded_motion(m, clips[base], feats, hip, "velocity", m.drift_gain)
+    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn, lock_feet=False, through=m):
+        """Reconstruct ``feats`` along ``hip`` from ``base``'s start at the drift gain of ``through`` (the
+        generator's model, or the manifold's own for the manifold's items; the feet locked on f_δ(hip) if
+        asked), write BVH, measure, render."""
+        motion = decoded_motion(through, clips[base], feats, hip, "velocity", through.drift_gain)
         if lock_feet:
             motion = transfer.lock_output_feet(model, clips[base], motion, hip)
         motion = onto_skeleton(originals[base], motion)
@@ -234,7 +238,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     say("speed × 1.5")
     c = clips["content"]
     hip15 = np.asarray(control.scale_speed(c.hip, 1.5))
-    f = np.asarray(control.decode_along_jit(m, c.features, c.hip, hip15))
+    f = np.asarray(control.decode_along_jit(m_own, c.features, c.hip, hip15))
 
     def speed_metrics(clip):
         p, r = _pr(clip.contacts, c.contacts)
@@ -242,13 +246,13 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "contacts vs input (P / R)": [round(p, 3), round(r, 3)]}
 
     finish("speed_1.5", "Speed × 1.5", "The normal walk's own latents decoded along its hip with the ground speed "
-           "scaled by 1.5 (turning kept).", "control", "content", f, hip15, ["content"], speed_metrics)
+           "scaled by 1.5 (turning kept).", "control", "content", f, hip15, ["content"], speed_metrics, through=m_own)
 
     say("hip swap: the elderly walk along the normal walk's hip")
     e = clips["elderly"]
     n = min(len(e.hip), len(c.hip))  # the donor hip cut to the clip (replace_hip refuses a shorter one)
     hip_sw = np.asarray(control.replace_hip(e.hip[:n], c.hip))
-    f = np.asarray(control.decode_along_jit(m, e.features[:n], e.hip[:n], hip_sw))
+    f = np.asarray(control.decode_along_jit(m_own, e.features[:n], e.hip[:n], hip_sw))
 
     def swap_metrics(clip):
         p, r = _pr(clip.contacts, c.contacts)
@@ -258,11 +262,12 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "P(elderly)": round(prob, 3), "classified as": top}
 
     finish("hip_swap", "Hip swap", "The elderly walk's latents decoded along the normal walk's hip: timing and "
-           "path follow the donor hip.", "control", "elderly", f, hip_sw, ["elderly", "content"], swap_metrics)
+           "path follow the donor hip.", "control", "elderly", f, hip_sw, ["elderly", "content"], swap_metrics,
+           through=m_own)
 
     say("contact edit: switch the leading leg (Eq. 6)")
     target = control.switch_legs(c.contacts.astype(np.float32))
-    f, h_hat, predicted, rep = control.edit_contacts(m, fd, c.features, c.hip, target)
+    f, h_hat, predicted, rep = control.edit_contacts(m_own, fd, c.features, c.hip, target)
     f, h_hat = np.asarray(f), np.asarray(h_hat)
 
     def edit_metrics(clip):
@@ -274,11 +279,11 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
 
     finish("switch_legs", "Contact edit: legs switched", "Eq. 6 through f_δ, no reference motion: the left foot "
            "steps when the right one did and the other way round.", "control", "content", f, h_hat, ["content"],
-           edit_metrics)
+           edit_metrics, through=m_own)
 
     say("projection of a raw clip")
     r_ = clips["raw"]
-    f = project_clip(m, r_.features, r_.hip)
+    f = project_clip(m_own, r_.features, r_.hip)
 
     def proj_metrics(clip):
         p, r = _pr(clip.contacts, r_.contacts)
@@ -287,7 +292,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "foot skating Fv (input, output)": [round(fv(r_), 3), round(fv(clip), 3)]}
 
     finish("projection", "Projection onto the manifold", "A raw dataset-1 walk encoded and decoded along its own "
-           "hip (clean-up).", "control", "raw", f, None, ["raw"], proj_metrics)
+           "hip (clean-up).", "control", "raw", f, None, ["raw"], proj_metrics, through=m_own)
 
     say("film strips and the contact timeline")
     strips = []
@@ -303,6 +308,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
 
     manifest = {"items": [dataclasses.asdict(i) for i in items], "timeline": "timeline.png", "strips": strips,
                 "clips": DEMO_CLIPS, "generator_departures": transfer.departures(model),
+                "drift_gain": {"generator": float(m.drift_gain), "manifold": float(m_own.drift_gain)},
                 "seconds_of_motion": seconds, "index": "index.html",
                 "wall_seconds": round(time.perf_counter() - t_start, 1)}
     write_index(out, manifest)
@@ -337,8 +343,9 @@ def write_index(out, manifest: dict) -> Path:
              "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
              "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>",
              "<p>Where this departs from the paper: the bundled models are reduced <code>cpu</code> configurations; every "
-             "motion is reconstructed from its velocities with the manifold's drift gain k = 0.05 (the paper's rule is "
-             "k = 0); the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
+             f"motion is reconstructed from its velocities with a drift gain (the paper's rule is k = 0): the generator's "
+             f"outputs at the k = {manifest.get('drift_gain', {}).get('generator', 0.05):g} its file carries, the "
+             f"manifold's own items at its k = {manifest.get('drift_gain', {}).get('manifold', 0.05):g}; the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
              "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
              "frame from h)" + "".join(f"; {esc(d)}" for d in manifest.get("generator_departures", ())) +
              ". The project README reports the paper's rule beside each of these on held-out data.</p>"]

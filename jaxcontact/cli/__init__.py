@@ -309,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--checkpoint", required=True, metavar="W", help="the training workdir")
     s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
     s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")
-    s.add_argument("--drift-gain", type=float, metavar="K", help="manifold: the drift gain the model carries")
+    s.add_argument("--drift-gain", type=float, metavar="K", help="manifold, transfer: the drift gain the model reconstructs at (a transfer file records its own)")
     s.add_argument("--manifold", metavar="FILE.msgpack",
                    help="transfer: a manifold file beside OUT, exported from the manifold workdir the generator was "
                         "trained with, to name instead of writing a copy (its weights must be that manifold's)")

@@ -232,8 +232,8 @@ def cmd_export(args) -> int:
     if args.manifold is not None and args.model != "transfer":
         raise UsageError("--manifold applies to the transfer generator")
     if args.model in ("transfer", "style-classifier"):
-        if args.drift_gain is not None or args.step is not None:
-            raise UsageError("--drift-gain and --step apply to manifolds")
+        if args.step is not None or (args.drift_gain is not None and args.model != "transfer"):
+            raise UsageError("--step applies to manifolds, --drift-gain to manifolds and the transfer generator")
         return _export_transfer_stage(args, card)
     if args.model == "fdelta":
         if args.drift_gain is not None:
@@ -299,6 +299,12 @@ def _export_transfer_stage(args, card) -> int:
             names.append(src.name if same_folder else None)  # None: a copy is written beside the output
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
+        model = model.with_drift_gain(args.drift_gain)  # its outputs' gain, recorded in its file
+        held = card.get("held_out", {})
+        if "drift_gain" in held and float(held["drift_gain"]) != float(model.manifold.drift_gain):
+            raise UsageError(f"the card's held-out numbers were evaluated at drift gain {held['drift_gain']:g}, the "
+                             f"generator would reconstruct at {model.manifold.drift_gain:g} (--drift-gain): a bundled "
+                             "model carries the numbers of its own gain")
         model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
         model.save(out, manifold_file=names[0], fdelta_file=names[1])
     print(f"{out}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")

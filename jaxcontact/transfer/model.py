@@ -103,7 +103,9 @@ class TransferModel:
         """``path`` (.msgpack: the generator's parameters) and ``path.json`` (its configuration, encoder
         statistics, model card). The manifold and f_δ it works through are either named (``manifold_file``,
         ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
-        written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``."""
+        written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records the
+        drift gain this model reconstructs its outputs at (its manifold's, or what :meth:`with_drift_gain`
+        set), and :func:`load` gives it back at that gain, whatever gain the manifold file itself carries."""
         path = Path(path)
         base = path.with_suffix("")
         if manifold_file is None:
@@ -119,7 +121,7 @@ class TransferModel:
         meta = {"model": "transfer", "model_config": dataclasses.asdict(self.config),
                 "encoder_mean": np.asarray(self.encoder_mean).tolist(),
                 "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
-                "fdelta_file": fdelta_file, "info": self.info.to_dict()}
+                "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "info": self.info.to_dict()}
         save_bundle(path, params, meta, indent=None)
 
 
@@ -246,7 +248,9 @@ def config_from_json(d: dict) -> GeneratorConfig:
 
 def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     """A training workdir (its latest checkpoint or ``step``; the manifold and f_δ it was trained with,
-    unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default."""
+    unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default. A file
+    gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
+    own); a workdir at its manifold's."""
     from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_TRANSFER
@@ -271,5 +275,6 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         params, _ = load_bundle(path, param_template(cfg, graph, manifold.num_joints, manifold.window))
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
         info = meta.get("info", {})
-    return TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
-                         np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info)
+    model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
+                          np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info)
+    return model.with_drift_gain(None if path.is_dir() else meta.get("drift_gain"))

@@ -229,3 +229,16 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert not (out / "g.manifold.msgpack").exists()
     back = load_transfer(out / "g.msgpack")
     assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(back), leaves(first)))
+    assert back.manifold.drift_gain == M.load().drift_gain == 0.05  # the manifold's own, recorded
+    # a generator file carries the drift gain its outputs are reconstructed at, over its manifold file's
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
+                 "--drift-gain", "0.1", "-o", str(out / "g1.msgpack")]) == 0
+    assert json.loads((out / "g1.json").read_text())["drift_gain"] == 0.1
+    assert load_transfer(out / "g1.msgpack").manifold.drift_gain == 0.1 and M.load(out / "m.msgpack").drift_gain == 0.05
+    assert load_transfer(out / "g1.msgpack").with_drift_gain(0.0).manifold.drift_gain == 0.0
+    (out / "card.json").write_text(json.dumps({"held_out": {"drift_gain": 0.05}}))
+    capsys.readouterr()
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--drift-gain",
+                 "0.1", "--card", str(out / "card.json"), "-o", str(out / "g2.msgpack")]) == 2
+    assert "evaluated at drift gain 0.05" in capsys.readouterr().err and not (out / "g2.msgpack").exists()
+    assert main(["export", "style-classifier", "--checkpoint", str(w), "--drift-gain", "0.1", "-o", str(out / "c.msgpack")]) == 2

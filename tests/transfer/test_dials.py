@@ -5,10 +5,11 @@ own quantity monotonically over 0, 0.25, 0.5, 0.75, 1 while the other two stay w
 weight-0 values. A probability or an F1 score near 0 cannot stay within 20 % of itself, so for those
 (values in [0, 1]) the allowance is 20 % of the weight-0 value or 0.05, whichever is larger.
 
-Two of the six "stays" checks fail on this pair and are kept as strict expected failures: the trajectory
-dial takes the contact agreement with the exhausted walk from 0.133 to 0.059 (the hip carries timing too),
-and the contact dial at 0.5 gives the exhausted style a mean probability of 0.236 over the four windows (0
-at 0, 0.25, 0.75 and 1; the classifier judges the animation, re-encoded as the data are). The same
+Three of the six "stays" checks fail on this pair and are kept as strict expected failures: the
+trajectory dial gives the exhausted style a mean probability of 0.755 over the four windows at 1 (0 at 0:
+the exhausted walk's hip carries its style), the contact dial 0.25 at 0.75 and 1, and the style dial takes
+the contact agreement with the exhausted walk from 0.100 to 0.167 (the classifier judges the animation,
+re-encoded as the data are). The same
 quantities over 64 test pairs are in experiments/results/transfer/."""
 
 import numpy as np
@@ -24,7 +25,7 @@ OWN = {"style": "style_probability", "contact": "contact_f1_vs_contact_motion",
        "trajectory": "path_cm_to_trajectory_motion"}
 RISES = {"style_probability": True, "contact_f1_vs_contact_motion": True, "path_cm_to_trajectory_motion": False}
 FLOOR = {"style_probability": 0.05, "contact_f1_vs_contact_motion": 0.05, "path_cm_to_trajectory_motion": 0.0}
-UNMET = {("trajectory", "contact_f1_vs_contact_motion"), ("contact", "style_probability")}
+UNMET = {("trajectory", "style_probability"), ("contact", "style_probability"), ("style", "contact_f1_vs_contact_motion")}
 
 
 def _windows(clip, T, n=4):
