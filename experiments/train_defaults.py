@@ -12,17 +12,18 @@ Stages, each a list of the committed commands the bundled models were made with 
    gain chosen on validation takes (``experiments/manifold_select.py``; the gain is read from the selection
    it writes), exported with its card.
 3. ``classifier``: the style classifier (``jaxcontact train-style-classifier``) and its held-out accuracy.
-4. ``transfer``: the ``cpu`` generator trained with the bundled manifold and f_δ frozen (so after stages 1-2)
-   (``jaxcontact train-transfer``) and its held-out evaluation (the paper's hip head), then that run continued
-   with the two departures the bundled generator has (``--init-from``: 2,500 steps with a residual hip head,
-   then 400 with the style loss weighted 100) and its evaluation, then both it and the classifier exported into the package with their
-   cards and the test suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
+4. ``transfer``: the generator trained with the bundled manifold and f_δ frozen (so after stages 1-2)
+   (``jaxcontact train-transfer``): the ``cpu-residual`` configuration from a random start (3,000 steps), then
+   six 400-step stages continued with ``--init-from``, the style loss weighted 100 in the first four and 300
+   in the last two (the departures the bundled generator has), its held-out evaluation at the drift gain its
+   file carries (0.1), then both it and the classifier exported into the package with their cards and the test
+   suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
 
 Training commands resume from their workdirs in ``runs/`` (orbax checkpoints), so a stopped run picks up
 where it was; a stage that finished is recorded in ``runs/train_defaults.json`` with the SHA-256 of the files
 it wrote and is skipped next time (``--force`` reruns it). Every model trained here on Bandai-Namco data is
-CC BY-NC 4.0, as the data; the cards say so. The generator's three runs took 62 + 52 + 9.5 min on this project's
-2-core CPU; the manifold's 12,000 steps are the longest stage (run in resumed parts; its log is in
+CC BY-NC 4.0, as the data; the cards say so. The generator's seven runs took 117.9 min in all on this project's
+2-core CPU (63.7 min, then 8.3-9.4 min per stage); the manifold's 12,000 steps are the longest stage (run in resumed parts; its log is in
 ``experiments/results/manifold/sequence-cpu/``).
 """
 
@@ -41,9 +42,15 @@ from jaxcontact.io.storage import atomic_write
 MODELS = ROOT / "jaxcontact" / "data" / "models"
 STATE = RUNS / "train_defaults.json"
 STAGES = ("fdelta", "manifold", "classifier", "transfer")
-# the bundled generator: the cpu run (the paper's head) continued with a residual hip head, then with the style
-# loss weighted 100: two departures (experiments/results/transfer/README.md)
-BUNDLED_TRANSFER = "runs/transfer/cpu-residual-then-style"
+# the bundled generator: the residual hip head from a random start, then six style stages (L_style 100 four
+# times, then 300 twice), reconstructed at drift gain 0.1: three departures (experiments/results/transfer/README.md)
+BASE_TRANSFER = "runs/transfer/cpu-residual-scratch4"
+STYLE_STAGES = [("cpu-residual-scratch4-then-style2", 2, 100), ("cpu-residual-scratch4-then-style3", 3, 100),
+                ("cpu-residual-scratch4-then-style4", 4, 100), ("cpu-residual-scratch4-then-style5", 5, 100),
+                ("cpu-residual-scratch4-then-style5-style300", 6, 300),
+                ("cpu-residual-scratch4-then-style5-style300-2", 7, 300)]
+BUNDLED_TRANSFER = f"runs/transfer/{STYLE_STAGES[-1][0]}"
+TRANSFER_DRIFT_GAIN = "0.1"  # chosen on the validation pairs (the results README, "The bundled generator, inside the budget")
 PY = sys.executable
 
 
@@ -92,19 +99,22 @@ def stage_commands(stage: str):
                       _resume("runs/classifier/default")],
                 [PY, "experiments/transfer.py", "classifier", "--run", "default"]], []
     if stage == "transfer":
-        return [jc + ["train-transfer", *_data_args(), "--config", "cpu", "--workdir", "runs/transfer/cpu",
-                      _resume("runs/transfer/cpu")],
-                [PY, "experiments/transfer.py", "eval", "--run", "cpu"],
-                jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "2500", "--learning-rate",
-                      "3e-4", "--warmup-steps", "100", "--seed", "1", "--workdir", "runs/transfer/cpu-residual",
-                      _resume("runs/transfer/cpu-residual", init_from="runs/transfer/cpu")],
-                jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "400", "--learning-rate",
-                      "3e-4", "--warmup-steps", "50", "--seed", "2", "--loss-weight", "style=100", "--workdir",
-                      BUNDLED_TRANSFER, _resume(BUNDLED_TRANSFER, init_from="runs/transfer/cpu-residual")],
-                [PY, "experiments/transfer.py", "eval", "--run", Path(BUNDLED_TRANSFER).name],
-                [PY, "experiments/transfer.py", "bundle", "--run", Path(BUNDLED_TRANSFER).name, "--classifier", "default"]
-                ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
-                    "style_classifier_bandai.json"]
+        cmds = [jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "3000", "--workdir",
+                      BASE_TRANSFER, _resume(BASE_TRANSFER)]]
+        prev = BASE_TRANSFER
+        for name, seed, weight in STYLE_STAGES:
+            work = f"runs/transfer/{name}"
+            cmds.append(jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "400",
+                              "--learning-rate", "3e-4", "--warmup-steps", "50", "--seed", str(seed), "--loss-weight",
+                              f"style={weight}", "--workdir", work, _resume(work, init_from=prev)])
+            prev = work
+        run = Path(BUNDLED_TRANSFER).name
+        return cmds + [
+            [PY, "experiments/transfer.py", "eval", "--run", run, "--drift-gain", TRANSFER_DRIFT_GAIN],
+            [PY, "experiments/transfer.py", "bundle", "--run", run, "--classifier", "default", "--drift-gain",
+             TRANSFER_DRIFT_GAIN]
+        ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
+            "style_classifier_bandai.json"]
     raise ValueError(f"unknown stage {stage!r}; the stages are {STAGES}")
 
 
