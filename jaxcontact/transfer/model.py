@@ -105,7 +105,8 @@ class TransferModel:
         ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
         written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records the
         drift gain this model reconstructs its outputs at (its manifold's, or what :meth:`with_drift_gain`
-        set), and :func:`load` gives it back at that gain, whatever gain the manifold file itself carries."""
+        set), and :func:`load` gives it back at that gain, whatever gain the manifold file itself carries (unless
+        the caller hands it another manifold)."""
         path = Path(path)
         base = path.with_suffix("")
         if manifold_file is None:
@@ -250,10 +251,11 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     """A training workdir (its latest checkpoint or ``step``; the manifold and f_δ it was trained with,
     unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default. A file
     gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
-    own); a workdir at its manifold's."""
+    own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's."""
     from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_TRANSFER
+    own_manifold = manifold is None
     if path.is_dir():
         meta = workdir_config(path, "transfer")
         manifold = manifold if manifold is not None else mm.load(meta["manifold"])
@@ -277,4 +279,4 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         info = meta.get("info", {})
     model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
                           np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info)
-    return model.with_drift_gain(None if path.is_dir() else meta.get("drift_gain"))
+    return model.with_drift_gain(meta.get("drift_gain") if own_manifold and not path.is_dir() else None)
