@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--contact-weight", type=float, default=0.0, metavar="W", help="0: the content's contact timing")
     s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
-    s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
+    s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--split", choices=("test", "val", "train"), default="test")
     s.add_argument("--pairs", type=int, default=256)
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the manifold's own)")
+    s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
     s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"), help="lock the outputs' feet by IK on f_δ(H) of the output "
                    "(fdelta), on the content's contacts (content), on the unlocked animation's own labels (self) or on either of "
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
