@@ -276,6 +276,15 @@ def _same_manifold(path: Path, trained, out: Path) -> str:
     return path.name
 
 
+def _check_card_gain(card, gain) -> None:
+    """A generator's card must carry held-out numbers measured at the drift gain it reconstructs at."""
+    held = card.get("held_out", {})
+    if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
+        raise UsageError(f"the card's held-out numbers were evaluated at drift gain {held['drift_gain']:g}, the "
+                         f"generator would reconstruct at {gain:g} (--drift-gain): a bundled model carries the "
+                         "numbers of its own gain")
+
+
 def _export_transfer_stage(args, card) -> int:
     """The generator (with references to, or copies of, the manifold and f_δ it was trained with) or the
     style classifier."""
@@ -290,6 +299,8 @@ def _export_transfer_stage(args, card) -> int:
         model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
         model.save(out)
     else:
+        if args.drift_gain is not None:  # refused before the workdir is read
+            _check_card_gain(card, args.drift_gain)
         model = transfer.load(args.checkpoint)
         meta = workdir_config(args.checkpoint, "transfer")
         names = []
@@ -300,11 +311,7 @@ def _export_transfer_stage(args, card) -> int:
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
         model = model.with_drift_gain(args.drift_gain)  # its outputs' gain, recorded in its file
-        held = card.get("held_out", {})
-        if "drift_gain" in held and float(held["drift_gain"]) != float(model.manifold.drift_gain):
-            raise UsageError(f"the card's held-out numbers were evaluated at drift gain {held['drift_gain']:g}, the "
-                             f"generator would reconstruct at {model.manifold.drift_gain:g} (--drift-gain): a bundled "
-                             "model carries the numbers of its own gain")
+        _check_card_gain(card, model.manifold.drift_gain)
         model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
         model.save(out, manifold_file=names[0], fdelta_file=names[1])
     print(f"{out}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")

@@ -234,9 +234,10 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "--drift-gain", "0.1", "-o", str(out / "g1.msgpack")]) == 0
     assert json.loads((out / "g1.json").read_text())["drift_gain"] == 0.1
-    assert load_transfer(out / "g1.msgpack").manifold.drift_gain == 0.1 and M.load(out / "m.msgpack").drift_gain == 0.05
-    assert load_transfer(out / "g1.msgpack").with_drift_gain(0.0).manifold.drift_gain == 0.0
-    assert load_transfer(out / "g1.msgpack", manifold=M.load()).manifold.drift_gain == 0.05  # a manifold handed in keeps its own
+    g1 = load_transfer(out / "g1.msgpack")
+    assert g1.manifold.drift_gain == 0.1 and M.load(out / "m.msgpack").drift_gain == 0.05
+    assert g1.with_drift_gain(0.0).manifold.drift_gain == 0.0
+    assert load_transfer(out / "g1.msgpack", manifold=back.manifold).manifold.drift_gain == 0.05  # a manifold handed in keeps its own
     (out / "card.json").write_text(json.dumps({"held_out": {"drift_gain": 0.05}}))
     capsys.readouterr()
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--drift-gain",
