@@ -276,6 +276,23 @@ def _same_manifold(path: Path, trained, out: Path) -> str:
     return path.name
 
 
+def _loss_weight_stages(workdir) -> list[dict]:
+    """The loss weights and steps of each run in a generator's chain of ``--init-from`` workdirs, first run
+    first (as far back as the workdirs are here)."""
+    from ..training import workdir_config
+
+    stages, seen, path = [], set(), Path(workdir)
+    while path.is_dir() and (path / "config.json").is_file() and path.resolve() not in seen:
+        seen.add(path.resolve())
+        meta = workdir_config(path, "transfer")
+        stages.insert(0, {"steps": int(meta["train"]["steps"]), "weights": meta.get("weights", {})})
+        origin = (meta.get("init_from") or {}).get("path")
+        if origin is None:
+            break
+        path = Path(origin)
+    return stages
+
+
 def _check_card_gain(card, gain) -> None:
     """A generator's card must carry held-out numbers measured at the drift gain it reconstructs at."""
     held = card.get("held_out", {})
@@ -312,7 +329,10 @@ def _export_transfer_stage(args, card) -> int:
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
         model = model.with_drift_gain(args.drift_gain)  # its outputs' gain, recorded in its file
         _check_card_gain(card, model.manifold.drift_gain)
-        model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
+        stages = _loss_weight_stages(args.checkpoint)
+        info = {**{k: v for k, v in model.info.items() if k != "workdir"},
+                **({"loss_weights_by_stage": stages} if len(stages) > 1 else {})}
+        model = dataclasses.replace(model, info={**info, **card})
         model.save(out, manifold_file=names[0], fdelta_file=names[1])
     print(f"{out}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
     return 0

@@ -213,8 +213,9 @@ def param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames
 
 def departures(model: TransferModel) -> list[str]:
     """How this generator departs from the paper's method, from its configuration and the loss weights it
-    was trained with (``info["loss_weights"]``, recorded by training and carried into exported files):
-    one sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
+    was trained with (``info["loss_weights"]``, recorded by training and carried into exported files, and
+    ``info["loss_weights_by_stage"]``, the runs of its ``--init-from`` chain that export records): one
+    sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
     from .losses import LossWeights
 
     out = []
@@ -222,7 +223,19 @@ def departures(model: TransferModel) -> list[str]:
         out.append("the hip head predicts a correction to the hip signal the trajectory code was made from (the "
                    "paper's head predicts the whole signal)")
     paper = LossWeights()
+    stages = (model.info or {}).get("loss_weights_by_stage") or []
     for k, v in ((model.info or {}).get("loss_weights") or {}).items():
+        values = [st["weights"].get(k, getattr(paper, k, v)) for st in stages]
+        if k not in ("style_labels", "path_unit_cm") and len({float(x) for x in values}) > 1:  # changed along the chain
+            runs = []  # consecutive runs of one weight merged
+            for x, st in zip(values, stages):
+                if runs and runs[-1][0] == float(x):
+                    runs[-1][1] += int(st["steps"])
+                else:
+                    runs.append([float(x), int(st["steps"])])
+            steps = ", then ".join(f"{x:g} for {n:,} steps" for x, n in runs)
+            out.append(f"the {k} loss term is weighted {steps} (the paper: {getattr(paper, k):g})")
+            continue
         if k == "style_labels":
             out += [f"L_style is weighted {float(w):g} on the pairs whose style motion is {label} (the paper "
                     "weighs every pair alike)" for label, w in v if float(w) != 1]

@@ -244,3 +244,24 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
                  "0.1", "--card", str(out / "card.json"), "-o", str(out / "g2.msgpack")]) == 2
     assert "evaluated at drift gain 0.05" in capsys.readouterr().err and not (out / "g2.msgpack").exists()
     assert main(["export", "style-classifier", "--checkpoint", str(w), "--drift-gain", "0.1", "-o", str(out / "c.msgpack")]) == 2
+
+
+def test_export_reads_the_loss_weights_of_each_run_in_an_init_from_chain(tmp_path):
+    """The runs a generator was continued through, first run first, from their config.json files (the
+    chain stops where a workdir is not here)."""
+    from jaxcontact.cli.models import _loss_weight_stages
+
+    def run(name, steps, style, origin=None):
+        (tmp_path / name).mkdir()
+        meta = {"model": "transfer", "train": {"steps": steps}, "weights": {"style": style},
+                **({"init_from": {"path": str(tmp_path / origin), "step": 1}} if origin else {})}
+        (tmp_path / name / "config.json").write_text(json.dumps(meta))
+
+    run("a", 3000, 0.5)
+    run("b", 400, 100.0, "a")
+    run("c", 400, 300.0, "b")
+    run("d", 200, 300.0, "gone")
+    assert _loss_weight_stages(tmp_path / "c") == [{"steps": 3000, "weights": {"style": 0.5}},
+                                                   {"steps": 400, "weights": {"style": 100.0}},
+                                                   {"steps": 400, "weights": {"style": 300.0}}]
+    assert _loss_weight_stages(tmp_path / "d") == [{"steps": 200, "weights": {"style": 300.0}}]

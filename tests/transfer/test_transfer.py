@@ -238,6 +238,13 @@ def test_departures_name_the_residual_head_and_reweighted_losses():
                                           info={"loss_weights": {"style_labels": [["active", 2.0], ["normal", 1.0]]}}))
     assert by_label == ["L_style is weighted 2 on the pairs whose style motion is active (the paper weighs every pair alike)"]
     assert departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={"loss_weights": {"style_labels": []}})) == []
+    # a chain of runs (export records each run's weights): the stages of one weight merged, in order
+    chain = [{"steps": 3000, "weights": {"style": 0.5, "cyc": 0.5}}] + [{"steps": 400, "weights": {"style": 100.0}}] * 4 + [
+        {"steps": 400, "weights": {"style": 300.0}}] * 2
+    staged = departures(SimpleNamespace(config=SimpleNamespace(hip_residual=False), info={
+        "loss_weights": {"style": 300.0, "cyc": 0.5}, "loss_weights_by_stage": chain}))
+    assert staged == ["the style loss term is weighted 0.5 for 3,000 steps, then 100 for 1,600 steps, then 300 for 800 "
+                      "steps (the paper: 0.5)"]
 
 
 def test_style_loss_weighted_by_pair_against_numpy(tiny):
