@@ -481,6 +481,10 @@ def _feet_positions(model, content, style, feet, batch=32):
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
+# what a generator's card carries of its test evaluation
+HELD_OUT_KEYS = ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode", "drift_gain")
+
+
 def cmd_bundle(args):
     """Export the generator and the classifier into the package with their model cards, then record the
     numbers the test suite re-checks on its small subset of held-out takes."""
@@ -500,8 +504,7 @@ def cmd_bundle(args):
                                    f"validation takes left out), with {through} and the bundled f_δ frozen",
                      "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
-                     "held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode",
-                                                     "drift_gain")},
+                     "held_out": {k: ev[k] for k in HELD_OUT_KEYS},
                      "evaluated_by": ev["command"],
                      **({} if args.manifold is None else {"manifold_made_by": json_load(
                          Path(args.manifold).with_suffix(".json"))["info"]["command"]})},
@@ -536,8 +539,7 @@ def cmd_recard(args):
 
     _, suffix = _variant(args)
     ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
-    held = {"held_out": {k: ev[k] for k in ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode",
-                                            "drift_gain")},
+    held = {"held_out": {k: ev[k] for k in HELD_OUT_KEYS},
             "evaluated_by": ev["command"]}
     card_path = run_dir("transfer", args.run) / "card.json"
     write_json(card_path, {**json_load(card_path), **held})

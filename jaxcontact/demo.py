@@ -331,6 +331,9 @@ def write_index(out, manifest: dict) -> Path:
     groups: dict[str, list] = {}
     for it in manifest["items"]:
         groups.setdefault(it["group"], []).append(it)
+    k = manifest.get("drift_gain")
+    gains = (f": the generator's outputs at the k = {k['generator']:g} its file carries, the manifold's own items at "
+             f"its k = {k['manifold']:g}") if k else ""
     parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
              "<title>jaxcontact demo</title>",
              "<style>body{font-family:sans-serif;margin:1.5em;color:#222}"
@@ -343,9 +346,8 @@ def write_index(out, manifest: dict) -> Path:
              "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
              "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>",
              "<p>Where this departs from the paper: the bundled models are reduced <code>cpu</code> configurations; every "
-             f"motion is reconstructed from its velocities with a drift gain (the paper's rule is k = 0): the generator's "
-             f"outputs at the k = {manifest.get('drift_gain', {}).get('generator', 0.05):g} its file carries, the "
-             f"manifold's own items at its k = {manifest.get('drift_gain', {}).get('manifold', 0.05):g}; the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
+             "motion is reconstructed from its velocities with a drift gain (the paper's rule is k = 0)" + gains +
+             "; the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
              "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
              "frame from h)" + "".join(f"; {esc(d)}" for d in manifest.get("generator_departures", ())) +
              ". The project README reports the paper's rule beside each of these on held-out data.</p>"]

@@ -328,7 +328,8 @@ def _export_transfer_stage(args, card) -> int:
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
         model = model.with_drift_gain(args.drift_gain)  # its outputs' gain, recorded in its file
-        _check_card_gain(card, model.manifold.drift_gain)
+        if args.drift_gain is None:  # the manifold's own, known once the workdir is read
+            _check_card_gain(card, model.manifold.drift_gain)
         stages = _loss_weight_stages(args.checkpoint)
         info = {**{k: v for k, v in model.info.items() if k != "workdir"},
                 **({"loss_weights_by_stage": stages} if len(stages) > 1 else {})}

@@ -159,10 +159,8 @@ def style_loss(model: TransferModel, generated, target, *, stack: bool = False, 
     ``pair_weights (B,)``: each pair's squared Gram difference weighted by it (the mean over the batch of
     w · ‖·‖², so weights of 1 give the paper's term)."""
     mu_generated, mu_target = _run(_mu, model, generated, target, stack=stack)
-    if pair_weights is None:
-        return l2(gram(mu_generated), gram(mu_target))
     per_pair = jnp.mean((gram(mu_generated) - gram(mu_target)) ** 2, axis=(-2, -1))
-    return jnp.mean(pair_weights * per_pair)
+    return jnp.mean(per_pair if pair_weights is None else pair_weights * per_pair)
 
 
 def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
