@@ -333,7 +333,28 @@ def restore_params(workdir, template_params, step=None):
         kept = sorted(mngr.all_steps())
         mngr.close()
         raise FileNotFoundError(f"no checkpoint of step {step} in {workdir / 'checkpoints'} (kept: {kept})")
-    restored = mngr.restore(step, args=ocp.args.StandardRestore())
-    mngr.close()
+    # the checkpoint's own parameter tree, from its metadata, must be the template's
+    saved = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False),
+                                  item_handlers=ocp.StandardCheckpointHandler())
+    try:
+        tree = saved.item_metadata(step).tree.get("params", {})
+    finally:
+        saved.close()
+    got = {jax.tree_util.keystr(k): tuple(m.shape) for k, m in jax.tree_util.tree_leaves_with_path(tree)}
+    want = {jax.tree_util.keystr(k): tuple(np.shape(t)) for k, t in jax.tree_util.tree_leaves_with_path(template_params)}
+    if got != want:
+        mngr.close()
+        bad = sorted(set(want) ^ set(got)) or [k for k in want if want[k] != got[k]]
+        raise ValueError(f"the checkpoint of step {step} in {workdir / 'checkpoints'} does not hold this model's "
+                         f"parameters ({len(bad)} differ; first params{bad[0]}: this model's {want.get(bad[0])}, "
+                         f"the checkpoint's {got.get(bad[0])})")
+    # then the parameters alone, not the optimiser's state beside them (0.6 s in all against 1.1 s for the
+    # tiny generator's checkpoint, 191 of its 576 arrays)
+    item = {"params": jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(np.shape(t), t.dtype), template_params)}
+    restore_args = jax.tree_util.tree_map(lambda _: ocp.RestoreArgs(restore_type=np.ndarray), item)
+    try:
+        restored = mngr.restore(step, args=ocp.args.PyTreeRestore(item=item, restore_args=restore_args, partial_restore=True))
+    finally:
+        mngr.close()
     params = restored["params"]
     return jax.tree_util.tree_map(lambda t, v: np.asarray(v, dtype=t.dtype), template_params, params), step

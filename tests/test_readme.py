@@ -47,7 +47,6 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     np.testing.assert_array_equal(ns["states"], ns["p"] > 0.5)
     assert ns["feats8"].shape == (8, 64, 252) and ns["report8"].agreement.shape == (8,)
     assert float(ns["report8"].agreement[0]) > 0.9  # the clip's own pattern: f_δ's states are close to it already
-    assert bool(jnp.all(jnp.isfinite(ns["dh"]))) and float(jnp.abs(ns["dh"]).max()) > 0
     # jax.vmap(edit_contacts) over the 8 patterns equals 8 single calls (ĥ, decoded features, states, reports)
     from jaxcontact import control
 

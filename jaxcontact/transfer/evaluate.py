@@ -120,9 +120,10 @@ def draw_pairs(ds: WindowDataset, split: str, n: int, seed: int = 0, styles_from
     return res
 
 
-@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "zswap", "project", "lock"))
-def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False,
-           project=False, lock=None):
+# Two programs per batch rather than one: the outputs, then what is judged of them. The plain, projected,
+# z-swap and foot-locked evaluations share the first or the second instead of compiling all of both again.
+@partial(jax.jit, static_argnames=("zswap", "project"))
+def _outputs(model: TransferModel, cf, ch, sf, sh, ws, wc, wt, *, zswap=False, project=False):
     m = model.manifold
     if zswap:  # E(M_s) decoded with h_c, no generator
         mu, _ = mm.encode(m, sf, sh)
@@ -134,6 +135,12 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
         feats, hip = out.features, out.hip
     if project:  # the output once more through the manifold: E along its own hip, μ decoded along it
         feats = mm.per_joint(m, mm.project(m, feats, hip))
+    return feats, hip
+
+
+@partial(jax.jit, static_argnames=("feet", "eps_v", "eps_h", "lock"))
+def _judged(model: TransferModel, clf: StyleClassifier, feats, hip, cf, ch, cc, *, feet, eps_v, eps_h, lock=None):
+    m = model.manifold
     if lock is None:
         gp, anim = mm.animate_and_encode(m, feats, hip)  # the classifier judges the animation, as saved
     else:
@@ -151,6 +158,12 @@ def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, w
     return {"positions": gp, "contacts": foot_contacts(gp, feet, eps_v, eps_h), "hip": hip,
             "logits": clf_logits(clf, anim), "embedding": clf_embedding(clf, anim),
             "fdelta": fdm.predict(model.fdelta, hip), "real_positions": real_gp, "features": feats}
+
+
+def _batch(model: TransferModel, clf: StyleClassifier, cf, ch, cc, sf, sh, ws, wc, wt, *, feet, eps_v, eps_h, zswap=False,
+           project=False, lock=None):
+    feats, hip = _outputs(model, cf, ch, sf, sh, ws, wc, wt, zswap=zswap, project=project)
+    return _judged(model, clf, feats, hip, cf, ch, cc, feet=feet, eps_v=eps_v, eps_h=eps_h, lock=lock)
 
 
 @jax.jit

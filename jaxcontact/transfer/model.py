@@ -24,6 +24,7 @@ give the same encoder input.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import jax
@@ -208,6 +209,13 @@ def init_params(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: i
 
 
 def param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int):
+    """The parameters' structure, shapes and dtypes (nothing computed): what loading fills in. Traced once per
+    configuration (0.3-0.8 s each time otherwise) and handed out as a fresh tree each call."""
+    return jax.tree_util.tree_map(lambda t: t, _param_template(cfg, graph, joints, frames))
+
+
+@functools.lru_cache(maxsize=16)
+def _param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int):
     return jax.eval_shape(lambda: init_params(cfg, graph, joints, frames))
 
 

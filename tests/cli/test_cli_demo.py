@@ -35,6 +35,9 @@ class Links(HTMLParser):
             self.links.append(a["href"])
 
 
+pytestmark = pytest.mark.xdist_group("demo")  # one worker runs the demo once for the tests that read it
+
+
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "d"

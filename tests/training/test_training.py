@@ -183,6 +183,23 @@ def test_fdelta_loads_from_its_training_workdir(full_run):
     import jax
 
     tree_allclose([np.asarray(x) for x in jax.tree_util.tree_leaves(model.params)], saved)
+    # the parameters alone are restored, after the checkpoint's own tree is checked against the template:
+    # a leaf more, a leaf fewer or another shape is refused by name (a partial restore alone would not)
+    from jaxcontact.training import restore_params
+
+    tmpl = jax.tree_util.tree_map(lambda a: jax.ShapeDtypeStruct(np.shape(a), np.asarray(a).dtype), model.params)
+    got, step = restore_params(full_dir / "w", tmpl, step=25)
+    assert step == 25 and all(isinstance(a, np.ndarray) for a in jax.tree_util.tree_leaves(got))
+    assert not all(np.array_equal(a, b) for a, b in zip(jax.tree_util.tree_leaves(got), saved))  # step 25, not 30
+    first = next(iter(tmpl))
+    more = {**tmpl, "extra": jax.ShapeDtypeStruct((2,), np.float32)}
+    fewer = {k: v for k, v in tmpl.items() if k != first}
+    wider = jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(t.shape + (1,), t.dtype), tmpl)
+    for bad, where in ((more, "params['extra']: this model's (2,), the checkpoint's None"),
+                       (fewer, f"params['{first}']"), (wider, "this model's (")):
+        with pytest.raises(ValueError, match="does not hold this model's parameters") as e:
+            restore_params(full_dir / "w", bad)
+        assert where in str(e.value)
 
 
 def test_a_batch_the_devices_cannot_share_is_refused():
