@@ -181,7 +181,8 @@ def cmd_dials(args):
     for dial in ("style", "contact", "trajectory"):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
-    write_json(run_dir("transfer", args.run) / f"dials_{args.split}{suffix}.json", out)
+    pairs = "" if args.pairs == 64 else f"_{args.pairs}"  # 64: the count every run's dials are compared at
+    write_json(run_dir("transfer", args.run) / f"dials_{args.split}{pairs}{suffix}.json", out)
 
 
 LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
