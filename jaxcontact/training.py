@@ -348,8 +348,8 @@ def restore_params(workdir, template_params, step=None):
         raise ValueError(f"the checkpoint of step {step} in {workdir / 'checkpoints'} does not hold this model's "
                          f"parameters ({len(bad)} differ; first params{bad[0]}: this model's {want.get(bad[0])}, "
                          f"the checkpoint's {got.get(bad[0])})")
-    # then the parameters alone, not the optimiser's state beside them (0.6 s in all against 1.1 s for the
-    # tiny generator's checkpoint, 191 of its 576 arrays)
+    # then the parameters alone, not the optimiser's state beside them (0.7-0.8 s in all against 1.1 s for
+    # the tiny generator's checkpoint, 191 of its 576 arrays)
     item = {"params": jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(np.shape(t), t.dtype), template_params)}
     restore_args = jax.tree_util.tree_map(lambda _: ocp.RestoreArgs(restore_type=np.ndarray), item)
     try:
