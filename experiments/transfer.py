@@ -181,8 +181,7 @@ def cmd_dials(args):
     for dial in ("style", "contact", "trajectory"):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
-    pairs = "" if args.pairs == 64 else f"_{args.pairs}"  # 64: the count every run's dials are compared at
-    write_json(run_dir("transfer", args.run) / f"dials_{args.split}{pairs}{suffix}.json", out)
+    write_json(run_dir("transfer", args.run) / f"dials_{args.split}{_pairs_suffix(args, 64)}{suffix}.json", out)
 
 
 LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
@@ -587,9 +586,11 @@ def _train_commands(run):
     return f"{_train_commands(parent)} && {cmd} --init-from runs/transfer/{parent}{steps}"
 
 
-def _pairs_suffix(args) -> str:
-    """The file-name part for a pair count other than the one every run is compared at (64 on val, 256 on test)."""
-    return "" if args.pairs == {"val": 64, "test": 256}[args.split] else f"_{args.pairs}"
+def _pairs_suffix(args, compared_at=None) -> str:
+    """The file-name part for a pair count other than the one every run is compared at (``compared_at``; by
+    default 64 on val, 256 on test, as the evaluations are; the dials: 64 on both)."""
+    usual = {"val": 64, "test": 256}[args.split] if compared_at is None else compared_at
+    return "" if args.pairs == usual else f"_{args.pairs}"
 
 
 def json_load(path):

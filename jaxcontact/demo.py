@@ -101,8 +101,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
-    from . import manifold as manifold_module
     from .manifold import decoded_motion, project_clip
+    from .manifold import load as load_manifold
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
@@ -115,7 +115,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     model = transfer.load()
     m, fd = model.manifold, model.fdelta
     # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
-    m_own = manifold_module.load()
+    m_own = load_manifold()
     clf = clf_mod.load()
     frames = int(round(seconds * 30))
     if frames < m.window:
