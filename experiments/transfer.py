@@ -118,18 +118,23 @@ def cmd_probe(args):
     write_json(run_dir("transfer", "probe") / "result.json", out)
 
 
-def _load(run, classifier="default", manifold=None, drift_gain=None):
+def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     """The generator and classifier of those runs (their workdirs, or the bundled files exported from them);
     ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
-    trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own)."""
+    trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own); ``args``: a command
+    line whose ``--trajectory-dial`` and ``--trajectory-frames`` set the generator's trajectory dial (None: its
+    file's), the dial used written back into it for :func:`_variant`."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
     from jaxcontact.manifold import load as load_manifold
     from jaxcontact.transfer import DEFAULT_TRANSFER, load
 
     m = None if manifold is None else load_manifold(manifold)
-    model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m)
-    return (model.with_drift_gain(drift_gain), load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER)))
+    model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m).with_drift_gain(drift_gain)
+    if args is not None:
+        model = model.with_trajectory_dial(getattr(args, "trajectory_dial", None), getattr(args, "trajectory_frames", None))
+        args.trajectory_dial, args.trajectory_frames = model.trajectory_dial, model.trajectory_frames
+    return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
 def _variant(args) -> tuple[str, str]:
@@ -143,6 +148,15 @@ def _variant(args) -> tuple[str, str]:
         flags, suffix = flags + " --project", suffix + "_projected"
     if getattr(args, "lock_feet", None) is not None:
         flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet.replace('|', '-or-')}"
+    # the trajectory dial: files without a suffix are the paper's rule ("code"), as every file written before
+    # the "path" departure existed is
+    dial = getattr(args, "trajectory_dial", None)
+    if dial is not None:
+        flags += f" --trajectory-dial {dial}"
+    if dial == "path":
+        frames = getattr(args, "trajectory_frames", None) or 31
+        suffix += "_tj-path" if frames == 31 else f"_tj-path{frames}"
+        flags += "" if frames == 31 else f" --trajectory-frames {frames}"
     return flags, suffix
 
 
@@ -150,7 +164,7 @@ def cmd_eval(args):
     from jaxcontact.transfer.evaluate import evaluate_transfer
 
     ds = _dataset()
-    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
     flags, suffix = _variant(args)
     t0 = time.time()
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project,
@@ -171,7 +185,7 @@ def cmd_dials(args):
     from jaxcontact.transfer.evaluate import dial_sweep, draw_pairs
 
     ds = _dataset()
-    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
     flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
     out = {"command": f"python experiments/transfer.py dials --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
@@ -180,7 +194,7 @@ def cmd_dials(args):
                       eps=(ds.config.eps_v, ds.config.eps_h), lock=args.lock_feet)
     for dial in ("style", "contact", "trajectory"):
         for q in out[dial]:
-            print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if k != "weight"))
+            print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if isinstance(v, float) and k != "weight"))
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}{_pairs_suffix(args, 64)}{suffix}.json", out)
 
 
@@ -281,7 +295,7 @@ def cmd_per_style(args):
     from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
 
     ds = _dataset()
-    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
     flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
     lab = np.asarray(P["style_label"])
@@ -311,7 +325,7 @@ def cmd_feet(args):
     from jaxcontact.transfer.evaluate import draw_pairs
 
     ds = _dataset()
-    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
     flags, suffix = _variant(args)
     P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
     content, style = ds.gather(P["content"]), ds.gather(P["style"])
@@ -378,7 +392,7 @@ def cmd_gait(args):
     from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
 
     ds = _dataset()
-    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
     flags, suffix = _variant(args)
     names = list(model.manifold.skeleton.names)
     feet = list(model.manifold.feet())
@@ -482,7 +496,8 @@ def _feet_positions(model, content, style, feet, batch=32):
 
 
 # what a generator's card carries of its test evaluation
-HELD_OUT_KEYS = ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode", "drift_gain")
+HELD_OUT_KEYS = ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode", "drift_gain", "trajectory_dial",
+                 "trajectory_frames")  # the last two only in evaluations made since the "path" dial existed
 
 
 def cmd_bundle(args):
@@ -504,7 +519,7 @@ def cmd_bundle(args):
                                    f"validation takes left out), with {through} and the bundled f_δ frozen",
                      "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
-                     "held_out": {k: ev[k] for k in HELD_OUT_KEYS},
+                     "held_out": {k: ev[k] for k in HELD_OUT_KEYS if k in ev},
                      "evaluated_by": ev["command"],
                      **({} if args.manifold is None else {"manifold_made_by": json_load(
                          Path(args.manifold).with_suffix(".json"))["info"]["command"]})},
@@ -522,6 +537,8 @@ def cmd_bundle(args):
         named = ["--manifold", str(args.manifold)] if kind == "transfer" and args.manifold is not None else []
         if kind == "transfer" and args.drift_gain is not None:  # the gain its numbers were measured at
             named += ["--drift-gain", f"{args.drift_gain:g}"]
+        if kind == "transfer" and args.trajectory_dial is not None:  # the dial its numbers were measured with
+            named += ["--trajectory-dial", args.trajectory_dial]
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out), *named],
                        check=True)
         record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
@@ -530,8 +547,8 @@ def cmd_bundle(args):
 
 def cmd_recard(args):
     """Re-write the bundled generator's model card from its run's current ``eval_test.json`` (after the
-    evaluation itself changed; the parameters are not touched), then re-record the numbers the test suite
-    re-checks."""
+    evaluation itself changed; the parameters are not touched), with ``--trajectory-dial`` the dial its file
+    carries too, then re-record the numbers the test suite re-checks."""
     import json
 
     from common import ROOT
@@ -539,7 +556,7 @@ def cmd_recard(args):
 
     _, suffix = _variant(args)
     ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
-    held = {"held_out": {k: ev[k] for k in HELD_OUT_KEYS},
+    held = {"held_out": {k: ev[k] for k in HELD_OUT_KEYS if k in ev},
             "evaluated_by": ev["command"]}
     card_path = run_dir("transfer", args.run) / "card.json"
     write_json(card_path, {**json_load(card_path), **held})
@@ -548,6 +565,8 @@ def cmd_recard(args):
     if meta["info"].get("command") != json_load(card_path)["command"]:
         raise SystemExit(f"{bundled} was not exported from run {args.run}")
     meta["info"].update(held)
+    if args.trajectory_dial is not None:  # the dial the card's numbers were measured with
+        meta["trajectory_dial"], meta["trajectory_frames"] = args.trajectory_dial, 31
     atomic_write(bundled, json.dumps(meta).encode())
     record_reference()
 
@@ -636,10 +655,15 @@ def main():
                    "manifold workdir, that the bundled generator names (its evaluation read from eval_test_manifold-<stem>.json)")
     s.add_argument("--drift-gain", type=float, help="the drift gain the generator's file carries, its evaluation "
                    "read from eval_test_k<K>.json (default: the manifold's own)")
+    s.add_argument("--trajectory-dial", choices=("code", "path"), help="the trajectory dial the generator's file "
+                   "carries, its evaluation read from eval_test[_k<K>]_tj-path.json for path (default: code)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
     s.add_argument("--drift-gain", type=float, help="as for bundle")
+    s.add_argument("--trajectory-dial", choices=("code", "path"),
+                   help="the trajectory dial the bundled file carries from now on, its evaluation read from "
+                        "eval_test[_k<K>]_tj-path.json for path (default: the file's own)")
     s = sub.add_parser("lock-select")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
@@ -658,6 +682,10 @@ def main():
             s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
+        s.add_argument("--trajectory-dial", choices=("code", "path"),
+                       help="what the trajectory weight interpolates: the paper's trajectory code, or the hip's slow "
+                            "part (a departure; default: the generator file's)")
+        s.add_argument("--trajectory-frames", type=int, help="the path dial's moving average in frames (default 31)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

@@ -230,8 +230,10 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                         res["path from content's (cm)"] = round(_path_xz(clip.hip, clips["content"].hip), 1)
                 return res
 
+            how = (" This dial moves only the slow part of the hip, the gait staying the normal walk's (a departure: "
+                   "the paper interpolates the trajectory code)." if dial == "trajectory" and model.trajectory_dial == "path" else "")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
-                   f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.",
+                   f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.{how}",
                    f"{dial} dial", "content", f, h, ["content", other], metrics)
 
     # control through the hip

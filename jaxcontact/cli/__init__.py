@@ -21,7 +21,7 @@ def check_drift_gain(gain) -> None:
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes,
-# the contact edit's defaults and the foot lock's
+# the contact edit's defaults, the foot lock's and the generator's trajectory dials
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
 TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")
@@ -29,6 +29,10 @@ DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
+TRAJECTORY_DIALS = ("code", "path")  # jaxcontact.transfer.TRAJECTORY_DIALS
+TRAJECTORY_DIAL_HELP = ("what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; path, only the "
+                        "slow part of the hip (its moving average over about a gait cycle), the gait staying the "
+                        "content's (a departure; default: the generator's own, which its file carries)")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
@@ -209,10 +213,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
     s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
+    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
-                   "drift_gain, feet_locked")
+                   "drift_gain, trajectory_dial, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
@@ -228,8 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"), help="lock the outputs' feet by IK on f_δ(H) of the output "
                    "(fdelta), on the content's contacts (content), on the unlocked animation's own labels (self) or on either of "
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
+    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
-                                                         '"zswap", "pairs", "mode", "drift_gain"')
+                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))
 
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
@@ -310,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
     s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")
     s.add_argument("--drift-gain", type=float, metavar="K", help="manifold, transfer: the drift gain the model reconstructs at (a transfer file records its own)")
+    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help="transfer: the trajectory dial its file carries "
+                   "(code, the paper's rule, by default; the card's held-out numbers must be of the same dial)")
     s.add_argument("--manifold", metavar="FILE.msgpack",
                    help="transfer: a manifold file beside OUT, exported from the manifold workdir the generator was "
                         "trained with, to name instead of writing a copy (its weights must be that manifold's)")

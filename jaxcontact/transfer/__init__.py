@@ -2,14 +2,14 @@
 with three dials (:func:`transfer`, :func:`transfer_clip`); the evaluation of the paper's experiments is in
 :mod:`jaxcontact.transfer.evaluate`."""
 
-from .api import Transferred, lock_output_feet, transfer, transfer_clip
+from .api import Transferred, lock_output_feet, slow_part, transfer, transfer_clip
 from .configs import CONFIGS, TransferTrainConfig
 from .losses import LossWeights, foot_slide, gram, ground_path, style_loss, transfer_loss
-from .model import (DEFAULT_TRANSFER, TransferModel, contact_code, decode_motion, departures, encoder_input, generate,
+from .model import (DEFAULT_TRANSFER, TRAJECTORY_DIALS, TransferModel, contact_code, decode_motion, departures, encoder_input, generate,
                     hide_root, load, style_codes, trajectory_code)
 from .train import TrainingPairs, train_transfer
 
 __all__ = ["CONFIGS", "TransferTrainConfig", "LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss",
-           "DEFAULT_TRANSFER", "TransferModel", "contact_code", "decode_motion", "departures", "encoder_input", "generate",
+           "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "TransferModel", "contact_code", "decode_motion", "departures", "encoder_input", "generate",
            "hide_root", "load", "style_codes", "trajectory_code", "TrainingPairs", "train_transfer", "Transferred",
-           "transfer", "transfer_clip", "lock_output_feet"]
+           "transfer", "transfer_clip", "lock_output_feet", "slow_part"]

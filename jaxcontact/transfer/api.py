@@ -11,6 +11,19 @@ content's and the other motion's (spec §4):
   G_ssc takes the style motion's contact timing);
 * ``trajectory_weight``: z_tj between the content and ``trajectory`` (default: the style motion).
 
+That last is the paper's rule, ``model.trajectory_dial == "code"``. The paper says it keeps the content's
+contact timing; with the bundled generator it does not (its output takes the trajectory motion's timing,
+and some of its style, with its path). ``model.trajectory_dial == "path"`` (a departure, see
+:func:`jaxcontact.transfer.departures`) dials the path alone: the generator runs with the trajectory
+weight at 0, giving the hip H₀ and the latent z, and the weight w then moves only the slow part of the hip
+signal, its centred moving average over ``model.trajectory_frames`` frames (:func:`slow_part`, about one
+gait cycle), from H₀'s towards the trajectory motion's h_t:
+
+    H = H₀ + w·(slow(h_t) − slow(H₀)),   decoded as D(z, H).
+
+The gait that rides on the slow part (each step's surge and sway: the contact timing f_δ reads) stays the
+content output's, and the manifold decodes legs that agree with the new hip.
+
 All weights 0 is G_ccc (the content through the generator); ``style_weight=1`` alone is the paper's style
 transfer G_scc. The result is decoded through the frozen manifold: D(z, H).
 
@@ -32,7 +45,7 @@ from ..core.batching import crossfade, window_starts
 from ..nn.generator import TIME_FACTOR
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
-__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet"]
+__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part"]
 
 
 class Transferred(NamedTuple):
@@ -53,6 +66,20 @@ def check_weight(name: str, w) -> None:
 def lerp_codes(a, b, w):
     """``(1 − w)·a + w·b`` over matching pytrees of codes."""
     return jax.tree_util.tree_map(lambda x, y: (1.0 - w) * x + w * y, a, b)
+
+
+def slow_part(hip, frames: int):
+    """The centred moving average of ``hip (..., T, C)`` over ``frames`` (odd) frames along T, the ends
+    mirrored (frame −k is frame k, frame T−1+k is frame T−1−k); T must exceed ``frames // 2``."""
+    h = jnp.asarray(hip)
+    p = frames // 2
+    T = h.shape[-2]
+    if T <= p:
+        raise ValueError(f"a {frames}-frame moving average needs more than {p} frames, got {T}")
+    padded = jnp.concatenate([jnp.flip(h[..., 1 : p + 1, :], -2), h, jnp.flip(h[..., T - 1 - p : T - 1, :], -2)], axis=-2)
+    c = jnp.cumsum(padded, axis=-2)
+    c = jnp.concatenate([jnp.zeros_like(c[..., :1, :]), c], axis=-2)
+    return (c[..., frames:, :] - c[..., :-frames, :]) / frames
 
 
 def _normalised(model: TransferModel, motion):
@@ -85,8 +112,13 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     _, ht = _normalised(model, trajectory)
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     z_ct = lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
-    z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
-    H, z = generate(model, z_s, z_ct, z_tj, hip_base=lerp_codes(hc, ht, trajectory_weight))
+    if model.trajectory_dial == "path":
+        H, z = generate(model, z_s, z_ct, trajectory_code(model, hc), hip_base=hc)
+        n = model.trajectory_frames
+        H = H + trajectory_weight * (slow_part(ht, n) - slow_part(H, n))
+    else:
+        z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
+        H, z = generate(model, z_s, z_ct, z_tj, hip_base=lerp_codes(hc, ht, trajectory_weight))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     return Transferred(y * m.feature_std + m.feature_mean, H[0] * m.hip_std, z[0])

@@ -224,13 +224,15 @@ def run_windows(model: TransferModel, clf: StyleClassifier, content: dict, style
 DIAL_GRID = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def dial_quantities(outputs: list[dict], style_label) -> dict:
+def dial_quantities(outputs: list[dict], style_label, labels=None) -> dict:
     """What each dial moves, over ``outputs`` of :func:`run_windows` whose other motion (style, contact and
     trajectory alike) is the style window: ``style_probability`` (the classifier's probability of
     ``style_label``, one per output), ``contact_f1_vs_contact_motion`` (pooled contact-event F1 against
     the other motion), ``path_cm_to_trajectory_motion`` (mean ground distance of the integrated hips, same
     start); and the content's own: ``path_cm_to_content``, ``contact_precision_vs_content``,
-    ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``."""
+    ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``; with ``labels`` (the classifier's)
+    also ``style_probability_by_label``, the style probability's mean over the pairs of each other motion's
+    label."""
     tgt = np.asarray(style_label)[: len(outputs)]
     p = _softmax(np.stack([o["logits"] for o in outputs]))
     cs = contact_precision_recall([o["contacts"] for o in outputs], [o["style_contacts"] for o in outputs])
@@ -242,7 +244,8 @@ def dial_quantities(outputs: list[dict], style_label) -> dict:
             "path_cm_to_content": float(np.mean([dist(o["hip"], o["content_hip"]) for o in outputs])),
             "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,
             "mean_joint_distance_to_content_cm": float(np.mean([np.linalg.norm(o["positions"] - o["real_positions"], axis=-1).mean()
-                                                                for o in outputs]))}
+                                                                for o in outputs]))} | ({} if labels is None else {
+            "style_probability_by_label": {labels[k]: float(p[tgt == k, k].mean()) for k in np.unique(tgt)}})
 
 
 def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style: dict, style_label, *,
@@ -258,7 +261,7 @@ def dial_sweep(model: TransferModel, clf: StyleClassifier, content: dict, style:
             weights[i] = float(w)
             if tuple(weights) not in done:  # the all-zero point is shared by the three dials
                 res = run_windows(model, clf, content, style, tuple(weights), batch=batch, eps=eps, lock=lock)
-                done[tuple(weights)] = dial_quantities(res, style_label)
+                done[tuple(weights)] = dial_quantities(res, style_label, clf.labels)
             rows.append({"weight": float(w), **done[tuple(weights)]})
         out[dial] = rows
     return out
@@ -326,7 +329,8 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
                                for k in range(0, len(real["hip"]), batch)])
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
-           "drift_gain": float(model.manifold.drift_gain), "window": int(model.window), "labels": list(P["labels"]),
+           "drift_gain": float(model.manifold.drift_gain), "trajectory_dial": model.trajectory_dial,
+           "trajectory_frames": int(model.trajectory_frames), "window": int(model.window), "labels": list(P["labels"]),
            **({"outputs_projected": True} if project else {}),
            **({"feet_locked": dict(zip(("on", "half_life", "radius_cm"), _lock_setting(lock)))} if lock else {})}
     for exp in experiments:

@@ -42,11 +42,12 @@ from ..nn.graph import GraphLevels, graph_levels
 from ..nn.manifold import Manifold
 from ..representation.features import next_diff
 
-__all__ = ["TransferModel", "DEFAULT_TRANSFER", "hide_root", "encoder_input", "style_codes", "contact_code",
+__all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "hide_root", "encoder_input", "style_codes", "contact_code",
            "trajectory_code", "generate", "decode_motion", "init_params", "param_template", "load",
            "skeleton_graph", "encoder_stats"]
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
+TRAJECTORY_DIALS = ("code", "path")
 
 
 def skeleton_graph(skeleton, profile: str) -> GraphLevels:
@@ -67,6 +68,12 @@ class TransferModel:
         fdelta: the frozen contact network f_δ.
         graph: the skeleton's graph levels (static, derived from the manifold's skeleton and profile).
         info: metadata (model card; static).
+        trajectory_dial: what the trajectory weight interpolates (static): ``"code"``, the paper's rule,
+            z_tj between the content's and the trajectory motion's codes; ``"path"`` (a departure), the
+            slow part of the output's hip signal (its ``trajectory_frames``-frame centred moving average)
+            from the content's towards the trajectory motion's, the generator's codes and its gait staying
+            the content's (see :func:`jaxcontact.transfer.api.transfer`).
+        trajectory_frames: the moving average's length for the ``"path"`` dial (static; odd).
     """
 
     config: GeneratorConfig
@@ -77,10 +84,16 @@ class TransferModel:
     fdelta: fdm.ContactModel
     graph: GraphLevels
     info: Info = Info()
+    trajectory_dial: str = "code"
+    trajectory_frames: int = 31
 
     def __post_init__(self):
         if not isinstance(self.info, Info):
             object.__setattr__(self, "info", Info(self.info))
+        if self.trajectory_dial not in TRAJECTORY_DIALS:
+            raise ValueError(f"trajectory_dial must be one of {TRAJECTORY_DIALS}, got {self.trajectory_dial!r}")
+        if not (isinstance(self.trajectory_frames, int) and self.trajectory_frames >= 1 and self.trajectory_frames % 2):
+            raise ValueError(f"trajectory_frames must be a positive odd number of frames, got {self.trajectory_frames!r}")
 
     @property
     def net(self) -> Generator:
@@ -96,6 +109,12 @@ class TransferModel:
             return self
         return dataclasses.replace(self, manifold=dataclasses.replace(self.manifold, drift_gain=float(gain)))
 
+    def with_trajectory_dial(self, dial: str | None, frames: int | None = None) -> "TransferModel":
+        """This model with its trajectory weight interpolating ``dial`` (``"code"`` or ``"path"``; None: its
+        own) over a ``frames``-frame moving average (None: its own)."""
+        return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if dial is None else dial,
+                                   trajectory_frames=self.trajectory_frames if frames is None else int(frames))
+
     @property
     def skeleton(self):
         return self.manifold.skeleton
@@ -106,7 +125,7 @@ class TransferModel:
         ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
         written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records the
         drift gain this model reconstructs its outputs at (its manifold's, or what :meth:`with_drift_gain`
-        set), and :func:`load` gives it back at that gain, whatever gain the manifold file itself carries (unless
+        set) and its trajectory dial, and :func:`load` gives it back at that gain and dial, whatever gain the manifold file itself carries (unless
         the caller hands it another manifold)."""
         path = Path(path)
         base = path.with_suffix("")
@@ -123,7 +142,8 @@ class TransferModel:
         meta = {"model": "transfer", "model_config": dataclasses.asdict(self.config),
                 "encoder_mean": np.asarray(self.encoder_mean).tolist(),
                 "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
-                "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "info": self.info.to_dict()}
+                "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "trajectory_dial": self.trajectory_dial,
+                "trajectory_frames": int(self.trajectory_frames), "info": self.info.to_dict()}
         save_bundle(path, params, meta, indent=None)
 
 
@@ -227,6 +247,10 @@ def departures(model: TransferModel) -> list[str]:
     from .losses import LossWeights
 
     out = []
+    if getattr(model, "trajectory_dial", "code") == "path":
+        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.trajectory_frames}-"
+                   "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
+                   "content's (the paper interpolates the trajectory code z_tj)")
     if model.config.hip_residual:
         out.append("the hip head predicts a correction to the hip signal the trajectory code was made from (the "
                    "paper's head predicts the whole signal)")
@@ -272,7 +296,8 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     """A training workdir (its latest checkpoint or ``step``; the manifold and f_δ it was trained with,
     unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default. A file
     gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
-    own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's."""
+    own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's. The
+    trajectory dial is the file's (files saved before it recorded one, and workdirs: the paper's ``"code"``)."""
     from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_TRANSFER
@@ -299,5 +324,7 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
         info = meta.get("info", {})
     model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
-                          np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info)
+                          np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info,
+                          trajectory_dial=meta.get("trajectory_dial", "code"),
+                          trajectory_frames=int(meta.get("trajectory_frames", 31)))
     return model.with_drift_gain(meta.get("drift_gain") if own_manifold and not path.is_dir() else None)

@@ -86,7 +86,7 @@ def test_parser_names_match_the_registries():
     assert cli.CLASSIFIER_CONFIGS == tuple(sorted(classifier.CONFIGS))
     assert cli.DATASET_NAMES == datasets.DATASETS
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
-    assert cli.MODES == MODES and cli.VARIANTS == VARIANTS
+    assert cli.MODES == MODES and cli.VARIANTS == VARIANTS and cli.TRAJECTORY_DIALS == transfer.TRAJECTORY_DIALS
     import inspect
 
     from jaxcontact import control

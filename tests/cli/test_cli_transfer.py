@@ -47,9 +47,11 @@ def clips(tmp_path_factory):
 def test_transfer_writes_the_contents_whole_skeleton(tiny_model, clips, tmp_path, capsys):
     out = tmp_path / "o.bvh"
     rc = main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
-               "--checkpoint", str(tiny_model), "--style-weight", "0.5", "--json", "-o", str(out)])
+               "--checkpoint", str(tiny_model), "--style-weight", "0.5", "--trajectory-weight", "0.5",
+               "--trajectory-dial", "path", "--json", "-o", str(out)])
     r = json.loads(capsys.readouterr().out)
     assert rc == 0 and r["frames"] == 100 and r["joints"] == 22 and 0 <= r["left_stance"] <= 1
+    assert r["trajectory_dial"] == "path" and r["trajectory_weight"] == 0.5
     assert r["drift_gain"] == M.load().drift_gain  # the manifold's own unless --drift-gain says otherwise
     written, content = load_bvh(out), load_bvh(clips / "content.bvh")
     assert written.skeleton.names == content.skeleton.names and written.num_frames == 100
@@ -71,7 +73,8 @@ def test_transfer_lock_feet_changes_only_the_legs_and_skates_less(tiny_model, cl
         out = tmp_path / f"o{len(flag)}.bvh"
         assert main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
                      "--checkpoint", str(tiny_model), "--json", "-o", str(out)] + flag) == 0
-        assert json.loads(capsys.readouterr().out)["feet_locked"] is bool(flag)
+        r = json.loads(capsys.readouterr().out)
+        assert r["feet_locked"] is bool(flag) and r["trajectory_dial"] == "code"  # the file's own
         outs[bool(flag)] = load_bvh(out)
     plain, locked = outs[False], outs[True]
     names = plain.skeleton.names
@@ -93,6 +96,9 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
     assert "--contact-weight must be in [0, 1], got -0.1" in capsys.readouterr().err
     assert main(base + ["--style", str(clips / "style.bvh"), "--drift-gain", "1.5"]) == 2
     assert "--drift-gain must be in [0, 1], got 1.5" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(base + ["--style", str(clips / "style.bvh"), "--trajectory-dial", "hip"])
+    assert "invalid choice: 'hip' (choose from 'code', 'path')" in capsys.readouterr().err
     assert main(base + ["--style", str(clips / "short.bvh")]) == 1
     assert "short.bvh (style): 40 frames at 30 fps, fewer than the model's 64-frame window" in capsys.readouterr().err
     assert main(base + ["--style", str(CLIPS / "angry_13_000.bvh.gz")]) == 1
@@ -244,6 +250,15 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
                  "0.1", "--card", str(out / "card.json"), "-o", str(out / "g2.msgpack")]) == 2
     assert "evaluated at drift gain 0.05" in capsys.readouterr().err and not (out / "g2.msgpack").exists()
     assert main(["export", "style-classifier", "--checkpoint", str(w), "--drift-gain", "0.1", "-o", str(out / "c.msgpack")]) == 2
+    # and the trajectory dial its card's numbers were measured with (the paper's "code" unless the card says)
+    (out / "card.json").write_text(json.dumps({"held_out": {"trajectory_dial": "path"}}))
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
+                 "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 2
+    assert "measured with the 'path' trajectory dial, the file would carry 'code'" in capsys.readouterr().err
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
+                 "path", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 0
+    assert load_transfer(out / "g3.msgpack").trajectory_dial == "path" and back.trajectory_dial == "code"
+    assert main(["export", "manifold", "--checkpoint", str(w), "--trajectory-dial", "path", "-o", str(out / "x.msgpack")]) == 2
 
 
 def test_export_reads_the_loss_weights_of_each_run_in_an_init_from_chain(tmp_path):

@@ -5,12 +5,16 @@ own quantity monotonically over 0, 0.25, 0.5, 0.75, 1 while the other two stay w
 weight-0 values. A probability or an F1 score near 0 cannot stay within 20 % of itself, so for those
 (values in [0, 1]) the allowance is 20 % of the weight-0 value or 0.05, whichever is larger.
 
-Three of the six "stays" checks fail on this pair and are kept as strict expected failures: the
-trajectory dial gives the exhausted style a mean probability of 0.755 over the four windows at 1 (0 at 0:
-the exhausted walk's hip carries its style), the contact dial 0.25 at 0.75 and 1, and the style dial takes
-the contact agreement with the exhausted walk from 0.100 to 0.167 (the classifier judges the animation,
-re-encoded as the data are). The same
-quantities over 64 test pairs are in experiments/results/transfer/."""
+The bundled generator's trajectory dial is the "path" departure (it moves the hip's slow part only): on
+this pair it keeps the exhausted style's probability at 0 and the contact agreement with the exhausted
+walk within 0.100 → 0.067. With the paper's rule ("code": z_tj interpolated) the style probability reached
+0.755 at 1, the exhausted walk's hip carrying its style and timing into the output.
+
+Two of the six "stays" checks fail on this pair and are kept as strict expected failures: the contact dial
+gives the exhausted style a mean probability of 0.25 over the four windows at 0.75 and 1, and the style
+dial takes the contact agreement with the exhausted walk from 0.100 to 0.167 (the classifier judges the
+animation, re-encoded as the data are). The same quantities over 64 and 256 test pairs are in
+experiments/results/transfer/."""
 
 import numpy as np
 import pytest
@@ -25,7 +29,7 @@ OWN = {"style": "style_probability", "contact": "contact_f1_vs_contact_motion",
        "trajectory": "path_cm_to_trajectory_motion"}
 RISES = {"style_probability": True, "contact_f1_vs_contact_motion": True, "path_cm_to_trajectory_motion": False}
 FLOOR = {"style_probability": 0.05, "contact_f1_vs_contact_motion": 0.05, "path_cm_to_trajectory_motion": 0.0}
-UNMET = {("trajectory", "style_probability"), ("contact", "style_probability"), ("style", "contact_f1_vs_contact_motion")}
+UNMET = {("contact", "style_probability"), ("style", "contact_f1_vs_contact_motion")}
 
 
 def _windows(clip, T, n=4):
@@ -36,6 +40,7 @@ def _windows(clip, T, n=4):
 @pytest.fixture(scope="module")
 def sweep():
     model, clf = jc.load_transfer(), jc.load_style_classifier()
+    assert model.trajectory_dial == "path"  # the bundled file's (the departure this module's docstring names)
     clip = lambda name: encode_motion(jc.load_bvh(CLIPS / f"dataset-2_walk_{name}.bvh.gz"), model.manifold.profile)  # noqa: E731
     content, other = _windows(clip("normal_017"), model.window), _windows(clip("exhausted_005"), model.window)
     return dial_sweep(model, clf, content, other, [clf.labels.index("exhausted")] * 4, batch=4)

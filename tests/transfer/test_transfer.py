@@ -211,6 +211,71 @@ def test_hip_residual_head_adds_the_trajectory_motions_hip(tiny):
         res.net.apply({"params": params}, None, None, None, method=Generator.generate)
 
 
+def _moving_average(x, n):
+    """numpy's centred moving average of ``x (T, C)`` over ``n`` frames, the ends mirrored by np.pad."""
+    p = n // 2
+    xp = np.pad(np.asarray(x, np.float64), ((p, p), (0, 0)), mode="reflect")
+    return np.stack([np.convolve(xp[:, c], np.ones(n) / n, mode="valid") for c in range(x.shape[1])], 1)
+
+
+def test_slow_part_against_numpy():
+    from jaxcontact.transfer import slow_part
+
+    x = np.random.default_rng(0).normal(size=(2, 40, 3)).astype(np.float32)
+    for n in (1, 5, 31):
+        got = np.asarray(slow_part(x, n))
+        for b in range(2):
+            assert np.abs(got[b] - _moving_average(x[b], n)).max() < 1e-5, n
+    # a straight ramp is its own moving average inside the window; at the ends the mirror bends it
+    ramp = np.arange(40.0, dtype=np.float32)[:, None].repeat(3, 1)
+    got = np.asarray(slow_part(ramp, 5))
+    np.testing.assert_allclose(got[2:-2], ramp[2:-2], atol=1e-5)
+    np.testing.assert_allclose(got[0], (2 + 1 + 0 + 1 + 2) / 5, atol=1e-6)  # frames -2, -1 mirror frames 2, 1
+    with pytest.raises(ValueError, match="31-frame moving average needs more than 15 frames"):
+        slow_part(x[:, :15], 31)
+
+
+def test_path_dial_moves_only_the_hips_slow_part(tiny):
+    """The ``"path"`` trajectory dial (a departure): the generator's codes stay the content's, and the hip is
+    H₀ + w·(slow(h_t) − slow(H₀)) with H₀ the output at trajectory weight 0 (worked out with numpy), the latent
+    H₀'s. The paper's ``"code"`` dial differs."""
+    model, clip = tiny
+    path = model.with_trajectory_dial("path")
+    assert path.trajectory_frames == 31 and model.trajectory_dial == "code"
+    a, b = (clip.features[:64], clip.hip[:64]), (clip.features[120:184], clip.hip[120:184])
+    run = jax.jit(lambda m, w: transfer(m, a, b, style_weight=0.6, contact_weight=0.3, trajectory_weight=w))
+    zero = run(path, 0.0)
+    tree_allclose(zero, run(model, 0.0), atol=1e-4, rtol=1e-5)  # at 0 the two dials agree (to float32 rounding, cm)
+    H0 = np.asarray(zero.hip, np.float64)
+    ht = np.asarray(b[1], np.float64)
+    for w in (0.4, 1.0):
+        out = run(path, w)
+        want = H0 + w * (_moving_average(ht, 31) - _moving_average(H0, 31))
+        assert np.abs(np.asarray(out.hip) - want).max() < 1e-4 * np.abs(want).max()
+        np.testing.assert_allclose(out.z, zero.z, atol=1e-6)  # the latent is the content's output's
+    one = np.asarray(out.hip, np.float64)  # at 1: the trajectory motion's slow part with H₀'s gait on it
+    assert np.abs(one - np.asarray(run(model, 1.0).hip)).max() > 1e-2  # not the paper's dial
+    # differentiable in the weight, and the model file keeps its dial
+    g = jax.grad(lambda w: jnp.sum(transfer(path, a, b, trajectory_weight=w).features[..., 0:3] ** 2))(0.5)
+    assert np.isfinite(float(g)) and float(g) != 0.0
+    with pytest.raises(ValueError, match="trajectory_dial must be one of"):
+        model.with_trajectory_dial("hip")
+    with pytest.raises(ValueError, match="positive odd number"):
+        model.with_trajectory_dial("path", 30)
+
+
+def test_model_file_keeps_its_trajectory_dial(tiny, tmp_path):
+    from jaxcontact.transfer import departures, load
+
+    model, _ = tiny
+    model.with_trajectory_dial("path", 15).save(tmp_path / "g.msgpack")
+    back = load(tmp_path / "g.msgpack")
+    assert (back.trajectory_dial, back.trajectory_frames) == ("path", 15)
+    assert any("15-frame moving average" in d and "the paper interpolates the trajectory code" in d for d in departures(back))
+    model.save(tmp_path / "c.msgpack")
+    assert load(tmp_path / "c.msgpack").trajectory_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
+
+
 def test_departures_name_the_residual_head_and_reweighted_losses():
     """The sentences the demo page and model cards show: the paper's generator has none; a residual head
     and a loss weight other than the paper's 0.5 are named with the paper's value (the path unit is an
