@@ -3,13 +3,14 @@
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
-        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>].json
-    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L]
+                                        [--trajectory-dial {code,path}]
+        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path].json (code, the paper's dial, by default)
+    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L] [--trajectory-dial {code,path}]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
-    python experiments/transfer.py recard [--run R]            # the bundled generator's card from R's eval_test.json
+    python experiments/transfer.py recard [--run R] [--trajectory-dial path]   # the bundled generator's card from R's eval_test.json
 
 Training (resumable, each a committed CLI command; logs in runs/):
 
@@ -122,8 +123,9 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     """The generator and classifier of those runs (their workdirs, or the bundled files exported from them);
     ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
     trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own); ``args``: a command
-    line whose ``--trajectory-dial`` and ``--trajectory-frames`` set the generator's trajectory dial (None: its
-    file's), the dial used written back into it for :func:`_variant`."""
+    line whose ``--trajectory-dial`` and ``--trajectory-frames`` set the generator's trajectory dial (the
+    paper's ``code`` unless it says ``path``, whether the generator comes from its workdir or from the bundled
+    file, which carries ``path``: the same command gives the same numbers either way)."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
     from jaxcontact.manifold import load as load_manifold
@@ -132,8 +134,8 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     m = None if manifold is None else load_manifold(manifold)
     model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m).with_drift_gain(drift_gain)
     if args is not None:
-        model = model.with_trajectory_dial(getattr(args, "trajectory_dial", None), getattr(args, "trajectory_frames", None))
-        args.trajectory_dial, args.trajectory_frames = model.trajectory_dial, model.trajectory_frames
+        model = model.with_trajectory_dial(getattr(args, "trajectory_dial", None) or "code",
+                                           getattr(args, "trajectory_frames", None) or 31)
     return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
@@ -148,15 +150,12 @@ def _variant(args) -> tuple[str, str]:
         flags, suffix = flags + " --project", suffix + "_projected"
     if getattr(args, "lock_feet", None) is not None:
         flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet.replace('|', '-or-')}"
-    # the trajectory dial: files without a suffix are the paper's rule ("code"), as every file written before
+    # the trajectory dial: files without a suffix are of the paper's rule ("code"), as every file written before
     # the "path" departure existed is
-    dial = getattr(args, "trajectory_dial", None)
-    if dial is not None:
-        flags += f" --trajectory-dial {dial}"
-    if dial == "path":
+    if getattr(args, "trajectory_dial", None) == "path":
         frames = getattr(args, "trajectory_frames", None) or 31
+        flags += " --trajectory-dial path" + ("" if frames == 31 else f" --trajectory-frames {frames}")
         suffix += "_tj-path" if frames == 31 else f"_tj-path{frames}"
-        flags += "" if frames == 31 else f" --trajectory-frames {frames}"
     return flags, suffix
 
 
@@ -682,9 +681,9 @@ def main():
             s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
-        s.add_argument("--trajectory-dial", choices=("code", "path"),
-                       help="what the trajectory weight interpolates: the paper's trajectory code, or the hip's slow "
-                            "part (a departure; default: the generator file's)")
+        s.add_argument("--trajectory-dial", choices=("code", "path"), default="code",
+                       help="what the trajectory weight interpolates: the paper's trajectory code (the default, whatever "
+                            "the generator's file carries), or the hip's slow part (a departure, the bundled file's)")
         s.add_argument("--trajectory-frames", type=int, help="the path dial's moving average in frames (default 31)")
         if name == "eval":
             s.add_argument("--project", action="store_true",

@@ -242,15 +242,11 @@ def _param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frame
 def departures(model: TransferModel) -> list[str]:
     """How this generator departs from the paper's method, from its configuration and the loss weights it
     was trained with (``info["loss_weights"]``, recorded by training and carried into exported files, and
-    ``info["loss_weights_by_stage"]``, the runs of its ``--init-from`` chain that export records): one
-    sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
+    ``info["loss_weights_by_stage"]``, the runs of its ``--init-from`` chain that export records), and its
+    trajectory dial: one sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
     from .losses import LossWeights
 
     out = []
-    if getattr(model, "trajectory_dial", "code") == "path":
-        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.trajectory_frames}-"
-                   "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
-                   "content's (the paper interpolates the trajectory code z_tj)")
     if model.config.hip_residual:
         out.append("the hip head predicts a correction to the hip signal the trajectory code was made from (the "
                    "paper's head predicts the whole signal)")
@@ -278,6 +274,10 @@ def departures(model: TransferModel) -> list[str]:
             out.append(f"{_ADDED_TERMS.get(k, f'the {k} term')}, not in the paper, is added to the loss with weight {v:g}")
         else:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
+    if getattr(model, "trajectory_dial", "code") == "path":
+        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.trajectory_frames}-"
+                   "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
+                   "content's (the paper interpolates the trajectory code z_tj)")
     return out
 
 
