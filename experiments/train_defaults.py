@@ -16,7 +16,7 @@ Stages, each a list of the committed commands the bundled models were made with 
    (``jaxcontact train-transfer``): the ``cpu-residual`` configuration from a random start (3,000 steps), then
    six 400-step stages continued with ``--init-from``, the style loss weighted 100 in the first four and 300
    in the last two (the departures the bundled generator has), its held-out evaluation at the drift gain and
-   with the trajectory dial its file carries (0.1, "path"), then both it and the classifier exported into the package with their cards and the test
+   with the dials its file carries (0.1, "path", "gait"), then both it and the classifier exported into the package with their cards and the test
    suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
 
 Training commands resume from their workdirs in ``runs/`` (orbax checkpoints), so a stopped run picks up
@@ -51,9 +51,9 @@ STYLE_STAGES = [("cpu-residual-scratch4-then-style2", 2, 100), ("cpu-residual-sc
                 ("cpu-residual-scratch4-then-style5-style300-2", 7, 300)]
 BUNDLED_TRANSFER = f"runs/transfer/{STYLE_STAGES[-1][0]}"
 TRANSFER_DRIFT_GAIN = "0.1"  # chosen on the validation pairs (the results README, "The bundled generator, inside the budget")
-# the trajectory dial moves the hip's slow part (a departure), chosen on the validation dials (the results
-# README, "The trajectory dial")
-TRANSFER_TRAJECTORY_DIAL = "path"
+# the trajectory dial moves the hip's slow part and the contact dial the rest of it (two departures), chosen on
+# the validation dials (the results README, "The trajectory and contact dials through the hip")
+TRANSFER_DIALS = ["--trajectory-dial", "path", "--contact-dial", "gait"]
 PY = sys.executable
 
 
@@ -113,10 +113,9 @@ def stage_commands(stage: str):
             prev = work
         run = Path(BUNDLED_TRANSFER).name
         return cmds + [
-            [PY, "experiments/transfer.py", "eval", "--run", run, "--drift-gain", TRANSFER_DRIFT_GAIN, "--trajectory-dial",
-             TRANSFER_TRAJECTORY_DIAL],
+            [PY, "experiments/transfer.py", "eval", "--run", run, "--drift-gain", TRANSFER_DRIFT_GAIN, *TRANSFER_DIALS],
             [PY, "experiments/transfer.py", "bundle", "--run", run, "--classifier", "default", "--drift-gain",
-             TRANSFER_DRIFT_GAIN, "--trajectory-dial", TRANSFER_TRAJECTORY_DIAL]
+             TRANSFER_DRIFT_GAIN, *TRANSFER_DIALS]
         ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
             "style_classifier_bandai.json"]
     raise ValueError(f"unknown stage {stage!r}; the stages are {STAGES}")

@@ -3,14 +3,14 @@
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
-                                        [--trajectory-dial {code,path}]
-        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path].json (code, the paper's dial, by default)
-    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L] [--trajectory-dial {code,path}]
+                                        [--trajectory-dial {code,path}] [--contact-dial {code,gait}] [--slow-frames N]
+        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path][_ct-gait].json (code, the paper's dials, by default)
+    python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L] [the dials' options]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
-    python experiments/transfer.py recard [--run R] [--trajectory-dial path]   # the bundled generator's card from R's eval_test.json
+    python experiments/transfer.py recard [--run R] [--trajectory-dial path] [--contact-dial gait]   # the bundled generator's card from R's eval_test.json
 
 Training (resumable, each a committed CLI command; logs in runs/):
 
@@ -123,9 +123,9 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     """The generator and classifier of those runs (their workdirs, or the bundled files exported from them);
     ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
     trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own); ``args``: a command
-    line whose ``--trajectory-dial`` and ``--trajectory-frames`` set the generator's trajectory dial (the
-    paper's ``code`` unless it says ``path``, whether the generator comes from its workdir or from the bundled
-    file, which carries ``path``: the same command gives the same numbers either way)."""
+    line whose ``--trajectory-dial``, ``--contact-dial`` and ``--slow-frames`` set the generator's dials (the
+    paper's ``code`` unless it says ``path`` or ``gait``, whether the generator comes from its workdir or
+    from the bundled file, which carries the departures: the same command gives the same numbers either way)."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
     from jaxcontact.manifold import load as load_manifold
@@ -134,8 +134,8 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     m = None if manifold is None else load_manifold(manifold)
     model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m).with_drift_gain(drift_gain)
     if args is not None:
-        model = model.with_trajectory_dial(getattr(args, "trajectory_dial", None) or "code",
-                                           getattr(args, "trajectory_frames", None) or 31)
+        model = model.with_dials(getattr(args, "trajectory_dial", None) or "code", getattr(args, "contact_dial", None) or "code",
+                                 getattr(args, "slow_frames", None) or 31)
     return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
@@ -150,12 +150,16 @@ def _variant(args) -> tuple[str, str]:
         flags, suffix = flags + " --project", suffix + "_projected"
     if getattr(args, "lock_feet", None) is not None:
         flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet.replace('|', '-or-')}"
-    # the trajectory dial: files without a suffix are of the paper's rule ("code"), as every file written before
-    # the "path" departure existed is
+    # the dials: files without their suffix are of the paper's rules ("code"), as every file written before the
+    # "path" and "gait" departures existed is
+    frames = getattr(args, "slow_frames", None) or 31
+    n = "" if frames == 31 else str(frames)
     if getattr(args, "trajectory_dial", None) == "path":
-        frames = getattr(args, "trajectory_frames", None) or 31
-        flags += " --trajectory-dial path" + ("" if frames == 31 else f" --trajectory-frames {frames}")
-        suffix += "_tj-path" if frames == 31 else f"_tj-path{frames}"
+        flags, suffix = flags + " --trajectory-dial path", suffix + f"_tj-path{n}"
+    if getattr(args, "contact_dial", None) == "gait":
+        flags, suffix = flags + " --contact-dial gait", suffix + f"_ct-gait{n}"
+    if n and ("_tj-path" in suffix or "_ct-gait" in suffix):
+        flags += f" --slow-frames {frames}"
     return flags, suffix
 
 
@@ -496,7 +500,7 @@ def _feet_positions(model, content, style, feet, batch=32):
 
 # what a generator's card carries of its test evaluation
 HELD_OUT_KEYS = ("style", "contact", "trajectory", "zswap", "pairs", "split", "mode", "drift_gain", "trajectory_dial",
-                 "trajectory_frames")  # the last two only in evaluations made since the "path" dial existed
+                 "contact_dial", "slow_frames")  # the last three only in evaluations made since those dials existed
 
 
 def cmd_bundle(args):
@@ -536,8 +540,9 @@ def cmd_bundle(args):
         named = ["--manifold", str(args.manifold)] if kind == "transfer" and args.manifold is not None else []
         if kind == "transfer" and args.drift_gain is not None:  # the gain its numbers were measured at
             named += ["--drift-gain", f"{args.drift_gain:g}"]
-        if kind == "transfer" and args.trajectory_dial is not None:  # the dial its numbers were measured with
-            named += ["--trajectory-dial", args.trajectory_dial]
+        for which in ("trajectory", "contact"):  # the dials its numbers were measured with
+            if kind == "transfer" and getattr(args, f"{which}_dial") is not None:
+                named += [f"--{which}-dial", getattr(args, f"{which}_dial")]
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out), *named],
                        check=True)
         record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
@@ -564,8 +569,9 @@ def cmd_recard(args):
     if meta["info"].get("command") != json_load(card_path)["command"]:
         raise SystemExit(f"{bundled} was not exported from run {args.run}")
     meta["info"].update(held)
-    if args.trajectory_dial is not None:  # the dial the card's numbers were measured with
-        meta["trajectory_dial"], meta["trajectory_frames"] = args.trajectory_dial, 31
+    for which in ("trajectory", "contact"):  # the dials the card's numbers were measured with
+        if getattr(args, f"{which}_dial") is not None:
+            meta[f"{which}_dial"], meta["slow_frames"] = getattr(args, f"{which}_dial"), 31
     atomic_write(bundled, json.dumps(meta).encode())
     record_reference()
 
@@ -656,6 +662,8 @@ def main():
                    "read from eval_test_k<K>.json (default: the manifold's own)")
     s.add_argument("--trajectory-dial", choices=("code", "path"), help="the trajectory dial the generator's file "
                    "carries, its evaluation read from eval_test[_k<K>]_tj-path.json for path (default: code)")
+    s.add_argument("--contact-dial", choices=("code", "gait"), help="the contact dial the generator's file carries "
+                   "(its evaluation's file name ends _ct-gait for gait; default: code)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
@@ -663,6 +671,7 @@ def main():
     s.add_argument("--trajectory-dial", choices=("code", "path"),
                    help="the trajectory dial the bundled file carries from now on, its evaluation read from "
                         "eval_test[_k<K>]_tj-path.json for path (default: the file's own)")
+    s.add_argument("--contact-dial", choices=("code", "gait"), help="likewise the contact dial (_ct-gait)")
     s = sub.add_parser("lock-select")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
@@ -684,7 +693,10 @@ def main():
         s.add_argument("--trajectory-dial", choices=("code", "path"), default="code",
                        help="what the trajectory weight interpolates: the paper's trajectory code (the default, whatever "
                             "the generator's file carries), or the hip's slow part (a departure, the bundled file's)")
-        s.add_argument("--trajectory-frames", type=int, help="the path dial's moving average in frames (default 31)")
+        s.add_argument("--contact-dial", choices=("code", "gait"), default="code",
+                       help="what the contact weight interpolates: the paper's contact-timing code (the default), or "
+                            "the hip's gait, what its moving average leaves (a departure, the bundled file's)")
+        s.add_argument("--slow-frames", type=int, help="the path and gait dials' moving average in frames (default 31)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

@@ -230,8 +230,14 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                         res["path from content's (cm)"] = round(_path_xz(clip.hip, clips["content"].hip), 1)
                 return res
 
-            how = (" This dial moves only the slow part of the hip, the gait staying the normal walk's (a departure: "
-                   "the paper interpolates the trajectory code)." if dial == "trajectory" and model.trajectory_dial == "path" else "")
+            how = ""
+            if dial == "trajectory" and model.trajectory_dial == "path":
+                how = (" This dial moves only the slow part of the hip, the gait staying the normal walk's (a departure: "
+                       "the paper interpolates the trajectory code).")
+            if dial == "contact" and model.contact_dial == "gait":
+                how = (" This dial moves only the gait riding on the hip's slow part (each step's surge, sway and turn), "
+                       "the path and the style staying the normal walk's (a departure: the paper interpolates the "
+                       "contact-timing code).")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
                    f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.{how}",
                    f"{dial} dial", "content", f, h, ["content", other], metrics)

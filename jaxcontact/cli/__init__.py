@@ -30,9 +30,14 @@ PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
 TRAJECTORY_DIALS = ("code", "path")  # jaxcontact.transfer.TRAJECTORY_DIALS
+CONTACT_DIALS = ("code", "gait")  # jaxcontact.transfer.CONTACT_DIALS
 TRAJECTORY_DIAL_HELP = ("what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; path, only the "
                         "slow part of the hip (its moving average over about a gait cycle), the gait staying the "
                         "content's (a departure; default: the generator's own, which its file carries)")
+CONTACT_DIAL_HELP = ("what --contact-weight interpolates: code, the paper's contact-timing code z_ct; gait, only what the "
+                     "hip's moving average leaves (each step's surge, sway and turn, from which f_δ reads the "
+                     "contacts), the path and the codes staying the content's (a departure; default: the "
+                     "generator's own, which its file carries)")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
@@ -214,10 +219,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
     s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
+    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
-                   "drift_gain, trajectory_dial, feet_locked")
+                   "drift_gain, trajectory_dial, contact_dial, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
@@ -234,8 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "(fdelta), on the content's contacts (content), on the unlocked animation's own labels (self) or on either of "
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
+    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
-                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial"')
+                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial", "contact_dial"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))
 
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
@@ -318,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--drift-gain", type=float, metavar="K", help="manifold, transfer: the drift gain the model reconstructs at (a transfer file records its own)")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help="transfer: the trajectory dial its file carries "
                    "(code, the paper's rule, by default; the card's held-out numbers must be of the same dial)")
+    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help="transfer: the contact dial its file carries (likewise)")
     s.add_argument("--manifold", metavar="FILE.msgpack",
                    help="transfer: a manifold file beside OUT, exported from the manifold workdir the generator was "
                         "trained with, to name instead of writing a copy (its weights must be that manifold's)")

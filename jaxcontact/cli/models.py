@@ -231,8 +231,8 @@ def cmd_export(args) -> int:
         raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
     if args.manifold is not None and args.model != "transfer":
         raise UsageError("--manifold applies to the transfer generator")
-    if args.trajectory_dial is not None and args.model != "transfer":
-        raise UsageError("--trajectory-dial applies to the transfer generator")
+    if (args.trajectory_dial is not None or args.contact_dial is not None) and args.model != "transfer":
+        raise UsageError("--trajectory-dial and --contact-dial apply to the transfer generator")
     if args.model in ("transfer", "style-classifier"):
         if args.step is not None or (args.drift_gain is not None and args.model != "transfer"):
             raise UsageError("--step applies to manifolds, --drift-gain to manifolds and the transfer generator")
@@ -320,11 +320,13 @@ def _export_transfer_stage(args, card) -> int:
     else:
         if args.drift_gain is not None:  # refused before the workdir is read
             _check_card_gain(card, args.drift_gain)
-        dial = args.trajectory_dial or "code"
-        held_dial = card.get("held_out", {}).get("trajectory_dial", "code")
-        if held_dial != dial:
-            raise UsageError(f"the card's held-out numbers were measured with the {held_dial!r} trajectory dial, the "
-                             f"file would carry {dial!r} (--trajectory-dial): a bundled model carries the numbers of its own dial")
+        dials = {"trajectory": args.trajectory_dial or "code", "contact": args.contact_dial or "code"}
+        for which, dial in dials.items():
+            held_dial = card.get("held_out", {}).get(f"{which}_dial", "code")
+            if held_dial != dial:
+                raise UsageError(f"the card's held-out numbers were measured with the {held_dial!r} {which} dial, the "
+                                 f"file would carry {dial!r} (--{which}-dial): a bundled model carries the numbers of "
+                                 "its own dials")
         model = transfer.load(args.checkpoint)
         meta = workdir_config(args.checkpoint, "transfer")
         names = []
@@ -334,7 +336,7 @@ def _export_transfer_stage(args, card) -> int:
             names.append(src.name if same_folder else None)  # None: a copy is written beside the output
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
-        model = model.with_drift_gain(args.drift_gain).with_trajectory_dial(dial)  # both recorded in its file
+        model = model.with_drift_gain(args.drift_gain).with_dials(**dials)  # all recorded in its file
         if args.drift_gain is None:  # the manifold's own, known once the workdir is read
             _check_card_gain(card, model.manifold.drift_gain)
         stages = _loss_weight_stages(args.checkpoint)

@@ -112,7 +112,7 @@ def cmd_transfer(args) -> int:
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
     check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_trajectory_dial(args.trajectory_dial)
+    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
     m = model.manifold
     content, original = transfer_inputs(args.content, m, "content")
     style, _ = transfer_inputs(args.style, m, "style")
@@ -135,7 +135,7 @@ def cmd_transfer(args) -> int:
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
               "trajectory_weight": args.trajectory_weight, "drift_gain": float(m.drift_gain), "trajectory_dial": model.trajectory_dial,
-              "feet_locked": bool(args.lock_feet)}
+              "contact_dial": model.contact_dial, "feet_locked": bool(args.lock_feet)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -151,7 +151,7 @@ def cmd_eval_transfer(args) -> int:
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
     check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_trajectory_dial(args.trajectory_dial)
+    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
     clf = load_classifier(args.classifier)
     ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, lock=args.lock_feet)
@@ -162,8 +162,8 @@ def cmd_eval_transfer(args) -> int:
     sources = {"fdelta": "f_δ(H)", "content": "the content's contacts", "self": "their own contact labels",
                "fdelta|self": "f_δ(H) or their own contact labels"}
     locked = f"; the outputs' feet locked on {sources[args.lock_feet]}" if args.lock_feet else ""
-    print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}, trajectory dial "
-          f"{res['trajectory_dial']}; Fv of the data "
+    print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}, dials "
+          f"{res['trajectory_dial']} (trajectory) and {res['contact_dial']} (contact); Fv of the data "
           f"{res['style']['1.0']['foot_skating_data']:.3f}{locked}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))
     rows = [(f"{e} {f}", res[e][f]) for e in ("style", "contact", "trajectory") for f in res[e]] + [("z-swap", res["zswap"])]

@@ -11,18 +11,21 @@ content's and the other motion's (spec §4):
   G_ssc takes the style motion's contact timing);
 * ``trajectory_weight``: z_tj between the content and ``trajectory`` (default: the style motion).
 
-That last is the paper's rule, ``model.trajectory_dial == "code"``. The paper says it keeps the content's
-contact timing; with the bundled generator it does not (its output takes the trajectory motion's timing,
-and some of its style, with its path). ``model.trajectory_dial == "path"`` (a departure, see
-:func:`jaxcontact.transfer.departures`) dials the path alone: the generator runs with the trajectory
-weight at 0, giving the hip H₀ and the latent z, and the weight w then moves only the slow part of the hip
-signal, its centred moving average over ``model.trajectory_frames`` frames (:func:`slow_part`, about one
-gait cycle), from H₀'s towards the trajectory motion's h_t:
+Those are the paper's rules, ``model.trajectory_dial == "code"`` and ``model.contact_dial == "code"``. The
+paper says trajectory interpolation keeps the content's contact timing; with the bundled generator it
+does not (its output takes the trajectory motion's timing, and some of its style, with its path), and its
+contact code carries some of the contact motion's style. Two departures (see
+:func:`jaxcontact.transfer.departures`) split the hip signal instead, into its slow part, the centred
+moving average over ``model.slow_frames`` frames (:func:`slow_part`, about one gait cycle), and the rest,
+the gait riding on it (each step's surge, sway and turn: what f_δ reads the contacts from). The generator
+runs with that dial's weight at 0, giving the hip H₀ and the latent z, and the weight then moves one part
+of the hip alone, towards the trajectory motion's h_t or the contact motion's h_k:
 
-    H = H₀ + w·(slow(h_t) − slow(H₀)),   decoded as D(z, H).
+* ``model.trajectory_dial == "path"``:  H = H₀ + w_tj·(slow(h_t) − slow(H₀));
+* ``model.contact_dial == "gait"``:  H = H₀ + w_ct·(fast(h_k) − fast(H₀)), fast(h) = h − slow(h);
 
-The gait that rides on the slow part (each step's surge and sway: the contact timing f_δ reads) stays the
-content output's, and the manifold decodes legs that agree with the new hip.
+both at once add both terms; the result is decoded as D(z, H), so the manifold decodes legs that agree with
+the new hip while z, and with it the style, stays the one the codes gave.
 
 All weights 0 is G_ccc (the content through the generator); ``style_weight=1`` alone is the paper's style
 transfer G_scc. The result is decoded through the frozen manifold: D(z, H).
@@ -108,17 +111,25 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     trajectory = style if trajectory is None else trajectory
     xc, hc = _normalised(model, content)
     xs, _ = _normalised(model, style)
-    xk, _ = _normalised(model, contact)
+    xk, hk = _normalised(model, contact)
     _, ht = _normalised(model, trajectory)
+    path, gait = model.trajectory_dial == "path", model.contact_dial == "gait"
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
-    z_ct = lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
-    if model.trajectory_dial == "path":
-        H, z = generate(model, z_s, z_ct, trajectory_code(model, hc), hip_base=hc)
-        n = model.trajectory_frames
-        H = H + trajectory_weight * (slow_part(ht, n) - slow_part(H, n))
+    z_ct = contact_code(model, xc) if gait else lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
+    if path:
+        z_tj, base = trajectory_code(model, hc), hc
     else:
         z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
-        H, z = generate(model, z_s, z_ct, z_tj, hip_base=lerp_codes(hc, ht, trajectory_weight))
+        base = lerp_codes(hc, ht, trajectory_weight)
+    H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
+    H = H0
+    if path or gait:
+        n = model.slow_frames
+        slow0 = slow_part(H0, n)
+        if path:  # the slow part, from H₀'s towards the trajectory motion's
+            H = H + trajectory_weight * (slow_part(ht, n) - slow0)
+        if gait:  # the rest, from H₀'s towards the contact motion's
+            H = H + contact_weight * ((hk - slow_part(hk, n)) - (H0 - slow0))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     return Transferred(y * m.feature_std + m.feature_mean, H[0] * m.hip_std, z[0])

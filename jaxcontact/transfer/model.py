@@ -42,12 +42,13 @@ from ..nn.graph import GraphLevels, graph_levels
 from ..nn.manifold import Manifold
 from ..representation.features import next_diff
 
-__all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "hide_root", "encoder_input", "style_codes", "contact_code",
+__all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIALS", "hide_root", "encoder_input", "style_codes", "contact_code",
            "trajectory_code", "generate", "decode_motion", "init_params", "param_template", "load",
            "skeleton_graph", "encoder_stats"]
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
 TRAJECTORY_DIALS = ("code", "path")
+CONTACT_DIALS = ("code", "gait")
 
 
 def skeleton_graph(skeleton, profile: str) -> GraphLevels:
@@ -70,10 +71,15 @@ class TransferModel:
         info: metadata (model card; static).
         trajectory_dial: what the trajectory weight interpolates (static): ``"code"``, the paper's rule,
             z_tj between the content's and the trajectory motion's codes; ``"path"`` (a departure), the
-            slow part of the output's hip signal (its ``trajectory_frames``-frame centred moving average)
-            from the content's towards the trajectory motion's, the generator's codes and its gait staying
-            the content's (see :func:`jaxcontact.transfer.api.transfer`).
-        trajectory_frames: the moving average's length for the ``"path"`` dial (static; odd).
+            slow part of the output's hip signal (its ``slow_frames``-frame centred moving average) from the
+            content's towards the trajectory motion's, the generator's codes and its gait staying the
+            content's (see :func:`jaxcontact.transfer.api.transfer`).
+        contact_dial: what the contact weight interpolates (static): ``"code"``, the paper's rule, z_ct
+            between the content's and the contact motion's codes; ``"gait"`` (a departure), the rest of the
+            hip signal (what its moving average leaves: each step's surge, sway and turn, from which f_δ
+            reads the contacts) from the content output's towards the contact motion's, the codes and the
+            path staying the content's.
+        slow_frames: the moving average's length for the ``"path"`` and ``"gait"`` dials (static; odd).
     """
 
     config: GeneratorConfig
@@ -85,15 +91,18 @@ class TransferModel:
     graph: GraphLevels
     info: Info = Info()
     trajectory_dial: str = "code"
-    trajectory_frames: int = 31
+    contact_dial: str = "code"
+    slow_frames: int = 31
 
     def __post_init__(self):
         if not isinstance(self.info, Info):
             object.__setattr__(self, "info", Info(self.info))
         if self.trajectory_dial not in TRAJECTORY_DIALS:
             raise ValueError(f"trajectory_dial must be one of {TRAJECTORY_DIALS}, got {self.trajectory_dial!r}")
-        if not (isinstance(self.trajectory_frames, int) and self.trajectory_frames >= 1 and self.trajectory_frames % 2):
-            raise ValueError(f"trajectory_frames must be a positive odd number of frames, got {self.trajectory_frames!r}")
+        if self.contact_dial not in CONTACT_DIALS:
+            raise ValueError(f"contact_dial must be one of {CONTACT_DIALS}, got {self.contact_dial!r}")
+        if not (isinstance(self.slow_frames, int) and self.slow_frames >= 1 and self.slow_frames % 2):
+            raise ValueError(f"slow_frames must be a positive odd number of frames, got {self.slow_frames!r}")
 
     @property
     def net(self) -> Generator:
@@ -109,11 +118,13 @@ class TransferModel:
             return self
         return dataclasses.replace(self, manifold=dataclasses.replace(self.manifold, drift_gain=float(gain)))
 
-    def with_trajectory_dial(self, dial: str | None, frames: int | None = None) -> "TransferModel":
-        """This model with its trajectory weight interpolating ``dial`` (``"code"`` or ``"path"``; None: its
-        own) over a ``frames``-frame moving average (None: its own)."""
-        return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if dial is None else dial,
-                                   trajectory_frames=self.trajectory_frames if frames is None else int(frames))
+    def with_dials(self, trajectory: str | None = None, contact: str | None = None,
+                   slow_frames: int | None = None) -> "TransferModel":
+        """This model with its trajectory dial ``trajectory`` (``"code"`` or ``"path"``), its contact dial
+        ``contact`` (``"code"`` or ``"gait"``) and a ``slow_frames``-frame moving average (each None: its own)."""
+        return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if trajectory is None else trajectory,
+                                   contact_dial=self.contact_dial if contact is None else contact,
+                                   slow_frames=self.slow_frames if slow_frames is None else int(slow_frames))
 
     @property
     def skeleton(self):
@@ -125,7 +136,7 @@ class TransferModel:
         ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
         written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records the
         drift gain this model reconstructs its outputs at (its manifold's, or what :meth:`with_drift_gain`
-        set) and its trajectory dial, and :func:`load` gives it back at that gain and dial, whatever gain the manifold file itself carries (unless
+        set) and its two dials, and :func:`load` gives it back at that gain with those dials, whatever gain the manifold file itself carries (unless
         the caller hands it another manifold)."""
         path = Path(path)
         base = path.with_suffix("")
@@ -143,7 +154,7 @@ class TransferModel:
                 "encoder_mean": np.asarray(self.encoder_mean).tolist(),
                 "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
                 "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "trajectory_dial": self.trajectory_dial,
-                "trajectory_frames": int(self.trajectory_frames), "info": self.info.to_dict()}
+                "contact_dial": self.contact_dial, "slow_frames": int(self.slow_frames), "info": self.info.to_dict()}
         save_bundle(path, params, meta, indent=None)
 
 
@@ -275,9 +286,14 @@ def departures(model: TransferModel) -> list[str]:
         else:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
     if getattr(model, "trajectory_dial", "code") == "path":
-        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.trajectory_frames}-"
+        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.slow_frames}-"
                    "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
                    "content's (the paper interpolates the trajectory code z_tj)")
+    if getattr(model, "contact_dial", "code") == "gait":
+        out.append(f"the contact weight moves the rest of the output's hip signal (what its {model.slow_frames}-frame "
+                   "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
+                   "motion's, the codes and the path staying the content's (the paper interpolates the contact-timing "
+                   "code z_ct)")
     return out
 
 
@@ -297,7 +313,7 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default. A file
     gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
     own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's. The
-    trajectory dial is the file's (files saved before it recorded one, and workdirs: the paper's ``"code"``)."""
+    dials are the file's (files saved before they recorded them, and workdirs: the paper's ``"code"``)."""
     from ..training import restore_params, workdir_config
 
     path = Path(path) if path is not None else DEFAULT_TRANSFER
@@ -325,6 +341,6 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         info = meta.get("info", {})
     model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
                           np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info,
-                          trajectory_dial=meta.get("trajectory_dial", "code"),
-                          trajectory_frames=int(meta.get("trajectory_frames", 31)))
+                          trajectory_dial=meta.get("trajectory_dial", "code"), contact_dial=meta.get("contact_dial", "code"),
+                          slow_frames=int(meta.get("slow_frames", 31)))
     return model.with_drift_gain(meta.get("drift_gain") if own_manifold and not path.is_dir() else None)

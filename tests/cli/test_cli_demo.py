@@ -67,7 +67,10 @@ def test_the_page_refers_to_files_that_exist(demo):
         "predicts the whole signal)", "the style loss term is weighted 0.5 for 3,000 steps, then 100 for 1,600 steps, then 300 for 800 steps (the paper: 0.5)",
         "the trajectory weight moves the slow part of the output's hip signal (its 31-frame moving average) from the "
         "content's towards the trajectory motion's, the codes staying the content's (the paper interpolates the "
-        "trajectory code z_tj)"]
+        "trajectory code z_tj)",
+        "the contact weight moves the rest of the output's hip signal (what its 31-frame moving average leaves: each "
+        "step's surge, sway and turn) from the content's towards the contact motion's, the codes and the path staying "
+        "the content's (the paper interpolates the contact-timing code z_ct)"]
     # the generator's outputs at the drift gain its file carries, the manifold's items at the manifold's own
     assert manifest["drift_gain"] == {"generator": 0.1, "manifold": 0.05}
     assert "the generator's outputs at the k = 0.1 its file carries, the manifold's own items at its k = 0.05" in (

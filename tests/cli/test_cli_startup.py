@@ -87,6 +87,7 @@ def test_parser_names_match_the_registries():
     assert cli.DATASET_NAMES == datasets.DATASETS
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
     assert cli.MODES == MODES and cli.VARIANTS == VARIANTS and cli.TRAJECTORY_DIALS == transfer.TRAJECTORY_DIALS
+    assert cli.CONTACT_DIALS == transfer.CONTACT_DIALS
     import inspect
 
     from jaxcontact import control

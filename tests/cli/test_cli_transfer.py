@@ -48,10 +48,10 @@ def test_transfer_writes_the_contents_whole_skeleton(tiny_model, clips, tmp_path
     out = tmp_path / "o.bvh"
     rc = main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
                "--checkpoint", str(tiny_model), "--style-weight", "0.5", "--trajectory-weight", "0.5",
-               "--trajectory-dial", "path", "--json", "-o", str(out)])
+               "--contact-weight", "0.5", "--trajectory-dial", "path", "--contact-dial", "gait", "--json", "-o", str(out)])
     r = json.loads(capsys.readouterr().out)
     assert rc == 0 and r["frames"] == 100 and r["joints"] == 22 and 0 <= r["left_stance"] <= 1
-    assert r["trajectory_dial"] == "path" and r["trajectory_weight"] == 0.5
+    assert (r["trajectory_dial"], r["contact_dial"], r["trajectory_weight"]) == ("path", "gait", 0.5)
     assert r["drift_gain"] == M.load().drift_gain  # the manifold's own unless --drift-gain says otherwise
     written, content = load_bvh(out), load_bvh(clips / "content.bvh")
     assert written.skeleton.names == content.skeleton.names and written.num_frames == 100
@@ -74,7 +74,7 @@ def test_transfer_lock_feet_changes_only_the_legs_and_skates_less(tiny_model, cl
         assert main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
                      "--checkpoint", str(tiny_model), "--json", "-o", str(out)] + flag) == 0
         r = json.loads(capsys.readouterr().out)
-        assert r["feet_locked"] is bool(flag) and r["trajectory_dial"] == "code"  # the file's own
+        assert r["feet_locked"] is bool(flag) and r["trajectory_dial"] == r["contact_dial"] == "code"  # the file's own
         outs[bool(flag)] = load_bvh(out)
     plain, locked = outs[False], outs[True]
     names = plain.skeleton.names
@@ -255,9 +255,14 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 2
     assert "measured with the 'path' trajectory dial, the file would carry 'code'" in capsys.readouterr().err
+    (out / "card.json").write_text(json.dumps({"held_out": {"trajectory_dial": "path", "contact_dial": "gait"}}))
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
-                 "path", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 0
-    assert load_transfer(out / "g3.msgpack").trajectory_dial == "path" and back.trajectory_dial == "code"
+                 "path", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 2
+    assert "measured with the 'gait' contact dial, the file would carry 'code'" in capsys.readouterr().err
+    assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
+                 "path", "--contact-dial", "gait", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 0
+    g3 = load_transfer(out / "g3.msgpack")
+    assert (g3.trajectory_dial, g3.contact_dial) == ("path", "gait") and back.trajectory_dial == back.contact_dial == "code"
     assert main(["export", "manifold", "--checkpoint", str(w), "--trajectory-dial", "path", "-o", str(out / "x.msgpack")]) == 2
 
 

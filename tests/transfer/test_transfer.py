@@ -235,45 +235,56 @@ def test_slow_part_against_numpy():
         slow_part(x[:, :15], 31)
 
 
-def test_path_dial_moves_only_the_hips_slow_part(tiny):
-    """The ``"path"`` trajectory dial (a departure): the generator's codes stay the content's, and the hip is
-    H₀ + w·(slow(h_t) − slow(H₀)) with H₀ the output at trajectory weight 0 (worked out with numpy), the latent
-    H₀'s. The paper's ``"code"`` dial differs."""
+def test_path_and_gait_dials_move_one_part_of_the_hip_each(tiny):
+    """The ``"path"`` trajectory dial and the ``"gait"`` contact dial (departures): the generator's codes stay
+    the content's, and the hip is H₀ + w_tj·(slow(h_t) − slow(H₀)) + w_ct·(fast(h_k) − fast(H₀)), fast = 1 −
+    slow, with H₀ the output at those weights 0 (worked out with numpy); the latent stays H₀'s. The paper's
+    ``"code"`` dials differ."""
     model, clip = tiny
-    path = model.with_trajectory_dial("path")
-    assert path.trajectory_frames == 31 and model.trajectory_dial == "code"
-    a, b = (clip.features[:64], clip.hip[:64]), (clip.features[120:184], clip.hip[120:184])
-    run = jax.jit(lambda m, w: transfer(m, a, b, style_weight=0.6, contact_weight=0.3, trajectory_weight=w))
-    zero = run(path, 0.0)
-    tree_allclose(zero, run(model, 0.0), atol=1e-4, rtol=1e-5)  # at 0 the two dials agree (to float32 rounding, cm)
+    both = model.with_dials(trajectory="path", contact="gait")
+    assert both.slow_frames == 31 and (model.trajectory_dial, model.contact_dial) == ("code", "code")
+    a = (clip.features[:64], clip.hip[:64])
+    k = (clip.features[120:184], clip.hip[120:184])  # the contact motion
+    t = (clip.features[200:264], clip.hip[200:264])  # the trajectory motion
+    run = jax.jit(lambda m, wc, wt: transfer(m, a, k, k, t, style_weight=0.6, contact_weight=wc, trajectory_weight=wt))
+    zero = run(both, 0.0, 0.0)
+    tree_allclose(zero, run(model, 0.0, 0.0), atol=1e-4, rtol=1e-5)  # at 0 the dials agree (to float32 rounding, cm)
     H0 = np.asarray(zero.hip, np.float64)
-    ht = np.asarray(b[1], np.float64)
-    for w in (0.4, 1.0):
-        out = run(path, w)
-        want = H0 + w * (_moving_average(ht, 31) - _moving_average(H0, 31))
-        assert np.abs(np.asarray(out.hip) - want).max() < 1e-4 * np.abs(want).max()
+    slow = lambda h: _moving_average(np.asarray(h, np.float64), 31)  # noqa: E731
+    for wc, wt in ((0.4, 0.0), (0.0, 1.0), (0.7, 0.3)):
+        out = run(both, wc, wt)
+        want = H0 + wt * (slow(t[1]) - slow(H0)) + wc * ((k[1] - slow(k[1])) - (H0 - slow(H0)))
+        assert np.abs(np.asarray(out.hip) - want).max() < 1e-4 * np.abs(want).max(), (wc, wt)
         np.testing.assert_allclose(out.z, zero.z, atol=1e-6)  # the latent is the content's output's
-    one = np.asarray(out.hip, np.float64)  # at 1: the trajectory motion's slow part with H₀'s gait on it
-    assert np.abs(one - np.asarray(run(model, 1.0).hip)).max() > 1e-2  # not the paper's dial
-    # differentiable in the weight, and the model file keeps its dial
-    g = jax.grad(lambda w: jnp.sum(transfer(path, a, b, trajectory_weight=w).features[..., 0:3] ** 2))(0.5)
+    for dials in ({"trajectory": "path"}, {"contact": "gait"}):  # one departure alone: the other dial is the paper's
+        one = model.with_dials(**dials)
+        paper_wc, paper_wt = (0.5, 0.0) if "trajectory" in dials else (0.0, 0.5)
+        tree_allclose(run(one, paper_wc, paper_wt), run(model, paper_wc, paper_wt), atol=1e-4, rtol=1e-5)
+    assert np.abs(np.asarray(run(both, 0.0, 1.0).hip) - np.asarray(run(model, 0.0, 1.0).hip)).max() > 1e-2
+    assert np.abs(np.asarray(run(both, 1.0, 0.0).hip) - np.asarray(run(model, 1.0, 0.0).hip)).max() > 1e-2
+    # differentiable in the weights
+    g = jax.grad(lambda w: jnp.sum(transfer(both, a, k, k, t, contact_weight=w, trajectory_weight=w).features[..., 0:3] ** 2))(0.5)
     assert np.isfinite(float(g)) and float(g) != 0.0
     with pytest.raises(ValueError, match="trajectory_dial must be one of"):
-        model.with_trajectory_dial("hip")
+        model.with_dials(trajectory="hip")
+    with pytest.raises(ValueError, match="contact_dial must be one of"):
+        model.with_dials(contact="path")
     with pytest.raises(ValueError, match="positive odd number"):
-        model.with_trajectory_dial("path", 30)
+        model.with_dials(slow_frames=30)
 
 
-def test_model_file_keeps_its_trajectory_dial(tiny, tmp_path):
+def test_model_file_keeps_its_dials(tiny, tmp_path):
     from jaxcontact.transfer import departures, load
 
     model, _ = tiny
-    model.with_trajectory_dial("path", 15).save(tmp_path / "g.msgpack")
+    model.with_dials("path", "gait", 15).save(tmp_path / "g.msgpack")
     back = load(tmp_path / "g.msgpack")
-    assert (back.trajectory_dial, back.trajectory_frames) == ("path", 15)
-    assert any("15-frame moving average" in d and "the paper interpolates the trajectory code" in d for d in departures(back))
+    assert (back.trajectory_dial, back.contact_dial, back.slow_frames) == ("path", "gait", 15)
+    got = departures(back)
+    assert len(got) == 2 and "15-frame moving average" in got[0] and "the paper interpolates the trajectory code" in got[0]
+    assert "what its 15-frame moving average leaves" in got[1] and "contact-timing code z_ct" in got[1]
     model.save(tmp_path / "c.msgpack")
-    assert load(tmp_path / "c.msgpack").trajectory_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
+    assert load(tmp_path / "c.msgpack").contact_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
 
 
 def test_departures_name_the_residual_head_and_reweighted_losses():
