@@ -102,7 +102,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
     from .manifold import decoded_motion, project_clip
-    from .manifold import load as load_manifold
+    from .io.storage import bundle_metadata
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
@@ -115,7 +115,10 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     model = transfer.load()
     m, fd = model.manifold, model.fdelta
     # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
-    m_own = load_manifold()
+    # (the same network, at the gain its own file records: read from that file's metadata, not loaded again)
+    named = bundle_metadata(transfer.DEFAULT_TRANSFER)["manifold_file"]
+    own_gain = float(bundle_metadata(transfer.DEFAULT_TRANSFER.parent / named).get("drift_gain", 0.0))
+    m_own = dataclasses.replace(m, drift_gain=own_gain)
     clf = clf_mod.load()
     frames = int(round(seconds * 30))
     if frames < m.window:

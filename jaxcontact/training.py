@@ -324,22 +324,20 @@ def restore_params(workdir, template_params, step=None):
     import orbax.checkpoint as ocp
 
     workdir = Path(workdir).absolute()
-    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False))
+    # one manager for the metadata and the partial restore (PyTree is the format the standard handler writes)
+    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False),
+                                 item_handlers=ocp.PyTreeCheckpointHandler())
     if step is None:
         step = mngr.latest_step()
         if step is None:
+            mngr.close()
             raise FileNotFoundError(f"no checkpoint in {workdir / 'checkpoints'}")
     elif step not in mngr.all_steps():
         kept = sorted(mngr.all_steps())
         mngr.close()
         raise FileNotFoundError(f"no checkpoint of step {step} in {workdir / 'checkpoints'} (kept: {kept})")
     # the checkpoint's own parameter tree, from its metadata, must be the template's
-    saved = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False),
-                                  item_handlers=ocp.StandardCheckpointHandler())
-    try:
-        tree = saved.item_metadata(step).tree.get("params", {})
-    finally:
-        saved.close()
+    tree = mngr.item_metadata(step).tree.get("params", {})
     got = {jax.tree_util.keystr(k): tuple(m.shape) for k, m in jax.tree_util.tree_leaves_with_path(tree)}
     want = {jax.tree_util.keystr(k): tuple(np.shape(t)) for k, t in jax.tree_util.tree_leaves_with_path(template_params)}
     if got != want:
@@ -348,8 +346,8 @@ def restore_params(workdir, template_params, step=None):
         raise ValueError(f"the checkpoint of step {step} in {workdir / 'checkpoints'} does not hold this model's "
                          f"parameters ({len(bad)} differ; first params{bad[0]}: this model's {want.get(bad[0])}, "
                          f"the checkpoint's {got.get(bad[0])})")
-    # then the parameters alone, not the optimiser's state beside them (0.7-0.8 s in all against 1.1 s for
-    # the tiny generator's checkpoint, 191 of its 576 arrays)
+    # then the parameters alone, not the optimiser's state beside them (for the tiny generator's checkpoint
+    # 191 of its 576 arrays)
     item = {"params": jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(np.shape(t), t.dtype), template_params)}
     restore_args = jax.tree_util.tree_map(lambda _: ocp.RestoreArgs(restore_type=np.ndarray), item)
     try:

@@ -21,7 +21,7 @@ def check_drift_gain(gain) -> None:
 
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes,
-# the contact edit's defaults, the foot lock's and the generator's trajectory dials
+# the contact edit's defaults, the foot lock's and the generator's dials
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
 TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")

@@ -254,7 +254,7 @@ def departures(model: TransferModel) -> list[str]:
     """How this generator departs from the paper's method, from its configuration and the loss weights it
     was trained with (``info["loss_weights"]``, recorded by training and carried into exported files, and
     ``info["loss_weights_by_stage"]``, the runs of its ``--init-from`` chain that export records), and its
-    trajectory dial: one sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
+    dials: one sentence each; the reduced widths of a ``cpu`` configuration are not listed."""
     from .losses import LossWeights
 
     out = []
