@@ -2,15 +2,16 @@
 time of ``transfer_clip`` on a 10 s clip, and of locking that output's feet as ``jaxcontact transfer
 --lock-feet`` does.
 
-    python benchmarks/transfer.py [--repeats 5] [--configs cpu paper]
+    python benchmarks/transfer.py [--repeats 5] [--configs cpu paper] [--dials TRAJECTORY CONTACT]
 
 Training step: forward, backward and AdamW update of the paper's loss (G_ccc, G_sss, G_scc, G_ssc and both
 cycles through the frozen bundled manifold and f_δ) on a batch of the configuration's size (random windows
 of the manifold's length), jitted once with the frozen models as an argument, as the training loop passes
 them; compile time is the first call's minus a warm call's, the step time the median of ``--repeats`` warm
 calls. Transfer: the bundled walk's first 300 frames (10 s at 30 fps) as content and a 10 s styled walk as
-style, with the generator ``--checkpoint`` (default: the bundled one), windows cross-faded; the median of
-``--repeats`` warm calls. Run it alone: the figures are wall-clock seconds on whatever else the machine is
+style, with the generator ``--checkpoint`` (default: the bundled one) at the dials its file carries and,
+with ``--dials``, at those too (e.g. ``code code``, the paper's), windows cross-faded; the median of
+``--repeats`` warm calls. ``--configs`` with no name skips the training steps. Run it alone: the figures are wall-clock seconds on whatever else the machine is
 doing.
 """
 
@@ -74,7 +75,7 @@ def bench_step(name, repeats):
           f"step {warm:.3f} s (median of {repeats})")
 
 
-def bench_transfer(checkpoint, style_path, repeats):
+def bench_transfer(checkpoint, style_path, repeats, dials=None):
     from jaxcontact.transfer import load
     from jaxcontact.transfer.api import transfer_clip
 
@@ -83,9 +84,10 @@ def bench_transfer(checkpoint, style_path, repeats):
     style = jc.encode_motion(jc.load_bvh(style_path), model.manifold.profile)
     c = (content.features[:300], content.hip[:300])
     s = (style.features[:300], style.hip[:300])
-    compile_s, warm = _median_time(lambda: transfer_clip(model, c, s), repeats)
-    print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames): compile {compile_s:.1f} s | warm {warm:.3f} s "
-          f"(median of {repeats})")
+    for m in [model] + ([model.with_dials(*dials)] if dials else []):
+        compile_s, warm = _median_time(lambda: transfer_clip(m, c, s), repeats)  # noqa: B023
+        print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames), dials {m.trajectory_dial} "
+              f"(trajectory) and {m.contact_dial} (contact): compile {compile_s:.1f} s | warm {warm:.3f} s (median of {repeats})")
     # the foot lock of `jaxcontact transfer --lock-feet` on that output: f_δ of its hip, then the IK
     from jaxcontact.manifold import decoded_motion
     from jaxcontact.transfer.api import lock_output_feet
@@ -105,7 +107,9 @@ def bench_transfer(checkpoint, style_path, repeats):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--configs", nargs="+", default=["cpu", "paper"], choices=sorted(CONFIGS))
+    ap.add_argument("--configs", nargs="*", default=["cpu", "paper"], choices=sorted(CONFIGS))
+    ap.add_argument("--dials", nargs=2, metavar=("TRAJECTORY", "CONTACT"),
+                    help="also time transfer_clip at these dials (code|path, code|gait)")
     ap.add_argument("--checkpoint", help="generator for the transfer timing (default: the bundled one)")
     ap.add_argument("--style", default=str(jc.datasets.mocap_dir() / "bandai-namco-2" / "data" / "dataset-2_walk_elderly_001.bvh.gz"),
                     help="the style clip (default: a dataset-2 elderly walk from the shared motion capture)")
@@ -113,7 +117,7 @@ def main():
     print(f"device: {jax.devices()[0].device_kind} ({jax.default_backend()})")
     for name in args.configs:
         bench_step(name, args.repeats)
-    bench_transfer(args.checkpoint, args.style, args.repeats)
+    bench_transfer(args.checkpoint, args.style, args.repeats, args.dials)
 
 
 if __name__ == "__main__":
