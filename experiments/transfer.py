@@ -9,6 +9,7 @@
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
+    python experiments/transfer.py root-path [--run cpu] [--pairs 256] [--split test]   # XZ from the hip and re-estimated from the body
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R] [--trajectory-dial path] [--contact-dial gait]   # the bundled generator's card from R's eval_test.json
 
@@ -199,6 +200,68 @@ def cmd_dials(args):
         for q in out[dial]:
             print(f"{dial:10s} {q['weight']:.2f}: " + "  ".join(f"{k} {v:.3f}" for k, v in q.items() if isinstance(v, float) and k != "weight"))
     write_json(run_dir("transfer", args.run) / f"dials_{args.split}{_pairs_suffix(args, 64)}{suffix}.json", out)
+
+
+def cmd_root_path(args):
+    """XZ read three ways: from the output's hip signal (the root path the animation is placed along, what
+    the evaluation reports); from the animation's hip joint on the ground against the reference motion's
+    (the paper's "ground-projected hip trajectories"; velocity-based reconstruction integrates every joint,
+    the hip joint included, so it can leave the placed path); and from the hip signal re-estimated from the
+    animated body on each 2 s window, as reading the written file back would. The content's own windows
+    reconstructed the same way give the last two readings' own error."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxcontact.core import rotations as rot
+    from jaxcontact.manifold import model as mm
+    from jaxcontact.manifold.model import animation_encoding
+    from jaxcontact.metrics import trajectory_error
+    from jaxcontact.representation.features import integrate_hip
+    from jaxcontact.transfer.evaluate import _path, draw_pairs, run_windows
+
+    ds = _dataset()
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
+    flags, suffix = _variant(args)
+    P = draw_pairs(ds, args.split, args.pairs, args.seed, labels=clf.labels)
+    c, s_ = ds.gather(P["content"]), ds.gather(P["style"])
+    m = model.manifold
+    reenc = jax.jit(lambda f, h: animation_encoding(m, f, h).hip)
+
+    def hips(feats, hip):
+        return np.concatenate([np.asarray(reenc(jnp.asarray(feats[i:i + 32]), jnp.asarray(hip[i:i + 32])))
+                               for i in range(0, len(hip), 32)])
+
+    def dist(a, b):
+        return float(np.mean([trajectory_error(*_path(x), *_path(y))[0] for x, y in zip(a, b)]))
+
+    def hip_joint(feats, hip):  # the hip joint on the ground as the motion has it: root frame placed along the hip
+        pos, yaw = integrate_hip(jnp.asarray(hip, jnp.float32))
+        return np.asarray(pos + rot.rotate(rot.from_yaw(yaw), jnp.asarray(feats, jnp.float32)[..., 0, 0:3]))[..., [0, 2]]
+
+    def joint_dist(a, b):  # both from the same start, as the paths are
+        return float(np.mean(np.linalg.norm((a - a[:, :1]) - (b - b[:, :1]), axis=-1)))
+
+    ch, cf = np.asarray(c["hip"]), np.asarray(c["features"])
+    real = mm.animate(m, jnp.asarray(cf), jnp.asarray(ch))
+    out = {"command": f"python experiments/transfer.py root-path --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
+           "pairs": args.pairs, "split": args.split,
+           "content_reestimated_cm": dist(hips(cf, ch), ch),
+           "content_hip_joint_cm": joint_dist(np.asarray(real)[..., 0, :][..., [0, 2]], hip_joint(cf, ch))}
+    print(f"the content's own windows reconstructed: hip joint {out['content_hip_joint_cm']:.2f} cm from the data's, "
+          f"re-estimated hip path {out['content_reestimated_cm']:.2f} cm from their hip's")
+    sh, sf = np.asarray(s_["hip"]), np.asarray(s_["features"])
+    for exp, w, ref, ref_joint in (("style 1.0", (1.0, 0.0, 0.0), ch, hip_joint(cf, ch)),
+                                   ("contact 1.0", (1.0, 1.0, 0.0), ch, hip_joint(cf, ch)),
+                                   ("trajectory 1.0", (1.0, 0.0, 1.0), sh, hip_joint(sf, sh))):
+        res = run_windows(model, clf, c, s_, w, eps=(ds.config.eps_v, ds.config.eps_h))
+        H = np.stack([o["hip"] for o in res])
+        R = hips(np.stack([o["features"] for o in res]), H)
+        J = np.stack([o["positions"][:, 0, :] for o in res])[..., [0, 2]]
+        out[exp] = {"xz_cm_from_hip": dist(H, ref), "xz_cm_hip_joint": joint_dist(J, ref_joint),
+                    "xz_cm_reestimated": dist(R, ref), "reestimated_vs_hip_cm": dist(R, H)}
+        print(f"{exp:15s} XZ from the hip signal {out[exp]['xz_cm_from_hip']:.2f} cm, from the animated hip joint "
+              f"{out[exp]['xz_cm_hip_joint']:.2f} cm, re-estimated from the body {out[exp]['xz_cm_reestimated']:.2f} cm")
+    write_json(run_dir("transfer", args.run) / f"root_path_{args.split}{_pairs_suffix(args)}{suffix}.json", out)
 
 
 LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
@@ -676,7 +739,7 @@ def main():
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
     s.add_argument("--seed", type=int, default=0)
-    for name in ("eval", "dials", "per-style", "feet", "gait"):
+    for name in ("eval", "dials", "per-style", "feet", "gait", "root-path"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
@@ -702,7 +765,7 @@ def main():
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "feet": cmd_feet, "gait": cmd_gait, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
+     "feet": cmd_feet, "gait": cmd_gait, "root-path": cmd_root_path, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
 
 
 if __name__ == "__main__":

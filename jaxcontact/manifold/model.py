@@ -35,7 +35,7 @@ from ..representation.features import joint_index
 from ..representation.reconstruct import decode as reconstruct_decode
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate",
-           "animate_and_encode", "animation_features", "flat",
+           "animate_and_encode", "animation_features", "animation_encoding", "flat",
            "per_joint", "load", "init_params", "param_template"]
 
 DEFAULT_MANIFOLD = Path(__file__).resolve().parents[1] / "data" / "models" / "manifold_bandai.msgpack"
@@ -246,6 +246,11 @@ def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", dr
     function of the unlocked animation's global positions that gives them): the feet locked on those
     contacts after reconstruction (:func:`lock` with ``half_life`` and ``radius``, an IK
     post-process, not the paper's)."""
+    gp, enc = _animated(model, x, h, mode, drift_gain, lock_contacts, half_life, radius)
+    return gp, enc.features
+
+
+def _animated(model, x, h, mode, drift_gain, lock_contacts=None, half_life=HALF_LIFE, radius=RADIUS_CM):
     lq, root, gp = _reconstructed(model, x, h, None, None, mode, drift_gain)
     if callable(lock_contacts):  # contacts worked out from the unlocked animation's positions
         lock_contacts = lock_contacts(gp)
@@ -253,7 +258,14 @@ def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", dr
         lq = lock(model, lq, root, lock_contacts, half_life, radius)[0]
     t = jnp.broadcast_to(jnp.asarray(model.skeleton.offsets, lq.dtype), lq.shape[:-1] + (3,))
     gq, gp = forward_kinematics(model.skeleton.parents, lq, t.at[..., 0, :].set(root))  # the rotations too
-    return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile))).features
+    return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile)))
+
+
+def animation_encoding(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+    """The whole :class:`~jaxcontact.representation.features.Encoded` of the animation that ``x`` and ``h``
+    reconstruct to (features, the hip signal re-estimated from the animated body, root, headings, floor),
+    encoded the way the data are; :func:`animation_features` is its ``features``."""
+    return _animated(model, x, h, mode, drift_gain)[1]
 
 
 def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
