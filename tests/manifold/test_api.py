@@ -109,3 +109,10 @@ def test_animation_features_reencode_the_animation_not_the_decoded_features(mode
     assert np.abs(got[..., 3:6]).max() < 1e-3  # the animation's own velocities
     assert np.abs(got[..., 0:3] - got[:1, :, 0:3]).max() < 1e-3  # one pose throughout
     assert np.abs(still[..., 0:3] - still[:1, :, 0:3]).max() > 10.0  # though the decoded positions walk
+    # the whole encoding: the hip signal re-estimated from the animated body is the BVH's own (a whole clip,
+    # as the data pipeline encodes it; the animation starts at the origin, so positions are not compared)
+    from jaxcontact.manifold.model import animation_encoding
+
+    enc = animation_encoding(model, f, h, drift_gain=0.05)
+    assert np.abs(np.asarray(enc.features) - np.asarray(animation_features(model, f, h, drift_gain=0.05))).max() == 0.0
+    assert np.abs(np.asarray(enc.hip) - h).max() < 1e-3 and np.abs(h).max() > 1.0
