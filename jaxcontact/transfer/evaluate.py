@@ -7,7 +7,10 @@ style labels, at seeded random offsets. Every metric is computed on the reconstr
 
 * ``xz_cm``, ``angle_rad``: the ground path of the output against the reference trajectory (the content's,
   or in the trajectory experiment at 1.0 the trajectory motion's), both from the same start, averaged
-  over the window's frames (at 0.5 the trajectory experiment has no reference: null, as in the paper);
+  over the window's frames (at 0.5 the trajectory experiment has no reference: null, as in the paper). The
+  path is the one the output's hip signal integrates to, along which the animation's root frame is
+  placed; velocity-based reconstruction lets the animated hip joint leave it a little, which
+  ``experiments/transfer.py root-path`` measures;
 * ``sa``: top-1 accuracy of the style classifier against the style motion's label; ``style_probability``:
   the classifier's mean probability of that label. The classifier sees the animation re-encoded as the
   data are (:func:`jaxcontact.manifold.model.animation_features`), not the decoded features, which the
