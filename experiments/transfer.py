@@ -155,11 +155,12 @@ def _variant(args) -> tuple[str, str]:
     # "path" and "gait" departures existed is
     frames = getattr(args, "slow_frames", None) or 31
     n = "" if frames == 31 else str(frames)
-    if getattr(args, "trajectory_dial", None) == "path":
+    path, gait = getattr(args, "trajectory_dial", None) == "path", getattr(args, "contact_dial", None) == "gait"
+    if path:
         flags, suffix = flags + " --trajectory-dial path", suffix + f"_tj-path{n}"
-    if getattr(args, "contact_dial", None) == "gait":
+    if gait:
         flags, suffix = flags + " --contact-dial gait", suffix + f"_ct-gait{n}"
-    if n and ("_tj-path" in suffix or "_ct-gait" in suffix):
+    if n and (path or gait):
         flags += f" --slow-frames {frames}"
     return flags, suffix
 
@@ -212,11 +213,9 @@ def cmd_root_path(args):
     import jax
     import jax.numpy as jnp
 
-    from jaxcontact.core import rotations as rot
     from jaxcontact.manifold import model as mm
     from jaxcontact.manifold.model import animation_encoding
     from jaxcontact.metrics import trajectory_error
-    from jaxcontact.representation.features import integrate_hip
     from jaxcontact.transfer.evaluate import _path, draw_pairs, run_windows
 
     ds = _dataset()
@@ -234,24 +233,25 @@ def cmd_root_path(args):
     def dist(a, b):
         return float(np.mean([trajectory_error(*_path(x), *_path(y))[0] for x, y in zip(a, b)]))
 
-    def hip_joint(feats, hip):  # the hip joint on the ground as the motion has it: root frame placed along the hip
-        pos, yaw = integrate_hip(jnp.asarray(hip, jnp.float32))
-        return np.asarray(pos + rot.rotate(rot.from_yaw(yaw), jnp.asarray(feats, jnp.float32)[..., 0, 0:3]))[..., [0, 2]]
+    def hip_joint(feats, hip):  # the hip joint on the ground as the motion has it (rotation mode places the
+        # joints' positions along the hip, as the data are)
+        return np.asarray(mm.animate(m, jnp.asarray(feats), jnp.asarray(hip), mode="rotation"))[..., 0, :][..., [0, 2]]
 
     def joint_dist(a, b):  # both from the same start, as the paths are
         return float(np.mean(np.linalg.norm((a - a[:, :1]) - (b - b[:, :1]), axis=-1)))
 
     ch, cf = np.asarray(c["hip"]), np.asarray(c["features"])
+    content_joint = hip_joint(cf, ch)
     real = mm.animate(m, jnp.asarray(cf), jnp.asarray(ch))
     out = {"command": f"python experiments/transfer.py root-path --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
            "pairs": args.pairs, "split": args.split,
            "content_reestimated_cm": dist(hips(cf, ch), ch),
-           "content_hip_joint_cm": joint_dist(np.asarray(real)[..., 0, :][..., [0, 2]], hip_joint(cf, ch))}
+           "content_hip_joint_cm": joint_dist(np.asarray(real)[..., 0, :][..., [0, 2]], content_joint)}
     print(f"the content's own windows reconstructed: hip joint {out['content_hip_joint_cm']:.2f} cm from the data's, "
           f"re-estimated hip path {out['content_reestimated_cm']:.2f} cm from their hip's")
     sh, sf = np.asarray(s_["hip"]), np.asarray(s_["features"])
-    for exp, w, ref, ref_joint in (("style 1.0", (1.0, 0.0, 0.0), ch, hip_joint(cf, ch)),
-                                   ("contact 1.0", (1.0, 1.0, 0.0), ch, hip_joint(cf, ch)),
+    for exp, w, ref, ref_joint in (("style 1.0", (1.0, 0.0, 0.0), ch, content_joint),
+                                   ("contact 1.0", (1.0, 1.0, 0.0), ch, content_joint),
                                    ("trajectory 1.0", (1.0, 0.0, 1.0), sh, hip_joint(sf, sh))):
         res = run_windows(model, clf, c, s_, w, eps=(ds.config.eps_v, ds.config.eps_h))
         H = np.stack([o["hip"] for o in res])
