@@ -3,8 +3,8 @@
     python experiments/transfer.py classifier [--run default]   # held-out accuracy + confusion of the style classifier
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
-                                        [--trajectory-dial {code,path}] [--contact-dial {code,gait}] [--slow-frames N]
-        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path][_ct-gait].json (code, the paper's dials, by default)
+                                        [--trajectory-dial {code,path}] [--contact-dial {code,gait,timing}] [--slow-frames N]
+        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path][_ct-gait|_ct-timing].json (code, the paper's dials, by default)
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L] [the dials' options]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
@@ -155,11 +155,12 @@ def _variant(args) -> tuple[str, str]:
     # "path" and "gait" departures existed is
     frames = getattr(args, "slow_frames", None) or 31
     n = "" if frames == 31 else str(frames)
-    path, gait = getattr(args, "trajectory_dial", None) == "path", getattr(args, "contact_dial", None) == "gait"
+    path, ct = getattr(args, "trajectory_dial", None) == "path", getattr(args, "contact_dial", None)
+    gait = ct in ("gait", "timing")
     if path:
         flags, suffix = flags + " --trajectory-dial path", suffix + f"_tj-path{n}"
     if gait:
-        flags, suffix = flags + " --contact-dial gait", suffix + f"_ct-gait{n}"
+        flags, suffix = flags + f" --contact-dial {ct}", suffix + f"_ct-{ct}{n}"
     if n and (path or gait):
         flags += f" --slow-frames {frames}"
     return flags, suffix
@@ -725,8 +726,8 @@ def main():
                    "read from eval_test_k<K>.json (default: the manifold's own)")
     s.add_argument("--trajectory-dial", choices=("code", "path"), help="the trajectory dial the generator's file "
                    "carries, its evaluation read from eval_test[_k<K>]_tj-path.json for path (default: code)")
-    s.add_argument("--contact-dial", choices=("code", "gait"), help="the contact dial the generator's file carries "
-                   "(its evaluation's file name ends _ct-gait for gait; default: code)")
+    s.add_argument("--contact-dial", choices=("code", "gait", "timing"), help="the contact dial the generator's file "
+                   "carries (its evaluation's file name ends _ct-gait or _ct-timing; default: code)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
@@ -734,7 +735,7 @@ def main():
     s.add_argument("--trajectory-dial", choices=("code", "path"),
                    help="the trajectory dial the bundled file carries from now on, its evaluation read from "
                         "eval_test[_k<K>]_tj-path.json for path (default: the file's own)")
-    s.add_argument("--contact-dial", choices=("code", "gait"), help="likewise the contact dial (_ct-gait)")
+    s.add_argument("--contact-dial", choices=("code", "gait", "timing"), help="likewise the contact dial (_ct-gait, _ct-timing)")
     s = sub.add_parser("lock-select")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
@@ -756,10 +757,11 @@ def main():
         s.add_argument("--trajectory-dial", choices=("code", "path"), default="code",
                        help="what the trajectory weight interpolates: the paper's trajectory code (the default, whatever "
                             "the generator's file carries), or the hip's slow part (a departure, the bundled file's)")
-        s.add_argument("--contact-dial", choices=("code", "gait"), default="code",
+        s.add_argument("--contact-dial", choices=("code", "gait", "timing"), default="code",
                        help="what the contact weight interpolates: the paper's contact-timing code (the default), or "
-                            "the hip's gait, what its moving average leaves (a departure, the bundled file's)")
-        s.add_argument("--slow-frames", type=int, help="the path and gait dials' moving average in frames (default 31)")
+                            "the hip's gait, what its moving average leaves (a departure), or that gait blended in step "
+                            "(timing, a departure, the bundled file's)")
+        s.add_argument("--slow-frames", type=int, help="the path, gait and timing dials' moving average in frames (default 31)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

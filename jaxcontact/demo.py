@@ -237,9 +237,10 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
             if dial == "trajectory" and model.trajectory_dial == "path":
                 how = (" This dial moves only the slow part of the hip, the gait staying the normal walk's (a departure: "
                        "the paper interpolates the trajectory code).")
-            if dial == "contact" and model.contact_dial == "gait":
+            if dial == "contact" and model.contact_dial in ("gait", "timing"):
                 how = (" This dial moves only the gait riding on the hip's slow part (each step's surge, sway and turn), "
-                       "the path and the style staying the normal walk's (a departure: the paper interpolates the "
+                       + ("the two walks' steps registered in time and blended in step, " if model.contact_dial == "timing" else "")
+                       + "the path and the style staying the normal walk's (a departure: the paper interpolates the "
                        "contact-timing code).")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
                    f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.{how}",

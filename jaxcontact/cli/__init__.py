@@ -30,14 +30,15 @@ PROFILE_NAMES = ("100style", "bandai", "cmu")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
 TRAJECTORY_DIALS = ("code", "path")  # jaxcontact.transfer.TRAJECTORY_DIALS
-CONTACT_DIALS = ("code", "gait")  # jaxcontact.transfer.CONTACT_DIALS
+CONTACT_DIALS = ("code", "gait", "timing")  # jaxcontact.transfer.CONTACT_DIALS
 TRAJECTORY_DIAL_HELP = ("what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; path, only the "
                         "slow part of the hip (its moving average over about a gait cycle), the gait staying the "
                         "content's (a departure; default: the generator's own, which its file carries)")
 CONTACT_DIAL_HELP = ("what --contact-weight interpolates: code, the paper's contact-timing code z_ct; gait, only what the "
                      "hip's moving average leaves (each step's surge, sway and turn, from which f_δ reads the "
-                     "contacts), the path and the codes staying the content's (a departure; default: the "
-                     "generator's own, which its file carries)")
+                     "contacts), the path and the codes staying the content's (a departure); timing, the same two "
+                     "gaits registered in time by their gait phase before they are blended, so that the steps fall "
+                     "between the two motions' times (a departure; default: the generator's own, which its file carries)")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)

@@ -2,7 +2,7 @@
 with three dials (:func:`transfer`, :func:`transfer_clip`); the evaluation of the paper's experiments is in
 :mod:`jaxcontact.transfer.evaluate`."""
 
-from .api import Transferred, lock_output_feet, slow_part, transfer, transfer_clip
+from .api import Transferred, gait_phase, lock_output_feet, retime, slow_part, transfer, transfer_clip
 from .configs import CONFIGS, TransferTrainConfig
 from .losses import LossWeights, foot_slide, gram, ground_path, style_loss, transfer_loss
 from .model import (CONTACT_DIALS, DEFAULT_TRANSFER, TRAJECTORY_DIALS, TransferModel, contact_code, decode_motion, departures, encoder_input, generate,
@@ -12,4 +12,4 @@ from .train import TrainingPairs, train_transfer
 __all__ = ["CONFIGS", "TransferTrainConfig", "LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss",
            "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIALS", "TransferModel", "contact_code", "decode_motion", "departures", "encoder_input", "generate",
            "hide_root", "load", "style_codes", "trajectory_code", "TrainingPairs", "train_transfer", "Transferred",
-           "transfer", "transfer_clip", "lock_output_feet", "slow_part"]
+           "transfer", "transfer_clip", "lock_output_feet", "slow_part", "gait_phase", "retime"]

@@ -23,6 +23,15 @@ of the hip alone, towards the trajectory motion's h_t or the contact motion's h_
 
 * ``model.trajectory_dial == "path"``:  H = H₀ + w_tj·(slow(h_t) − slow(H₀));
 * ``model.contact_dial == "gait"``:  H = H₀ + w_ct·(fast(h_k) − fast(H₀)), fast(h) = h − slow(h);
+* ``model.contact_dial == "timing"``:
+  H = H₀ + (1 − w_ct)·R(fast(H₀), φ₀→φ*) + w_ct·R(fast(h_k), φ_k→φ*) − fast(H₀),
+  the two gaits registered in time before they are blended: R(g, φ→φ*) re-times gait g of phase φ to the
+  phase φ* = (1 − w_ct)·φ₀ + w_ct·φ_k (:func:`retime`). Each phase is a steady gait cycle fitted to f_δ's
+  contacts of that hip over the window (:func:`gait_phase`), the contact motion's moved by whole cycles to
+  within half a cycle of H₀'s. At w_ct = 0 and 1 this is the ``"gait"``
+  rule; in between the steps fall at times between the two motions' and one gait is blended with the other
+  in step, where ``"gait"`` lays one on the other out of step. A window where either hip shows no
+  alternating steps, or less than one cycle of them, takes the ``"gait"`` rule.
 
 both at once add both terms; the result is decoded as D(z, H), so the manifold decodes legs that agree with
 the new hip while z, and with it the style, stays the one the codes gave.
@@ -45,10 +54,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.batching import crossfade, window_starts
+from ..fdelta import model as fdm
 from ..nn.generator import TIME_FACTOR
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
-__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part"]
+__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part",
+           "gait_phase", "retime"]
 
 
 class Transferred(NamedTuple):
@@ -85,6 +96,72 @@ def slow_part(hip, frames: int):
     return (c[..., frames:, :] - c[..., :-frames, :]) / frames
 
 
+GAIT_PERIODS = (12.0, 128.0)  # the gait cycles gait_phase looks for, in frames (0.4 to 4.3 s at 30 fps)
+
+
+def _sinusoid_fits(T: int, n: int = 256):
+    """For ``n`` frequencies ω of cycles of :data:`GAIT_PERIODS` frames, the least-squares fit of
+    c + a·cos ωτ + b·sin ωτ (τ = t − (T − 1)/2) as a matrix ``(n, 3, T)`` and the basis ``(n, T, 3)``."""
+    tau = np.arange(T) - (T - 1) / 2
+    omega = np.linspace(2 * np.pi / GAIT_PERIODS[1], 2 * np.pi / GAIT_PERIODS[0], n)
+    basis = np.stack([np.ones((n, T)), np.cos(omega[:, None] * tau), np.sin(omega[:, None] * tau)], -1)
+    return omega, tau, np.linalg.pinv(basis), basis
+
+
+def gait_phase(probability):
+    """The gait cycle's phase of each frame from contact probabilities ``(..., T, 2)`` (left, right), as a
+    steady cycle over the window: s = left − right is a wave of one cycle a stride, fitted by least squares
+    with c + A·cos(ω(t − (T − 1)/2) − θ) for 256 frequencies ω of cycles of :data:`GAIT_PERIODS` frames; at
+    the best fit the phase is ω·(t − (T − 1)/2) − θ: radians, 2π a stride, 0 in the middle of the left
+    foot's single support. Also the fitted amplitude A ``(...,)`` (about 1.2 for a walk, 0 where neither
+    foot alternates)."""
+    p = jnp.asarray(probability)
+    sig = p[..., 0] - p[..., 1]
+    T = sig.shape[-1]
+    omega, tau, fit, basis = _sinusoid_fits(T)
+    coef = jnp.einsum("fkt,...t->...fk", jnp.asarray(fit, sig.dtype), sig)  # (..., n, 3)
+    explained = jnp.einsum("...fk,ftk,...t->...f", coef, jnp.asarray(basis, sig.dtype), sig)
+    best = jnp.argmax(explained, axis=-1)
+    c = jnp.take_along_axis(coef, best[..., None, None], axis=-2)[..., 0, :]
+    w = jnp.asarray(omega, sig.dtype)[best]
+    phase = w[..., None] * jnp.asarray(tau, sig.dtype) - jnp.arctan2(c[..., 2], c[..., 1])[..., None]
+    return phase, jnp.hypot(c[..., 1], c[..., 2])
+
+
+def retime(signal, phase, target):
+    """``signal (T, C)`` of phase ``phase (T,)`` (non-decreasing) re-timed so that frame t shows the
+    signal where its phase is ``target[t]``, each target first moved by whole cycles (2π) into the phase's
+    range, then read off by linear interpolation (clamped where the range is under a cycle)."""
+    lo, hi = phase[0], phase[-1]
+    q = target + 2 * jnp.pi * jnp.ceil(jnp.maximum(lo - target, 0.0) / (2 * jnp.pi))
+    q = q - 2 * jnp.pi * jnp.ceil(jnp.maximum(q - hi, 0.0) / (2 * jnp.pi))
+    t = jnp.interp(q, phase, jnp.arange(phase.shape[0], dtype=phase.dtype))
+    frames = jnp.arange(signal.shape[0], dtype=t.dtype)
+    return jax.vmap(lambda col: jnp.interp(t, frames, col), in_axes=1, out_axes=1)(signal)
+
+
+TIMING_MIN_AMPLITUDE = 0.3  # gait_phase's amplitude below which a window has no gait to re-time
+
+
+def _aligned_gait(model: TransferModel, H0, hk, w):
+    """The ``"timing"`` contact dial's change to H₀: the gaits of H₀ and of the contact motion (what their
+    moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the contact motion's phase moved by
+    whole cycles to lie within half a cycle of H₀'s on average, and blended (1 − w)·H₀'s + w·the contact
+    motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at w = 1. Windows where either has
+    no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than a cycle take the ``"gait"`` rule."""
+    n = model.slow_frames
+    std = jnp.asarray(model.manifold.hip_std)
+    (p0, a0), (pk, ak) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hk)]
+    two_pi = 2 * jnp.pi
+    pk = pk - two_pi * jnp.round((pk - p0).mean(-1, keepdims=True) / two_pi)
+    target = (1.0 - w) * p0 + w * pk
+    fast0, fastk = H0 - slow_part(H0, n), hk - slow_part(hk, n)
+    blend = (1.0 - w) * jax.vmap(retime)(fast0, p0, target) + w * jax.vmap(retime)(fastk, pk, target)
+    spans = jnp.minimum(p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0])
+    ok = (jnp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+    return jnp.where(ok[..., None, None], blend - fast0, w * (fastk - fast0))
+
+
 def _normalised(model: TransferModel, motion):
     features, hip = motion
     m = model.manifold
@@ -113,7 +190,8 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     xs, _ = _normalised(model, style)
     xk, hk = _normalised(model, contact)
     _, ht = _normalised(model, trajectory)
-    path, gait = model.trajectory_dial == "path", model.contact_dial == "gait"
+    path, gait, timing = model.trajectory_dial == "path", model.contact_dial == "gait", model.contact_dial == "timing"
+    gait = gait or timing
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     z_ct = contact_code(model, xc) if gait else lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
     if path:
@@ -128,7 +206,9 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
         slow0 = slow_part(H0, n)
         if path:  # the slow part, from H₀'s towards the trajectory motion's
             H = H + trajectory_weight * (slow_part(ht, n) - slow0)
-        if gait:  # the rest, from H₀'s towards the contact motion's
+        if timing:  # the rest re-timed, from the content's step timing towards the contact motion's
+            H = H + _aligned_gait(model, H0, hk, contact_weight)
+        elif gait:  # the rest, from H₀'s towards the contact motion's
             H = H + contact_weight * ((hk - slow_part(hk, n)) - (H0 - slow0))
     y = decode_motion(model, z, H)[0]
     m = model.manifold

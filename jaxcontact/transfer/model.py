@@ -48,7 +48,7 @@ __all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIA
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
 TRAJECTORY_DIALS = ("code", "path")
-CONTACT_DIALS = ("code", "gait")
+CONTACT_DIALS = ("code", "gait", "timing")
 
 
 def skeleton_graph(skeleton, profile: str) -> GraphLevels:
@@ -78,8 +78,10 @@ class TransferModel:
             between the content's and the contact motion's codes; ``"gait"`` (a departure), the rest of the
             hip signal (what its moving average leaves: each step's surge, sway and turn, from which f_δ
             reads the contacts) from the content output's towards the contact motion's, the codes and the
-            path staying the content's.
-        slow_frames: the moving average's length for the ``"path"`` and ``"gait"`` dials (static; odd).
+            path staying the content's; ``"timing"`` (a departure), the same two gaits registered in time
+            before they are blended, so that the steps fall between the two motions' times (the
+            ``"gait"`` rule at weights 0 and 1).
+        slow_frames: the moving average's length for the ``"path"``, ``"gait"`` and ``"timing"`` dials (static; odd).
     """
 
     config: GeneratorConfig
@@ -121,7 +123,7 @@ class TransferModel:
     def with_dials(self, trajectory: str | None = None, contact: str | None = None,
                    slow_frames: int | None = None) -> "TransferModel":
         """This model with its trajectory dial ``trajectory`` (``"code"`` or ``"path"``), its contact dial
-        ``contact`` (``"code"`` or ``"gait"``) and a ``slow_frames``-frame moving average (each None: its own)."""
+        ``contact`` (``"code"``, ``"gait"`` or ``"timing"``) and a ``slow_frames``-frame moving average (each None: its own)."""
         return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if trajectory is None else trajectory,
                                    contact_dial=self.contact_dial if contact is None else contact,
                                    slow_frames=self.slow_frames if slow_frames is None else int(slow_frames))
@@ -294,6 +296,12 @@ def departures(model: TransferModel) -> list[str]:
                    "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
                    "motion's, the codes and the path staying the content's (the paper interpolates the contact-timing "
                    "code z_ct)")
+    if getattr(model, "contact_dial", "code") == "timing":
+        out.append(f"the contact weight moves the rest of the output's hip signal (what its {model.slow_frames}-frame "
+                   "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
+                   "motion's, the two registered in time by their gait phase and blended in step, so that the steps "
+                   "fall between the two motions' times, the codes and the path staying the content's (the paper "
+                   "interpolates the contact-timing code z_ct)")
     return out
 
 

@@ -69,8 +69,9 @@ def test_the_page_refers_to_files_that_exist(demo):
         "content's towards the trajectory motion's, the codes staying the content's (the paper interpolates the "
         "trajectory code z_tj)",
         "the contact weight moves the rest of the output's hip signal (what its 31-frame moving average leaves: each "
-        "step's surge, sway and turn) from the content's towards the contact motion's, the codes and the path staying "
-        "the content's (the paper interpolates the contact-timing code z_ct)"]
+        "step's surge, sway and turn) from the content's towards the contact motion's, the two registered in time by "
+        "their gait phase and blended in step, so that the steps fall between the two motions' times, the codes and "
+        "the path staying the content's (the paper interpolates the contact-timing code z_ct)"]
     # the generator's outputs at the drift gain its file carries, the manifold's items at the manifold's own
     assert manifest["drift_gain"] == {"generator": 0.1, "manifold": 0.05}
     assert "the generator's outputs at the k = 0.1 its file carries, the manifold's own items at its k = 0.05" in (

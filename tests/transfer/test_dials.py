@@ -5,18 +5,20 @@ own quantity monotonically over 0, 0.25, 0.5, 0.75, 1 while the other two stay w
 weight-0 values. A probability or an F1 score near 0 cannot stay within 20 % of itself, so for those
 (values in [0, 1]) the allowance is 20 % of the weight-0 value or 0.05, whichever is larger.
 
-The bundled generator's trajectory and contact dials are the "path" and "gait" departures (each moves one
-part of the hip signal: its slow part, or the gait riding on it). On this pair the trajectory dial keeps the
-exhausted style's probability at 0 and the contact agreement with the exhausted walk within 0.100 → 0.067.
-With the paper's rule ("code": z_tj interpolated) the style probability reached 0.755 at 1, the exhausted
-walk's hip carrying its style and timing into the output.
+The bundled generator's trajectory and contact dials are the "path" and "timing" departures (the first
+moves the hip signal's slow part, the second the gait riding on it, the content's and the contact motion's
+gaits registered in time by their gait phase before they are blended). On this pair the trajectory dial
+keeps the exhausted style's probability at 0 and the contact agreement with the exhausted walk within
+0.100 → 0.067, and the contact dial takes that agreement 0.100, 0.167, 0.310, 0.414, 0.857 with the style's
+probability at 0. With the paper's rules ("code": z_tj and z_ct interpolated) the trajectory dial gave the
+exhausted style 0.755 at 1 and the contact dial 0.25 at 0.75 and 1; with the "gait" contact dial (the two
+gaits blended out of step) the agreement fell at 1 (0.933 at 0.75, 0.857 at 1) and the style reached 0.065
+at 0.5.
 
-Three checks fail on this pair and are kept as strict expected failures:
-- the contact dial's agreement with the exhausted walk goes 0.100, 0.167, 0.457, 0.933, 0.857: it falls at 1,
-  so it is not monotone (the code dial's rose 0.100 → 0.494 and gave the exhausted style 0.25 at 0.75 and 1);
-- the contact dial gives the exhausted style a mean probability of 0.065 at 0.5, past the 0.05 allowance;
-- the style dial takes the contact agreement with the exhausted walk from 0.100 to 0.167 (the classifier
-  judges the animation, re-encoded as the data are).
+One check fails on this pair and is kept as a strict expected failure: the style dial takes the contact
+agreement with the exhausted walk from 0.100 to 0.167 (the contacts are read off the animation, as the
+data's are); the style dial is the paper's rule, and the timing dial leaves it as it was.
+
 The same quantities over 64 and 256 test pairs, where every check holds with these dials, and over the 64
 validation pairs they were chosen on (all but the trajectory dial's style probability, 0.080) are in
 experiments/results/transfer/."""
@@ -34,7 +36,7 @@ OWN = {"style": "style_probability", "contact": "contact_f1_vs_contact_motion",
        "trajectory": "path_cm_to_trajectory_motion"}
 RISES = {"style_probability": True, "contact_f1_vs_contact_motion": True, "path_cm_to_trajectory_motion": False}
 FLOOR = {"style_probability": 0.05, "contact_f1_vs_contact_motion": 0.05, "path_cm_to_trajectory_motion": 0.0}
-UNMET = {("contact", "style_probability"), ("style", "contact_f1_vs_contact_motion")}
+UNMET = {("style", "contact_f1_vs_contact_motion")}
 
 
 def _windows(clip, T, n=4):
@@ -45,7 +47,7 @@ def _windows(clip, T, n=4):
 @pytest.fixture(scope="module")
 def sweep():
     model, clf = jc.load_transfer(), jc.load_style_classifier()
-    assert (model.trajectory_dial, model.contact_dial) == ("path", "gait")  # the bundled file's (the departures named above)
+    assert (model.trajectory_dial, model.contact_dial) == ("path", "timing")  # the bundled file's (the departures named above)
     clip = lambda name: encode_motion(jc.load_bvh(CLIPS / f"dataset-2_walk_{name}.bvh.gz"), model.manifold.profile)  # noqa: E731
     content, other = _windows(clip("normal_017"), model.window), _windows(clip("exhausted_005"), model.window)
     return dial_sweep(model, clf, content, other, [clf.labels.index("exhausted")] * 4, batch=4)
@@ -59,8 +61,7 @@ def test_all_weights_zero_give_the_content_back(sweep):
     assert 0 < zero["mean_joint_distance_to_content_cm"] < 15.0
 
 
-@pytest.mark.parametrize("dial", [pytest.param(d, marks=[pytest.mark.xfail(strict=True, reason="falls at 1 on this pair")]
-                                              if d == "contact" else []) for d in OWN])
+@pytest.mark.parametrize("dial", list(OWN))
 def test_each_dial_moves_its_own_quantity_monotonically(sweep, dial):
     rows = sweep[dial]
     assert [r["weight"] for r in rows] == list(DIAL_GRID)

@@ -283,6 +283,10 @@ def test_model_file_keeps_its_dials(tiny, tmp_path):
     got = departures(back)
     assert len(got) == 2 and "15-frame moving average" in got[0] and "the paper interpolates the trajectory code" in got[0]
     assert "what its 15-frame moving average leaves" in got[1] and "contact-timing code z_ct" in got[1]
+    model.with_dials("path", "timing").save(tmp_path / "t.msgpack")
+    timed = departures(load(tmp_path / "t.msgpack"))
+    assert load(tmp_path / "t.msgpack").contact_dial == "timing" and len(timed) == 2
+    assert "registered in time by their gait phase" in timed[1] and "contact-timing code z_ct" in timed[1]
     model.save(tmp_path / "c.msgpack")
     assert load(tmp_path / "c.msgpack").contact_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
 
@@ -413,3 +417,111 @@ def test_evaluation_locks_the_feet_on_the_outputs_contacts(evaluated_pair):
                 np.testing.assert_array_equal(q[k], p[k])
     with pytest.raises(ValueError, match="lock must be one of"):
         run_windows(model, clf, content, style, (1.0, 0.0, 0.0), batch=2, lock="feet")
+
+
+def _phase_np(prob):
+    """numpy's float64 twin of :func:`jaxcontact.transfer.gait_phase` for one ``(T, 2)`` window: a
+    least-squares fit of c + a·cos ωτ + b·sin ωτ to left − right at each candidate ω (np.linalg.lstsq)."""
+    s = np.asarray(prob, np.float64) @ np.array([1.0, -1.0])
+    T = len(s)
+    tau = np.arange(T) - (T - 1) / 2
+    best = None
+    for w in np.linspace(2 * np.pi / 128, 2 * np.pi / 12, 256):
+        B = np.stack([np.ones(T), np.cos(w * tau), np.sin(w * tau)], 1)
+        coef, *_ = np.linalg.lstsq(B, s, rcond=None)
+        explained = s @ B @ coef
+        if best is None or explained > best[0]:
+            best = (explained, w, coef)
+    _, w, (c, a, b) = best
+    return w * tau - np.arctan2(b, a), np.hypot(a, b)
+
+
+def _walk_contacts(T, period, offset, stance=0.6):
+    """Left and right contacts of an even walk: each foot down for ``stance`` of a ``period``-frame cycle, the
+    left foot landing at ``offset`` (and every period after), the right half a cycle later."""
+    t = np.arange(T)
+    left = ((t - offset) % period) < stance * period
+    right = ((t - offset - period / 2) % period) < stance * period
+    return np.stack([left, right], -1).astype(np.float32)
+
+
+def test_gait_phase_against_a_walk_worked_out_by_hand_and_numpy():
+    """An even walk's phase is 2π(t − t₀)/P with t₀ the middle of the left foot's single support (left foot
+    down at ``offset``, the right foot lifting 0.1 P later, the right landing at 0.5 P): 0.3 P after the left
+    lands. The steady cycle fitted to the window gives it to within 0.15 rad (under a frame)."""
+    from jaxcontact.transfer import gait_phase
+
+    for period, offset in ((34.0, 5.0), (44.0, 20.0), (24.0, 3.0), (56.0, 30.0)):
+        c = _walk_contacts(64, period, offset)
+        phase, amp = (np.asarray(v, np.float64) for v in gait_phase(c))
+        want = 2 * np.pi * (np.arange(64) - offset - 0.3 * period) / period
+        err = np.angle(np.exp(1j * (phase - want)))  # the difference, wrapped to (−π, π]
+        assert np.abs(err).max() < 0.15, (period, np.abs(err).max())
+        assert 1.1 < float(amp) < 1.3  # the square-ish wave's fundamental, 4/π·sin(0.4π)·... ≈ 1.2; no gait gives 0
+        assert np.all(np.diff(phase) > 0)
+    # a batch of realistic probabilities against numpy in float64
+    rng = np.random.default_rng(3)
+    prob = np.clip(np.stack([_walk_contacts(64, 30 + 8 * b, 3 * b) for b in range(3)]) + rng.uniform(-0.2, 0.2, (3, 64, 2)), 0, 1)
+    got, amp = gait_phase(prob.astype(np.float32))
+    for b in range(3):
+        want, want_amp = _phase_np(prob[b])
+        assert np.abs(np.asarray(got[b]) - want).max() < 1e-3 and abs(float(amp[b]) - want_amp) < 1e-4
+    _, still = gait_phase(np.ones((64, 2), np.float32))  # both feet down throughout: no alternation
+    assert float(still) < 1e-3
+
+
+def test_retime_against_numpy():
+    """A signal of phase 2πt/P re-timed to the phase 2πt/P + δ(t) is the signal at t + δ(t)·P/2π, read by
+    linear interpolation; targets past the phase's range are first moved by whole cycles (the signal is
+    periodic here, so this is exact)."""
+    from jaxcontact.transfer import retime
+
+    T, P = 64, 32.0
+    t = np.arange(T, dtype=np.float64)
+    sig = np.stack([np.sin(2 * np.pi * t / P), np.cos(4 * np.pi * t / P) + 0.3], 1)
+    delta = 1.2 * np.sin(t / 9.0)  # up to ±6 frames, past both ends
+    got = np.asarray(retime(sig.astype(np.float32), (2 * np.pi * t / P).astype(np.float32), (2 * np.pi * t / P + delta).astype(np.float32)))
+    tq = t + delta * P / (2 * np.pi)
+    tq = np.where(tq > T - 1, tq - P, np.where(tq < 0, tq + P, tq))
+    want = np.stack([np.interp(tq, t, sig[:, c]) for c in range(2)], 1)
+    assert np.abs(got - want).max() < 1e-4
+    # re-timed to its own phase, a signal is itself
+    np.testing.assert_allclose(np.asarray(retime(sig.astype(np.float32), (2 * np.pi * t / P).astype(np.float32),
+                                                 (2 * np.pi * t / P).astype(np.float32))), sig, atol=1e-5)
+
+
+def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
+    """The ``"timing"`` contact dial (a departure): the ``"gait"`` rule at weights 0 and 1; in between, H₀'s
+    gait and the contact motion's both re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked out with numpy
+    from f_δ's contacts of the two hips. A contact motion that stands still takes the ``"gait"`` rule."""
+    from jaxcontact.fdelta import model as fdm
+    from jaxcontact.transfer import retime
+    from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
+
+    model, clip = tiny
+    # a correction head starts near the content's own hip, so H₀ walks as the content does
+    model = dataclasses.replace(model, config=dataclasses.replace(model.config, hip_residual=True))
+    timing, gait = model.with_dials(contact="timing"), model.with_dials(contact="gait")
+    a = (clip.features[:64], clip.hip[:64])
+    k = (clip.features[150:214], clip.hip[150:214])
+    run = jax.jit(lambda m, w, kk: transfer(m, a, k, kk, style_weight=0.6, contact_weight=w))
+    for w in (0.0, 1.0):
+        tree_allclose(run(timing, w, k), run(gait, w, k), atol=2e-4, rtol=1e-5)
+    H0 = np.asarray(run(gait, 0.0, k).hip, np.float64)
+    prob = lambda h: np.asarray(fdm.probability(model.fdelta, jnp.asarray(h, jnp.float32)), np.float64)  # noqa: E731
+    (p0, a0), (pk, ak) = _phase_np(prob(H0)), _phase_np(prob(k[1]))
+    assert min(a0, ak) > TIMING_MIN_AMPLITUDE and min(p0[-1] - p0[0], pk[-1] - pk[0]) >= 2 * np.pi  # it re-times
+    pk = pk - 2 * np.pi * np.round((pk - p0).mean() / (2 * np.pi))
+    fast = lambda h: np.asarray(h, np.float64) - _moving_average(h, 31)  # noqa: E731
+    f32 = lambda x: np.asarray(x, np.float32)  # noqa: E731
+    for w in (0.3, 0.7):
+        target = (1 - w) * p0 + w * pk
+        blend = (1 - w) * np.asarray(retime(f32(fast(H0)), f32(p0), f32(target))) + w * np.asarray(retime(f32(fast(k[1])), f32(pk), f32(target)))
+        want = H0 + blend - fast(H0)
+        got = np.asarray(run(timing, w, k).hip)
+        assert np.abs(got - want).max() < 2e-3 * np.abs(want).max(), w
+        assert np.abs(got - np.asarray(run(gait, w, k).hip)).max() > 5e-2 * np.abs(want).max()  # not the gait rule
+    still = (k[0], np.zeros_like(k[1]))
+    tree_allclose(run(timing, 0.5, still), run(gait, 0.5, still), atol=2e-4, rtol=1e-5)
+    g = jax.grad(lambda w: jnp.sum(transfer(timing, a, k, k, contact_weight=w).features[..., 0:3] ** 2))(0.5)
+    assert np.isfinite(float(g)) and float(g) != 0.0
