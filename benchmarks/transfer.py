@@ -109,7 +109,7 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--configs", nargs="*", default=["cpu", "paper"], choices=sorted(CONFIGS))
     ap.add_argument("--dials", nargs=2, metavar=("TRAJECTORY", "CONTACT"),
-                    help="also time transfer_clip at these dials (code|path, code|gait)")
+                    help="also time transfer_clip at these dials (code|path, code|gait|timing)")
     ap.add_argument("--checkpoint", help="generator for the transfer timing (default: the bundled one)")
     ap.add_argument("--style", default=str(jc.datasets.mocap_dir() / "bandai-namco-2" / "data" / "dataset-2_walk_elderly_001.bvh.gz"),
                     help="the style clip (default: a dataset-2 elderly walk from the shared motion capture)")

@@ -16,7 +16,7 @@ Stages, each a list of the committed commands the bundled models were made with 
    (``jaxcontact train-transfer``): the ``cpu-residual`` configuration from a random start (3,000 steps), then
    six 400-step stages continued with ``--init-from``, the style loss weighted 100 in the first four and 300
    in the last two (the departures the bundled generator has), its held-out evaluation at the drift gain and
-   with the dials its file carries (0.1, "path", "gait"), then both it and the classifier exported into the package with their cards and the test
+   with the dials its file carries (0.1, "path", "timing"), then both it and the classifier exported into the package with their cards and the test
    suite's subset numbers re-recorded (``experiments/transfer.py bundle``).
 
 Training commands resume from their workdirs in ``runs/`` (orbax checkpoints), so a stopped run picks up
@@ -53,7 +53,7 @@ BUNDLED_TRANSFER = f"runs/transfer/{STYLE_STAGES[-1][0]}"
 TRANSFER_DRIFT_GAIN = "0.1"  # chosen on the validation pairs (the results README, "The bundled generator, inside the budget")
 # the trajectory dial moves the hip's slow part and the contact dial the rest of it (two departures), chosen on
 # the validation dials (the results README, "The trajectory and contact dials through the hip")
-TRANSFER_DIALS = ["--trajectory-dial", "path", "--contact-dial", "gait"]
+TRANSFER_DIALS = ["--trajectory-dial", "path", "--contact-dial", "timing"]
 PY = sys.executable
 
 

@@ -11,7 +11,7 @@
     python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
     python experiments/transfer.py root-path [--run cpu] [--pairs 256] [--split test]   # XZ from the hip and re-estimated from the body
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
-    python experiments/transfer.py recard [--run R] [--trajectory-dial path] [--contact-dial gait]   # the bundled generator's card from R's eval_test.json
+    python experiments/transfer.py recard [--run R] [--trajectory-dial path] [--contact-dial timing]   # the bundled generator's card from R's eval_test.json
 
 Training (resumable, each a committed CLI command; logs in runs/):
 
