@@ -239,7 +239,9 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                        "the paper interpolates the trajectory code).")
             if dial == "contact" and model.contact_dial in ("gait", "timing"):
                 how = (" This dial moves only the gait riding on the hip's slow part (each step's surge, sway and turn), "
-                       + ("the two walks' steps registered in time and blended in step, " if model.contact_dial == "timing" else "")
+                       + ("the two walks' steps registered in time and blended in step, so that between 0 and 1 each "
+                          "step falls between the two walks' times and matches neither within the contact measure's "
+                          "one-frame tolerance, " if model.contact_dial == "timing" else "")
                        + "the path and the style staying the normal walk's (a departure: the paper interpolates the "
                        "contact-timing code).")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
