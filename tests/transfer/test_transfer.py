@@ -104,8 +104,11 @@ def test_graph_codes_ignore_the_root_path(tiny):
     tree_allclose(codes(a), codes(b), atol=2e-4)
 
 
-def test_vmap_over_pairs_equals_single_calls_and_all_weights_zero_ignore_the_others(tiny):
+@pytest.mark.parametrize("dials", [("code", "code"), ("path", "timing")])  # the paper's; the bundled file's
+def test_vmap_over_pairs_equals_single_calls_and_all_weights_zero_ignore_the_others(tiny, dials):
     model, clip = tiny
+    if dials != ("code", "code"):  # a correction head starts near the content's own hip, so that H₀ walks
+        model = dataclasses.replace(model, config=dataclasses.replace(model.config, hip_residual=True)).with_dials(*dials)
     starts = np.arange(8) * 20
     f = np.stack([clip.features[s : s + 64] for s in starts])
     h = np.stack([clip.hip[s : s + 64] for s in starts])
