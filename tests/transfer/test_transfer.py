@@ -104,11 +104,8 @@ def test_graph_codes_ignore_the_root_path(tiny):
     tree_allclose(codes(a), codes(b), atol=2e-4)
 
 
-@pytest.mark.parametrize("dials", [("code", "code"), ("path", "timing")])  # the paper's; the bundled file's
-def test_vmap_over_pairs_equals_single_calls_and_all_weights_zero_ignore_the_others(tiny, dials):
+def test_vmap_over_pairs_equals_single_calls_and_all_weights_zero_ignore_the_others(tiny):
     model, clip = tiny
-    if dials != ("code", "code"):  # a correction head starts near the content's own hip, so that H₀ walks
-        model = dataclasses.replace(model, config=dataclasses.replace(model.config, hip_residual=True)).with_dials(*dials)
     starts = np.arange(8) * 20
     f = np.stack([clip.features[s : s + 64] for s in starts])
     h = np.stack([clip.hip[s : s + 64] for s in starts])
@@ -494,9 +491,10 @@ def test_retime_against_numpy():
 
 
 def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
-    """The ``"timing"`` contact dial (a departure): the ``"gait"`` rule at weights 0 and 1; in between, H₀'s
-    gait and the contact motion's both re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked out with numpy
-    from f_δ's contacts of the two hips. A contact motion that stands still takes the ``"gait"`` rule."""
+    """The ``"timing"`` contact dial (a departure, the bundled file's): the ``"gait"`` rule at weights 0 and 1;
+    in between, H₀'s gait and the contact motion's both re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked
+    out with numpy from f_δ's contacts of the two hips, and the same under jax.vmap. A contact motion that
+    stands still takes the ``"gait"`` rule."""
     from jaxcontact.fdelta import model as fdm
     from jaxcontact.transfer import retime
     from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
@@ -517,11 +515,14 @@ def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
     pk = pk - 2 * np.pi * np.round((pk - p0).mean() / (2 * np.pi))
     fast = lambda h: np.asarray(h, np.float64) - _moving_average(h, 31)  # noqa: E731
     f32 = lambda x: np.asarray(x, np.float32)  # noqa: E731
-    for w in (0.3, 0.7):
+    # jax.vmap over the weight (and so over the re-timing's batch of phases) equals the single calls
+    mapped = jax.jit(jax.vmap(lambda w: transfer(timing, a, k, k, style_weight=0.6, contact_weight=w).hip))(jnp.array([0.3, 0.7]))
+    for i, w in enumerate((0.3, 0.7)):
         target = (1 - w) * p0 + w * pk
         blend = (1 - w) * np.asarray(retime(f32(fast(H0)), f32(p0), f32(target))) + w * np.asarray(retime(f32(fast(k[1])), f32(pk), f32(target)))
         want = H0 + blend - fast(H0)
         got = np.asarray(run(timing, w, k).hip)
+        assert np.abs(np.asarray(mapped[i]) - got).max() < 1e-4 * np.abs(want).max()
         assert np.abs(got - want).max() < 2e-3 * np.abs(want).max(), w
         assert np.abs(got - np.asarray(run(gait, w, k).hip)).max() > 5e-2 * np.abs(want).max()  # not the gait rule
     still = (k[0], np.zeros_like(k[1]))
