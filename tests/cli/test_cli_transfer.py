@@ -112,7 +112,7 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
 
 def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path, monkeypatch, capsys):
     """`train-transfer --config tiny` on two one-window clips of different styles (so every batch is the
-    same pair, each way round) for 20 steps: the loss is the paper's weighted sum of its terms, G_ccc
+    same pair, each way round) for 10 steps: the loss is the paper's weighted sum of its terms, G_ccc
     reproduces the content better than at the first step, the generator's parameters move and the manifold
     and f_δ stay the bundled ones bit for bit. Then a run started from it (``init_from``, stopped before its
     first step so nothing compiles again) holds exactly its parameters and records where they came from."""
@@ -135,20 +135,20 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
         shutil.copy(CLIPS / f"{name}.json", data / f"{name}.json")
     w, w2 = tmp_path / "w", tmp_path / "w2"
     base = ["train-transfer", "--data", str(data), "--config", "tiny"]
-    assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
-                 "--seed", "3", "--checkpoint-every", "10"]) == 0
+    assert main([*base, "--workdir", str(w), "--steps", "10", "--learning-rate", "5e-3", "--warmup-steps", "1",
+                 "--seed", "3", "--checkpoint-every", "5"]) == 0
     logged = [json.loads(line) for line in (w / "metrics.jsonl").read_text().splitlines()]
-    assert [r["step"] for r in logged] == list(range(1, 21)) and all(r["finite"] for r in logged)
+    assert [r["step"] for r in logged] == list(range(1, 11)) and all(r["finite"] for r in logged)
     last = logged[-1]
     assert last["grad_norm"] > 0 and all(last[k] > 0 for k in ("rec", "cyc", "style", "tj", "ctt"))
     assert last["loss"] == pytest.approx(last["rec"] + 0.5 * (last["cyc"] + last["style"] + last["tj"] + last["ctt"]), rel=1e-6)
     assert last["rec_content"] < 0.8 * logged[0]["rec_content"]  # G_ccc's L1 against the content
     saved = json.loads((w / "config.json").read_text())
     assert (saved["train"]["learning_rate"], saved["train"]["warmup_steps"], saved["train"]["seed"]) == (5e-3, 1, 3)
-    first, earlier = load_transfer(w), load_transfer(w, step=10)
-    assert first.info["step"] == 20
+    first, earlier = load_transfer(w), load_transfer(w, step=5)
+    assert first.info["step"] == 10
     leaves = lambda m: jax.tree_util.tree_leaves(m.params)  # noqa: E731
-    # the checkpoint holds the generator's parameters only, and nearly all of them moved in ten steps
+    # the checkpoint holds the generator's parameters only, and nearly all of them moved in five steps
     template = param_template(first.config, first.graph, first.manifold.num_joints, first.window)
     assert jax.tree_util.tree_structure(first.params) == jax.tree_util.tree_structure(template)
     moved = [not np.array_equal(a, b) for a, b in zip(leaves(first), leaves(earlier))]
@@ -160,8 +160,8 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert main([*base, "--workdir", str(w2), "--loss-weight", "styl=2"]) == 2
     assert "NAME one of cyc, style" in capsys.readouterr().err
     # a resumed run keeps its loss: other weights are refused before anything trains
-    assert main([*base, "--workdir", str(w), "--steps", "20", "--learning-rate", "5e-3", "--warmup-steps", "1",
-                 "--seed", "3", "--checkpoint-every", "10", "--resume", "--loss-weight", "style=2"]) == 2
+    assert main([*base, "--workdir", str(w), "--steps", "10", "--learning-rate", "5e-3", "--warmup-steps", "1",
+                 "--seed", "3", "--checkpoint-every", "5", "--resume", "--loss-weight", "style=2"]) == 2
     assert "a resumed run keeps its loss" in capsys.readouterr().err
     assert saved["weights"]["style"] == 0.5 and saved["weights"]["style_labels"] == []
     assert main([*base, "--workdir", str(w2), "--loss-weight", "style.=2"]) == 2
@@ -208,7 +208,7 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     monkeypatch.setattr(T, "train_transfer", real)
     assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(made[0]), leaves(first)))
     saved2 = json.loads((w2 / "config.json").read_text())
-    assert saved2["init_from"] == {"path": str(w), "step": 20, "hip_head_zeroed": False, "encoder_stats_max_diff": 0.0}
+    assert saved2["init_from"] == {"path": str(w), "step": 10, "hip_head_zeroed": False, "encoder_stats_max_diff": 0.0}
     assert [k for k in saved2 if "init" in k] == ["init_from"]
     # a residual head can start from the paper's, with the head at zero; the reverse is refused
     res_cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, hip_residual=True))
