@@ -263,7 +263,7 @@ def test_path_and_gait_dials_move_one_part_of_the_hip_each(tiny):
     assert np.abs(np.asarray(run(both, 0.0, 1.0).hip) - np.asarray(run(model, 0.0, 1.0).hip)).max() > 1e-2
     assert np.abs(np.asarray(run(both, 1.0, 0.0).hip) - np.asarray(run(model, 1.0, 0.0).hip)).max() > 1e-2
     # differentiable in the weights
-    g = jax.grad(lambda w: jnp.sum(transfer(both, a, k, k, t, contact_weight=w, trajectory_weight=w).features[..., 0:3] ** 2))(0.5)
+    g = jax.jit(jax.grad(lambda w: jnp.sum(transfer(both, a, k, k, t, contact_weight=w, trajectory_weight=w).features[..., 0:3] ** 2)))(0.5)
     assert np.isfinite(float(g)) and float(g) != 0.0
     with pytest.raises(ValueError, match="trajectory_dial must be one of"):
         model.with_dials(trajectory="hip")
@@ -493,8 +493,9 @@ def test_retime_against_numpy():
 def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
     """The ``"timing"`` contact dial (a departure, the bundled file's): the ``"gait"`` rule at weights 0 and 1;
     in between, H₀'s gait and the contact motion's both re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked
-    out with numpy from f_δ's contacts of the two hips, and the same under jax.vmap. A contact motion that
-    stands still takes the ``"gait"`` rule."""
+    out with numpy from f_δ's contacts of the two hips. A contact motion that stands still takes the
+    ``"gait"`` rule. Every case runs in one program per dial, mapped by jax.vmap over weights and contact
+    motions."""
     from jaxcontact.fdelta import model as fdm
     from jaxcontact.transfer import retime
     from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
@@ -505,27 +506,28 @@ def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
     timing, gait = model.with_dials(contact="timing"), model.with_dials(contact="gait")
     a = (clip.features[:64], clip.hip[:64])
     k = (clip.features[150:214], clip.hip[150:214])
-    run = jax.jit(lambda m, w, kk: transfer(m, a, k, kk, style_weight=0.6, contact_weight=w))
-    for w in (0.0, 1.0):
-        tree_allclose(run(timing, w, k), run(gait, w, k), atol=2e-4, rtol=1e-5)
-    H0 = np.asarray(run(gait, 0.0, k).hip, np.float64)
+    run = jax.jit(jax.vmap(lambda m, w, kh: transfer(m, a, k, (k[0], kh), style_weight=0.6, contact_weight=w),
+                           in_axes=(None, 0, 0)))
+    ws = np.array([0.0, 1.0, 0.3, 0.7, 0.5], np.float32)
+    khs = np.stack([k[1]] * 4 + [np.zeros_like(k[1])])  # the last: a contact motion standing still
+    out_t, out_g = run(timing, ws, khs), run(gait, ws, khs)
+    pick = lambda out, i: jax.tree_util.tree_map(lambda v: v[i], out)  # noqa: E731
+    for i in (0, 1, 4):  # weights 0 and 1, and no gait to re-time: the gait rule
+        tree_allclose(pick(out_t, i), pick(out_g, i), atol=2e-4, rtol=1e-5)
+    H0 = np.asarray(out_g.hip[0], np.float64)
     prob = lambda h: np.asarray(fdm.probability(model.fdelta, jnp.asarray(h, jnp.float32)), np.float64)  # noqa: E731
     (p0, a0), (pk, ak) = _phase_np(prob(H0)), _phase_np(prob(k[1]))
     assert min(a0, ak) > TIMING_MIN_AMPLITUDE and min(p0[-1] - p0[0], pk[-1] - pk[0]) >= 2 * np.pi  # it re-times
     pk = pk - 2 * np.pi * np.round((pk - p0).mean() / (2 * np.pi))
     fast = lambda h: np.asarray(h, np.float64) - _moving_average(h, 31)  # noqa: E731
     f32 = lambda x: np.asarray(x, np.float32)  # noqa: E731
-    # jax.vmap over the weight (and so over the re-timing's batch of phases) equals the single calls
-    mapped = jax.jit(jax.vmap(lambda w: transfer(timing, a, k, k, style_weight=0.6, contact_weight=w).hip))(jnp.array([0.3, 0.7]))
-    for i, w in enumerate((0.3, 0.7)):
+    for i in (2, 3):
+        w = float(ws[i])
         target = (1 - w) * p0 + w * pk
         blend = (1 - w) * np.asarray(retime(f32(fast(H0)), f32(p0), f32(target))) + w * np.asarray(retime(f32(fast(k[1])), f32(pk), f32(target)))
         want = H0 + blend - fast(H0)
-        got = np.asarray(run(timing, w, k).hip)
-        assert np.abs(np.asarray(mapped[i]) - got).max() < 1e-4 * np.abs(want).max()
+        got = np.asarray(out_t.hip[i])
         assert np.abs(got - want).max() < 2e-3 * np.abs(want).max(), w
-        assert np.abs(got - np.asarray(run(gait, w, k).hip)).max() > 5e-2 * np.abs(want).max()  # not the gait rule
-    still = (k[0], np.zeros_like(k[1]))
-    tree_allclose(run(timing, 0.5, still), run(gait, 0.5, still), atol=2e-4, rtol=1e-5)
-    g = jax.grad(lambda w: jnp.sum(transfer(timing, a, k, k, contact_weight=w).features[..., 0:3] ** 2))(0.5)
+        assert np.abs(got - np.asarray(out_g.hip[i])).max() > 5e-2 * np.abs(want).max()  # not the gait rule
+    g = jax.jit(jax.grad(lambda w: jnp.sum(transfer(timing, a, k, k, contact_weight=w).features[..., 0:3] ** 2)))(0.5)
     assert np.isfinite(float(g)) and float(g) != 0.0
