@@ -28,10 +28,10 @@ of the hip alone, towards the trajectory motion's h_t or the contact motion's h_
   the two gaits registered in time before they are blended: R(g, φ→φ*) re-times gait g of phase φ to the
   phase φ* = (1 − w_ct)·φ₀ + w_ct·φ_k (:func:`retime`). Each phase is a steady gait cycle fitted to f_δ's
   contacts of that hip over the window (:func:`gait_phase`), the contact motion's moved by whole cycles to
-  within half a cycle of H₀'s. At w_ct = 0 and 1 this is the ``"gait"``
-  rule; in between the steps fall at times between the two motions' and one gait is blended with the other
-  in step, where ``"gait"`` lays one on the other out of step. A window where either hip shows no
-  alternating steps, or less than one cycle of them, takes the ``"gait"`` rule.
+  within half a cycle of H₀'s. At w_ct = 0 and 1 this is the ``"gait"`` rule; in between the steps fall at
+  times between the two motions' and one gait is blended with the other in step, where ``"gait"`` lays one
+  on the other out of step. A window where either hip shows no alternating steps, or less than one cycle of
+  them, takes the ``"gait"`` rule.
 
 both at once add both terms; the result is decoded as D(z, H), so the manifold decodes legs that agree with
 the new hip while z, and with it the style, stays the one the codes gave.
