@@ -32,6 +32,7 @@ import numpy as np
 from common import RUNS, bandai_folders, record_run, run_dir, workdir_or_bundled, write_json
 
 from jaxcontact import datasets as D
+from jaxcontact.cli import CONTACT_DIALS, TRAJECTORY_DIALS  # the library's, kept light for the parser
 
 
 def _dataset():
@@ -125,7 +126,7 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
     trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own); ``args``: a command
     line whose ``--trajectory-dial``, ``--contact-dial`` and ``--slow-frames`` set the generator's dials (the
-    paper's ``code`` unless it says ``path`` or ``gait``, whether the generator comes from its workdir or
+    paper's ``code`` unless it names a departure, whether the generator comes from its workdir or
     from the bundled file, which carries the departures: the same command gives the same numbers either way)."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
     from jaxcontact.classifier import load as load_clf
@@ -152,16 +153,15 @@ def _variant(args) -> tuple[str, str]:
     if getattr(args, "lock_feet", None) is not None:
         flags, suffix = flags + f" --lock-feet {args.lock_feet}", suffix + f"_locked-{args.lock_feet.replace('|', '-or-')}"
     # the dials: files without their suffix are of the paper's rules ("code"), as every file written before the
-    # "path" and "gait" departures existed is
+    # departures existed is
     frames = getattr(args, "slow_frames", None) or 31
     n = "" if frames == 31 else str(frames)
-    path, ct = getattr(args, "trajectory_dial", None) == "path", getattr(args, "contact_dial", None)
-    gait = ct in ("gait", "timing")
-    if path:
-        flags, suffix = flags + " --trajectory-dial path", suffix + f"_tj-path{n}"
-    if gait:
-        flags, suffix = flags + f" --contact-dial {ct}", suffix + f"_ct-{ct}{n}"
-    if n and (path or gait):
+    departed = False
+    for which, tag in (("trajectory", "tj"), ("contact", "ct")):
+        dial = getattr(args, f"{which}_dial", None) or "code"
+        if dial != "code":
+            flags, suffix, departed = flags + f" --{which}-dial {dial}", suffix + f"_{tag}-{dial}{n}", True
+    if n and departed:
         flags += f" --slow-frames {frames}"
     return flags, suffix
 
@@ -724,18 +724,18 @@ def main():
                    "manifold workdir, that the bundled generator names (its evaluation read from eval_test_manifold-<stem>.json)")
     s.add_argument("--drift-gain", type=float, help="the drift gain the generator's file carries, its evaluation "
                    "read from eval_test_k<K>.json (default: the manifold's own)")
-    s.add_argument("--trajectory-dial", choices=("code", "path"), help="the trajectory dial the generator's file "
+    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help="the trajectory dial the generator's file "
                    "carries, its evaluation read from eval_test[_k<K>]_tj-path.json for path (default: code)")
-    s.add_argument("--contact-dial", choices=("code", "gait", "timing"), help="the contact dial the generator's file "
+    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help="the contact dial the generator's file "
                    "carries (its evaluation's file name ends _ct-gait or _ct-timing; default: code)")
     s = sub.add_parser("recard")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--manifold", metavar="FILE", help="as for bundle")
     s.add_argument("--drift-gain", type=float, help="as for bundle")
-    s.add_argument("--trajectory-dial", choices=("code", "path"),
+    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS,
                    help="the trajectory dial the bundled file carries from now on, its evaluation read from "
                         "eval_test[_k<K>]_tj-path.json for path (default: the file's own)")
-    s.add_argument("--contact-dial", choices=("code", "gait", "timing"), help="likewise the contact dial (_ct-gait, _ct-timing)")
+    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help="likewise the contact dial (_ct-gait, _ct-timing)")
     s = sub.add_parser("lock-select")
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
@@ -754,10 +754,10 @@ def main():
             s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
-        s.add_argument("--trajectory-dial", choices=("code", "path"), default="code",
+        s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, default="code",
                        help="what the trajectory weight interpolates: the paper's trajectory code (the default, whatever "
                             "the generator's file carries), or the hip's slow part (a departure, the bundled file's)")
-        s.add_argument("--contact-dial", choices=("code", "gait", "timing"), default="code",
+        s.add_argument("--contact-dial", choices=CONTACT_DIALS, default="code",
                        help="what the contact weight interpolates: the paper's contact-timing code (the default), or "
                             "the hip's gait, what its moving average leaves (a departure), or that gait blended in step "
                             "(timing, a departure, the bundled file's)")

@@ -143,23 +143,22 @@ def retime(signal, phase, target):
 TIMING_MIN_AMPLITUDE = 0.3  # gait_phase's amplitude below which a window has no gait to re-time
 
 
-def _aligned_gait(model: TransferModel, H0, hk, w):
-    """The ``"timing"`` contact dial's change to H₀: the gaits of H₀ and of the contact motion (what their
-    moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the contact motion's phase moved by
-    whole cycles to lie within half a cycle of H₀'s on average, and blended (1 − w)·H₀'s + w·the contact
-    motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at w = 1. Windows where either has
-    no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than a cycle take the ``"gait"`` rule."""
-    n = model.slow_frames
+def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
+    """The ``"timing"`` contact dial's change to H₀: the gaits ``fast0`` of H₀ and ``fastk`` of the contact
+    motion (what their moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the contact
+    motion's phase moved by whole cycles to lie within half a cycle of H₀'s on average, and blended
+    (1 − w)·H₀'s + w·the contact motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at
+    w = 1. Windows where either has no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than
+    a cycle keep ``gait_change``, the ``"gait"`` rule's."""
     std = jnp.asarray(model.manifold.hip_std)
     (p0, a0), (pk, ak) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hk)]
     two_pi = 2 * jnp.pi
     pk = pk - two_pi * jnp.round((pk - p0).mean(-1, keepdims=True) / two_pi)
     target = (1.0 - w) * p0 + w * pk
-    fast0, fastk = H0 - slow_part(H0, n), hk - slow_part(hk, n)
     blend = (1.0 - w) * jax.vmap(retime)(fast0, p0, target) + w * jax.vmap(retime)(fastk, pk, target)
     spans = jnp.minimum(p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0])
     ok = (jnp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
-    return jnp.where(ok[..., None, None], blend - fast0, w * (fastk - fast0))
+    return jnp.where(ok[..., None, None], blend - fast0, gait_change)
 
 
 def _normalised(model: TransferModel, motion):
@@ -190,10 +189,12 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     xs, _ = _normalised(model, style)
     xk, hk = _normalised(model, contact)
     _, ht = _normalised(model, trajectory)
-    path, gait, timing = model.trajectory_dial == "path", model.contact_dial == "gait", model.contact_dial == "timing"
-    gait = gait or timing
+    path, split_contact = model.trajectory_dial == "path", model.contact_dial != "code"
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
-    z_ct = contact_code(model, xc) if gait else lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
+    if split_contact:
+        z_ct = contact_code(model, xc)
+    else:
+        z_ct = lerp_codes(contact_code(model, xc), contact_code(model, xk), contact_weight)
     if path:
         z_tj, base = trajectory_code(model, hc), hc
     else:
@@ -201,15 +202,17 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
     H = H0
-    if path or gait:
-        n = model.slow_frames
+    n = model.slow_frames
+    if path or split_contact:
         slow0 = slow_part(H0, n)
-        if path:  # the slow part, from H₀'s towards the trajectory motion's
-            H = H + trajectory_weight * (slow_part(ht, n) - slow0)
-        if timing:  # the rest re-timed, from the content's step timing towards the contact motion's
-            H = H + _aligned_gait(model, H0, hk, contact_weight)
-        elif gait:  # the rest, from H₀'s towards the contact motion's
-            H = H + contact_weight * ((hk - slow_part(hk, n)) - (H0 - slow0))
+    if path:  # the slow part, from H₀'s towards the trajectory motion's
+        H = H + trajectory_weight * (slow_part(ht, n) - slow0)
+    if split_contact:  # the rest, from H₀'s towards the contact motion's
+        fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
+        change = contact_weight * (fastk - fast0)
+        if model.contact_dial == "timing":  # the two registered in time before they are blended
+            change = _in_step(model, H0, hk, fast0, fastk, contact_weight, change)
+        H = H + change
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     return Transferred(y * m.feature_std + m.feature_mean, H[0] * m.hip_std, z[0])

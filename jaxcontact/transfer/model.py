@@ -291,17 +291,14 @@ def departures(model: TransferModel) -> list[str]:
         out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.slow_frames}-"
                    "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
                    "content's (the paper interpolates the trajectory code z_tj)")
-    if getattr(model, "contact_dial", "code") == "gait":
+    contact = getattr(model, "contact_dial", "code")
+    if contact in ("gait", "timing"):
+        in_step = (", the two registered in time by their gait phase and blended in step, so that the steps fall "
+                   "between the two motions' times") if contact == "timing" else ""
         out.append(f"the contact weight moves the rest of the output's hip signal (what its {model.slow_frames}-frame "
                    "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
-                   "motion's, the codes and the path staying the content's (the paper interpolates the contact-timing "
-                   "code z_ct)")
-    if getattr(model, "contact_dial", "code") == "timing":
-        out.append(f"the contact weight moves the rest of the output's hip signal (what its {model.slow_frames}-frame "
-                   "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
-                   "motion's, the two registered in time by their gait phase and blended in step, so that the steps "
-                   "fall between the two motions' times, the codes and the path staying the content's (the paper "
-                   "interpolates the contact-timing code z_ct)")
+                   f"motion's{in_step}, the codes and the path staying the content's (the paper interpolates the "
+                   "contact-timing code z_ct)")
     return out
 
 
