@@ -203,6 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--config", choices=CLASSIFIER_CONFIGS, default="default")
     s.add_argument("--workdir", required=True)
     s.add_argument("--steps", type=int)
+    s.add_argument("--checkpoint-every", type=int, help="steps between checkpoints (default: the configuration's)")
     s.add_argument("--resume", action="store_true")
     s.add_argument("--distributed", action="store_true")
     s.set_defaults(func=_lazy("transfer", "cmd_train_style_classifier"))

@@ -76,8 +76,8 @@ def cmd_train_style_classifier(args) -> int:
 
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS[args.config]
-    if args.steps is not None:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    overrides = {k: v for k, v in (("steps", args.steps), ("checkpoint_every", args.checkpoint_every)) if v is not None}
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
     run_args = {"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset}
     ds = run_training(args, datasets.DatasetConfig(), cfg.train.steps, "train style classifier", ("loss", "accuracy"),
                       lambda ds, report: train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,

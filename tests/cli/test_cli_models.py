@@ -123,9 +123,10 @@ def test_train_style_classifier_learns_the_fixture_styles_and_resumes(tmp_path, 
     clips = [str(CLIPS / f"dataset-2_walk_{n}.bvh.gz") for n in names]
     w = tmp_path / "w"
     base = ["train-style-classifier", "--data", *clips, "--config", "tiny", "--workdir", str(w)]
-    assert main([*base, "--steps", "60"]) == 0
+    assert main([*base, "--steps", "60", "--checkpoint-every", "20"]) == 0
+    assert sorted(int(d.name) for d in (w / "checkpoints").iterdir() if d.name.isdigit())[-1] == 60
     assert f"checkpoints and metrics in {w}" in capsys.readouterr().out
-    assert main([*base, "--steps", "80", "--resume"]) == 0
+    assert main([*base, "--steps", "80", "--checkpoint-every", "20", "--resume"]) == 0
     logged = [json.loads(line) for line in (w / "metrics.jsonl").read_text().splitlines()]
     assert [r["step"] for r in logged] == list(range(1, 81))
     assert np.mean([r["loss"] for r in logged[-10:]]) < 0.5 * np.mean([r["loss"] for r in logged[:10]])

@@ -115,7 +115,9 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     same pair, each way round) for 10 steps: the loss is the paper's weighted sum of its terms, G_ccc
     reproduces the content better than at the first step, the generator's parameters move and the manifold
     and f_δ stay the bundled ones bit for bit. Then a run started from it (``init_from``, stopped before its
-    first step so nothing compiles again) holds exactly its parameters and records where they came from."""
+    first step so nothing compiles again) holds exactly its parameters and records where they came from.
+    The generator starts from ``fresh_params`` (the Flax initialisers' distributions), which saves compiling
+    its Flax init (7 s, most of it the random draws); ``param_template`` still traces that init."""
     import shutil
 
     import jax
@@ -127,6 +129,8 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     from jaxcontact.transfer.model import param_template
 
     monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr("jaxcontact.transfer.train.init_params",
+                        lambda cfg, graph, J, T, rng: fresh_params(param_template(cfg, graph, J, T), 3))
     data = tmp_path / "data"
     data.mkdir()
     for name in ("dataset-2_walk_normal_001", "dataset-2_walk_elderly_012"):  # one 64-frame window each

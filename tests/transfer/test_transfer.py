@@ -491,11 +491,11 @@ def test_retime_against_numpy():
 
 
 def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
-    """The ``"timing"`` contact dial (a departure, the bundled file's): the ``"gait"`` rule at weights 0 and 1;
-    in between, H₀'s gait and the contact motion's both re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked
-    out with numpy from f_δ's contacts of the two hips. A contact motion that stands still takes the
-    ``"gait"`` rule. Every case runs in one program per dial, mapped by jax.vmap over weights and contact
-    motions."""
+    """The ``"timing"`` contact dial (a departure, the bundled file's): the ``"gait"`` rule H₀ + w·(fast(h_k) −
+    fast(H₀)) at weights 0 and 1, with the latent H₀'s; in between, H₀'s gait and the contact motion's both
+    re-timed to (1 − w)·φ₀ + w·φ_k and blended, worked out with numpy from f_δ's contacts of the two hips. A
+    contact motion that stands still takes the gait rule. Every case runs in one program, mapped by jax.vmap
+    over weights and contact motions."""
     from jaxcontact.fdelta import model as fdm
     from jaxcontact.transfer import retime
     from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
@@ -503,23 +503,25 @@ def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
     model, clip = tiny
     # a correction head starts near the content's own hip, so H₀ walks as the content does
     model = dataclasses.replace(model, config=dataclasses.replace(model.config, hip_residual=True))
-    timing, gait = model.with_dials(contact="timing"), model.with_dials(contact="gait")
+    timing = model.with_dials(contact="timing")
     a = (clip.features[:64], clip.hip[:64])
     k = (clip.features[150:214], clip.hip[150:214])
     run = jax.jit(jax.vmap(lambda m, w, kh: transfer(m, a, k, (k[0], kh), style_weight=0.6, contact_weight=w),
                            in_axes=(None, 0, 0)))
     ws = np.array([0.0, 1.0, 0.3, 0.7, 0.5], np.float32)
     khs = np.stack([k[1]] * 4 + [np.zeros_like(k[1])])  # the last: a contact motion standing still
-    out_t, out_g = run(timing, ws, khs), run(gait, ws, khs)
-    pick = lambda out, i: jax.tree_util.tree_map(lambda v: v[i], out)  # noqa: E731
-    for i in (0, 1, 4):  # weights 0 and 1, and no gait to re-time: the gait rule
-        tree_allclose(pick(out_t, i), pick(out_g, i), atol=2e-4, rtol=1e-5)
-    H0 = np.asarray(out_g.hip[0], np.float64)
+    out_t = run(timing, ws, khs)
+    H0 = np.asarray(out_t.hip[0], np.float64)  # weight 0: the output of the content's codes
+    fast = lambda h: np.asarray(h, np.float64) - _moving_average(h, 31)  # noqa: E731
+    gait = lambda i: H0 + float(ws[i]) * (fast(khs[i]) - fast(H0))  # noqa: E731  the gait rule, in numpy
+    for i in range(5):  # the latent is z₀ at every weight
+        np.testing.assert_allclose(out_t.z[i], out_t.z[0], atol=1e-6)
+    for i in (1, 4):  # weight 1, and no gait to re-time at 0.5: the gait rule
+        assert np.abs(np.asarray(out_t.hip[i]) - gait(i)).max() < 1e-4 * np.abs(gait(i)).max(), i
     prob = lambda h: np.asarray(fdm.probability(model.fdelta, jnp.asarray(h, jnp.float32)), np.float64)  # noqa: E731
     (p0, a0), (pk, ak) = _phase_np(prob(H0)), _phase_np(prob(k[1]))
     assert min(a0, ak) > TIMING_MIN_AMPLITUDE and min(p0[-1] - p0[0], pk[-1] - pk[0]) >= 2 * np.pi  # it re-times
     pk = pk - 2 * np.pi * np.round((pk - p0).mean() / (2 * np.pi))
-    fast = lambda h: np.asarray(h, np.float64) - _moving_average(h, 31)  # noqa: E731
     f32 = lambda x: np.asarray(x, np.float32)  # noqa: E731
     for i in (2, 3):
         w = float(ws[i])
@@ -528,6 +530,6 @@ def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
         want = H0 + blend - fast(H0)
         got = np.asarray(out_t.hip[i])
         assert np.abs(got - want).max() < 2e-3 * np.abs(want).max(), w
-        assert np.abs(got - np.asarray(out_g.hip[i])).max() > 5e-2 * np.abs(want).max()  # not the gait rule
+        assert np.abs(got - gait(i)).max() > 5e-2 * np.abs(want).max()  # not the gait rule
     g = jax.jit(jax.grad(lambda w: jnp.sum(transfer(timing, a, k, k, contact_weight=w).features[..., 0:3] ** 2)))(0.5)
     assert np.isfinite(float(g)) and float(g) != 0.0
