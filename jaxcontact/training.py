@@ -71,6 +71,20 @@ class TrainConfig:
     decay_steps: int | None = None
 
     def __post_init__(self):
+        for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"TrainConfig.{name} must be a whole number of at least 1, got {v!r}")
+        if isinstance(self.warmup_steps, bool) or not isinstance(self.warmup_steps, (int, np.integer)) or self.warmup_steps < 0:
+            raise ValueError(f"TrainConfig.warmup_steps must be a whole number of at least 0, got {self.warmup_steps!r}")
+        if self.decay_steps is not None and (not isinstance(self.decay_steps, (int, np.integer)) or self.decay_steps < 1):
+            raise ValueError(f"TrainConfig.decay_steps must be None or a whole number of at least 1, got {self.decay_steps!r}")
+        if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise ValueError(f"TrainConfig.learning_rate must be a positive number, got {self.learning_rate!r}")
+        if not (np.isfinite(self.weight_decay) and self.weight_decay >= 0):
+            raise ValueError(f"TrainConfig.weight_decay must be a number of at least 0, got {self.weight_decay!r}")
+        if self.clip_norm is not None and not (np.isfinite(self.clip_norm) and self.clip_norm > 0):
+            raise ValueError(f"TrainConfig.clip_norm must be None or a positive number, got {self.clip_norm!r}")
         if self.lr_schedule not in LR_SCHEDULES:
             raise ValueError(f"TrainConfig.lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
         if not 0.0 <= self.final_lr_fraction <= 1.0:

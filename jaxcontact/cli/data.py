@@ -9,7 +9,7 @@ import numpy as np
 
 from .progress import StageProgress, StepReporter, print_result
 
-__all__ = ["cmd_dataset", "build_dataset", "saved_data_config", "run_training", "training_start"]
+__all__ = ["cmd_dataset", "build_dataset", "saved_data_config", "run_training", "training_start", "train_config"]
 
 
 def build_dataset(args, cfg, quiet=False):
@@ -21,6 +21,17 @@ def build_dataset(args, cfg, quiet=False):
         return datasets.build_dataset(args.data, cfg, dataset=args.dataset, progress=prog)
     finally:
         prog.close()
+
+
+def train_config(command: str, train, **overrides):
+    """``train`` (a :class:`~jaxcontact.training.TrainConfig`) with the given fields replaced; a value it refuses
+    (a step count below 1, a negative rate) is a usage error that names ``command``, before any data are read."""
+    from . import UsageError
+
+    try:
+        return dataclasses.replace(train, **overrides)
+    except ValueError as e:
+        raise UsageError(f"{command}: {e}") from None
 
 
 def run_training(args, data_config, steps: int, desc: str, keys, train):

@@ -96,3 +96,17 @@ def test_bad_arguments_exit_2(capsys):
     with pytest.raises(SystemExit) as e:
         main(["reconstruct", WALK, "--mode", "sideways", "-o", "x.bvh"])
     assert e.value.code == 2 and "invalid choice: 'sideways'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", [
+    ["train-contact", "--checkpoint-every", "0"],
+    ["train-contact", "--batch-size", "0"],
+    ["train-manifold", "--config", "tiny", "--steps", "0"],
+    ["train-manifold", "--config", "tiny", "--learning-rate", "-1"],
+    ["train-style-classifier", "--config", "tiny", "--checkpoint-every", "0"],
+    ["train-transfer", "--config", "tiny", "--warmup-steps", "-3"],
+])
+def test_training_commands_refuse_counts_and_rates_out_of_range(args, tmp_path, capsys):
+    rc, err = run([*args, "--data", WALK, "--workdir", str(tmp_path / "w")], capsys)
+    assert rc == 2 and err.startswith(f"jaxcontact: error: {args[0]}: TrainConfig.") and "got" in err, err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "w").exists()

@@ -125,6 +125,25 @@ def test_learning_rate_schedules_match_hand_values():
         TrainConfig(steps=20, warmup_steps=20, lr_schedule="cosine")
 
 
+@pytest.mark.parametrize("field, value, says", [
+    ("steps", 0, "steps must be a whole number of at least 1, got 0"),
+    ("batch_size", -2, "batch_size must be a whole number of at least 1, got -2"),
+    ("checkpoint_every", 0, "checkpoint_every must be a whole number of at least 1, got 0"),  # was a modulo by zero
+    ("log_every", 2.5, "log_every must be a whole number of at least 1, got 2.5"),
+    ("keep_checkpoints", 0, "keep_checkpoints must be"),
+    ("warmup_steps", -1, "warmup_steps must be a whole number of at least 0, got -1"),
+    ("decay_steps", 0, "decay_steps must be None or a whole number of at least 1, got 0"),
+    ("learning_rate", 0.0, "learning_rate must be a positive number, got 0.0"),
+    ("learning_rate", float("nan"), "learning_rate must be a positive number, got nan"),
+    ("weight_decay", -1e-4, "weight_decay must be a number of at least 0"),
+    ("clip_norm", 0.0, "clip_norm must be None or a positive number, got 0.0"),
+])
+def test_train_config_refuses_values_out_of_range(field, value, says):
+    with pytest.raises(ValueError, match=f"TrainConfig.{says}"):
+        TrainConfig(**{field: value})
+    TrainConfig(steps=1, batch_size=1, checkpoint_every=1, log_every=1, warmup_steps=0, clip_norm=0.5, weight_decay=0.0)
+
+
 def test_resume_keeps_the_learning_rate_schedule(tmp_path):
     kw = dict(init_params=lambda r: {"w": jnp.zeros(3)}, loss_fn=lambda p, b, r: (jnp.sum((p["w"] - b["x"]) ** 2), {}),
               get_batch=lambda idx: {"x": np.ones((len(idx), 3), np.float32)}, num_examples=4, run_config={})
