@@ -91,6 +91,8 @@ def _manifold_and_gain(args):
 def cmd_eval_manifold(args) -> int:
     from ..manifold import evaluate_manifold
 
+    if args.samples < 1:
+        raise UsageError(f"--samples must be at least 1, got {args.samples}")
     model, gain = _manifold_and_gain(args)
     ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
     res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode, drift_gain=gain)

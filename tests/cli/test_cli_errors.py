@@ -110,3 +110,8 @@ def test_training_commands_refuse_counts_and_rates_out_of_range(args, tmp_path, 
     rc, err = run([*args, "--data", WALK, "--workdir", str(tmp_path / "w")], capsys)
     assert rc == 2 and err.startswith(f"jaxcontact: error: {args[0]}: TrainConfig.") and "got" in err, err
     assert len(err.splitlines()) == 1 and not (tmp_path / "w").exists()
+
+
+def test_eval_manifold_refuses_zero_samples(tmp_path, capsys):
+    rc, err = run(["eval-manifold", "--data", WALK, "--samples", "0", "--json"], capsys)
+    assert rc == 2 and err == "jaxcontact: error: --samples must be at least 1, got 0", err

@@ -64,3 +64,6 @@ def test_samples_that_stand_still_have_known_scores(setup, monkeypatch):
     z = vd / (vd.std(0) + 1e-8)
     want = float(np.sum(z.mean(0) ** 2) + np.trace(np.cov(z, rowvar=False)))
     assert r["fmd_vel"] == pytest.approx(want, rel=1e-6)
+    for bad in (0, -1, 2.0):
+        with pytest.raises(ValueError, match=f"samples must be a whole number of at least 1, got {bad}"):
+            manifold.evaluate_manifold(model, ds, split="all", samples=bad)
