@@ -161,18 +161,21 @@ def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
     return jnp.where(ok[..., None, None], blend - fast0, gait_change)
 
 
-def _normalised(model: TransferModel, motion):
+def _normalised(model: TransferModel, motion, role: str, frames: int | None = None):
     features, hip = motion
     m = model.manifold
     f = jnp.asarray(features)
     h = jnp.asarray(hip)
     J = m.num_joints
     if f.ndim != 3 or f.shape[1:] != (J, 12):
-        raise ValueError(f"a motion window's features must be (T, {J}, 12) for this model, got {f.shape}")
+        raise ValueError(f"the {role} window's features must be (T, {J}, 12) for this model, got {f.shape}")
     if h.shape != (f.shape[0], 3):
-        raise ValueError(f"a motion window's hip must be ({f.shape[0]}, 3), got {h.shape}")
+        raise ValueError(f"the {role} window's hip must be ({f.shape[0]}, 3), got {h.shape}")
     if f.shape[0] % TIME_FACTOR:
-        raise ValueError(f"windows must have a multiple of {TIME_FACTOR} frames, got {f.shape[0]}")
+        raise ValueError(f"windows must have a multiple of {TIME_FACTOR} frames, got {f.shape[0]} ({role})")
+    if frames is not None and f.shape[0] != frames:
+        raise ValueError(f"the {role} window has {f.shape[0]} frames, the content window {frames}: transfer takes "
+                         "windows of one length (transfer_clip pairs clips of any lengths)")
     return ((f - m.feature_mean) / m.feature_std)[None], (h / m.hip_std)[None]
 
 
@@ -185,10 +188,11 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
         check_weight(name, w)
     contact = style if contact is None else contact
     trajectory = style if trajectory is None else trajectory
-    xc, hc = _normalised(model, content)
-    xs, _ = _normalised(model, style)
-    xk, hk = _normalised(model, contact)
-    _, ht = _normalised(model, trajectory)
+    xc, hc = _normalised(model, content, "content")
+    T = xc.shape[1]
+    xs, _ = _normalised(model, style, "style", T)
+    xk, hk = _normalised(model, contact, "contact", T)
+    _, ht = _normalised(model, trajectory, "trajectory", T)
     path, split_contact = model.trajectory_dial == "path", model.contact_dial != "code"
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     if split_contact:

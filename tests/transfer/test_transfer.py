@@ -533,3 +533,26 @@ def test_timing_dial_registers_the_gaits_before_it_blends_them(tiny):
         assert np.abs(got - gait(i)).max() > 5e-2 * np.abs(want).max()  # not the gait rule
     g = jax.jit(jax.grad(lambda w: jnp.sum(transfer(timing, a, k, k, contact_weight=w).features[..., 0:3] ** 2)))(0.5)
     assert np.isfinite(float(g)) and float(g) != 0.0
+
+
+def test_transfer_refuses_windows_that_do_not_fit_naming_the_motion(tiny):
+    """One window of each motion, of one length, each on the model's skeleton; anything else is refused with
+    the motion named, before anything is computed (under jax.jit too: shapes are static), and so is a
+    concrete weight outside [0, 1]."""
+    model, clip = tiny
+    a, b = (clip.features[:64], clip.hip[:64]), (clip.features[100:164], clip.hip[100:164])
+    short = (clip.features[:40], clip.hip[:40])
+    cases = [
+        ((a, short), {}, r"the style window has 40 frames, the content window 64: transfer takes windows of one length"),
+        ((a, b, short), {}, "the contact window has 40 frames"),
+        ((a, b, b, short), {}, "the trajectory window has 40 frames"),
+        (((a[0][:, :10], a[1]), b), {}, r"the content window's features must be \(T, 21, 12\) for this model, got \(64, 10, 12\)"),
+        ((a, (b[0], b[1][:, :2])), {}, r"the style window's hip must be \(64, 3\), got \(64, 2\)"),
+        (((a[0][:50], a[1][:50]), b), {}, r"windows must have a multiple of 8 frames, got 50 \(content\)"),
+    ]
+    for args, kw, says in cases:
+        for fn in (transfer, jax.jit(transfer)):
+            with pytest.raises(ValueError, match=says):
+                fn(model, *args, **kw)
+    with pytest.raises(ValueError, match=r"contact_weight must be in \[0, 1\], got 1.5"):  # a concrete weight;
+        transfer(model, a, b, contact_weight=1.5)  # a traced one (under jax.jit) is not checked
