@@ -107,7 +107,10 @@ def event_offsets(pred, ref, max_offset: int = 5) -> dict:
 
 def contact_precision_recall(pred_clips, ref_clips, tolerance: int = 1) -> ContactCounts:
     """Pooled Contact Precision-Recall over clips. ``pred_clips`` and ``ref_clips`` are sequences of
-    ``(F, 2)`` binary contact arrays of equal lengths, clip by clip."""
+    ``(F, 2)`` binary contact arrays of equal lengths, clip by clip (or ``(N, F, 2)`` arrays); two ``(F, 2)``
+    arrays are one clip."""
+    if getattr(pred_clips, "ndim", None) == 2 and getattr(ref_clips, "ndim", None) == 2:
+        pred_clips, ref_clips = [pred_clips], [ref_clips]
     total = ContactCounts(0, 0, 0)
     if len(pred_clips) != len(ref_clips):
         raise ValueError(f"{len(pred_clips)} predicted clips but {len(ref_clips)} reference clips")

@@ -199,6 +199,9 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
     ``(F, 12·J)``. Pure and jit-able (the window layout depends on F only)."""
     x = flat(manifold, features)
     F, T = x.shape[0], manifold.window
+    for name, a in (("hip", hip), ("new_hip", new_hip)):
+        if np.shape(a) != (F, 3):
+            raise ValueError(f"decode_along: {name} must be ({F}, 3) for features of {F} frames, got {np.shape(a)}")
     if F < T:
         pad = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], T - F, axis=0)])  # noqa: E731
         return decode_along(manifold, pad(x), pad(jnp.asarray(hip)), pad(jnp.asarray(new_hip)))[:F]

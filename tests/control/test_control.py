@@ -99,6 +99,17 @@ def test_speed_and_hip_replacement():
         control.replace_hip(h, h[:4])
 
 
+def test_decode_along_refuses_hips_of_another_length(walk):
+    m = jc.load_manifold()
+    x, h = walk.features[:64], walk.hip[:64]
+    with pytest.raises(ValueError, match=r"decode_along: hip must be \(56, 3\) for features of 56 frames, got \(64, 3\)"):
+        control.decode_along(m, x[:56], h, h[:56])  # the clip's own hip longer than its features: was ignored
+    with pytest.raises(ValueError, match=r"new_hip must be \(64, 3\) for features of 64 frames, got \(40, 3\)"):
+        control.decode_along(m, x, h, h[:40])
+    with pytest.raises(ValueError, match=r"hip must be \(56, 3\) for features of 56 frames"):  # through the edit
+        control.edit_contacts(m, jc.load_fdelta(), x[:56], h, np.zeros((64, 2)), max_steps=1)
+
+
 def test_shifted_start_moves_the_phase_and_keeps_the_low_frequencies(walk):
     """The solve's start for a pattern that is the clip's own f_δ states 7 frames later: the hip 7 frames later
     (edges held), its low frequencies replaced by the input's, against scipy's Gaussian filter in float64."""

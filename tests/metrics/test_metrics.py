@@ -25,6 +25,18 @@ def test_perfect_prediction():
     assert r.precision == 1.0 and r.recall == 1.0
 
 
+def test_one_clip_as_two_arrays_and_clips_that_do_not_pair():
+    p, r = clip([0, 1, 1, 0, 0, 1], [1, 1, 0, 0, 1, 1]), clip([0, 0, 1, 1, 0, 1], [1, 1, 0, 0, 1, 1])
+    # p's events: left down 1, up 3, down 5; right up 2, down 4. r's: left down 2, up 4, down 5; right the same
+    one = M.contact_precision_recall(p, r)  # two (F, 2) arrays: one clip, not F clips of two frames
+    assert (one.matched, one.predicted, one.reference) == (5, 5, 5)
+    assert M.contact_precision_recall(p[None], r[None]) == one == M.contact_precision_recall([p], [r])
+    with pytest.raises(ValueError, match="2 predicted clips but 1 reference clips"):
+        M.contact_precision_recall([p, p], [r])
+    with pytest.raises(ValueError, match=r"clip 0: predicted contacts \(6, 2\) but reference \(5, 2\)"):
+        M.contact_precision_recall(p, r[:5])
+
+
 def test_no_events_at_all():
     c = clip([1, 1, 1], [0, 0, 0])
     r = M.contact_precision_recall([c], [c])
