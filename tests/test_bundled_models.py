@@ -68,3 +68,19 @@ def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers
                   "foot_skating", "foot_skating_data"):
             assert have[k] == pytest.approx(want[k], abs=1e-3), (part, k)
         assert have["fmd"] == pytest.approx(want["fmd"], rel=1e-3), (part, "fmd")
+
+
+MODEL_FILES = {"fdelta": "fdelta_bandai", "manifold": "manifold_bandai", "transfer": "transfer_bandai",
+               "style_classifier": "style_classifier_bandai"}
+KIND = {"fdelta": ("contact_net", "f_δ"), "manifold": ("manifold", "a manifold"),
+        "transfer": ("transfer", "a style-transfer generator"), "style_classifier": ("style_classifier", "a style classifier")}
+
+
+@pytest.mark.parametrize("loader", list(MODEL_FILES))
+def test_each_loader_refuses_the_other_bundled_files_naming_what_they_hold(loader):
+    load = getattr(jc, f"load_{loader}")
+    models = Path(jc.__file__).parent / "data" / "models"
+    for other, name in MODEL_FILES.items():
+        if other != loader:
+            with pytest.raises(ValueError, match=rf"{name}.msgpack holds a '{KIND[other][0]}' model, not {KIND[loader][1]}$"):
+                load(models / f"{name}.msgpack")

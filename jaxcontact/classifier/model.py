@@ -129,7 +129,7 @@ def load(path=None, step=None) -> StyleClassifier:
             raise FileNotFoundError(f"{path}: no style classifier here (a training workdir or a .msgpack file)")
         meta = bundle_metadata(path)
         if meta.get("model") != "style_classifier":
-            raise ValueError(f"{path} holds a {meta.get('model')!r} model, not a style classifier")
+            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a style classifier")
         cfg = ClassifierConfig(**meta["model_config"])
         J = len(meta["feature_mean"])
         params, _ = load_bundle(path, jax.eval_shape(lambda: init_params(cfg, J, meta["window"])))

@@ -126,8 +126,10 @@ def load(path=None) -> ContactModel:
     from ..io.storage import bundle_metadata
 
     meta = bundle_metadata(path)
-    if meta.get("model", "contact_net") != "contact_net" or "config" not in meta:
-        raise ValueError(f"{path}: holds a {meta.get('model')!r} model, not f_δ")
+    if meta.get("model", "contact_net") != "contact_net":
+        raise ValueError(f"{path} holds a {meta['model']!r} model, not f_δ")
+    if "config" not in meta:
+        raise ValueError(f"{path}: its metadata has no f_δ configuration ('config')")
     cfg = config_from_json(meta["config"])
     params, meta = load_bundle(path, param_template(cfg))
     return ContactModel(cfg, params, np.asarray(meta["hip_std"], np.float32), meta.get("info", {}))
