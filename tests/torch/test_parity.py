@@ -136,9 +136,9 @@ def test_manifold_loss_gradients_and_one_adamw_step_agree():
     tnet, _ = to_torch(model)
     tnet.train()
     ts = tuple(torch.from_numpy(np.array(s)) for s in stats)
-    tl, taux = torch_manifold_loss(tnet, cfg, torch.from_numpy(x), torch.from_numpy(h), torch.from_numpy(eps), ts, feet, eps_v)
+    tl, taux = torch_manifold_loss(tnet, cfg, *(torch.from_numpy(np.array(a)) for a in (x, h, eps)), ts, feet, eps_v)
     tl.backward()
-    assert abs(float(tl) - float(loss)) < 1e-5 * max(1.0, abs(float(loss)))
+    assert abs(float(tl.detach()) - float(loss)) < 1e-5 * max(1.0, abs(float(loss)))
     tg = {k: p.grad.numpy() for k, p in tnet.named_parameters()}
     for k, v in flax_to_state_dict(g).items():
         assert np.abs(tg[k] - v.numpy()).max() <= 1e-4 * max(np.abs(v.numpy()).max(), 1e-6), k
@@ -178,8 +178,8 @@ def test_exported_files_load_in_plain_torch_and_match_the_jax_models(tmp_path):
     z = np.asarray(M.encode(mmodel, clip.features[None, :64], clip.hip[None, :64])[0])
     want_p = np.asarray(FD.hard_probability(fmodel, hip))
     want_x = np.asarray(M.decode(mmodel, z, clip.hip[None, :64]))
-    got_p = torch.jit.load(str(f_path))(torch.from_numpy(hip)).detach().numpy()
-    got_x = torch.jit.load(str(m_path))(torch.from_numpy(z), torch.from_numpy(clip.hip[None, :64].astype(np.float32))).detach().numpy()
+    got_p = torch.jit.load(str(f_path))(torch.from_numpy(np.array(hip))).detach().numpy()
+    got_x = torch.jit.load(str(m_path))(torch.from_numpy(np.array(z)), torch.from_numpy(clip.hip[None, :64].astype(np.float32))).detach().numpy()
     assert np.abs(got_p - want_p).max() < 1e-5 and _rel(got_x, want_x) < 1e-5
     # plain torch, in a process that never imports this package
     code = ("import sys, torch; f = torch.jit.load(sys.argv[1]); p = f(torch.zeros(2, 30, 3)); "
