@@ -73,8 +73,13 @@ def saved_data_config(checkpoint):
 def cmd_dataset(args) -> int:
     from .. import datasets
 
-    cfg = datasets.DatasetConfig(window=args.window, stride=args.stride, seed=args.seed,
-                                 joints="motion_puzzle" if args.motion_puzzle_joints else None)
+    from . import UsageError
+
+    try:
+        cfg = datasets.DatasetConfig(window=args.window, stride=args.stride, seed=args.seed,
+                                     joints="motion_puzzle" if args.motion_puzzle_joints else None)
+    except ValueError as e:
+        raise UsageError(f"dataset: {e}") from None
     ds = build_dataset(args, cfg, quiet=args.json)
     summary = {
         "clips": ds.num_clips, "held_out_clips": int(ds.test.sum()), "frames": int(len(ds.features)),

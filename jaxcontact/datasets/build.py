@@ -38,6 +38,16 @@ class DatasetConfig:
     eps_v: float = EPS_V
     eps_h: float = EPS_H
 
+    def __post_init__(self):
+        for name in ("window", "stride"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"DatasetConfig.{name} must be a whole number of frames of at least 1, got {v!r}")
+        if not 0.0 <= self.test_fraction < 1.0:
+            raise ValueError(f"DatasetConfig.test_fraction must lie in [0, 1), got {self.test_fraction!r}")
+        if not (self.eps_v > 0 and self.eps_h > 0):
+            raise ValueError(f"DatasetConfig.eps_v and eps_h must be positive, got {self.eps_v!r}, {self.eps_h!r}")
+
 
 @dataclasses.dataclass(frozen=True)
 class NormStats:

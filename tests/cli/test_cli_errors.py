@@ -115,3 +115,9 @@ def test_training_commands_refuse_counts_and_rates_out_of_range(args, tmp_path, 
 def test_eval_manifold_refuses_zero_samples(tmp_path, capsys):
     rc, err = run(["eval-manifold", "--data", WALK, "--samples", "0", "--json"], capsys)
     assert rc == 2 and err == "jaxcontact: error: --samples must be at least 1, got 0", err
+
+
+@pytest.mark.parametrize("flag", ["--window", "--stride"])
+def test_dataset_refuses_a_window_or_stride_of_zero(flag, capsys):
+    rc, err = run(["dataset", "--data", WALK, flag, "0"], capsys)
+    assert rc == 2 and err.startswith(f"jaxcontact: error: dataset: DatasetConfig.{flag[2:]} must be a whole number"), err

@@ -175,3 +175,17 @@ def test_dataset_errors(tmp_path):
         D.build_dataset([mixed], cache=False)
     with pytest.raises(ValueError, match="unknown joint subset 'hands'"):
         D.build_dataset([CLIPS / "dataset-1_walk_normal_001.bvh.gz"], D.DatasetConfig(joints="hands"), cache=False)
+
+
+@pytest.mark.parametrize("field, value, says", [
+    ("window", 0, "window must be a whole number of frames of at least 1, got 0"),  # was 9 windows of 0 frames
+    ("stride", 0, "stride must be a whole number of frames of at least 1, got 0"),  # was range()'s error
+    ("stride", 1.5, "stride must be a whole number of frames of at least 1, got 1.5"),
+    ("test_fraction", 1.0, r"test_fraction must lie in \[0, 1\), got 1.0"),
+    ("eps_v", 0.0, "eps_v and eps_h must be positive"),
+])
+def test_dataset_config_refuses_values_out_of_range(field, value, says):
+    from jaxcontact.datasets import DatasetConfig
+
+    with pytest.raises(ValueError, match=f"DatasetConfig.{says}"):
+        DatasetConfig(**{field: value})
