@@ -31,7 +31,8 @@ def load_pattern(path, frames: int | None = None) -> np.ndarray:
     try:
         d = json.loads(path.read_text())
     except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: not valid JSON ({e})") from None
+        raise ValueError(f"{path}: not valid JSON ({e}); a contact pattern is JSON with 'left' and 'right' lists of "
+                         "0 / 1 per frame at 30 fps, as `jaxcontact contacts --json` prints") from None
     if not isinstance(d, dict) or not {"left", "right"} <= set(d):
         raise ValueError(f"{path}: a contact pattern needs the keys 'left' and 'right' (as `jaxcontact contacts --json` prints)")
     fps = float(d.get("fps", 30.0))

@@ -35,6 +35,12 @@ def test_patterns_by_hand(tmp_path):
         control.load_pattern(tmp_path / "r.json", frames=5)
     with pytest.raises(ValueError, match="too short"):
         control.add_steps(np.ones((6, 2)), 1, swing=6)
+    (tmp_path / "s.txt").write_text("0 1\n1 1\n")  # not JSON: the error says what a pattern file is
+    with pytest.raises(ValueError, match=r"s.txt: not valid JSON .*'left' and 'right' lists of 0 / 1 per frame at 30 fps"):
+        control.load_pattern(tmp_path / "s.txt")
+    (tmp_path / "t.json").write_text('{"left": [1, 0]}')
+    with pytest.raises(ValueError, match="needs the keys 'left' and 'right'"):
+        control.load_pattern(tmp_path / "t.json")
 
 
 def test_a_footstep_in_a_long_stance_pulls_the_hip(walk):
