@@ -186,6 +186,14 @@ def _sqrtm_psd(a):
 def frechet_distance(x, y) -> float:
     """‖μx − μy‖² + tr(Σx + Σy − 2 (Σx Σy)^½) for feature sets ``(N, D)`` and ``(M, D)``."""
     x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    for name, a in (("x", x), ("y", y)):
+        if a.ndim != 2 or len(a) < 2:
+            raise ValueError(f"frechet_distance: {name} must be (N, D) with N >= 2 (a covariance needs two samples), "
+                             f"got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"frechet_distance: {name} has non-finite values")
+    if x.shape[1] != y.shape[1]:
+        raise ValueError(f"frechet_distance: x has {x.shape[1]} features, y {y.shape[1]}")
     mx, my = x.mean(0), y.mean(0)
     cx, cy = np.atleast_2d(np.cov(x, rowvar=False)), np.atleast_2d(np.cov(y, rowvar=False))
     s = _sqrtm_psd(cx)

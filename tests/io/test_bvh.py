@@ -291,3 +291,12 @@ def test_motion_shape_errors_and_channel_rules(tmp_path):
     assert not (tmp_path / "x.bvh").exists()
     save_bvh(tmp_path / "y.bvh", Motion(skel, q, t, 1 / 30, chans))  # still: fine
     assert load_bvh(tmp_path / "y.bvh").channels[2] == ()
+    # a non-finite value is refused where it is (load_bvh refuses such a file, so it must not be written)
+    nan_q, inf_t = q.copy(), t.copy()
+    nan_q[2, 1, 3] = np.nan
+    inf_t[3, 0, 0] = np.inf
+    with pytest.raises(ValueError, match=r"the rotation of joint 'a' at frame 2 is not finite .*1 joint-frames in all"):
+        save_bvh(tmp_path / "n.bvh", Motion(skel, nan_q, t, 1 / 30, default_channels(skel)))
+    with pytest.raises(ValueError, match=r"the translation of joint 'hips' at frame 3 is not finite"):
+        save_bvh(tmp_path / "n.bvh", Motion(skel, q, inf_t, 1 / 30, default_channels(skel)))
+    assert not (tmp_path / "n.bvh").exists()

@@ -176,6 +176,14 @@ def test_frechet_distance_against_scipy():
     g2 = 3.0 + 2.0 * g1
     s1, s2 = np.std(g1, ddof=1), np.std(g2, ddof=1)
     assert M.frechet_distance(g1, g2) == pytest.approx(9.0 + (s1 - s2) ** 2)
+    with pytest.raises(ValueError, match=r"x must be \(N, D\) with N >= 2 .* got \(1, 6\)"):  # was LinAlgError
+        M.frechet_distance(x[:1], y)
+    with pytest.raises(ValueError, match="y must be"):
+        M.frechet_distance(x, y[:, 0])
+    with pytest.raises(ValueError, match="x has 6 features, y 5"):
+        M.frechet_distance(x, y[:, :5])
+    with pytest.raises(ValueError, match="y has non-finite values"):
+        M.frechet_distance(x, np.where(y > 3, np.nan, y))
 
 
 def test_closest_first_matching_where_in_order_matching_differs():
