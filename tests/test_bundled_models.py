@@ -84,3 +84,22 @@ def test_each_loader_refuses_the_other_bundled_files_naming_what_they_hold(loade
         if other != loader:
             with pytest.raises(ValueError, match=rf"{name}.msgpack holds a '{KIND[other][0]}' model, not {KIND[loader][1]}$"):
                 load(models / f"{name}.msgpack")
+
+
+def test_the_models_refuse_clips_of_no_frames_or_another_skeleton():
+    """Each bundled model named with the shape it was given (an empty clip was a ZeroDivisionError from
+    inside a reshape; a clip of 10 joints a broadcasting error in the classifier)."""
+    import numpy as np
+
+    from jaxcontact.classifier.model import clip_logits
+
+    f, m, clf = jc.load_fdelta(), jc.load_manifold(), jc.load_style_classifier()
+    with pytest.raises(ValueError, match=r"f_δ takes hip signals of shape \(\.\.\., T, 3\) with at least one frame, got \(0, 3\)"):
+        jc.fdelta.predict(f, np.zeros((0, 3), np.float32))
+    with pytest.raises(ValueError, match=r"features must have at least one frame, got \(0, 252\)"):
+        jc.manifold.encode(m, np.zeros((0, 21, 12), np.float32))
+    with pytest.raises(ValueError, match=r"hip signals must be \(\.\.\., T, 3\) with at least one frame, got \(0, 3\)"):
+        jc.manifold.decode(m, np.zeros(m.latent_shape(64), np.float32), np.zeros((0, 3), np.float32))
+    for bad in ((0, 21, 12), (100, 10, 12), (100, 252)):
+        with pytest.raises(ValueError, match=rf"the style classifier takes a clip's features \(F, 21, 12\) .*got \({bad[0]}, {bad[1]}"):
+            clip_logits(clf, np.zeros(bad, np.float32))

@@ -89,6 +89,10 @@ def window_outputs(model, w):
 
 def _clip_windows(model: StyleClassifier, features) -> np.ndarray:
     f = np.asarray(features, np.float32)
+    J = len(model.feature_mean)
+    if f.ndim != 3 or f.shape[1:] != (J, 12) or len(f) == 0:
+        raise ValueError(f"the style classifier takes a clip's features (F, {J}, 12) with at least one frame, "
+                         f"got {f.shape}")
     T = model.window
     f = pad_frames(f, max(len(f), T), axis=0)
     return np.stack([f[s : s + T] for s in window_starts(len(f), T)])

@@ -70,8 +70,8 @@ class ContactModel:
 def logits(model: ContactModel, hip):
     """Raw hip signals ``(..., T, 3)`` → pre-activations ``(..., T, 2)`` (left, right)."""
     h = jnp.asarray(hip)
-    if h.ndim < 2 or h.shape[-1] != 3:
-        raise ValueError(f"f_δ takes hip signals of shape (..., T, 3), got {h.shape}")
+    if h.ndim < 2 or h.shape[-1] != 3 or h.shape[-2] == 0:
+        raise ValueError(f"f_δ takes hip signals of shape (..., T, 3) with at least one frame, got {h.shape}")
     return ContactNet(model.config).apply({"params": model.params}, h / jnp.asarray(model.hip_std, h.dtype))
 
 

@@ -139,8 +139,10 @@ def flat(model: ManifoldModel, x):
     x = jnp.asarray(x)
     J = model.num_joints
     if x.ndim >= 3 and x.shape[-2:] == (J, 12):
-        return x.reshape(x.shape[:-2] + (12 * J,))
+        x = x.reshape(x.shape[:-2] + (12 * J,))
     if x.ndim >= 2 and x.shape[-1] == 12 * J:
+        if x.shape[-2] == 0:
+            raise ValueError(f"features must have at least one frame, got {x.shape}")
         return x
     raise ValueError(f"features must be (..., T, {12 * J}) or (..., T, {J}, 12) for this {J}-joint manifold, "
                      f"got {x.shape}")
@@ -162,8 +164,8 @@ def _batched(fn, *arrays, core):
 
 
 def _check_hip(h, frames=None):
-    if h.ndim < 2 or h.shape[-1] != 3:
-        raise ValueError(f"hip signals must be (..., T, 3), got {h.shape}")
+    if h.ndim < 2 or h.shape[-1] != 3 or h.shape[-2] == 0:
+        raise ValueError(f"hip signals must be (..., T, 3) with at least one frame, got {h.shape}")
     if frames is not None and h.shape[-2] != frames:
         raise ValueError(f"the hip signal has {h.shape[-2]} frames but the features have {frames}")
 
