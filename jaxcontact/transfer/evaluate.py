@@ -233,16 +233,26 @@ def dial_quantities(outputs: list[dict], style_label, labels=None) -> dict:
     ``style_label``, one per output), ``contact_f1_vs_contact_motion`` (pooled contact-event F1 against
     the other motion), ``path_cm_to_trajectory_motion`` (mean ground distance of the integrated hips, same
     start); and the content's own: ``path_cm_to_content``, ``contact_precision_vs_content``,
-    ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``; with ``labels`` (the classifier's)
+    ``contact_recall_vs_content``, ``mean_joint_distance_to_content_cm``. The contacts are read off each
+    output's animation, as the data's are; ``hip_contact_f1_vs_contact_motion`` and ``hip_contact_f1_vs_content``
+    score f_δ(H) instead, the contacts of the output's hip signal (what the contact dial moves and the
+    manifold decodes the legs along), and ``contact_f1_vs_hip`` the animation's contacts against f_δ(H).
+    With ``labels`` (the classifier's)
     also ``style_probability_by_label``, the style probability's mean over the pairs of each other motion's
     label."""
     tgt = np.asarray(style_label)[: len(outputs)]
     p = _softmax(np.stack([o["logits"] for o in outputs]))
     cs = contact_precision_recall([o["contacts"] for o in outputs], [o["style_contacts"] for o in outputs])
     cc = contact_precision_recall([o["contacts"] for o in outputs], [o["content_contacts"] for o in outputs])
+    hip = [np.asarray(o["fdelta"], bool) for o in outputs]
+    hs, hc = (contact_precision_recall(hip, [o[k] for o in outputs]) for k in ("style_contacts", "content_contacts"))
+    ah = contact_precision_recall([o["contacts"] for o in outputs], hip)
+    f1 = lambda c: 2 * c.precision * c.recall / max(c.precision + c.recall, 1e-9)  # noqa: E731
     dist = lambda a, b: trajectory_error(*_path(a), *_path(b))[0]  # noqa: E731
     return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
-            "contact_f1_vs_contact_motion": 2 * cs.precision * cs.recall / max(cs.precision + cs.recall, 1e-9),
+            "contact_f1_vs_contact_motion": f1(cs),
+            "hip_contact_f1_vs_contact_motion": f1(hs), "hip_contact_f1_vs_content": f1(hc),
+            "contact_f1_vs_hip": f1(ah),
             "path_cm_to_trajectory_motion": float(np.mean([dist(o["hip"], o["style_hip"]) for o in outputs])),
             "path_cm_to_content": float(np.mean([dist(o["hip"], o["content_hip"]) for o in outputs])),
             "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,

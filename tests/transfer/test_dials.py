@@ -17,7 +17,10 @@ at 0.5.
 
 One check fails on this pair and is kept as a strict expected failure: the style dial takes the contact
 agreement with the exhausted walk from 0.100 to 0.167 (the contacts are read off the animation, as the
-data's are); the style dial is the paper's rule, and the timing dial leaves it as it was.
+data's are); the style dial is the paper's rule, and the timing dial leaves it as it was. The hip signal's
+own contacts, f_δ(H), do not move with the style dial (F1 0.131 against the exhausted walk, 1.000 against
+the content, at every weight): what moves is how the manifold's legs, decoded with the exhausted style's
+latent, realise those contacts (the animation's agreement with f_δ(H) falls from 0.984 to 0.951).
 
 The same quantities over 64 and 256 test pairs, where every check holds with these dials, and over the 64
 validation pairs they were chosen on (all but the trajectory dial's style probability, 0.080) are in
@@ -77,3 +80,12 @@ def test_each_dial_leaves_the_other_quantities_within_20_percent(sweep, dial, ot
     vals = np.array([r[other] for r in sweep[dial]])
     allowed = max(0.2 * abs(vals[0]), FLOOR[other])
     assert np.all(np.abs(vals - vals[0]) <= allowed), (dial, other, vals.round(3).tolist())
+
+
+def test_the_style_dial_leaves_the_hips_own_contacts_as_they_were(sweep):
+    """Where the expected failure above comes from: f_δ(H), the contacts the hip signal asks for, stays within
+    the same allowance against the exhausted walk and the content at every style weight."""
+    for key in ("hip_contact_f1_vs_contact_motion", "hip_contact_f1_vs_content"):
+        vals = np.array([r[key] for r in sweep["style"]])
+        assert np.all(np.abs(vals - vals[0]) <= max(0.2 * vals[0], 0.05)), (key, vals.round(3).tolist())
+    assert sweep["style"][0]["hip_contact_f1_vs_content"] > 0.95
