@@ -1,6 +1,7 @@
 """Contact labels, body-part graph, dataset adapters, split, statistics and cache."""
 
 import numpy as np
+import pytest
 from helpers import CLIPS, MOCAP, shared_files
 
 from jaxcontact import load_bvh
@@ -77,3 +78,16 @@ def test_bundled_walk_contacts_alternate():
     # 195 frames of steady walking: about six strides, so at least 5 touch-downs per leg
     assert all(sum(1 for leg, k, _ in ev if leg == side and k == 1) >= 5 for side in (0, 1))
     assert 0.4 < clip.contacts.mean() < 0.6
+
+
+def test_encode_motion_refuses_non_finite_values_naming_joint_and_frame():
+    m = load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
+    r = np.asarray(m.rotations).copy()
+    r[7, 4, 2] = np.nan
+    name = m.skeleton.names[4]
+    with pytest.raises(ValueError, match=rf"walk.bvh: the rotation of joint '{name}' at frame 7 is not finite \(1 joint-frames"):
+        encode_motion(m.replace(rotations=r), source="walk.bvh")
+    t = np.asarray(m.translations).copy()
+    t[3:5, 0, 1] = np.inf
+    with pytest.raises(ValueError, match=rf"the translation of joint '{m.skeleton.names[0]}' at frame 3 is not finite \(2 joint-frames"):
+        encode_motion(m.replace(translations=t))
