@@ -52,6 +52,11 @@ class ContactCounts:
     def recall(self) -> float:
         return self.matched / self.reference if self.reference else float("nan")
 
+    @property
+    def f1(self) -> float:
+        """2·P·R / (P + R) (0 when both are 0; NaN when the recall is)."""
+        return 2 * self.precision * self.recall / max(self.precision + self.recall, 1e-9)
+
     def __add__(self, other: "ContactCounts") -> "ContactCounts":
         return ContactCounts(self.matched + other.matched, self.predicted + other.predicted,
                              self.reference + other.reference)

@@ -25,6 +25,7 @@ import optax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
+from .core.checks import check_count
 from .io.storage import write_json_atomic
 
 __all__ = [
@@ -72,13 +73,9 @@ class TrainConfig:
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"TrainConfig.{name} must be a whole number of at least 1, got {v!r}")
-        if isinstance(self.warmup_steps, bool) or not isinstance(self.warmup_steps, (int, np.integer)) or self.warmup_steps < 0:
-            raise ValueError(f"TrainConfig.warmup_steps must be a whole number of at least 0, got {self.warmup_steps!r}")
-        if self.decay_steps is not None and (not isinstance(self.decay_steps, (int, np.integer)) or self.decay_steps < 1):
-            raise ValueError(f"TrainConfig.decay_steps must be None or a whole number of at least 1, got {self.decay_steps!r}")
+            check_count(f"TrainConfig.{name}", getattr(self, name))
+        check_count("TrainConfig.warmup_steps", self.warmup_steps, 0)
+        check_count("TrainConfig.decay_steps", self.decay_steps, none_ok=True)
         if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ValueError(f"TrainConfig.learning_rate must be a positive number, got {self.learning_rate!r}")
         if not (np.isfinite(self.weight_decay) and self.weight_decay >= 0):

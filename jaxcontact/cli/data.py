@@ -9,7 +9,7 @@ import numpy as np
 
 from .progress import StageProgress, StepReporter, print_result
 
-__all__ = ["cmd_dataset", "build_dataset", "saved_data_config", "run_training", "training_start", "train_config"]
+__all__ = ["cmd_dataset", "build_dataset", "saved_data_config", "run_training", "training_start", "replace_checked"]
 
 
 def build_dataset(args, cfg, quiet=False):
@@ -23,13 +23,14 @@ def build_dataset(args, cfg, quiet=False):
         prog.close()
 
 
-def train_config(command: str, train, **overrides):
-    """``train`` (a :class:`~jaxcontact.training.TrainConfig`) with the given fields replaced; a value it refuses
-    (a step count below 1, a negative rate) is a usage error that names ``command``, before any data are read."""
+def replace_checked(command: str, config, **overrides):
+    """``config`` (a :class:`~jaxcontact.training.TrainConfig`, a :class:`~jaxcontact.datasets.DatasetConfig`)
+    with the given fields replaced; a value it refuses (a step count below 1, a negative rate) is a usage error
+    that names ``command``, before any data are read."""
     from . import UsageError
 
     try:
-        return dataclasses.replace(train, **overrides)
+        return dataclasses.replace(config, **overrides)
     except ValueError as e:
         raise UsageError(f"{command}: {e}") from None
 
@@ -73,13 +74,8 @@ def saved_data_config(checkpoint):
 def cmd_dataset(args) -> int:
     from .. import datasets
 
-    from . import UsageError
-
-    try:
-        cfg = datasets.DatasetConfig(window=args.window, stride=args.stride, seed=args.seed,
-                                     joints="motion_puzzle" if args.motion_puzzle_joints else None)
-    except ValueError as e:
-        raise UsageError(f"dataset: {e}") from None
+    cfg = replace_checked("dataset", datasets.DatasetConfig(), window=args.window, stride=args.stride,
+                          seed=args.seed, joints="motion_puzzle" if args.motion_puzzle_joints else None)
     ds = build_dataset(args, cfg, quiet=args.json)
     summary = {
         "clips": ds.num_clips, "held_out_clips": int(ds.test.sum()), "frames": int(len(ds.features)),

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import UsageError, check_drift_gain
-from .data import build_dataset, run_training, saved_data_config, train_config, training_start
+from .data import build_dataset, replace_checked, run_training, saved_data_config, training_start
 from .progress import print_result
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
@@ -31,8 +31,8 @@ def cmd_train_contact(args) -> int:
 
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS["paper"]
-    tc = train_config("train-contact", cfg.train, steps=args.steps, batch_size=args.batch_size, learning_rate=args.lr,
-                      seed=args.seed, checkpoint_every=args.checkpoint_every)
+    tc = replace_checked("train-contact", cfg.train, steps=args.steps, batch_size=args.batch_size,
+                         learning_rate=args.lr, seed=args.seed, checkpoint_every=args.checkpoint_every)
     cfg = dataclasses.replace(cfg, train=tc)
     return _run_training(args, train_contact, cfg, "train f_δ", ("loss", "frame_accuracy"))
 
@@ -63,7 +63,7 @@ def cmd_train_manifold(args) -> int:
     overrides = {k: v for k, v in (("steps", args.steps), ("lr_schedule", args.lr_schedule),
                                    ("final_lr_fraction", args.final_lr_fraction), ("learning_rate", args.learning_rate),
                                    ("warmup_steps", args.warmup_steps)) if v is not None}
-    cfg = dataclasses.replace(cfg, train=train_config("train-manifold", cfg.train, **overrides))
+    cfg = dataclasses.replace(cfg, train=replace_checked("train-manifold", cfg.train, **overrides))
     from ..manifold import load
 
     start = training_start(args, "train-manifold", load)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from . import UsageError, check_drift_gain
-from .data import build_dataset, run_training, train_config, training_start
+from .data import build_dataset, run_training, replace_checked, training_start
 
 __all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer", "transfer_inputs"]
 
@@ -77,7 +77,7 @@ def cmd_train_style_classifier(args) -> int:
     training.maybe_initialize_distributed(args.distributed)
     cfg = CONFIGS[args.config]
     overrides = {k: v for k, v in (("steps", args.steps), ("checkpoint_every", args.checkpoint_every)) if v is not None}
-    cfg = dataclasses.replace(cfg, train=train_config("train-style-classifier", cfg.train, **overrides))
+    cfg = dataclasses.replace(cfg, train=replace_checked("train-style-classifier", cfg.train, **overrides))
     run_args = {"config": args.config, "data": [str(d) for d in args.data], "dataset": args.dataset}
     ds = run_training(args, datasets.DatasetConfig(), cfg.train.steps, "train style classifier", ("loss", "accuracy"),
                       lambda ds, report: train_classifier(ds, args.workdir, cfg, resume=args.resume, callback=report,

@@ -64,6 +64,18 @@ class Motion:
         """Seconds from the first to the last frame."""
         return (self.num_frames - 1) * self.frame_time
 
+    def non_finite(self) -> str | None:
+        """Where the motion has a NaN or infinite value, in words ("the rotation of joint 'Hips' at frame 3 is
+        not finite (2 joint-frames in all)", the first such joint-frame), or None when every value is finite."""
+        for name, a in (("rotation", self.rotations), ("translation", self.translations)):
+            a = np.asarray(a)
+            bad = ~np.isfinite(a).all(-1)
+            if bad.any():
+                f, j = (int(i[0]) for i in np.nonzero(bad))
+                return (f"the {name} of joint {self.skeleton.names[j]!r} at frame {f} is not finite "
+                        f"({int(bad.sum())} joint-frames in all)")
+        return None
+
     def rotation_order(self, joint: int) -> str:
         """The Euler order of a joint's rotation channels (``""`` when it has none)."""
         return "".join(c[0] for c in self.channels[joint] if c in ROTATION_CHANNELS)

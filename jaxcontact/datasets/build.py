@@ -10,6 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ..core.batching import bucket_size, pad_frames
+from ..core.checks import check_count
 from ..core.motion import Motion
 from ..core.profiles import MOTION_PUZZLE_CMU_JOINTS, get_profile
 from ..core.skeleton import Skeleton
@@ -40,9 +41,7 @@ class DatasetConfig:
 
     def __post_init__(self):
         for name in ("window", "stride"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"DatasetConfig.{name} must be a whole number of frames of at least 1, got {v!r}")
+            check_count(f"DatasetConfig.{name}", getattr(self, name), what="a whole number of frames")
         if not 0.0 <= self.test_fraction < 1.0:
             raise ValueError(f"DatasetConfig.test_fraction must lie in [0, 1), got {self.test_fraction!r}")
         if not (self.eps_v > 0 and self.eps_h > 0):

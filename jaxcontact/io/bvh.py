@@ -332,12 +332,9 @@ def format_bvh(motion: Motion) -> str:
     translations = np.asarray(motion.translations, dtype=np.float64)
     offsets = np.asarray(skel.offsets, dtype=np.float64)
     F, J = rotations.shape[:2]
-    for name, a in (("rotation", rotations), ("translation", translations)):
-        bad = ~np.isfinite(a).reshape(F, J, -1).all(-1)
-        if bad.any():
-            f, j = (int(i[0]) for i in np.nonzero(bad))
-            raise ValueError(f"cannot save: the {name} of joint {skel.names[j]!r} at frame {f} is not finite "
-                             f"({a[f, j].tolist()}); {int(bad.sum())} joint-frames in all")
+    bad = motion.non_finite()
+    if bad:
+        raise ValueError(f"cannot save: {bad}")
     children = {j: [] for j in range(J)}
     for j, p in enumerate(skel.parents):
         if p >= 0:

@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..core.checks import check_count
 from ..datasets import WindowDataset
 from ..metrics import contact_precision_recall, fmd_velocity, foot_skating
 from ..representation.contacts import feature_contacts, foot_contacts
@@ -45,8 +46,7 @@ def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", sam
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
     them and compare with the clip that gave the hip (see the README for the metric definitions).
     ``drift_gain`` None: the model's own."""
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise ValueError(f"samples must be a whole number of at least 1, got {samples!r}")
+    check_count("samples", samples)
     drift_gain = float(model.drift_gain if drift_gain is None else drift_gain)
     ids = ds.window_ids(split)
     if max_windows is not None:

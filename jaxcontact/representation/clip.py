@@ -89,12 +89,9 @@ def encode_motion(motion: Motion, profile: SkeletonProfile | str | None = None, 
         names = motion.skeleton.names
         raise ValueError(f"{source}: its skeleton ({len(names)} joints: {', '.join(names[:6])}"
                          f"{', ...' if len(names) > 6 else ''}) is not a {profile.name} skeleton; it lacks {missing}")
-    for name, a in (("rotation", motion.rotations), ("translation", motion.translations)):
-        bad = ~np.isfinite(np.asarray(a)).reshape(a.shape[0], a.shape[1], -1).all(-1)
-        if bad.any():
-            f, j = (int(i[0]) for i in np.nonzero(bad))
-            raise ValueError(f"{source}: the {name} of joint {motion.skeleton.names[j]!r} at frame {f} is not finite "
-                             f"({int(bad.sum())} joint-frames in all)")
+    bad = motion.non_finite()
+    if bad:
+        raise ValueError(f"{source}: {bad}")
     pm = prepare(motion, profile, joints=joints)
     idx = joint_index(pm.skeleton, profile)
     gq, gp = pm.global_transforms()

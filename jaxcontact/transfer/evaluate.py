@@ -247,12 +247,11 @@ def dial_quantities(outputs: list[dict], style_label, labels=None) -> dict:
     hip = [np.asarray(o["fdelta"], bool) for o in outputs]
     hs, hc = (contact_precision_recall(hip, [o[k] for o in outputs]) for k in ("style_contacts", "content_contacts"))
     ah = contact_precision_recall([o["contacts"] for o in outputs], hip)
-    f1 = lambda c: 2 * c.precision * c.recall / max(c.precision + c.recall, 1e-9)  # noqa: E731
     dist = lambda a, b: trajectory_error(*_path(a), *_path(b))[0]  # noqa: E731
     return {"style_probability": float(p[np.arange(len(tgt)), tgt].mean()),
-            "contact_f1_vs_contact_motion": f1(cs),
-            "hip_contact_f1_vs_contact_motion": f1(hs), "hip_contact_f1_vs_content": f1(hc),
-            "contact_f1_vs_hip": f1(ah),
+            "contact_f1_vs_contact_motion": cs.f1,
+            "hip_contact_f1_vs_contact_motion": hs.f1, "hip_contact_f1_vs_content": hc.f1,
+            "contact_f1_vs_hip": ah.f1,
             "path_cm_to_trajectory_motion": float(np.mean([dist(o["hip"], o["style_hip"]) for o in outputs])),
             "path_cm_to_content": float(np.mean([dist(o["hip"], o["content_hip"]) for o in outputs])),
             "contact_precision_vs_content": cc.precision, "contact_recall_vs_content": cc.recall,

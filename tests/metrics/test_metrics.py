@@ -37,6 +37,12 @@ def test_one_clip_as_two_arrays_and_clips_that_do_not_pair():
         M.contact_precision_recall(p, r[:5])
 
 
+def test_f1_by_hand():
+    assert M.ContactCounts(1, 2, 1).f1 == pytest.approx(2 / 3)  # P 1/2, R 1
+    assert M.ContactCounts(3, 4, 6).f1 == pytest.approx(2 * 0.75 * 0.5 / 1.25)
+    assert M.ContactCounts(0, 3, 2).f1 == 0.0 and np.isnan(M.ContactCounts(0, 0, 0).f1)
+
+
 def test_no_events_at_all():
     c = clip([1, 1, 1], [0, 0, 0])
     r = M.contact_precision_recall([c], [c])
