@@ -113,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--every", type=int, metavar="K",
                    help="animation: draw every K-th frame (default 1); film strip: a skeleton every K frames "
                         "(default: at each contact change)")
+    s.add_argument("--spread", choices=("auto", "path", "even"), default="auto",
+                   help="film strip: skeletons along the root's path (path), evenly spaced (even), or evenly only for "
+                        "a motion in place, whose root ends less than its height from where it started (auto, default)")
     s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
     s.add_argument("--checkpoint", help="f_δ for --contacts predicted (default: the bundled model)")
     s.set_defaults(func=_lazy("motion", "cmd_render"))

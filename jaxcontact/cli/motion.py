@@ -172,7 +172,7 @@ def cmd_render(args) -> int:
         patterns = [c.contacts for c in clips]
     figs = [figure_of_clip(c, p, Path(name).name.split(".")[0]) for c, p, name in zip(clips, patterns, args.files)]
     if kind == ".png":
-        render_strip(out, figs, every=args.every)
+        render_strip(out, figs, every=args.every, spread=args.spread)
     else:
         render_animation(out, figs, fps=args.fps, every=args.every or 1)
     print(f"{out}: {len(figs)} motion{'s' if len(figs) > 1 else ''}, feet coloured by "

@@ -19,12 +19,14 @@ import numpy as np
 from ..io.storage import atomic_write
 
 __all__ = ["CONTACT_COLOR", "SWING_COLOR", "Figure", "figure_of_clip", "draw_frame", "render_animation", "render_strip",
-           "strip_figure", "strip_frames", "update_frame", "aligned"]
+           "strip_figure", "strip_frames", "strip_offsets", "update_frame", "aligned"]
 
 CONTACT_COLOR = "#d62728"  # a foot on the ground
 SWING_COLOR = "#1f77b4"  # a foot in the air
 BONE_COLORS = ("#333333", "#7f7f7f", "#2ca02c", "#9467bd")
 SPACING = 120.0  # cm between motions drawn side by side
+STRIP_GAP = 0.3  # film strip of a motion in place: its skeletons this many figure heights apart
+SPREADS = ("auto", "path", "even")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -230,24 +232,47 @@ def strip_frames(fig: Figure, every: int | None = None) -> list[int]:
     return sorted({0, F - 1, *changes.tolist()})
 
 
+def strip_offsets(fig: Figure, frames, spread: str = "auto") -> np.ndarray:
+    """``(F,)`` shifts along x that a film strip adds to ``fig`` (a figure turned along +x) at every frame.
+
+    ``"path"``: none, the skeletons stand where the root is. ``"even"``: the ``i``-th shown frame's root is
+    put ``i`` gaps of ``STRIP_GAP`` figure heights after the first frame's, the frames between them shifted
+    by the linear blend of their neighbours' shifts (so the drawn root path joins them). ``"auto"``:
+    ``"even"`` for a motion in place, whose root ends less than one figure height from where it started
+    along x (a kick, a bow: on its path every skeleton would be drawn over the others), else ``"path"``."""
+    if spread not in SPREADS:
+        raise ValueError(f"spread must be one of {SPREADS}, got {spread!r}")
+    frames = np.asarray(frames)
+    F = len(fig.positions)
+    x = fig.positions[:, 0, 0]
+    height = float(np.ptp(fig.positions[..., 1])) or 1.0
+    if spread == "auto":
+        spread = "even" if abs(float(x[-1] - x[0])) < height else "path"
+    if spread == "path" or len(frames) < 2:
+        return np.zeros(F)
+    shown = x[frames[0]] + STRIP_GAP * height * np.arange(len(frames)) - x[frames]
+    return np.interp(np.arange(F), frames, shown)
+
+
 def _oblique(p):
     """A figure turned along +x → screen (x, y) of a side view with a little depth: lateral offsets lean
     up and to the right (the ground reads as a band, the far leg sits slightly higher)."""
     return p[..., 0] - 0.35 * p[..., 2], p[..., 1] - 0.2 * p[..., 2]
 
 
-def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: int = 100) -> Path:
+def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: int = 100, spread: str = "auto") -> Path:
     """A film strip (``.png``) like the paper's figures: each figure's skeletons at :func:`strip_frames`
     spread along its own path (turned to run left to right, seen from the side with a little depth), fading
     from light (early) to dark, feet coloured by contact (``CONTACT_COLOR`` on the ground, ``SWING_COLOR`` in
-    the air); one row per figure. Written atomically."""
+    the air); one row per figure. A motion in place is spread out evenly instead (``spread``, see
+    :func:`strip_offsets`; its row's title says so). Written atomically."""
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"{path}: a film strip is a .png")
     if not path.parent.is_dir():
         raise FileNotFoundError(f"{path}: the folder {path.parent} does not exist")
     plt = _pyplot()
-    fig = strip_figure(figs, every, size)
+    fig = strip_figure(figs, every, size, spread)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
@@ -255,16 +280,24 @@ def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: i
     return path
 
 
-def strip_figure(figs, every: int | None = None, size: float = 2.4):
+def strip_figure(figs, every: int | None = None, size: float = 2.4, spread: str = "auto"):
     """The matplotlib figure :func:`render_strip` saves (the caller closes it). Each foot marker's ``gid`` is
     ``"<name>:<frame>:<left|right>"``, so what was drawn can be read back."""
     figs = [_along_x(f) for f in figs]
+    spread_out = []
+    for i, f in enumerate(figs):
+        shift = strip_offsets(f, strip_frames(f, every), spread)
+        spread_out.append(bool(np.any(shift != 0)))
+        if spread_out[-1]:  # in place: turned to face along +x (seen from its side, as a walk is), then spread
+            f = _along_x(f, _facing(f))
+            shift = strip_offsets(f, strip_frames(f, every), "even")
+        figs[i] = dataclasses.replace(f, positions=f.positions + shift[:, None, None] * np.array([1.0, 0.0, 0.0]))
     plt = _pyplot()
     xs = [_oblique(f.positions)[0] for f in figs]
     lo, hi = min(float(x.min()) for x in xs) - 20.0, max(float(x.max()) for x in xs) + 20.0
     top = max(float(f.positions[..., 1].max()) for f in figs) + 15.0
     fig, axes = plt.subplots(len(figs), 1, figsize=(size * (hi - lo) / (top + 40.0), size * len(figs)), squeeze=False)
-    for ax, f in zip(axes[:, 0], figs):
+    for ax, f, out in zip(axes[:, 0], figs, spread_out):
         frames = strip_frames(f, every)
         for g in np.linspace(-60, 60, 5):  # the floor: lines along the path at lateral offsets
             ax.plot(*_oblique(np.array([[lo, 0, g], [hi, 0, g]])), color="#e6e6e6", lw=0.8, zorder=0)
@@ -283,8 +316,9 @@ def strip_figure(figs, every: int | None = None, size: float = 2.4):
         ax.set_ylim(-40, top)
         ax.set_aspect("equal")
         ax.set_axis_off()
-        if f.name:
-            ax.set_title(f.name, fontsize=9)
+        title = " ".join(filter(None, [f.name, "(spread out evenly, not along its path)" if out else ""]))
+        if title:
+            ax.set_title(title, fontsize=9)
     return fig
 
 
@@ -297,11 +331,20 @@ def aligned(f: Figure) -> Figure:
     return dataclasses.replace(f, positions=np.stack([-p[..., 2], p[..., 1], p[..., 0]], axis=-1))
 
 
-def _along_x(f: Figure) -> Figure:
+def _facing(f: Figure) -> np.ndarray:
+    """The figure's mean facing direction on the ground: the horizontal perpendicular to its feet's left-right
+    axis (left ankle minus right ankle, averaged over frames), on the side a Y-up right-handed skeleton
+    faces."""
+    lateral = np.mean(f.positions[:, f.feet[0]] - f.positions[:, f.feet[2]], axis=0)
+    return np.array([-lateral[2], 0.0, lateral[0]])
+
+
+def _along_x(f: Figure, direction=None) -> Figure:
     """The figure turned about the vertical through its first root position so that its root travels
-    along +x (from the first to the last frame)."""
+    along +x (from the first to the last frame), or so that ``direction`` (a horizontal vector) points
+    along +x."""
     root = f.positions[:, 0]
-    d = root[-1] - root[0]
+    d = root[-1] - root[0] if direction is None else np.asarray(direction, np.float64)
     a = float(np.arctan2(d[2], d[0])) if np.hypot(d[0], d[2]) > 1e-6 else 0.0
     c, s = np.cos(-a), np.sin(-a)
     rel = f.positions - root[0] * np.array([1.0, 0.0, 1.0])

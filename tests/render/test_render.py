@@ -1,6 +1,7 @@
 """Stick-figure rendering: the feet are drawn in the colours the contact labels say (read back from the
 artists), GIF and film strip files come out, and bad requests are refused."""
 
+import dataclasses
 import json
 
 import matplotlib
@@ -12,7 +13,7 @@ from matplotlib.colors import to_rgba
 import jaxcontact as jc
 from jaxcontact.cli import main
 from jaxcontact.render import (CONTACT_COLOR, SWING_COLOR, aligned, draw_frame, figure_of_clip, plot_contact_timelines, render_animation,
-                               strip_figure, strip_frames, update_frame)
+                               strip_figure, strip_frames, strip_offsets, update_frame)
 
 matplotlib.use("Agg")
 
@@ -99,6 +100,64 @@ def test_strip_frames_by_hand():
     assert strip_frames(fig, every=4) == [0, 4, 8]
     with pytest.raises(ValueError, match="contacts must be \\(10, 2\\)"):
         jc.render.Figure(np.zeros((10, 2, 3)), (-1, 0), c[:9], (0, 1, 0, 1))
+
+
+def _standing(travel):
+    """Five frames of a hand-made figure 100 cm tall that faces +z (its left on +x, toes 15 cm ahead of the
+    ankles), its root moving ``travel`` (x, z) cm in all; the left leg lifts at frame 2."""
+    t = np.linspace(0.0, 1.0, 5)[:, None]
+    root = np.array([0.0, 100.0, 0.0]) + t * np.array([travel[0], 0.0, travel[1]])
+    local = np.array([[0, 0, 0], [10, 5, 0], [10, 0, 15], [-10, 5, 0], [-10, 0, 15]], np.float64)
+    pos = root[:, None, :] * np.array([1.0, 0.0, 1.0]) + local[None]
+    pos[:, 0, 1] = 100.0
+    c = np.ones((5, 2), np.int8)
+    c[2, 0] = 0
+    return jc.render.Figure(pos, (-1, 0, 1, 0, 3), c, (1, 2, 3, 4), name="stand")
+
+
+def _foot_x(f):
+    """Screen x of each drawn foot marker, by (frame, leg)."""
+    return {tuple(a.get_gid().split(":")[1:]): float(a.get_offsets()[:, 0].min()) for a in f.axes[0].collections if a.get_gid()}
+
+
+def test_a_motion_in_place_is_spread_out_evenly_on_a_film_strip():
+    import matplotlib.pyplot as plt
+
+    # strip_offsets by hand: root x 0, 1, 2, 3, 4 (4 cm of travel, 100 cm tall, so in place); shown frames 0, 2, 4
+    # go to 0, 30, 60 (0.3 heights apart): shifts 0, 28, 56 there, and the blend of their neighbours between
+    fig = jc.render.Figure(np.stack([np.c_[np.arange(5.0), [0, 25, 50, 75, 100], np.zeros(5)]] * 2, axis=1), (-1, 0),
+                           np.zeros((5, 2), np.int8), (0, 1, 0, 1))
+    np.testing.assert_allclose(strip_offsets(fig, [0, 2, 4]), [0, 14, 28, 42, 56])
+    np.testing.assert_allclose(strip_offsets(fig, [0, 2, 4], "path"), 0)
+    with pytest.raises(ValueError, match="spread must be one of"):
+        strip_offsets(fig, [0, 2, 4], "wide")
+    walking = dataclasses.replace(fig, positions=fig.positions * np.array([30.0, 1.0, 1.0]))  # 120 cm of travel
+    np.testing.assert_allclose(strip_offsets(walking, [0, 2, 4]), 0)
+    np.testing.assert_allclose(strip_offsets(walking, [0, 2, 4], "even"), [0, -15, -30, -45, -60])
+
+    # drawn: standing (drifting 4 cm backwards), the figure is turned to face +x, its left side away from the
+    # viewer (z = -10 after the turn, screen x = x - 0.35 z), and the skeletons at frames 0, 2, 3, 4 (each
+    # contact change, and the ends) stand 30 cm apart: the left ankle's marker at 3.5, 33.5, 63.5, 93.5
+    f = strip_figure([_standing((0.0, -4.0))])
+    xs = _foot_x(f)
+    assert f.axes[0].get_title() == "stand (spread out evenly, not along its path)"
+    plt.close(f)
+    shown = ("0", "2", "3", "4")
+    assert sorted(xs) == [(t, leg) for t in shown for leg in ("left", "right")]
+    np.testing.assert_allclose([xs[t, "left"] for t in shown], [3.5, 33.5, 63.5, 93.5], atol=1e-6)
+    np.testing.assert_allclose([xs[t, "right"] for t in shown], [-3.5, 26.5, 56.5, 86.5], atol=1e-6)
+    # on its path: every skeleton on the first, and not turned (no travel to turn along), so the left ankle at
+    # (10, 5, 0) and its toe at (10, 0, 15) are drawn at screen x 10 and 10 - 0.35 * 15 = 4.75
+    f = strip_figure([_standing((0.0, 0.0))], spread="path")
+    xs = _foot_x(f)
+    assert f.axes[0].get_title() == "stand"
+    plt.close(f)
+    np.testing.assert_allclose([xs[t, "left"] for t in shown], 4.75, atol=1e-6)
+    f = strip_figure([_standing((0.0, 150.0))])  # walking 150 cm along +z: along its path, as before
+    xs = _foot_x(f)
+    assert f.axes[0].get_title() == "stand"
+    plt.close(f)
+    np.testing.assert_allclose([xs[t, "left"] for t in shown], [3.5, 78.5, 116.0, 153.5], atol=1e-6)
 
 
 def test_gif_and_strip_from_the_command_line(walk, tmp_path, capsys, monkeypatch):
