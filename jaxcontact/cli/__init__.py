@@ -306,11 +306,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "target_precision, target_recall, label_precision, label_recall, xz_cm, agreement, reached")
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
-    s = sub.add_parser("export-torch", help="f_δ or the manifold's decoder as a TorchScript file plain torch loads")
+    s = sub.add_parser("export-torch", help="f_δ or the manifold's decoder as a file plain torch loads (TorchScript or torch.export)")
     s.add_argument("model", choices=("fdelta", "manifold"))
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled model)")
     s.add_argument("--state-dict", metavar="SD.pt", help="also write the torch twin's state dict here")
-    s.add_argument("-o", "--output", required=True, metavar="FILE.pt")
+    s.add_argument("-o", "--output", required=True, metavar="FILE.{pt,pt2}",
+                   help=".pt: TorchScript (torch.jit.load); .pt2: a torch.export program (torch.export.load), batch and "
+                        "frames dynamic")
     s.set_defaults(func=_lazy("torch_cli", "cmd_export_torch"))
 
     s = sub.add_parser("import-torch", help="a torch twin's state dict back into a bundled .msgpack model")

@@ -1,5 +1,5 @@
-"""The PyTorch bridge commands: ``export-torch`` (a TorchScript file plain torch loads) and ``import-torch``
-(a torch state dict back into a bundled model)."""
+"""The PyTorch bridge commands: ``export-torch`` (a TorchScript or torch.export file plain torch loads) and
+``import-torch`` (a torch state dict back into a bundled model)."""
 
 from __future__ import annotations
 
@@ -20,32 +20,37 @@ def _torch():
 
 
 def cmd_export_torch(args) -> int:
-    import warnings
-
     torch = _torch()
     from .. import fdelta, manifold
     from ..io.storage import atomic_write
-    from ..torch import export_module, to_torch
+    from ..torch import exported_program, frame_range, to_torch, torchscript
 
+    out = Path(args.output)
+    program = out.suffix.lower() == ".pt2"
+    if not program and out.suffix.lower() != ".pt":
+        raise UsageError(f"-o {out}: write a .pt (TorchScript, torch.jit.load) or a .pt2 (torch.export, torch.export.load)")
     model = fdelta.load(args.checkpoint) if args.model == "fdelta" else manifold.load(args.checkpoint)
-    module = export_module(model)
-    T = 64
-    example = ((torch.zeros(1, T, 3),) if args.model == "fdelta"
-               else (torch.zeros((1,) + model.latent_shape(T)), torch.zeros(1, T, 3)))
-    with torch.no_grad(), warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the tracer's notes on shape checks, which hold for any length
-        traced = torch.jit.trace(module, example, check_trace=False)
     buf = io.BytesIO()
-    torch.jit.save(traced, buf)
-    atomic_write(Path(args.output), buf.getvalue())
+    if program:
+        ep = exported_program(model)
+        torch.export.save(ep, buf)
+    else:
+        torch.jit.save(torchscript(model), buf)
+    atomic_write(out, buf.getvalue())
     if args.state_dict:
         _, sd = to_torch(model)
         buf = io.BytesIO()
         torch.save(sd, buf)
         atomic_write(Path(args.state_dict), buf.getvalue())
+    T = 64
     what = ("raw hip (B, T, 3) -> contact probabilities (B, T, 2), left first" if args.model == "fdelta"
             else f"(z (B, {', '.join(map(str, model.latent_shape(T)))}), raw hip (B, T, 3)) -> raw features (B, T, {12 * model.num_joints})")
-    print(f"{args.output}: TorchScript, torch.jit.load it; {what}" + (f"; state dict in {args.state_dict}" if args.state_dict else ""))
+    if program:
+        lo, hi = frame_range(ep)
+        kind = f"torch.export program, torch.export.load(path).module() it; T from {lo} to {'any' if hi is None else hi}"
+    else:
+        kind = "TorchScript, torch.jit.load it"
+    print(f"{args.output}: {kind}; {what}" + (f"; state dict in {args.state_dict}" if args.state_dict else ""))
     return 0
 
 

@@ -11,9 +11,10 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("jaxcontact.torch needs PyTorch: pip install 'jaxcontact[torch]' (torch==2.13.0)") from e
 
-from .convert import DecodeExport, FdeltaExport, export_module, flax_to_state_dict, from_torch, state_dict_to_flax, to_torch
+from .convert import (DecodeExport, FdeltaExport, export_example, export_module, exported_program, flax_to_state_dict, frame_range,
+                      from_torch, state_dict_to_flax, to_torch, torchscript)
 from .nets import Block, ContactNet, Manifold, Stack
 from .representation import integrate_hip, manifold_loss, velocity_placement
 
-__all__ = ["DecodeExport", "FdeltaExport", "export_module", "flax_to_state_dict", "from_torch", "state_dict_to_flax",
-           "to_torch", "Block", "ContactNet", "Manifold", "Stack", "integrate_hip", "manifold_loss", "velocity_placement"]
+__all__ = ["DecodeExport", "FdeltaExport", "export_example", "export_module", "exported_program", "flax_to_state_dict",
+           "frame_range", "from_torch", "state_dict_to_flax", "to_torch", "torchscript", "Block", "ContactNet", "Manifold", "Stack", "integrate_hip", "manifold_loss", "velocity_placement"]

@@ -27,7 +27,7 @@ from ..nn.manifold import ManifoldConfig
 from .nets import ContactNet, Manifold
 
 __all__ = ["flax_to_state_dict", "state_dict_to_flax", "to_torch", "from_torch", "FdeltaExport", "DecodeExport",
-           "export_module"]
+           "export_module", "export_example", "torchscript", "exported_program", "frame_range"]
 
 _RENAMES = ((r"^in_(\d+)$", r"inputs.\1"), (r"^out_(\d+)$", r"outputs.\1"), (r"^skip_(\d+)$", r"skips.\1"),
             (r"^block_(\d+)$", r"blocks.\1"), (r"^extra_(\d+)$", r"extra.\1"), (r"^res_(\d+)$", r"res.\1"))
@@ -204,3 +204,48 @@ def export_module(model):
     if isinstance(model, ContactModel):
         return FdeltaExport(module, model.hip_std).eval()
     return DecodeExport(module, model.feature_mean, model.feature_std, model.hip_std).eval()
+
+
+def export_example(model, frames: int = 64) -> tuple:
+    """Zero inputs of one window of ``frames`` frames (a batch of 2) in the exported module's signature."""
+    if isinstance(model, ContactModel):
+        return (torch.zeros(2, frames, 3),)
+    return (torch.zeros((2,) + tuple(model.latent_shape(frames))), torch.zeros(2, frames, 3))
+
+
+def torchscript(model, frames: int = 64):
+    """:func:`export_module` traced to TorchScript (``torch.jit.save`` it; ``torch.jit.load`` reads it without
+    this package). The trace holds for any batch size and any length: the networks have no branch on shapes."""
+    import warnings
+
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the tracer's notes on shape checks, which hold for any length
+        return torch.jit.trace(export_module(model), export_example(model, frames), check_trace=False)
+
+
+def exported_program(model, frames: int = 64):
+    """:func:`export_module` as a ``torch.export.ExportedProgram`` (``torch.export.save`` it to a ``.pt2``;
+    ``torch.export.load(path).module()`` reads it without this package), the batch size and the number of
+    frames left dynamic. torch.export finds their ranges from the network: f_δ needs at least 6 frames (its
+    first convolution's reflected padding), the manifold at most its positional embedding's ``max_frames``;
+    ``range_constraints`` of the program lists them. A frame-level latent shares the hip's frame count."""
+    auto = torch.export.Dim.AUTO
+    shapes = ({0: auto, 1: auto},) if isinstance(model, ContactModel) else ({0: auto, 1: auto}, {0: auto, 1: auto})
+    if not isinstance(model, ContactModel) and model.config.variant != "frame":
+        shapes = ({0: auto}, {0: auto, 1: auto})  # z is (tokens, width) whatever the length
+    with torch.no_grad():
+        return torch.export.export(export_module(model), export_example(model, frames), dynamic_shapes=shapes)
+
+
+def frame_range(program) -> tuple[int, int | None]:
+    """The numbers of frames an :func:`exported_program` takes, as torch.export found them: ``(lowest,
+    highest)``, ``None`` for no upper bound."""
+    import sympy
+
+    names = program.graph_signature.user_inputs
+    hip = [n for n in program.graph.nodes if n.op == "placeholder" and n.name in names][-1].meta["val"]
+    frames = hip.shape[1]
+    if not isinstance(frames, torch.SymInt):
+        return int(frames), int(frames)
+    r = program.range_constraints[frames.node.expr]
+    return int(r.lower), int(r.upper) if isinstance(r.upper, sympy.Integer) else None

@@ -1,5 +1,5 @@
 """The torch twins against the Flax models: forward outputs (float32 and float64), weights both ways for
-every configuration, gradients of the manifold's loss, one AdamW step, and the exported TorchScript files.
+every configuration, gradients of the manifold's loss, one AdamW step, and the exported TorchScript and torch.export files.
 Skipped, with a message, only where PyTorch is not installed."""
 
 import dataclasses
@@ -191,3 +191,50 @@ def test_exported_files_load_in_plain_torch_and_match_the_jax_models(tmp_path):
     back = M.load(tmp_path / "back.msgpack")
     assert all(np.array_equal(np.asarray(a), np.asarray(b))
                for a, b in zip(jax.tree_util.tree_leaves(back.params), jax.tree_util.tree_leaves(mmodel.params)))
+
+
+def test_torch_export_programs_take_any_batch_and_length_and_match_the_jax_models(tmp_path):
+    """``export-torch -o X.pt2``: torch.export programs with the batch and the frames dynamic, loaded by plain
+    torch in a process that never imports this package, give the JAX models' outputs on a bundled walk at a
+    batch size and lengths they were not exported with; their frame ranges are f_δ's (its first convolution
+    pads 5 frames each side by reflection, so at least 6) and the manifold's (at most its 256 positions)."""
+    import subprocess
+    import sys
+
+    from helpers import CLIPS
+
+    from jaxcontact.cli import main
+    from jaxcontact.io.bvh import load_bvh
+    from jaxcontact.representation.clip import encode_motion
+    from jaxcontact.torch import exported_program, frame_range
+
+    f_path, m_path = tmp_path / "fdelta.pt2", tmp_path / "manifold.pt2"
+    assert main(["export-torch", "fdelta", "-o", str(f_path)]) == 0
+    assert main(["export-torch", "manifold", "-o", str(m_path)]) == 0
+    assert main(["export-torch", "fdelta", "-o", str(tmp_path / "f.onnx")]) == 2 and not (tmp_path / "f.onnx").exists()
+    fmodel, mmodel = FD.load(), M.load()
+    clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), mmodel.profile)
+    hip = clip.hip[None, :150].astype(np.float32)
+    z = np.asarray(M.encode(mmodel, clip.features[None, :100], clip.hip[None, :100])[0])
+    np.save(tmp_path / "hip.npy", hip)
+    np.save(tmp_path / "z.npy", z)
+    code = ("import sys, numpy as np, torch; d = sys.argv[1]; f = torch.export.load(d + '/fdelta.pt2').module(); "
+            "m = torch.export.load(d + '/manifold.pt2').module(); h = torch.from_numpy(np.load(d + '/hip.npy')); "
+            "np.save(d + '/p.npy', f(h).detach().numpy()); "
+            "np.save(d + '/x.npy', m(torch.from_numpy(np.load(d + '/z.npy')), h[:, :100]).detach().numpy()); "
+            "print('jaxcontact' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert out.stdout.strip() == "False", out.stderr
+    want_p = np.asarray(FD.hard_probability(fmodel, hip))
+    want_x = np.asarray(M.decode(mmodel, z, clip.hip[None, :100]))
+    assert np.abs(np.load(tmp_path / "p.npy") - want_p).max() < 1e-5 and _rel(np.load(tmp_path / "x.npy"), want_x) < 1e-5
+    assert frame_range(torch.export.load(str(f_path))) == (6, None)
+    assert frame_range(torch.export.load(str(m_path))) == (2, mmodel.config.max_frames)
+    # a frame-level latent (T, 8) shares the hip's frame count, whatever the length
+    cfg = MANIFOLD_CONFIGS["tiny-frame"]
+    small = dataclasses.replace(mmodel, config=cfg, params=_manifold_params(cfg, np.float32))
+    program = exported_program(small).module()
+    rng = np.random.default_rng(1)
+    zf, hf = rng.normal(size=(3, 41, cfg.frame_latent)).astype(np.float32), rng.normal(size=(3, 41, 3)).astype(np.float32)
+    got = program(torch.from_numpy(zf), torch.from_numpy(hf)).detach().numpy()
+    assert _rel(got, np.asarray(M.decode(small, zf, hf))) < 1e-5
