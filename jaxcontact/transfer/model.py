@@ -182,10 +182,13 @@ def encoder_input(model: TransferModel, x):
     return (hide_root(_physical(model, x)) - model.encoder_mean) / model.encoder_std
 
 
+_hide_root_jit = jax.jit(hide_root)  # compiled once per shape
+
+
 def encoder_stats(features: np.ndarray):
     """``(mean, std)`` ``(J, 12)`` of :func:`hide_root` over physical feature windows ``(N, T, J, 12)``;
     the std pooled within each 3-vector group (as the dataset's statistics are)."""
-    hid = np.asarray(jax.jit(hide_root)(jnp.asarray(features, jnp.float32)), np.float64)
+    hid = np.asarray(_hide_root_jit(jnp.asarray(features, jnp.float32)), np.float64)
     hid = hid.reshape((-1,) + hid.shape[-2:])
     mean = hid.mean(axis=0)
     J = mean.shape[0]
