@@ -33,11 +33,12 @@ import math
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .graph import GraphLevels, GraphConv, STGCNBlock, instance_norm, pool_nodes, pool_time, temporal_conv, upsample_time
 from .transformer import Block
 
-__all__ = ["GeneratorConfig", "Generator", "StyleCodes", "sinusoidal_positions", "TIME_FACTOR"]
+__all__ = ["GeneratorConfig", "Generator", "StyleCodes", "check_generate", "sinusoidal_positions", "TIME_FACTOR"]
 
 TIME_FACTOR = 8  # the trajectory code is T/8 frames long: windows are multiples of 8 frames
 
@@ -82,19 +83,30 @@ class GeneratorConfig:
             raise ValueError(f"width {self.width} is not divisible by {self.heads} heads")
 
 
+def check_generate(cfg: GeneratorConfig, hip_base, z_ct) -> None:
+    """What ``generate`` needs (this network's and its torch twin's): ``hip_base`` for the residual hip head,
+    and a contact code of no more than ``max_frames / 4`` frames."""
+    if cfg.hip_residual and hip_base is None:
+        raise ValueError("a generator with hip_residual=True needs hip_base, the hip signal z_tj was made from")
+    if 4 * z_ct.shape[1] > cfg.max_frames:
+        raise ValueError(f"{4 * z_ct.shape[1]} frames exceed the generator's {cfg.max_frames}")
+
+
 class StyleCodes(tuple):
     """z_s: the style encoder's four levels, fine to coarse: ``(T, J, C1)``, ``(T/2, 10, C2)``,
     ``(T/4, 5, C3)``, ``(T/4, 5, C3)`` (with a batch axis in front)."""
 
 
-def sinusoidal_positions(frames: int, width: int):
-    """The transformer's sinusoidal positional encoding ``(frames, width)``."""
-    pos = jnp.arange(frames, dtype=jnp.float32)[:, None]
-    i = jnp.arange(0, width, 2, dtype=jnp.float32)[None, :]
-    angle = pos / jnp.power(10000.0, i / width)
-    pe = jnp.zeros((frames, width), jnp.float32)
-    pe = pe.at[:, 0::2].set(jnp.sin(angle))
-    return pe.at[:, 1::2].set(jnp.cos(angle[:, : width // 2]))
+def sinusoidal_positions(frames: int, width: int) -> np.ndarray:
+    """The transformer's sinusoidal positional encoding ``(frames, width)``, a constant computed in float64
+    (the network adds it in its own dtype, so a float64 network gets it to float64 precision and a float32
+    one the correctly rounded values, as a twin in another library computing it the same way does)."""
+    pos = np.arange(frames, dtype=np.float64)[:, None]
+    angle = pos / np.power(10000.0, np.arange(0, width, 2, dtype=np.float64)[None, :] / width)
+    pe = np.zeros((frames, width))
+    pe[:, 0::2] = np.sin(angle)
+    pe[:, 1::2] = np.cos(angle[:, : width // 2])
+    return pe
 
 
 class GraphEncoder(nn.Module):
@@ -229,12 +241,9 @@ class Generator(nn.Module):
 
     def generate(self, z_s, z_ct, z_tj, *, hip_base=None, deterministic=True):
         c = self.cfg
-        if c.hip_residual and hip_base is None:
-            raise ValueError("a generator with hip_residual=True needs hip_base, the hip signal z_tj was made from")
+        check_generate(c, hip_base, z_ct)
         B, T4, P, _ = z_ct.shape
         T = 4 * T4
-        if T > c.max_frames:
-            raise ValueError(f"{T} frames exceed the generator's {c.max_frames}")
         tj = jax.image.resize(z_tj, (B, T4, z_tj.shape[-1]), "linear")
         tj = jnp.broadcast_to(self.fuse_tj(tj)[:, :, None, :], (B, T4, P, c.channels[3]))
         x = self.fuse(jnp.concatenate([z_ct, tj], axis=-1))
@@ -245,7 +254,8 @@ class Generator(nn.Module):
         x = self.dec_mids(x, l2)
         x = upsample_time(pool_nodes(x, self.graph.U(0)))
         x = self.dec_joints(x, l1)
-        f = self.to_width(x.reshape(B, T, -1)) + sinusoidal_positions(T, c.width)
+        f = self.to_width(x.reshape(B, T, -1))
+        f = f + jnp.asarray(sinusoidal_positions(T, c.width), f.dtype)
         f = jnp.concatenate([f, jnp.broadcast_to(self.tokens, (B,) + self.tokens.shape)], axis=1)
         for blk in self.blocks:
             f = blk(f, deterministic=deterministic)

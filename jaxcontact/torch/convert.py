@@ -1,4 +1,5 @@
-"""Weights both ways between the Flax models and their torch twins, and self-contained exports.
+"""Weights both ways between the Flax models (f_δ, the manifold, the style-transfer generator) and their torch
+twins, and self-contained exports (f_δ, the manifold's decoder).
 
 The mapping is mechanical, leaf by leaf: Dense kernels ``(in, out)`` ↔ ``nn.Linear.weight`` ``(out, in)``;
 Conv kernels ``(k, in, out)`` ↔ ``nn.Conv1d.weight`` ``(out, in, k)``; Flax's separate query / key / value
@@ -23,7 +24,11 @@ from ..fdelta.model import param_template as fdelta_template
 from ..manifold.model import ManifoldModel
 from ..manifold.model import param_template as manifold_template
 from ..nn.contact_net import ContactNetConfig
+from ..nn.generator import GeneratorConfig
 from ..nn.manifold import ManifoldConfig
+from ..transfer.model import TransferModel
+from ..transfer.model import param_template as generator_template
+from .generator import Generator
 from .nets import ContactNet, Manifold
 
 __all__ = ["flax_to_state_dict", "state_dict_to_flax", "to_torch", "from_torch", "FdeltaExport", "DecodeExport",
@@ -72,14 +77,15 @@ def _target(path: tuple[str, ...]):
 
 
 def flax_to_state_dict(params) -> "OrderedDict[str, torch.Tensor]":
-    """Flax parameters of f_δ or the manifold → the twin's ``state_dict`` (float32 or float64 as given)."""
+    """Flax parameters of f_δ, the manifold or the generator → the twin's ``state_dict`` (float32 or float64
+    as given)."""
     out: dict = {}
     fused: dict = {}
     for path, v in _leaves(params):
         a = np.asarray(v)
         name, kind, slot = _target(path)
-        if kind == "kernel":
-            t = a.T if a.ndim == 2 else np.transpose(a, (2, 1, 0))
+        if kind == "kernel":  # Dense (in, out); Conv (k, in, out); the generator's temporal conv (k, 1, in, out)
+            t = a.T if a.ndim == 2 else np.transpose(a[:, 0] if a.ndim == 4 else a, (2, 1, 0))
         elif kind == "attn_in_kernel":  # (W, H, D) → rows of (3W, W)
             t = a.reshape(a.shape[0], -1).T
         elif kind == "attn_in_bias":
@@ -120,6 +126,8 @@ def state_dict_to_flax(state_dict, template) -> dict:
                 t = t[slot * W : (slot + 1) * W]
             if kind == "kernel":
                 a = t.T if len(shape) == 2 else np.transpose(t, (2, 1, 0))
+                if len(shape) == 4 and a.ndim == 3:
+                    a = a[:, None]
             elif kind == "attn_in_kernel":
                 a = t.T.reshape(shape)
             elif kind in ("attn_in_bias", "attn_out_kernel"):
@@ -140,25 +148,29 @@ def state_dict_to_flax(state_dict, template) -> dict:
 
 
 def to_torch(model, dtype=torch.float32):
-    """A bundled f_δ (:class:`~jaxcontact.fdelta.ContactModel`) or manifold
-    (:class:`~jaxcontact.manifold.ManifoldModel`) → ``(module, state_dict)``, the module in eval mode with
-    the weights loaded."""
+    """A bundled f_δ (:class:`~jaxcontact.fdelta.ContactModel`), manifold
+    (:class:`~jaxcontact.manifold.ManifoldModel`) or style-transfer generator
+    (:class:`~jaxcontact.transfer.TransferModel`: its network alone, :class:`jaxcontact.torch.Generator`, on
+    the model's graph levels) → ``(module, state_dict)``, the module in eval mode with the weights loaded."""
     if isinstance(model, ContactModel):
         module = ContactNet(model.config)
     elif isinstance(model, ManifoldModel):
         module = Manifold(model.config, 12 * model.num_joints)
+    elif isinstance(model, TransferModel):
+        module = Generator(model.config, model.graph)
     else:
-        raise TypeError(f"to_torch takes a ContactModel or a ManifoldModel, got {type(model).__name__}")
+        raise TypeError(f"to_torch takes a ContactModel, a ManifoldModel or a TransferModel, got {type(model).__name__}")
     sd = flax_to_state_dict(model.params)
     module.load_state_dict(sd)
     return module.to(dtype).eval(), OrderedDict((k, v.to(dtype)) for k, v in module.state_dict().items())
 
 
 def from_torch(state_dict, config, like=None, **fields):
-    """A twin's ``state_dict`` and its config (:class:`ContactNetConfig` or :class:`ManifoldConfig`) → the
-    pytree model. The statistics and skeleton come from ``like`` (a model of the same kind, e.g. the one
-    exported) or from ``fields`` (``hip_std`` for f_δ; ``feature_mean``, ``feature_std``, ``hip_std``,
-    ``skeleton``, ``profile`` for the manifold)."""
+    """A twin's ``state_dict`` and its config (:class:`ContactNetConfig`, :class:`ManifoldConfig` or
+    :class:`GeneratorConfig`) → the pytree model. The statistics and skeleton come from ``like`` (a model of
+    the same kind, e.g. the one exported) or from ``fields`` (``hip_std`` for f_δ; ``feature_mean``,
+    ``feature_std``, ``hip_std``, ``skeleton``, ``profile`` for the manifold); a generator needs ``like``, a
+    :class:`~jaxcontact.transfer.TransferModel` whose manifold, f_δ, graph and encoder statistics it keeps."""
     if isinstance(config, ContactNetConfig):
         params = state_dict_to_flax(state_dict, fdelta_template(config))
         base = like if like is not None else ContactModel(config, None, fields.pop("hip_std"))
@@ -169,7 +181,13 @@ def from_torch(state_dict, config, like=None, **fields):
                                  fields.pop("hip_std"), fields.pop("skeleton"), fields.pop("profile"))
         params = state_dict_to_flax(state_dict, manifold_template(config, like.num_joints))
         return dataclasses.replace(like, config=config, params=params, **fields)
-    raise TypeError(f"from_torch takes a ContactNetConfig or a ManifoldConfig, got {type(config).__name__}")
+    if isinstance(config, GeneratorConfig):
+        if not isinstance(like, TransferModel):
+            raise TypeError("from_torch of a generator needs like=, the TransferModel whose manifold, f_δ and graph "
+                            f"it works with, got {type(like).__name__}")
+        params = state_dict_to_flax(state_dict, generator_template(config, like.graph, like.manifold.num_joints, like.window))
+        return dataclasses.replace(like, config=config, params=params, **fields)
+    raise TypeError(f"from_torch takes a ContactNetConfig, a ManifoldConfig or a GeneratorConfig, got {type(config).__name__}")
 
 
 class FdeltaExport(nn.Module):

@@ -246,12 +246,14 @@ def init_params(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: i
 
 def param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int):
     """The parameters' structure, shapes and dtypes (nothing computed): what loading fills in. Traced once per
-    configuration (0.3-0.8 s each time otherwise) and handed out as a fresh tree each call."""
-    return jax.tree_util.tree_map(lambda t: t, _param_template(cfg, graph, joints, frames))
+    configuration (0.3-0.8 s each time otherwise) and handed out as a fresh tree each call; the dtypes are the
+    ones ``init_params`` gives now (float64 leaves under ``jax.enable_x64``, float32 otherwise), as the other
+    models' templates, whichever mode traced it first."""
+    return jax.tree_util.tree_map(lambda t: t, _param_template(cfg, graph, joints, frames, jnp.result_type(float)))
 
 
 @functools.lru_cache(maxsize=16)
-def _param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int):
+def _param_template(cfg: GeneratorConfig, graph: GraphLevels, joints: int, frames: int, _float_dtype):
     return jax.eval_shape(lambda: init_params(cfg, graph, joints, frames))
 
 

@@ -382,7 +382,8 @@ def test_evaluation_projects_each_output_along_its_own_hip(evaluated_pair):
         want = np.asarray(M.decode(m, mu, p["hip"])).reshape(q["features"].shape)
         assert np.abs(want - x.reshape(want.shape)).max() > 1e-2  # projecting does move the output
         assert np.abs(q["features"] - want).max() < 1e-4 * max(1.0, np.abs(want).max())
-        np.testing.assert_array_equal(q["hip"], p["hip"])
+        # the same generator output, from another compiled program (float32 rounding apart)
+        np.testing.assert_allclose(q["hip"], p["hip"], rtol=0, atol=1e-5 * np.abs(p["hip"]).max())
         np.testing.assert_array_equal(q["real_positions"], p["real_positions"])
 
 

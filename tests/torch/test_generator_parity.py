@@ -1,0 +1,140 @@
+"""The style-transfer generator's torch twin against the Flax network: every code (the four style levels,
+z_ct, z_tj) and the outputs (H, z) in float32 and float64, the bundled generator and a small one of the
+paper's head with random values in every parameter; weights both ways; the gradient of a scalar of the
+outputs with respect to every parameter and to the inputs. Skipped, with a message, only where PyTorch is
+not installed."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="PyTorch is not installed (pip install -e '.[torch]')")
+
+from helpers import fresh_params  # noqa: E402
+
+from jaxcontact.nn.generator import Generator as JGenerator  # noqa: E402
+from jaxcontact.torch import flax_to_state_dict, from_torch, to_torch  # noqa: E402
+from jaxcontact.torch.generator import Generator  # noqa: E402
+from jaxcontact.transfer import CONFIGS  # noqa: E402
+from jaxcontact.transfer import model as tm  # noqa: E402
+
+# the paper's head (no hip residual), odd sizes: a transformer width of 18 (9 sine and 9 cosine columns), 3 latent
+# tokens of 10, a graph embedding narrower than the joint level (the Flax layer's sum-first path) and equal widths
+SMALL = dataclasses.replace(CONFIGS["tiny"].model, width=18, latent_tokens=3, latent_width=10, hip_residual=False)
+
+
+@pytest.fixture(scope="module")
+def bundled():
+    return tm.load()
+
+
+def _models(bundled):
+    small = dataclasses.replace(bundled, config=SMALL, params=fresh_params(
+        tm.param_template(SMALL, bundled.graph, bundled.manifold.num_joints, bundled.window), 5, spread=0.1))
+    return {"bundled": bundled, "small": small}
+
+
+def _rel(a, b):
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return np.abs(a - b).max() / max(1.0, np.abs(b).max())
+
+
+def _jax_all(net, params, xs, xc, h):
+    """Every code and the outputs, in one compiled program."""
+
+    def f(p, a, b, c):
+        v = {"params": p}
+        z_s = net.apply(v, a, method=JGenerator.style)
+        z_ct = net.apply(v, b, method=JGenerator.contact)
+        z_tj = net.apply(v, c, method=JGenerator.trajectory)
+        H, z = net.apply(v, z_s, z_ct, z_tj, hip_base=c, method=JGenerator.generate)
+        return (*z_s, z_ct, z_tj, H, z)
+
+    return jax.jit(f)(params, jnp.asarray(xs), jnp.asarray(xc), jnp.asarray(h))
+
+
+def _torch_all(net, xs, xc, h):
+    z_s = net.style(xs)
+    z_ct, z_tj = net.contact(xc), net.trajectory(h)
+    return (*z_s, z_ct, z_tj, *net.generate(z_s, z_ct, z_tj, hip_base=h))
+
+
+NAMES = ("style 1", "style 2", "style 3", "style 4", "z_ct", "z_tj", "H", "z")
+
+
+@pytest.mark.parametrize("name", ["bundled", "small"])
+def test_generator_twin_matches_flax_code_by_code(name, bundled, x64):
+    model = _models(bundled)[name]
+    J = model.manifold.num_joints
+    rng = np.random.default_rng(0)
+    T = 40  # a multiple of 8 that is not the training window
+    for dtype, tol, tdt in ((np.float32, 1e-5, torch.float32), (np.float64, 1e-10, torch.float64)):
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, dtype), model.params)
+        net = Generator(model.config, model.graph).to(tdt).eval()
+        net.load_state_dict(flax_to_state_dict(params))  # strict: every name and shape matches
+        xs, xc = (rng.normal(size=(2, T, J, 12)).astype(dtype) for _ in range(2))
+        h = rng.normal(size=(2, T, 3)).astype(dtype)
+        want = _jax_all(model.net, params, xs, xc, h)
+        with torch.no_grad():
+            got = _torch_all(net, *(torch.from_numpy(a) for a in (xs, xc, h)))
+        assert [tuple(g.shape) for g in got] == [tuple(w.shape) for w in want]
+        for k, g, w in zip(NAMES, got, want):
+            assert g.dtype == tdt and _rel(g.numpy(), w) < tol, (name, dtype.__name__, k, _rel(g.numpy(), w))
+        # the forward call chains the same pieces
+        with torch.no_grad():
+            H, z = net(*(torch.from_numpy(a) for a in (xs, xc, h)))
+        assert _rel(H.numpy(), want[6]) < tol and _rel(z.numpy(), want[7]) < tol
+
+
+def test_generator_weights_both_ways_bit_identically(bundled):
+    for model in _models(bundled).values():
+        module, sd = to_torch(model)
+        assert isinstance(module, Generator) and not module.training
+        assert all(k in sd for k in ("latent_tokens", "blocks_0.self_attn.in_proj_weight",
+                                     "style_encoder.joints.gcn.edge_importance", "trajectory_cnn.res_2_2.weight"))
+        back = from_torch(sd, model.config, like=model)
+        assert back.config == model.config and back.manifold is model.manifold and back.graph == model.graph
+        a, b = jax.tree_util.tree_leaves_with_path(back.params), jax.tree_util.tree_leaves_with_path(model.params)
+        assert [p for p, _ in a] == [p for p, _ in b]
+        for (path, x), (_, y) in zip(a, b):
+            assert np.asarray(x).dtype == np.float32 and np.array_equal(np.asarray(x), np.asarray(y)), path
+    with pytest.raises(TypeError, match="needs like="):
+        from_torch(sd, SMALL)
+    sd.pop("fuse.bias")
+    with pytest.raises(KeyError, match="fuse.bias"):
+        from_torch(sd, SMALL, like=_models(bundled)["small"])
+
+
+def test_generator_twin_gradients_match_flax(bundled, x64):
+    """d/dθ and d/dx of Σ H² + Σ z² (float64), every parameter and both motions and the hip, the bundled model."""
+    model = bundled
+    J = model.manifold.num_joints
+    rng = np.random.default_rng(1)
+    T = 32
+    xs, xc = (rng.normal(size=(1, T, J, 12)) for _ in range(2))
+    h = rng.normal(size=(1, T, 3))
+    params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64), model.params)
+
+    def scalar(p, a, b, c):
+        H, z = model.net.apply({"params": p}, a, b, c)
+        return jnp.sum(H ** 2) + jnp.sum(z ** 2)
+
+    g_params, g_xs, g_xc, g_h = jax.jit(jax.grad(scalar, argnums=(0, 1, 2, 3)))(params, xs, xc, h)
+    net = Generator(model.config, model.graph).to(torch.float64).eval()
+    net.load_state_dict(flax_to_state_dict(params))
+    inputs = [torch.from_numpy(a).requires_grad_(True) for a in (xs, xc, h)]
+    H, z = net(*inputs)
+    (H.pow(2).sum() + z.pow(2).sum()).backward()
+    want = flax_to_state_dict(jax.tree_util.tree_map(np.asarray, g_params))  # the gradients in the twin's layout
+    grads = {k: p.grad for k, p in net.named_parameters()}
+    assert sorted(grads) == sorted(want)
+    top = max(float(np.abs(w.numpy()).max()) for w in want.values())
+    for k, g in grads.items():  # against each parameter's largest gradient (the contact encoder's embedding bias,
+        w = want[k].numpy()     # before an instance norm, has none: there against a millionth of the largest)
+        assert np.abs(g.numpy() - w).max() / max(np.abs(w).max(), 1e-6 * top) < 1e-8, k
+    for t, w in zip(inputs, (g_xs, g_xc, g_h)):
+        w = np.asarray(w)
+        assert np.abs(w).max() > 0 and np.abs(t.grad.numpy() - w).max() / np.abs(w).max() < 1e-8
