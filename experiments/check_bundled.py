@@ -7,7 +7,7 @@ Recorded numbers: f_δ, its model card (experiments/results/fdelta/paper-bandai/
 bundled .json); the manifold at its bundled drift gain, its card; and at k = 0 (the paper's rule), the
 run's result.json. Writes experiments/results/fdelta/paper-bandai/check.json and
 experiments/results/manifold/sequence-cpu/check.json; exits non-zero if any number differs by more than
-the tolerance. The style classifier and the generator are checked against their model cards (test clips
+the tolerance (times the number, for numbers above 1). The style classifier and the generator are checked against their model cards (test clips
 and windows; the 256 test pairs of the three experiments and the z-swap), written to
 experiments/results/transfer/classifier-default/check.json and experiments/results/transfer/<run>/check.json (the
 generator's run, read from its card).
@@ -39,8 +39,10 @@ def compare(name, got, ref, keys, tol):
 
     rows = [{"metric": k, "recorded": ref[k], "now": got[k], "difference": diff(got[k], ref[k])} for k in keys]
     worst = max(r["difference"] for r in rows)
-    print(f"{name}: largest difference {worst:.2e} over {len(rows)} numbers" + ("" if worst <= tol else "  FAILED"))
-    return {"rows": rows, "max_difference": worst, "passed": worst <= tol}
+    # relative for numbers above 1 (an FMD of 400 in float32 moves by 1e-4 with the order of a sum)
+    passed = all(r["difference"] <= tol * max(1.0, abs(r["recorded"] or 0.0)) for r in rows)
+    print(f"{name}: largest difference {worst:.2e} over {len(rows)} numbers" + ("" if passed else "  FAILED"))
+    return {"rows": rows, "max_difference": worst, "tolerance": tol, "passed": passed}
 
 
 TRANSFER_KEYS = ("xz_cm", "angle_rad", "sa", "style_probability", "fmd", "contact_precision", "contact_recall",
