@@ -1,6 +1,7 @@
 """JAX against PyTorch on the same networks, shapes, threads and dtype (float32), in one run.
 
-    python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip]
+    python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip
+                                  generator-train generator-forward]
                                   [--remedy donate fused-attention]
 
 Rows:
@@ -8,7 +9,11 @@ Rows:
 * ``cpu-train`` / ``paper-train``: the manifold's training step (its β-VAE loss with the configuration's
   own terms; the ``cpu`` batch 32, the ``paper`` batch 128, windows of 64 frames);
 * ``decode``: the bundled manifold decoding a batch of 32 windows;
-* ``fdelta-clip``: f_δ over a 10 s clip (300 frames).
+* ``fdelta-clip``: f_δ over a 10 s clip (300 frames);
+* ``generator-train``: the bundled (``cpu``) style-transfer generator's network, a training step (forward,
+  backward, AdamW) on 16 pairs of 64-frame windows through a stand-in loss Σ H² + Σ z² (the paper's losses
+  decode through the frozen manifold and f_δ; this row times the generator alone);
+* ``generator-forward``: the same network's forward on those 16 pairs.
 
 JAX: one ``jax.jit`` program per row. Torch: eager, and ``torch.compile`` (default mode) of the loss function
 (training rows) or of the forward (inference rows). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
@@ -237,8 +242,82 @@ def row_fdelta_clip(repeats):
     return (lambda: jax_block(prob(f, hj))), (eager, compiled)
 
 
+def _generator_inputs(model, B, T=64):
+    rng = np.random.default_rng(0)
+    J = model.manifold.num_joints
+    xs, xc = (rng.normal(size=(B, T, J, 12)).astype(np.float32) for _ in range(2))
+    return xs, xc, rng.normal(size=(B, T, 3)).astype(np.float32)
+
+
+def row_generator_train(repeats):
+    """The bundled (``cpu``) generator's network, batch 16 × 64 frames, through a stand-in loss Σ H² + Σ z²
+    (the paper's losses decode through the frozen manifold and f_δ, which this row leaves out)."""
+    from jaxcontact import load_transfer
+    from jaxcontact.torch.generator import Generator
+
+    model = load_transfer()
+    net = model.net
+    xs, xc, h = _generator_inputs(model, 16)
+    tx = optax.adamw(1e-4, weight_decay=1e-4)
+
+    def loss(p, a, b, c):
+        H, z = net.apply({"params": p}, a, b, c)
+        return jnp.sum(H ** 2) + jnp.sum(z ** 2)
+
+    def step(p, s, a, b, c):
+        g = jax.grad(loss)(p, a, b, c)
+        u, s = tx.update(g, s, p)
+        return optax.apply_updates(p, u), s
+
+    step = jit_step(step)
+    state = [jax.tree_util.tree_map(jnp.asarray, model.params), None]
+    state[1] = tx.init(state[0])
+    args = tuple(jnp.asarray(a) for a in (xs, xc, h))
+
+    def jrun():
+        state[0], state[1] = jax_block(step(state[0], state[1], *args))
+
+    tnet = Generator(model.config, model.graph)
+    tnet.load_state_dict(flax_to_state_dict(model.params))
+    tnet.train()
+    opt = torch.optim.AdamW(tnet.parameters(), lr=1e-4, weight_decay=1e-4)
+    targs = tuple(torch.from_numpy(a) for a in (xs, xc, h))
+
+    def tloss(net_):
+        H, z = net_(*targs)
+        return H.pow(2).sum() + z.pow(2).sum()
+
+    return jrun, _torch_steps(tnet, opt, tloss)
+
+
+def row_generator_forward(repeats):
+    """The bundled generator's network on 16 pairs of 64-frame windows: every code, then (H, z)."""
+    from jaxcontact import load_transfer
+    from jaxcontact.torch import to_torch
+
+    model = load_transfer()
+    net = model.net
+    xs, xc, h = _generator_inputs(model, 16)
+    fwd = jax.jit(lambda p, a, b, c: net.apply({"params": p}, a, b, c))
+    args = tuple(jnp.asarray(a) for a in (xs, xc, h))
+    tnet, _ = to_torch(model)
+    targs = tuple(torch.from_numpy(a) for a in (xs, xc, h))
+    comp = torch.compile(tnet)
+
+    def eager():
+        with torch.no_grad():
+            tnet(*targs)
+
+    def compiled():
+        with torch.no_grad():
+            comp(*targs)
+
+    return (lambda: jax_block(fwd(model.params, *args))), (eager, compiled)
+
+
 ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),
-        "paper-train": lambda r: row_manifold_train("paper", r), "decode": row_decode, "fdelta-clip": row_fdelta_clip}
+        "paper-train": lambda r: row_manifold_train("paper", r), "decode": row_decode, "fdelta-clip": row_fdelta_clip,
+        "generator-train": row_generator_train, "generator-forward": row_generator_forward}
 
 
 def main():
