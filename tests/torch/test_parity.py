@@ -159,7 +159,13 @@ def test_manifold_loss_gradients_and_one_adamw_step_agree():
         assert np.abs(tnew[k].detach().numpy() - v.numpy()).max() < 1e-5, k
 
 
-def test_exported_files_load_in_plain_torch_and_match_the_jax_models(tmp_path):
+def test_exported_files_load_in_plain_torch_and_match_the_jax_models(tmp_path, capsys):
+    """``export-torch``: TorchScript (``.pt``) and torch.export (``.pt2``) files of f_δ and the manifold's
+    decoder, loaded by plain torch in a process that never imports this package, give the JAX models' outputs
+    on a bundled walk at lengths they were not made with (150 frames for f_δ, 100 for the decoder; traced at
+    64), the ``.pt2`` ones at a batch of 1 as well; the programs' frame ranges are f_δ's (its first convolution
+    pads 5 frames each side by reflection, so at least 6) and the manifold's (at most its 256 positions); the
+    state dict comes back as the same model, and a frame-level latent's program shares the hip's length."""
     import subprocess
     import sys
 
@@ -168,68 +174,42 @@ def test_exported_files_load_in_plain_torch_and_match_the_jax_models(tmp_path):
     from jaxcontact.cli import main
     from jaxcontact.io.bvh import load_bvh
     from jaxcontact.representation.clip import encode_motion
+    from jaxcontact.torch import exported_program
 
-    f_path, m_path = tmp_path / "fdelta.pt", tmp_path / "manifold.pt"
-    assert main(["export-torch", "fdelta", "-o", str(f_path)]) == 0
-    assert main(["export-torch", "manifold", "-o", str(m_path), "--state-dict", str(tmp_path / "sd.pt")]) == 0
+    for model in ("fdelta", "manifold"):
+        assert main(["export-torch", model, "-o", str(tmp_path / f"{model}.pt")]
+                    + (["--state-dict", str(tmp_path / "sd.pt")] if model == "manifold" else [])) == 0
+        capsys.readouterr()
+        assert main(["export-torch", model, "-o", str(tmp_path / f"{model}.pt2")]) == 0
+        assert ("T from 6 to any;" if model == "fdelta" else f"T from 2 to {M.load().config.max_frames};") in capsys.readouterr().out
+    assert main(["export-torch", "fdelta", "-o", str(tmp_path / "f.onnx")]) == 2 and not (tmp_path / "f.onnx").exists()
     fmodel, mmodel = FD.load(), M.load()
     clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), mmodel.profile)
-    hip = clip.hip[None, :150].astype(np.float32)  # 150 frames: not the 64 the files were traced with
-    z = np.asarray(M.encode(mmodel, clip.features[None, :64], clip.hip[None, :64])[0])
+    hip = np.concatenate([clip.hip[None, :150], clip.hip[None, 10:160]]).astype(np.float32)  # a batch of 2
+    z = np.asarray(M.encode(mmodel, clip.features[None, :100], clip.hip[None, :100])[0])
+    np.save(tmp_path / "hip.npy", hip)
+    np.save(tmp_path / "z.npy", z)
+    code = ("import sys, numpy as np, torch; d = sys.argv[1]; h = torch.from_numpy(np.load(d + '/hip.npy')); "
+            "z = torch.from_numpy(np.load(d + '/z.npy'))\n"
+            "for kind, load in (('pt', torch.jit.load), ('pt2', lambda p: torch.export.load(p).module())):\n"
+            "    f, m = load(d + '/fdelta.' + kind), load(d + '/manifold.' + kind)\n"
+            "    np.save(d + '/p_' + kind + '.npy', f(h).detach().numpy())\n"
+            "    np.save(d + '/x_' + kind + '.npy', m(z, h[:1, :100]).detach().numpy())\n"
+            "np.save(d + '/p1.npy', f(h[1:]).detach().numpy())\n"
+            "print('jaxcontact' in sys.modules)")
+    out = subprocess.run([sys.executable, "-W", "ignore", "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert out.stdout.strip() == "False", out.stderr
     want_p = np.asarray(FD.hard_probability(fmodel, hip))
-    want_x = np.asarray(M.decode(mmodel, z, clip.hip[None, :64]))
-    got_p = torch.jit.load(str(f_path))(torch.from_numpy(np.array(hip))).detach().numpy()
-    got_x = torch.jit.load(str(m_path))(torch.from_numpy(np.array(z)), torch.from_numpy(clip.hip[None, :64].astype(np.float32))).detach().numpy()
-    assert np.abs(got_p - want_p).max() < 1e-5 and _rel(got_x, want_x) < 1e-5
-    # plain torch, in a process that never imports this package
-    code = ("import sys, torch; f = torch.jit.load(sys.argv[1]); p = f(torch.zeros(2, 30, 3)); "
-            "assert p.shape == (2, 30, 2) and 'jaxcontact' not in sys.modules; print('ok')")
-    out = subprocess.run([sys.executable, "-c", code, str(f_path)], capture_output=True, text=True, timeout=120)
-    assert out.stdout.strip() == "ok", out.stderr
-    # and the state dict comes back as the same model
+    want_x = np.asarray(M.decode(mmodel, z, clip.hip[None, :100]))
+    for kind in ("pt", "pt2"):
+        assert np.abs(np.load(tmp_path / f"p_{kind}.npy") - want_p).max() < 1e-5, kind
+        assert _rel(np.load(tmp_path / f"x_{kind}.npy"), want_x) < 1e-5, kind
+    assert np.abs(np.load(tmp_path / "p1.npy") - want_p[1:]).max() < 1e-5
+    # the state dict comes back as the same model
     assert main(["import-torch", str(tmp_path / "sd.pt"), "-o", str(tmp_path / "back.msgpack")]) == 0
     back = M.load(tmp_path / "back.msgpack")
     assert all(np.array_equal(np.asarray(a), np.asarray(b))
                for a, b in zip(jax.tree_util.tree_leaves(back.params), jax.tree_util.tree_leaves(mmodel.params)))
-
-
-def test_torch_export_programs_take_any_batch_and_length_and_match_the_jax_models(tmp_path):
-    """``export-torch -o X.pt2``: torch.export programs with the batch and the frames dynamic, loaded by plain
-    torch in a process that never imports this package, give the JAX models' outputs on a bundled walk at a
-    batch size and lengths they were not exported with; their frame ranges are f_δ's (its first convolution
-    pads 5 frames each side by reflection, so at least 6) and the manifold's (at most its 256 positions)."""
-    import subprocess
-    import sys
-
-    from helpers import CLIPS
-
-    from jaxcontact.cli import main
-    from jaxcontact.io.bvh import load_bvh
-    from jaxcontact.representation.clip import encode_motion
-    from jaxcontact.torch import exported_program, frame_range
-
-    f_path, m_path = tmp_path / "fdelta.pt2", tmp_path / "manifold.pt2"
-    assert main(["export-torch", "fdelta", "-o", str(f_path)]) == 0
-    assert main(["export-torch", "manifold", "-o", str(m_path)]) == 0
-    assert main(["export-torch", "fdelta", "-o", str(tmp_path / "f.onnx")]) == 2 and not (tmp_path / "f.onnx").exists()
-    fmodel, mmodel = FD.load(), M.load()
-    clip = encode_motion(load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"), mmodel.profile)
-    hip = clip.hip[None, :150].astype(np.float32)
-    z = np.asarray(M.encode(mmodel, clip.features[None, :100], clip.hip[None, :100])[0])
-    np.save(tmp_path / "hip.npy", hip)
-    np.save(tmp_path / "z.npy", z)
-    code = ("import sys, numpy as np, torch; d = sys.argv[1]; f = torch.export.load(d + '/fdelta.pt2').module(); "
-            "m = torch.export.load(d + '/manifold.pt2').module(); h = torch.from_numpy(np.load(d + '/hip.npy')); "
-            "np.save(d + '/p.npy', f(h).detach().numpy()); "
-            "np.save(d + '/x.npy', m(torch.from_numpy(np.load(d + '/z.npy')), h[:, :100]).detach().numpy()); "
-            "print('jaxcontact' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=300)
-    assert out.stdout.strip() == "False", out.stderr
-    want_p = np.asarray(FD.hard_probability(fmodel, hip))
-    want_x = np.asarray(M.decode(mmodel, z, clip.hip[None, :100]))
-    assert np.abs(np.load(tmp_path / "p.npy") - want_p).max() < 1e-5 and _rel(np.load(tmp_path / "x.npy"), want_x) < 1e-5
-    assert frame_range(torch.export.load(str(f_path))) == (6, None)
-    assert frame_range(torch.export.load(str(m_path))) == (2, mmodel.config.max_frames)
     # a frame-level latent (T, 8) shares the hip's frame count, whatever the length
     cfg = MANIFOLD_CONFIGS["tiny-frame"]
     small = dataclasses.replace(mmodel, config=cfg, params=_manifold_params(cfg, np.float32))
