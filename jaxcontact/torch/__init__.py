@@ -1,5 +1,5 @@
 """PyTorch twins of the networks (optional: ``pip install -e '.[torch]'``; nothing else in the package
-imports this subpackage): the same f_δ, manifold and style-transfer generator in torch, weights both ways,
+imports this subpackage): the same f_δ, manifold, style-transfer generator and style classifier in torch, weights both ways,
 self-contained exports of f_δ and the manifold's decoder, and the representation functions the manifold's
 losses need.
 
@@ -15,8 +15,8 @@ except ImportError as e:  # pragma: no cover - depends on the environment
 from .convert import (DecodeExport, FdeltaExport, export_example, export_module, exported_program, flax_to_state_dict, frame_range,
                       from_torch, state_dict_to_flax, to_torch, torchscript)
 from .generator import Generator
-from .nets import Block, ContactNet, Manifold, Stack
+from .nets import Block, ContactNet, Manifold, Stack, StyleNet
 from .representation import integrate_hip, manifold_loss, velocity_placement
 
 __all__ = ["DecodeExport", "FdeltaExport", "export_example", "export_module", "exported_program", "flax_to_state_dict",
-           "frame_range", "from_torch", "state_dict_to_flax", "to_torch", "torchscript", "Block", "ContactNet", "Generator", "Manifold", "Stack", "integrate_hip", "manifold_loss", "velocity_placement"]
+           "frame_range", "from_torch", "state_dict_to_flax", "to_torch", "torchscript", "Block", "ContactNet", "Generator", "Manifold", "Stack", "StyleNet", "integrate_hip", "manifold_loss", "velocity_placement"]

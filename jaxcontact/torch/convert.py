@@ -15,21 +15,25 @@ import dataclasses
 import re
 from collections import OrderedDict
 
+import jax
 import numpy as np
 import torch
 from torch import nn
 
+from ..classifier.model import StyleClassifier
+from ..classifier.model import init_params as classifier_init
 from ..fdelta.model import ContactModel
 from ..fdelta.model import param_template as fdelta_template
 from ..manifold.model import ManifoldModel
 from ..manifold.model import param_template as manifold_template
+from ..nn.classifier import ClassifierConfig
 from ..nn.contact_net import ContactNetConfig
 from ..nn.generator import GeneratorConfig
 from ..nn.manifold import ManifoldConfig
 from ..transfer.model import TransferModel
 from ..transfer.model import param_template as generator_template
 from .generator import Generator
-from .nets import ContactNet, Manifold
+from .nets import ContactNet, Manifold, StyleNet
 
 __all__ = ["flax_to_state_dict", "state_dict_to_flax", "to_torch", "from_torch", "FdeltaExport", "DecodeExport",
            "export_module", "export_example", "torchscript", "exported_program", "frame_range"]
@@ -158,8 +162,11 @@ def to_torch(model, dtype=torch.float32):
         module = Manifold(model.config, 12 * model.num_joints)
     elif isinstance(model, TransferModel):
         module = Generator(model.config, model.graph)
+    elif isinstance(model, StyleClassifier):
+        module = StyleNet(model.config, int(np.prod(np.shape(model.feature_mean))))
     else:
-        raise TypeError(f"to_torch takes a ContactModel, a ManifoldModel or a TransferModel, got {type(model).__name__}")
+        raise TypeError("to_torch takes a ContactModel, a ManifoldModel, a TransferModel or a StyleClassifier, got "
+                        f"{type(model).__name__}")
     sd = flax_to_state_dict(model.params)
     module.load_state_dict(sd)
     return module.to(dtype).eval(), OrderedDict((k, v.to(dtype)) for k, v in module.state_dict().items())
@@ -187,7 +194,14 @@ def from_torch(state_dict, config, like=None, **fields):
                             f"it works with, got {type(like).__name__}")
         params = state_dict_to_flax(state_dict, generator_template(config, like.graph, like.manifold.num_joints, like.window))
         return dataclasses.replace(like, config=config, params=params, **fields)
-    raise TypeError(f"from_torch takes a ContactNetConfig, a ManifoldConfig or a GeneratorConfig, got {type(config).__name__}")
+    if isinstance(config, ClassifierConfig):
+        if not isinstance(like, StyleClassifier):
+            raise TypeError("from_torch of a style classifier needs like=, the StyleClassifier whose statistics and "
+                            f"labels it keeps, got {type(like).__name__}")
+        template = jax.eval_shape(lambda: classifier_init(config, *np.shape(like.feature_mean)[:1], like.window))
+        return dataclasses.replace(like, config=config, params=state_dict_to_flax(state_dict, template), **fields)
+    raise TypeError("from_torch takes a ContactNetConfig, a ManifoldConfig, a GeneratorConfig or a ClassifierConfig, "
+                    f"got {type(config).__name__}")
 
 
 class FdeltaExport(nn.Module):

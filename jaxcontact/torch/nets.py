@@ -1,4 +1,4 @@
-"""PyTorch twins of f_δ and the manifold, written as a torch user would write them.
+"""PyTorch twins of f_δ, the manifold and the style classifier, written as a torch user would write them.
 
 The layouts follow the Flax modules exactly (see :mod:`jaxcontact.nn`), with torch's usual building blocks:
 ``nn.Conv1d`` with reflect padding for f_δ; ``nn.MultiheadAttention`` (one fused ``in_proj_weight``),
@@ -12,10 +12,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..nn.classifier import ClassifierConfig
 from ..nn.contact_net import ContactNetConfig
 from ..nn.manifold import ManifoldConfig
 
-__all__ = ["ContactNet", "Block", "Stack", "Manifold", "LAYER_NORM_EPS"]
+__all__ = ["ContactNet", "Block", "Stack", "Manifold", "StyleNet", "LAYER_NORM_EPS"]
 
 LAYER_NORM_EPS = 1e-6  # Flax's LayerNorm default (torch's is 1e-5)
 
@@ -165,3 +166,35 @@ class Manifold(nn.Module):
     def forward(self, x, h):
         mu, _ = self.encode(x, h)
         return self.decode(mu, h)
+
+
+class StyleNet(nn.Module):
+    """The style classifier's network: ``(B, T, J·12)`` (hip hidden, normalised:
+    :func:`jaxcontact.classifier.model.classifier_input`) → class logits ``(B, classes)``, or with
+    ``embed_only`` the embedding style FMD compares ``(B, embedding)``. Three blocks of [reflect-padded
+    convolution, LeakyReLU(0.2), average pooling by 2], the mean over time, a linear layer, LeakyReLU, dropout,
+    the logits."""
+
+    def __init__(self, cfg: ClassifierConfig, features: int):
+        super().__init__()
+        self.cfg = cfg
+        prev = features
+        for i, ch in enumerate(cfg.channels):
+            setattr(self, f"conv_{i}", nn.Conv1d(prev, ch, cfg.kernel))
+            prev = ch
+        self.embedding = nn.Linear(prev, cfg.embedding)
+        self.dropout = nn.Dropout(cfg.dropout)
+        self.logits = nn.Linear(cfg.embedding, cfg.classes)
+
+    def forward(self, x, embed_only: bool = False):
+        k = self.cfg.kernel
+        h = x.transpose(1, 2)  # (B, C, T)
+        for i in range(len(self.cfg.channels)):
+            h = F.pad(h, ((k - 1) // 2, k - 1 - (k - 1) // 2), mode="reflect")
+            h = F.leaky_relu(getattr(self, f"conv_{i}")(h), 0.2)
+            T2 = h.shape[-1] // 2
+            h = h[..., : 2 * T2].reshape(h.shape[0], h.shape[1], T2, 2).mean(dim=-1)
+        e = self.embedding(h.mean(dim=-1))
+        if embed_only:
+            return e
+        return self.logits(self.dropout(F.leaky_relu(e, 0.2)))

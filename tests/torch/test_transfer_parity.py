@@ -1,8 +1,8 @@
-"""The style-transfer generator's torch twin against the Flax network: every code (the four style levels,
-z_ct, z_tj) and the outputs (H, z) in float32 and float64, the bundled generator and a small one of the
-paper's head with random values in every parameter; weights both ways; the gradient of a scalar of the
-outputs with respect to every parameter and to the inputs. Skipped, with a message, only where PyTorch is
-not installed."""
+"""The torch twins of the style-transfer stage against the Flax networks. The generator: every code (the
+four style levels, z_ct, z_tj) and the outputs (H, z) in float32 and float64, the bundled generator and a
+small one of the paper's head with random values in every parameter; weights both ways; the gradient of a
+scalar of the outputs with respect to every parameter and to the inputs. The style classifier: logits and
+embedding, weights both ways. Skipped, with a message, only where PyTorch is not installed."""
 
 import dataclasses
 
@@ -138,3 +138,34 @@ def test_generator_twin_gradients_match_flax(bundled, x64):
     for t, w in zip(inputs, (g_xs, g_xc, g_h)):
         w = np.asarray(w)
         assert np.abs(w).max() > 0 and np.abs(t.grad.numpy() - w).max() / np.abs(w).max() < 1e-8
+
+
+def test_style_classifier_twin_matches_flax_and_weights_go_both_ways(x64):
+    """The bundled style classifier's network: logits and the embedding style FMD compares, on windows of 64
+    frames and of an odd 37, float32 to 1e-5 and float64 to 1e-10; its weights come back bit-identically."""
+    from jaxcontact import load_style_classifier
+    from jaxcontact.nn.classifier import StyleNet as JStyleNet
+    from jaxcontact.torch import StyleNet
+
+    clf = load_style_classifier()
+    D = int(np.prod(np.shape(clf.feature_mean)))
+    rng = np.random.default_rng(2)
+    for dtype, tol, tdt in ((np.float32, 1e-5, torch.float32), (np.float64, 1e-10, torch.float64)):
+        params = jax.tree_util.tree_map(lambda a: np.asarray(a, dtype), clf.params)
+        net = StyleNet(clf.config, D).to(tdt).eval()
+        net.load_state_dict(flax_to_state_dict(params))
+        jnet = JStyleNet(clf.config)
+        for T in (64, 37):
+            x = rng.normal(size=(3, T, D)).astype(dtype)
+            want = [jax.jit(lambda p, a, e=e: jnet.apply({"params": p}, a, embed_only=e))(params, x) for e in (False, True)]
+            with torch.no_grad():
+                got = [net(torch.from_numpy(x), embed_only=e).numpy() for e in (False, True)]
+            for g, w in zip(got, want):
+                assert g.shape == w.shape and _rel(g, w) < tol, (dtype.__name__, T, _rel(g, w))
+    module, sd = to_torch(clf)
+    back = from_torch(sd, clf.config, like=clf)
+    assert back.labels == clf.labels and all(
+        np.array_equal(np.asarray(a), np.asarray(b))
+        for a, b in zip(jax.tree_util.tree_leaves(back.params), jax.tree_util.tree_leaves(clf.params)))
+    with pytest.raises(TypeError, match="needs like="):
+        from_torch(sd, clf.config)
