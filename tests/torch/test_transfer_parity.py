@@ -109,8 +109,9 @@ def test_generator_weights_both_ways_bit_identically(bundled):
 
 
 def test_generator_twin_gradients_match_flax(bundled, x64):
-    """d/dθ and d/dx of Σ H² + Σ z² (float64), every parameter and both motions and the hip, the bundled model."""
-    model = bundled
+    """d/dθ and d/dx of Σ H² + Σ z² (float64), every parameter and both motions and the hip, the small model
+    (random values in every parameter; its graph and skeleton the bundled model's)."""
+    model = _models(bundled)["small"]
     J = model.manifold.num_joints
     rng = np.random.default_rng(1)
     T = 32
