@@ -35,7 +35,11 @@ def cmd_export_torch(args) -> int:
         ep = exported_program(model)
         torch.export.save(ep, buf)
     else:
-        torch.jit.save(torchscript(model), buf)
+        import warnings
+
+        with warnings.catch_warnings():  # said in the message below, once, instead of torch's warning
+            warnings.filterwarnings("ignore", message=".*torch.jit.save. is deprecated", category=DeprecationWarning)
+            torch.jit.save(torchscript(model), buf)
     atomic_write(out, buf.getvalue())
     if args.state_dict:
         _, sd = to_torch(model)
@@ -49,7 +53,7 @@ def cmd_export_torch(args) -> int:
         lo, hi = frame_range(ep)
         kind = f"torch.export program, torch.export.load(path).module() it; T from {lo} to {'any' if hi is None else hi}"
     else:
-        kind = "TorchScript, torch.jit.load it"
+        kind = "TorchScript, torch.jit.load it (deprecated in torch 2.13: -o FILE.pt2 writes a torch.export program)"
     print(f"{args.output}: {kind}; {what}" + (f"; state dict in {args.state_dict}" if args.state_dict else ""))
     return 0
 
