@@ -13,10 +13,10 @@ except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("jaxcontact.torch needs PyTorch: pip install 'jaxcontact[torch]' (torch==2.13.0)") from e
 
 from .convert import (DecodeExport, FdeltaExport, export_example, export_module, exported_program, flax_to_state_dict, frame_range,
-                      from_torch, state_dict_to_flax, to_torch, torchscript)
-from .generator import Generator
+                      from_torch, state_dict_to_flax, to_torch, torchscript, transfer_module)
+from .generator import Generator, Transfer
 from .nets import Block, ContactNet, Manifold, Stack, StyleNet
 from .representation import integrate_hip, manifold_loss, velocity_placement
 
 __all__ = ["DecodeExport", "FdeltaExport", "export_example", "export_module", "exported_program", "flax_to_state_dict",
-           "frame_range", "from_torch", "state_dict_to_flax", "to_torch", "torchscript", "Block", "ContactNet", "Generator", "Manifold", "Stack", "StyleNet", "integrate_hip", "manifold_loss", "velocity_placement"]
+           "frame_range", "from_torch", "state_dict_to_flax", "to_torch", "torchscript", "transfer_module", "Block", "ContactNet", "Generator", "Manifold", "Transfer", "Stack", "StyleNet", "integrate_hip", "manifold_loss", "velocity_placement"]

@@ -32,11 +32,11 @@ from ..nn.generator import GeneratorConfig
 from ..nn.manifold import ManifoldConfig
 from ..transfer.model import TransferModel
 from ..transfer.model import param_template as generator_template
-from .generator import Generator
+from .generator import Generator, Transfer
 from .nets import ContactNet, Manifold, StyleNet
 
 __all__ = ["flax_to_state_dict", "state_dict_to_flax", "to_torch", "from_torch", "FdeltaExport", "DecodeExport",
-           "export_module", "export_example", "torchscript", "exported_program", "frame_range"]
+           "export_module", "export_example", "torchscript", "exported_program", "frame_range", "transfer_module"]
 
 _RENAMES = ((r"^in_(\d+)$", r"inputs.\1"), (r"^out_(\d+)$", r"outputs.\1"), (r"^skip_(\d+)$", r"skips.\1"),
             (r"^block_(\d+)$", r"blocks.\1"), (r"^extra_(\d+)$", r"extra.\1"), (r"^res_(\d+)$", r"res.\1"))
@@ -281,3 +281,19 @@ def frame_range(program) -> tuple[int, int | None]:
         return int(frames), int(frames)
     r = program.range_constraints[frames.node.expr]
     return int(r.lower), int(r.upper) if isinstance(r.upper, sympy.Integer) else None
+
+
+def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
+    """The whole window-level style transfer of a :class:`~jaxcontact.transfer.TransferModel` with the paper's
+    three dials, in torch (:class:`jaxcontact.torch.generator.Transfer`: the generator twin, the manifold
+    twin's decoder and the statistics), in eval mode. A model whose dials are this project's departures is
+    refused: ``model.with_dials("code", "code")`` is the paper's rule."""
+    if model.trajectory_dial != "code" or model.contact_dial != "code":
+        raise ValueError(f"the torch transfer runs the paper's code dials; this model's are trajectory "
+                         f"{model.trajectory_dial!r} and contact {model.contact_dial!r}: pass "
+                         "model.with_dials('code', 'code')")
+    generator, _ = to_torch(model, dtype)
+    manifold, _ = to_torch(model.manifold, dtype)
+    m = model.manifold
+    stats = [np.asarray(a) for a in (m.feature_mean, m.feature_std, m.hip_std, model.encoder_mean, model.encoder_std)]
+    return Transfer(generator, manifold, *stats).to(dtype).eval()

@@ -21,7 +21,7 @@ from ..nn.generator import GeneratorConfig, check_generate
 from ..nn.graph import GraphLevels
 from .nets import Block
 
-__all__ = ["Generator", "GraphConv", "TemporalConv", "STGCNBlock", "StyleBlock", "sinusoidal_positions"]
+__all__ = ["Generator", "Transfer", "GraphConv", "TemporalConv", "STGCNBlock", "StyleBlock", "hide_root", "sinusoidal_positions"]
 
 
 def _buffer(a) -> torch.Tensor:
@@ -259,3 +259,61 @@ class Generator(nn.Module):
 
     def forward(self, x_s, x_ct, h):
         return self.generate(self.style(x_s), self.contact(x_ct), self.trajectory(h), hip_base=h)
+
+
+def hide_root(features):
+    """Physical features ``(..., T, J, 12)`` with the hip hidden, as :func:`jaxcontact.transfer.hide_root`:
+    positions relative to the hip joint, velocities their frame-to-frame change (the last frame repeating the
+    one before), orientations kept."""
+    pos = features[..., 0:3] - features[..., 0:1, 0:3]
+    if pos.shape[-3] < 2:
+        vel = torch.zeros_like(pos)
+    else:
+        d = pos[..., 1:, :, :] - pos[..., :-1, :, :]
+        vel = torch.cat([d, d[..., -1:, :, :]], dim=-3)
+    return torch.cat([pos, vel, features[..., 6:12]], dim=-1)
+
+
+class Transfer(nn.Module):
+    """Style transfer with the paper's three dials (z_s level by level, z_ct, z_tj; :func:`jaxcontact.transfer.transfer`
+    with ``trajectory_dial = contact_dial = "code"``) in torch: physical windows in, the output's physical
+    features ``(B, T, J, 12)``, hip ``(B, T, 3)`` and latent out, through the generator twin and the manifold
+    twin's decoder. Each motion is ``(features (B, T, J, 12), hip (B, T, 3))``; the weights are floats or
+    tensors broadcasting against the batch ``(B, 1, ...)``. The reconstruction of an animation from the
+    features stays in JAX."""
+
+    def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std):
+        super().__init__()
+        self.generator, self.manifold = generator, manifold
+        for name, a in (("feature_mean", feature_mean), ("feature_std", feature_std), ("hip_std", hip_std),
+                        ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
+            self.register_buffer(name, _buffer(a))
+
+    def _normalised(self, motion):
+        f, h = motion
+        return (f - self.feature_mean) / self.feature_std, h / self.hip_std
+
+    def _encoder_input(self, x):  # manifold-normalised → the graph encoders' input, as encoder_input does
+        return (hide_root(x * self.feature_std + self.feature_mean) - self.encoder_mean) / self.encoder_std
+
+    @staticmethod
+    def _lerp(a, b, w):
+        w = torch.as_tensor(w, dtype=a.dtype)
+        w = w.reshape(w.shape + (1,) * (a.dim() - w.dim())) if w.dim() else w
+        return (1.0 - w) * a + w * b
+
+    def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,
+                trajectory_weight=0.0):
+        contact = style if contact is None else contact
+        trajectory = style if trajectory is None else trajectory
+        (xc, hc), (xs, _), (xk, _), (_, ht) = (self._normalised(m) for m in (content, style, contact, trajectory))
+        g = self.generator
+        z_s = tuple(self._lerp(a, b, style_weight) for a, b in
+                    zip(g.style(self._encoder_input(xc)), g.style(self._encoder_input(xs))))
+        z_ct = self._lerp(g.contact(self._encoder_input(xc)), g.contact(self._encoder_input(xk)), contact_weight)
+        z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
+        base = self._lerp(hc, ht, trajectory_weight)
+        H, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
+        y = self.manifold.decode(z, H)
+        y = y.reshape(tuple(y.shape[:-1]) + (-1, 12)) * self.feature_std + self.feature_mean
+        return y, H * self.hip_std, z

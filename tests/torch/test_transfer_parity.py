@@ -1,8 +1,9 @@
 """The torch twins of the style-transfer stage against the Flax networks. The generator: every code (the
-four style levels, z_ct, z_tj) and the outputs (H, z) in float32 and float64, the bundled generator and a
-small one of the paper's head with random values in every parameter; weights both ways; the gradient of a
-scalar of the outputs with respect to every parameter and to the inputs. The style classifier: logits and
-embedding, weights both ways. Skipped, with a message, only where PyTorch is not installed."""
+four style levels, z_ct, z_tj) and the outputs (H, z) in float32 and float64 on a small generator of the
+paper's head with random values in every parameter; weights both ways; the gradient of a scalar of the
+outputs with respect to every parameter and to the inputs. The whole window-level transfer with the paper's
+dials on the bundled generator. The style classifier: logits and embedding, weights both ways. Skipped, with a
+message, only where PyTorch is not installed."""
 
 import dataclasses
 
@@ -65,8 +66,9 @@ def _torch_all(net, xs, xc, h):
 NAMES = ("style 1", "style 2", "style 3", "style 4", "z_ct", "z_tj", "H", "z")
 
 
-@pytest.mark.parametrize("name", ["bundled", "small"])
-def test_generator_twin_matches_flax_code_by_code(name, bundled, x64):
+def test_generator_twin_matches_flax_code_by_code(bundled, x64):
+    """The small generator (the bundled one's outputs are checked through the whole transfer, below)."""
+    name = "small"
     model = _models(bundled)[name]
     J = model.manifold.num_joints
     rng = np.random.default_rng(0)
@@ -170,3 +172,37 @@ def test_style_classifier_twin_matches_flax_and_weights_go_both_ways(x64):
         for a, b in zip(jax.tree_util.tree_leaves(back.params), jax.tree_util.tree_leaves(clf.params)))
     with pytest.raises(TypeError, match="needs like="):
         from_torch(sd, clf.config)
+
+
+def test_torch_transfer_with_the_papers_dials_matches_jax_transfer(bundled, x64):
+    """``transfer_module``: the window-level transfer with the paper's code dials in torch (the generator and
+    the manifold's decoder twins, the statistics) gives :func:`jaxcontact.transfer.transfer`'s features, hip
+    and latent on bundled walks, for two sets of weights at once (a batch of two pairs with weight tensors),
+    to 1e-5 in float32 and 1e-10 in float64; a model with this project's dials is refused."""
+    import jaxcontact as jc
+    from jaxcontact.torch import transfer_module
+    from jaxcontact.transfer import transfer
+
+    model = bundled.with_dials("code", "code")
+    J = model.manifold.num_joints
+    names = ("dataset-2_walk_normal_001", "dataset-2_walk_exhausted_005", "dataset-2_walk_elderly_012")
+    from helpers import CLIPS
+
+    clips = [jc.encode_motion(jc.load_bvh(CLIPS / f"{n}.bvh.gz"), model.manifold.profile) for n in names]
+    win = lambda c, a: (np.asarray(c.features[a : a + 64]).reshape(64, J, 12), np.asarray(c.hip[a : a + 64]))  # noqa: E731
+    motions = [win(clips[0], 10), win(clips[1], 20), win(clips[2], 5)]  # content, style, contact and trajectory
+    weights = np.array([[1.0, 0.0, 0.0], [0.5, 0.25, 0.75]])
+    run = jax.jit(transfer)
+    for dtype, tol, tdt in ((np.float32, 1e-5, torch.float32), (np.float64, 1e-10, torch.float64)):
+        ms = [tuple(a.astype(dtype) for a in m) for m in motions]
+        want = [run(model, ms[0], ms[1], ms[2], ms[2], style_weight=w[0], contact_weight=w[1], trajectory_weight=w[2])
+                for w in weights]
+        pair = lambda m: tuple(torch.from_numpy(np.stack([a, a])) for a in m)  # noqa: E731
+        with torch.no_grad():
+            y, H, z = transfer_module(model, tdt)(pair(ms[0]), pair(ms[1]), pair(ms[2]), pair(ms[2]),
+                                                  *(torch.from_numpy(weights[:, i].astype(dtype)) for i in range(3)))
+        for k, w in enumerate(want):
+            for got, ref in ((y[k], w.features), (H[k], w.hip), (z[k], w.z)):
+                assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (dtype.__name__, k)
+    with pytest.raises(ValueError, match="paper's code dials"):
+        transfer_module(bundled)
