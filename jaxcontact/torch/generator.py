@@ -289,8 +289,17 @@ class Transfer(nn.Module):
                         ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
             self.register_buffer(name, _buffer(a))
 
-    def _normalised(self, motion):
+    def _normalised(self, motion, role: str, frames: int | None = None):
         f, h = motion
+        J = self.feature_mean.shape[0]
+        if f.dim() != 4 or tuple(f.shape[2:]) != (J, 12):
+            raise ValueError(f"the {role} windows' features must be (B, T, {J}, 12) for this model, got {tuple(f.shape)}")
+        if tuple(h.shape) != tuple(f.shape[:2]) + (3,):
+            raise ValueError(f"the {role} windows' hip must be {tuple(f.shape[:2]) + (3,)}, got {tuple(h.shape)}")
+        if f.shape[1] % 8:
+            raise ValueError(f"windows must have a multiple of 8 frames, got {f.shape[1]} ({role})")
+        if frames is not None and f.shape[1] != frames:
+            raise ValueError(f"the {role} windows have {f.shape[1]} frames, the content's {frames}")
         return (f - self.feature_mean) / self.feature_std, h / self.hip_std
 
     def _encoder_input(self, x):  # manifold-normalised → the graph encoders' input, as encoder_input does
@@ -306,7 +315,10 @@ class Transfer(nn.Module):
                 trajectory_weight=0.0):
         contact = style if contact is None else contact
         trajectory = style if trajectory is None else trajectory
-        (xc, hc), (xs, _), (xk, _), (_, ht) = (self._normalised(m) for m in (content, style, contact, trajectory))
+        xc, hc = self._normalised(content, "content")
+        T = xc.shape[1]
+        (xs, _), (xk, _), (_, ht) = (self._normalised(m, r, T) for m, r in
+                                     ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
         g = self.generator
         z_s = tuple(self._lerp(a, b, style_weight) for a, b in
                     zip(g.style(self._encoder_input(xc)), g.style(self._encoder_input(xs))))

@@ -206,3 +206,11 @@ def test_torch_transfer_with_the_papers_dials_matches_jax_transfer(bundled, x64)
                 assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (dtype.__name__, k)
     with pytest.raises(ValueError, match="paper's code dials"):
         transfer_module(bundled)
+    tm = transfer_module(model)
+    c = pair(motions[0])
+    with pytest.raises(ValueError, match=r"the style windows have 32 frames, the content's 64"):
+        tm(c, tuple(a[:, :32] for a in c))
+    with pytest.raises(ValueError, match=r"the content windows' hip must be \(2, 64, 3\), got \(2, 64, 2\)"):
+        tm((c[0], c[1][..., :2]), c)
+    with pytest.raises(ValueError, match="multiple of 8 frames, got 60"):
+        tm(tuple(a[:, :60] for a in c), c)
