@@ -1,7 +1,7 @@
 """JAX against PyTorch on the same networks, shapes, threads and dtype (float32), in one run.
 
     python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip
-                                  generator-train generator-forward]
+                                  generator-train generator-forward transfer]
                                   [--remedy donate fused-attention]
 
 Rows:
@@ -13,7 +13,10 @@ Rows:
 * ``generator-train``: the bundled (``cpu``) style-transfer generator's network, a training step (forward,
   backward, AdamW) on 16 pairs of 64-frame windows through a stand-in loss Σ H² + Σ z² (the paper's losses
   decode through the frozen manifold and f_δ; this row times the generator alone);
-* ``generator-forward``: the same network's forward on those 16 pairs.
+* ``generator-forward``: the same network's forward on those 16 pairs;
+* ``transfer``: the bundled generator's window-level transfer with the paper's code dials on 16 pairs (hip
+  hiding, codes, generator, the manifold's decoder), JAX ``vmap`` of ``transfer`` against
+  ``jaxcontact.torch.transfer_module``.
 
 JAX: one ``jax.jit`` program per row. Torch: eager, and ``torch.compile`` (default mode) of the loss function
 (training rows) or of the forward (inference rows). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
@@ -315,9 +318,36 @@ def row_generator_forward(repeats):
     return (lambda: jax_block(fwd(model.params, *args))), (eager, compiled)
 
 
+def row_transfer(repeats):
+    """The bundled generator's window-level transfer with the paper's code dials (weights 1, 0, 0) on 16 pairs
+    of 64-frame windows: JAX ``vmap`` of ``transfer`` against ``jaxcontact.torch.transfer_module``."""
+    from jaxcontact import load_transfer
+    from jaxcontact.torch import transfer_module
+    from jaxcontact.transfer import transfer
+
+    model = load_transfer().with_dials("code", "code")
+    xs, xc, h = _generator_inputs(model, 16)
+    motions = [(xs, h), (xc, h[::-1].copy())]
+    run = jax.jit(jax.vmap(lambda c, s: transfer(model, c, s), in_axes=(0, 0)))
+    jm = [tuple(jnp.asarray(a) for a in m) for m in motions]
+    tmod = transfer_module(model)
+    tm = [tuple(torch.from_numpy(a) for a in m) for m in motions]
+    comp = torch.compile(tmod)
+
+    def eager():
+        with torch.no_grad():
+            tmod(*tm)
+
+    def compiled():
+        with torch.no_grad():
+            comp(*tm)
+
+    return (lambda: jax_block(run(*jm))), (eager, compiled)
+
+
 ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),
         "paper-train": lambda r: row_manifold_train("paper", r), "decode": row_decode, "fdelta-clip": row_fdelta_clip,
-        "generator-train": row_generator_train, "generator-forward": row_generator_forward}
+        "generator-train": row_generator_train, "generator-forward": row_generator_forward, "transfer": row_transfer}
 
 
 def main():
