@@ -3,11 +3,15 @@ recipe, steps, status (shipped, ablation, superseded, attempt, study, benchmark)
 numbers and the command that produced it, read from the run's own files (run.json, result*.json,
 selection*.json).
 
-    python experiments/index.py
+    python experiments/index.py [--check]
+
+``--check`` writes nothing and exits 1 when the committed README differs from what the run folders give.
 """
 
+import argparse
 import json
 import re
+import sys
 
 from common import RESULTS, ROOT
 
@@ -72,7 +76,8 @@ def steps_of(study, folder, res):
     return f"{max(m):,}" if m else "–"
 
 
-def main():
+def render() -> str:
+    """The index's text, from the run folders."""
     lines = [
         "# Experiments",
         "",
@@ -119,9 +124,23 @@ def main():
                          f"{steps_of(study, run_dir, res) if study in ('fdelta', 'manifold') else _steps(rec)} | "
                          f"{headline(study, run_dir) or rec.get('headline', '')} | {'`' + cmd + '`' if cmd else ''} |"))
         lines += [r[2] for r in sorted(rows)] + [""]
-    (ROOT / "experiments" / "README.md").write_text("\n".join(lines))
-    print("\n".join(lines))
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--check", action="store_true", help="exit 1 if experiments/README.md is not what this writes")
+    args = ap.parse_args()
+    text, path = render(), ROOT / "experiments" / "README.md"
+    if args.check:
+        if path.read_text() != text:
+            print(f"{path.relative_to(ROOT)} is out of date: run python experiments/index.py", file=sys.stderr)
+            return 1
+        return 0
+    path.write_text(text)
+    print(text)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
