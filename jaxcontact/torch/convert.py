@@ -1,5 +1,6 @@
-"""Weights both ways between the Flax models (f_δ, the manifold, the style-transfer generator) and their torch
-twins, and self-contained exports (f_δ, the manifold's decoder).
+"""Weights both ways between the Flax models (f_δ, the manifold, the style-transfer generator, the style
+classifier) and their torch twins; the paper's window-level transfer in torch; self-contained exports (f_δ,
+the manifold's decoder).
 
 The mapping is mechanical, leaf by leaf: Dense kernels ``(in, out)`` ↔ ``nn.Linear.weight`` ``(out, in)``;
 Conv kernels ``(k, in, out)`` ↔ ``nn.Conv1d.weight`` ``(out, in, k)``; Flax's separate query / key / value
@@ -81,8 +82,8 @@ def _target(path: tuple[str, ...]):
 
 
 def flax_to_state_dict(params) -> "OrderedDict[str, torch.Tensor]":
-    """Flax parameters of f_δ, the manifold or the generator → the twin's ``state_dict`` (float32 or float64
-    as given)."""
+    """Flax parameters of f_δ, the manifold, the generator or the style classifier → the twin's ``state_dict``
+    (float32 or float64 as given)."""
     out: dict = {}
     fused: dict = {}
     for path, v in _leaves(params):
@@ -153,9 +154,11 @@ def state_dict_to_flax(state_dict, template) -> dict:
 
 def to_torch(model, dtype=torch.float32):
     """A bundled f_δ (:class:`~jaxcontact.fdelta.ContactModel`), manifold
-    (:class:`~jaxcontact.manifold.ManifoldModel`) or style-transfer generator
+    (:class:`~jaxcontact.manifold.ManifoldModel`), style-transfer generator
     (:class:`~jaxcontact.transfer.TransferModel`: its network alone, :class:`jaxcontact.torch.Generator`, on
-    the model's graph levels) → ``(module, state_dict)``, the module in eval mode with the weights loaded."""
+    the model's graph levels) or style classifier (:class:`~jaxcontact.classifier.StyleClassifier`: its network,
+    :class:`jaxcontact.torch.StyleNet`) → ``(module, state_dict)``, the module in eval mode with the weights
+    loaded."""
     if isinstance(model, ContactModel):
         module = ContactNet(model.config)
     elif isinstance(model, ManifoldModel):
@@ -173,11 +176,13 @@ def to_torch(model, dtype=torch.float32):
 
 
 def from_torch(state_dict, config, like=None, **fields):
-    """A twin's ``state_dict`` and its config (:class:`ContactNetConfig`, :class:`ManifoldConfig` or
-    :class:`GeneratorConfig`) → the pytree model. The statistics and skeleton come from ``like`` (a model of
-    the same kind, e.g. the one exported) or from ``fields`` (``hip_std`` for f_δ; ``feature_mean``,
-    ``feature_std``, ``hip_std``, ``skeleton``, ``profile`` for the manifold); a generator needs ``like``, a
-    :class:`~jaxcontact.transfer.TransferModel` whose manifold, f_δ, graph and encoder statistics it keeps."""
+    """A twin's ``state_dict`` and its config (:class:`ContactNetConfig`, :class:`ManifoldConfig`,
+    :class:`GeneratorConfig` or :class:`ClassifierConfig`) → the pytree model. The statistics and skeleton
+    come from ``like`` (a model of the same kind, e.g. the one exported) or from ``fields`` (``hip_std`` for
+    f_δ; ``feature_mean``, ``feature_std``, ``hip_std``, ``skeleton``, ``profile`` for the manifold); a
+    generator needs ``like``, a :class:`~jaxcontact.transfer.TransferModel` whose manifold, f_δ, graph and
+    encoder statistics it keeps, and a style classifier a :class:`~jaxcontact.classifier.StyleClassifier`
+    whose statistics and labels it keeps."""
     if isinstance(config, ContactNetConfig):
         params = state_dict_to_flax(state_dict, fdelta_template(config))
         base = like if like is not None else ContactModel(config, None, fields.pop("hip_std"))
@@ -230,8 +235,16 @@ class DecodeExport(nn.Module):
         return self.net.decode(z, hip / self.hip_std) * self.feature_std + self.feature_mean
 
 
+def _check_exportable(model):
+    if not isinstance(model, (ContactModel, ManifoldModel)):
+        raise TypeError(f"the exports are of f_δ (a ContactModel) or the manifold's decoder (a ManifoldModel), got "
+                        f"{type(model).__name__}")
+
+
 def export_module(model):
-    """The self-contained module for ``jaxcontact export-torch`` (normalisation inside), in eval mode."""
+    """The self-contained module for ``jaxcontact export-torch`` (normalisation inside), in eval mode: f_δ's
+    probabilities or the manifold's decoder."""
+    _check_exportable(model)
     module, _ = to_torch(model)
     if isinstance(model, ContactModel):
         return FdeltaExport(module, model.hip_std).eval()
@@ -240,6 +253,7 @@ def export_module(model):
 
 def export_example(model, frames: int = 64) -> tuple:
     """Zero inputs of one window of ``frames`` frames (a batch of 2) in the exported module's signature."""
+    _check_exportable(model)
     if isinstance(model, ContactModel):
         return (torch.zeros(2, frames, 3),)
     return (torch.zeros((2,) + tuple(model.latent_shape(frames))), torch.zeros(2, frames, 3))
@@ -261,6 +275,7 @@ def exported_program(model, frames: int = 64):
     frames left dynamic. torch.export finds their ranges from the network: f_δ needs at least 6 frames (its
     first convolution's reflected padding), the manifold at most its positional embedding's ``max_frames``;
     ``range_constraints`` of the program lists them. A frame-level latent shares the hip's frame count."""
+    _check_exportable(model)
     auto = torch.export.Dim.AUTO
     shapes = ({0: auto, 1: auto},) if isinstance(model, ContactModel) else ({0: auto, 1: auto}, {0: auto, 1: auto})
     if not isinstance(model, ContactModel) and model.config.variant != "frame":

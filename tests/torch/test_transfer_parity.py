@@ -105,6 +105,11 @@ def test_generator_weights_both_ways_bit_identically(bundled):
             assert np.asarray(x).dtype == np.float32 and np.array_equal(np.asarray(x), np.asarray(y)), path
     with pytest.raises(TypeError, match="needs like="):
         from_torch(sd, SMALL)
+    from jaxcontact.torch import exported_program, torchscript
+
+    for export in (exported_program, torchscript):  # the file exports are of f_δ and the manifold's decoder
+        with pytest.raises(TypeError, match="the exports are of f_δ"):
+            export(bundled)
     sd.pop("fuse.bias")
     with pytest.raises(KeyError, match="fuse.bias"):
         from_torch(sd, SMALL, like=_models(bundled)["small"])
