@@ -225,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
+    s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
+                   "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
@@ -246,6 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
+    s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
+                   "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
                                                          '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial", "contact_dial"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))

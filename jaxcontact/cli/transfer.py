@@ -98,6 +98,18 @@ def transfer_inputs(path, manifold, role: str):
     return model_clip(path, manifold, role, min_frames=manifold.window)
 
 
+def paper_rules(args) -> None:
+    """``--paper-rules``: the paper's inference rules (drift gain 0, the code dials), refused beside any of the
+    three flags it sets."""
+    if not getattr(args, "paper_rules", False):
+        return
+    given = [f for f, v in (("--drift-gain", args.drift_gain), ("--trajectory-dial", args.trajectory_dial),
+                            ("--contact-dial", args.contact_dial)) if v is not None]
+    if given:
+        raise UsageError(f"--paper-rules sets {', '.join(given)} itself (drift gain 0, the code dials); give one or the other")
+    args.drift_gain, args.trajectory_dial, args.contact_dial = 0.0, "code", "code"
+
+
 def cmd_transfer(args) -> int:
     from ..io.bvh import save_bvh
     from ..manifold import decoded_motion
@@ -111,6 +123,7 @@ def cmd_transfer(args) -> int:
         w = getattr(args, name)
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
+    paper_rules(args)
     check_drift_gain(args.drift_gain)
     model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
     m = model.manifold
@@ -150,6 +163,7 @@ def cmd_eval_transfer(args) -> int:
 
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
+    paper_rules(args)
     check_drift_gain(args.drift_gain)
     model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
     clf = load_classifier(args.classifier)

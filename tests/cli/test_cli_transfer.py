@@ -89,6 +89,21 @@ def test_transfer_lock_feet_changes_only_the_legs_and_skates_less(tiny_model, cl
     assert speed(locked) < speed(plain), (speed(locked), speed(plain))
 
 
+def test_paper_rules_set_the_papers_gain_and_dials(tiny_model, clips, tmp_path, capsys):
+    """``--paper-rules``: drift gain 0 and the code dials, whatever the file carries; refused beside a flag it
+    sets, with nothing written."""
+    out = tmp_path / "o.bvh"
+    base = ["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
+            "--checkpoint", str(tiny_model), "--json", "-o", str(out)]
+    for flag in (["--drift-gain", "0.1"], ["--contact-dial", "timing"], ["--trajectory-dial", "code"]):
+        assert main(base + ["--paper-rules"] + flag) == 2
+        assert f"--paper-rules sets {flag[0]} itself" in capsys.readouterr().err and not out.exists()
+    assert main(base + ["--paper-rules", "--trajectory-weight", "0.5", "--contact-weight", "0.5"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert (r["drift_gain"], r["trajectory_dial"], r["contact_dial"]) == (0.0, "code", "code") and out.exists()
+    assert M.load().drift_gain > 0  # not the manifold's own gain
+
+
 def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_path, capsys):
     out = tmp_path / "o.bvh"
     base = ["transfer", "--content", str(clips / "content.bvh"), "--checkpoint", str(tiny_model), "-o", str(out)]
