@@ -101,17 +101,21 @@ def cmd_eval_manifold(args) -> int:
 
 
 def _manifold_inputs(path, model):
+    """``(clip, original motion)`` of a BVH file on the manifold's skeleton."""
     from .motion import model_clip
 
-    return model_clip(path, model)[0]
+    return model_clip(path, model)
 
 
-def _write_decoded(clip, model, features, path, mode, drift_gain=0.0, hip=None):
-    """Reconstruct decoded features (along ``hip``, default the clip's own) and write them to ``path``."""
+def _write_decoded(clip, original, model, features, path, mode, drift_gain=0.0, hip=None):
+    """Reconstruct decoded features (along ``hip``, default the clip's own) and write them to ``path`` on the
+    ``original`` file's whole skeleton (its static root and any joints the model lacks keep the file's own
+    animation); return the written motion."""
     from ..io.bvh import save_bvh
     from ..manifold import decoded_motion
+    from ..representation.prepare import onto_skeleton
 
-    motion = decoded_motion(model, clip, features, hip, mode, drift_gain)
+    motion = onto_skeleton(original, decoded_motion(model, clip, features, hip, mode, drift_gain))
     save_bvh(path, motion)
     return motion
 
@@ -127,12 +131,12 @@ def cmd_sample(args) -> int:
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out}: exists and is not a folder")
     model, gain = _manifold_and_gain(args)
-    clip = _manifold_inputs(args.hip_from, model)
+    clip, original = _manifold_inputs(args.hip_from, model)
     samples = sample_clip(model, clip.hip, args.n, jax.random.PRNGKey(args.seed))
     out.mkdir(parents=True, exist_ok=True)
     stem = Path(args.hip_from).name.split(".")[0]
     for k in range(args.n):
-        _write_decoded(clip, model, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode, gain)
+        _write_decoded(clip, original, model, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode, gain)
     print(f"{args.n} motions following the hip of {args.hip_from} written to {out}")
     return 0
 
@@ -144,7 +148,7 @@ def cmd_project(args) -> int:
     if args.speed <= 0:
         raise UsageError(f"--speed must be positive, got {args.speed}")
     model, gain = _manifold_and_gain(args)
-    clip = _manifold_inputs(args.file, model)
+    clip, original = _manifold_inputs(args.file, model)
     hip = clip.hip
     if args.hip_from:
         from .motion import load_clip
@@ -155,7 +159,7 @@ def cmd_project(args) -> int:
         feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
     else:
         feats = project_clip(model, clip.features, clip.hip)
-    _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=hip)
+    _write_decoded(clip, original, model, feats, args.output, args.mode, gain, hip=hip)
     how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
     print(f"{args.output}: {args.file} projected onto the manifold{how} ({args.mode}-based reconstruction)")
     return 0
@@ -173,7 +177,7 @@ def cmd_edit_contacts(args) -> int:
         raise UsageError(f"--lam and --sigma must be >= 0, got {args.lam}, {args.sigma}")
     model, gain = _manifold_and_gain(args)
     f = fdelta.load(args.contact_checkpoint)
-    clip = _manifold_inputs(args.file, model)
+    clip, original = _manifold_inputs(args.file, model)
     base = clip.contacts.astype(np.float32)
     if args.contacts:
         target = control.load_pattern(args.contacts, frames=clip.num_frames)
@@ -193,7 +197,7 @@ def cmd_edit_contacts(args) -> int:
                                                          solver=args.solver, max_steps=args.max_steps)
     feats = np.asarray(feats)
     seconds = time.perf_counter() - t0
-    motion = _write_decoded(clip, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
+    motion = _write_decoded(clip, original, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
     written = encode_motion(motion, clip.profile, source=str(args.output))
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)

@@ -86,7 +86,10 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     model, clip = manifold.load(w), encode_motion(load_bvh(clips[0]))
     feats = np.asarray(manifold.per_joint(model, manifold.project_clip(model, clip.features, clip.hip)))
     want = decode_clip(clip, "velocity", clip.encoded._replace(features=feats)).global_positions()
-    assert np.abs(load_bvh(tmp_path / "p.bvh").global_positions() - want).max() < 1e-3
+    written = load_bvh(tmp_path / "p.bvh")
+    assert written.skeleton.names == load_bvh(clips[0]).skeleton.names  # the input's whole skeleton, joint_Root too
+    ix = [written.skeleton.names.index(n) for n in clip.motion.skeleton.names]
+    assert np.abs(written.global_positions()[:, ix] - want).max() < 1e-3
     assert main(["project", clips[0], "-o", str(tmp_path / "p2.bvh"), "--checkpoint", w, "--drift-gain", "0.2"]) == 0
     a, b = load_bvh(tmp_path / "p.bvh"), load_bvh(tmp_path / "p2.bvh")
     assert np.abs(np.asarray(a.rotations) - np.asarray(b.rotations)).max() > 1e-6  # the gain reaches the file

@@ -89,6 +89,67 @@ def test_transfer_lock_feet_changes_only_the_legs_and_skates_less(tiny_model, cl
     assert speed(locked) < speed(plain), (speed(locked), speed(plain))
 
 
+def _with_joint(m, name, parent, child=None, rotation=(1.0, 0.0, 0.0, 0.0)):
+    """``m`` with a joint ``name`` under ``parent``, 8 cm along x, rotating by ``rotation`` (w, x, y, z before
+    normalising) on every frame, appended after the last joint; with ``child``, it sits between ``parent`` and
+    ``child`` instead, just before ``child`` in the joint order (``child`` re-parented to it, its offset kept, the
+    new joint's offset zero)."""
+    from jaxcontact.core.motion import Motion
+    from jaxcontact.core.skeleton import Skeleton
+
+    sk = m.skeleton
+    J = len(sk.names)
+    k = J if child is None else sk.names.index(child)  # where the new joint goes
+    new = lambda i: i if i < 0 or i < k else i + 1  # noqa: E731  (old index → new)
+    parents = [new(q) for q in sk.parents]
+    parents.insert(k, new(sk.names.index(parent)))
+    if child is not None:
+        parents[k + 1] = k
+    off = [8.0, 0.0, 0.0] if child is None else [0.0, 0.0, 0.0]
+    offsets = np.insert(np.asarray(sk.offsets), k, off, axis=0)
+    q = np.asarray(rotation, np.float64) / np.linalg.norm(rotation)
+    rots = np.insert(np.asarray(m.rotations), k, q, axis=1)
+    trans = np.insert(np.asarray(m.translations), k, off, axis=1)
+    ends = tuple((new(j), o) for j, o in sk.end_sites)
+    names = sk.names[:k] + (name,) + sk.names[k:]
+    channels = m.channels[:k] + (("Zrotation", "Xrotation", "Yrotation"),) + m.channels[k:]
+    return Motion(Skeleton(names, tuple(parents), offsets, ends), rots, trans, m.frame_time, channels)
+
+
+def test_joints_the_model_lacks_below_its_own_are_carried_from_the_file(tiny_model, clips, tmp_path, capsys):
+    """A content file with a joint the model lacks under the left hand (a finger): ``transfer`` and ``project``
+    write it back with the file's own rotation, and every other channel as for the file without it; a joint
+    inserted between two of the model's joints is refused, with nothing written."""
+    content = load_bvh(clips / "content.bvh")
+    save_bvh(tmp_path / "finger.bvh", _with_joint(content, "Finger_L", "Hand_L", rotation=(0.9, 0.3, 0.1, 0.0)))
+    outs = {}
+    for name in ("content", "finger"):
+        src = clips / "content.bvh" if name == "content" else tmp_path / "finger.bvh"
+        for cmd in ("transfer", "project"):
+            out = tmp_path / f"{cmd}_{name}.bvh"
+            args = (["transfer", "--content", str(src), "--style", str(clips / "style.bvh"), "--checkpoint", str(tiny_model)]
+                    if cmd == "transfer" else ["project", str(src)])
+            assert main(args + ["-o", str(out)]) == 0, capsys.readouterr().err
+            outs[cmd, name] = load_bvh(out)
+    written_file = load_bvh(tmp_path / "finger.bvh")
+    for cmd in ("transfer", "project"):
+        plain, finger = outs[cmd, "content"], outs[cmd, "finger"]
+        assert finger.skeleton.names == written_file.skeleton.names  # the file's whole skeleton, joint_Root too
+        assert plain.skeleton.names == content.skeleton.names
+        f = finger.skeleton.names.index("Finger_L")
+        np.testing.assert_allclose(np.abs((finger.rotations[:, f] * written_file.rotations[:, f]).sum(-1)), 1.0, atol=1e-6)
+        rest = [finger.skeleton.names.index(n) for n in plain.skeleton.names]
+        np.testing.assert_allclose(finger.rotations[:, rest], plain.rotations, atol=1e-5)
+        np.testing.assert_allclose(finger.translations[:, rest], plain.translations, atol=1e-3)
+    save_bvh(tmp_path / "wrist.bvh", _with_joint(content, "Wrist_L", "LowerArm_L", child="Hand_L"))
+    capsys.readouterr()
+    out = tmp_path / "w.bvh"
+    assert main(["transfer", "--content", str(tmp_path / "wrist.bvh"), "--style", str(clips / "style.bvh"),
+                 "--checkpoint", str(tiny_model), "-o", str(out)]) == 1
+    assert "['Wrist_L'] lie between the model's joints, so they cannot be left out" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_paper_rules_set_the_papers_gain_and_dials(tiny_model, clips, tmp_path, capsys):
     """``--paper-rules``: drift gain 0 and the code dials, whatever the file carries; refused beside a flag it
     sets, with nothing written."""
