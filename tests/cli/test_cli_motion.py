@@ -62,10 +62,11 @@ def test_reconstruct_writes_the_decoded_clip_and_reports_its_error(mode, tmp_pat
     text = capsys.readouterr().out
     m = re.search(r"error mean ([0-9.]+) cm, max ([0-9.]+) cm", text)
     assert m and f"{mode}-based" in text
-    # the file against the independent reader's positions of the input, joint by joint (the static joint_Root
-    # above Hips is folded away)
+    # the file against the independent reader's positions of the input, joint by joint, on the input's whole
+    # skeleton (the static joint_Root above Hips written as the file has it)
     names, ref = reference_30fps_cm(f)
     back = load_bvh(out)
+    assert back.skeleton.names == load_bvh(f).skeleton.names and back.skeleton.names[0] == "joint_Root"
     err = np.linalg.norm(back.global_positions() - ref[:, [names.index(n) for n in back.skeleton.names]], axis=-1)
     assert err.max() < 2e-3
     assert abs(float(m.group(1)) - err.mean()) < 1e-4 and abs(float(m.group(2)) - err.max()) < 1e-4
