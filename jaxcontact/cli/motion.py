@@ -78,7 +78,8 @@ def model_clip(path, manifold, role: str | None = None, min_frames: int | None =
     extra = [n for n in have if n not in want]
     lacking = [n for n in want if n not in have]
     between = _between(clip.motion.skeleton, set(extra))
-    if extra and not lacking and not between and tuple(n for n in have if n in want) == want:
+    in_order = tuple(n for n in have if n in want) == want
+    if extra and not lacking and not between and in_order:
         # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip
         # here, and written back from the file by onto_skeleton
         clip = encode_motion(motion, manifold.profile, joints=want, source=str(path))
@@ -86,7 +87,9 @@ def model_clip(path, manifold, role: str | None = None, min_frames: int | None =
         what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
                                      f"model joints missing: {lacking}" if lacking else "",
                                      f"{between} lie between the model's joints, so they cannot be left out"
-                                     if between else "") if x) or "joint order differs"
+                                     if between else "",
+                                     "the model's joints come in another order" if not lacking and not in_order
+                                     else "") if x)
         raise ValueError(f"{what_file}: its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
                          f"model's ({manifold.profile}, {len(want)} joints): {what}")
     if min_frames is not None and clip.num_frames < min_frames:

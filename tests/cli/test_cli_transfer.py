@@ -141,6 +141,27 @@ def test_joints_the_model_lacks_below_its_own_are_carried_from_the_file(tiny_mod
         rest = [finger.skeleton.names.index(n) for n in plain.skeleton.names]
         np.testing.assert_allclose(finger.rotations[:, rest], plain.rotations, atol=1e-5)
         np.testing.assert_allclose(finger.translations[:, rest], plain.translations, atol=1e-3)
+    # the same joints, each joint's children in the reverse order (legs before the spine): refused, said so
+    from jaxcontact.core.motion import Motion
+    from jaxcontact.core.skeleton import Skeleton
+
+    sk = content.skeleton
+    order, stack = [], [sk.parents.index(-1)]
+    while stack:  # depth first, children in reverse
+        j = stack.pop()
+        order.append(j)
+        stack += [c for c in range(len(sk.names)) if sk.parents[c] == j]
+    new = {old: i for i, old in enumerate(order)}
+    swapped = Motion(Skeleton(tuple(sk.names[j] for j in order), tuple(-1 if sk.parents[j] < 0 else new[sk.parents[j]] for j in order),
+                              np.asarray(sk.offsets)[order], tuple((new[j], o) for j, o in sk.end_sites)),
+                     np.asarray(content.rotations)[:, order], np.asarray(content.translations)[:, order], content.frame_time,
+                     tuple(content.channels[j] for j in order))
+    save_bvh(tmp_path / "swapped.bvh", swapped)
+    assert load_bvh(tmp_path / "swapped.bvh").skeleton.names != sk.names
+    capsys.readouterr()
+    assert main(["transfer", "--content", str(tmp_path / "swapped.bvh"), "--style", str(clips / "style.bvh"),
+                 "--checkpoint", str(tiny_model), "-o", str(tmp_path / "s.bvh")]) == 1
+    assert "the model's joints come in another order" in capsys.readouterr().err
     save_bvh(tmp_path / "wrist.bvh", _with_joint(content, "Wrist_L", "LowerArm_L", child="Hand_L"))
     capsys.readouterr()
     out = tmp_path / "w.bvh"
