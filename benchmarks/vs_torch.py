@@ -203,6 +203,18 @@ def row_manifold_train(name, repeats):
     return jrun, _torch_steps(tnet, opt, tloss)
 
 
+def _no_grad_calls(eager_fn, compiled_fn, *args):
+    """The torch side of an inference row: ``(eager, compiled)`` calls of the two functions on ``args``
+    without autograd."""
+    def call(fn):
+        def run():
+            with torch.no_grad():
+                fn(*args)
+        return run
+
+    return call(eager_fn), call(compiled_fn)
+
+
 def row_decode(repeats):
     m = M.load()
     rng = np.random.default_rng(0)
@@ -212,17 +224,7 @@ def row_decode(repeats):
     zj, hj = jnp.asarray(z), jnp.asarray(h)
     tnet, _ = to_torch(m)
     zt, ht = torch.from_numpy(z), torch.from_numpy(h / np.asarray(m.hip_std))
-    comp = torch.compile(tnet.decode)
-
-    def eager():
-        with torch.no_grad():
-            tnet.decode(zt, ht)
-
-    def compiled():
-        with torch.no_grad():
-            comp(zt, ht)
-
-    return (lambda: jax_block(dec(m, zj, hj))), (eager, compiled)
+    return (lambda: jax_block(dec(m, zj, hj))), _no_grad_calls(tnet.decode, torch.compile(tnet.decode), zt, ht)
 
 
 def row_fdelta_clip(repeats):
@@ -233,16 +235,8 @@ def row_fdelta_clip(repeats):
     tnet, _ = to_torch(f)
     ht = torch.from_numpy(h / np.asarray(f.hip_std))
     comp = torch.compile(tnet)
-
-    def eager():
-        with torch.no_grad():
-            torch.clamp(tnet(ht) / 6 + 0.5, 0, 1)
-
-    def compiled():
-        with torch.no_grad():
-            torch.clamp(comp(ht) / 6 + 0.5, 0, 1)
-
-    return (lambda: jax_block(prob(f, hj))), (eager, compiled)
+    return (lambda: jax_block(prob(f, hj))), _no_grad_calls(lambda x: torch.clamp(tnet(x) / 6 + 0.5, 0, 1),
+                                                            lambda x: torch.clamp(comp(x) / 6 + 0.5, 0, 1), ht)
 
 
 def _generator_inputs(model, B, T=64):
@@ -305,17 +299,7 @@ def row_generator_forward(repeats):
     args = tuple(jnp.asarray(a) for a in (xs, xc, h))
     tnet, _ = to_torch(model)
     targs = tuple(torch.from_numpy(a) for a in (xs, xc, h))
-    comp = torch.compile(tnet)
-
-    def eager():
-        with torch.no_grad():
-            tnet(*targs)
-
-    def compiled():
-        with torch.no_grad():
-            comp(*targs)
-
-    return (lambda: jax_block(fwd(model.params, *args))), (eager, compiled)
+    return (lambda: jax_block(fwd(model.params, *args))), _no_grad_calls(tnet, torch.compile(tnet), *targs)
 
 
 def row_transfer(repeats):
@@ -332,17 +316,7 @@ def row_transfer(repeats):
     jm = [tuple(jnp.asarray(a) for a in m) for m in motions]
     tmod = transfer_module(model)
     tm = [tuple(torch.from_numpy(a) for a in m) for m in motions]
-    comp = torch.compile(tmod)
-
-    def eager():
-        with torch.no_grad():
-            tmod(*tm)
-
-    def compiled():
-        with torch.no_grad():
-            comp(*tm)
-
-    return (lambda: jax_block(run(*jm))), (eager, compiled)
+    return (lambda: jax_block(run(*jm))), _no_grad_calls(tmod, torch.compile(tmod), *tm)
 
 
 ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),
