@@ -240,18 +240,29 @@ def strip_offsets(fig: Figure, frames, spread: str = "auto") -> np.ndarray:
     by the linear blend of their neighbours' shifts (so the drawn root path joins them). ``"auto"``:
     ``"even"`` for a motion in place, whose root ends less than one figure height from where it started
     along x (a kick, a bow: on its path every skeleton would be drawn over the others), else ``"path"``."""
-    if spread not in SPREADS:
-        raise ValueError(f"spread must be one of {SPREADS}, got {spread!r}")
+    _check_spread(spread)
     frames = np.asarray(frames)
     F = len(fig.positions)
-    x = fig.positions[:, 0, 0]
-    height = float(np.ptp(fig.positions[..., 1])) or 1.0
-    if spread == "auto":
-        spread = "even" if abs(float(x[-1] - x[0])) < height else "path"
-    if spread == "path" or len(frames) < 2:
+    if spread == "path" or (spread == "auto" and not _in_place(fig)) or len(frames) < 2:
         return np.zeros(F)
-    shown = x[frames[0]] + STRIP_GAP * height * np.arange(len(frames)) - x[frames]
+    x = fig.positions[:, 0, 0]
+    shown = x[frames[0]] + STRIP_GAP * _height(fig) * np.arange(len(frames)) - x[frames]
     return np.interp(np.arange(F), frames, shown)
+
+
+def _check_spread(spread):
+    if spread not in SPREADS:
+        raise ValueError(f"spread must be one of {SPREADS}, got {spread!r}")
+
+
+def _height(fig: Figure) -> float:
+    return float(np.ptp(fig.positions[..., 1])) or 1.0
+
+
+def _in_place(fig: Figure) -> bool:
+    """A figure turned along +x whose root ends less than its height from where it started along x."""
+    x = fig.positions[:, 0, 0]
+    return abs(float(x[-1] - x[0])) < _height(fig)
 
 
 def _oblique(p):
@@ -283,22 +294,22 @@ def render_strip(path, figs, every: int | None = None, size: float = 2.4, dpi: i
 def strip_figure(figs, every: int | None = None, size: float = 2.4, spread: str = "auto"):
     """The matplotlib figure :func:`render_strip` saves (the caller closes it). Each foot marker's ``gid`` is
     ``"<name>:<frame>:<left|right>"``, so what was drawn can be read back."""
+    _check_spread(spread)
     figs = [_along_x(f) for f in figs]
+    shown = [strip_frames(f, every) for f in figs]  # the frames depend on the contacts only
     spread_out = []
-    for i, f in enumerate(figs):
-        shift = strip_offsets(f, strip_frames(f, every), spread)
-        spread_out.append(bool(np.any(shift != 0)))
-        if spread_out[-1]:  # in place: turned to face along +x (seen from its side, as a walk is), then spread
+    for i, (f, frames) in enumerate(zip(figs, shown)):
+        spread_out.append(len(frames) >= 2 and (spread == "even" or (spread == "auto" and _in_place(f))))
+        if spread_out[-1]:  # turned to face along +x (seen from its side, as a walk is), then spread evenly
             f = _along_x(f, _facing(f))
-            shift = strip_offsets(f, strip_frames(f, every), "even")
+        shift = strip_offsets(f, frames, "even" if spread_out[-1] else "path")
         figs[i] = dataclasses.replace(f, positions=f.positions + shift[:, None, None] * np.array([1.0, 0.0, 0.0]))
     plt = _pyplot()
     xs = [_oblique(f.positions)[0] for f in figs]
     lo, hi = min(float(x.min()) for x in xs) - 20.0, max(float(x.max()) for x in xs) + 20.0
     top = max(float(f.positions[..., 1].max()) for f in figs) + 15.0
     fig, axes = plt.subplots(len(figs), 1, figsize=(size * (hi - lo) / (top + 40.0), size * len(figs)), squeeze=False)
-    for ax, f, out in zip(axes[:, 0], figs, spread_out):
-        frames = strip_frames(f, every)
+    for ax, f, frames, out in zip(axes[:, 0], figs, shown, spread_out):
         for g in np.linspace(-60, 60, 5):  # the floor: lines along the path at lateral offsets
             ax.plot(*_oblique(np.array([[lo, 0, g], [hi, 0, g]])), color="#e6e6e6", lw=0.8, zorder=0)
         ax.plot(*_oblique(f.positions[:, 0] * np.array([1, 0, 1])), color="#bbbbbb", lw=1, zorder=1)
