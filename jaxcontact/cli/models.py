@@ -10,6 +10,7 @@ import numpy as np
 
 from . import UsageError, check_drift_gain
 from .data import build_dataset, replace_checked, run_training, saved_data_config, training_start
+from .motion import load_clip, model_clip
 from .progress import print_result
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
@@ -100,13 +101,6 @@ def cmd_eval_manifold(args) -> int:
     return 0
 
 
-def _manifold_inputs(path, model):
-    """``(clip, original motion)`` of a BVH file on the manifold's skeleton."""
-    from .motion import model_clip
-
-    return model_clip(path, model)
-
-
 def _write_decoded(clip, original, model, features, path, mode, drift_gain=0.0, hip=None):
     """Reconstruct decoded features (along ``hip``, default the clip's own) and write them to ``path`` on the
     ``original`` file's whole skeleton (its static root and any joints the model lacks keep the file's own
@@ -131,7 +125,7 @@ def cmd_sample(args) -> int:
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out}: exists and is not a folder")
     model, gain = _manifold_and_gain(args)
-    clip, original = _manifold_inputs(args.hip_from, model)
+    clip, original = model_clip(args.hip_from, model)
     samples = sample_clip(model, clip.hip, args.n, jax.random.PRNGKey(args.seed))
     out.mkdir(parents=True, exist_ok=True)
     stem = Path(args.hip_from).name.split(".")[0]
@@ -148,11 +142,9 @@ def cmd_project(args) -> int:
     if args.speed <= 0:
         raise UsageError(f"--speed must be positive, got {args.speed}")
     model, gain = _manifold_and_gain(args)
-    clip, original = _manifold_inputs(args.file, model)
+    clip, original = model_clip(args.file, model)
     hip = clip.hip
     if args.hip_from:
-        from .motion import load_clip
-
         hip = np.asarray(replace_hip(hip, load_clip(args.hip_from).hip))
     hip = np.asarray(scale_speed(hip, args.speed)) if args.speed != 1 else hip
     if args.hip_from or args.speed != 1:  # the clip's own latents, decoded along the new hip
@@ -177,7 +169,7 @@ def cmd_edit_contacts(args) -> int:
         raise UsageError(f"--lam and --sigma must be >= 0, got {args.lam}, {args.sigma}")
     model, gain = _manifold_and_gain(args)
     f = fdelta.load(args.contact_checkpoint)
-    clip, original = _manifold_inputs(args.file, model)
+    clip, original = model_clip(args.file, model)
     base = clip.contacts.astype(np.float32)
     if args.contacts:
         target = control.load_pattern(args.contacts, frames=clip.num_frames)

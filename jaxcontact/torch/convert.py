@@ -275,13 +275,15 @@ def exported_program(model, frames: int = 64):
     frames left dynamic. torch.export finds their ranges from the network: f_δ needs at least 6 frames (its
     first convolution's reflected padding), the manifold at most its positional embedding's ``max_frames``;
     ``range_constraints`` of the program lists them. A frame-level latent shares the hip's frame count."""
-    _check_exportable(model)
+    module, example = export_module(model), export_example(model, frames)  # both refuse another kind of model
     auto = torch.export.Dim.AUTO
-    shapes = ({0: auto, 1: auto},) if isinstance(model, ContactModel) else ({0: auto, 1: auto}, {0: auto, 1: auto})
-    if not isinstance(model, ContactModel) and model.config.variant != "frame":
-        shapes = ({0: auto}, {0: auto, 1: auto})  # z is (tokens, width) whatever the length
+    hip = {0: auto, 1: auto}
+    if isinstance(model, ContactModel):
+        shapes = (hip,)
+    else:  # a frame-level z is (T, C); otherwise (tokens, width) whatever the length
+        shapes = ({0: auto, 1: auto} if model.config.variant == "frame" else {0: auto}, hip)
     with torch.no_grad():
-        return torch.export.export(export_module(model), export_example(model, frames), dynamic_shapes=shapes)
+        return torch.export.export(module, example, dynamic_shapes=shapes)
 
 
 def frame_range(program) -> tuple[int, int | None]:
