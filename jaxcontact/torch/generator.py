@@ -17,7 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ..nn.generator import GeneratorConfig, check_generate
+from ..nn.generator import TIME_FACTOR, GeneratorConfig, check_generate
 from ..nn.graph import GraphLevels
 from .nets import Block
 
@@ -296,8 +296,8 @@ class Transfer(nn.Module):
             raise ValueError(f"the {role} windows' features must be (B, T, {J}, 12) for this model, got {tuple(f.shape)}")
         if tuple(h.shape) != tuple(f.shape[:2]) + (3,):
             raise ValueError(f"the {role} windows' hip must be {tuple(f.shape[:2]) + (3,)}, got {tuple(h.shape)}")
-        if f.shape[1] % 8:
-            raise ValueError(f"windows must have a multiple of 8 frames, got {f.shape[1]} ({role})")
+        if f.shape[1] % TIME_FACTOR:
+            raise ValueError(f"windows must have a multiple of {TIME_FACTOR} frames, got {f.shape[1]} ({role})")
         if frames is not None and f.shape[1] != frames:
             raise ValueError(f"the {role} windows have {f.shape[1]} frames, the content's {frames}")
         return (f - self.feature_mean) / self.feature_std, h / self.hip_std
@@ -320,9 +320,9 @@ class Transfer(nn.Module):
         (xs, _), (xk, _), (_, ht) = (self._normalised(m, r, T) for m, r in
                                      ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
         g = self.generator
-        z_s = tuple(self._lerp(a, b, style_weight) for a, b in
-                    zip(g.style(self._encoder_input(xc)), g.style(self._encoder_input(xs))))
-        z_ct = self._lerp(g.contact(self._encoder_input(xc)), g.contact(self._encoder_input(xk)), contact_weight)
+        ec = self._encoder_input(xc)  # the content's, for both of its codes
+        z_s = tuple(self._lerp(a, b, style_weight) for a, b in zip(g.style(ec), g.style(self._encoder_input(xs))))
+        z_ct = self._lerp(g.contact(ec), g.contact(self._encoder_input(xk)), contact_weight)
         z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
         base = self._lerp(hc, ht, trajectory_weight)
         H, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
