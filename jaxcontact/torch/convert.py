@@ -301,16 +301,16 @@ def frame_range(program) -> tuple[int, int | None]:
 
 
 def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
-    """The whole window-level style transfer of a :class:`~jaxcontact.transfer.TransferModel` with the paper's
-    three dials, in torch (:class:`jaxcontact.torch.generator.Transfer`: the generator twin, the manifold
-    twin's decoder and the statistics), in eval mode. A model whose dials are this project's departures is
-    refused: ``model.with_dials("code", "code")`` is the paper's rule."""
-    if model.trajectory_dial != "code" or model.contact_dial != "code":
-        raise ValueError(f"the torch transfer runs the paper's code dials; this model's are trajectory "
-                         f"{model.trajectory_dial!r} and contact {model.contact_dial!r}: pass "
-                         "model.with_dials('code', 'code')")
+    """The whole window-level style transfer of a :class:`~jaxcontact.transfer.TransferModel` with the model's
+    own dials, in torch (:class:`jaxcontact.torch.generator.Transfer`: the generator twin, the manifold twin's
+    decoder, the f_δ twin where the ``"timing"`` contact dial reads the gait, and the statistics), in eval mode.
+    ``model.with_dials("code", "code")`` gives the paper's rule."""
     generator, _ = to_torch(model, dtype)
     manifold, _ = to_torch(model.manifold, dtype)
     m = model.manifold
     stats = [np.asarray(a) for a in (m.feature_mean, m.feature_std, m.hip_std, model.encoder_mean, model.encoder_std)]
-    return Transfer(generator, manifold, *stats).to(dtype).eval()
+    timing = model.contact_dial == "timing"
+    fdelta = to_torch(model.fdelta, dtype)[0] if timing else None
+    return Transfer(generator, manifold, *stats, trajectory_dial=model.trajectory_dial, contact_dial=model.contact_dial,
+                    slow_frames=model.slow_frames, fdelta=fdelta,
+                    fdelta_hip_std=np.asarray(model.fdelta.hip_std) if timing else None).to(dtype).eval()

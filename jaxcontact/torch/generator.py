@@ -21,7 +21,8 @@ from ..nn.generator import TIME_FACTOR, GeneratorConfig, check_generate
 from ..nn.graph import GraphLevels
 from .nets import Block
 
-__all__ = ["Generator", "Transfer", "GraphConv", "TemporalConv", "STGCNBlock", "StyleBlock", "hide_root", "sinusoidal_positions"]
+__all__ = ["Generator", "Transfer", "GraphConv", "TemporalConv", "STGCNBlock", "StyleBlock", "hide_root", "sinusoidal_positions",
+           "slow_part", "gait_phase", "retime"]
 
 
 def _buffer(a) -> torch.Tensor:
@@ -274,20 +275,98 @@ def hide_root(features):
     return torch.cat([pos, vel, features[..., 6:12]], dim=-1)
 
 
-class Transfer(nn.Module):
-    """Style transfer with the paper's three dials (z_s level by level, z_ct, z_tj; :func:`jaxcontact.transfer.transfer`
-    with ``trajectory_dial = contact_dial = "code"``) in torch: physical windows in, the output's physical
-    features ``(B, T, J, 12)``, hip ``(B, T, 3)`` and latent out, through the generator twin and the manifold
-    twin's decoder. Each motion is ``(features (B, T, J, 12), hip (B, T, 3))``; the weights are floats or
-    tensors broadcasting against the batch ``(B, 1, ...)``. The reconstruction of an animation from the
-    features stays in JAX."""
+def slow_part(hip, frames: int):
+    """The centred ``frames``-frame moving average of ``hip (B, T, C)`` along T, the ends mirrored, as
+    :func:`jaxcontact.transfer.slow_part` computes it (a prefix sum of the mirrored signal)."""
+    p = frames // 2
+    T = hip.shape[-2]
+    if T <= p:
+        raise ValueError(f"a {frames}-frame moving average needs more than {p} frames, got {T}")
+    padded = torch.cat([torch.flip(hip[..., 1 : p + 1, :], [-2]), hip, torch.flip(hip[..., T - 1 - p : T - 1, :], [-2])], dim=-2)
+    c = torch.cumsum(padded, dim=-2)
+    c = torch.cat([torch.zeros_like(c[..., :1, :]), c], dim=-2)
+    return (c[..., frames:, :] - c[..., :-frames, :]) / frames
 
-    def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std):
+
+def gait_phase(probability):
+    """Each frame's gait phase ``(B, T)`` and the fitted amplitude ``(B,)`` from contact probabilities
+    ``(B, T, 2)``: the steady cycle :func:`jaxcontact.transfer.gait_phase` fits, with the same 256 candidate
+    frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it)."""
+    from ..transfer.api import _sinusoid_fits
+
+    sig = probability[..., 0] - probability[..., 1]
+    omega, tau, fit, basis = _sinusoid_fits(sig.shape[-1])
+    as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=sig.dtype)  # noqa: E731
+    coef = torch.einsum("fkt,bt->bfk", as_t(fit), sig)
+    explained = torch.einsum("bfk,ftk,bt->bf", coef, as_t(basis), sig)
+    best = torch.argmax(explained, dim=-1)
+    c = coef[torch.arange(coef.shape[0]), best]
+    phase = as_t(omega)[best][:, None] * as_t(tau) - torch.atan2(c[:, 2], c[:, 1])[:, None]
+    return phase, torch.hypot(c[:, 1], c[:, 2])
+
+
+def interp(x, xp, fp):
+    """``jnp.interp`` row by row: ``x (B, N)`` read off the increasing ``xp (B, T)`` against ``fp (B, T)`` or
+    ``(B, T, C)``, clamped to the ends, with jnp's formula (so the two agree to rounding)."""
+    i = torch.clamp(torch.searchsorted(xp, x.contiguous(), right=True), 1, xp.shape[-1] - 1)
+    x0, x1 = torch.gather(xp, 1, i - 1), torch.gather(xp, 1, i)
+    if fp.dim() == 3:
+        idx = lambda j: j[..., None].expand(-1, -1, fp.shape[-1])  # noqa: E731
+        f0, f1 = torch.gather(fp, 1, idx(i - 1)), torch.gather(fp, 1, idx(i))
+        x, x0, x1, lo, hi = x[..., None], x0[..., None], x1[..., None], xp[:, :1, None], xp[:, -1:, None]
+        first, last = fp[:, :1], fp[:, -1:]
+    else:
+        f0, f1 = torch.gather(fp, 1, i - 1), torch.gather(fp, 1, i)
+        lo, hi, first, last = xp[:, :1], xp[:, -1:], fp[:, :1], fp[:, -1:]
+    dx = x1 - x0
+    eps = float(np.spacing(np.finfo(np.float64 if xp.dtype == torch.float64 else np.float32).eps))
+    flat = dx.abs() <= eps
+    f = torch.where(flat, f0, f0 + ((x - x0) / torch.where(flat, torch.ones_like(dx), dx)) * (f1 - f0))
+    f = torch.where(x < lo, first, f)
+    return torch.where(x > hi, last, f)
+
+
+def retime(signal, phase, target):
+    """``signal (B, T, C)`` of phase ``phase (B, T)`` re-timed so that frame t shows it where its phase is
+    ``target[:, t]``, as :func:`jaxcontact.transfer.retime` does for one window."""
+    two_pi = 2 * math.pi
+    lo, hi = phase[:, :1], phase[:, -1:]
+    q = target + two_pi * torch.ceil(torch.clamp(lo - target, min=0.0) / two_pi)
+    q = q - two_pi * torch.ceil(torch.clamp(q - hi, min=0.0) / two_pi)
+    frames = torch.arange(phase.shape[1], dtype=phase.dtype).expand_as(phase).contiguous()
+    t = interp(q, phase.contiguous(), frames)
+    return interp(t, frames, signal)
+
+
+class Transfer(nn.Module):
+    """Style transfer with three dials (:func:`jaxcontact.transfer.transfer`) in torch: physical windows in,
+    the output's physical features ``(B, T, J, 12)``, hip ``(B, T, 3)`` and latent out, through the generator
+    twin and the manifold twin's decoder. Each motion is ``(features (B, T, J, 12), hip (B, T, 3))``; the
+    weights are floats or tensors broadcasting against the batch ``(B, 1, ...)``.
+
+    The dials are the model's: ``trajectory_dial = contact_dial = "code"`` is the paper's rule (z_s level by
+    level, z_ct and z_tj interpolated); ``"path"``, ``"gait"`` and ``"timing"`` are this project's departures
+    (the slow and fast parts of the hip signal, the ``"timing"`` one through ``fdelta``, the f_δ twin, with
+    ``fdelta_hip_std`` its hip statistics). The reconstruction of an animation from the features stays in JAX."""
+
+    def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std,
+                 trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None,
+                 fdelta_hip_std=None):
         super().__init__()
-        self.generator, self.manifold = generator, manifold
+        from ..transfer.model import CONTACT_DIALS, TRAJECTORY_DIALS
+
+        if trajectory_dial not in TRAJECTORY_DIALS or contact_dial not in CONTACT_DIALS:
+            raise ValueError(f"the dials must be one of {TRAJECTORY_DIALS} and {CONTACT_DIALS}, got "
+                             f"{trajectory_dial!r} and {contact_dial!r}")
+        if contact_dial == "timing" and (fdelta is None or fdelta_hip_std is None):
+            raise ValueError("the 'timing' contact dial reads the gait through f_δ: pass fdelta and fdelta_hip_std")
+        self.generator, self.manifold, self.fdelta = generator, manifold, fdelta
+        self.trajectory_dial, self.contact_dial, self.slow_frames = trajectory_dial, contact_dial, int(slow_frames)
         for name, a in (("feature_mean", feature_mean), ("feature_std", feature_std), ("hip_std", hip_std),
                         ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
             self.register_buffer(name, _buffer(a))
+        if fdelta_hip_std is not None:
+            self.register_buffer("fdelta_hip_std", _buffer(fdelta_hip_std))
 
     def _normalised(self, motion, role: str, frames: int | None = None):
         f, h = motion
@@ -306,10 +385,34 @@ class Transfer(nn.Module):
         return (hide_root(x * self.feature_std + self.feature_mean) - self.encoder_mean) / self.encoder_std
 
     @staticmethod
-    def _lerp(a, b, w):
-        w = torch.as_tensor(w, dtype=a.dtype)
-        w = w.reshape(w.shape + (1,) * (a.dim() - w.dim())) if w.dim() else w
+    def _weight(w, like):
+        """A weight (a float, or one per pair) shaped to broadcast against ``like`` ``(B, ...)``."""
+        w = torch.as_tensor(w, dtype=like.dtype)
+        return w.reshape(w.shape + (1,) * (like.dim() - w.dim())) if w.dim() else w
+
+    def _lerp(self, a, b, w):
+        w = self._weight(w, a)
         return (1.0 - w) * a + w * b
+
+    def _contact_probability(self, H):  # f_δ's smooth probability of a normalised hip, as fdelta.probability
+        from ..nn.contact_net import SURROGATE_SLOPE
+
+        return torch.sigmoid(self.fdelta(H * self.hip_std / self.fdelta_hip_std) * SURROGATE_SLOPE)
+
+    def _in_step(self, H0, hk, fast0, fastk, w, gait_change):
+        """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""
+        from ..transfer.api import TIMING_MIN_AMPLITUDE
+
+        (p0, a0), (pk, ak) = (gait_phase(self._contact_probability(h).detach()) for h in (H0, hk))
+        two_pi = 2 * math.pi
+        pk = pk - two_pi * torch.round((pk - p0).mean(-1, keepdim=True) / two_pi)
+        w2 = self._weight(w, p0)
+        target = (1.0 - w2) * p0 + w2 * pk
+        w3 = self._weight(w, fast0)
+        blend = (1.0 - w3) * retime(fast0, p0, target) + w3 * retime(fastk, pk, target)
+        spans = torch.minimum(p0[:, -1] - p0[:, 0], pk[:, -1] - pk[:, 0])
+        ok = (torch.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+        return torch.where(ok[:, None, None], blend - fast0, gait_change)
 
     def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,
                 trajectory_weight=0.0):
@@ -317,15 +420,33 @@ class Transfer(nn.Module):
         trajectory = style if trajectory is None else trajectory
         xc, hc = self._normalised(content, "content")
         T = xc.shape[1]
-        (xs, _), (xk, _), (_, ht) = (self._normalised(m, r, T) for m, r in
-                                     ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
+        (xs, _), (xk, hk), (_, ht) = (self._normalised(m, r, T) for m, r in
+                                      ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
         g = self.generator
+        path, split_contact = self.trajectory_dial == "path", self.contact_dial != "code"
         ec = self._encoder_input(xc)  # the content's, for both of its codes
         z_s = tuple(self._lerp(a, b, style_weight) for a, b in zip(g.style(ec), g.style(self._encoder_input(xs))))
-        z_ct = self._lerp(g.contact(ec), g.contact(self._encoder_input(xk)), contact_weight)
-        z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
-        base = self._lerp(hc, ht, trajectory_weight)
-        H, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
+        if split_contact:
+            z_ct = g.contact(ec)
+        else:
+            z_ct = self._lerp(g.contact(ec), g.contact(self._encoder_input(xk)), contact_weight)
+        if path:
+            z_tj, base = g.trajectory(hc), hc
+        else:
+            z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
+            base = self._lerp(hc, ht, trajectory_weight)
+        H0, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
+        H, n = H0, self.slow_frames
+        if path or split_contact:
+            slow0 = slow_part(H0, n)
+        if path:  # the slow part, from H₀'s towards the trajectory motion's
+            H = H + self._weight(trajectory_weight, H0) * (slow_part(ht, n) - slow0)
+        if split_contact:  # the rest, from H₀'s towards the contact motion's
+            fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
+            change = self._weight(contact_weight, H0) * (fastk - fast0)
+            if self.contact_dial == "timing":
+                change = self._in_step(H0, hk, fast0, fastk, contact_weight, change)
+            H = H + change
         y = self.manifold.decode(z, H)
         y = y.reshape(tuple(y.shape[:-1]) + (-1, 12)) * self.feature_std + self.feature_mean
         return y, H * self.hip_std, z

@@ -1,8 +1,8 @@
 """The torch twins of the style-transfer stage against the Flax networks. The generator: every code (the
 four style levels, z_ct, z_tj) and the outputs (H, z) in float32 and float64 on a small generator of the
 paper's head with random values in every parameter; weights both ways; the gradient of a scalar of the
-outputs with respect to every parameter and to the inputs. The whole window-level transfer with the paper's
-dials on the bundled generator. The style classifier: logits and embedding, weights both ways. Skipped, with a
+outputs with respect to every parameter and to the inputs. The whole window-level transfer on the bundled
+generator, with the paper's dials and with the file's own. The style classifier: logits and embedding, weights both ways. Skipped, with a
 message, only where PyTorch is not installed."""
 
 import dataclasses
@@ -179,38 +179,57 @@ def test_style_classifier_twin_matches_flax_and_weights_go_both_ways(x64):
         from_torch(sd, clf.config)
 
 
-def test_torch_transfer_with_the_papers_dials_matches_jax_transfer(bundled, x64):
-    """``transfer_module``: the window-level transfer with the paper's code dials in torch (the generator and
-    the manifold's decoder twins, the statistics) gives :func:`jaxcontact.transfer.transfer`'s features, hip
-    and latent on bundled walks, for two sets of weights at once (a batch of two pairs with weight tensors),
-    to 1e-5 in float32 and 1e-10 in float64; a model with this project's dials is refused."""
+def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, x64):
+    """``transfer_module``: the window-level transfer in torch (the generator, the manifold's decoder and f_δ
+    twins, the statistics) gives :func:`jaxcontact.transfer.transfer`'s features, hip and latent on bundled
+    walks, for two sets of weights at once (a batch of two pairs with weight tensors), to 1e-10 in float64
+    with the paper's code dials, and to 1e-5 in float32 and 1e-10 in float64 with the bundled file's own (the
+    slow part of the hip towards the trajectory motion's, the gaits registered in time through f_δ before
+    they are blended; both sets of weights re-time, which the test checks)."""
     import jaxcontact as jc
+    from jaxcontact.fdelta import probability
     from jaxcontact.torch import transfer_module
-    from jaxcontact.transfer import transfer
+    from jaxcontact.torch.generator import Transfer
+    from jaxcontact.transfer import gait_phase, transfer
+    from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
 
-    model = bundled.with_dials("code", "code")
-    J = model.manifold.num_joints
+    assert (bundled.trajectory_dial, bundled.contact_dial) == ("path", "timing")
+    J = bundled.manifold.num_joints
     names = ("dataset-2_walk_normal_001", "dataset-2_walk_exhausted_005", "dataset-2_walk_elderly_012")
     from helpers import CLIPS
 
-    clips = [jc.encode_motion(jc.load_bvh(CLIPS / f"{n}.bvh.gz"), model.manifold.profile) for n in names]
+    clips = [jc.encode_motion(jc.load_bvh(CLIPS / f"{n}.bvh.gz"), bundled.manifold.profile) for n in names]
     win = lambda c, a: (np.asarray(c.features[a : a + 64]).reshape(64, J, 12), np.asarray(c.hip[a : a + 64]))  # noqa: E731
     motions = [win(clips[0], 10), win(clips[1], 20), win(clips[2], 5)]  # content, style, contact and trajectory
-    weights = np.array([[1.0, 0.0, 0.0], [0.5, 0.25, 0.75]])
     run = jax.jit(transfer)
-    for dtype, tol, tdt in ((np.float32, 1e-5, torch.float32), (np.float64, 1e-10, torch.float64)):
-        ms = [tuple(a.astype(dtype) for a in m) for m in motions]
-        want = [run(model, ms[0], ms[1], ms[2], ms[2], style_weight=w[0], contact_weight=w[1], trajectory_weight=w[2])
-                for w in weights]
-        pair = lambda m: tuple(torch.from_numpy(np.stack([a, a])) for a in m)  # noqa: E731
-        with torch.no_grad():
-            y, H, z = transfer_module(model, tdt)(pair(ms[0]), pair(ms[1]), pair(ms[2]), pair(ms[2]),
-                                                  *(torch.from_numpy(weights[:, i].astype(dtype)) for i in range(3)))
-        for k, w in enumerate(want):
-            for got, ref in ((y[k], w.features), (H[k], w.hip), (z[k], w.z)):
-                assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (dtype.__name__, k)
-    with pytest.raises(ValueError, match="paper's code dials"):
-        transfer_module(bundled)
+    pair = lambda m: tuple(torch.from_numpy(np.stack([a, a])) for a in m)  # noqa: E731
+    # the paper's rule in float64 (the two agree but for rounding), the file's own in float32 too
+    for model, weights, dtypes in ((bundled.with_dials("code", "code"), [[1.0, 0.0, 0.0], [0.5, 0.25, 0.75]], (np.float64,)),
+                                   (bundled, [[1.0, 0.6, 0.3], [0.5, 0.25, 1.0]], (np.float32, np.float64))):
+        weights = np.array(weights)
+        for dtype in dtypes:
+            tol, tdt = (1e-5, torch.float32) if dtype == np.float32 else (1e-10, torch.float64)
+            ms = [tuple(a.astype(dtype) for a in m) for m in motions]
+            want = [run(model, ms[0], ms[1], ms[2], ms[2], style_weight=w[0], contact_weight=w[1], trajectory_weight=w[2])
+                    for w in weights]
+            with torch.no_grad():
+                y, H, z = transfer_module(model, tdt)(pair(ms[0]), pair(ms[1]), pair(ms[2]), pair(ms[2]),
+                                                      *(torch.from_numpy(weights[:, i].astype(dtype)) for i in range(3)))
+            for k, w in enumerate(want):
+                for got, ref in ((y[k], w.features), (H[k], w.hip), (z[k], w.z)):
+                    assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (
+                        model.contact_dial, dtype.__name__, k)
+            if model.contact_dial == "timing" and dtype == np.float32:
+                # H₀ (the hip before the contact dial moves it: the same program at contact weight 0) and the
+                # contact motion's hip both show a gait of at least a cycle, so the timing rule re-times
+                # rather than falling back to the gait rule
+                H0 = [run(model, ms[0], ms[1], ms[2], ms[2], style_weight=w[0], contact_weight=0.0 * w[1],
+                          trajectory_weight=0.0 * w[2]).hip for w in weights]
+                phase, amplitude = jax.jit(lambda h: gait_phase(probability(model.fdelta, h)))(
+                    jnp.stack([*H0, jnp.asarray(ms[2][1])]))
+                assert float(amplitude.min()) > TIMING_MIN_AMPLITUDE and float((phase[:, -1] - phase[:, 0]).min()) >= 2 * np.pi
+    with pytest.raises(ValueError, match="pass fdelta and fdelta_hip_std"):
+        Transfer(*(None,) * 7, contact_dial="timing")
     tm = transfer_module(model)
     c = pair(motions[0])
     with pytest.raises(ValueError, match=r"the style windows have 32 frames, the content's 64"):
