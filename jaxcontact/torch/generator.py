@@ -292,10 +292,10 @@ def gait_phase(probability):
     """Each frame's gait phase ``(B, T)`` and the fitted amplitude ``(B,)`` from contact probabilities
     ``(B, T, 2)``: the steady cycle :func:`jaxcontact.transfer.gait_phase` fits, with the same 256 candidate
     frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it)."""
-    from ..transfer.api import _sinusoid_fits
+    from ..transfer.api import sinusoid_fits
 
     sig = probability[..., 0] - probability[..., 1]
-    omega, tau, fit, basis = _sinusoid_fits(sig.shape[-1])
+    omega, tau, fit, basis = sinusoid_fits(sig.shape[-1])
     as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=sig.dtype)  # noqa: E731
     coef = torch.einsum("fkt,bt->bfk", as_t(fit), sig)
     explained = torch.einsum("bfk,ftk,bt->bf", coef, as_t(basis), sig)

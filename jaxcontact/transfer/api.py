@@ -59,7 +59,7 @@ from ..nn.generator import TIME_FACTOR
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
 __all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part",
-           "gait_phase", "retime"]
+           "gait_phase", "retime", "sinusoid_fits"]
 
 
 class Transferred(NamedTuple):
@@ -99,7 +99,7 @@ def slow_part(hip, frames: int):
 GAIT_PERIODS = (12.0, 128.0)  # the gait cycles gait_phase looks for, in frames (0.4 to 4.3 s at 30 fps)
 
 
-def _sinusoid_fits(T: int, n: int = 256):
+def sinusoid_fits(T: int, n: int = 256):
     """For ``n`` frequencies ω of cycles of :data:`GAIT_PERIODS` frames, the least-squares fit of
     c + a·cos ωτ + b·sin ωτ (τ = t − (T − 1)/2) as a matrix ``(n, 3, T)`` and the basis ``(n, T, 3)``."""
     tau = np.arange(T) - (T - 1) / 2
@@ -118,7 +118,7 @@ def gait_phase(probability):
     p = jnp.asarray(probability)
     sig = p[..., 0] - p[..., 1]
     T = sig.shape[-1]
-    omega, tau, fit, basis = _sinusoid_fits(T)
+    omega, tau, fit, basis = sinusoid_fits(T)
     coef = jnp.einsum("fkt,...t->...fk", jnp.asarray(fit, sig.dtype), sig)  # (..., n, 3)
     explained = jnp.einsum("...fk,ftk,...t->...f", coef, jnp.asarray(basis, sig.dtype), sig)
     best = jnp.argmax(explained, axis=-1)
