@@ -296,7 +296,7 @@ def gait_phase(probability):
 
     sig = probability[..., 0] - probability[..., 1]
     omega, tau, fit, basis = sinusoid_fits(sig.shape[-1])
-    as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=sig.dtype)  # noqa: E731
+    as_t = lambda a: torch.tensor(a, dtype=sig.dtype)  # noqa: E731  (a copy: the fits are read-only)
     coef = torch.einsum("fkt,bt->bfk", as_t(fit), sig)
     explained = torch.einsum("bfk,ftk,bt->bf", coef, as_t(basis), sig)
     best = torch.argmax(explained, dim=-1)

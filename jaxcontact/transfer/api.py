@@ -47,6 +47,7 @@ the output always has the content's length.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import jax
@@ -99,13 +100,18 @@ def slow_part(hip, frames: int):
 GAIT_PERIODS = (12.0, 128.0)  # the gait cycles gait_phase looks for, in frames (0.4 to 4.3 s at 30 fps)
 
 
+@functools.lru_cache(maxsize=8)
 def sinusoid_fits(T: int, n: int = 256):
     """For ``n`` frequencies ω of cycles of :data:`GAIT_PERIODS` frames, the least-squares fit of
-    c + a·cos ωτ + b·sin ωτ (τ = t − (T − 1)/2) as a matrix ``(n, 3, T)`` and the basis ``(n, T, 3)``."""
+    c + a·cos ωτ + b·sin ωτ (τ = t − (T − 1)/2) as a matrix ``(n, 3, T)`` and the basis ``(n, T, 3)``
+    (float64 numpy arrays, read-only: computed once per length and shared)."""
     tau = np.arange(T) - (T - 1) / 2
     omega = np.linspace(2 * np.pi / GAIT_PERIODS[1], 2 * np.pi / GAIT_PERIODS[0], n)
     basis = np.stack([np.ones((n, T)), np.cos(omega[:, None] * tau), np.sin(omega[:, None] * tau)], -1)
-    return omega, tau, np.linalg.pinv(basis), basis
+    out = omega, tau, np.linalg.pinv(basis), basis
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def gait_phase(probability):
