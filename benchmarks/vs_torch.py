@@ -1,7 +1,7 @@
 """JAX against PyTorch on the same networks, shapes, threads and dtype (float32), in one run.
 
     python benchmarks/vs_torch.py [--repeats 10] [--rows fdelta-train cpu-train paper-train decode fdelta-clip
-                                  generator-train generator-forward transfer]
+                                  generator-train generator-forward transfer transfer-own-dials]
                                   [--remedy donate fused-attention]
 
 Rows:
@@ -16,7 +16,9 @@ Rows:
 * ``generator-forward``: the same network's forward on those 16 pairs;
 * ``transfer``: the bundled generator's window-level transfer with the paper's code dials on 16 pairs (hip
   hiding, codes, generator, the manifold's decoder), JAX ``vmap`` of ``transfer`` against
-  ``jaxcontact.torch.transfer_module``.
+  ``jaxcontact.torch.transfer_module``;
+* ``transfer-own-dials``: the same with the bundled file's own dials, its path and timing rules (weights 1, 0.5,
+  0.5: the slow part of the hip moved half-way, the gaits re-timed through f_δ and blended half-way).
 
 JAX: one ``jax.jit`` program per row. Torch: eager, and ``torch.compile`` (default mode) of the loss function
 (training rows) or of the forward (inference rows). Each time is the median of ``--repeats`` warm calls after one warm-up call; the compile
@@ -302,26 +304,31 @@ def row_generator_forward(repeats):
     return (lambda: jax_block(fwd(model.params, *args))), _no_grad_calls(tnet, torch.compile(tnet), *targs)
 
 
-def row_transfer(repeats):
-    """The bundled generator's window-level transfer with the paper's code dials (weights 1, 0, 0) on 16 pairs
-    of 64-frame windows: JAX ``vmap`` of ``transfer`` against ``jaxcontact.torch.transfer_module``."""
+def row_transfer(repeats, own_dials: bool = False):
+    """The bundled generator's window-level transfer on 16 pairs of 64-frame windows, JAX ``vmap`` of
+    ``transfer`` against ``jaxcontact.torch.transfer_module``: with the paper's code dials (weights 1, 0, 0),
+    or with ``own_dials`` the file's own path and timing dials (weights 1, 0.5, 0.5, the gaits re-timed)."""
     from jaxcontact import load_transfer
     from jaxcontact.torch import transfer_module
     from jaxcontact.transfer import transfer
 
-    model = load_transfer().with_dials("code", "code")
+    model = load_transfer()
+    model = model if own_dials else model.with_dials("code", "code")
+    weights = dict(style_weight=1.0, contact_weight=0.5, trajectory_weight=0.5) if own_dials else {}
     xs, xc, h = _generator_inputs(model, 16)
     motions = [(xs, h), (xc, h[::-1].copy())]
-    run = jax.jit(jax.vmap(lambda c, s: transfer(model, c, s), in_axes=(0, 0)))
+    run = jax.jit(jax.vmap(lambda c, s: transfer(model, c, s, **weights), in_axes=(0, 0)))
     jm = [tuple(jnp.asarray(a) for a in m) for m in motions]
     tmod = transfer_module(model)
     tm = [tuple(torch.from_numpy(a) for a in m) for m in motions]
-    return (lambda: jax_block(run(*jm))), _no_grad_calls(tmod, torch.compile(tmod), *tm)
+    targs = (*tm, None, None, *weights.values())
+    return (lambda: jax_block(run(*jm))), _no_grad_calls(tmod, torch.compile(tmod), *targs)
 
 
 ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),
         "paper-train": lambda r: row_manifold_train("paper", r), "decode": row_decode, "fdelta-clip": row_fdelta_clip,
-        "generator-train": row_generator_train, "generator-forward": row_generator_forward, "transfer": row_transfer}
+        "generator-train": row_generator_train, "generator-forward": row_generator_forward, "transfer": row_transfer,
+        "transfer-own-dials": lambda r: row_transfer(r, own_dials=True)}
 
 
 def main():

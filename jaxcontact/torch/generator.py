@@ -288,20 +288,26 @@ def slow_part(hip, frames: int):
     return (c[..., frames:, :] - c[..., :-frames, :]) / frames
 
 
+@torch.compiler.disable
+def _gait_fits(T: int, dtype):
+    """:func:`jaxcontact.transfer.api.sinusoid_fits` as tensors (numpy, float64, computed once per length; left
+    out of ``torch.compile``'s graph)."""
+    from ..transfer.api import sinusoid_fits
+
+    return tuple(torch.tensor(a, dtype=dtype) for a in sinusoid_fits(T))
+
+
 def gait_phase(probability):
     """Each frame's gait phase ``(B, T)`` and the fitted amplitude ``(B,)`` from contact probabilities
     ``(B, T, 2)``: the steady cycle :func:`jaxcontact.transfer.gait_phase` fits, with the same 256 candidate
     frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it)."""
-    from ..transfer.api import sinusoid_fits
-
     sig = probability[..., 0] - probability[..., 1]
-    omega, tau, fit, basis = sinusoid_fits(sig.shape[-1])
-    as_t = lambda a: torch.tensor(a, dtype=sig.dtype)  # noqa: E731  (a copy: the fits are read-only)
-    coef = torch.einsum("fkt,bt->bfk", as_t(fit), sig)
-    explained = torch.einsum("bfk,ftk,bt->bf", coef, as_t(basis), sig)
+    omega, tau, fit, basis = _gait_fits(sig.shape[-1], sig.dtype)
+    coef = torch.einsum("fkt,bt->bfk", fit, sig)
+    explained = torch.einsum("bfk,ftk,bt->bf", coef, basis, sig)
     best = torch.argmax(explained, dim=-1)
     c = coef[torch.arange(coef.shape[0]), best]
-    phase = as_t(omega)[best][:, None] * as_t(tau) - torch.atan2(c[:, 2], c[:, 1])[:, None]
+    phase = omega[best][:, None] * tau - torch.atan2(c[:, 2], c[:, 1])[:, None]
     return phase, torch.hypot(c[:, 1], c[:, 2])
 
 
