@@ -288,21 +288,20 @@ def slow_part(hip, frames: int):
     return (c[..., frames:, :] - c[..., :-frames, :]) / frames
 
 
-@torch.compiler.disable
 def _gait_fits(T: int, dtype):
-    """:func:`jaxcontact.transfer.api.sinusoid_fits` as tensors (numpy, float64, computed once per length; left
-    out of ``torch.compile``'s graph)."""
+    """:func:`jaxcontact.transfer.api.sinusoid_fits` as tensors (numpy, float64, computed once per length)."""
     from ..transfer.api import sinusoid_fits
 
     return tuple(torch.tensor(a, dtype=dtype) for a in sinusoid_fits(T))
 
 
-def gait_phase(probability):
+def gait_phase(probability, fits=_gait_fits):
     """Each frame's gait phase ``(B, T)`` and the fitted amplitude ``(B,)`` from contact probabilities
     ``(B, T, 2)``: the steady cycle :func:`jaxcontact.transfer.gait_phase` fits, with the same 256 candidate
-    frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it)."""
+    frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it). ``fits``: ``(T, dtype)`` →
+    the fits' tensors (:class:`Transfer` passes a copy of the default left out of ``torch.compile``'s graph)."""
     sig = probability[..., 0] - probability[..., 1]
-    omega, tau, fit, basis = _gait_fits(sig.shape[-1], sig.dtype)
+    omega, tau, fit, basis = fits(sig.shape[-1], sig.dtype)
     coef = torch.einsum("fkt,bt->bfk", fit, sig)
     explained = torch.einsum("bfk,ftk,bt->bf", coef, basis, sig)
     best = torch.argmax(explained, dim=-1)
@@ -373,6 +372,9 @@ class Transfer(nn.Module):
             self.register_buffer(name, _buffer(a))
         if fdelta_hip_std is not None:
             self.register_buffer("fdelta_hip_std", _buffer(fdelta_hip_std))
+        # the gait fits are numpy constants: torch.compile calls them outside its graph (imported here, not
+        # with the module: torch.compiler.disable loads torch._dynamo)
+        self._gait_fits = torch.compiler.disable(_gait_fits) if contact_dial == "timing" else None
 
     def _normalised(self, motion, role: str, frames: int | None = None):
         f, h = motion
@@ -409,7 +411,7 @@ class Transfer(nn.Module):
         """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""
         from ..transfer.api import TIMING_MIN_AMPLITUDE
 
-        (p0, a0), (pk, ak) = (gait_phase(self._contact_probability(h).detach()) for h in (H0, hk))
+        (p0, a0), (pk, ak) = (gait_phase(self._contact_probability(h).detach(), self._gait_fits) for h in (H0, hk))
         two_pi = 2 * math.pi
         pk = pk - two_pi * torch.round((pk - p0).mean(-1, keepdim=True) / two_pi)
         w2 = self._weight(w, p0)
