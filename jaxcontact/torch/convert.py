@@ -217,8 +217,12 @@ class FdeltaExport(nn.Module):
         self.net = net
         self.register_buffer("hip_std", torch.as_tensor(np.asarray(hip_std), dtype=torch.float32))
 
+    def logits(self, hip):
+        """Raw hip → f_δ's pre-activations ``(B, T, 2)``."""
+        return self.net(hip / self.hip_std)
+
     def forward(self, hip):
-        return torch.clamp(self.net(hip / self.hip_std) / 6.0 + 0.5, 0.0, 1.0)
+        return torch.clamp(self.logits(hip) / 6.0 + 0.5, 0.0, 1.0)
 
 
 class DecodeExport(nn.Module):
@@ -303,14 +307,13 @@ def frame_range(program) -> tuple[int, int | None]:
 def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
     """The whole window-level style transfer of a :class:`~jaxcontact.transfer.TransferModel` with the model's
     own dials, in torch (:class:`jaxcontact.torch.generator.Transfer`: the generator twin, the manifold twin's
-    decoder, the f_δ twin where the ``"timing"`` contact dial reads the gait, and the statistics), in eval mode.
+    decoder, f_δ (:class:`FdeltaExport`) where the ``"timing"`` contact dial reads the gait, and the statistics),
+    in eval mode.
     ``model.with_dials("code", "code")`` gives the paper's rule."""
     generator, _ = to_torch(model, dtype)
     manifold, _ = to_torch(model.manifold, dtype)
     m = model.manifold
     stats = [np.asarray(a) for a in (m.feature_mean, m.feature_std, m.hip_std, model.encoder_mean, model.encoder_std)]
-    timing = model.contact_dial == "timing"
-    fdelta = to_torch(model.fdelta, dtype)[0] if timing else None
+    fdelta = FdeltaExport(to_torch(model.fdelta, dtype)[0], model.fdelta.hip_std) if model.contact_dial == "timing" else None
     return Transfer(generator, manifold, *stats, trajectory_dial=model.trajectory_dial, contact_dial=model.contact_dial,
-                    slow_frames=model.slow_frames, fdelta=fdelta,
-                    fdelta_hip_std=np.asarray(model.fdelta.hip_std) if timing else None).to(dtype).eval()
+                    slow_frames=model.slow_frames, fdelta=fdelta).to(dtype).eval()

@@ -289,7 +289,7 @@ def slow_part(hip, frames: int):
 
 
 def _gait_fits(T: int, dtype):
-    """:func:`jaxcontact.transfer.api.sinusoid_fits` as tensors (numpy, float64, computed once per length)."""
+    """:func:`jaxcontact.transfer.api.sinusoid_fits` (float64 numpy, cached per length) as tensors of ``dtype``."""
     from ..transfer.api import sinusoid_fits
 
     return tuple(torch.tensor(a, dtype=dtype) for a in sinusoid_fits(T))
@@ -351,27 +351,24 @@ class Transfer(nn.Module):
 
     The dials are the model's: ``trajectory_dial = contact_dial = "code"`` is the paper's rule (z_s level by
     level, z_ct and z_tj interpolated); ``"path"``, ``"gait"`` and ``"timing"`` are this project's departures
-    (the slow and fast parts of the hip signal, the ``"timing"`` one through ``fdelta``, the f_δ twin, with
-    ``fdelta_hip_std`` its hip statistics). The reconstruction of an animation from the features stays in JAX."""
+    (the slow and fast parts of the hip signal, the ``"timing"`` one through ``fdelta``, f_δ on the raw hip:
+    :class:`jaxcontact.torch.FdeltaExport`). The reconstruction of an animation from the features stays in JAX."""
 
     def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std,
-                 trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None,
-                 fdelta_hip_std=None):
+                 trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None):
         super().__init__()
         from ..transfer.model import CONTACT_DIALS, TRAJECTORY_DIALS
 
         if trajectory_dial not in TRAJECTORY_DIALS or contact_dial not in CONTACT_DIALS:
             raise ValueError(f"the dials must be one of {TRAJECTORY_DIALS} and {CONTACT_DIALS}, got "
                              f"{trajectory_dial!r} and {contact_dial!r}")
-        if contact_dial == "timing" and (fdelta is None or fdelta_hip_std is None):
-            raise ValueError("the 'timing' contact dial reads the gait through f_δ: pass fdelta and fdelta_hip_std")
+        if contact_dial == "timing" and fdelta is None:
+            raise ValueError("the 'timing' contact dial reads the gait through f_δ: pass fdelta")
         self.generator, self.manifold, self.fdelta = generator, manifold, fdelta
         self.trajectory_dial, self.contact_dial, self.slow_frames = trajectory_dial, contact_dial, int(slow_frames)
         for name, a in (("feature_mean", feature_mean), ("feature_std", feature_std), ("hip_std", hip_std),
                         ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
             self.register_buffer(name, _buffer(a))
-        if fdelta_hip_std is not None:
-            self.register_buffer("fdelta_hip_std", _buffer(fdelta_hip_std))
         # the gait fits are numpy constants: torch.compile calls them outside its graph (imported here, not
         # with the module: torch.compiler.disable loads torch._dynamo)
         self._gait_fits = torch.compiler.disable(_gait_fits) if contact_dial == "timing" else None
@@ -405,7 +402,7 @@ class Transfer(nn.Module):
     def _contact_probability(self, H):  # f_δ's smooth probability of a normalised hip, as fdelta.probability
         from ..nn.contact_net import SURROGATE_SLOPE
 
-        return torch.sigmoid(self.fdelta(H * self.hip_std / self.fdelta_hip_std) * SURROGATE_SLOPE)
+        return torch.sigmoid(self.fdelta.logits(H * self.hip_std) * SURROGATE_SLOPE)
 
     def _in_step(self, H0, hk, fast0, fastk, w, gait_change):
         """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""

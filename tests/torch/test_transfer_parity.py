@@ -228,7 +228,7 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
                 phase, amplitude = jax.jit(lambda h: gait_phase(probability(model.fdelta, h)))(
                     jnp.stack([*H0, jnp.asarray(ms[2][1])]))
                 assert float(amplitude.min()) > TIMING_MIN_AMPLITUDE and float((phase[:, -1] - phase[:, 0]).min()) >= 2 * np.pi
-    with pytest.raises(ValueError, match="pass fdelta and fdelta_hip_std"):
+    with pytest.raises(ValueError, match="reads the gait through f_δ: pass fdelta"):
         Transfer(*(None,) * 7, contact_dial="timing")
     tm = transfer_module(model)
     c = pair(motions[0])
