@@ -205,13 +205,13 @@ def row_manifold_train(name, repeats):
     return jrun, _torch_steps(tnet, opt, tloss)
 
 
-def _no_grad_calls(eager_fn, compiled_fn, *args):
-    """The torch side of an inference row: ``(eager, compiled)`` calls of the two functions on ``args``
-    without autograd."""
+def _no_grad_calls(eager_fn, compiled_fn, *args, **kwargs):
+    """The torch side of an inference row: ``(eager, compiled)`` calls of the two functions on ``args`` and
+    ``kwargs`` without autograd."""
     def call(fn):
         def run():
             with torch.no_grad():
-                fn(*args)
+                fn(*args, **kwargs)
         return run
 
     return call(eager_fn), call(compiled_fn)
@@ -321,8 +321,7 @@ def row_transfer(repeats, own_dials: bool = False):
     jm = [tuple(jnp.asarray(a) for a in m) for m in motions]
     tmod = transfer_module(model)
     tm = [tuple(torch.from_numpy(a) for a in m) for m in motions]
-    targs = (*tm, None, None, *weights.values())
-    return (lambda: jax_block(run(*jm))), _no_grad_calls(tmod, torch.compile(tmod), *targs)
+    return (lambda: jax_block(run(*jm))), _no_grad_calls(tmod, torch.compile(tmod), *tm, **weights)
 
 
 ROWS = {"fdelta-train": row_fdelta_train, "cpu-train": lambda r: row_manifold_train("cpu", r),

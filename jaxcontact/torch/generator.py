@@ -352,7 +352,7 @@ class Transfer(nn.Module):
     The dials are the model's: ``trajectory_dial = contact_dial = "code"`` is the paper's rule (z_s level by
     level, z_ct and z_tj interpolated); ``"path"``, ``"gait"`` and ``"timing"`` are this project's departures
     (the slow and fast parts of the hip signal, the ``"timing"`` one through ``fdelta``, f_δ on the raw hip:
-    :class:`jaxcontact.torch.FdeltaExport`). The reconstruction of an animation from the features stays in JAX."""
+    :class:`jaxcontact.torch.FdeltaExport`). The animation of the output: :func:`jaxcontact.torch.animation_module`."""
 
     def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std,
                  trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None):
