@@ -171,8 +171,12 @@ def _check_hip(h, frames=None):
 
 
 # ------------------------------------------------------------------------------ the operations
+# encode, decode, sample and project compile themselves (one program per model configuration and shapes): called
+# eagerly, op by op, the bundled manifold's encoder took 0.1 s a call instead of 4 ms; under an outer jit, vmap or
+# grad they are inlined as before.
 
 
+@jax.jit
 def encode(model: ManifoldModel, x, h=None):
     """Raw features ``(..., T, 12·J)`` (and the hip, used only when the config says so) → the posterior
     ``(mu, logvar)``, each ``(..., *latent_shape(T))``."""
@@ -188,6 +192,7 @@ def encode(model: ManifoldModel, x, h=None):
     return _batched(apply, f, jnp.broadcast_to(h, f.shape[:-1] + (3,)), core=(2, 2))
 
 
+@jax.jit
 def decode(model: ManifoldModel, z, h):
     """A latent ``z (..., *latent_shape(T))`` and a raw hip signal ``h (..., T, 3)`` → raw features
     ``(..., T, 12·J)``."""
@@ -201,6 +206,7 @@ def decode(model: ManifoldModel, z, h):
     return y.reshape(y.shape[:-2] + (12 * J,))
 
 
+@partial(jax.jit, static_argnames=("n",))
 def sample(model: ManifoldModel, h, n: int, rng):
     """``n`` motions per hip trajectory, z ~ N(0, I): ``h (T, 3)`` → ``(n, T, 12·J)``; ``h (B, T, 3)`` →
     ``(B, n, T, 12·J)``."""
@@ -215,6 +221,7 @@ def sample(model: ManifoldModel, h, n: int, rng):
     return out[0] if single else out
 
 
+@jax.jit
 def project(model: ManifoldModel, x, h):
     """Onto the manifold: ``decode(encode(x, h).mu, h)``, raw features ``(..., T, 12·J)``."""
     mu, _ = encode(model, x, h)

@@ -71,6 +71,10 @@ def test_clip_functions_compile_once_per_shape(model, walk):
     with count_compiles() as n:
         manifold.project_clip(model, feats[:150], hip[:150])
     assert n[0] == 0
+    # called eagerly, project (encode and decode inside it) is one program per shape, not op by op
+    with count_compiles() as n:
+        manifold.project(model, feats[:37], hip[:37])
+    assert n[0] <= 1, f"{n[0]} compilations"
     # the counter sees a function built anew on every call (as project_clip once did)
     with count_compiles() as n:
         for _ in range(2):

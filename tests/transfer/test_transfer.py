@@ -7,7 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import CLIPS, fresh_params, tree_allclose
+from helpers import CLIPS, count_compiles, fresh_params, tree_allclose
 
 from jaxcontact import fdelta as FD
 from jaxcontact import manifold as M
@@ -152,6 +152,11 @@ def test_transfer_clip_any_length_and_errors(tiny):
     F = 150  # not a multiple of the window: cross-faded windows
     feats, hip = transfer_clip(model, (clip.features[:F], clip.hip[:F]), (clip.features[50:], clip.hip[50:]))
     assert feats.shape == (F, 21, 12) and hip.shape == (F, 3) and np.isfinite(feats).all()
+    # called eagerly, transfer runs the program transfer_clip compiled for these shapes, whatever the weights
+    c, s = (clip.features[:64], clip.hip[:64]), (clip.features[50:114], clip.hip[50:114])
+    with count_compiles() as n:
+        outs = [transfer(model, c, s, s, s, style_weight=w, contact_weight=0.0, trajectory_weight=0.0) for w in (0.25, 0.75)]
+    assert n[0] == 0 and np.abs(np.asarray(outs[0].features) - np.asarray(outs[1].features)).max() > 1e-3
     with pytest.raises(ValueError, match="style_weight must be in"):
         transfer_clip(model, (clip.features, clip.hip), (clip.features, clip.hip), style_weight=1.5)
     with pytest.raises(ValueError, match="fewer than the model's 64-frame window"):
