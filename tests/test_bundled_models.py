@@ -103,3 +103,10 @@ def test_the_models_refuse_clips_of_no_frames_or_another_skeleton():
     for bad in ((0, 21, 12), (100, 10, 12), (100, 252)):
         with pytest.raises(ValueError, match=rf"the style classifier takes a clip's features \(F, 21, 12\) .*got \({bad[0]}, {bad[1]}"):
             clip_logits(clf, np.zeros(bad, np.float32))
+    from helpers import count_compiles
+
+    from jaxcontact.classifier.model import probabilities
+
+    with count_compiles() as n:  # called eagerly, the classifier is one program per shape, not op by op
+        p = probabilities(clf, np.zeros((3, clf.window, 21, 12), np.float32))
+    assert n[0] <= 1 and p.shape == (3, len(clf.labels)), n[0]

@@ -66,16 +66,21 @@ def _net_apply(model, x, **kw):
     return out.reshape(lead + out.shape[1:])
 
 
+# logits, embedding and probabilities compile themselves (one program per shape; inlined under an outer jit):
+# eagerly, op by op, the bundled classifier took 18 ms a window instead of 1.3 ms.
+@jax.jit
 def logits(model: StyleClassifier, features):
     """Physical feature windows ``(..., T, J, 12)`` → class logits ``(..., classes)``."""
     return _net_apply(model, classifier_input(model, features))
 
 
+@jax.jit
 def embedding(model: StyleClassifier, features):
     """The penultimate features ``(..., embedding)`` (what style FMD compares)."""
     return _net_apply(model, classifier_input(model, features), embed_only=True)
 
 
+@jax.jit
 def probabilities(model: StyleClassifier, features):
     """Physical feature windows ``(..., T, J, 12)`` → class probabilities ``(..., classes)`` (softmax)."""
     return jax.nn.softmax(logits(model, features), axis=-1)

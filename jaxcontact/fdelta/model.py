@@ -67,6 +67,9 @@ class ContactModel:
         save_bundle(path, self.params, meta)
 
 
+# logits, hard_probability, probability and predict compile themselves (one program per shape; inlined under an
+# outer jit, vmap or grad): eagerly, op by op, predict on a 195-frame walk took 18 ms a call instead of 0.4 ms.
+@jax.jit
 def logits(model: ContactModel, hip):
     """Raw hip signals ``(..., T, 3)`` → pre-activations ``(..., T, 2)`` (left, right)."""
     h = jnp.asarray(hip)
@@ -75,16 +78,19 @@ def logits(model: ContactModel, hip):
     return ContactNet(model.config).apply({"params": model.params}, h / jnp.asarray(model.hip_std, h.dtype))
 
 
+@jax.jit
 def hard_probability(model: ContactModel, hip):
     """The paper's contact probability: HardSigmoid of the logits, ``(..., T, 2)``."""
     return hard_sigmoid(logits(model, hip))
 
 
+@jax.jit
 def probability(model: ContactModel, hip):
     """The smooth contact probability σ(2·logit/3) ``(..., T, 2)``, differentiable everywhere."""
     return smooth_sigmoid(logits(model, hip))
 
 
+@jax.jit
 def predict(model: ContactModel, hip):
     """Contact states ``(..., T, 2)`` as booleans: the paper's HardSigmoid output above 0.5."""
     return logits(model, hip) > 0

@@ -71,6 +71,10 @@ def test_model_is_a_pytree_argument_of_jit_vmap_and_grad(model, walk):
         a = f(model, h)
         b = f(model, h2)
     assert n[0] == 1
+    with count_compiles() as n:  # called eagerly, one program per shape (not op by op), whatever the values
+        fdelta.predict(model, walk.hip[:41])
+        fdelta.predict(model, walk.hip[41:82])
+    assert n[0] <= 1, f"{n[0]} compilations"
     np.testing.assert_allclose(a, fdelta.probability(model, h), atol=1e-6)
     np.testing.assert_array_equal(a, b)
     hb = jnp.stack([h, h * 0.8, h * 1.2])
