@@ -18,9 +18,10 @@ from torch import nn
 
 from ..core.skeleton import tree_levels
 from ..representation.reconstruct import MODES
+from .representation import integrate_hip
 
 __all__ = ["Animation", "animation_module", "decode", "forward_kinematics", "global_to_local", "correct_bone_lengths",
-           "integrate_hip", "quat_mul", "quat_rotate", "quat_from_2axis", "quat_between", "unroll"]
+           "quat_mul", "quat_rotate", "quat_from_2axis", "quat_between", "unroll"]
 
 
 # ------------------------------------------------------------------------------ quaternions
@@ -164,20 +165,6 @@ def correct_bone_lengths(positions, parents, lengths):
 
 
 # ------------------------------------------------------------------------------ the reconstruction
-
-
-def integrate_hip(hip, start_pos=None, start_yaw=None):
-    """The paper's proj: hip ``(..., T, 3)`` → root positions ``(..., T, 3)`` (y = 0) and headings ``(..., T)``
-    from ``start_pos (..., 3)`` and ``start_yaw (...)`` (default: the origin, facing +Z)."""
-    w = hip[..., 2]
-    yaw = torch.cat([torch.zeros_like(w[..., :1]), torch.cumsum(w[..., :-1], dim=-1)], dim=-1)
-    if start_yaw is not None:
-        yaw = yaw + start_yaw[..., None]
-    step = quat_rotate(_from_yaw(yaw), torch.stack([hip[..., 0], torch.zeros_like(w), hip[..., 1]], dim=-1))
-    pos = torch.cat([torch.zeros_like(step[..., :1, :]), torch.cumsum(step[..., :-1, :], dim=-2)], dim=-2)
-    if start_pos is not None:
-        pos = pos + (start_pos * start_pos.new_tensor([1.0, 0.0, 1.0]))[..., None, :]
-    return pos, yaw
 
 
 def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child, mode: str = "velocity",
