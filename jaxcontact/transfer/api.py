@@ -192,7 +192,7 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
 
     It compiles itself, once per model configuration and window length (the weights are arguments, not
     constants): called eagerly, op by op, the bundled generator's transfer took 0.66 s a call after a first
-    call of 23 s, compiled 19 ms after 6 s. Under an outer ``jit``, ``vmap`` or ``grad`` it is inlined."""
+    call of 23 s, compiled 16–18 ms after 5.5 s (2 cores). Under an outer ``jit``, ``vmap`` or ``grad`` it is inlined."""
     for name, w in (("style_weight", style_weight), ("contact_weight", contact_weight),
                     ("trajectory_weight", trajectory_weight)):
         check_weight(name, w)
