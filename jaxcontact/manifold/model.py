@@ -172,7 +172,7 @@ def _check_hip(h, frames=None):
 
 # ------------------------------------------------------------------------------ the operations
 # encode, decode, sample and project compile themselves (one program per model configuration and shapes): called
-# eagerly, op by op, the bundled manifold's encoder took 0.1 s a call instead of 4 ms; under an outer jit, vmap or
+# eagerly, op by op, the bundled manifold's encoder took 0.1 s a call instead of 5 ms; under an outer jit, vmap or
 # grad they are inlined as before.
 
 
