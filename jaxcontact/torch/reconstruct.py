@@ -167,6 +167,25 @@ def correct_bone_lengths(positions, parents, lengths):
 # ------------------------------------------------------------------------------ the reconstruction
 
 
+def _check_setting(mode: str, drift_gain) -> None:
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if not 0.0 <= float(drift_gain) <= 1.0:
+        raise ValueError(f"drift_gain must be in [0, 1], got {drift_gain}")
+
+
+def _pulled_path(world, steps, k: float):
+    """p_0 = ŵ_0, p_{t+1} = (1 − k)(p_t + s_t) + k·ŵ_{t+1} for every frame at once: p_t = Σ_{i≤t} (1 − k)^{t−i} u_i
+    with u_0 = ŵ_0 and u_i = (1 − k)·s_{i−1} + k·ŵ_i, one product with the decay matrix (its powers are at most 1)."""
+    a = 1.0 - k
+    T = world.shape[-3]
+    u = torch.cat([world[..., :1, :, :], a * steps[..., :-1, :, :] + k * world[..., 1:, :, :]], dim=-3)
+    frames = torch.arange(T, device=world.device, dtype=world.dtype)
+    lag = frames[:, None] - frames[None, :]
+    decay = torch.where(lag >= 0, torch.tensor(a, dtype=world.dtype, device=world.device) ** lag.clamp(min=0), 0.0)
+    return torch.einsum("ti,...ijc->...tjc", decay, u)
+
+
 def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child, mode: str = "velocity",
            drift_gain: float = 0.0):
     """Physical features ``(..., T, J, 12)`` and hip ``(..., T, 3)`` → ``(local rotations (..., T, J, 4), root
@@ -174,10 +193,7 @@ def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, m
     (``mode`` one of rotation, position, velocity; ``drift_gain`` k the velocity mode's pull towards the
     predicted positions, 0 the paper's prefix sum). ``offsets (J, 3)`` in cm; ``main_child`` as
     :func:`jaxcontact.core.bodyparts.main_children` gives it."""
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    if not 0.0 <= float(drift_gain) <= 1.0:
-        raise ValueError(f"drift_gain must be in [0, 1], got {drift_gain}")
+    _check_setting(mode, drift_gain)
     J = len(parents)
     if features.shape[-2:] != (J, 12) or tuple(hip.shape) != tuple(features.shape[:-2]) + (3,):
         raise ValueError(f"features must be (..., T, {J}, 12) and hip (..., T, 3) with the same leading axes, got "
@@ -198,10 +214,7 @@ def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, m
                 world = world[..., :1, :, :] + torch.cat(
                     [torch.zeros_like(steps[..., :1, :, :]), torch.cumsum(steps[..., :-1, :, :], dim=-3)], dim=-3)
             else:  # each integrated step pulled towards the predicted position
-                path = [world[..., 0, :, :]]
-                for i in range(world.shape[-3] - 1):
-                    path.append((1.0 - k) * (path[-1] + steps[..., i, :, :]) + k * world[..., i + 1, :, :])
-                world = torch.stack(path, dim=-3)
+                world = _pulled_path(world, steps, k)
         world = correct_bone_lengths(world, parents, torch.linalg.norm(offsets, dim=-1))
         mc = np.asarray(main_child)
         has = torch.as_tensor(mc >= 0, device=f.device)[:, None]
@@ -223,10 +236,7 @@ class Animation(nn.Module):
 
     def __init__(self, offsets, parents, main_child, mode: str = "velocity", drift_gain: float = 0.0):
         super().__init__()
-        if mode not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-        if not 0.0 <= float(drift_gain) <= 1.0:
-            raise ValueError(f"drift_gain must be in [0, 1], got {drift_gain}")
+        _check_setting(mode, drift_gain)
         self.register_buffer("offsets", torch.as_tensor(np.asarray(offsets, np.float64)))  # cast to the inputs' dtype
         self.parents, self.main_child = tuple(int(p) for p in parents), tuple(int(c) for c in main_child)
         self.mode, self.drift_gain = mode, float(drift_gain)
