@@ -78,6 +78,16 @@ def check_weight(name: str, w) -> None:
         raise ValueError(f"{name} must be in [0, 1], got {w}")
 
 
+def _checked_weights(numbers_only: bool, **weights) -> dict:
+    """The three dial weights by name, each checked with :func:`check_weight`; with ``numbers_only`` an
+    array or a tracer is refused too (whole clips are cut into windows in Python)."""
+    for name, w in weights.items():
+        if numbers_only and not isinstance(w, (int, float, np.floating, np.integer)):
+            raise TypeError(f"{name} must be a number, got {type(w).__name__}")
+        check_weight(name, w)
+    return weights
+
+
 def lerp_codes(a, b, w):
     """``(1 − w)·a + w·b`` over matching pytrees of codes."""
     return jax.tree_util.tree_map(lambda x, y: (1.0 - w) * x + w * y, a, b)
@@ -193,11 +203,9 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     It compiles itself, once per model configuration and window length (the weights are arguments, not
     constants): called eagerly, op by op, the bundled generator's transfer took 0.66 s a call after a first
     call of 23 s, compiled 16–18 ms after 5.5 s (2 cores). Under an outer ``jit``, ``vmap`` or ``grad`` it is inlined."""
-    for name, w in (("style_weight", style_weight), ("contact_weight", contact_weight),
-                    ("trajectory_weight", trajectory_weight)):
-        check_weight(name, w)
-    return _transfer_jit(model, content, style, contact, trajectory, style_weight=style_weight,
-                         contact_weight=contact_weight, trajectory_weight=trajectory_weight)
+    weights = _checked_weights(False, style_weight=style_weight, contact_weight=contact_weight,
+                               trajectory_weight=trajectory_weight)
+    return _transfer_jit(model, content, style, contact, trajectory, **weights)
 
 
 def _transfer(model: TransferModel, content, style, contact, trajectory, *, style_weight, contact_weight,
@@ -254,11 +262,8 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
     ``features`` and ``hip``) of at least one window → ``(features (F_c, J, 12), hip (F_c, 3))`` as numpy,
     with F_c the content's length (see the module docstring for how the windows are paired)."""
     T = model.window
-    for name, w in (("style_weight", style_weight), ("contact_weight", contact_weight),
-                    ("trajectory_weight", trajectory_weight)):
-        if not isinstance(w, (int, float, np.floating, np.integer)):
-            raise TypeError(f"{name} must be a number, got {type(w).__name__}")
-        check_weight(name, w)
+    weights = _checked_weights(True, style_weight=style_weight, contact_weight=contact_weight,
+                               trajectory_weight=trajectory_weight)
     motions = {"content": content, "style": style, "contact": contact if contact is not None else style,
                "trajectory": trajectory if trajectory is not None else style}
     wins = {}
@@ -271,8 +276,7 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
             raise ValueError(f"the {name} motion has {len(h)} frames, fewer than the model's {T}-frame window")
         wins[name] = w
     # plain floats: traced (one program for every value), as a user's jax.jit(transfer) sees them
-    weights = dict(style_weight=float(style_weight), contact_weight=float(contact_weight),
-                   trajectory_weight=float(trajectory_weight))
+    weights = {name: float(w) for name, w in weights.items()}
     feats, hips = [], []
     for k, (s, cw) in enumerate(wins["content"]):
         pick = {n: wins[n][k % len(wins[n])][1] for n in ("style", "contact", "trajectory")}

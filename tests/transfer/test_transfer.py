@@ -159,6 +159,10 @@ def test_transfer_clip_any_length_and_errors(tiny):
     assert n[0] == 0 and np.abs(np.asarray(outs[0].features) - np.asarray(outs[1].features)).max() > 1e-3
     with pytest.raises(ValueError, match="style_weight must be in"):
         transfer_clip(model, (clip.features, clip.hip), (clip.features, clip.hip), style_weight=1.5)
+    with pytest.raises(ValueError, match="trajectory_weight must be in"):
+        transfer(model, c, s, trajectory_weight=-0.25)
+    with pytest.raises(TypeError, match="contact_weight must be a number, got ArrayImpl"):
+        transfer_clip(model, (clip.features, clip.hip), (clip.features, clip.hip), contact_weight=jnp.float32(0.5))
     with pytest.raises(ValueError, match="fewer than the model's 64-frame window"):
         transfer_clip(model, (clip.features, clip.hip), (clip.features[:40], clip.hip[:40]))
     with pytest.raises(ValueError, match="multiple of 8"):
