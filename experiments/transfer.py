@@ -10,6 +10,8 @@
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
     python experiments/transfer.py gait [--run cpu] [--pairs 256] [--split test] [--lock-feet L]   # gait by style; where Fv is
     python experiments/transfer.py root-path [--run cpu] [--pairs 256] [--split test]   # XZ from the hip and re-estimated from the body
+    python experiments/transfer.py zswap [--run R] [--manifold W] [--pairs 256] [--split test] [--drift-gain K]
+        # the z-swap alone, through R's manifold or W: zswap/zswap_<split>[_<pairs>][_k<K>][_manifold-<name>].json
     python experiments/transfer.py bundle [--run cpu]          # export both into the package with their cards
     python experiments/transfer.py recard [--run R] [--trajectory-dial path] [--contact-dial timing]   # the bundled generator's card from R's eval_test.json
 
@@ -141,13 +143,20 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
+def _manifold_tag(path) -> str:
+    """A manifold's name in file names: a file's stem, a workdir's whole name (which may hold a dot, as in
+    ``sequence-cpu-prior-rows-0.25``)."""
+    p = Path(path)
+    return p.stem if p.suffix == ".msgpack" else p.name
+
+
 def _variant(args) -> tuple[str, str]:
     """(command-line flags, file-name suffix) of the options that change what an evaluation measures."""
     flags, suffix = "", ""
     if getattr(args, "drift_gain", None) is not None:
         flags, suffix = flags + f" --drift-gain {args.drift_gain:g}", suffix + f"_k{args.drift_gain:g}"
     if getattr(args, "manifold", None) is not None:
-        flags, suffix = flags + f" --manifold {args.manifold}", suffix + f"_manifold-{Path(args.manifold).stem}"
+        flags, suffix = flags + f" --manifold {args.manifold}", suffix + f"_manifold-{_manifold_tag(args.manifold)}"
     if getattr(args, "project", False):
         flags, suffix = flags + " --project", suffix + "_projected"
     if getattr(args, "lock_feet", None) is not None:
@@ -184,6 +193,26 @@ def cmd_eval(args):
         for f, r in res[exp].items():
             print(f"{exp:10s} {f}: " + "  ".join(f"{k} {v:.3f}" for k, v in r.items() if isinstance(v, float)))
     print("zswap     1.0: " + "  ".join(f"{k} {v:.3f}" for k, v in res["zswap"].items() if isinstance(v, float)))
+
+
+def cmd_zswap(args):
+    """The z-swap alone (no generator: the style motion's μ decoded with the content's hip) on the usual
+    pairs, through the generator's manifold or another (``--manifold``, a workdir or a file): what that
+    manifold gives by itself, whatever generator is trained through it. The generator named by ``--run``
+    only carries the manifold; none of its outputs are computed."""
+    from jaxcontact.transfer.evaluate import evaluate_transfer
+
+    ds = _dataset()
+    model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
+    flags, suffix = _variant(args)
+    t0 = time.time()
+    res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, experiments=())
+    out = {"command": f"python experiments/transfer.py zswap --run {args.run} --pairs {args.pairs} --split {args.split}" + flags,
+           "manifold": args.manifold or f"the one {args.run} was trained with",
+           **{k: res[k] for k in ("pairs", "split", "seed", "mode", "drift_gain", "window", "labels")},
+           "zswap": res["zswap"], "seconds": round(time.time() - t0, 1)}
+    print("zswap: " + "  ".join(f"{k} {v:.3f}" for k, v in res["zswap"].items() if isinstance(v, float)))
+    write_json(run_dir("transfer", "zswap") / f"zswap_{args.split}{_pairs_suffix(args)}{suffix}.json", out)
 
 
 def cmd_dials(args):
@@ -740,7 +769,7 @@ def main():
     s.add_argument("--run", default="cpu-residual-then-style")
     s.add_argument("--pairs", type=int, default=64)
     s.add_argument("--seed", type=int, default=0)
-    for name in ("eval", "dials", "per-style", "feet", "gait", "root-path"):
+    for name in ("eval", "dials", "per-style", "feet", "gait", "root-path", "zswap"):
         s = sub.add_parser(name)
         s.add_argument("--run", default="cpu")
         s.add_argument("--pairs", type=int, default=64 if name == "dials" else 256)
@@ -754,6 +783,8 @@ def main():
             s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"),
                            help="lock the outputs' feet by IK on f_δ(H) of the output or on the content's contacts "
                                 "(the post-process the paper compares against, its Table 4; not its method)")
+        if name == "zswap":
+            continue
         s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, default="code",
                        help="what the trajectory weight interpolates: the paper's trajectory code (the default, whatever "
                             "the generator's file carries), or the hip's slow part (a departure, the bundled file's)")
@@ -767,7 +798,8 @@ def main():
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")
     args = ap.parse_args()
     {"classifier": cmd_classifier, "probe": cmd_probe, "eval": cmd_eval, "dials": cmd_dials, "per-style": cmd_per_style,
-     "feet": cmd_feet, "gait": cmd_gait, "root-path": cmd_root_path, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select}[args.cmd](args)
+     "feet": cmd_feet, "gait": cmd_gait, "root-path": cmd_root_path, "bundle": cmd_bundle, "recard": cmd_recard, "lock-select": cmd_lock_select,
+     "zswap": cmd_zswap}[args.cmd](args)
 
 
 if __name__ == "__main__":
