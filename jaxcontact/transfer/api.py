@@ -72,9 +72,12 @@ class Transferred(NamedTuple):
     z: jax.Array
 
 
+_NUMBER = (int, float, np.floating, np.integer)  # a concrete weight (not an array or a tracer)
+
+
 def check_weight(name: str, w) -> None:
     """A concrete weight outside [0, 1] is an error (traced weights are not checked)."""
-    if isinstance(w, (int, float, np.floating, np.integer)) and not 0.0 <= float(w) <= 1.0:
+    if isinstance(w, _NUMBER) and not 0.0 <= float(w) <= 1.0:
         raise ValueError(f"{name} must be in [0, 1], got {w}")
 
 
@@ -82,7 +85,7 @@ def _checked_weights(numbers_only: bool, **weights) -> dict:
     """The three dial weights by name, each checked with :func:`check_weight`; with ``numbers_only`` an
     array or a tracer is refused too (whole clips are cut into windows in Python)."""
     for name, w in weights.items():
-        if numbers_only and not isinstance(w, (int, float, np.floating, np.integer)):
+        if numbers_only and not isinstance(w, _NUMBER):
             raise TypeError(f"{name} must be a number, got {type(w).__name__}")
         check_weight(name, w)
     return weights
@@ -262,8 +265,9 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
     ``features`` and ``hip``) of at least one window → ``(features (F_c, J, 12), hip (F_c, 3))`` as numpy,
     with F_c the content's length (see the module docstring for how the windows are paired)."""
     T = model.window
-    weights = _checked_weights(True, style_weight=style_weight, contact_weight=contact_weight,
-                               trajectory_weight=trajectory_weight)
+    # plain floats: traced (one program for every value), as a user's jax.jit(transfer) sees them
+    weights = {name: float(w) for name, w in _checked_weights(True, style_weight=style_weight, contact_weight=contact_weight,
+                                                               trajectory_weight=trajectory_weight).items()}
     motions = {"content": content, "style": style, "contact": contact if contact is not None else style,
                "trajectory": trajectory if trajectory is not None else style}
     wins = {}
@@ -275,8 +279,6 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
         if w is None:
             raise ValueError(f"the {name} motion has {len(h)} frames, fewer than the model's {T}-frame window")
         wins[name] = w
-    # plain floats: traced (one program for every value), as a user's jax.jit(transfer) sees them
-    weights = {name: float(w) for name, w in weights.items()}
     feats, hips = [], []
     for k, (s, cw) in enumerate(wins["content"]):
         pick = {n: wins[n][k % len(wins[n])][1] for n in ("style", "contact", "trajectory")}
