@@ -14,6 +14,17 @@ class UsageError(ValueError):
     """An argument's value is out of range or contradicts another argument (exit status 2)."""
 
 
+def check_output(path, flag: str = "-o") -> None:
+    """An output file's folder must exist and the path must not be a folder (checked before any work)."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{flag} {p}: is a folder; give a file name")
+    if not p.parent.is_dir():
+        raise UsageError(f"{flag} {p}: the folder {p.parent} does not exist (output folders are not created)")
+
+
 def check_drift_gain(gain) -> None:
     """``--drift-gain`` (None: the model's own) must be in [0, 1]."""
     if gain is not None and not 0.0 <= gain <= 1.0:
@@ -44,6 +55,8 @@ EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
+MODE_HELP = "how features become joint rotations (default velocity, the paper's)"
+PAPER_RULES_HELP = "the paper's inference rules: drift gain 0, velocity reconstruction (refused beside --drift-gain and --mode)"
 DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
               "(default: the manifold's own setting; 0 is the paper's rule)")
 
@@ -260,8 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dataset", choices=DATASET_NAMES)
     s.add_argument("--split", choices=("all", "train", "test"), default="all")
     s.add_argument("--samples", type=int, default=20)
-    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_lazy("models", "cmd_eval_manifold"))
 
@@ -271,16 +285,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, metavar="DIR", help="folder for the BVH files (created if absent)")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.set_defaults(func=_lazy("models", "cmd_sample"))
 
     s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
     s.add_argument("file")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
-    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.add_argument("--speed", type=float, default=1.0, metavar="S", help="scale the hip's ground speed by S (turns kept)")
     s.add_argument("--hip-from", metavar="OTHER.bvh", help="decode along another motion's hip signal")
     s.set_defaults(func=_lazy("models", "cmd_project"))
@@ -304,8 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-steps", type=int, default=EDIT_MAX_STEPS)
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
-    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
+    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.add_argument("--json", action="store_true", help="keys: status, steps, loss_before, loss_after, seconds, "
                    "target_precision, target_recall, label_precision, label_recall, xz_cm, agreement, reached")
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
-from . import UsageError, check_drift_gain
+from . import UsageError, check_drift_gain, check_output
 from .data import build_dataset, replace_checked, run_training, saved_data_config, training_start
-from .motion import load_clip, model_clip
 from .progress import print_result
+from .rules import rule_flags, rules_of
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
            "cmd_project", "cmd_edit_contacts", "cmd_export"]
@@ -79,140 +80,148 @@ def cmd_train_manifold(args) -> int:
                          ("loss", "reconstruction", "kl", "velocity_drift", "foot_contact"), init_from=start)
 
 
-def _manifold_and_gain(args):
-    """The manifold of ``--checkpoint`` and the drift gain to reconstruct with (``--drift-gain``, checked
-    before anything loads, else the model's own)."""
-    from ..manifold import load
-
-    check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint)
-    return model, (model.drift_gain if args.drift_gain is None else args.drift_gain)
-
-
 def cmd_eval_manifold(args) -> int:
-    from ..manifold import evaluate_manifold
+    from ..manifold import evaluate_manifold, load
 
     if args.samples < 1:
         raise UsageError(f"--samples must be at least 1, got {args.samples}")
-    model, gain = _manifold_and_gain(args)
+    rule_flags(args)
+    model = load(args.checkpoint)
+    rules = rules_of(args, model)
     ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
-    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=args.mode, drift_gain=gain)
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=rules.mode,
+                            drift_gain=rules.drift_gain)
     print_result(res, args.json, width=30)
     return 0
 
 
-def _write_decoded(clip, original, model, features, path, mode, drift_gain=0.0, hip=None):
-    """Reconstruct decoded features (along ``hip``, default the clip's own) and write them to ``path`` on the
-    ``original`` file's whole skeleton (its static root and any joints the model lacks keep the file's own
-    animation); return the written motion."""
-    from ..io.bvh import save_bvh
-    from ..manifold import decoded_motion
-    from ..representation.prepare import onto_skeleton
-
-    motion = onto_skeleton(original, decoded_motion(model, clip, features, hip, mode, drift_gain))
-    save_bvh(path, motion)
-    return motion
-
-
 def cmd_sample(args) -> int:
-    import jax
-
-    from ..manifold import sample_clip
+    from ..io.bvh import save_bvh
+    from ..manifold import load
+    from ..pipeline import sample_motion
 
     if args.n < 1:
         raise UsageError(f"-n must be at least 1, got {args.n}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out}: exists and is not a folder")
-    model, gain = _manifold_and_gain(args)
-    clip, original = model_clip(args.hip_from, model)
-    samples = sample_clip(model, clip.hip, args.n, jax.random.PRNGKey(args.seed))
+        raise UsageError(f"--out {out}: exists and is not a folder")
+    rule_flags(args)
+    model = load(args.checkpoint)
+    motions = sample_motion(args.hip_from, args.n, seed=args.seed, rules=rules_of(args, model), model=model)
     out.mkdir(parents=True, exist_ok=True)
     stem = Path(args.hip_from).name.split(".")[0]
-    for k in range(args.n):
-        _write_decoded(clip, original, model, samples[k], out / f"{stem}_sample{k:02d}.bvh", args.mode, gain)
+    for k, motion in enumerate(motions):
+        save_bvh(out / f"{stem}_sample{k:02d}.bvh", motion)
     print(f"{args.n} motions following the hip of {args.hip_from} written to {out}")
     return 0
 
 
 def cmd_project(args) -> int:
-    from ..control import decode_along_jit, replace_hip, scale_speed
-    from ..manifold import project_clip
+    from ..io.bvh import save_bvh
+    from ..manifold import load
+    from ..pipeline import project_motion
 
-    if args.speed <= 0:
-        raise UsageError(f"--speed must be positive, got {args.speed}")
-    model, gain = _manifold_and_gain(args)
-    clip, original = model_clip(args.file, model)
-    hip = clip.hip
-    if args.hip_from:
-        hip = np.asarray(replace_hip(hip, load_clip(args.hip_from).hip))
-    hip = np.asarray(scale_speed(hip, args.speed)) if args.speed != 1 else hip
-    if args.hip_from or args.speed != 1:  # the clip's own latents, decoded along the new hip
-        feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
-    else:
-        feats = project_clip(model, clip.features, clip.hip)
-    _write_decoded(clip, original, model, feats, args.output, args.mode, gain, hip=hip)
+    if not (math.isfinite(args.speed) and args.speed > 0):
+        raise UsageError(f"--speed must be a finite number > 0, got {args.speed}")
+    rule_flags(args)
+    check_output(args.output)
+    model = load(args.checkpoint)
+    rules = rules_of(args, model)
+    motion = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, rules=rules, model=model)
+    save_bvh(args.output, motion)
     how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
-    print(f"{args.output}: {args.file} projected onto the manifold{how} ({args.mode}-based reconstruction)")
+    print(f"{args.output}: {args.file} projected onto the manifold{how} ({rules.mode}-based reconstruction)")
     return 0
 
 
 def cmd_edit_contacts(args) -> int:
-    """Eq. 6: new footsteps without a reference motion."""
-    import time
+    """Eq. 6: new footsteps without a reference motion, judged on the written animation."""
+    import functools
+    import sys
 
     from .. import control, fdelta
-    from ..metrics import contact_precision_recall, trajectory_error
+    from ..io.bvh import load_bvh, save_bvh
+    from ..manifold import load
+    from ..pipeline import edit_motion
     from ..representation.clip import encode_motion
+    from .progress import StageProgress
 
-    if args.lam < 0 or args.sigma < 0:
-        raise UsageError(f"--lam and --sigma must be >= 0, got {args.lam}, {args.sigma}")
-    model, gain = _manifold_and_gain(args)
-    f = fdelta.load(args.contact_checkpoint)
-    clip, original = model_clip(args.file, model)
-    base = clip.contacts.astype(np.float32)
-    if args.contacts:
-        target = control.load_pattern(args.contacts, frames=clip.num_frames)
-    elif args.switch_legs:
-        target = control.switch_legs(base)
-    else:
-        if args.add_steps < 1:
-            raise UsageError(f"--add-steps must be at least 1, got {args.add_steps}")
-        target = control.add_steps(base, args.add_steps)
-    t0 = time.perf_counter()
-    if args.smoothing < 0:
-        raise UsageError(f"--smoothing must be >= 0, got {args.smoothing}")
+    for name in ("lam", "sigma", "smoothing"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v >= 0):
+            raise UsageError(f"--{name} must be a finite number >= 0, got {v}")
     if args.start == "shift" and args.smoothing == 0:
         raise UsageError("--start shift needs --smoothing > 0; the paper's per-frame problem starts from the input (--start input)")
-    feats, h_hat, predicted, rep = control.edit_contacts(model, f, clip.features, clip.hip, target, args.lam,
-                                                         args.sigma, smoothing=args.smoothing, start=args.start,
-                                                         solver=args.solver, max_steps=args.max_steps)
-    feats = np.asarray(feats)
-    seconds = time.perf_counter() - t0
-    motion = _write_decoded(clip, original, model, feats, args.output, args.mode, gain, hip=np.asarray(h_hat))
-    written = encode_motion(motion, clip.profile, source=str(args.output))
-    tgt = [target.astype(bool)]
-    c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
-    c_lab = contact_precision_recall([written.contacts], tgt)
-    xz, _ = trajectory_error(written.encoded.root_pos, written.encoded.root_yaw, clip.encoded.root_pos, clip.encoded.root_yaw)
-    name = control.RESULT_NAMES[int(rep.result)]
-    if not bool(rep.reached) and int(rep.result) == 0:
-        name = f"the solver stopped where f_δ agrees with the pattern on {float(rep.agreement):.0%} of frames"
-    status = "converged" if bool(rep.converged) else f"not converged: {name}"
-    report = {"status": status, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
-              "loss_after": float(rep.loss_after), "seconds": round(seconds, 3), "agreement": float(rep.agreement),
-              "reached": bool(rep.reached),
-              "target_precision": c_pred.precision, "target_recall": c_pred.recall,
-              "label_precision": c_lab.precision, "label_recall": c_lab.recall, "xz_cm": xz,
-              "lam": args.lam, "sigma": args.sigma, "smoothing": args.smoothing, "start": args.start, "solver": args.solver,
-              "output": str(args.output)}
-    print_result(report, args.json, width=18)
-    if not bool(rep.converged):
-        import sys
-
-        print(f"jaxcontact: the solve did not converge ({name}); {args.output} holds its last iterate", file=sys.stderr)
+    if args.max_steps < 1:
+        raise UsageError(f"--max-steps must be at least 1, got {args.max_steps}")
+    if args.add_steps is not None and args.add_steps < 1:
+        raise UsageError(f"--add-steps must be at least 1, got {args.add_steps}")
+    rule_flags(args)
+    check_output(args.output)
+    motion = load_bvh(args.file)
+    model = load(args.checkpoint)
+    rules = rules_of(args, model)
+    f = fdelta.load(args.contact_checkpoint)
+    frames = encode_motion(motion, model.profile, source=args.file).num_frames
+    if frames < model.window:
+        raise UsageError(f"{args.file}: {frames} frames at 30 fps; a contact edit needs at least the manifold's "
+                         f"{model.window}-frame window ({model.window / 30:.2f} s)")
+    if args.contacts:
+        try:
+            contacts = control.load_pattern(args.contacts, frames=frames)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+    elif args.switch_legs:
+        contacts = control.switch_legs
+    else:
+        contacts = functools.partial(control.add_steps, n=args.add_steps)
+    bar = StageProgress()
+    try:
+        edited, res = edit_motion(motion, contacts, lam=args.lam, sigma=args.sigma, smoothing=args.smoothing,
+                                  start=args.start, solver=args.solver, max_steps=args.max_steps, rules=rules,
+                                  model=model, fdelta=f, progress=bar, source=args.file)
+    finally:
+        bar.close()
+    save_bvh(args.output, edited)
+    report = {"events": f"{res.events_realised} of {len(res.events)} requested contact events in the written "
+              f"animation (within {res.tolerance} frames)", **res.to_dict(), "output": str(args.output)}
+    if args.json:
+        print_result(report, True)
+    else:
+        print_edit(report)
+    if res.realised and not res.solver["converged"]:
+        print(f"jaxcontact: every requested contact event is in {args.output}, though the solver stopped short "
+              f"({res.solver['status']})", file=sys.stderr)
+    if not res.realised:
+        missed = "; ".join(f"{e.change} {e.leg} {e.kind} at frame {e.frame}" for e in res.missed())
+        print(f"jaxcontact: the edit is not realised in {args.output}: {len(res.missed())} of {len(res.events)} "
+              f"requested contact events are not in its animation ({missed}); the solver: {res.solver['status']}",
+              file=sys.stderr)
         return 1
     return 0
+
+
+def print_edit(report: dict) -> None:
+    """The edit's report as lines: the verdict, each requested event, the baselines, the solve."""
+    print(f"  realised             {report['realised']}  ({report['events']})")
+    found = {(r["change"], r["leg"], r["kind"], r["frame"]): r for r in report["realised_events"]}
+    for e in report["requested_events"]:
+        r = found.get((e["change"], e["leg"], e["kind"], e["frame"]))
+        where = "" if r is None or r["found"] is None else f" (written at frame {r['found']})"
+        print(f"    {e['change']:<6} {e['leg']:<5} {e['kind']:<10} frame {e['frame']:>4}  "
+              f"{'realised' + where if r else 'NOT realised'}")
+    fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+    print(f"  labels P / R         {fmt(report['label_precision'])} / {fmt(report['label_recall'])}  (the written "
+          "animation against the pattern)")
+    print(f"  f_δ(ĥ) P / R         {fmt(report['target_precision'])} / {fmt(report['target_recall'])}")
+    for name, b in report["baselines"].items():
+        print(f"  baseline {name:<11} {b['events_realised']} of {len(report['requested_events'])} events; labels P / R "
+              f"{fmt(b['label_precision'])} / {fmt(b['label_recall'])}")
+    print(f"  path from input      mean {report['path_mean_cm']:.2f} cm, max {report['path_max_cm']:.2f} cm")
+    sv = report["solver"]
+    print(f"  solver               {sv['status']} after {sv['steps']} steps; f_δ agrees on {sv['agreement']:.0%} of frames")
+    print(f"  seconds              {report['seconds']:.2f}")
+    print(f"  output               {report['output']}")
 
 
 def cmd_export(args) -> int:

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ..io.bvh import load_bvh
-from . import UsageError
+from . import UsageError, check_output
 
-__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "cmd_render", "load_clip", "model_clip", "motion_info"]
+__all__ = ["cmd_info", "cmd_contacts", "cmd_reconstruct", "cmd_render", "load_clip", "motion_info"]
 
 
 def motion_info(path: str) -> dict:
@@ -62,54 +62,6 @@ def load_clip(path, dataset=None):
     return encode_motion(load_bvh(path), dataset, source=str(path))
 
 
-def model_clip(path, manifold, role: str | None = None, min_frames: int | None = None):
-    """A BVH file as a :class:`~jaxcontact.Clip` on ``manifold``'s skeleton profile, and its original motion. A
-    clip on another skeleton is an error naming the file (and its ``role``), both skeletons and the joints that
-    differ; with ``min_frames``, so is a shorter clip (at 30 fps). Joints the model lacks that hang below its
-    joints with only such joints under them (fingers, props) are left out of the clip (the commands write
-    them back from the file with :func:`~jaxcontact.representation.prepare.onto_skeleton`); one between the
-    model's joints is an error."""
-    from ..representation.clip import encode_motion
-
-    motion = load_bvh(path)
-    clip = encode_motion(motion, manifold.profile, source=str(path))
-    what_file = f"{path} ({role})" if role else f"{path}"
-    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
-    extra = [n for n in have if n not in want]
-    lacking = [n for n in want if n not in have]
-    between = _between(clip.motion.skeleton, set(extra))
-    in_order = tuple(n for n in have if n in want) == want
-    if extra and not lacking and not between and in_order:
-        # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip
-        # here, and written back from the file by onto_skeleton
-        clip = encode_motion(motion, manifold.profile, joints=want, source=str(path))
-    elif have != want:
-        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
-                                     f"model joints missing: {lacking}" if lacking else "",
-                                     f"{between} lie between the model's joints, so they cannot be left out"
-                                     if between else "",
-                                     "the model's joints come in another order" if not lacking and not in_order
-                                     else "") if x)
-        raise ValueError(f"{what_file}: its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
-                         f"model's ({manifold.profile}, {len(want)} joints): {what}")
-    if min_frames is not None and clip.num_frames < min_frames:
-        raise ValueError(f"{what_file}: {clip.num_frames} frames at 30 fps, fewer than the model's "
-                         f"{min_frames}-frame window")
-    return clip, motion
-
-
-def _between(skeleton, extra: set) -> list[str]:
-    """The joints of ``extra`` with a joint outside ``extra`` below them (so not a subtree of their own)."""
-    out = []
-    for j, name in enumerate(skeleton.names):
-        p = skeleton.parents[j]
-        while name not in extra and p >= 0:  # every ancestor of a model joint must be a model joint
-            if skeleton.names[p] in extra and skeleton.names[p] not in out:
-                out.append(skeleton.names[p])
-            p = skeleton.parents[p]
-    return out
-
-
 def cmd_contacts(args) -> int:
     clip = load_clip(args.file, args.dataset)
     c = clip.contacts.astype(int)
@@ -145,6 +97,7 @@ def cmd_lock_feet(args) -> int:
 
     if args.half_life < 0 or args.leash <= 0:
         raise UsageError(f"--half-life must be >= 0 and --leash positive, got {args.half_life:g} and {args.leash:g}")
+    check_output(args.output)
     original = load_bvh(args.file)
     clip = load_clip(args.file, args.dataset)
     held = clip.contacts
@@ -176,6 +129,7 @@ def cmd_render(args) -> int:
     kind = out.suffix.lower()
     if kind not in (".gif", ".png", ".mp4"):
         raise UsageError(f"-o {out}: write a .gif, .mp4 (animations) or .png (film strip)")
+    check_output(out)
     if args.every is not None and args.every < 1:
         raise UsageError(f"--every must be at least 1, got {args.every}")
     if args.fps <= 0:
@@ -210,6 +164,7 @@ def cmd_reconstruct(args) -> int:
     from ..representation.clip import decode_clip, encode_motion
     from ..representation.prepare import onto_skeleton
 
+    check_output(args.output)
     original = load_bvh(args.file)
     clip = encode_motion(original, args.dataset, source=str(args.file))
     out = decode_clip(clip, args.mode)

@@ -8,11 +8,14 @@ __all__ = ["StageProgress", "StepReporter", "print_result"]
 
 
 def print_result(result: dict, as_json: bool, width: int = 20) -> None:
-    """A command's result: one JSON line, or one ``key value`` line per entry."""
+    """A command's result: one line of valid JSON (``null`` for a non-finite number), or one ``key value`` line
+    per entry."""
     import json
 
+    from ..core.checks import json_safe
+
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(json_safe(result), allow_nan=False))
     else:
         for k, v in result.items():
             print(f"  {k:<{width}} {v}")

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 
-from . import UsageError, check_drift_gain
+from . import UsageError, check_output
 from .data import build_dataset, run_training, replace_checked, training_start
+from .rules import rule_flags, rules_of
 
-__all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer", "transfer_inputs"]
+__all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer"]
 
 
 def cmd_train_transfer(args) -> int:
@@ -90,65 +91,33 @@ def cmd_train_style_classifier(args) -> int:
     return 0
 
 
-def transfer_inputs(path, manifold, role: str):
-    """A BVH file as a :class:`~jaxcontact.Clip` on the model's skeleton, and its original motion; a clip
-    on another skeleton or shorter than one window is an error that names the file and both skeletons."""
-    from .motion import model_clip
-
-    return model_clip(path, manifold, role, min_frames=manifold.window)
-
-
-def paper_rules(args) -> None:
-    """``--paper-rules``: the paper's inference rules (drift gain 0, the code dials), refused beside any of the
-    three flags it sets."""
-    if not getattr(args, "paper_rules", False):
-        return
-    given = [f for f, v in (("--drift-gain", args.drift_gain), ("--trajectory-dial", args.trajectory_dial),
-                            ("--contact-dial", args.contact_dial)) if v is not None]
-    if given:
-        raise UsageError(f"--paper-rules sets {', '.join(given)} itself (drift gain 0, the code dials); give one or the other")
-    args.drift_gain, args.trajectory_dial, args.contact_dial = 0.0, "code", "code"
-
-
 def cmd_transfer(args) -> int:
     from ..io.bvh import save_bvh
-    from ..manifold import decoded_motion
+    from ..pipeline import DialWeights, transfer_motion
     from ..representation.clip import encode_motion
-    from ..representation.prepare import onto_skeleton
     from ..transfer import load
-    from ..transfer.api import transfer_clip
     from .progress import print_result
 
     for name in ("style_weight", "contact_weight", "trajectory_weight"):
         w = getattr(args, name)
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
-    paper_rules(args)
-    check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
-    m = model.manifold
-    content, original = transfer_inputs(args.content, m, "content")
-    style, _ = transfer_inputs(args.style, m, "style")
-    contact = transfer_inputs(args.contact, m, "contact")[0] if args.contact else None
-    trajectory = transfer_inputs(args.trajectory, m, "trajectory")[0] if args.trajectory else None
-    pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
-    feats, hip = transfer_clip(model, pair(content), pair(style), pair(contact), pair(trajectory),
-                               style_weight=args.style_weight, contact_weight=args.contact_weight,
-                               trajectory_weight=args.trajectory_weight)
-    motion = decoded_motion(m, content, feats, hip, "velocity", m.drift_gain)
-    if args.lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
-        from ..transfer.api import lock_output_feet
-
-        motion = lock_output_feet(model, content, motion, hip)
-    motion = onto_skeleton(original, motion)
+    rule_flags(args)
+    check_output(args.output)
+    model = load(args.checkpoint)
+    rules = rules_of(args, model)
+    motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
+                             weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
+                             rules=rules, model=model, lock_feet=args.lock_feet)
     save_bvh(args.output, motion)
-    written = encode_motion(motion, m.profile, source=str(args.output))
+    written = encode_motion(motion, model.manifold.profile, source=str(args.output))
     stance = written.contacts.mean(axis=0)
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
-              "trajectory_weight": args.trajectory_weight, "drift_gain": float(m.drift_gain), "trajectory_dial": model.trajectory_dial,
-              "contact_dial": model.contact_dial, "feet_locked": bool(args.lock_feet)}
+              "trajectory_weight": args.trajectory_weight, "drift_gain": rules.drift_gain,
+              "trajectory_dial": rules.trajectory_dial, "contact_dial": rules.contact_dial,
+              "feet_locked": bool(args.lock_feet)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -161,11 +130,13 @@ def cmd_eval_transfer(args) -> int:
     from ..transfer import load
     from ..transfer.evaluate import evaluate_transfer
 
+    from ..pipeline import with_rules
+
     if args.pairs < 2:
         raise UsageError(f"--pairs must be at least 2, got {args.pairs}")
-    paper_rules(args)
-    check_drift_gain(args.drift_gain)
-    model = load(args.checkpoint).with_drift_gain(args.drift_gain).with_dials(args.trajectory_dial, args.contact_dial)
+    rule_flags(args)
+    model = load(args.checkpoint)
+    model = with_rules(model, rules_of(args, model))
     clf = load_classifier(args.classifier)
     ds = build_dataset(args, datasets.DatasetConfig(window=model.window), quiet=args.json)
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, lock=args.lock_feet)

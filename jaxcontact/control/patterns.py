@@ -17,7 +17,13 @@ def check_pattern(pattern, frames: int | None = None, source: str = "pattern") -
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"{source}: a contact pattern is (frames, 2) (left, right), got shape {p.shape}")
     if frames is not None and len(p) != frames:
-        raise ValueError(f"{source}: {len(p)} frames, but the clip has {frames} at 30 fps")
+        beyond = ""
+        if len(p) > frames:  # the first contact change past the clip's last frame, if any
+            change = np.flatnonzero(np.any(np.diff(p[frames - 1 :], axis=0) != 0, axis=-1))
+            if change.size:
+                beyond = (f"; it has a contact event at frame {frames + int(change[0])}, beyond the clip's last frame "
+                          f"{frames - 1}")
+        raise ValueError(f"{source}: {len(p)} frames, but the clip has {frames} at 30 fps{beyond}")
     bad = ~np.isin(p, (0, 1))
     if bad.any():
         f, leg = np.argwhere(bad)[0]

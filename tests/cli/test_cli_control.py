@@ -20,26 +20,78 @@ def short_walk(tmp_path_factory):
     return path
 
 
-def test_edit_contacts_reports_a_solve_cut_short(short_walk, tmp_path, capsys):
+def test_edit_contacts_judges_each_requested_event_on_the_written_animation(short_walk, tmp_path, capsys):
+    """Switching the legs of a walk, a solve cut short at 3 steps: the report lists every requested event with
+    where the written animation has it, the verdict agrees with the labels of the file written (read back
+    and labelled here), and the exit status follows the verdict, not the solver."""
+    from jaxcontact.pipeline import judge_events
+    from jaxcontact.representation.clip import encode_motion
+
     out = tmp_path / "e.bvh"
     rc = main(["edit-contacts", str(short_walk), "--switch-legs", "--max-steps", "3", "-o", str(out), "--json"])
     captured = capsys.readouterr()
     r = json.loads(captured.out)
-    assert rc == 1 and "did not converge (nonlinear_max_steps_reached)" in captured.err
-    assert r["status"] == "not converged: nonlinear_max_steps_reached" and r["steps"] == 3
-    assert r["loss_after"] < r["loss_before"] and 0 <= r["agreement"] <= 1
-    assert {"target_precision", "target_recall", "label_precision", "label_recall", "xz_cm", "seconds", "reached"} <= set(r)
-    assert load_bvh(out).num_frames == 96  # the last iterate is written, and said to be one
+    assert r["solver"]["status"] == "not converged: nonlinear_max_steps_reached" and r["solver"]["steps"] == 3
+    assert r["solver"]["loss_after"] < r["solver"]["loss_before"] and 0 <= r["solver"]["agreement"] <= 1
+    assert {"target_precision", "label_precision", "label_recall", "path_mean_cm", "path_max_cm", "seconds",
+            "baselines", "requested_events", "realised_events"} <= set(r)
+    assert set(r["baselines"]) == {"no_edit", "shifted_start"} and r["baselines"]["no_edit"]["events_realised"] == 0
+    written, before = encode_motion(load_bvh(out)), encode_motion(load_bvh(short_walk))
+    assert written.num_frames == 96
+    checks = judge_events(before.contacts, before.contacts[:, ::-1], written.contacts, r["tolerance"])
+    assert len(r["requested_events"]) == len(checks) > 0
+    assert [e["frame"] for e in r["realised_events"]] == [c.frame for c in checks if c.realised]
+    assert r["realised"] == all(c.realised for c in checks) and rc == (0 if r["realised"] else 1)
+    if not r["realised"]:
+        assert "not realised" in captured.err
+    # the library's edit_motion returns the motion the command wrote, and the same verdict
+    from jaxcontact import control
+    from jaxcontact.pipeline import edit_motion
+
+    motion, res = edit_motion(load_bvh(short_walk), control.switch_legs, max_steps=3, baselines=False)
+    np.testing.assert_allclose(load_bvh(out).global_positions(), motion.global_positions(), atol=1e-2)
+    assert res.realised == r["realised"] and res.to_dict()["requested_events"] == r["requested_events"]
 
 
-def test_edit_contacts_refuses_a_bad_pattern(short_walk, tmp_path, capsys):
+def test_edit_contacts_exits_1_when_the_written_feet_do_not_follow(short_walk, tmp_path, capsys):
+    """A pattern no walk realises (both feet in the air for 40 frames) is reported unrealised, with the
+    events it misses named, and the command exits 1 whatever the solver reports."""
+    pattern = {"fps": 30.0, "left": [1] * 30 + [0] * 40 + [1] * 26, "right": [1] * 30 + [0] * 40 + [1] * 26}
+    (tmp_path / "p.json").write_text(json.dumps(pattern))
+    out = tmp_path / "e.bvh"
+    rc = main(["edit-contacts", str(short_walk), "--contacts", str(tmp_path / "p.json"), "--max-steps", "3",
+               "-o", str(out), "--json"])
+    captured = capsys.readouterr()
+    r = json.loads(captured.out)
+    assert rc == 1 and r["realised"] is False and out.exists()
+    missed = [e for e in r["requested_events"] if (e["change"], e["leg"], e["kind"], e["frame"]) not in
+              {(x["change"], x["leg"], x["kind"], x["frame"]) for x in r["realised_events"]}]
+    assert missed and "not realised" in captured.err
+    assert f"{missed[0]['change']} {missed[0]['leg']} {missed[0]['kind']} at frame {missed[0]['frame']}" in captured.err
+
+
+def test_edit_contacts_refuses_bad_input_before_any_work(short_walk, tmp_path, capsys):
+    out = str(tmp_path / "e.bvh")
     (tmp_path / "p.json").write_text(json.dumps({"fps": 30.0, "left": [1] * 95, "right": [0] * 95}))
-    rc = main(["edit-contacts", str(short_walk), "--contacts", str(tmp_path / "p.json"), "-o", str(tmp_path / "e.bvh")])
-    assert rc == 1 and "95 frames, but the clip has 96" in capsys.readouterr().err
+    (tmp_path / "q.json").write_text(json.dumps({"fps": 30.0, "left": [1] * 96 + [0] * 4, "right": [1] * 100}))
+    m = load_bvh(short_walk)
+    save_bvh(tmp_path / "ten.bvh", m.replace(rotations=m.rotations[:10], translations=m.translations[:10]))
+    cases = [(["--contacts", str(tmp_path / "p.json")], "95 frames, but the clip has 96"),
+             (["--contacts", str(tmp_path / "q.json")], "a contact event at frame 96, beyond the clip's last frame 95"),
+             (["--add-steps", "0"], "--add-steps must be at least 1"),
+             (["--switch-legs", "--smoothing", "0"], "--start input"),
+             (["--switch-legs", "--lam", "nan"], "--lam must be a finite number"),
+             (["--switch-legs", "--drift-gain", "nan"], "--drift-gain must be in [0, 1]"),
+             (["--switch-legs", "--paper-rules", "--mode", "position"], "--paper-rules sets --mode")]
+    for extra, expect in cases:
+        assert main(["edit-contacts", str(short_walk), *extra, "-o", out]) == 2, extra
+        err = capsys.readouterr().err
+        assert expect in err and "\n" not in err.strip(), (extra, err)
+    assert main(["edit-contacts", str(tmp_path / "ten.bvh"), "--switch-legs", "-o", out]) == 2
+    assert "10 frames at 30 fps; a contact edit needs at least the manifold's 64-frame window" in capsys.readouterr().err
+    assert main(["edit-contacts", str(short_walk), "--switch-legs", "-o", str(tmp_path / "no" / "e.bvh")]) == 2
+    assert "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "e.bvh").exists()
-    assert main(["edit-contacts", str(short_walk), "--add-steps", "0", "-o", str(tmp_path / "e.bvh")]) == 2
-    assert main(["edit-contacts", str(short_walk), "--switch-legs", "--smoothing", "0", "-o", str(tmp_path / "e.bvh")]) == 2
-    assert "--start input" in capsys.readouterr().err and not (tmp_path / "e.bvh").exists()
 
 
 def test_project_with_a_scaled_or_borrowed_hip(short_walk, tmp_path, capsys):
@@ -51,7 +103,13 @@ def test_project_with_a_scaled_or_borrowed_hip(short_walk, tmp_path, capsys):
     assert main(["project", str(short_walk), "-o", str(tmp_path / "b.bvh"), "--speed", "1.5"]) == 0
     ratio = travelled(tmp_path / "b.bvh") / travelled(tmp_path / "a.bvh")
     assert 1.5 * 0.85 < ratio < 1.5 * 1.15, ratio
-    assert main(["project", str(short_walk), "-o", str(tmp_path / "c.bvh"), "--speed", "0"]) == 2
+    from jaxcontact.pipeline import project_motion  # the library writes what the command writes
+
+    np.testing.assert_allclose(load_bvh(tmp_path / "b.bvh").global_positions(),
+                               project_motion(load_bvh(short_walk), speed=1.5).global_positions(), atol=1e-2)
+    for bad in ("0", "nan", "inf", "-1"):
+        assert main(["project", str(short_walk), "-o", str(tmp_path / "c.bvh"), "--speed", bad]) == 2
+        assert "--speed must be a finite number > 0" in capsys.readouterr().err
     long = str(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
     assert main(["project", str(short_walk), "-o", str(tmp_path / "d.bvh"), "--hip-from", long]) == 0
     assert load_bvh(tmp_path / "d.bvh").num_frames == 96

@@ -56,14 +56,16 @@ def test_bad_bvh_input(cmd, case, bad_files, capsys):
     assert sorted(p.name for p in bad_files.iterdir()) == before  # nothing written
 
 
-@pytest.mark.parametrize("cmd", [["reconstruct", WALK, "-o", "{out}"], ["project", WALK, "-o", "{out}"]],
-                         ids=lambda c: c[0])
+@pytest.mark.parametrize("cmd", [["reconstruct", WALK, "-o", "{out}"], ["project", WALK, "-o", "{out}"],
+                                 ["edit-contacts", WALK, "--switch-legs", "-o", "{out}"],
+                                 ["transfer", "--content", WALK, "--style", WALK, "-o", "{out}"],
+                                 ["lock-feet", WALK, "-o", "{out}"]], ids=lambda c: c[0])
 def test_bad_output_paths(cmd, tmp_path, capsys):
     (tmp_path / "afolder").mkdir()
     for out, expect in ((tmp_path / "afolder", "is a folder"), (tmp_path / "missing" / "x.bvh", "does not exist")):
         args = [a.replace("{out}", str(out)) for a in cmd]
         rc, err = run(args, capsys)
-        assert rc == 1 and expect in err and "\n" not in err, err
+        assert rc == 2 and expect in err and "\n" not in err, err  # a bad argument, refused before any work
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afolder"] and not any((tmp_path / "afolder").iterdir())
 
 

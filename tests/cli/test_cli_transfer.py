@@ -184,6 +184,43 @@ def test_paper_rules_set_the_papers_gain_and_dials(tiny_model, clips, tmp_path, 
     r = json.loads(capsys.readouterr().out)
     assert (r["drift_gain"], r["trajectory_dial"], r["contact_dial"]) == (0.0, "code", "code") and out.exists()
     assert M.load().drift_gain > 0  # not the manifold's own gain
+    # the same motion as the library's transfer_motion at InferenceRules.paper()
+    from jaxcontact.pipeline import DialWeights, InferenceRules, transfer_motion
+    from jaxcontact.transfer import load
+
+    lib = transfer_motion(load_bvh(clips / "content.bvh"), load_bvh(clips / "style.bvh"), model=load(tiny_model),
+                          weights=DialWeights(1.0, 0.5, 0.5), rules=InferenceRules.paper())
+    np.testing.assert_allclose(load_bvh(out).global_positions(), lib.global_positions(), atol=1e-2)
+
+
+def test_the_library_and_the_command_write_the_same_transfer(tiny_model, clips, tmp_path, capsys):
+    """``transfer_motion`` on two loaded motions returns the motion ``jaxcontact transfer`` writes (global
+    positions within 1e-2 cm, the file's 6 decimals), on the content's whole skeleton; the model's own rules
+    (its file's drift gain and dials) are what it runs by."""
+    from jaxcontact.pipeline import DialWeights, model_rules, transfer_motion
+    from jaxcontact.transfer import load
+
+    out = tmp_path / "o.bvh"
+    assert main(["transfer", "--content", str(clips / "content.bvh"), "--style", str(clips / "style.bvh"),
+                 "--checkpoint", str(tiny_model), "--style-weight", "0.7", "--contact-weight", "0.3",
+                 "--trajectory-dial", "path", "--json", "-o", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    model = load(tiny_model)
+    rules = model_rules(model).replace(trajectory_dial="path")
+    assert (r["drift_gain"], r["trajectory_dial"], r["contact_dial"]) == (rules.drift_gain, "path", rules.contact_dial)
+    content = load_bvh(clips / "content.bvh")
+    lib = transfer_motion(content, load_bvh(clips / "style.bvh"), model=model, rules=rules,
+                          weights={"style": 0.7, "contact": 0.3})
+    written = load_bvh(out)
+    assert lib.skeleton.names == written.skeleton.names == content.skeleton.names
+    gw, gl = written.global_positions(), lib.global_positions()
+    np.testing.assert_allclose(gw, gl, atol=1e-2)
+    # and a different rule gives a different motion (so the comparison can fail)
+    other = transfer_motion(content, load_bvh(clips / "style.bvh"), model=model, rules=rules.replace(drift_gain=0.5),
+                            weights=DialWeights(0.7, 0.3, 0.0))
+    assert np.abs(other.global_positions() - gl).max() > 0.1
+    with pytest.raises(ValueError, match="the style weight must be a finite number >= 0 and <= 1"):
+        transfer_motion(content, content, model=model, weights=DialWeights(1.5))
 
 
 def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_path, capsys):

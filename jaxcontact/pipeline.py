@@ -1,0 +1,510 @@
+"""The file-to-file jobs as library functions over :class:`~jaxcontact.Motion`\\ s.
+
+Each function takes motions as :func:`jaxcontact.load_bvh` gives them (or paths to BVH files), on the
+caller's own skeleton, frame rate and units, and returns motions on the same skeleton (its static root,
+its joints the model lacks below the model's joints, its channels), at the model's 30 fps. Windows,
+cross-fades, resampling and putting the output back on the input's skeleton happen inside:
+
+* :func:`transfer_motion`: style transfer with the three dials;
+* :func:`project_motion`: the motion through the manifold, optionally along a faster or slower hip or
+  another motion's hip;
+* :func:`sample_motion`: new motions that follow a motion's hip;
+* :func:`edit_motion`: a new contact pattern without a reference motion (the paper's Eq. 6), returning the
+  edited motion and an :class:`EditResult` that judges every requested contact event on the labels of the
+  animation it returns.
+
+The command line, the demo and the experiments call these. How a model runs (drift gain, dials,
+reconstruction mode) comes from :class:`~jaxcontact.core.rules.InferenceRules`: the model's own, as its
+file carries them (:func:`model_rules`), unless ``rules`` is given; ``InferenceRules.paper()`` gives the
+paper's. Nothing here prints; :func:`edit_motion` reports its stages through ``progress(stage, done, total)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from .core.checks import check_count, check_number, json_safe
+from .core.motion import Motion
+from .core.rules import InferenceRules
+
+__all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "transfer_motion",
+           "project_motion", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
+           "requested_events", "EVENT_TOLERANCE"]
+
+EVENT_TOLERANCE = 3  # frames at 30 fps (0.1 s) within which a requested contact event counts as realised
+
+
+class DialWeights(NamedTuple):
+    """The three dials of a transfer: 0 keeps the content's, 1 takes the other motion's."""
+
+    style: float = 1.0
+    contact: float = 0.0
+    trajectory: float = 0.0
+
+
+# ------------------------------------------------------------------------------ models and their rules
+
+
+@functools.lru_cache(maxsize=4)
+def _bundled(kind: str):
+    """The bundled model of a kind, loaded once per process."""
+    if kind == "transfer":
+        from .transfer import load
+    elif kind == "manifold":
+        from .manifold import load
+    elif kind == "fdelta":
+        from .fdelta import load
+    else:  # pragma: no cover - internal
+        raise ValueError(kind)
+    return load()
+
+
+def model_rules(model) -> InferenceRules:
+    """The rules a loaded model runs by: a manifold's drift gain, and for a style-transfer model also its
+    dials and moving average (as its file carries them)."""
+    from .manifold.model import ManifoldModel
+
+    if isinstance(model, ManifoldModel):
+        return InferenceRules(drift_gain=float(model.drift_gain))
+    return InferenceRules(drift_gain=float(model.manifold.drift_gain), trajectory_dial=model.trajectory_dial,
+                          contact_dial=model.contact_dial, slow_frames=int(model.slow_frames))
+
+
+def with_rules(model, rules: InferenceRules):
+    """``model`` (a manifold or a style-transfer model) running by ``rules``."""
+    from .manifold.model import ManifoldModel
+
+    if not isinstance(rules, InferenceRules):
+        raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
+    if isinstance(model, ManifoldModel):
+        return dataclasses.replace(model, drift_gain=rules.drift_gain)
+    return model.with_drift_gain(rules.drift_gain).with_dials(rules.trajectory_dial, rules.contact_dial, rules.slow_frames)
+
+
+def _resolve(model, kind: str, rules: InferenceRules | None):
+    model = _bundled(kind) if model is None else model
+    rules = model_rules(model) if rules is None else rules
+    return with_rules(model, rules), rules
+
+
+# ------------------------------------------------------------------------------ motions onto the model
+
+
+def _as_motion(motion, role: str, source: str | None = None) -> tuple[Motion, str]:
+    """A :class:`Motion` and the name errors call it by (``source``, else its path, else its role); a path
+    is loaded."""
+    if isinstance(motion, Motion):
+        return motion, source or f"the {role} motion"
+    if isinstance(motion, (str, Path)):
+        from .io.bvh import load_bvh
+
+        return load_bvh(motion), f"{motion} ({role})"
+    raise TypeError(f"the {role} motion must be a Motion or a path to a BVH file, got {type(motion).__name__}")
+
+
+def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int | None = None):
+    """A motion as a :class:`~jaxcontact.Clip` on ``manifold``'s skeleton profile. A motion on another
+    skeleton is an error naming ``source``, both skeletons and the joints that differ; with ``min_frames``,
+    so is a shorter clip (at 30 fps). Joints the model lacks that hang below its joints with only such
+    joints under them (fingers, props) are left out of the clip (the ``*_motion`` functions write them back
+    from the input with :func:`~jaxcontact.representation.prepare.onto_skeleton`); one between the model's
+    joints is an error."""
+    from .representation.clip import encode_motion
+
+    clip = encode_motion(motion, manifold.profile, source=source)
+    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
+    extra = [n for n in have if n not in want]
+    lacking = [n for n in want if n not in have]
+    between = _between(clip.motion.skeleton, set(extra))
+    in_order = tuple(n for n in have if n in want) == want
+    if extra and not lacking and not between and in_order:
+        # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip
+        # here, and written back from the input by onto_skeleton
+        clip = encode_motion(motion, manifold.profile, joints=want, source=source)
+    elif have != want:
+        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
+                                     f"model joints missing: {lacking}" if lacking else "",
+                                     f"{between} lie between the model's joints, so they cannot be left out"
+                                     if between else "",
+                                     "the model's joints come in another order" if not lacking and not in_order
+                                     else "") if x)
+        raise ValueError(f"{source}: its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
+                         f"model's ({manifold.profile}, {len(want)} joints): {what}")
+    if min_frames is not None and clip.num_frames < min_frames:
+        raise ValueError(f"{source}: {clip.num_frames} frames at 30 fps, fewer than the model's "
+                         f"{min_frames}-frame window ({min_frames / 30:.2f} s)")
+    return clip
+
+
+def _between(skeleton, extra: set) -> list[str]:
+    """The joints of ``extra`` with a joint outside ``extra`` below them (so not a subtree of their own)."""
+    out = []
+    for j, name in enumerate(skeleton.names):
+        p = skeleton.parents[j]
+        while name not in extra and p >= 0:  # every ancestor of a model joint must be a model joint
+            if skeleton.names[p] in extra and skeleton.names[p] not in out:
+                out.append(skeleton.names[p])
+            p = skeleton.parents[p]
+    return out
+
+
+def _written(manifold, clip, original: Motion, features, hip, rules: InferenceRules) -> Motion:
+    """Decoded features along ``hip`` from ``clip``'s start, on ``original``'s whole skeleton."""
+    from .manifold import decoded_motion
+    from .representation.prepare import onto_skeleton
+
+    return onto_skeleton(original, decoded_motion(manifold, clip, features, hip, rules.mode, rules.drift_gain))
+
+
+# ------------------------------------------------------------------------------ the jobs
+
+
+def _check_weights(weights) -> DialWeights:
+    if isinstance(weights, dict):
+        unknown = set(weights) - set(DialWeights._fields)
+        if unknown:
+            raise ValueError(f"weights: unknown dial(s) {sorted(unknown)}; the dials are {DialWeights._fields}")
+        weights = DialWeights(**weights)
+    elif not isinstance(weights, DialWeights):
+        weights = DialWeights(*weights)
+    return DialWeights(*(check_number(f"the {name} weight", w, 0.0, maximum=1.0) for name, w in zip(DialWeights._fields, weights)))
+
+
+def transfer_motion(content, style, *, contact=None, trajectory=None, weights=DialWeights(), rules=None, model=None,
+                    lock_feet: bool = False) -> Motion:
+    """Style transfer of whole motions: ``content`` restyled by ``style``, with the contact timing of
+    ``contact`` and the path of ``trajectory`` dialled in (each default: the style motion).
+
+    Args:
+        content, style, contact, trajectory: :class:`Motion`\\ s or BVH paths on the model's skeleton (joints
+            it lacks below its own are allowed), each at least one window long; the others are cut into
+            windows paired with the content's and cycled when shorter.
+        weights: :class:`DialWeights` (or a dict or a triple): style, contact, trajectory in [0, 1].
+        rules: :class:`InferenceRules` (default: the model's own).
+        model: a :class:`~jaxcontact.transfer.TransferModel` (default: the bundled one).
+        lock_feet: lock the output's feet by IK on f_δ of its hip (a post-process, not the paper's method).
+
+    Returns:
+        The transferred motion on the content's skeleton at 30 fps, in its units and world frame.
+    """
+    from .transfer.api import lock_output_feet, transfer_clip
+
+    weights = _check_weights(weights)
+    model, rules = _resolve(model, "transfer", rules)
+    m = model.manifold
+    motions = {"content": content, "style": style, "contact": contact, "trajectory": trajectory}
+    clips, original = {}, None
+    for role, x in motions.items():
+        if x is None:
+            clips[role] = None
+            continue
+        motion, source = _as_motion(x, role)
+        clips[role] = model_clip(motion, m, source, min_frames=m.window)
+        if role == "content":
+            original = motion
+    pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
+    feats, hip = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
+                               contact_weight=weights.contact, trajectory_weight=weights.trajectory)
+    from .manifold import decoded_motion
+    from .representation.prepare import onto_skeleton
+
+    out = decoded_motion(m, clips["content"], feats, hip, rules.mode, rules.drift_gain)
+    if lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
+        out = lock_output_feet(model, clips["content"], out, hip)
+    return onto_skeleton(original, out)
+
+
+def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None) -> Motion:
+    """A motion through the manifold: each window encoded and decoded, D(E(x).μ, h), along its own hip, or,
+    with ``speed`` (the hip's ground speed × ``speed``, turns kept) or ``hip_from`` (another motion's hip,
+    its first frames), its own latents decoded along the new hip.
+
+    Args:
+        motion: a :class:`Motion` or BVH path on the model's skeleton.
+        speed: a factor > 0 (None or 1: the motion's own speed).
+        hip_from: a :class:`Motion` or BVH path at least as long (at 30 fps) as ``motion``.
+        rules: :class:`InferenceRules` (default: the manifold's own); its drift gain and mode reconstruct.
+        model: a :class:`~jaxcontact.manifold.ManifoldModel` (default: the bundled one).
+    """
+    from .control import decode_along_jit, replace_hip, scale_speed
+    from .manifold import project_clip
+    from .representation.clip import encode_motion
+
+    if speed is not None:
+        speed = check_number("speed", speed, 0.0, above=True)
+    model, rules = _resolve(model, "manifold", rules)
+    original, source = _as_motion(motion, "input")
+    clip = model_clip(original, model, source)
+    hip = clip.hip
+    if hip_from is not None:
+        other, other_source = _as_motion(hip_from, "hip")
+        hip = np.asarray(replace_hip(hip, encode_motion(other, source=other_source).hip))
+    if speed is not None and speed != 1:
+        hip = np.asarray(scale_speed(hip, speed))
+    if hip_from is not None or (speed is not None and speed != 1):  # the clip's own latents along the new hip
+        feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
+    else:
+        feats = project_clip(model, clip.features, clip.hip)
+    return _written(model, clip, original, feats, hip, rules)
+
+
+def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None) -> list[Motion]:
+    """``n`` motions drawn from the manifold's prior that follow the hip of ``hip_from`` (a :class:`Motion`
+    or BVH path on the model's skeleton), each on its skeleton, from its start (seed ``seed``)."""
+    import jax
+
+    from .manifold import sample_clip
+
+    check_count("n", n)
+    model, rules = _resolve(model, "manifold", rules)
+    original, source = _as_motion(hip_from, "hip")
+    clip = model_clip(original, model, source)
+    samples = sample_clip(model, clip.hip, int(n), jax.random.PRNGKey(seed))
+    return [_written(model, clip, original, samples[k], None, rules) for k in range(int(n))]
+
+
+# ------------------------------------------------------------------------------ contact edits, judged
+
+
+class EventCheck(NamedTuple):
+    """One contact event a request adds or removes, and whether the written animation has it.
+
+    ``change``: ``"add"`` (the event must be there) or ``"remove"`` (it must be gone: the leg holds the
+    requested state across the run it was in); ``leg``: ``"left"`` / ``"right"``; ``kind``:
+    ``"touch-down"`` / ``"lift-off"``; ``frame``: where it was asked for (30 fps); ``found``: the written
+    event's frame (``add``), or None; ``realised``."""
+
+    change: str
+    leg: str
+    kind: str
+    frame: int
+    found: int | None
+    realised: bool
+
+
+_LEGS, _KINDS = ("left", "right"), {1: "touch-down", -1: "lift-off"}
+
+
+def requested_events(before, target, tolerance: int = EVENT_TOLERANCE) -> list[tuple[str, int, int, int]]:
+    """The contact events a pattern change asks for: ``[(change, leg, kind, frame)]`` with ``change``
+    ``"add"`` for each event of ``target`` that ``before`` has no event of that leg and kind within
+    ``tolerance`` frames of, and ``"remove"`` for each event of ``before`` that ``target`` lacks likewise (a
+    moved event is one of each); ``kind`` +1 touch-down, −1 lift-off; patterns ``(F, 2)`` 0/1."""
+    from .metrics import contact_events
+
+    eb, et = contact_events(before), contact_events(target)
+    near = lambda e, pool: any(l == e[0] and k == e[1] and abs(f - e[2]) <= tolerance for l, k, f in pool)  # noqa: E731
+    out = [("add", l, k, f) for l, k, f in et if not near((l, k, f), eb)]
+    out += [("remove", l, k, f) for l, k, f in eb if not near((l, k, f), et)]
+    return sorted(out, key=lambda e: (e[3], e[1], e[0]))  # by frame, then leg
+
+
+def judge_events(before, target, written, tolerance: int = EVENT_TOLERANCE) -> list[EventCheck]:
+    """Each requested event (:func:`requested_events` of ``before`` → ``target``) checked on ``written``, the
+    labels of the animation as written (``(F, 2)`` 0/1, the same labelling rule as ``before``):
+
+    * an added event is realised when ``written`` has an event of that leg and kind within ``tolerance``
+      frames of it, each written event serving one requested event (nearest first);
+    * a removed event is realised when ``written`` holds the target's state on that leg over the whole run
+      of the target that contains the event's frame, less ``tolerance`` frames at either end (a removed
+      swing: the foot stays planted across it).
+    """
+    from .control import runs
+    from .metrics import contact_events
+
+    b, t, w = (np.asarray(a).astype(int) for a in (before, target, written))
+    if not b.shape == t.shape == w.shape or b.ndim != 2 or b.shape[1] != 2:
+        raise ValueError(f"judge_events: before, target and written must be one (F, 2) shape, got {b.shape}, {t.shape}, {w.shape}")
+    req = requested_events(b, t, tolerance)
+    ew = contact_events(w)
+    used: set[int] = set()
+    checks: dict[int, EventCheck] = {}
+    adds = [(i, e) for i, e in enumerate(req) if e[0] == "add"]
+    cands = sorted((abs(f - fe), i, j) for i, (_, l, k, f) in adds for j, (lw, kw, fe) in enumerate(ew)
+                   if lw == l and kw == k and abs(f - fe) <= tolerance)
+    for _, i, j in cands:
+        if i not in checks and j not in used:
+            used.add(j)
+            _, l, k, f = req[i]
+            checks[i] = EventCheck("add", _LEGS[l], _KINDS[k], f, ew[j][2], True)
+    for i, (change, l, k, f) in enumerate(req):
+        if i in checks:
+            continue
+        if change == "add":
+            checks[i] = EventCheck("add", _LEGS[l], _KINDS[k], f, None, False)
+            continue
+        a, z = next((a, z) for v, a, z in runs(t[:, l]) if a <= min(f, len(t) - 1) < z)
+        lo, hi = a + tolerance, z - tolerance
+        held = bool(np.all(w[lo:hi, l] == t[min(f, len(t) - 1), l])) if hi > lo else bool(w[f, l] == t[f, l])
+        checks[i] = EventCheck("remove", _LEGS[l], _KINDS[k], f, None, held)
+    return [checks[i] for i in range(len(req))]
+
+
+@dataclasses.dataclass(frozen=True)
+class EditResult:
+    """What a contact edit did, judged on the animation it returns.
+
+    Attributes:
+        realised: every requested event is in the written animation (and every removed one gone).
+        events: one :class:`EventCheck` per requested event.
+        tolerance: frames within which an event counts as realised.
+        solver: the Eq. 6 solve's outcome (``status``, ``steps``, losses, f_δ's ``agreement`` with the
+            pattern, ``reached``, ``converged``: f_δ of the new hip agrees with the pattern; says nothing of
+            the written feet).
+        target_precision, target_recall: f_δ(ĥ) against the pattern (the paper's measure of the solve).
+        label_precision, label_recall: the written animation's labels against the pattern.
+        path_mean_cm, path_max_cm: the written root's ground distance from the input's, frame by frame.
+        baselines: the same judgement for ``"no_edit"`` (the input as it is) and ``"shifted_start"`` (the
+            solve's start decoded as it is, no solve): each ``{"realised", "events_realised", "label_precision",
+            "label_recall"}``.
+        seconds: the solve's and the decode's wall time.
+        labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for.
+    """
+
+    realised: bool
+    events: tuple
+    tolerance: int
+    solver: dict
+    target_precision: float
+    target_recall: float | None
+    label_precision: float
+    label_recall: float | None
+    path_mean_cm: float
+    path_max_cm: float
+    baselines: dict
+    seconds: float
+    labels: np.ndarray = dataclasses.field(repr=False)
+    target: np.ndarray = dataclasses.field(repr=False)
+
+    @property
+    def events_realised(self) -> int:
+        return sum(e.realised for e in self.events)
+
+    def missed(self) -> list[EventCheck]:
+        return [e for e in self.events if not e.realised]
+
+    def to_dict(self) -> dict:
+        """JSON-ready (non-finite numbers as None)."""
+        d = {k: getattr(self, k) for k in ("realised", "tolerance", "target_precision", "target_recall",
+                                           "label_precision", "label_recall", "path_mean_cm", "path_max_cm",
+                                           "seconds")}
+        d["events_requested"] = len(self.events)
+        d["events_realised"] = self.events_realised
+        d["requested_events"] = [{"change": e.change, "leg": e.leg, "kind": e.kind, "frame": e.frame}
+                                 for e in self.events]
+        d["realised_events"] = [e._asdict() for e in self.events if e.realised]
+        d["solver"] = dict(self.solver)
+        d["baselines"] = self.baselines
+        return json_safe(d)
+
+
+
+def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
+    """The target pattern: an ``(F, 2)`` array, or a function of the input's labels (``control.switch_legs``)."""
+    from .control import check_pattern
+
+    target = contacts(base) if callable(contacts) else contacts
+    return check_pattern(target, len(base), source)
+
+
+def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
+                start: str = "shift", solver: str = "lm", max_steps: int = 1024, tolerance: int = EVENT_TOLERANCE,
+                rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
+                progress: Callable[[str, int, int], None] | None = None) -> tuple[Motion, EditResult]:
+    """A contact edit without a reference motion: the hip solved by Eq. 6 (through f_δ) for the pattern
+    ``contacts``, the motion's own latents decoded along it, the result judged per requested event on the
+    contact labels of the returned animation.
+
+    Args:
+        motion: a :class:`Motion` or BVH path on the manifold's skeleton, at least one window long.
+        contacts: the target pattern ``(F, 2)`` 0/1 at 30 fps (left, right), or a function of the motion's
+            own labels that gives one (``jaxcontact.control.switch_legs``,
+            ``functools.partial(jaxcontact.control.add_steps, n=2)``).
+        lam, sigma, smoothing, start, solver, max_steps: the solve (:func:`jaxcontact.control.edit_hip`).
+        tolerance: frames within which a requested event counts as realised.
+        rules: :class:`InferenceRules` (default: the manifold's own).
+        model, fdelta: the manifold and f_δ (default: the bundled ones).
+        baselines: also judge the input as it is and the solve's start decoded without a solve.
+        source: what errors call the motion (default: its path, or "the input motion").
+        progress: called as ``progress(stage, done, total)`` before and after each stage.
+
+    Returns:
+        ``(edited motion, EditResult)``. ``EditResult.realised`` is False when any requested event is not in
+        the written animation, whatever the solver says.
+    """
+    from . import control
+    from .metrics import contact_precision_recall
+    from .representation.clip import encode_motion
+
+    lam, sigma, smoothing = (check_number(k, v) for k, v in (("lam", lam), ("sigma", sigma), ("smoothing", smoothing)))
+    if start not in control.STARTS:
+        raise ValueError(f"start must be one of {control.STARTS}, got {start!r}")
+    if start == "shift" and smoothing == 0:
+        raise ValueError("start 'shift' needs smoothing > 0; the paper's per-frame problem starts from the input "
+                         "(start 'input')")
+    if solver not in control.SOLVERS:
+        raise ValueError(f"solver must be one of {control.SOLVERS}, got {solver!r}")
+    check_count("max_steps", max_steps)
+    check_count("tolerance", tolerance, 0, what="a whole number of frames")
+    say = progress or (lambda stage, done, total: None)
+    model, rules = _resolve(model, "manifold", rules)
+    fdelta = _bundled("fdelta") if fdelta is None else fdelta
+    original, source = _as_motion(motion, "input", source)
+    clip = model_clip(original, model, source, min_frames=model.window)
+    base = clip.contacts.astype(np.float32)
+    target = _pattern(contacts, base, source)
+    profile = clip.profile
+
+    def labels_of(m: Motion):
+        return encode_motion(m, profile, source=source)
+
+    stages = 3 if baselines else 2
+    say("solving Eq. 6", 0, stages)
+    t0 = time.perf_counter()
+    feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
+                                                         smoothing=smoothing, start=start, solver=solver,
+                                                         max_steps=int(max_steps))
+    h_hat = np.asarray(h_hat)
+    say("decoding", 1, stages)
+    out = _written(model, clip, original, np.asarray(feats), h_hat, rules)
+    seconds = time.perf_counter() - t0
+    written = labels_of(out)
+    events = judge_events(base, target, written.contacts, tolerance)
+    tgt = [target.astype(bool)]
+    c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
+    c_lab = contact_precision_recall([written.contacts], tgt)
+    d = np.linalg.norm(written.encoded.root_pos[:, [0, 2]] - clip.encoded.root_pos[:, [0, 2]], axis=-1)
+
+    def baseline(labels):
+        ev = judge_events(base, target, labels, tolerance)
+        c = contact_precision_recall([labels], tgt)
+        return {"realised": all(e.realised for e in ev), "events_realised": sum(e.realised for e in ev),
+                "label_precision": c.precision, "label_recall": c.recall}
+
+    base_rows = {}
+    if baselines:
+        say("baselines", 2, stages)
+        base_rows["no_edit"] = baseline(clip.contacts)
+        if smoothing > 0 and start == "shift":
+            h0 = np.asarray(control.shifted_start(fdelta, clip.hip, target))
+            f0 = np.asarray(control.decode_along_jit(model, clip.features, clip.hip, h0))
+            base_rows["shifted_start"] = baseline(labels_of(_written(model, clip, original, f0, h0, rules)).contacts)
+    say("done", stages, stages)
+    name = control.RESULT_NAMES[int(rep.result)]
+    solver_report = {"status": "converged" if bool(rep.converged) else f"not converged: {name}",
+                     "result": name, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
+                     "loss_after": float(rep.loss_after), "agreement": float(rep.agreement),
+                     "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
+                     "smoothing": smoothing, "start": start, "solver": solver}
+    result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
+                        tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
+                        target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,
+                        path_mean_cm=float(d.mean()), path_max_cm=float(d.max()), baselines=base_rows,
+                        seconds=seconds, labels=written.contacts, target=target)
+    return out, result

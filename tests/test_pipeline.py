@@ -1,0 +1,117 @@
+"""The library's file-to-file jobs: the rules a model runs by, and how a contact edit is judged on the
+written animation (hand-made patterns, each event worked out by hand)."""
+
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from jaxcontact.core.checks import json_safe
+from jaxcontact.core.rules import InferenceRules
+from jaxcontact.pipeline import judge_events, requested_events
+
+
+def pattern(left: str, right: str) -> np.ndarray:
+    """A (F, 2) pattern from two strings of '#' (contact) and '.' (air)."""
+    return np.stack([np.array([c == "#" for c in s], np.float32) for s in (left, right)], axis=1)
+
+
+#                 frame 0         1         2         3
+#                       0123456789012345678901234567890123456789
+BEFORE = pattern("################........################",
+                 "########........################........")
+# one added step: the left stance 24..39 split by a swing at frames 28..33
+ADDED = pattern("################........####......######",
+                "########........################........")
+
+
+def test_requested_events_of_an_added_step():
+    # a lift-off at 28 and a touch-down at 34 on the left leg (0), nothing removed
+    assert requested_events(BEFORE, ADDED) == [("add", 0, -1, 28), ("add", 0, 1, 34)]
+    assert requested_events(BEFORE, BEFORE) == []
+
+
+def test_an_added_step_is_realised_only_when_the_written_feet_lift():
+    # written exactly as asked
+    checks = judge_events(BEFORE, ADDED, ADDED)
+    assert [(c.change, c.leg, c.kind, c.frame, c.found, c.realised) for c in checks] == [
+        ("add", "left", "lift-off", 28, 28, True), ("add", "left", "touch-down", 34, 34, True)]
+    # written two frames late at both ends: within the 3-frame tolerance
+    late = pattern("################........######......####",
+                   "########........################........")
+    assert [c.found for c in judge_events(BEFORE, ADDED, late)] == [30, 36]
+    assert all(c.realised for c in judge_events(BEFORE, ADDED, late))
+    assert not any(c.realised for c in judge_events(BEFORE, ADDED, late, tolerance=1))
+    # the planted failure: f_δ may say the foot lifts, the written foot stays down (the input as it is)
+    planted = judge_events(BEFORE, ADDED, BEFORE)
+    assert [c.realised for c in planted] == [False, False] and [c.found for c in planted] == [None, None]
+    # the swing on the wrong leg does not count
+    wrong_leg = pattern("################........################",
+                        "########........################..####..")
+    assert not any(c.realised for c in judge_events(BEFORE, ADDED, wrong_leg))
+
+
+def test_one_written_event_serves_one_requested_event():
+    # two requested lift-offs (frames 10 and 14), one written lift-off 2 frames from each (frame 12): only
+    # one of them is realised (the earlier, on the tie)
+    before = pattern("#" * 30, "#" * 30)
+    target = pattern("##########..##....############", "#" * 30)
+    written = pattern("############......############", "#" * 30)
+    checks = judge_events(before, target, written)
+    assert [(c.kind, c.frame) for c in checks] == [("lift-off", 10), ("touch-down", 12), ("lift-off", 14),
+                                                   ("touch-down", 18)]
+    assert [c.found for c in checks] == [12, None, None, 18]
+    assert [c.realised for c in checks] == [True, False, False, True]
+
+
+def test_a_removed_step_is_realised_only_when_the_foot_stays_planted():
+    # remove the right leg's swing at 8..15: the right foot must stay down from frame 0 to 31
+    target = pattern("################........################",
+                     "################################........")
+    req = requested_events(BEFORE, target)
+    assert req == [("remove", 1, -1, 8), ("remove", 1, 1, 16)]
+    assert all(c.realised for c in judge_events(BEFORE, target, target))
+    # the foot lifts for 4 frames in the middle of the removed swing: not realised
+    blip = pattern("################........################",
+                   "##########....##################........")
+    assert not any(c.realised for c in judge_events(BEFORE, target, blip))
+    # a frame of air within the tolerance at the run's ends (frames 0-2 and 29-31) is forgiven
+    edge = pattern("################........################",
+                   ".###############################........")
+    assert all(c.realised for c in judge_events(BEFORE, target, edge))
+
+
+def test_judge_events_refuses_patterns_of_different_shapes():
+    with pytest.raises(ValueError, match="one \\(F, 2\\) shape"):
+        judge_events(BEFORE, ADDED, BEFORE[:-1])
+
+
+def test_inference_rules():
+    paper = InferenceRules.paper()
+    assert (paper.drift_gain, paper.trajectory_dial, paper.contact_dial, paper.mode) == (0.0, "code", "code", "velocity")
+    assert paper.departures() == []
+    bundled = paper.replace(drift_gain=0.1, trajectory_dial="path", contact_dial="timing", mode=None)
+    assert bundled.mode == "velocity" and len(bundled.departures()) == 3
+    assert hash(bundled) == hash(InferenceRules(0.1, "path", "timing")) and bundled != paper
+    for bad in (dict(drift_gain=float("nan")), dict(drift_gain=1.5), dict(drift_gain=True), dict(contact_dial="z"),
+                dict(mode="euler"), dict(slow_frames=30), dict(slow_frames=0)):
+        with pytest.raises(ValueError):
+            InferenceRules(**bad)
+    # static: no leaves, and a jit argument as it is (one program for equal rules)
+    assert jax.tree_util.tree_leaves(bundled) == []
+    traced = []
+
+    @jax.jit
+    def f(x, rules):
+        traced.append(1)
+        return x * rules.drift_gain
+
+    assert float(f(2.0, bundled)) == pytest.approx(0.2)
+    f(3.0, InferenceRules(0.1, "path", "timing"))
+    assert len(traced) == 1
+
+
+def test_json_safe_writes_null_for_non_finite_numbers():
+    d = json_safe({"a": float("nan"), "b": [np.float32(np.inf), np.int64(3)], "c": np.bool_(True), "d": np.ones(2)})
+    assert json.dumps(d, allow_nan=False) == '{"a": null, "b": [null, 3], "c": true, "d": [1.0, 1.0]}'
