@@ -12,6 +12,9 @@ The package reads as the pipeline, one stage a subpackage:
   functions that use them, with their training and evaluation;
 * :mod:`jaxcontact.training`: the shared training loop; :mod:`jaxcontact.metrics`: the paper's metrics;
 * :mod:`jaxcontact.control`: editing through the hip; :mod:`jaxcontact.render`: figures;
+* :mod:`jaxcontact.pipeline`: the file-to-file jobs over motions (:func:`transfer_motion`,
+  :func:`project_motion`, :func:`sample_motion`, :func:`edit_motion`), run by a model's
+  :class:`InferenceRules`;
   :mod:`jaxcontact.demo`: the demo on the bundled clips; :mod:`jaxcontact.cli`: the ``jaxcontact`` command.
 
 The model stages (and Flax, Optax, Orbax) are imported on first use, so reading BVH files and labelling
@@ -25,16 +28,19 @@ import importlib
 from .core import rotations
 from .core.motion import Motion, default_channels
 from .core.skeleton import Skeleton, forward_kinematics, forward_kinematics_loop, global_to_local
+from .core.rules import InferenceRules
 from .io.bvh import BvhError, load_bvh, parse_bvh, save_bvh
+from .pipeline import DialWeights, edit_motion, project_motion, sample_motion, transfer_motion
 from .representation.clip import Clip, decode_clip, encode_motion
 
 __version__ = "0.1.0"
 
-_SUBPACKAGES = ("classifier", "control", "core", "datasets", "demo", "fdelta", "io", "manifold", "metrics", "nn", "render",
-                "representation", "training", "transfer")
+_SUBPACKAGES = ("classifier", "control", "core", "datasets", "demo", "fdelta", "io", "manifold", "metrics", "nn",
+                "pipeline", "render", "representation", "training", "transfer")
 
 __all__ = [
-    "BvhError", "Clip", "Motion", "Skeleton", "decode_clip", "default_channels", "encode_motion",
+    "BvhError", "Clip", "DialWeights", "InferenceRules", "Motion", "Skeleton", "decode_clip", "default_channels",
+    "edit_motion", "encode_motion", "project_motion", "sample_motion", "transfer_motion",
     "forward_kinematics", "forward_kinematics_loop", "global_to_local", "load_bvh", "load_fdelta",
     "load_manifold", "load_transfer", "load_style_classifier", "parse_bvh", "rotations", "save_bvh", *_SUBPACKAGES,
 ]

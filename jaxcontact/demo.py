@@ -101,13 +101,12 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
-    from .manifold import decoded_motion, project_clip
     from .io.storage import bundle_metadata
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
+    from .pipeline import DialWeights, edit_motion, project_motion, transfer_motion
     from .representation.clip import encode_motion
-    from .representation.prepare import onto_skeleton
 
     say = progress or (lambda msg: None)
     t_start = time.perf_counter()
@@ -146,10 +145,6 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         p /= p.sum()
         return float(p[label_of[key]]), clf.labels[int(np.argmax(p))]
 
-    def pair(key):
-        c = clips[key]
-        return c.features, c.hip
-
     def fv(clip, floor=None):
         """Foot skating Fv (cm per frame) of a clip's feet on ``floor`` (cm; default the floor its own encoding
         finds)."""
@@ -160,14 +155,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     items: list[DemoItem] = []
     written: dict[str, object] = {}
 
-    def finish(key, title, description, group, base, feats, hip, inputs, metrics_fn, lock_feet=False, through=m):
-        """Reconstruct ``feats`` along ``hip`` from ``base``'s start at the drift gain of ``through`` (the
-        generator's model, or the manifold's own for the manifold's items; the feet locked on f_δ(hip) if
-        asked), write BVH, measure, render."""
-        motion = decoded_motion(through, clips[base], feats, hip, "velocity", through.drift_gain)
-        if lock_feet:
-            motion = transfer.lock_output_feet(model, clips[base], motion, hip)
-        motion = onto_skeleton(originals[base], motion)
+    def finish(key, title, description, group, motion, inputs, metrics_fn):
+        """Write ``motion`` (a library function's output, on its input's skeleton), measure, render."""
         bvh = out / "bvh" / f"{key}.bvh"
         save_bvh(bvh, motion)
         clip = encode_motion(motion, m.profile, source=str(bvh))
@@ -193,10 +182,10 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     # style transfer in three styles, and the last once more with its feet locked
     for key in ("elderly", "feminine", "exhausted"):
         say(f"style transfer: normal walk → {key}")
-        f, h = transfer.transfer_clip(model, pair("content"), pair(key), style_weight=1.0)
+        styled = transfer_motion(originals["content"], originals[key], weights=DialWeights(1.0, 0.0, 0.0), model=model)
         finish(f"style_{key}", f"Normal walk in the {key} style",
                f"Style dial 1, contact and trajectory dials 0: the {key} walk's style on the normal walk's contact "
-               "timing and path.", "style transfer", "content", f, h, ["content", key], transfer_metrics(key))
+               "timing and path.", "style transfer", styled, ["content", key], transfer_metrics(key))
     say("style transfer with the feet locked")
 
     def locked_metrics(clip):
@@ -210,16 +199,17 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     finish("style_exhausted_locked", "The exhausted style with the feet locked",
            "The same output with its feet locked by IK on the contacts f_δ reads from its hip (jaxcontact transfer "
            "--lock-feet): a post-process the paper compares its method against, not part of it.", "style transfer",
-           "content", f, h, ["content", "exhausted"], locked_metrics, lock_feet=True)
+           transfer_motion(originals["content"], originals["exhausted"], weights=DialWeights(1.0, 0.0, 0.0),
+                           model=model, lock_feet=True), ["content", "exhausted"], locked_metrics)
 
     # each dial alone at 0, 0.5, 1
-    dials = (("style", "elderly", "style_weight", "the elderly walk's style"),
-             ("contact", "exhausted", "contact_weight", "the exhausted walk's contact timing"),
-             ("trajectory", "feminine", "trajectory_weight", "the feminine walk's path"))
-    for dial, other, arg, what in dials:
+    dials = (("style", "elderly", "the elderly walk's style"),
+             ("contact", "exhausted", "the exhausted walk's contact timing"),
+             ("trajectory", "feminine", "the feminine walk's path"))
+    for dial, other, what in dials:
         for w in DIAL_VALUES:
             say(f"{dial} dial at {w:g}")
-            f, h = transfer.transfer_clip(model, pair("content"), pair(other), **{"style_weight": 0.0, arg: w})
+            dialled = transfer_motion(originals["content"], originals[other], weights={"style": 0.0, dial: w}, model=model)
             ck = other if dial == "contact" else "content"
             pk = other if dial == "trajectory" else "content"
 
@@ -246,13 +236,11 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                        "contact-timing code).")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
                    f"Only the {dial} dial moves: {w:g} of the way from the normal walk to {what}; the other two dials at 0.{how}",
-                   f"{dial} dial", "content", f, h, ["content", other], metrics)
+                   f"{dial} dial", dialled, ["content", other], metrics)
 
     # control through the hip
     say("speed × 1.5")
     c = clips["content"]
-    hip15 = np.asarray(control.scale_speed(c.hip, 1.5))
-    f = np.asarray(control.decode_along_jit(m_own, c.features, c.hip, hip15))
 
     def speed_metrics(clip):
         p, r = _pr(clip.contacts, c.contacts)
@@ -260,13 +248,14 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "contacts vs input (P / R)": [round(p, 3), round(r, 3)]}
 
     finish("speed_1.5", "Speed × 1.5", "The normal walk's own latents decoded along its hip with the ground speed "
-           "scaled by 1.5 (turning kept).", "control", "content", f, hip15, ["content"], speed_metrics, through=m_own)
+           "scaled by 1.5 (turning kept).", "control", project_motion(originals["content"], speed=1.5, model=m_own),
+           ["content"], speed_metrics)
 
     say("hip swap: the elderly walk along the normal walk's hip")
-    e = clips["elderly"]
-    n = min(len(e.hip), len(c.hip))  # the donor hip cut to the clip (replace_hip refuses a shorter one)
-    hip_sw = np.asarray(control.replace_hip(e.hip[:n], c.hip))
-    f = np.asarray(control.decode_along_jit(m_own, e.features[:n], e.hip[:n], hip_sw))
+    elderly = originals["elderly"]
+    if clips["elderly"].num_frames > c.num_frames:  # cut to the donor hip's length (a shorter hip is refused)
+        n = int(round(c.num_frames * elderly.fps / 30.0))
+        elderly = elderly.replace(rotations=elderly.rotations[:n], translations=elderly.translations[:n])
 
     def swap_metrics(clip):
         p, r = _pr(clip.contacts, c.contacts)
@@ -276,28 +265,25 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "P(elderly)": round(prob, 3), "classified as": top}
 
     finish("hip_swap", "Hip swap", "The elderly walk's latents decoded along the normal walk's hip: timing and "
-           "path follow the donor hip.", "control", "elderly", f, hip_sw, ["elderly", "content"], swap_metrics,
-           through=m_own)
+           "path follow the donor hip.", "control", project_motion(elderly, hip_from=originals["content"], model=m_own),
+           ["elderly", "content"], swap_metrics)
 
     say("contact edit: switch the leading leg (Eq. 6)")
-    target = control.switch_legs(c.contacts.astype(np.float32))
-    f, h_hat, predicted, rep = control.edit_contacts(m_own, fd, c.features, c.hip, target)
-    f, h_hat = np.asarray(f), np.asarray(h_hat)
+    edited, res = edit_motion(originals["content"], control.switch_legs, model=m_own, fdelta=fd, baselines=False)
+    target = res.target
 
     def edit_metrics(clip):
         p, r = _pr(clip.contacts, target)
-        name = control.RESULT_NAMES[int(rep.result)]
         return {"contacts vs pattern (P / R)": [round(p, 3), round(r, 3)],
+                "requested contact events in the animation": f"{res.events_realised} of {len(res.events)}",
                 "path from input's (cm)": round(_path_xz(clip.hip, c.hip), 1),
-                "solve": "converged" if bool(rep.converged) else f"not converged ({name})", "solver steps": int(rep.steps)}
+                "solve": res.solver["status"], "solver steps": res.solver["steps"]}
 
     finish("switch_legs", "Contact edit: legs switched", "Eq. 6 through f_δ, no reference motion: the left foot "
-           "steps when the right one did and the other way round.", "control", "content", f, h_hat, ["content"],
-           edit_metrics, through=m_own)
+           "steps when the right one did and the other way round.", "control", edited, ["content"], edit_metrics)
 
     say("projection of a raw clip")
     r_ = clips["raw"]
-    f = project_clip(m_own, r_.features, r_.hip)
 
     def proj_metrics(clip):
         p, r = _pr(clip.contacts, r_.contacts)
@@ -306,7 +292,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 "foot skating Fv (input, output)": [round(fv(r_), 3), round(fv(clip), 3)]}
 
     finish("projection", "Projection onto the manifold", "A raw dataset-1 walk encoded and decoded along its own "
-           "hip (clean-up).", "control", "raw", f, None, ["raw"], proj_metrics, through=m_own)
+           "hip (clean-up).", "control", project_motion(originals["raw"], model=m_own), ["raw"], proj_metrics)
 
     say("film strips and the contact timeline")
     strips = []
@@ -315,7 +301,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         render_strip(png, [figure_of_clip(clips[k], name=k) for k in inputs] + [figure_of_clip(written[key], name=key)])
         strips.append(png.name)
     rows = [("content: labels", c.contacts), ("switch legs: requested", target),
-            ("switch legs: f_δ(ĥ)", np.asarray(predicted)), ("switch legs: written", written["switch_legs"].contacts)]
+            ("switch legs: f_δ(ĥ)", res.predicted), ("switch legs: written", written["switch_legs"].contacts)]
     rows += [(f"style {k}: written", written[f"style_{k}"].contacts) for k in ("elderly", "feminine", "exhausted")]
     rows += [("exhausted: labels", clips["exhausted"].contacts), ("contact dial 1: written", written["dial_contact_1"].contacts)]
     plot_contact_timelines(out / "timeline.png", rows, title="Foot contacts (30 fps): left and right per row")

@@ -364,7 +364,8 @@ class EditResult:
             solve's start decoded as it is, no solve): each ``{"realised", "events_realised", "label_precision",
             "label_recall"}``.
         seconds: the solve's and the decode's wall time.
-        labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for.
+        labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for;
+        predicted: f_δ's states of the solved hip ``(F, 2)``; hip: the solved hip ĥ ``(F, 3)``.
     """
 
     realised: bool
@@ -381,6 +382,8 @@ class EditResult:
     seconds: float
     labels: np.ndarray = dataclasses.field(repr=False)
     target: np.ndarray = dataclasses.field(repr=False)
+    predicted: np.ndarray = dataclasses.field(repr=False)
+    hip: np.ndarray = dataclasses.field(repr=False)
 
     @property
     def events_realised(self) -> int:
@@ -506,5 +509,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,
                         path_mean_cm=float(d.mean()), path_max_cm=float(d.max()), baselines=base_rows,
-                        seconds=seconds, labels=written.contacts, target=target)
+                        seconds=seconds, labels=written.contacts, target=target, predicted=np.asarray(predicted),
+                        hip=h_hat)
     return out, result

@@ -9,11 +9,12 @@ import pytest
 import jaxcontact as jc
 
 STAGES = ["core", "io", "representation", "datasets", "nn", "fdelta", "manifold", "training", "metrics", "control",
-          "render", "cli", "transfer", "classifier", "demo"]
+          "render", "cli", "transfer", "classifier", "demo", "pipeline"]
 
 
 def test_names_scripts_rely_on():
-    for name in ("load_fdelta", "load_manifold", "encode_motion", "load_bvh", "save_bvh", "Motion", "Skeleton"):
+    for name in ("load_fdelta", "load_manifold", "encode_motion", "load_bvh", "save_bvh", "Motion", "Skeleton",
+                 "transfer_motion", "project_motion", "sample_motion", "edit_motion", "InferenceRules"):
         assert callable(getattr(jc, name)), name
     for name in ("predict", "probability", "hard_probability", "logits", "load"):
         assert callable(getattr(jc.fdelta, name)), name
