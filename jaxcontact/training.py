@@ -324,8 +324,10 @@ def workdir_config(workdir, model: str | None = None) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"{workdir}: not a training workdir (no config.json) and not a .msgpack file")
     meta = json.loads(path.read_text())
-    if model is not None and meta.get("model") != model:
-        raise ValueError(f"{workdir} holds a {meta.get('model')!r} model, not {model!r}")
+    if model is not None:
+        from .io.storage import expect_model
+
+        expect_model(meta, workdir, model)
     return meta
 
 

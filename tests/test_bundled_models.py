@@ -6,6 +6,8 @@ bundled."""
 import json
 from pathlib import Path
 
+import re
+
 import pytest
 
 import jaxcontact as jc
@@ -72,18 +74,26 @@ def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers
 
 MODEL_FILES = {"fdelta": "fdelta_bandai", "manifold": "manifold_bandai", "transfer": "transfer_bandai",
                "style_classifier": "style_classifier_bandai"}
-KIND = {"fdelta": ("contact_net", "f_δ"), "manifold": ("manifold", "a manifold"),
-        "transfer": ("transfer", "a style-transfer generator"), "style_classifier": ("style_classifier", "a style classifier")}
+KIND = {"fdelta": "contact network f_δ", "manifold": "manifold", "transfer": "style-transfer generator",
+        "style_classifier": "style classifier"}
 
 
 @pytest.mark.parametrize("loader", list(MODEL_FILES))
-def test_each_loader_refuses_the_other_bundled_files_naming_what_they_hold(loader):
+def test_each_loader_refuses_the_other_bundled_files_naming_what_they_hold(loader, tmp_path):
+    from jaxcontact.io.storage import ModelKindError
+
     load = getattr(jc, f"load_{loader}")
     models = Path(jc.__file__).parent / "data" / "models"
     for other, name in MODEL_FILES.items():
         if other != loader:
-            with pytest.raises(ValueError, match=rf"{name}.msgpack holds a '{KIND[other][0]}' model, not {KIND[loader][1]}$"):
+            with pytest.raises(ModelKindError, match=rf"{name}.msgpack holds a {re.escape(KIND[other])}, not a "
+                                                     rf"{re.escape(KIND[loader])}$"):
                 load(models / f"{name}.msgpack")
+    # a parameter file whose metadata is empty is no jaxcontact model, not an f_δ
+    (tmp_path / "x.msgpack").write_bytes((models / f"{MODEL_FILES[loader]}.msgpack").read_bytes()[:64])
+    (tmp_path / "x.json").write_text("{}")
+    with pytest.raises(ModelKindError, match=rf"x.msgpack: no jaxcontact metadata \(expected a {re.escape(KIND[loader])}\)"):
+        load(tmp_path / "x.msgpack")
 
 
 def test_the_models_refuse_clips_of_no_frames_or_another_skeleton():

@@ -115,3 +115,12 @@ def test_inference_rules():
 def test_json_safe_writes_null_for_non_finite_numbers():
     d = json_safe({"a": float("nan"), "b": [np.float32(np.inf), np.int64(3)], "c": np.bool_(True), "d": np.ones(2)})
     assert json.dumps(d, allow_nan=False) == '{"a": null, "b": [null, 3], "c": true, "d": [1.0, 1.0]}'
+
+
+def test_messages_show_plain_numbers():
+    from jaxcontact.core.checks import check_number
+
+    with pytest.raises(ValueError, match=r"^speed must be a finite number > 0, got 0.0$"):
+        check_number("speed", np.float32(0.0), 0.0, above=True)
+    with pytest.raises(ValueError, match=r"got nan$"):
+        InferenceRules(drift_gain=np.float64("nan"))

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core.batching import pad_frames, window_starts
 from ..core.pytree import Info, bundle
-from ..io.storage import bundle_metadata, load_bundle, save_bundle
+from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle
 from ..nn.classifier import ClassifierConfig, StyleNet
 from ..transfer.model import hide_root
 
@@ -137,8 +137,7 @@ def load(path=None, step=None) -> StyleClassifier:
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no style classifier here (a training workdir or a .msgpack file)")
         meta = bundle_metadata(path)
-        if meta.get("model") != "style_classifier":
-            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a style classifier")
+        expect_model(meta, path, "style_classifier")
         cfg = ClassifierConfig(**meta["model_config"])
         J = len(meta["feature_mean"])
         params, _ = load_bundle(path, jax.eval_shape(lambda: init_params(cfg, J, meta["window"])))

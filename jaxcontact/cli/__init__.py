@@ -379,9 +379,13 @@ def main(argv=None) -> int:
     except BrokenPipeError:
         return 0
     except (BvhError, OSError, ValueError, KeyError, FloatingPointError) as e:
+        from ..io.storage import ModelKindError
+
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        if isinstance(e, OSError) and e.filename is not None:  # raised by the OS: the path and the reason, no Errno
+            msg = f"{e.filename}: {(e.strerror or 'cannot be read').lower()}"
         print(f"jaxcontact: error: {msg}", file=sys.stderr)
-        return 2 if isinstance(e, UsageError) else 1
+        return 2 if isinstance(e, (UsageError, ModelKindError)) else 1
 
 
 if __name__ == "__main__":

@@ -7,7 +7,15 @@ import math
 
 import numpy as np
 
-__all__ = ["check_count", "check_number", "json_safe"]
+__all__ = ["check_count", "check_number", "json_safe", "shown"]
+
+
+def shown(value) -> str:
+    """A value as a message shows it: numpy scalars and arrays as plain Python values (``1.5``, not
+    ``np.float32(1.5)``), strings quoted."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = value.tolist()
+    return repr(value)
 
 
 def check_count(label: str, value, minimum: int = 1, *, what: str = "a whole number", none_ok: bool = False) -> None:
@@ -16,7 +24,7 @@ def check_count(label: str, value, minimum: int = 1, *, what: str = "a whole num
     if none_ok and value is None:
         return
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{label} must be {'None or ' if none_ok else ''}{what} of at least {minimum}, got {value!r}")
+        raise ValueError(f"{label} must be {'None or ' if none_ok else ''}{what} of at least {minimum}, got {shown(value)}")
 
 
 def check_number(label: str, value, minimum: float = 0.0, *, above: bool = False, maximum: float | None = None) -> float:
@@ -26,7 +34,7 @@ def check_number(label: str, value, minimum: float = 0.0, *, above: bool = False
     ok = ok and (value > minimum if above else value >= minimum) and (maximum is None or value <= maximum)
     if not ok:
         rng = f"{'>' if above else '>='} {minimum:g}" + (f" and <= {maximum:g}" if maximum is not None else "")
-        raise ValueError(f"{label} must be a finite number {rng}, got {value!r}")
+        raise ValueError(f"{label} must be a finite number {rng}, got {shown(value)}")
     return float(value)
 
 

@@ -22,6 +22,8 @@ import math
 
 import jax
 
+from .checks import shown
+
 __all__ = ["InferenceRules", "TRAJECTORY_DIALS", "CONTACT_DIALS", "RECONSTRUCTION_MODES"]
 
 TRAJECTORY_DIALS = ("code", "path")
@@ -51,15 +53,15 @@ class InferenceRules:
     def __post_init__(self):
         g = self.drift_gain
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g) or not 0.0 <= g <= 1.0:
-            raise ValueError(f"drift_gain must be in [0, 1], got {g!r}")
+            raise ValueError(f"drift_gain must be in [0, 1], got {shown(g)}")
         object.__setattr__(self, "drift_gain", float(g))
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
                               ("mode", RECONSTRUCTION_MODES)):
             if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be one of {allowed}, got {shown(getattr(self, name))}")
         s = self.slow_frames
         if isinstance(s, bool) or not isinstance(s, int) or s < 1 or s % 2 == 0:
-            raise ValueError(f"slow_frames must be a positive odd number of frames, got {s!r}")
+            raise ValueError(f"slow_frames must be a positive odd number of frames, got {shown(s)}")
 
     @classmethod
     def paper(cls) -> "InferenceRules":

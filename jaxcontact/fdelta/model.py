@@ -129,11 +129,10 @@ def load(path=None) -> ContactModel:
                             {"profile": meta.get("profile"), "step": step, "workdir": str(path)})
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no f_δ model here (a training workdir or a .msgpack file)")
-    from ..io.storage import bundle_metadata
+    from ..io.storage import bundle_metadata, expect_model
 
     meta = bundle_metadata(path)
-    if meta.get("model", "contact_net") != "contact_net":
-        raise ValueError(f"{path} holds a {meta['model']!r} model, not f_δ")
+    expect_model(meta, path, "contact_net")
     if "config" not in meta:
         raise ValueError(f"{path}: its metadata has no f_δ configuration ('config')")
     cfg = config_from_json(meta["config"])

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..core.skeleton import Skeleton
 
-__all__ = ["atomic_write", "write_json_atomic", "skeleton_to_json", "skeleton_from_json", "save_bundle",
+__all__ = ["MODEL_KINDS", "ModelKindError", "model_kind", "expect_model", "atomic_write", "write_json_atomic", "skeleton_to_json", "skeleton_from_json", "save_bundle",
            "load_bundle", "bundle_metadata"]
 
 
@@ -94,6 +94,35 @@ def bundle_metadata(path) -> dict:
         return json.loads(meta_path.read_text())
     except json.JSONDecodeError as e:
         raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
+
+
+MODEL_KINDS = {"contact_net": "contact network f_δ", "manifold": "manifold", "transfer": "style-transfer generator",
+               "style_classifier": "style classifier"}
+
+
+class ModelKindError(ValueError):
+    """A model file or workdir that holds another kind of model than the one asked for, or no jaxcontact
+    model at all (the command line's exit status 2)."""
+
+
+def model_kind(meta: dict) -> str | None:
+    """The kind of model a bundle's or workdir's metadata describes (a key of :data:`MODEL_KINDS`), or None
+    when it is no jaxcontact metadata; f_δ files written before the key existed have ``config`` and
+    ``hip_std`` alone."""
+    kind = meta.get("model") if isinstance(meta, dict) else None
+    if kind is None and isinstance(meta, dict) and "config" in meta and "hip_std" in meta:
+        return "contact_net"
+    return kind if kind in MODEL_KINDS else None
+
+
+def expect_model(meta: dict, path, kind: str) -> dict:
+    """``meta`` when it describes a model of ``kind``; else a :class:`ModelKindError` naming both kinds."""
+    got = model_kind(meta)
+    if got == kind:
+        return meta
+    if got is None:
+        raise ModelKindError(f"{path}: no jaxcontact metadata (expected a {MODEL_KINDS[kind]})")
+    raise ModelKindError(f"{path} holds a {MODEL_KINDS[got]}, not a {MODEL_KINDS[kind]}")
 
 
 def load_bundle(path, template):

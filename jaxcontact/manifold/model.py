@@ -27,7 +27,7 @@ from ..core.bodyparts import body_graph, main_children
 from ..core.profiles import get_profile
 from ..core.pytree import Info, bundle
 from ..core.skeleton import Skeleton, forward_kinematics
-from ..io.storage import bundle_metadata, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
+from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
 from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
 from ..representation.features import encode as encode_features
 from ..representation.footlock import HALF_LIFE, RADIUS_CM, leg_chains, lock_feet
@@ -334,8 +334,7 @@ def load(path=None, step=None) -> ManifoldModel:
         if step is not None:
             raise ValueError(f"{path}: a .msgpack file holds one set of weights; step applies to training workdirs")
         meta = bundle_metadata(path)
-        if meta.get("model") != "manifold":
-            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a manifold")
+        expect_model(meta, path, "manifold")
         cfg = ManifoldConfig(**meta["model_config"])
         skel = skeleton_from_json(meta["skeleton"])
         params, _ = load_bundle(path, param_template(cfg, len(skel.names)))

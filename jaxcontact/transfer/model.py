@@ -35,7 +35,7 @@ from ..core.bodyparts import body_graph
 from ..core.profiles import get_profile
 from ..core.pytree import Info, bundle
 from ..fdelta import model as fdm
-from ..io.storage import bundle_metadata, load_bundle, save_bundle
+from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle
 from ..manifold import model as mm
 from ..nn.generator import Generator, GeneratorConfig
 from ..nn.graph import GraphLevels, graph_levels
@@ -340,8 +340,7 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no style-transfer model here (a training workdir or a .msgpack file)")
         meta = bundle_metadata(path)
-        if meta.get("model") != "transfer":
-            raise ValueError(f"{path} holds a {meta.get('model', 'contact_net')!r} model, not a style-transfer generator")
+        expect_model(meta, path, "transfer")
         manifold = manifold if manifold is not None else mm.load(path.parent / meta["manifold_file"])
         fdelta = fdelta if fdelta is not None else fdm.load(path.parent / meta["fdelta_file"])
         cfg = config_from_json(meta["model_config"])

@@ -2,10 +2,12 @@
 and nothing written."""
 
 import json
+from pathlib import Path
 
 import pytest
 from helpers import CLIPS
 
+import jaxcontact as jc
 from jaxcontact.cli import main
 
 WALK = str(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
@@ -77,7 +79,11 @@ def test_bad_checkpoints(tmp_path, capsys):
     (tmp_path / "lone.msgpack").write_bytes(b"\x80")  # parameters without their .json
     cases = [
         (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint", str(tmp_path / "empty")], 1, "no config.json"),
-        (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint", str(fd)], 1, "not 'manifold'"),
+        (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint", str(fd)], 2,
+         "holds a contact network f_δ, not a manifold"),
+        (["transfer", "--content", WALK, "--style", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint",
+          str(Path(jc.__file__).parent / "data" / "models" / "manifold_bandai.msgpack")], 2,
+         "manifold_bandai.msgpack holds a manifold, not a style-transfer generator"),
         (["contacts", WALK, "--predict", "--checkpoint", str(fd)], 1, "no checkpoint"),
         (["contacts", WALK, "--predict", "--checkpoint", str(tmp_path / "lone.msgpack")], 1, "lone.json"),
         (["project", WALK, "-o", str(tmp_path / "o.bvh"), "--checkpoint", str(tmp_path / "nothing")], 1, "no manifold here"),
