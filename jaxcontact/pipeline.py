@@ -35,9 +35,10 @@ from .core.rules import InferenceRules
 
 __all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "transfer_motion",
            "project_motion", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
-           "requested_events", "EVENT_TOLERANCE"]
+           "requested_events", "EVENT_TOLERANCE", "OBJECTIVES"]
 
 EVENT_TOLERANCE = 3  # frames at 30 fps (0.1 s) within which a requested contact event counts as realised
+OBJECTIVES = ("fdelta", "feet")  # what a contact edit asks for the pattern: f_δ of the hip (Eq. 6), the written feet
 
 
 class DialWeights(NamedTuple):
@@ -360,8 +361,9 @@ class EditResult:
         target_precision, target_recall: f_δ(ĥ) against the pattern (the paper's measure of the solve).
         label_precision, label_recall: the written animation's labels against the pattern.
         path_mean_cm, path_max_cm: the written root's ground distance from the input's, frame by frame.
-        baselines: the same judgement for ``"no_edit"`` (the input as it is) and ``"shifted_start"`` (the
-            solve's start decoded as it is, no solve): each ``{"realised", "events_realised", "label_precision",
+        baselines: the same judgement for ``"no_edit"`` (the input as it is), ``"shifted_start"`` (the
+            solve's start decoded as it is, no solve) and, for the ``"feet"`` objective, ``"eq6"`` (the Eq. 6
+            solution it starts from, decoded): each ``{"realised", "events_realised", "label_precision",
             "label_recall"}``.
         seconds: the solve's and the decode's wall time.
         labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for;
@@ -417,11 +419,13 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 
 
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
-                start: str = "shift", solver: str = "lm", max_steps: int = 1024, tolerance: int = EVENT_TOLERANCE,
+                start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
+                feet_steps: int | None = None, tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None) -> tuple[Motion, EditResult]:
     """A contact edit without a reference motion: the hip solved by Eq. 6 (through f_δ) for the pattern
-    ``contacts``, the motion's own latents decoded along it, the result judged per requested event on the
+    ``contacts`` (with the ``"feet"`` objective, then the hip and the latents solved for the decoded
+    animation's own feet), the motion decoded along it, and the result judged per requested event on the
     contact labels of the returned animation.
 
     Args:
@@ -429,7 +433,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         contacts: the target pattern ``(F, 2)`` 0/1 at 30 fps (left, right), or a function of the motion's
             own labels that gives one (``jaxcontact.control.switch_legs``,
             ``functools.partial(jaxcontact.control.add_steps, n=2)``).
-        lam, sigma, smoothing, start, solver, max_steps: the solve (:func:`jaxcontact.control.edit_hip`).
+        lam, sigma, smoothing, start, solver, max_steps: the Eq. 6 solve (:func:`jaxcontact.control.edit_hip`).
+        objective: ``"fdelta"``, the paper's Eq. 6 alone (f_δ of the edited hip asked for the pattern);
+            ``"feet"`` (a departure), Eq. 6 and then the animation's own soft contact labels asked for it, over
+            the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps
+            (default :data:`~jaxcontact.control.feet.FEET_STEPS`).
         tolerance: frames within which a requested event counts as realised.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
@@ -442,6 +450,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         the written animation, whatever the solver says.
     """
     from . import control
+    from .fdelta import predict as fdelta_predict
     from .metrics import contact_precision_recall
     from .representation.clip import encode_motion
 
@@ -454,6 +463,14 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     if solver not in control.SOLVERS:
         raise ValueError(f"solver must be one of {control.SOLVERS}, got {solver!r}")
     check_count("max_steps", max_steps)
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    if objective == "feet" and smoothing == 0:
+        raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
+    from .control.feet import FEET_STEPS
+
+    feet_steps = FEET_STEPS if feet_steps is None else feet_steps
+    check_count("feet_steps", feet_steps, 0)
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -473,6 +490,23 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
                                                          smoothing=smoothing, start=start, solver=solver,
                                                          max_steps=int(max_steps))
+    feet_loss, eq6_labels = None, None
+    if objective == "feet":  # from the Eq. 6 solution, the animation's own feet asked for the pattern
+        from .control import feet as ft
+
+        if baselines:  # the Eq. 6 solution as it would be written, for the report
+            eq6_labels = labels_of(_written(model, clip, original, np.asarray(feats), np.asarray(h_hat), rules)).contacts
+        weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
+        mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
+        chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
+        while int(state.steps) < feet_steps:
+            say("feet solve", int(state.steps), feet_steps)
+            n = min(chunk, feet_steps - int(state.steps))
+            state, feet_loss = ft.feet_steps(model, fdelta, mus, clip.hip, target, h_hat, state, lam, sigma,
+                                             weight=weight, steps=n, smoothing=smoothing, mode=rules.mode)
+        say("feet solve", feet_steps, feet_steps)
+        h_hat, feats = ft.feet_result(model, fdelta, mus, h_hat, state, smoothing)
+        predicted = fdelta_predict(fdelta, h_hat)
     h_hat = np.asarray(h_hat)
     say("decoding", 1, stages)
     out = _written(model, clip, original, np.asarray(feats), h_hat, rules)
@@ -498,13 +532,16 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             h0 = np.asarray(control.shifted_start(fdelta, clip.hip, target))
             f0 = np.asarray(control.decode_along_jit(model, clip.features, clip.hip, h0))
             base_rows["shifted_start"] = baseline(labels_of(_written(model, clip, original, f0, h0, rules)).contacts)
-    say("done", stages, stages)
+        if eq6_labels is not None:
+            base_rows["eq6"] = baseline(eq6_labels)
     name = control.RESULT_NAMES[int(rep.result)]
     solver_report = {"status": "converged" if bool(rep.converged) else f"not converged: {name}",
                      "result": name, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
                      "loss_after": float(rep.loss_after), "agreement": float(rep.agreement),
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
-                     "smoothing": smoothing, "start": start, "solver": solver}
+                     "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
+                     "feet_steps": feet_steps if objective == "feet" else 0,
+                     "feet_loss": None if feet_loss is None else float(feet_loss)}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

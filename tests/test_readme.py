@@ -34,13 +34,15 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     import jax.numpy as jnp
     import numpy as np
 
+    from jaxcontact import load_bvh as jc_load
+
     blocks = readme_python_blocks()
     assert len(blocks) >= 2
     monkeypatch.chdir(ROOT)
     ns = {}
     for block in blocks:
         code = block.replace('"walk.bvh.gz"', f'"{ROOT}/jaxcontact/data/clips/dataset-1_walk_normal_001.bvh.gz"')
-        code = code.replace('"copy.bvh"', f'"{tmp_path}/copy.bvh"')
+        code = code.replace('"copy.bvh"', f'"{tmp_path}/copy.bvh"').replace('"styled.bvh"', f'"{tmp_path}/styled.bvh"')
         exec(compile(code, "README.md", "exec"), ns)
     assert ns["states"].shape == (64, 2) and ns["y"].shape == (64, 252) and ns["pos"].shape == (64, 21, 3)
     assert bool(jnp.all(jnp.isfinite(ns["g"]))) and float(jnp.abs(ns["g"]).max()) > 0
@@ -58,3 +60,9 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
         np.testing.assert_array_equal(ns["states8"][k], single[2])
         assert int(ns["report8"].steps[k]) == int(single[3].steps) and int(ns["report8"].result[k]) == int(single[3].result)
     assert (tmp_path / "copy.bvh").is_file()
+    # the whole-motion example: the content's skeleton and length, and the dials and rules make a difference
+    walk, styled = ns["walk"], ns["styled"]
+    assert styled.skeleton.names == walk.skeleton.names and styled.num_frames == walk.num_frames
+    for other in (ns["dialled"], ns["paper"]):
+        assert np.abs(other.global_positions() - styled.global_positions()).max() > 1.0
+    assert jc_load(tmp_path / "styled.bvh").num_frames == walk.num_frames

@@ -52,6 +52,7 @@ CONTACT_DIAL_HELP = ("what --contact-weight interpolates: code, the paper's cont
                      "between the two motions' times (a departure; default: the generator's own, which its file carries)")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
+EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -306,7 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
     what = s.add_mutually_exclusive_group(required=True)
     what.add_argument("--contacts", metavar="PATTERN.json", help="the target pattern (keys of `contacts --json`)")
     what.add_argument("--switch-legs", action="store_true", help="the clip's contacts with the legs switched")
-    what.add_argument("--add-steps", type=int, metavar="N", help="split the N longest stances with a swing")
+    what.add_argument("--add-steps", type=int, metavar="N", help="split the N longest stances with a swing (1 to 3)")
+    what.add_argument("--remove-steps", type=int, metavar="N", help="fill N swings with stance, nearest the middle first "
+                      "(1 to 3; the foot stays planted, so the walk slows down)")
+    what.add_argument("--shift", type=int, metavar="FRAMES", help="the clip's contacts FRAMES later (earlier if negative)")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.add_argument("--lam", type=float, default=EDIT_LAM, help=f"weight of the path term (λ, default {EDIT_LAM:g})")
     s.add_argument("--sigma", type=float, default=EDIT_SIGMA,
@@ -318,6 +322,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "input: from the input hip (the paper's; with --smoothing 0 the paper's whole problem)")
     s.add_argument("--solver", choices=("lm", "gauss-newton", "bfgs", "adam"), default="lm")
     s.add_argument("--max-steps", type=int, default=EDIT_MAX_STEPS)
+    s.add_argument("--objective", choices=EDIT_OBJECTIVES, default=EDIT_OBJECTIVES[0],
+                   help="fdelta: the paper's Eq. 6, f_δ of the edited hip asked for the pattern; feet: Eq. 6, then the "
+                        "written animation's own soft contact labels asked for it, over the hip and the latents "
+                        "(a departure)")
+    s.add_argument("--feet-steps", type=int, metavar="N", help="Adam steps of --objective feet (default: the library's)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
     s.add_argument("--mode", choices=MODES, help=MODE_HELP)

@@ -154,8 +154,14 @@ def cmd_edit_contacts(args) -> int:
         raise UsageError("--start shift needs --smoothing > 0; the paper's per-frame problem starts from the input (--start input)")
     if args.max_steps < 1:
         raise UsageError(f"--max-steps must be at least 1, got {args.max_steps}")
-    if args.add_steps is not None and args.add_steps < 1:
-        raise UsageError(f"--add-steps must be at least 1, got {args.add_steps}")
+    if args.feet_steps is not None and args.feet_steps < 0:
+        raise UsageError(f"--feet-steps must be at least 0, got {args.feet_steps}")
+    if args.objective == "feet" and args.smoothing == 0:
+        raise UsageError("--objective feet searches smooth hip changes: it needs --smoothing > 0")
+    for flag in ("add_steps", "remove_steps"):
+        n = getattr(args, flag)
+        if n is not None and not 1 <= n <= 3:
+            raise UsageError(f"--{flag.replace('_', '-')} must be 1, 2 or 3, got {n}")
     rule_flags(args)
     check_output(args.output)
     motion = load_bvh(args.file)
@@ -173,12 +179,16 @@ def cmd_edit_contacts(args) -> int:
             raise UsageError(str(e)) from None
     elif args.switch_legs:
         contacts = control.switch_legs
+    elif args.shift is not None:
+        contacts = functools.partial(control.shift_timing, frames=args.shift)
     else:
-        contacts = functools.partial(control.add_steps, n=args.add_steps)
-    bar = StageProgress()
+        edit = control.add_steps if args.add_steps is not None else control.remove_steps
+        contacts = functools.partial(edit, n=args.add_steps or args.remove_steps)
+    bar = StageProgress(unit="step")
     try:
         edited, res = edit_motion(motion, contacts, lam=args.lam, sigma=args.sigma, smoothing=args.smoothing,
-                                  start=args.start, solver=args.solver, max_steps=args.max_steps, rules=rules,
+                                  start=args.start, solver=args.solver, max_steps=args.max_steps,
+                                  objective=args.objective, feet_steps=args.feet_steps, rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file)
     finally:
         bar.close()

@@ -25,9 +25,9 @@ class StageProgress:
     """A tqdm bar per stage, fed by the library's ``progress(stage, done, total)`` callback; silent when
     standard error is not a terminal or when disabled."""
 
-    def __init__(self, enabled=True):
+    def __init__(self, enabled=True, unit: str = "clip"):
         self.enabled = enabled and sys.stderr.isatty() or enabled == "always"
-        self.bar, self.stage = None, None
+        self.bar, self.stage, self.unit = None, None, unit
 
     def __call__(self, stage, done, total):
         if not self.enabled:
@@ -36,7 +36,7 @@ class StageProgress:
 
         if stage != self.stage:
             self.close()
-            self.bar, self.stage = tqdm(total=total, desc=stage, unit="clip", file=sys.stderr), stage
+            self.bar, self.stage = tqdm(total=total, desc=stage, unit=self.unit, file=sys.stderr), stage
         self.bar.n = done
         self.bar.refresh()
 

@@ -7,8 +7,8 @@ Two departures from the paper's Eq. 6, both optional: the solve searches smooth 
 """
 
 from .edit import RESULT_NAMES, SOLVERS, STARTS, EditReport, decode_along, decode_along_jit, edit_contacts, edit_hip, eq6_loss, replace_hip, scale_speed, shifted_start
-from .patterns import add_steps, check_pattern, load_pattern, runs, switch_legs
+from .patterns import add_steps, check_pattern, load_pattern, remove_steps, runs, shift_timing, switch_legs
 
 __all__ = ["RESULT_NAMES", "SOLVERS", "STARTS", "EditReport", "add_steps", "check_pattern", "decode_along", "decode_along_jit", "edit_contacts", "edit_hip",
-           "eq6_loss", "load_pattern", "replace_hip", "runs", "scale_speed", "shifted_start",
-           "switch_legs"]
+           "eq6_loss", "load_pattern", "remove_steps", "replace_hip", "runs", "scale_speed", "shift_timing",
+           "shifted_start", "switch_legs"]

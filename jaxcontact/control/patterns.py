@@ -1,5 +1,6 @@
 """Contact patterns: per-leg 0/1 arrays ``(F, 2)`` at 30 fps (left first), as ``jaxcontact contacts --json``
-prints them, and the paper's two edits of a clip's pattern: switching the leading leg and adding footsteps."""
+prints them, and the edits of a clip's pattern: the paper's two (switching the leading leg, adding footsteps),
+removing footsteps and shifting the timing."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["check_pattern", "load_pattern", "switch_legs", "add_steps", "runs"]
+__all__ = ["check_pattern", "load_pattern", "switch_legs", "add_steps", "remove_steps", "shift_timing", "runs"]
 
 
 def check_pattern(pattern, frames: int | None = None, source: str = "pattern") -> np.ndarray:
@@ -86,3 +87,29 @@ def add_steps(pattern, n: int = 1, swing: int | None = None) -> np.ndarray:
         mid = (a + b) // 2
         p[mid - w // 2 : mid - w // 2 + w, leg] = 0.0
     return p
+
+
+def remove_steps(pattern, n: int = 1) -> np.ndarray:
+    """``n`` fewer footsteps: each fills a swing with stance, the foot staying planted across it (the swing
+    of either leg that lies wholly inside the clip and nearest its middle; the earlier on ties). The other leg
+    keeps its steps, so the walk has to slow down for the planted foot."""
+    p = check_pattern(pattern).copy()
+    if n < 1:
+        raise ValueError(f"remove_steps: n must be at least 1, got {n}")
+    F = len(p)
+    for _ in range(n):
+        swings = [(abs((a + b) / 2 - (F - 1) / 2), a, leg, b) for leg in range(2) for v, a, b in runs(p[:, leg])
+                  if v == 0 and a > 0 and b < F]
+        if not swings:
+            raise ValueError("remove_steps: the pattern has no swing inside the clip to fill")
+        _, a, leg, b = min(swings)
+        p[a:b, leg] = 1.0
+    return p
+
+
+def shift_timing(pattern, frames: int) -> np.ndarray:
+    """The pattern ``frames`` frames later (earlier when negative), the first or last frame held at the end
+    it leaves open."""
+    p = check_pattern(pattern)
+    idx = np.clip(np.arange(len(p)) - int(frames), 0, len(p) - 1)
+    return p[idx].copy()

@@ -78,7 +78,8 @@ def test_edit_contacts_refuses_bad_input_before_any_work(short_walk, tmp_path, c
     save_bvh(tmp_path / "ten.bvh", m.replace(rotations=m.rotations[:10], translations=m.translations[:10]))
     cases = [(["--contacts", str(tmp_path / "p.json")], "95 frames, but the clip has 96"),
              (["--contacts", str(tmp_path / "q.json")], "a contact event at frame 96, beyond the clip's last frame 95"),
-             (["--add-steps", "0"], "--add-steps must be at least 1"),
+             (["--add-steps", "0"], "--add-steps must be 1, 2 or 3, got 0"),
+             (["--remove-steps", "4"], "--remove-steps must be 1, 2 or 3, got 4"),
              (["--switch-legs", "--smoothing", "0"], "--start input"),
              (["--switch-legs", "--lam", "nan"], "--lam must be a finite number"),
              (["--switch-legs", "--drift-gain", "nan"], "--drift-gain must be in [0, 1]"),

@@ -97,6 +97,10 @@ def test_parser_names_match_the_registries():
         d["lam"].default, d["sigma"].default, d["smoothing"].default, d["max_steps"].default)
     assert inspect.signature(control.edit_hip).parameters["max_steps"].default == cli.EDIT_MAX_STEPS
     assert cli.EDIT_STARTS == control.STARTS and d["start"].default == control.STARTS[0]
+    from jaxcontact import pipeline
+
+    assert cli.EDIT_OBJECTIVES == pipeline.OBJECTIVES
+    assert inspect.signature(pipeline.edit_motion).parameters["objective"].default == cli.EDIT_OBJECTIVES[0]
     from jaxcontact.representation import footlock
 
     assert (cli.LOCK_HALF_LIFE, cli.LOCK_LEASH_CM) == (footlock.HALF_LIFE, footlock.RADIUS_CM)

@@ -147,3 +147,27 @@ def test_change_basis_against_scipy():
         e = np.zeros(40)
         e[k] = 1.0
         np.testing.assert_allclose(B[:, col], gaussian_filter1d(e, 3.0, mode="nearest", truncate=3.0), atol=1e-7)
+
+
+def test_remove_steps_fills_the_swing_nearest_the_middle():
+    from jaxcontact.control import remove_steps
+
+    # left:  stance 0-9, swing 10-15, stance 16-29; right: swing 0-3 (touches the start), stance 4-19, swing 20-25
+    left = [1] * 10 + [0] * 6 + [1] * 14
+    right = [0] * 4 + [1] * 16 + [0] * 6 + [1] * 4
+    p = np.array([left, right], np.float32).T
+    out = remove_steps(p, 1)  # swings inside the clip: left frames 10-15 (centre 13), right 20-25 (23); middle 14.5
+    np.testing.assert_array_equal(out[:, 0], np.ones(30))
+    np.testing.assert_array_equal(out[:, 1], p[:, 1])
+    out2 = remove_steps(p, 2)
+    np.testing.assert_array_equal(out2[:, 1], [0] * 4 + [1] * 26)  # the swing touching the start stays
+    with pytest.raises(ValueError, match="no swing inside the clip"):
+        remove_steps(p, 3)
+
+
+def test_shift_timing_holds_the_edges():
+    from jaxcontact.control import shift_timing
+
+    p = np.array([[1, 1, 0, 0, 1], [0, 0, 1, 1, 0]], np.float32).T
+    np.testing.assert_array_equal(shift_timing(p, 2)[:, 0], [1, 1, 1, 1, 0])
+    np.testing.assert_array_equal(shift_timing(p, -1)[:, 0], [1, 0, 0, 1, 1])

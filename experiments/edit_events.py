@@ -1,0 +1,91 @@
+"""Contact edits judged per requested event on the written animation (issue "Contacts that happen").
+
+    python experiments/edit_events.py --split val --clips 8 --edit add-steps-1    # choose settings here
+    python experiments/edit_events.py --split test --clips 10 --edit add-steps-1  # report here, once
+
+Each walk (the straight walks of Bandai-Namco 1 and 2, whole clips at 30 fps; validation takes are the
+bundled manifold's own held-out takes, test takes the dataset's held-out split, as in
+``experiments/control.py``) is edited by :func:`jaxcontact.edit_motion` with the ``feet`` objective, whose
+report also judges the Eq. 6 solution it starts from (the paper's objective, ``fdelta``), the shifted start
+alone and the input as it is. An edit is realised when every requested touch-down and lift-off is in the
+labels of the animation as written (within 3 frames; a removed event when the foot holds its state across
+it). Writes ``experiments/results/control/edit-events/<split>-<edit>/result.json`` with one row per walk and
+the totals, and the foot skating Fv of each written animation against its input's.
+"""
+
+import argparse
+import functools
+import time
+
+import numpy as np
+from common import RESULTS, write_json
+from control import walks
+
+import jaxcontact as jc
+from jaxcontact import control
+from jaxcontact.metrics import foot_skating
+from jaxcontact.pipeline import edit_motion, model_clip
+from jaxcontact.representation.clip import encode_motion
+
+EDITS = {"add-steps-1": functools.partial(control.add_steps, n=1), "add-steps-2": functools.partial(control.add_steps, n=2),
+         "switch-legs": control.switch_legs}
+ROWS = ("no_edit", "shifted_start", "eq6", "feet")
+
+
+def fv(clip) -> float:
+    feet = list(clip.joint_index().feet)
+    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0]))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=("val", "test"), required=True)
+    ap.add_argument("--clips", type=int, help="the first N walks of the split (default: all)")
+    ap.add_argument("--edit", choices=tuple(EDITS), default="add-steps-1")
+    ap.add_argument("--feet-steps", type=int)
+    args = ap.parse_args()
+    m, f = jc.load_manifold(), jc.load_fdelta()
+    srcs = walks(args.split)[: args.clips]
+    per_clip = []
+    for n, src in enumerate(srcs):
+        motion = jc.load_bvh(src.path)
+        t = time.perf_counter()
+        edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
+                                  feet_steps=args.feet_steps, source=src.path)
+        seconds = time.perf_counter() - t
+        written = encode_motion(edited, m.profile)
+        row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
+               "seconds": round(seconds, 1), "path_max_cm": res.path_max_cm, "path_mean_cm": res.path_mean_cm,
+               "fv_written": fv(written), "fv_input": fv(model_clip(motion, m, src.path)),
+               "feet": {"realised": res.realised, "events_realised": res.events_realised,
+                        "label_precision": res.label_precision, "label_recall": res.label_recall},
+               **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},
+               "missed": [e._asdict() for e in res.missed()]}
+        per_clip.append(row)
+        print(f"{n + 1}/{len(srcs)} {row['clip']}: " + "  ".join(
+            f"{k} {row[k]['events_realised']}/{row['events']}" for k in ROWS) + f"  ({seconds:.0f} s)", flush=True)
+    totals = {}
+    for k in ROWS:
+        totals[k] = {"clips_realised": sum(r[k]["realised"] for r in per_clip), "clips": len(per_clip),
+                     "events_realised": sum(r[k]["events_realised"] for r in per_clip),
+                     "events": sum(r["events"] for r in per_clip)}
+    totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
+    totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
+    totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
+    out = RESULTS / "control" / "edit-events" / f"{args.split}-{args.edit}" / "result.json"
+    write_json(out, jc.core.checks.json_safe({
+        "command": f"python experiments/edit_events.py --split {args.split}"
+                   + (f" --clips {args.clips}" if args.clips else "") + f" --edit {args.edit}"
+                   + (f" --feet-steps {args.feet_steps}" if args.feet_steps is not None else ""),
+        "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
+                 "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",
+                 "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)"},
+        "tolerance_frames": 3, "totals": totals, "clips": per_clip}))
+    print(out)
+    for k in ROWS:
+        t = totals[k]
+        print(f"{k:>14}: {t['clips_realised']}/{t['clips']} walks realised, {t['events_realised']}/{t['events']} events")
+
+
+if __name__ == "__main__":
+    main()

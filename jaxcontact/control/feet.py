@@ -1,0 +1,193 @@
+"""Contact editing judged on the animation's own feet: soft contact labels of the decoded animation,
+differentiable in the hip.
+
+The paper's Eq. 6 asks f_δ of the edited hip ĥ for the pattern; the manifold then decodes D(z, ĥ) with the
+clip's own latents, and its feet need not do what f_δ reads off ĥ (an added swing in a long stance: f_δ says
+the foot lifts, the decoded foot stays down). This module puts the written animation in the objective:
+
+    ĥ → D(z, ĥ) (the clip's own latents, windows cross-faded) → reconstruction → FK → foot joints
+      → soft Eq. 2 labels c̃(ĥ) ∈ [0, 1]   (:func:`soft_foot_contacts`)
+
+and solves, over the same smooth hip changes as :func:`jaxcontact.control.edit_hip` (impulses every few
+frames through a Gaussian, in units of the hip's std) *and* a change Δz of each window's latent,
+
+    min  Σ miss(ĥ, z + Δz)² + λ ‖proj(ĥ) − proj(h)‖² + σ ‖δ‖² + ρ ‖Δz‖²,
+
+``miss`` being 1 − c̃ on the pattern's stance frames and, on its swing frames, the soft "ankle or toe low"
+(a swing must lift the foot: Eq. 2 also reads a foot sliding fast along the floor as off it, and an earlier
+form of this objective, ‖c̃ − c_t‖², realised added steps that way, with the feet skating 1.9× the input's),
+
+on the frames near the requested events only (:func:`edit_weight`), from a start ĥ₀ (the Eq. 6
+solution), with Adam for a fixed number of steps. The hip alone does not
+suffice: solved over ĥ only (Levenberg–Marquardt), an added swing in a long stance stayed on the ground in
+each of three validation walks, the decoder's legs following the latent more than the hip
+(``experiments/results/control/edit-events/``). The labels the written animation is judged by are the hard
+rule of :func:`jaxcontact.representation.contacts.foot_contacts`; the soft labels approach it as their
+widths shrink (a test compares them). Changing z is a departure from the paper, whose Eq. 6 edits the hip
+alone and keeps the clip's latent.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import partial
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from ..core.batching import crossfade_ramp, window_starts
+from ..fdelta.model import ContactModel
+from ..manifold.model import ManifoldModel, animate, decode, encode, flat
+from ..representation.contacts import EPS_H, EPS_V
+from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, soft_min
+from .edit import change_basis, knots
+
+__all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FeetState",
+           "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
+           "feet_result"]
+
+SOFT_WIDTH_V = 0.35  # the speed test's width, in log(cm² per frame): e^0.35 ≈ 1.4× the threshold moves σ by 0.73
+SOFT_WIDTH_H = 1.0  # the height test's width, cm
+
+
+def _legs_or(c):
+    """Per-joint soft values ``(..., F, 4)`` (left ankle, toe, right ankle, toe) → per leg ``(..., F, 2)``,
+    "ankle or toe" as 1 − (1 − a)(1 − t)."""
+    return jnp.stack([1 - (1 - c[..., 0]) * (1 - c[..., 1]), 1 - (1 - c[..., 2]) * (1 - c[..., 3])], axis=-1)
+
+
+def soft_foot_tests(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDTH_V, width_h=SOFT_WIDTH_H):
+    """The two tests of Eq. 2 per foot joint, soft: ``(slow, low)``, each ``(..., F, 4)`` in [0, 1]: the
+    squared displacement to the next frame below ``eps_v`` (a logistic in log space) and the height above the
+    joint's soft-min rest height below ``eps_h`` (a logistic in cm)."""
+    p = jnp.asarray(positions)[..., jnp.asarray(feet), :]  # (..., F, 4, 3)
+    d = next_diff(p, axis=-3)
+    sq = jnp.sum(d * d, axis=-1)
+    h = p[..., 1]
+    h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :]
+    slow = jax.nn.sigmoid((math.log(eps_v) - jnp.log(sq + 1e-6)) / width_v)
+    low = jax.nn.sigmoid((eps_h - h) / width_h)
+    return slow, low
+
+
+def soft_foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDTH_V, width_h=SOFT_WIDTH_H):
+    """Soft contact labels ``(..., F, 2)`` in [0, 1] of global positions ``(..., F, J, 3)`` (cm, 30 fps):
+    the rule of :func:`~jaxcontact.representation.contacts.foot_contacts` (squared displacement below
+    ``eps_v``, height above the joint's soft-min rest height below ``eps_h``, ankle or toe) with each test a
+    logistic of its margin (:func:`soft_foot_tests`) and the "or" as 1 − (1 − a)(1 − t)."""
+    slow, low = soft_foot_tests(positions, feet, eps_v, eps_h, width_v, width_h)
+    return _legs_or(slow * low)
+
+
+def window_latents(manifold: ManifoldModel, features, hip):
+    """The posterior mean of each half-overlapping training-length window of a clip (features ``(F, 12·J)``
+    or ``(F, J, 12)``, hip ``(F, 3)``; F at least one window): ``(n, *latent)``, windows starting at
+    :func:`~jaxcontact.core.batching.window_starts`."""
+    x = flat(manifold, features)
+    T = manifold.window
+    return jnp.stack([encode(manifold, x[s : s + T], hip[s : s + T])[0] for s in window_starts(x.shape[0], T)])
+
+
+def decode_latents(manifold: ManifoldModel, mus, new_hip):
+    """D(z, ĥ) of a clip of ``len(new_hip)`` frames (at least one window) with one latent per window
+    (:func:`window_latents`), windows cross-faded: ``(F, 12·J)``."""
+    F, T = new_hip.shape[0], manifold.window
+    ramp = crossfade_ramp(T)
+    out, weight = 0.0, np.zeros(F, np.float32)
+    pieces = []
+    for k, s in enumerate(window_starts(F, T)):
+        pieces.append((s, decode(manifold, mus[k], new_hip[s : s + T]) * ramp[:, None]))
+        weight[s : s + T] += ramp
+    out = jnp.zeros((F, pieces[0][1].shape[-1]), pieces[0][1].dtype)
+    for s, y in pieces:
+        out = out.at[s : s + T].add(y)
+    return out / weight[:, None]
+
+
+FEET_STEPS = 200  # Adam steps of the feet objective (chosen on validation walks: experiments/edit_events.py)
+FEET_LEARNING_RATE = 0.1
+FEET_LATENT_WEIGHT = 1e-3  # ρ: the weight of ‖Δz‖² (Δz per window, in the latent's own units)
+
+
+def _feet_loss(params, args):
+    """Σ miss² + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg:
+    1 − c̃ where the pattern says stance, the soft "ankle or toe low" where it says swing."""
+    delta, dz = params
+    manifold, mus, h, h0, target, weight, lam, sigma, rho, basis, std, feet, mode, gain = args
+    h_hat = h0 + (basis @ delta) * std
+    pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, mode=mode, drift_gain=gain)
+    slow, low = soft_foot_tests(pos, feet)
+    # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
+    # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
+    miss = jnp.where(target > 0.5, 1.0 - _legs_or(slow * low), _legs_or(low))
+    p_hat, _ = integrate_hip(h_hat)
+    p, _ = integrate_hip(h)
+    return (jnp.sum(weight * miss**2) + lam * jnp.sum((p_hat[:, [0, 2]] - p[:, [0, 2]]) ** 2)
+            + sigma * jnp.sum(delta**2) + rho * jnp.sum(dz**2))
+
+
+class FeetState(NamedTuple):
+    """Where a feet solve stands: the hip change ``delta (K, 3)`` (knots, in f_δ's hip std), the latent
+    change ``dz (n, *latent)``, Adam's state and the steps taken."""
+
+    delta: jax.Array
+    dz: jax.Array
+    opt_state: tuple
+    steps: jax.Array
+
+
+def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, learning_rate: float = FEET_LEARNING_RATE):
+    """``(latents, FeetState)`` to start a feet solve of a clip: its windows' posterior means and zero
+    changes."""
+    h = jnp.asarray(hip)
+    mus = window_latents(manifold, features, h)
+    delta = jnp.zeros((len(knots(h.shape[0], smoothing)), 3), h.dtype)
+    dz = jnp.zeros_like(mus)
+    return mus, FeetState(delta, dz, optax.adam(learning_rate).init((delta, dz)), jnp.zeros((), jnp.int32))
+
+
+@partial(jax.jit, static_argnames=("steps", "smoothing", "mode", "learning_rate"))
+def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
+               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, *, steps: int = 20, smoothing: float = 3.0,
+               mode: str = "velocity", learning_rate: float = FEET_LEARNING_RATE):
+    """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
+    the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
+    ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
+    changes) is non-zero, the path kept near ``hip``'s. Returns ``(state, loss)``; compiled once per clip length
+    and step count (the weights are arguments)."""
+    h = jnp.asarray(hip)
+    basis = jnp.asarray(change_basis(h.shape[0], smoothing))
+    target = jnp.asarray(target, h.dtype)
+    weight = jnp.ones_like(target) if weight is None else jnp.asarray(weight, h.dtype)
+    args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, basis,
+            jnp.asarray(fdelta.hip_std), manifold.feet(), mode, float(manifold.drift_gain))
+    opt = optax.adam(learning_rate)
+
+    def body(_, carry):
+        params, opt_state = carry
+        g = jax.grad(_feet_loss)(params, args)
+        upd, opt_state = opt.update(g, opt_state, params)
+        return optax.apply_updates(params, upd), opt_state
+
+    (delta, dz), opt_state = jax.lax.fori_loop(0, steps, body, ((state.delta, state.dz), state.opt_state))
+    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args)
+
+
+def edit_weight(frames: int, event_frames, radius: int = 15) -> np.ndarray:
+    """``(F, 2)`` weights of the feet objective: 1 on both legs within ``radius`` frames of any requested
+    event (``event_frames``), 0 elsewhere, so that the solve changes the motion where the edit asks and
+    nowhere else (asked of every frame, the lifted-swing term raised every step of a walk)."""
+    w = np.zeros((frames, 2), np.float32)
+    for f in event_frames:
+        w[max(0, f - radius) : f + radius + 1] = 1.0
+    return w
+
+
+def feet_result(manifold: ManifoldModel, fdelta: ContactModel, mus, h_start, state: FeetState, smoothing: float = 3.0):
+    """The solved hip ĥ ``(F, 3)`` and its decoded features ``(F, 12·J)`` of a feet solve's state."""
+    h0 = jnp.asarray(h_start)
+    h_hat = h0 + (jnp.asarray(change_basis(h0.shape[0], smoothing)) @ state.delta) * jnp.asarray(fdelta.hip_std)
+    return h_hat, decode_latents(manifold, mus + state.dz, h_hat)

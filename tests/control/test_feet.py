@@ -1,0 +1,77 @@
+"""The feet objective of a contact edit: soft contact labels against hand-worked foot paths and the hard
+rule, the fixed-latent decode against decode_along, and a gradient that reaches the hip and the latents."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import CLIPS
+
+import jaxcontact as jc
+from jaxcontact.control import decode_along
+from jaxcontact.control.feet import decode_latents, edit_weight, feet_init, feet_steps, soft_foot_contacts, window_latents
+from jaxcontact.representation.contacts import foot_contacts
+
+
+def test_soft_labels_of_hand_worked_foot_paths():
+    """Four foot joints (left ankle, toe, right ankle, toe): the left foot planted on the floor, the right one
+    moving 3 cm a frame 12 cm up for frames 10-19; Eq. 2 with ε_v = 1 cm², ε_H = 5 cm."""
+    F = 30
+    pos = np.zeros((F, 4, 3))
+    pos[:, :, 1] = 4.0  # rest height of every joint
+    pos[10:20, 2:, 1] = 16.0  # right foot 12 cm above its rest
+    pos[:, 2:, 2] = np.concatenate([np.zeros(10), 3.0 * np.arange(1, 11), np.full(10, 30.0)])[:, None]
+    c = np.asarray(soft_foot_contacts(jnp.asarray(pos, jnp.float32), (0, 1, 2, 3)))
+    assert c.shape == (F, 2)
+    assert np.all(c[:, 0] > 0.99)  # planted: both tests pass by a wide margin
+    assert np.all(c[11:19, 1] < 0.01)  # 9 cm² a frame and 12 cm up: both fail
+    assert np.all(c[:8, 1] > 0.99) and np.all(c[21:, 1] > 0.99)
+
+
+def test_soft_labels_follow_the_hard_rule_on_a_real_walk():
+    clip = jc.encode_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz"))
+    feet = clip.joint_index().feet
+    pos = jnp.asarray(clip.positions - np.array([0.0, float(clip.encoded.floor), 0.0]), jnp.float32)
+    hard = np.asarray(foot_contacts(pos, feet))
+    np.testing.assert_array_equal(hard, clip.contacts)  # the labels a clip carries
+    soft = np.asarray(soft_foot_contacts(pos, feet))
+    assert np.mean((soft > 0.5) == hard) > 0.97
+    sharp = np.asarray(soft_foot_contacts(pos, feet, width_v=1e-3, width_h=1e-3))
+    assert np.mean((sharp > 0.5) == hard) > 0.995
+
+
+@pytest.fixture(scope="module")
+def walk():
+    m = jc.load_manifold()
+    motion = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz")
+    clip = jc.encode_motion(motion.replace(rotations=motion.rotations[:96], translations=motion.translations[:96]),
+                            m.profile)
+    return m, jc.load_fdelta(), clip
+
+
+def test_fixed_latents_decode_as_decode_along(walk):
+    m, _, clip = walk
+    x, h = jnp.asarray(clip.features), jnp.asarray(clip.hip)
+    mus = window_latents(m, x, h)
+    assert mus.shape == (2,) + m.latent_shape(64)  # windows at frames 0 and 32 of 96
+    new = h.at[:, 0].multiply(1.3)
+    np.testing.assert_allclose(decode_latents(m, mus, new), decode_along(m, x, h, new), atol=1e-4)
+
+
+def test_feet_steps_lower_the_loss_with_gradients_in_the_hip_and_the_latents(walk):
+    m, f, clip = walk
+    target = jc.control.add_steps(clip.contacts.astype(np.float32), 1)
+    mus, state = feet_init(m, clip.features, clip.hip)
+    s1, loss1 = feet_steps(m, f, mus, clip.hip, target, clip.hip, state, steps=2)
+    s2, loss2 = feet_steps(m, f, mus, clip.hip, target, clip.hip, s1, steps=2)  # the same program again
+    assert int(s2.steps) == 4 and float(loss2) < float(loss1)
+    # an Adam step moves each parameter with a gradient by about the learning rate: it reached δ and Δz
+    assert float(jnp.abs(s1.delta).max()) > 0.05 and float(jnp.abs(s1.dz).max()) > 0.05
+    assert all(bool(jnp.all(jnp.isfinite(a))) for a in jax.tree_util.tree_leaves(s2))
+
+
+def test_edit_weight_covers_the_frames_near_the_requested_events():
+    w = edit_weight(40, [10, 12], radius=3)
+    np.testing.assert_array_equal(w[:, 0], w[:, 1])
+    np.testing.assert_array_equal(np.flatnonzero(w[:, 0]), np.arange(7, 16))
+    assert edit_weight(10, [], radius=3).sum() == 0 and edit_weight(10, [0, 9], radius=3).sum() == 16
