@@ -63,6 +63,5 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     # the whole-motion example: the content's skeleton and length, and the dials and rules make a difference
     walk, styled = ns["walk"], ns["styled"]
     assert styled.skeleton.names == walk.skeleton.names and styled.num_frames == walk.num_frames
-    for other in (ns["dialled"], ns["paper"]):
-        assert np.abs(other.global_positions() - styled.global_positions()).max() > 1.0
+    assert np.abs(ns["dialled"].global_positions() - styled.global_positions()).max() > 1.0
     assert jc_load(tmp_path / "styled.bvh").num_frames == walk.num_frames

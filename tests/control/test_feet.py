@@ -44,7 +44,7 @@ def test_soft_labels_follow_the_hard_rule_on_a_real_walk():
 def walk():
     m = jc.load_manifold()
     motion = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz")
-    clip = jc.encode_motion(motion.replace(rotations=motion.rotations[:96], translations=motion.translations[:96]),
+    clip = jc.encode_motion(motion.replace(rotations=motion.rotations[:80], translations=motion.translations[:80]),
                             m.profile)
     return m, jc.load_fdelta(), clip
 
@@ -53,7 +53,7 @@ def test_fixed_latents_decode_as_decode_along(walk):
     m, _, clip = walk
     x, h = jnp.asarray(clip.features), jnp.asarray(clip.hip)
     mus = window_latents(m, x, h)
-    assert mus.shape == (2,) + m.latent_shape(64)  # windows at frames 0 and 32 of 96
+    assert mus.shape == (2,) + m.latent_shape(64)  # windows at frames 0 and 16 of 80 (the last ends at the end)
     new = h.at[:, 0].multiply(1.3)
     np.testing.assert_allclose(decode_latents(m, mus, new), decode_along(m, x, h, new), atol=1e-4)
 
