@@ -332,8 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
-    s.add_argument("--json", action="store_true", help="keys: status, steps, loss_before, loss_after, seconds, "
-                   "target_precision, target_recall, label_precision, label_recall, xz_cm, agreement, reached")
+    s.add_argument("--json", action="store_true", help="keys: realised, events, requested_events, realised_events, "
+                   "events_requested, events_realised, tolerance, label_precision, label_recall, target_precision, "
+                   "target_recall, path_mean_cm, path_max_cm, baselines, solver, seconds, output")
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
     s = sub.add_parser("export-torch", help="f_δ or the manifold's decoder as a file plain torch loads (TorchScript or torch.export)")
