@@ -1,5 +1,6 @@
-"""Skeleton-specific facts, in one place: which joints are the feet, hips, shoulders, hands and head,
-the file unit, and how to recognise each skeleton from its joint names.
+"""The named joints the representation uses (feet, hips, shoulders, hands, head) and the unit, per skeleton
+family. The families themselves are data (``jaxcontact/data/skeletons/*.json``, read by
+:mod:`jaxcontact.core.skeleton_map`, which also recognises a file's family and unit).
 
 Units were checked by measurement on the shared clips: thigh + shin length is 80.1 cm (Bandai),
 86.96 cm (100STYLE) and 14.65 CMU units (Xia/CMU, so 82.7 cm at 5.644 cm per unit); the head joint
@@ -54,26 +55,25 @@ class SkeletonProfile:
         return [n for n in self.required_joints() if n not in skeleton.names]
 
 
-PROFILES = {
-    "bandai": SkeletonProfile(
-        name="bandai", root="Hips", scale=1.0,
-        feet=(("Foot_L", "Toes_L"), ("Foot_R", "Toes_R")),
-        hips=("UpperLeg_L", "UpperLeg_R"), shoulders=("UpperArm_L", "UpperArm_R"),
-        hands=("Hand_L", "Hand_R"), head="Head",
-    ),
-    "cmu": SkeletonProfile(
-        name="cmu", root="Hips", scale=5.644,
-        feet=(("LeftFoot", "LeftToeBase"), ("RightFoot", "RightToeBase")),
-        hips=("LeftUpLeg", "RightUpLeg"), shoulders=("LeftArm", "RightArm"),
-        hands=("LeftHand", "RightHand"), head="Head",
-    ),
-    "100style": SkeletonProfile(
-        name="100style", root="Hips", scale=1.0,
-        feet=(("LeftAnkle", "LeftToe"), ("RightAnkle", "RightToe")),
-        hips=("LeftHip", "RightHip"), shoulders=("LeftShoulder", "RightShoulder"),
-        hands=("LeftWrist", "RightWrist"), head="Head",
-    ),
-}
+def _family_profile(family) -> SkeletonProfile:
+    from .skeleton_map import UNITS
+
+    j = dict(family.joints)
+    return SkeletonProfile(name=family.name, root=j["root"], scale=UNITS[family.unit],
+                           feet=((j["foot_l"], j["toe_l"]), (j["foot_r"], j["toe_r"])),
+                           hips=(j["thigh_l"], j["thigh_r"]), shoulders=(j["upper_arm_l"], j["upper_arm_r"]),
+                           hands=(j["hand_l"], j["hand_r"]), head=j["head"])
+
+
+def _profiles() -> dict[str, SkeletonProfile]:
+    from .skeleton_map import skeleton_families
+
+    return {name: _family_profile(f) for name, f in skeleton_families().items()}
+
+
+# every skeleton family of jaxcontact/data/skeletons, in the unit its own data is stored in (a file's
+# unit is inferred from its body by detect_profile)
+PROFILES = _profiles()
 
 # Motion Puzzle's 21-joint subset of the 31-joint CMU skeleton.
 MOTION_PUZZLE_CMU_JOINTS = (
@@ -84,22 +84,18 @@ MOTION_PUZZLE_CMU_JOINTS = (
 
 
 def get_profile(name: str) -> SkeletonProfile:
-    """The profile of a skeleton family by name (``bandai``, ``cmu``, ``100style``); a ``ValueError`` lists them otherwise."""
+    """The profile of a skeleton family by name (``bandai``, ``cmu``, ``100style``, ``mixamo``, ``smpl``) in the
+    unit its data is stored in; a ``ValueError`` lists them otherwise."""
     try:
         return PROFILES[name]
     except KeyError:
         raise ValueError(f"unknown skeleton profile {name!r}; known: {sorted(PROFILES)}") from None
 
 
-def detect_profile(skeleton: Skeleton, source: str = "skeleton") -> SkeletonProfile:
-    """The profile whose named joints all exist in ``skeleton`` (a clear error when none fits)."""
-    fits = [p for p in PROFILES.values() if not p.missing(skeleton)]
-    if len(fits) == 1:
-        return fits[0]
-    if not fits:
-        near = min(PROFILES.values(), key=lambda p: len(p.missing(skeleton)))
-        raise ValueError(
-            f"{source}: unknown skeleton ({len(skeleton.names)} joints); closest is {near.name!r}, "
-            f"missing {near.missing(skeleton)}. Pass the dataset name explicitly or add a profile."
-        )
-    raise ValueError(f"{source}: skeleton matches several profiles: {[p.name for p in fits]}")
+def detect_profile(skeleton: Skeleton, source: str = "skeleton", *, mapping=None, units=None, scale=None) -> SkeletonProfile:
+    """The profile of ``skeleton``: its joints matched by name and hierarchy against every skeleton family
+    and its unit inferred from its body (:func:`~jaxcontact.core.skeleton_map.match_skeleton`; ``mapping``,
+    ``units`` and ``scale`` override). A clear error names the joints that cannot be mapped."""
+    from .skeleton_map import match_skeleton
+
+    return match_skeleton(skeleton, mapping=mapping, units=units, scale=scale, source=source).profile()

@@ -1,0 +1,275 @@
+"""Retargeting a motion onto the model's skeleton and the model's output back onto the user's own rig.
+
+**Onto the model** (position space, through each skeleton's rest pose as the shared reference): every
+model joint whose canonical joint (:mod:`jaxcontact.core.skeleton_map`) the file has takes the direction of
+the file's bone from that joint to its canonical child (so joints in between, such as CMU's ``LHipJoint``
+or 100STYLE's ``Chest2``, bend the chain as they do in the file), with its twist from the file joint's own
+rotation carried onto a reference axis of the body (forward for the spine, arms and legs; the side axis for
+feet and toes; both axes from each rest pose: up from the root to the head, left from the right thigh to
+the left). The root takes its frame from the thighs and the spine; joints without a canonical child (head,
+hands, toes) take the file joint's rotation relative to the two rest poses. The hip path is scaled by the
+ratio of the legs (the model's over the file's) so that hip speed per leg length, and with it the contact
+timing, stays the file's. A Bandai-Namco file onto the Bandai-Namco model gives its own motion back
+(to float rounding).
+
+**Back onto the file's rig** the model's change is carried over joint by joint: each canonical joint's
+global rotation gets the world-space change the model made to its counterpart (output against the
+retargeted input), ``G_out = G_model_out · G_model_in⁻¹ · G_file``; every other joint (fingers, extra spine
+joints, props) keeps its local rotation from the file, so it follows its canonical ancestor; the root's
+path gets the model's change divided by the leg ratio. Bone directions of the output are then exactly the
+model output's, the rig keeps its joint order, offsets, channels, rotation orders, end sites and rest pose,
+and the change is interpolated (slerp) to the file's own frame rate.
+
+Both directions are pure ``jax.numpy`` functions of arrays (:func:`onto_model_rotations`,
+:func:`back_rotations`): they ``jit``, ``vmap`` over clips and differentiate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core import rotations as rot
+from ..core.motion import Motion, default_channels
+from ..core.pytree import bundle
+from ..core.skeleton import Skeleton
+from ..core.skeleton_map import SkeletonMatch, match_skeleton, rest_positions
+from .prepare import FPS, onto_skeleton, prepare, resample
+
+__all__ = ["RetargetPlan", "Retargeting", "plan_retarget", "onto_model_rotations", "back_rotations", "retarget"]
+
+# the canonical child whose direction each canonical joint follows (root, head, hands and toes: none)
+CHILD = {"spine": ("chest", "neck", "head"), "chest": ("neck", "head"), "neck": ("head",),
+         **{f"{a}_{s}": (f"{b}_{s}",) for s in "lr" for a, b in
+            (("clavicle", "upper_arm"), ("upper_arm", "forearm"), ("forearm", "hand"),
+             ("thigh", "shin"), ("shin", "foot"), ("foot", "toe"))}}
+# a leaf's own bone: from its canonical parent
+LEAF_PARENT = {"head": ("neck", "chest"), "hand_l": ("forearm_l",), "hand_r": ("forearm_r",),
+               "toe_l": ("foot_l",), "toe_r": ("foot_r",)}
+SIDE_AXIS = {"foot_l", "foot_r", "toe_l", "toe_r"}  # twist referenced to the body's side axis, not forward
+
+KIND_ROOT, KIND_BONE, KIND_LEAF, KIND_REST = 0, 1, 2, 3
+
+
+@bundle("axis", "model_frame", "leaf", "ratio")
+@dataclasses.dataclass(frozen=True)
+class RetargetPlan:
+    """One file skeleton onto one model skeleton: index tuples (static: they decide the program) and the
+    rest-pose frames and leg ratio (arrays: traced, so a plan of another file with the same joints reuses
+    the compiled program).
+
+    Attributes:
+        kind: per model joint: root, bone, leaf or rest (no counterpart in the file: the model's rest pose).
+        src: the file joint of each model joint (0 where none); child: the file joint its direction points to.
+        root_joints: file joints left thigh, right thigh, root and spine (for the root's frame).
+        model_parents: the model skeleton's parents.
+        ancestor: per file joint, the model joint of its nearest canonical ancestor-or-self.
+        axis: ``(Jm, 3)`` the file's reference axis (world, rest pose) for each joint's twist.
+        model_frame: ``(Jm, 3, 3)`` each model joint's rest frame (bone direction, reference axis).
+        leaf: ``(Jm, 3, 3)`` file rest frame · model rest frameᵀ, for joints without a canonical child.
+        ratio: the model's leg over the file's (both cm).
+    """
+
+    kind: tuple
+    src: tuple
+    child: tuple
+    root_joints: tuple
+    model_parents: tuple
+    ancestor: tuple
+    axis: np.ndarray
+    model_frame: np.ndarray
+    leaf: np.ndarray
+    ratio: np.ndarray
+
+
+def _frame(x, y, xp=jnp):
+    """Rotation matrices whose columns are x̂, the part of y orthogonal to x̂, and their cross product."""
+    e1 = x / xp.sqrt(xp.maximum(xp.sum(x * x, -1, keepdims=True), 1e-24))
+    y = y - xp.sum(y * e1, -1, keepdims=True) * e1
+    e2 = y / xp.sqrt(xp.maximum(xp.sum(y * y, -1, keepdims=True), 1e-24))
+    return xp.stack([e1, e2, xp.cross(e1, e2)], axis=-1)
+
+
+def _body_axes(p: np.ndarray, m: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(forward, left) unit axes of a rest pose from its root, head and thighs."""
+    up = p[m["head"]] - p[m["root"]]
+    up /= np.linalg.norm(up)
+    left = p[m["thigh_l"]] - p[m["thigh_r"]]
+    left = left - np.dot(left, up) * up
+    left /= np.linalg.norm(left)
+    return np.cross(left, up), left
+
+
+def _first(m: dict[str, int], names, p=None, frm=None) -> int | None:
+    """The first of ``names`` that ``m`` maps (with ``p`` and ``frm``: the first not at ``frm``'s rest
+    position; CMU skeletons put LowerBack on the root and Neck on Spine1, bones of length zero)."""
+    for n in names:
+        if n in m and (p is None or np.linalg.norm(p[m[n]] - p[frm]) > 1e-6 * max(1.0, float(np.abs(p).max()))):
+            return m[n]
+    return None
+
+
+def plan_retarget(source: Skeleton, source_match: SkeletonMatch, model: Skeleton, model_match: SkeletonMatch) -> RetargetPlan:
+    """The plan for ``source`` (a prepared skeleton in cm: the canonical root at index 0) onto ``model``."""
+    ms = {c: source.names.index(n) for c, n in source_match.joints if n in source.names}
+    mm = {c: model.names.index(n) for c, n in model_match.joints}
+    ps, pm = rest_positions(source), rest_positions(model)
+    fs, ls = _body_axes(ps, ms)
+    fm, lm = _body_axes(pm, mm)
+    Jm = len(model.names)
+    kind = np.full(Jm, KIND_REST, np.int32)
+    src = np.zeros(Jm, np.int32)
+    child = np.zeros(Jm, np.int32)
+    axis = np.zeros((Jm, 3))
+    mframe = np.tile(np.eye(3), (Jm, 1, 1))
+    leaf = np.tile(np.eye(3), (Jm, 1, 1))
+    by_model = {j: c for c, j in mm.items()}
+    for j in range(Jm):
+        c = by_model.get(j)
+        if c is None or c not in ms:
+            continue
+        src[j] = ms[c]
+        a_s, a_m = (ls, lm) if c in SIDE_AXIS else (fs, fm)
+        if c == "root":
+            kind[j] = KIND_ROOT
+            continue
+        kids = CHILD.get(c)
+        if kids is not None:
+            cs, cm = _first(ms, kids, ps, ms[c]), _first(mm, kids, pm, j)
+            if cs is not None and cm is not None:
+                kind[j], child[j], axis[j] = KIND_BONE, cs, a_s
+                mframe[j] = _frame(pm[cm] - pm[j], a_m, np)
+                continue
+        par = LEAF_PARENT.get(c, ())
+        qs, qm = _first(ms, par, ps, ms[c]), _first(mm, par, pm, j)
+        if qs is None or qm is None:  # a leaf without its canonical parent: the model's rest
+            continue
+        kind[j] = KIND_LEAF
+        leaf[j] = _frame(ps[ms[c]] - ps[qs], a_s, np) @ _frame(pm[j] - pm[qm], a_m, np).T
+    up = ("spine", "chest", "neck", "head")
+    root_m = mm["root"]
+    spine_s, spine_m = _first(ms, up, ps, ms["root"]), _first(mm, up, pm, root_m)
+    mframe[root_m] = _frame(pm[mm["thigh_l"]] - pm[mm["thigh_r"]], pm[spine_m] - pm[root_m], np)
+    model_of = {ms[c]: mm[c] for c in ms if c in mm and kind[mm[c]] != KIND_REST}
+    ancestor = np.zeros(len(source.names), np.int32)
+    for j, parent in enumerate(source.parents):  # parents come first
+        ancestor[j] = model_of[j] if j in model_of else (ancestor[parent] if parent >= 0 else root_m)
+    legs = lambda p, m: np.mean([np.linalg.norm(p[m[f"shin_{s}"]] - p[m[f"thigh_{s}"]]) +  # noqa: E731
+                                 np.linalg.norm(p[m[f"foot_{s}"]] - p[m[f"shin_{s}"]]) for s in "lr"])
+    t = lambda a: tuple(int(v) for v in a)  # noqa: E731
+    return RetargetPlan(kind=t(kind), src=t(src), child=t(child),
+                        root_joints=(ms["thigh_l"], ms["thigh_r"], ms["root"], spine_s),
+                        model_parents=tuple(model.parents), ancestor=t(ancestor),
+                        axis=axis.astype(np.float32), model_frame=mframe.astype(np.float32),
+                        leaf=leaf.astype(np.float32), ratio=np.float32(legs(pm, mm) / legs(ps, ms)))
+
+
+def onto_model_rotations(plan: RetargetPlan, gq, gp):
+    """The model skeleton's local rotations ``(..., Jm, 4)`` and root position ``(..., 3)`` (cm) for the file's
+    global rotations ``gq (..., Js, 4)`` and positions ``gp (..., Js, 3)`` (cm)."""
+    R = rot.to_matrix(gq)
+    src, child = np.asarray(plan.src), np.asarray(plan.child)
+    Rsrc = R[..., src, :, :]
+    p = gp[..., child, :] - gp[..., src, :]
+    q = jnp.einsum("...jab,jb->...ja", Rsrc, jnp.asarray(plan.axis, gp.dtype))
+    mframe = jnp.asarray(plan.model_frame, gp.dtype)
+    bone = _frame(p, q) @ jnp.swapaxes(mframe, -1, -2)
+    leaf = Rsrc @ jnp.asarray(plan.leaf, gp.dtype)
+    tl, tr, r, sp = (gp[..., i, :] for i in plan.root_joints)
+    root = _frame(tl - tr, sp - r)[..., None, :, :] @ jnp.swapaxes(mframe, -1, -2)
+    kind = np.asarray(plan.kind)[:, None, None]
+    G = jnp.where(kind == KIND_BONE, bone, jnp.where(kind == KIND_LEAF, leaf, root))
+    glob = []
+    for j, parent in enumerate(plan.model_parents):  # joints the file lacks hold the model's rest pose
+        if plan.kind[j] == KIND_REST:
+            glob.append(glob[parent] if parent >= 0 else jnp.broadcast_to(jnp.eye(3, dtype=gp.dtype), G.shape[:-3] + (3, 3)))
+        else:
+            glob.append(G[..., j, :, :])
+    G = jnp.stack(glob, axis=-3)
+    par = np.array([max(p_, 0) for p_ in plan.model_parents])
+    is_root = np.array([p_ < 0 for p_ in plan.model_parents])[:, None, None]
+    local = jnp.where(is_root, G, jnp.swapaxes(G[..., par, :, :], -1, -2) @ G)
+    return rot.from_matrix(local), gp[..., plan.root_joints[2], :] * plan.ratio
+
+
+def back_rotations(plan: RetargetPlan, model_in, model_out, gq, parents):
+    """The file's local rotations ``(..., Js, 4)`` after the model's change: ``model_in`` and ``model_out``
+    are the model skeleton's global rotations ``(..., Jm, 4)`` (the retargeted input and the model's
+    output, already at the file's frames), ``gq (..., Js, 4)`` the file's global rotations."""
+    delta = rot.mul(model_out, rot.conj(model_in))[..., np.asarray(plan.ancestor), :]
+    G = rot.mul(delta, gq)
+    par = np.array([max(p, 0) for p in parents])
+    is_root = np.array([p < 0 for p in parents])[:, None]
+    return jnp.where(is_root, G, rot.inv_mul(G[..., par, :], G))
+
+
+_onto_jit = jax.jit(onto_model_rotations)
+_back_jit = jax.jit(back_rotations, static_argnames=("parents",))
+
+
+@dataclasses.dataclass
+class Retargeting:
+    """One file's motion onto a model skeleton, and the way back (made by :func:`retarget`).
+
+    Attributes:
+        original: the file's motion, as loaded.
+        match: how its joints were matched, and its unit.
+        prepared: the file's motion with the canonical root at index 0, in cm, at its own frame rate.
+        plan: the :class:`RetargetPlan`.
+        onto: the motion on the model's skeleton (cm, 30 fps).
+    """
+
+    original: Motion
+    match: SkeletonMatch
+    prepared: Motion
+    plan: RetargetPlan
+    onto: Motion
+
+    def back(self, decoded: Motion) -> Motion:
+        """The model's output ``decoded`` (on the model's skeleton, cm, 30 fps, the same start as
+        :attr:`onto`) on the file's own rig, in its units and at its frame rate."""
+        src = self.prepared
+        F = decoded.num_frames
+        # as many frames as the file when the output is as long as the retargeted input (the file's last
+        # frames after the last 30 fps frame hold its change), else the output's span at the file's rate
+        Fs = src.num_frames if F == self.onto.num_frames else int(round((F - 1) * src.fps / decoded.fps)) + 1
+        t = np.arange(Fs) * (decoded.fps / src.fps)  # each file frame's time in model frames
+        i0 = np.minimum(np.floor(t).astype(int), F - 1)
+        i1 = np.minimum(i0 + 1, F - 1)
+        a = np.clip(t - i0, 0.0, 1.0).astype(np.float32)
+        k = np.minimum(np.arange(Fs), src.num_frames - 1)  # the file's frames (the last held if longer)
+        mi, mo = self.onto.global_transforms()[0], decoded.global_transforms()[0]
+        n_in = mi.shape[0]
+        pick = lambda x, i: x[np.minimum(i, x.shape[0] - 1)]  # noqa: E731
+        slerp = lambda x: np.asarray(rot.slerp(pick(x, i0), pick(x, i1), np.broadcast_to(a[:, None], (Fs, x.shape[1]))))  # noqa: E731
+        model_in, model_out = slerp(mi[:n_in]), slerp(mo)
+        gq = src.global_transforms()[0][k]
+        lq = np.asarray(_back_jit(self.plan, model_in, model_out, gq, parents=tuple(src.skeleton.parents)))
+        trans = np.array(src.translations[k], np.float64)
+        lerp = lambda x: pick(x, i0) * (1 - a[:, None]) + pick(x, i1) * a[:, None]  # noqa: E731
+        root_change = lerp(np.asarray(decoded.translations[:, 0], np.float64)) - lerp(np.asarray(self.onto.translations[:, 0], np.float64))
+        trans[:, 0] += root_change / float(self.plan.ratio)
+        s = self.match.scale
+        skel = src.skeleton
+        out = Motion(Skeleton(skel.names, skel.parents, np.asarray(skel.offsets) / s,
+                              tuple((j, tuple(v / s for v in off)) for j, off in skel.end_sites)),
+                     lq, trans / s, src.frame_time, src.channels)
+        return onto_skeleton(self.original, out)
+
+
+def retarget(motion: Motion, model: Skeleton, model_match: SkeletonMatch, match: SkeletonMatch | None = None,
+             source: str = "motion") -> Retargeting:
+    """``motion`` (any matched skeleton) onto ``model`` (a prepared skeleton in cm), at 30 fps."""
+    match = match or match_skeleton(motion.skeleton, source=source)
+    prepared = prepare(motion, match.profile(), fps=motion.fps)
+    plan = plan_retarget(prepared.skeleton, match, model, model_match)
+    at30 = resample(prepared, FPS)
+    gq, gp = at30.global_transforms()
+    lq, root = _onto_jit(plan, gq, gp)
+    F = at30.num_frames
+    trans = np.tile(np.asarray(model.offsets, np.float32), (F, 1, 1))
+    trans[:, 0] = np.asarray(root)
+    onto = Motion(model, np.asarray(lq), trans, 1.0 / FPS, default_channels(model))
+    return Retargeting(original=motion, match=match, prepared=prepared, plan=plan, onto=onto)
