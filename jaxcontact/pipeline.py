@@ -33,7 +33,7 @@ from .core.checks import check_count, check_number, json_safe
 from .core.motion import Motion
 from .core.rules import InferenceRules
 
-__all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "transfer_motion",
+__all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "onto_model", "OnModel", "transfer_motion",
            "project_motion", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
            "requested_events", "EVENT_TOLERANCE", "OBJECTIVES"]
 
@@ -109,7 +109,7 @@ def _as_motion(motion, role: str, source: str | None = None) -> tuple[Motion, st
     raise TypeError(f"the {role} motion must be a Motion or a path to a BVH file, got {type(motion).__name__}")
 
 
-def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int | None = None):
+def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int | None = None, profile=None):
     """A motion as a :class:`~jaxcontact.Clip` on ``manifold``'s skeleton profile. A motion on another
     skeleton is an error naming ``source``, both skeletons and the joints that differ; with ``min_frames``,
     so is a shorter clip (at 30 fps). Joints the model lacks that hang below its joints with only such
@@ -118,7 +118,8 @@ def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int
     joints is an error."""
     from .representation.clip import encode_motion
 
-    clip = encode_motion(motion, manifold.profile, source=source)
+    profile = manifold.profile if profile is None else profile
+    clip = encode_motion(motion, profile, source=source)
     have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
     extra = [n for n in have if n not in want]
     lacking = [n for n in want if n not in have]
@@ -127,7 +128,7 @@ def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int
     if extra and not lacking and not between and in_order:
         # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip
         # here, and written back from the input by onto_skeleton
-        clip = encode_motion(motion, manifold.profile, joints=want, source=source)
+        clip = encode_motion(motion, profile, joints=want, source=source)
     elif have != want:
         what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
                                      f"model joints missing: {lacking}" if lacking else "",
@@ -155,12 +156,55 @@ def _between(skeleton, extra: set) -> list[str]:
     return out
 
 
-def _written(manifold, clip, original: Motion, features, hip, rules: InferenceRules) -> Motion:
-    """Decoded features along ``hip`` from ``clip``'s start, on ``original``'s whole skeleton."""
-    from .manifold import decoded_motion
-    from .representation.prepare import onto_skeleton
+class OnModel(NamedTuple):
+    """A motion on the model's skeleton (:func:`onto_model`): ``clip`` for the model, ``back`` to put a
+    motion decoded on the model's skeleton onto the input's own rig (its joints, offsets, channels, units
+    and frame rate), ``match`` how the input's joints were read, ``retargeted`` whether the input's skeleton
+    is another than the model's."""
 
-    return onto_skeleton(original, decoded_motion(manifold, clip, features, hip, rules.mode, rules.drift_gain))
+    clip: object
+    back: Callable[[Motion], Motion]
+    match: object
+    retargeted: bool
+
+
+def onto_model(motion: Motion, manifold, source: str = "motion", min_frames: int | None = None, *,
+               skeleton_map: dict | None = None, units=None) -> OnModel:
+    """``motion`` onto ``manifold``'s skeleton. A file of the model's own skeleton family whose joints are the
+    model's (joints below them allowed) is encoded as it is; any other skeleton whose joints
+    :func:`~jaxcontact.core.skeleton_map.match_skeleton` can map (with ``skeleton_map``, canonical joint → the
+    file's joint, and ``units``, a unit name or centimetres per file unit, overriding) is retargeted onto the
+    model's skeleton (:mod:`jaxcontact.representation.retarget`) and back."""
+    from .core.skeleton_map import match_skeleton
+    from .representation.prepare import onto_skeleton
+    from .representation.retarget import retarget
+
+    kw = {"units": units} if isinstance(units, str) or units is None else {"scale": check_number("units", units, 0.0, above=True)}
+    match = match_skeleton(motion.skeleton, mapping=skeleton_map, source=source, **kw)
+    if match.family == manifold.profile and not skeleton_map:
+        try:
+            clip = model_clip(motion, manifold, source, min_frames, profile=match.profile())
+        except ValueError as e:
+            if "is not the model's" not in str(e):
+                raise
+        else:
+            return OnModel(clip, lambda decoded: onto_skeleton(motion, decoded), match, False)
+    rt = retarget(motion, manifold.skeleton, _model_match(manifold), match, source)
+    clip = model_clip(rt.onto, manifold, source, min_frames)
+    return OnModel(clip, rt.back, match, True)
+
+
+def _model_match(manifold):
+    from .core.skeleton_map import match_skeleton
+
+    return match_skeleton(manifold.skeleton, source="the model's skeleton")
+
+
+def _written(manifold, on: OnModel, features, hip, rules: InferenceRules) -> Motion:
+    """Decoded features along ``hip`` from the clip's start, on the input's own rig."""
+    from .manifold import decoded_motion
+
+    return on.back(decoded_motion(manifold, on.clip, features, hip, rules.mode, rules.drift_gain))
 
 
 # ------------------------------------------------------------------------------ the jobs
@@ -178,21 +222,25 @@ def _check_weights(weights) -> DialWeights:
 
 
 def transfer_motion(content, style, *, contact=None, trajectory=None, weights=DialWeights(), rules=None, model=None,
-                    lock_feet: bool = False) -> Motion:
+                    lock_feet: bool = False, skeleton_map: dict | None = None, units=None) -> Motion:
     """Style transfer of whole motions: ``content`` restyled by ``style``, with the contact timing of
     ``contact`` and the path of ``trajectory`` dialled in (each default: the style motion).
 
     Args:
-        content, style, contact, trajectory: :class:`Motion`\\ s or BVH paths on the model's skeleton (joints
-            it lacks below its own are allowed), each at least one window long; the others are cut into
-            windows paired with the content's and cycled when shorter.
+        content, style, contact, trajectory: :class:`Motion`\\ s or BVH paths, each on any skeleton whose
+            joints :func:`~jaxcontact.core.skeleton_map.match_skeleton` maps (each may be another; those
+            that are not the model's are retargeted onto it), each at least one window long; the others are
+            cut into windows paired with the content's and cycled when shorter.
         weights: :class:`DialWeights` (or a dict or a triple): style, contact, trajectory in [0, 1].
         rules: :class:`InferenceRules` (default: the model's own).
         model: a :class:`~jaxcontact.transfer.TransferModel` (default: the bundled one).
         lock_feet: lock the output's feet by IK on f_δ of its hip (a post-process, not the paper's method).
+        skeleton_map, units: for the content's skeleton (see :func:`onto_model`); the other motions are read
+            as their joint names say.
 
     Returns:
-        The transferred motion on the content's skeleton at 30 fps, in its units and world frame.
+        The transferred motion on the content's skeleton, in its units, world frame and frame rate (30 fps
+        for the model's own skeleton family).
     """
     from .transfer.api import lock_output_feet, transfer_clip
 
@@ -200,64 +248,68 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     model, rules = _resolve(model, "transfer", rules)
     m = model.manifold
     motions = {"content": content, "style": style, "contact": contact, "trajectory": trajectory}
-    clips, original = {}, None
+    clips, on_content = {}, None
     for role, x in motions.items():
         if x is None:
             clips[role] = None
             continue
         motion, source = _as_motion(x, role)
-        clips[role] = model_clip(motion, m, source, min_frames=m.window)
+        kw = {"skeleton_map": skeleton_map, "units": units} if role == "content" else {}
+        on = onto_model(motion, m, source, min_frames=m.window, **kw)
+        clips[role] = on.clip
         if role == "content":
-            original = motion
+            on_content = on
     pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
     feats, hip = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
                                contact_weight=weights.contact, trajectory_weight=weights.trajectory)
     from .manifold import decoded_motion
-    from .representation.prepare import onto_skeleton
 
     out = decoded_motion(m, clips["content"], feats, hip, rules.mode, rules.drift_gain)
     if lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
         out = lock_output_feet(model, clips["content"], out, hip)
-    return onto_skeleton(original, out)
+    return on_content.back(out)
 
 
-def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None) -> Motion:
+def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None, skeleton_map: dict | None = None,
+                   units=None) -> Motion:
     """A motion through the manifold: each window encoded and decoded, D(E(x).μ, h), along its own hip, or,
     with ``speed`` (the hip's ground speed × ``speed``, turns kept) or ``hip_from`` (another motion's hip,
     its first frames), its own latents decoded along the new hip.
 
     Args:
-        motion: a :class:`Motion` or BVH path on the model's skeleton.
+        motion: a :class:`Motion` or BVH path on any skeleton :func:`onto_model` reads (``skeleton_map`` and
+            ``units`` for it); the result is on its rig, at its frame rate.
         speed: a factor > 0 (None or 1: the motion's own speed).
-        hip_from: a :class:`Motion` or BVH path at least as long (at 30 fps) as ``motion``.
+        hip_from: a :class:`Motion` or BVH path (any skeleton) at least as long (at 30 fps) as ``motion``.
         rules: :class:`InferenceRules` (default: the manifold's own); its drift gain and mode reconstruct.
         model: a :class:`~jaxcontact.manifold.ManifoldModel` (default: the bundled one).
     """
     from .control import decode_along_jit, replace_hip, scale_speed
     from .manifold import project_clip
-    from .representation.clip import encode_motion
 
     if speed is not None:
         speed = check_number("speed", speed, 0.0, above=True)
     model, rules = _resolve(model, "manifold", rules)
     original, source = _as_motion(motion, "input")
-    clip = model_clip(original, model, source)
+    on = onto_model(original, model, source, skeleton_map=skeleton_map, units=units)
+    clip = on.clip
     hip = clip.hip
     if hip_from is not None:
         other, other_source = _as_motion(hip_from, "hip")
-        hip = np.asarray(replace_hip(hip, encode_motion(other, source=other_source).hip))
+        hip = np.asarray(replace_hip(hip, onto_model(other, model, other_source).clip.hip))
     if speed is not None and speed != 1:
         hip = np.asarray(scale_speed(hip, speed))
     if hip_from is not None or (speed is not None and speed != 1):  # the clip's own latents along the new hip
         feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
     else:
         feats = project_clip(model, clip.features, clip.hip)
-    return _written(model, clip, original, feats, hip, rules)
+    return _written(model, on, feats, hip, rules)
 
 
-def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None) -> list[Motion]:
+def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None, skeleton_map: dict | None = None,
+                  units=None) -> list[Motion]:
     """``n`` motions drawn from the manifold's prior that follow the hip of ``hip_from`` (a :class:`Motion`
-    or BVH path on the model's skeleton), each on its skeleton, from its start (seed ``seed``)."""
+    or BVH path on any skeleton :func:`onto_model` reads), each on its rig, from its start (seed ``seed``)."""
     import jax
 
     from .manifold import sample_clip
@@ -265,9 +317,9 @@ def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None
     check_count("n", n)
     model, rules = _resolve(model, "manifold", rules)
     original, source = _as_motion(hip_from, "hip")
-    clip = model_clip(original, model, source)
-    samples = sample_clip(model, clip.hip, int(n), jax.random.PRNGKey(seed))
-    return [_written(model, clip, original, samples[k], None, rules) for k in range(int(n))]
+    on = onto_model(original, model, source, skeleton_map=skeleton_map, units=units)
+    samples = sample_clip(model, on.clip.hip, int(n), jax.random.PRNGKey(seed))
+    return [_written(model, on, samples[k], None, rules) for k in range(int(n))]
 
 
 # ------------------------------------------------------------------------------ contact edits, judged
@@ -422,14 +474,16 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
-                progress: Callable[[str, int, int], None] | None = None) -> tuple[Motion, EditResult]:
+                progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
+                units=None) -> tuple[Motion, EditResult]:
     """A contact edit without a reference motion: the hip solved by Eq. 6 (through f_δ) for the pattern
     ``contacts`` (with the ``"feet"`` objective, then the hip and the latents solved for the decoded
     animation's own feet), the motion decoded along it, and the result judged per requested event on the
     contact labels of the returned animation.
 
     Args:
-        motion: a :class:`Motion` or BVH path on the manifold's skeleton, at least one window long.
+        motion: a :class:`Motion` or BVH path on any skeleton :func:`onto_model` reads (``skeleton_map`` and
+            ``units`` for it), at least one window long; the edit is written on its rig and judged there.
         contacts: the target pattern ``(F, 2)`` 0/1 at 30 fps (left, right), or a function of the motion's
             own labels that gives one (``jaxcontact.control.switch_legs``,
             ``functools.partial(jaxcontact.control.add_steps, n=2)``).
@@ -476,13 +530,16 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     model, rules = _resolve(model, "manifold", rules)
     fdelta = _bundled("fdelta") if fdelta is None else fdelta
     original, source = _as_motion(motion, "input", source)
-    clip = model_clip(original, model, source, min_frames=model.window)
-    base = clip.contacts.astype(np.float32)
-    target = _pattern(contacts, base, source)
-    profile = clip.profile
+    on = onto_model(original, model, source, min_frames=model.window, skeleton_map=skeleton_map, units=units)
+    clip = on.clip
+    profile = on.match.profile()  # the input's own rig: its labels are the ground truth, the output's judged alike
 
     def labels_of(m: Motion):
         return encode_motion(m, profile, source=source)
+
+    own = labels_of(original) if on.retargeted else clip
+    base = own.contacts.astype(np.float32)
+    target = _pattern(contacts, base, source)
 
     stages = 3 if baselines else 2
     say("solving Eq. 6", 0, stages)
@@ -495,7 +552,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         from .control import feet as ft
 
         if baselines:  # the Eq. 6 solution as it would be written, for the report
-            eq6_labels = labels_of(_written(model, clip, original, np.asarray(feats), np.asarray(h_hat), rules)).contacts
+            eq6_labels = labels_of(_written(model, on, np.asarray(feats), np.asarray(h_hat), rules)).contacts
         weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
@@ -509,14 +566,14 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         predicted = fdelta_predict(fdelta, h_hat)
     h_hat = np.asarray(h_hat)
     say("decoding", 1, stages)
-    out = _written(model, clip, original, np.asarray(feats), h_hat, rules)
+    out = _written(model, on, np.asarray(feats), h_hat, rules)
     seconds = time.perf_counter() - t0
     written = labels_of(out)
     events = judge_events(base, target, written.contacts, tolerance)
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
     c_lab = contact_precision_recall([written.contacts], tgt)
-    d = np.linalg.norm(written.encoded.root_pos[:, [0, 2]] - clip.encoded.root_pos[:, [0, 2]], axis=-1)
+    d = np.linalg.norm(written.encoded.root_pos[:, [0, 2]] - own.encoded.root_pos[:, [0, 2]], axis=-1)
 
     def baseline(labels):
         ev = judge_events(base, target, labels, tolerance)
@@ -527,11 +584,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     base_rows = {}
     if baselines:
         say("baselines", 2, stages)
-        base_rows["no_edit"] = baseline(clip.contacts)
+        base_rows["no_edit"] = baseline(own.contacts)
         if smoothing > 0 and start == "shift":
             h0 = np.asarray(control.shifted_start(fdelta, clip.hip, target))
             f0 = np.asarray(control.decode_along_jit(model, clip.features, clip.hip, h0))
-            base_rows["shifted_start"] = baseline(labels_of(_written(model, clip, original, f0, h0, rules)).contacts)
+            base_rows["shifted_start"] = baseline(labels_of(_written(model, on, f0, h0, rules)).contacts)
         if eq6_labels is not None:
             base_rows["eq6"] = baseline(eq6_labels)
     name = control.RESULT_NAMES[int(rep.result)]

@@ -92,6 +92,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print JSON (keys: frames, fps, joints, ...)")
     s.set_defaults(func=_lazy("motion", "cmd_info"))
 
+    s = sub.add_parser("skeleton", help="which joint of a BVH file is which body part, and its length unit")
+    s.add_argument("file", help="a .bvh or .bvh.gz file")
+    s.add_argument("--json", action="store_true", help="print JSON (keys: family, joints, found_by, missing, leftover, "
+                                                       "unit, cm_per_unit, unit_reason, leg_length, notes)")
+    from .skeleton import add_skeleton_flags
+
+    add_skeleton_flags(s)
+    s.set_defaults(func=_lazy("skeleton", "cmd_skeleton"))
+
     s = sub.add_parser("contacts", help="per-leg foot contacts at 30 fps (supplement Eq. 2)")
     s.add_argument("file", help="a .bvh or .bvh.gz file")
     s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
@@ -246,6 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
                    "drift_gain, trajectory_dial, contact_dial, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    add_skeleton_flags(s)
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
 
     s = sub.add_parser("eval-transfer", help="the paper's style, contact and trajectory experiments and the z-swap baseline")
@@ -289,6 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mode", choices=MODES, help=MODE_HELP)
     s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
     s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
+    add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_sample"))
 
     s = sub.add_parser("project", help="project a motion onto the manifold (clean-up)")
@@ -300,6 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.add_argument("--speed", type=float, default=1.0, metavar="S", help="scale the hip's ground speed by S (turns kept)")
     s.add_argument("--hip-from", metavar="OTHER.bvh", help="decode along another motion's hip signal")
+    add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_project"))
 
     s = sub.add_parser("edit-contacts", help="new footsteps without a reference motion (Eq. 6 through f_δ)")
@@ -335,6 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="keys: realised, events, requested_events, realised_events, "
                    "events_requested, events_realised, tolerance, label_precision, label_recall, target_precision, "
                    "target_recall, path_mean_cm, path_max_cm, baselines, solver, seconds, output")
+    add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 
     s = sub.add_parser("export-torch", help="f_δ or the manifold's decoder as a file plain torch loads (TorchScript or torch.export)")
@@ -389,13 +402,14 @@ def main(argv=None) -> int:
     except BrokenPipeError:
         return 0
     except (BvhError, OSError, ValueError, KeyError, FloatingPointError) as e:
+        from ..core.skeleton_map import SkeletonError
         from ..io.storage import ModelKindError
 
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         if isinstance(e, OSError) and e.filename is not None:  # raised by the OS: the path and the reason, no Errno
             msg = f"{e.filename}: {(e.strerror or 'cannot be read').lower()}"
         print(f"jaxcontact: error: {msg}", file=sys.stderr)
-        return 2 if isinstance(e, (UsageError, ModelKindError)) else 1
+        return 2 if isinstance(e, (UsageError, ModelKindError, SkeletonError)) else 1
 
 
 if __name__ == "__main__":

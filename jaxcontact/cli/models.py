@@ -106,8 +106,11 @@ def cmd_sample(args) -> int:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
     rule_flags(args)
+    from .skeleton import skeleton_kw
+
+    skel = skeleton_kw(args)
     model = load(args.checkpoint)
-    motions = sample_motion(args.hip_from, args.n, seed=args.seed, rules=rules_of(args, model), model=model)
+    motions = sample_motion(args.hip_from, args.n, seed=args.seed, rules=rules_of(args, model), model=model, **skel)
     out.mkdir(parents=True, exist_ok=True)
     stem = Path(args.hip_from).name.split(".")[0]
     for k, motion in enumerate(motions):
@@ -125,9 +128,12 @@ def cmd_project(args) -> int:
         raise UsageError(f"--speed must be a finite number > 0, got {args.speed}")
     rule_flags(args)
     check_output(args.output)
+    from .skeleton import skeleton_kw
+
+    skel = skeleton_kw(args)
     model = load(args.checkpoint)
     rules = rules_of(args, model)
-    motion = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, rules=rules, model=model)
+    motion = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, rules=rules, model=model, **skel)
     save_bvh(args.output, motion)
     how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
     print(f"{args.output}: {args.file} projected onto the manifold{how} ({rules.mode}-based reconstruction)")
@@ -164,11 +170,14 @@ def cmd_edit_contacts(args) -> int:
             raise UsageError(f"--{flag.replace('_', '-')} must be 1, 2 or 3, got {n}")
     rule_flags(args)
     check_output(args.output)
+    from .skeleton import profile_of, skeleton_kw
+
+    skel = skeleton_kw(args)
     motion = load_bvh(args.file)
     model = load(args.checkpoint)
     rules = rules_of(args, model)
     f = fdelta.load(args.contact_checkpoint)
-    frames = encode_motion(motion, model.profile, source=args.file).num_frames
+    frames = encode_motion(motion, profile_of(motion, skel), source=args.file).num_frames
     if frames < model.window:
         raise UsageError(f"{args.file}: {frames} frames at 30 fps; a contact edit needs at least the manifold's "
                          f"{model.window}-frame window ({model.window / 30:.2f} s)")
@@ -189,7 +198,7 @@ def cmd_edit_contacts(args) -> int:
         edited, res = edit_motion(motion, contacts, lam=args.lam, sigma=args.sigma, smoothing=args.smoothing,
                                   start=args.start, solver=args.solver, max_steps=args.max_steps,
                                   objective=args.objective, feet_steps=args.feet_steps, rules=rules,
-                                  model=model, fdelta=f, progress=bar, source=args.file)
+                                  model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:
         bar.close()
     save_bvh(args.output, edited)

@@ -104,13 +104,16 @@ def cmd_transfer(args) -> int:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
     rule_flags(args)
     check_output(args.output)
+    from .skeleton import profile_of, skeleton_kw
+
+    skel = skeleton_kw(args)
     model = load(args.checkpoint)
     rules = rules_of(args, model)
     motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
                              weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
-                             rules=rules, model=model, lock_feet=args.lock_feet)
+                             rules=rules, model=model, lock_feet=args.lock_feet, **skel)
     save_bvh(args.output, motion)
-    written = encode_motion(motion, model.manifold.profile, source=str(args.output))
+    written = encode_motion(motion, profile_of(motion, skel), source=str(args.output))
     stance = written.contacts.mean(axis=0)
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),

@@ -92,32 +92,82 @@ def _frame(x, y, xp=jnp):
     return xp.stack([e1, e2, xp.cross(e1, e2)], axis=-1)
 
 
-def _body_axes(p: np.ndarray, m: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
-    """(forward, left) unit axes of a rest pose from its root, head and thighs."""
+def _body_axes(p: np.ndarray, m: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(forward, left, up) unit axes of a pose from its root, head and thighs."""
     up = p[m["head"]] - p[m["root"]]
     up /= np.linalg.norm(up)
     left = p[m["thigh_l"]] - p[m["thigh_r"]]
     left = left - np.dot(left, up) * up
     left /= np.linalg.norm(left)
-    return np.cross(left, up), left
+    return np.cross(left, up), left, up
 
 
 def _first(m: dict[str, int], names, p=None, frm=None) -> int | None:
-    """The first of ``names`` that ``m`` maps (with ``p`` and ``frm``: the first not at ``frm``'s rest
-    position; CMU skeletons put LowerBack on the root and Neck on Spine1, bones of length zero)."""
+    """The first of ``names`` that ``m`` maps (with ``p`` and ``frm``: the first not at ``frm``'s position;
+    CMU skeletons put LowerBack on the root and Neck on Spine1, bones of length zero)."""
     for n in names:
         if n in m and (p is None or np.linalg.norm(p[m[n]] - p[frm]) > 1e-6 * max(1.0, float(np.abs(p).max()))):
             return m[n]
     return None
 
 
-def plan_retarget(source: Skeleton, source_match: SkeletonMatch, model: Skeleton, model_match: SkeletonMatch) -> RetargetPlan:
-    """The plan for ``source`` (a prepared skeleton in cm: the canonical root at index 0) onto ``model``."""
+def _shortest_arc(u, v):
+    """The rotation matrix of the shortest arc taking direction ``u`` to ``v``."""
+    u, v = u / np.linalg.norm(u), v / np.linalg.norm(v)
+    c, w = float(np.dot(u, v)), np.cross(u, v)
+    if c < -1 + 1e-9:  # opposite: half a turn about any axis orthogonal to u
+        a = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
+        a /= np.linalg.norm(a)
+        return 2 * np.outer(a, a) - np.eye(3)
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)
+
+
+def _matrix(q):
+    return np.asarray(rot.to_matrix(np.asarray(q, np.float32)), np.float64)
+
+
+def reference_pose(skeleton: Skeleton, m: dict[str, int], start=None):
+    """A T-pose of ``skeleton`` (global rotation matrices ``(J, 3, 3)`` and positions ``(J, 3)``): from the
+    ``start`` pose (local rotations ``(J, 4)``; default the rest pose), each canonical bone in turn from the
+    root swung by the shortest arc onto its T-pose direction (spine and neck up, clavicles and arms out to
+    their side, legs down, feet and toes forward), so that each joint keeps its twist. Both skeletons of a
+    retarget are brought to this pose, the shared reference their twists are read against."""
+    J = len(skeleton.names)
+    off = np.asarray(skeleton.offsets, np.float64)
+    L = np.tile(np.eye(3), (J, 1, 1)) if start is None else _matrix(start)
+    G0, P0 = np.zeros((J, 3, 3)), np.zeros((J, 3))
+    for j, par in enumerate(skeleton.parents):
+        G0[j] = L[j] if par < 0 else G0[par] @ L[j]
+        P0[j] = off[j] if par < 0 else P0[par] + G0[par] @ off[j]
+    fwd, left, up = _body_axes(P0, m)
+    target = {"spine": up, "chest": up, "neck": up, **{f"{b}_{s}": sgn * left for s, sgn in (("l", 1), ("r", -1))
+                                                       for b in ("clavicle", "upper_arm", "forearm")},
+              **{f"{b}_{s}": -up for s in "lr" for b in ("thigh", "shin")}, "foot_l": fwd, "foot_r": fwd}
+    child = {}
+    for c, kids in CHILD.items():
+        if c in m:
+            k = _first(m, kids, P0, m[c])
+            if k is not None:
+                child[m[c]] = (c, G0[m[c]].T @ (P0[k] - P0[m[c]]))  # the child in the joint's own frame
+    G, P = np.zeros_like(G0), np.zeros_like(P0)
+    for j, par in enumerate(skeleton.parents):
+        G[j] = G0[j] if par < 0 else G[par] @ L[j]
+        P[j] = P0[j] if par < 0 else P[par] + G[par] @ off[j]
+        if j in child and child[j][0] in target:
+            G[j] = _shortest_arc(G[j] @ child[j][1], target[child[j][0]]) @ G[j]
+    return G, P, (fwd, left, up)
+
+
+def plan_retarget(source: Skeleton, source_match: SkeletonMatch, model: Skeleton, model_match: SkeletonMatch,
+                  source_start=None, model_start=None) -> RetargetPlan:
+    """The plan for ``source`` (a prepared skeleton in cm: the canonical root at index 0) onto ``model``;
+    ``*_start``: local rotations ``(J, 4)`` of a standing pose where the rest pose is not one (the skeleton
+    families' ``reference_pose``)."""
     ms = {c: source.names.index(n) for c, n in source_match.joints if n in source.names}
     mm = {c: model.names.index(n) for c, n in model_match.joints}
-    ps, pm = rest_positions(source), rest_positions(model)
-    fs, ls = _body_axes(ps, ms)
-    fm, lm = _body_axes(pm, mm)
+    Gs, ps, (fs, ls, _) = reference_pose(source, ms, source_start)
+    Gm, pm, (fm, lm, _) = reference_pose(model, mm, model_start)
     Jm = len(model.names)
     kind = np.full(Jm, KIND_REST, np.int32)
     src = np.zeros(Jm, np.int32)
@@ -126,9 +176,10 @@ def plan_retarget(source: Skeleton, source_match: SkeletonMatch, model: Skeleton
     mframe = np.tile(np.eye(3), (Jm, 1, 1))
     leaf = np.tile(np.eye(3), (Jm, 1, 1))
     by_model = {j: c for c, j in mm.items()}
-    for j in range(Jm):
+    for j, parent in enumerate(model.parents):
         c = by_model.get(j)
-        if c is None or c not in ms:
+        if c is None or c not in ms:  # no counterpart in the file: the model's reference pose, locally
+            leaf[j] = Gm[j] if parent < 0 else Gm[parent].T @ Gm[j]
             continue
         src[j] = ms[c]
         a_s, a_m = (ls, lm) if c in SIDE_AXIS else (fs, fm)
@@ -139,19 +190,17 @@ def plan_retarget(source: Skeleton, source_match: SkeletonMatch, model: Skeleton
         if kids is not None:
             cs, cm = _first(ms, kids, ps, ms[c]), _first(mm, kids, pm, j)
             if cs is not None and cm is not None:
-                kind[j], child[j], axis[j] = KIND_BONE, cs, a_s
-                mframe[j] = _frame(pm[cm] - pm[j], a_m, np)
+                # the file's axis carried by its joint (in the joint's frame at the reference); the model's
+                # frame at the reference, back to its joint's rotation
+                kind[j], child[j], axis[j] = KIND_BONE, cs, Gs[ms[c]].T @ a_s
+                mframe[j] = _frame(pm[cm] - pm[j], a_m, np).T @ Gm[j]
                 continue
-        par = LEAF_PARENT.get(c, ())
-        qs, qm = _first(ms, par, ps, ms[c]), _first(mm, par, pm, j)
-        if qs is None or qm is None:  # a leaf without its canonical parent: the model's rest
-            continue
         kind[j] = KIND_LEAF
-        leaf[j] = _frame(ps[ms[c]] - ps[qs], a_s, np) @ _frame(pm[j] - pm[qm], a_m, np).T
+        leaf[j] = Gs[ms[c]].T @ Gm[j]
     up = ("spine", "chest", "neck", "head")
     root_m = mm["root"]
     spine_s, spine_m = _first(ms, up, ps, ms["root"]), _first(mm, up, pm, root_m)
-    mframe[root_m] = _frame(pm[mm["thigh_l"]] - pm[mm["thigh_r"]], pm[spine_m] - pm[root_m], np)
+    mframe[root_m] = _frame(pm[mm["thigh_l"]] - pm[mm["thigh_r"]], pm[spine_m] - pm[root_m], np).T @ Gm[root_m]
     model_of = {ms[c]: mm[c] for c in ms if c in mm and kind[mm[c]] != KIND_REST}
     ancestor = np.zeros(len(source.names), np.int32)
     for j, parent in enumerate(source.parents):  # parents come first
@@ -175,16 +224,17 @@ def onto_model_rotations(plan: RetargetPlan, gq, gp):
     p = gp[..., child, :] - gp[..., src, :]
     q = jnp.einsum("...jab,jb->...ja", Rsrc, jnp.asarray(plan.axis, gp.dtype))
     mframe = jnp.asarray(plan.model_frame, gp.dtype)
-    bone = _frame(p, q) @ jnp.swapaxes(mframe, -1, -2)
+    bone = _frame(p, q) @ mframe
     leaf = Rsrc @ jnp.asarray(plan.leaf, gp.dtype)
     tl, tr, r, sp = (gp[..., i, :] for i in plan.root_joints)
-    root = _frame(tl - tr, sp - r)[..., None, :, :] @ jnp.swapaxes(mframe, -1, -2)
+    root = _frame(tl - tr, sp - r)[..., None, :, :] @ mframe
     kind = np.asarray(plan.kind)[:, None, None]
     G = jnp.where(kind == KIND_BONE, bone, jnp.where(kind == KIND_LEAF, leaf, root))
     glob = []
-    for j, parent in enumerate(plan.model_parents):  # joints the file lacks hold the model's rest pose
+    for j, parent in enumerate(plan.model_parents):  # joints the file lacks keep the reference pose's local rotation
         if plan.kind[j] == KIND_REST:
-            glob.append(glob[parent] if parent >= 0 else jnp.broadcast_to(jnp.eye(3, dtype=gp.dtype), G.shape[:-3] + (3, 3)))
+            ref = jnp.broadcast_to(jnp.asarray(plan.leaf[j], gp.dtype), G.shape[:-3] + (3, 3))
+            glob.append(glob[parent] @ ref if parent >= 0 else ref)
         else:
             glob.append(G[..., j, :, :])
     G = jnp.stack(glob, axis=-3)
@@ -259,17 +309,49 @@ class Retargeting:
         return onto_skeleton(self.original, out)
 
 
+def _fk_positions(skeleton: Skeleton, lq, trans):
+    from ..core.skeleton import forward_kinematics
+
+    return forward_kinematics(tuple(skeleton.parents), lq, trans)[1]
+
+
+def _floor_offset(model: Skeleton, family: str, positions: np.ndarray) -> float:
+    """The vertical shift that puts the retargeted feet as high above the floor in stance as the model's own
+    data has them (the family's ``foot_heights``: the median over the foot joints of the difference between
+    that height and the joint's 5th-percentile height in the motion); 0 where the family has none."""
+    from ..core.skeleton_map import skeleton_families
+
+    fam = skeleton_families().get(family)
+    heights = dict(fam.foot_heights) if fam else {}
+    d = [h - np.percentile(positions[:, model.names.index(n), 1], 5) for n, h in heights.items() if n in model.names]
+    return float(np.median(d)) if d else 0.0
+
+
+def family_start(skeleton: Skeleton, family: str):
+    """The family's standing pose as local rotations ``(J, 4)`` of ``skeleton`` (None where the family's rest
+    pose is one; joints it does not name: identity)."""
+    from ..core.skeleton_map import skeleton_families
+
+    fam = skeleton_families().get(family)
+    if fam is None or not fam.reference:
+        return None
+    ref = dict(fam.reference)
+    return np.array([ref.get(n, (1.0, 0.0, 0.0, 0.0)) for n in skeleton.names], np.float64)
+
+
 def retarget(motion: Motion, model: Skeleton, model_match: SkeletonMatch, match: SkeletonMatch | None = None,
              source: str = "motion") -> Retargeting:
     """``motion`` (any matched skeleton) onto ``model`` (a prepared skeleton in cm), at 30 fps."""
     match = match or match_skeleton(motion.skeleton, source=source)
     prepared = prepare(motion, match.profile(), fps=motion.fps)
-    plan = plan_retarget(prepared.skeleton, match, model, model_match)
+    plan = plan_retarget(prepared.skeleton, match, model, model_match, family_start(prepared.skeleton, match.family),
+                         family_start(model, model_match.family))
     at30 = resample(prepared, FPS)
     gq, gp = at30.global_transforms()
     lq, root = _onto_jit(plan, gq, gp)
     F = at30.num_frames
     trans = np.tile(np.asarray(model.offsets, np.float32), (F, 1, 1))
     trans[:, 0] = np.asarray(root)
+    trans[:, 0, 1] += _floor_offset(model, model_match.family, np.asarray(_fk_positions(model, lq, trans)))
     onto = Motion(model, np.asarray(lq), trans, 1.0 / FPS, default_channels(model))
     return Retargeting(original=motion, match=match, prepared=prepared, plan=plan, onto=onto)

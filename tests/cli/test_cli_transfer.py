@@ -159,16 +159,20 @@ def test_joints_the_model_lacks_below_its_own_are_carried_from_the_file(tiny_mod
     save_bvh(tmp_path / "swapped.bvh", swapped)
     assert load_bvh(tmp_path / "swapped.bvh").skeleton.names != sk.names
     capsys.readouterr()
+    # joints in another order, or one between the model's joints: retargeted onto the model and written back
+    # on the file's own rig (its joint order, the extra joint keeping its motion)
     assert main(["transfer", "--content", str(tmp_path / "swapped.bvh"), "--style", str(clips / "style.bvh"),
-                 "--checkpoint", str(tiny_model), "-o", str(tmp_path / "s.bvh")]) == 1
-    assert "the model's joints come in another order" in capsys.readouterr().err
-    save_bvh(tmp_path / "wrist.bvh", _with_joint(content, "Wrist_L", "LowerArm_L", child="Hand_L"))
-    capsys.readouterr()
+                 "--checkpoint", str(tiny_model), "-o", str(tmp_path / "s.bvh")]) == 0, capsys.readouterr().err
+    assert load_bvh(tmp_path / "s.bvh").skeleton.names == swapped.skeleton.names
+    wrist = _with_joint(content, "Wrist_L", "LowerArm_L", child="Hand_L")
+    save_bvh(tmp_path / "wrist.bvh", wrist)
     out = tmp_path / "w.bvh"
     assert main(["transfer", "--content", str(tmp_path / "wrist.bvh"), "--style", str(clips / "style.bvh"),
-                 "--checkpoint", str(tiny_model), "-o", str(out)]) == 1
-    assert "['Wrist_L'] lie between the model's joints, so they cannot be left out" in capsys.readouterr().err
-    assert not out.exists()
+                 "--checkpoint", str(tiny_model), "-o", str(out)]) == 0, capsys.readouterr().err
+    written = load_bvh(out)
+    assert written.skeleton.names == wrist.skeleton.names
+    w = wrist.skeleton.index("Wrist_L")
+    np.testing.assert_allclose(np.asarray(written.rotations)[:, w], np.asarray(wrist.rotations)[:written.num_frames, w], atol=1e-4)
 
 
 def test_paper_rules_set_the_papers_gain_and_dials(tiny_model, clips, tmp_path, capsys):
@@ -235,9 +239,9 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
     assert "invalid choice: 'hip' (choose from 'code', 'path')" in capsys.readouterr().err
     assert main(base + ["--style", str(clips / "short.bvh")]) == 1
     assert "short.bvh (style): 40 frames at 30 fps, fewer than the model's 64-frame window" in capsys.readouterr().err
-    assert main(base + ["--style", str(CLIPS / "angry_13_000.bvh.gz")]) == 1
+    assert main(base + ["--style", str(CLIPS / "angry_13_000.bvh.gz")]) == 1  # a CMU run, 35 frames at 30 fps
     err = capsys.readouterr().err
-    assert "angry_13_000.bvh.gz" in err and "not a bandai skeleton" in err
+    assert "angry_13_000.bvh.gz (style): 35 frames at 30 fps, fewer than the model's 64-frame window" in err
     assert not out.exists()
 
 
