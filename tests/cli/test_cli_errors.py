@@ -51,7 +51,7 @@ def test_bad_bvh_input(cmd, case, bad_files, capsys):
     f = {"missing": bad_files / "nope.bvh", "not bvh": bad_files / "notbvh.bvh", "unknown skeleton": bad_files / "odd.bvh"}[case]
     before = sorted(p.name for p in bad_files.iterdir())
     rc, err = run(fill(cmd, str(f), bad_files), capsys)
-    assert rc == 1, (rc, err)
+    assert rc == (2 if case == "unknown skeleton" else 1), (rc, err)  # legs that cannot be mapped: a usage error
     assert err.startswith("jaxcontact: error: ") and "\n" not in err and "Traceback" not in err
     expect = {"missing": "nope.bvh", "not bvh": "notbvh.bvh, line 1", "unknown skeleton": "odd.bvh"}[case]
     assert expect in err, err

@@ -47,5 +47,5 @@ def test_unknown_skeleton_error():
     from jaxcontact import Skeleton
 
     renamed = Skeleton(tuple(n + "_x" for n in m.skeleton.names), m.skeleton.parents, m.skeleton.offsets)
-    with pytest.raises(ValueError, match="unknown skeleton.*missing"):
+    with pytest.raises(ValueError, match=r"clip.bvh: the legs cannot be mapped: \['thigh_l'"):
         detect_profile(renamed, "clip.bvh")
