@@ -111,49 +111,68 @@ def _as_motion(motion, role: str, source: str | None = None) -> tuple[Motion, st
 
 def model_clip(motion: Motion, manifold, source: str = "motion", min_frames: int | None = None, profile=None):
     """A motion as a :class:`~jaxcontact.Clip` on ``manifold``'s skeleton profile. A motion on another
-    skeleton is an error naming ``source``, both skeletons and the joints that differ; with ``min_frames``,
-    so is a shorter clip (at 30 fps). Joints the model lacks that hang below its joints with only such
-    joints under them (fingers, props) are left out of the clip (the ``*_motion`` functions write them back
-    from the input with :func:`~jaxcontact.representation.prepare.onto_skeleton`); one between the model's
-    joints is an error."""
+    skeleton is an error naming ``source``, both skeletons and the joints that differ (:func:`onto_model`
+    retargets such a motion instead); with ``min_frames``, so is a shorter clip (at 30 fps). Joints the model
+    lacks that hang below its joints with only such joints under them (fingers, props) are left out of the
+    clip (the ``*_motion`` functions write them back from the input with
+    :func:`~jaxcontact.representation.prepare.onto_skeleton`); one between the model's joints is an error."""
+    from .core.profiles import get_profile
     from .representation.clip import encode_motion
 
-    profile = manifold.profile if profile is None else profile
-    clip = encode_motion(motion, profile, source=source)
-    have, want = tuple(clip.motion.skeleton.names), tuple(manifold.skeleton.names)
-    extra = [n for n in have if n not in want]
-    lacking = [n for n in want if n not in have]
-    between = _between(clip.motion.skeleton, set(extra))
-    in_order = tuple(n for n in have if n in want) == want
-    if extra and not lacking and not between and in_order:
-        # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip
-        # here, and written back from the input by onto_skeleton
-        clip = encode_motion(motion, profile, joints=want, source=source)
-    elif have != want:
-        what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
-                                     f"model joints missing: {lacking}" if lacking else "",
-                                     f"{between} lie between the model's joints, so they cannot be left out"
-                                     if between else "",
-                                     "the model's joints come in another order" if not lacking and not in_order
-                                     else "") if x)
-        raise ValueError(f"{source}: its skeleton ({clip.profile.name}, {len(have)} joints) is not the "
+    profile = get_profile(manifold.profile) if profile is None else profile
+    if profile.missing(motion.skeleton):
+        encode_motion(motion, profile, source=source)  # raises, naming the joints the skeleton lacks
+    want = tuple(manifold.skeleton.names)
+    differs = _model_difference(motion.skeleton, profile.root, want)
+    if differs is not None:
+        have, what = differs
+        raise ValueError(f"{source}: its skeleton ({profile.name}, {have} joints) is not the "
                          f"model's ({manifold.profile}, {len(want)} joints): {what}")
+    below = [motion.skeleton.names[j] for j in _below(motion.skeleton, motion.skeleton.index(profile.root))]
+    # joints the model lacks, each with only such joints below it (fingers, props): left out of the clip here,
+    # and written back from the input by onto_skeleton
+    clip = encode_motion(motion, profile, joints=want if tuple(below) != want else None, source=source)
     if min_frames is not None and clip.num_frames < min_frames:
         raise ValueError(f"{source}: {clip.num_frames} frames at 30 fps, fewer than the model's "
                          f"{min_frames}-frame window ({min_frames / 30:.2f} s)")
     return clip
 
 
-def _between(skeleton, extra: set) -> list[str]:
-    """The joints of ``extra`` with a joint outside ``extra`` below them (so not a subtree of their own)."""
-    out = []
-    for j, name in enumerate(skeleton.names):
-        p = skeleton.parents[j]
-        while name not in extra and p >= 0:  # every ancestor of a model joint must be a model joint
-            if skeleton.names[p] in extra and skeleton.names[p] not in out:
-                out.append(skeleton.names[p])
-            p = skeleton.parents[p]
-    return out
+def _below(skeleton, root: int) -> list[int]:
+    """``root`` and the joints below it, in the skeleton's order (what the representation keeps)."""
+    out = {root}
+    for j, p in enumerate(skeleton.parents):
+        if p in out:
+            out.add(j)
+    return sorted(out)
+
+
+def _model_difference(skeleton, root: str, want: tuple) -> tuple[int, str] | None:
+    """None when the joints at and below ``root`` are the model's joints ``want`` in its order, with only
+    whole subtrees of other joints below them (fingers, props); else the number of those joints and what
+    differs, in words."""
+    keep = _below(skeleton, skeleton.index(root))
+    have = [skeleton.names[j] for j in keep]
+    extra = [n for n in have if n not in want]
+    lacking = [n for n in want if n not in have]
+    between = []  # joints the model lacks with a model joint below them
+    for j in keep[1:]:
+        if skeleton.names[j] in want:
+            p = skeleton.parents[j]
+            while p != keep[0]:
+                if skeleton.names[p] not in want and skeleton.names[p] not in between:
+                    between.append(skeleton.names[p])
+                p = skeleton.parents[p]
+    in_order = tuple(n for n in have if n in want) == want
+    if not lacking and not between and in_order:
+        return None
+    what = "; ".join(x for x in (f"joints not in the model: {extra}" if extra else "",
+                                 f"model joints missing: {lacking}" if lacking else "",
+                                 f"{between} lie between the model's joints, so they cannot be left out"
+                                 if between else "",
+                                 "the model's joints come in another order" if not lacking and not in_order
+                                 else "") if x)
+    return len(have), what
 
 
 class OnModel(NamedTuple):
@@ -181,14 +200,11 @@ def onto_model(motion: Motion, manifold, source: str = "motion", min_frames: int
 
     kw = {"units": units} if isinstance(units, str) or units is None else {"scale": check_number("units", units, 0.0, above=True)}
     match = match_skeleton(motion.skeleton, mapping=skeleton_map, source=source, **kw)
-    if match.family == manifold.profile and not skeleton_map:
-        try:
-            clip = model_clip(motion, manifold, source, min_frames, profile=match.profile())
-        except ValueError as e:
-            if "is not the model's" not in str(e):
-                raise
-        else:
-            return OnModel(clip, lambda decoded: onto_skeleton(motion, decoded), match, False)
+    profile = match.profile()
+    if (match.family == manifold.profile and not skeleton_map and not profile.missing(motion.skeleton)
+            and _model_difference(motion.skeleton, profile.root, tuple(manifold.skeleton.names)) is None):
+        clip = model_clip(motion, manifold, source, min_frames, profile=profile)
+        return OnModel(clip, lambda decoded: onto_skeleton(motion, decoded), match, False)
     rt = retarget(motion, manifold.skeleton, _model_match(manifold), match, source)
     clip = model_clip(rt.onto, manifold, source, min_frames)
     return OnModel(clip, rt.back, match, True)

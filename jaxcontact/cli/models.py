@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import UsageError, check_drift_gain, check_output
+from . import UsageError, check_drift_gain
 from .data import build_dataset, replace_checked, run_training, saved_data_config, training_start
 from .progress import print_result
-from .rules import rule_flags, rules_of
+from .rules import model_job, rule_flags, rules_of
 
 __all__ = ["cmd_train_contact", "cmd_eval_contact", "cmd_train_manifold", "cmd_eval_manifold", "cmd_sample",
            "cmd_project", "cmd_edit_contacts", "cmd_export"]
@@ -105,12 +105,8 @@ def cmd_sample(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
-    rule_flags(args)
-    from .skeleton import skeleton_kw
-
-    skel = skeleton_kw(args)
-    model = load(args.checkpoint)
-    motions = sample_motion(args.hip_from, args.n, seed=args.seed, rules=rules_of(args, model), model=model, **skel)
+    model, rules, skel = model_job(args, load, output=False)
+    motions = sample_motion(args.hip_from, args.n, seed=args.seed, rules=rules, model=model, **skel)
     out.mkdir(parents=True, exist_ok=True)
     stem = Path(args.hip_from).name.split(".")[0]
     for k, motion in enumerate(motions):
@@ -126,13 +122,7 @@ def cmd_project(args) -> int:
 
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise UsageError(f"--speed must be a finite number > 0, got {args.speed}")
-    rule_flags(args)
-    check_output(args.output)
-    from .skeleton import skeleton_kw
-
-    skel = skeleton_kw(args)
-    model = load(args.checkpoint)
-    rules = rules_of(args, model)
+    model, rules, skel = model_job(args, load)
     motion = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, rules=rules, model=model, **skel)
     save_bvh(args.output, motion)
     how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
@@ -168,14 +158,10 @@ def cmd_edit_contacts(args) -> int:
         n = getattr(args, flag)
         if n is not None and not 1 <= n <= 3:
             raise UsageError(f"--{flag.replace('_', '-')} must be 1, 2 or 3, got {n}")
-    rule_flags(args)
-    check_output(args.output)
-    from .skeleton import profile_of, skeleton_kw
+    from .skeleton import profile_of
 
-    skel = skeleton_kw(args)
+    model, rules, skel = model_job(args, load)
     motion = load_bvh(args.file)
-    model = load(args.checkpoint)
-    rules = rules_of(args, model)
     f = fdelta.load(args.contact_checkpoint)
     frames = encode_motion(motion, profile_of(motion, skel), source=args.file).num_frames
     if frames < model.window:

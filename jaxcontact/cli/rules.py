@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from . import UsageError
 
-__all__ = ["rule_flags", "rules_of"]
+__all__ = ["rule_flags", "rules_of", "model_job"]
 
 _FLAGS = (("drift_gain", "--drift-gain"), ("trajectory_dial", "--trajectory-dial"), ("contact_dial", "--contact-dial"),
           ("mode", "--mode"))
@@ -40,3 +40,19 @@ def rules_of(args, model):
 
     given = rule_flags(args)
     return InferenceRules.paper() if given is None else model_rules(model).replace(**given)
+
+
+def model_job(args, load, output: bool = True):
+    """What a command that runs a model does before its one call: the rule flags, the output path (with
+    ``output``) and the skeleton map and units checked before anything loads, then the model from
+    ``--checkpoint`` by ``load`` and its rules. Returns ``(model, rules, skeleton keywords)`` (the keywords
+    for the ``*_motion`` functions)."""
+    from . import check_output
+    from .skeleton import skeleton_kw
+
+    rule_flags(args)
+    if output:
+        check_output(args.output)
+    skel = skeleton_kw(args)
+    model = load(args.checkpoint)
+    return model, rules_of(args, model), skel

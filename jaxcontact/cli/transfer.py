@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from . import UsageError, check_output
+from . import UsageError
 from .data import build_dataset, run_training, replace_checked, training_start
-from .rules import rule_flags, rules_of
+from .rules import model_job, rule_flags, rules_of
 
 __all__ = ["cmd_train_transfer", "cmd_train_style_classifier", "cmd_transfer", "cmd_eval_transfer"]
 
@@ -102,13 +102,9 @@ def cmd_transfer(args) -> int:
         w = getattr(args, name)
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
-    rule_flags(args)
-    check_output(args.output)
-    from .skeleton import profile_of, skeleton_kw
+    from .skeleton import profile_of
 
-    skel = skeleton_kw(args)
-    model = load(args.checkpoint)
-    rules = rules_of(args, model)
+    model, rules, skel = model_job(args, load)
     motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
                              weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
                              rules=rules, model=model, lock_feet=args.lock_feet, **skel)

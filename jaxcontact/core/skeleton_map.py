@@ -63,7 +63,6 @@ class Family:
     joints: tuple[tuple[str, str], ...]  # (canonical, the family's joint name)
     unit: str  # the unit the family's own data is stored in, used when a profile is asked for by name
     reference: tuple[tuple[str, tuple[float, ...]], ...] = ()  # local rotations of a standing pose, when the rest pose is not one
-    foot_heights: tuple[tuple[str, float], ...] = ()  # foot joints' height above the floor in stance (cm), where measured
 
 
 @lru_cache(maxsize=None)
@@ -80,8 +79,7 @@ def skeleton_families() -> dict[str, Family]:
             raise ValueError(f"{entry.name}: unknown canonical joints {sorted(unknown)}")
         ref = doc.get("reference_pose", {}).get("rotations", {})
         out[doc["name"]] = Family(doc["name"], doc["description"], tuple(doc["joints"].items()), doc["unit"],
-                                  tuple((n, tuple(q)) for n, q in ref.items()),
-                                  tuple(doc.get("foot_heights", {}).get("heights", {}).items()))
+                                  tuple((n, tuple(q)) for n, q in ref.items()))
     return out
 
 

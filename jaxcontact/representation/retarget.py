@@ -35,7 +35,7 @@ from ..core import rotations as rot
 from ..core.motion import Motion, default_channels
 from ..core.pytree import bundle
 from ..core.skeleton import Skeleton
-from ..core.skeleton_map import SkeletonMatch, match_skeleton, rest_positions
+from ..core.skeleton_map import SkeletonMatch, match_skeleton
 from .prepare import FPS, onto_skeleton, prepare, resample
 
 __all__ = ["RetargetPlan", "Retargeting", "plan_retarget", "onto_model_rotations", "back_rotations", "retarget"]
@@ -291,10 +291,9 @@ class Retargeting:
         a = np.clip(t - i0, 0.0, 1.0).astype(np.float32)
         k = np.minimum(np.arange(Fs), src.num_frames - 1)  # the file's frames (the last held if longer)
         mi, mo = self.onto.global_transforms()[0], decoded.global_transforms()[0]
-        n_in = mi.shape[0]
         pick = lambda x, i: x[np.minimum(i, x.shape[0] - 1)]  # noqa: E731
         slerp = lambda x: np.asarray(rot.slerp(pick(x, i0), pick(x, i1), np.broadcast_to(a[:, None], (Fs, x.shape[1]))))  # noqa: E731
-        model_in, model_out = slerp(mi[:n_in]), slerp(mo)
+        model_in, model_out = slerp(mi), slerp(mo)
         gq = src.global_transforms()[0][k]
         lq = np.asarray(_back_jit(self.plan, model_in, model_out, gq, parents=tuple(src.skeleton.parents)))
         trans = np.array(src.translations[k], np.float64)
@@ -307,24 +306,6 @@ class Retargeting:
                               tuple((j, tuple(v / s for v in off)) for j, off in skel.end_sites)),
                      lq, trans / s, src.frame_time, src.channels)
         return onto_skeleton(self.original, out)
-
-
-def _fk_positions(skeleton: Skeleton, lq, trans):
-    from ..core.skeleton import forward_kinematics
-
-    return forward_kinematics(tuple(skeleton.parents), lq, trans)[1]
-
-
-def _floor_offset(model: Skeleton, family: str, positions: np.ndarray) -> float:
-    """The vertical shift that puts the retargeted feet as high above the floor in stance as the model's own
-    data has them (the family's ``foot_heights``: the median over the foot joints of the difference between
-    that height and the joint's 5th-percentile height in the motion); 0 where the family has none."""
-    from ..core.skeleton_map import skeleton_families
-
-    fam = skeleton_families().get(family)
-    heights = dict(fam.foot_heights) if fam else {}
-    d = [h - np.percentile(positions[:, model.names.index(n), 1], 5) for n, h in heights.items() if n in model.names]
-    return float(np.median(d)) if d else 0.0
 
 
 def family_start(skeleton: Skeleton, family: str):
@@ -352,6 +333,5 @@ def retarget(motion: Motion, model: Skeleton, model_match: SkeletonMatch, match:
     F = at30.num_frames
     trans = np.tile(np.asarray(model.offsets, np.float32), (F, 1, 1))
     trans[:, 0] = np.asarray(root)
-    trans[:, 0, 1] += _floor_offset(model, model_match.family, np.asarray(_fk_positions(model, lq, trans)))
     onto = Motion(model, np.asarray(lq), trans, 1.0 / FPS, default_channels(model))
     return Retargeting(original=motion, match=match, prepared=prepared, plan=plan, onto=onto)

@@ -105,11 +105,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     tree_allclose(bundled.params, trained.params)
     assert bundled.drift_gain == 0.1 and bundled.info["licence"] == "CC BY-NC 4.0" and bundled.info["step"] == 2
     assert bundled.info["held_out"]["contact_precision"] == 0.5
-    # a skeleton the manifold was not trained on (CMU, 120 fps) is retargeted and written on its own rig
-    from jaxcontact import load_bvh
-    capsys.readouterr()
-    assert main(["project", str(CLIPS / "neutral_01_000.bvh.gz"), "-o", str(tmp_path / "x.bvh"), "--checkpoint", w]) == 0
-    assert load_bvh(tmp_path / "x.bvh").skeleton.names == load_bvh(CLIPS / "neutral_01_000.bvh.gz").skeleton.names
+    # (a skeleton the manifold was not trained on is retargeted: tests/core/test_skeleton_map.py)
 
 
 def test_train_style_classifier_learns_the_fixture_styles_and_resumes(tmp_path, monkeypatch, capsys):

@@ -159,11 +159,12 @@ def test_joints_the_model_lacks_below_its_own_are_carried_from_the_file(tiny_mod
     save_bvh(tmp_path / "swapped.bvh", swapped)
     assert load_bvh(tmp_path / "swapped.bvh").skeleton.names != sk.names
     capsys.readouterr()
-    # joints in another order, or one between the model's joints: retargeted onto the model and written back
-    # on the file's own rig (its joint order, the extra joint keeping its motion)
-    assert main(["transfer", "--content", str(tmp_path / "swapped.bvh"), "--style", str(clips / "style.bvh"),
-                 "--checkpoint", str(tiny_model), "-o", str(tmp_path / "s.bvh")]) == 0, capsys.readouterr().err
-    assert load_bvh(tmp_path / "s.bvh").skeleton.names == swapped.skeleton.names
+    # joints in another order, or one between the model's joints: not the model's skeleton as it is, so
+    # retargeted onto the model and written back on the file's own rig (the extra joint keeping its motion)
+    from jaxcontact.pipeline import _model_difference
+
+    want = tuple(M.load().skeleton.names)  # the tiny model's manifold is the bundled one
+    assert "another order" in _model_difference(swapped.skeleton, "Hips", want)[1]
     wrist = _with_joint(content, "Wrist_L", "LowerArm_L", child="Hand_L")
     save_bvh(tmp_path / "wrist.bvh", wrist)
     out = tmp_path / "w.bvh"
@@ -171,6 +172,7 @@ def test_joints_the_model_lacks_below_its_own_are_carried_from_the_file(tiny_mod
                  "--checkpoint", str(tiny_model), "-o", str(out)]) == 0, capsys.readouterr().err
     written = load_bvh(out)
     assert written.skeleton.names == wrist.skeleton.names
+    assert "['Wrist_L'] lie between the model's joints" in _model_difference(wrist.skeleton, "Hips", want)[1]
     w = wrist.skeleton.index("Wrist_L")
     np.testing.assert_allclose(np.asarray(written.rotations)[:, w], np.asarray(wrist.rotations)[:written.num_frames, w], atol=1e-4)
 

@@ -145,20 +145,26 @@ def test_retargeting_keeps_every_bone_direction_and_comes_back_unchanged():
 
 
 def test_retargeting_jits_vmaps_and_differentiates():
+    """One compiled program, vmapped over two clips and differentiated: both rows equal the rotations
+    :func:`retarget` wrote for the same frames, and the gradient in the positions is finite and non-zero."""
     import jax
     import jax.numpy as jnp
 
     import jaxcontact.manifold as M
+    from jaxcontact.representation.prepare import resample
     from jaxcontact.representation.retarget import onto_model_rotations, retarget
 
     model = M.load().skeleton
     r = retarget(load_bvh(STYLE100), model, match_skeleton(model))
-    gq, gp = (jnp.asarray(x[:8]) for x in r.prepared.global_transforms())
-    plan = r.plan
-    one = jax.jit(onto_model_rotations)(plan, gq, gp)
-    both = jax.vmap(onto_model_rotations, in_axes=(None, 0, 0))(plan, jnp.stack([gq, gq]), jnp.stack([gp, gp]))
-    np.testing.assert_allclose(np.asarray(both[0][1]), np.asarray(one[0]), atol=1e-6)
-    g = jax.grad(lambda p: jnp.sum(onto_model_rotations(plan, gq, p)[0][..., 1:] ** 2))(gp)
+    gq, gp = (jnp.asarray(x[:8]) for x in resample(r.prepared, 30.0).global_transforms())
+
+    def loss(p):
+        q, _ = jax.vmap(onto_model_rotations, in_axes=(None, 0, 0))(r.plan, jnp.stack([gq, gq]), p)
+        return jnp.sum(q[..., 1:] ** 2), q
+
+    (_, q), g = jax.jit(jax.value_and_grad(loss, has_aux=True))(jnp.stack([gp, gp]))
+    for row in np.asarray(q):
+        np.testing.assert_allclose(row, np.asarray(r.onto.rotations)[:8], atol=1e-5)
     assert bool(jnp.all(jnp.isfinite(g))) and float(jnp.abs(g).max()) > 0
 
 
