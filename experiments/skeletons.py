@@ -7,7 +7,9 @@ without ``mixamorig:``) and a 100STYLE walk: ``jaxcontact.project_motion`` and `
 (a Bandai-Namco elderly walk as style), each written on the file's own rig. Per output: contacts of the
 written animation against the input's (labels on each rig in its own units), the path's distance from the
 input's (per frame, cm and as a share of the body's height), the foot skating Fv of output and input, and
-whether the output keeps the input's joints, channels and frame rate. Writes
+whether the output keeps the input's joints, channels and frame rate. Beside them, the contacts f_δ reads
+from the retargeted input's hip and the labels of the retargeted input itself, both against the input's
+labels: where the contacts are lost (in retargeting, or in the models' reading of the hip). Writes
 ``experiments/results/skeletons/result.json``.
 """
 
@@ -52,6 +54,27 @@ def inputs(tmp: Path) -> dict:
     return out
 
 
+def fv(clip) -> float:
+    """Foot skating of a clip's feet (cm, the clip's floor at y = 0), as experiments/edit_events.py measures it."""
+    feet = list(clip.joint_index().feet)
+    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0]))
+
+
+def f_delta_reading(inp) -> dict:
+    """f_δ's contacts read from the hip of the input retargeted onto the model, against the input's own labels:
+    what the Bandai-Namco-trained hip → contact relationship makes of this walker's hip."""
+    from jaxcontact.fdelta import predict
+    from jaxcontact.pipeline import onto_model
+
+    a = encode_motion(inp)
+    c = onto_model(inp, jc.load_manifold()).clip
+    p = np.asarray(predict(jc.load_fdelta(), np.asarray(c.hip, np.float32))) > 0.5
+    r = contact_precision_recall([p], [a.contacts.astype(bool)])
+    q = contact_precision_recall([c.contacts], [a.contacts.astype(bool)])
+    return {"fdelta_precision": r.precision, "fdelta_recall": r.recall,
+            "retargeted_labels_precision": q.precision, "retargeted_labels_recall": q.recall}
+
+
 def judge(inp, out) -> dict:
     a, b = encode_motion(inp), encode_motion(out)
     c = contact_precision_recall([b.contacts], [a.contacts.astype(bool)])
@@ -59,8 +82,7 @@ def judge(inp, out) -> dict:
     match = match_skeleton(inp.skeleton)
     p = rest_positions(inp.skeleton) * match.scale
     height = float(p[:, 1].max() - p[:, 1].min())
-    feet = list(a.profile.foot_indices(a.motion.skeleton))
-    fv_in, fv_out = foot_skating(a.positions[:, feet]), foot_skating(b.positions[:, feet])
+    fv_in, fv_out = fv(a), fv(b)
     return {"precision": c.precision, "recall": c.recall, "path_mean_cm": float(d.mean()), "path_max_cm": float(d.max()),
             "path_max_share_of_height": float(d.max() / height), "fv_input": fv_in, "fv_output": fv_out,
             "fv_ratio": fv_out / max(fv_in, 1e-9), "same_joints": out.skeleton.names == inp.skeleton.names,
@@ -72,13 +94,16 @@ def main() -> None:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, m in inputs(Path(tmp)).items():
+            reading = f_delta_reading(m)
             for job in ("project", "transfer"):
                 t0 = time.perf_counter()
                 out = jc.project_motion(m) if job == "project" else jc.transfer_motion(m, STYLE)
-                rows[f"{name} / {job}"] = {**judge(m, out), "seconds": time.perf_counter() - t0}
+                rows[f"{name} / {job}"] = {**judge(m, out), **reading, "seconds": time.perf_counter() - t0}
                 r = rows[f"{name} / {job}"]
                 print(f"{name:24s} {job:8s} P/R {r['precision']:.2f}/{r['recall']:.2f}  path max {r['path_max_cm']:.1f} cm "
-                      f"({100 * r['path_max_share_of_height']:.1f} % of height)  Fv {r['fv_ratio']:.2f}x  {r['unit']}")
+                      f"({100 * r['path_max_share_of_height']:.1f} % of height)  Fv {r['fv_ratio']:.2f}x  {r['unit']}  "
+                      f"f_δ(hip) {r['fdelta_precision']:.2f}/{r['fdelta_recall']:.2f}  "
+                      f"retargeted labels {r['retargeted_labels_precision']:.2f}/{r['retargeted_labels_recall']:.2f}")
     write_json(RESULTS / "skeletons" / "result.json",
                {"about": __doc__.strip().splitlines()[0], "style": STYLE.name, "rows": rows})
 

@@ -30,7 +30,7 @@ from ..fdelta.model import ContactModel, predict, probability
 from ..manifold.model import ManifoldModel, decode, encode, flat
 from ..representation.features import gaussian_smooth, integrate_hip
 
-__all__ = ["SOLVERS", "STARTS", "RESULT_NAMES", "EditReport", "eq6_loss", "smooth_change", "change_basis", "knots", "shifted_start", "edit_hip", "decode_along", "edit_contacts", "scale_speed",
+__all__ = ["SOLVERS", "STARTS", "RESULT_NAMES", "EditReport", "eq6_loss", "smooth_change", "change_basis", "knots", "shifted_start", "edit_hip", "decode_along", "window_latents", "decode_latents", "edit_contacts", "scale_speed",
            "replace_hip"]
 
 SOLVERS = ("lm", "gauss-newton", "bfgs", "adam")
@@ -205,13 +205,28 @@ def decode_along(manifold: ManifoldModel, features, hip, new_hip):
     if F < T:
         pad = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], T - F, axis=0)])  # noqa: E731
         return decode_along(manifold, pad(x), pad(jnp.asarray(hip)), pad(jnp.asarray(new_hip)))[:F]
+    return decode_latents(manifold, window_latents(manifold, x, hip), jnp.asarray(new_hip))
+
+
+def window_latents(manifold: ManifoldModel, features, hip):
+    """The posterior mean of each half-overlapping training-length window of a clip (features ``(F, 12·J)``
+    or ``(F, J, 12)``, hip ``(F, 3)``; F at least one window): ``(n, *latent)``, windows starting at
+    :func:`~jaxcontact.core.batching.window_starts`."""
+    x = flat(manifold, features)
+    T = manifold.window
+    return jnp.stack([encode(manifold, x[s : s + T], hip[s : s + T])[0] for s in window_starts(x.shape[0], T)])
+
+
+def decode_latents(manifold: ManifoldModel, mus, new_hip):
+    """D(z, ĥ) of a clip of ``len(new_hip)`` frames (at least one window) with one latent per window
+    (:func:`window_latents`), windows cross-faded: ``(F, 12·J)``."""
+    F, T = new_hip.shape[0], manifold.window
     ramp = crossfade_ramp(T)
-    out = jnp.zeros_like(x)
     weight = np.zeros(F, np.float32)
-    for s in window_starts(F, T):
-        mu, _ = encode(manifold, x[s : s + T], hip[s : s + T])
-        y = decode(manifold, mu, new_hip[s : s + T])
-        out = out.at[s : s + T].add(y * ramp[:, None])
+    out = None
+    for k, s in enumerate(window_starts(F, T)):
+        y = decode(manifold, mus[k], new_hip[s : s + T]) * ramp[:, None]
+        out = (jnp.zeros((F, y.shape[-1]), y.dtype) if out is None else out).at[s : s + T].add(y)
         weight[s : s + T] += ramp
     return out / weight[:, None]
 

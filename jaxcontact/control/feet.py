@@ -38,12 +38,11 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from ..core.batching import crossfade_ramp, window_starts
 from ..fdelta.model import ContactModel
-from ..manifold.model import ManifoldModel, animate, decode, encode, flat
+from ..manifold.model import ManifoldModel, animate
 from ..representation.contacts import EPS_H, EPS_V
 from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, soft_min
-from .edit import change_basis, knots
+from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FeetState",
            "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -80,31 +79,6 @@ def soft_foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_W
     logistic of its margin (:func:`soft_foot_tests`) and the "or" as 1 − (1 − a)(1 − t)."""
     slow, low = soft_foot_tests(positions, feet, eps_v, eps_h, width_v, width_h)
     return _legs_or(slow * low)
-
-
-def window_latents(manifold: ManifoldModel, features, hip):
-    """The posterior mean of each half-overlapping training-length window of a clip (features ``(F, 12·J)``
-    or ``(F, J, 12)``, hip ``(F, 3)``; F at least one window): ``(n, *latent)``, windows starting at
-    :func:`~jaxcontact.core.batching.window_starts`."""
-    x = flat(manifold, features)
-    T = manifold.window
-    return jnp.stack([encode(manifold, x[s : s + T], hip[s : s + T])[0] for s in window_starts(x.shape[0], T)])
-
-
-def decode_latents(manifold: ManifoldModel, mus, new_hip):
-    """D(z, ĥ) of a clip of ``len(new_hip)`` frames (at least one window) with one latent per window
-    (:func:`window_latents`), windows cross-faded: ``(F, 12·J)``."""
-    F, T = new_hip.shape[0], manifold.window
-    ramp = crossfade_ramp(T)
-    out, weight = 0.0, np.zeros(F, np.float32)
-    pieces = []
-    for k, s in enumerate(window_starts(F, T)):
-        pieces.append((s, decode(manifold, mus[k], new_hip[s : s + T]) * ramp[:, None]))
-        weight[s : s + T] += ramp
-    out = jnp.zeros((F, pieces[0][1].shape[-1]), pieces[0][1].dtype)
-    for s, y in pieces:
-        out = out.at[s : s + T].add(y)
-    return out / weight[:, None]
 
 
 FEET_STEPS = 200  # Adam steps of the feet objective (chosen on validation walks: experiments/edit_events.py)

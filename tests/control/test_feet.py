@@ -50,12 +50,24 @@ def walk():
 
 
 def test_fixed_latents_decode_as_decode_along(walk):
+    """Two windows (frames 0–63 and 16–79 of 80) decoded one by one and cross-faded by hand with triangle
+    weights (numpy, float64): what decode_latents and decode_along give."""
+    from jaxcontact.manifold import decode, encode
+
     m, _, clip = walk
-    x, h = jnp.asarray(clip.features), jnp.asarray(clip.hip)
+    x, h = jnp.asarray(clip.features).reshape(80, -1), jnp.asarray(clip.hip)
     mus = window_latents(m, x, h)
     assert mus.shape == (2,) + m.latent_shape(64)  # windows at frames 0 and 16 of 80 (the last ends at the end)
     new = h.at[:, 0].multiply(1.3)
-    np.testing.assert_allclose(decode_latents(m, mus, new), decode_along(m, x, h, new), atol=1e-4)
+    ramp = np.minimum(np.arange(1, 65), np.arange(64, 0, -1)).astype(np.float64)
+    want, weight = np.zeros((80, x.shape[1])), np.zeros(80)
+    for s in (0, 16):
+        mu, _ = encode(m, x[s:s + 64], h[s:s + 64])
+        want[s:s + 64] += np.asarray(decode(m, mu, new[s:s + 64]), np.float64) * ramp[:, None]
+        weight[s:s + 64] += ramp
+    want /= weight[:, None]
+    np.testing.assert_allclose(decode_latents(m, mus, new), want, atol=1e-4)
+    np.testing.assert_allclose(decode_along(m, x, h, new), want, atol=1e-4)
 
 
 def test_feet_steps_lower_the_loss_with_gradients_in_the_hip_and_the_latents(walk):
