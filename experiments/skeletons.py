@@ -4,7 +4,8 @@
 
 For a CMU walk (Xia, in CMU units), the same walk as a centimetre copy, a Mixamo-named copy (with and
 without ``mixamorig:``) and a 100STYLE walk: ``jaxcontact.project_motion`` and ``jaxcontact.transfer_motion``
-(a Bandai-Namco elderly walk as style), each written on the file's own rig. Per output: contacts of the
+(a Bandai-Namco elderly walk as style), each written on the file's own rig, and the 100STYLE walk restyled by
+a Xia walk (three skeletons in one call). Per output: contacts of the
 written animation against the input's (labels on each rig in its own units), the path's distance from the
 input's (per frame, cm and as a share of the body's height), the foot skating Fv of output and input, and
 whether the output keeps the input's joints, channels and frame rate. Beside them, the contacts f_δ reads
@@ -28,6 +29,7 @@ from jaxcontact.representation.clip import encode_motion
 
 MOCAP = ROOT.parent / "shared" / "mocap"
 STYLE = ROOT / "jaxcontact" / "data" / "clips" / "dataset-2_walk_elderly_012.bvh.gz"
+XIA_STYLE = MOCAP / "xia-cmu" / "sexy_01_000.bvh"
 
 
 def renamed(m, rename):
@@ -104,6 +106,15 @@ def main() -> None:
                       f"({100 * r['path_max_share_of_height']:.1f} % of height)  Fv {r['fv_ratio']:.2f}x  {r['unit']}  "
                       f"f_δ(hip) {r['fdelta_precision']:.2f}/{r['fdelta_recall']:.2f}  "
                       f"retargeted labels {r['retargeted_labels_precision']:.2f}/{r['retargeted_labels_recall']:.2f}")
+        # a style on a third skeleton: Xia's "sexy" walk (CMU) onto the 100STYLE walk
+        content, style = jc.load_bvh(MOCAP / "100style-excerpt" / "Neutral_FW.bvh"), jc.load_bvh(XIA_STYLE)
+        t0 = time.perf_counter()
+        out = jc.transfer_motion(content, style)
+        rows["100style forward walk / transfer, Xia sexy walk as style"] = {**judge(content, out), **f_delta_reading(content),
+                                                                          "seconds": time.perf_counter() - t0}
+        r = rows["100style forward walk / transfer, Xia sexy walk as style"]
+        print(f"100style walk, Xia style: P/R {r['precision']:.2f}/{r['recall']:.2f}  path max {r['path_max_cm']:.1f} cm  "
+              f"Fv {r['fv_ratio']:.2f}x")
     write_json(RESULTS / "skeletons" / "result.json",
                {"about": __doc__.strip().splitlines()[0], "style": STYLE.name, "rows": rows})
 
