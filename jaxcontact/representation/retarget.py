@@ -276,10 +276,14 @@ class Retargeting:
     prepared: Motion
     plan: RetargetPlan
     onto: Motion
+    model_profile: object = None
 
-    def back(self, decoded: Motion) -> Motion:
+    def back(self, decoded: Motion, lock_feet: bool = True) -> Motion:
         """The model's output ``decoded`` (on the model's skeleton, cm, 30 fps, the same start as
-        :attr:`onto`) on the file's own rig, in its units and at its frame rate."""
+        :attr:`onto`) on the file's own rig, in its units and at its frame rate. With ``lock_feet`` the rig's
+        feet are then locked (:func:`~jaxcontact.representation.footlock.lock_motion`) on the frames where the
+        model's output has them planted (its contact labels), since bone directions carried onto other
+        proportions let a planted foot slide."""
         src = self.prepared
         F = decoded.num_frames
         # as many frames as the file when the output is as long as the retargeted input (the file's last
@@ -305,7 +309,19 @@ class Retargeting:
         out = Motion(Skeleton(skel.names, skel.parents, np.asarray(skel.offsets) / s,
                               tuple((j, tuple(v / s for v in off)) for j, off in skel.end_sites)),
                      lq, trans / s, src.frame_time, src.channels)
+        if lock_feet:
+            out = self._locked(out, decoded, i0, a)
         return onto_skeleton(self.original, out)
+
+    def _locked(self, out: Motion, decoded: Motion, i0, a) -> Motion:
+        from .clip import encode_motion
+        from .footlock import HALF_LIFE, RADIUS_CM, lock_motion
+
+        planted = encode_motion(decoded, self.model_profile).contacts  # (F, 2) at 30 fps
+        nearest = np.minimum(i0 + (a > 0.5), len(planted) - 1)
+        profile = self.match.profile()
+        return lock_motion(out, profile.foot_indices(out.skeleton), planted[nearest],
+                           half_life=HALF_LIFE * out.fps / FPS, radius=RADIUS_CM / self.match.scale)
 
 
 def family_start(skeleton: Skeleton, family: str):
@@ -334,4 +350,5 @@ def retarget(motion: Motion, model: Skeleton, model_match: SkeletonMatch, match:
     trans = np.tile(np.asarray(model.offsets, np.float32), (F, 1, 1))
     trans[:, 0] = np.asarray(root)
     onto = Motion(model, np.asarray(lq), trans, 1.0 / FPS, default_channels(model))
-    return Retargeting(original=motion, match=match, prepared=prepared, plan=plan, onto=onto)
+    return Retargeting(original=motion, match=match, prepared=prepared, plan=plan, onto=onto,
+                       model_profile=model_match.profile())

@@ -120,7 +120,7 @@ def test_retargeting_keeps_every_bone_direction_and_comes_back_unchanged():
     # a Bandai file onto the Bandai model and back: its own motion (reader's positions, cm)
     names, ref = _reference_positions(BANDAI, 1.0)
     r = retarget(load_bvh(BANDAI), model, mm)
-    back = r.back(r.onto).global_positions()
+    back = r.back(r.onto, lock_feet=False).global_positions()
     assert np.abs(back - ref[:, [names.index(n) for n in r.original.skeleton.names]]).max() < 0.01
     # a CMU file (120 fps, CMU units): at 30 fps every model bone points where the file's bone does
     names, ref = _reference_positions(CMU, 5.644)
@@ -138,7 +138,7 @@ def test_retargeting_keeps_every_bone_direction_and_comes_back_unchanged():
         assert cos.min() > 0.9999, (a, b, cos.min())
     assert r.onto.num_frames == len(at30) and abs(r.onto.fps - 30) < 1e-6
     # and back at the file's own rate, joints and units: the file's motion
-    out = r.back(r.onto)
+    out = r.back(r.onto, lock_feet=False)
     assert out.skeleton.names == r.original.skeleton.names and out.channels == r.original.channels
     assert out.num_frames == r.original.num_frames and abs(out.fps - r.original.fps) < 1e-9
     assert np.abs(out.global_positions() * 5.644 - ref).max() < 0.01
