@@ -28,7 +28,7 @@ from jaxcontact.pipeline import edit_motion, model_clip
 from jaxcontact.representation.clip import encode_motion
 
 EDITS = {"add-steps-1": functools.partial(control.add_steps, n=1), "add-steps-2": functools.partial(control.add_steps, n=2),
-         "switch-legs": control.switch_legs}
+         "remove-steps-1": functools.partial(control.remove_steps, n=1), "switch-legs": control.switch_legs}
 ROWS = ("no_edit", "shifted_start", "eq6", "feet")
 
 
@@ -56,6 +56,7 @@ def main():
         written = encode_motion(edited, m.profile)
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
                "seconds": round(seconds, 1), "path_max_cm": res.path_max_cm, "path_mean_cm": res.path_mean_cm,
+               "route_max_cm": res.route_max_cm, "time_lost_s": res.time_lost_s,
                "fv_written": fv(written), "fv_input": fv(model_clip(motion, m, src.path)),
                "feet": {"realised": res.realised, "events_realised": res.events_realised,
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
@@ -70,6 +71,9 @@ def main():
                      "events_realised": sum(r[k]["events_realised"] for r in per_clip),
                      "events": sum(r["events"] for r in per_clip)}
     totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
+    totals["path_within_5cm"] = sum(r["path_max_cm"] <= 5.0 for r in per_clip)
+    totals["route_max_cm"] = float(max(r["route_max_cm"] for r in per_clip))
+    totals["time_lost_s_median"] = float(np.median([r["time_lost_s"] for r in per_clip]))
     totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
     out = RESULTS / "control" / "edit-events" / f"{args.split}-{args.edit}" / "result.json"

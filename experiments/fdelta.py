@@ -2,6 +2,7 @@
 and evaluate it on the held-out takes.
 
     python experiments/fdelta.py [--run paper-bandai] [--steps 20000] [--resume]
+    python experiments/fdelta.py --run gait-labels --eps-v 12 --eps-h 3   # the labels of experiments/gait_shares.py
 
 Resumable (checkpoints every 1000 steps in runs/fdelta/<run>). Writes experiments/results/fdelta/<run>/:
 result.json (held-out Contact Precision-Recall, plain and with random hip scaling in [0.5, 1.5]),
@@ -33,11 +34,16 @@ def main():
     ap.add_argument("--run", default="paper-bandai", help="the run's name: runs/fdelta/<run>, experiments/results/fdelta/<run>/")
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--eps-v", type=float, help="the contact rule's ε_v (cm² per 30 fps frame; default: the bundled rule's)")
+    ap.add_argument("--eps-h", type=float, help="the contact rule's ε_H (cm above rest; default: the bundled rule's)")
     args = ap.parse_args()
     data = bandai_folders()
     workdir = run_workdir("fdelta", args.run)
     cfg = CONFIGS["paper"]
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, steps=args.steps))
+    rule = {k: v for k, v in (("eps_v", args.eps_v), ("eps_h", args.eps_h)) if v is not None}
+    if rule:
+        cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, **rule))
     ds = D.build_dataset(data, cfg.data)
     t0 = time.time()
 
@@ -51,7 +57,9 @@ def main():
     test = evaluate_contact(model, clip_arrays(ds, "test"))
     train = evaluate_contact(model, clip_arrays(ds, "train"))
     result = {
-        "command": f"python experiments/fdelta.py --run {args.run} --steps {args.steps}",
+        "command": f"python experiments/fdelta.py --run {args.run} --steps {args.steps}"
+                   + "".join(f" --{k.replace('_', '-')} {v:g}" for k, v in rule.items()),
+        "contact_rule": {"eps_v": cfg.data.eps_v, "eps_h": cfg.data.eps_h},
         "data": "Bandai-Namco datasets 1 + 2; split by take, stratified by (style, content), seed 0",
         "train_clips": int((ds.test == 0).sum()), "test_clips": int(ds.test.sum()),
         "train_windows": int(len(ds.window_ids("train"))), "steps": args.steps,
@@ -66,7 +74,7 @@ def main():
     held = {k: test[k] for k in ("precision", "recall", "scaled_precision", "scaled_recall")}
     write_json(out / "card.json", {"profile": ds.profile, "trained_on": TRAINED_ON, "licence": LICENCE,
                                    "held_out": held, "command": result["command"]})
-    record_run("fdelta", args.run, recipe="paper", steps=args.steps, command=result["command"], headline=held)
+    record_run("fdelta", args.run, recipe="paper" + "".join(f", labels {k} {v:g}" for k, v in rule.items()), steps=args.steps, command=result["command"], headline=held)
     print(json.dumps({k: test[k] for k in ("precision", "recall", "scaled_precision", "scaled_recall", "clips", "events")}, indent=2))
 
 

@@ -6,6 +6,8 @@
   frames"); matching is one-to-one, greedy by smallest |Δt|; counts are pooled over all clips.
 * :func:`foot_skating`: Fv = mean of v_f · clamp(2 − 2^(h/H), 0, 1), H = 2.5 cm (after MANN).
 * :func:`trajectory_error`: mean XZ distance (cm) and mean absolute heading difference (rad).
+* :func:`route_distance` / :func:`time_lost`: how far a root path strays from another's route (the
+  polyline, whatever the timing) and how much later it arrives along it.
 * :func:`frechet_distance` / :func:`fmd_velocity`: Fréchet distance between Gaussians fitted to two sets
   of feature vectors (FMD on joint velocities).
 """
@@ -25,6 +27,8 @@ __all__ = [
     "foot_skating",
     "foot_skating_by_contact",
     "trajectory_error",
+    "route_distance",
+    "time_lost",
     "frechet_distance",
     "fmd_velocity",
 ]
@@ -181,6 +185,35 @@ def trajectory_error(pos_a, yaw_a, pos_b, yaw_b) -> tuple[float, float]:
     xz = float(np.mean(np.linalg.norm(pa[:, [0, 2]] - pb[:, [0, 2]], axis=-1)))
     d = np.angle(np.exp(1j * (np.asarray(yaw_a, np.float64) - np.asarray(yaw_b, np.float64))))
     return xz, float(np.mean(np.abs(d)))
+
+
+def route_distance(pos, route) -> np.ndarray:
+    """``(F,)`` ground distance (cm) of each root position ``pos (F, 3)`` from the route ``route (G, 3)``
+    walks: the nearest point of its polyline in x, z, wherever along it and whenever."""
+    p = np.asarray(pos, np.float64)[:, [0, 2]]
+    r = np.asarray(route, np.float64)[:, [0, 2]]
+    if len(r) == 1:
+        return np.linalg.norm(p - r[0], axis=-1)
+    a, d = r[:-1], np.diff(r, axis=0)  # segments a + t d, t in [0, 1]
+    dd = np.maximum(np.sum(d * d, axis=-1), 1e-12)
+    t = np.clip(np.einsum("fsk,sk->fs", p[:, None] - a[None], d) / dd, 0.0, 1.0)
+    near = a[None] + t[..., None] * d[None]
+    return np.min(np.linalg.norm(p[:, None] - near, axis=-1), axis=1)
+
+
+def time_lost(pos, route, fps: float = 30.0) -> float:
+    """Seconds by which a root path ``pos (F, 3)`` arrives later than ``route (F, 3)`` (the same clip
+    length): the time the route took to cover the distance ``pos`` covers in all, subtracted from the
+    clip's duration (0 when it goes as far; negative when it goes further)."""
+    def arc(x):
+        x = np.asarray(x, np.float64)[:, [0, 2]]
+        return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(x, axis=0), axis=-1))])
+
+    s_route, total = arc(route), arc(pos)[-1]
+    t = np.arange(len(s_route)) / fps
+    if total >= s_route[-1]:
+        return float(-(total - s_route[-1]) / max(s_route[-1] / max(t[-1], 1e-9), 1e-9))
+    return float(t[-1] - np.interp(total, s_route, t))
 
 
 def _sqrtm_psd(a):

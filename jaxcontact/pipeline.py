@@ -341,6 +341,18 @@ def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None
 # ------------------------------------------------------------------------------ contact edits, judged
 
 
+def solver_status(result: str, converged: bool, agreement: float) -> str:
+    """The edit report's one-line status: ``converged`` only when the solver succeeded *and* f_δ reads the
+    pattern at ĥ; a solver that stopped "successfully" where f_δ does not is said to have stopped there, with
+    the share of the pattern it reads; any other Optimistix outcome is named (``result``, see
+    :data:`jaxcontact.control.RESULT_NAMES`)."""
+    if converged:
+        return "converged"
+    if result == "successful":
+        return f"not converged: stopped where f_δ reads {agreement:.0%} of the pattern"
+    return f"not converged: {result.replace('_', ' ')}"
+
+
 class EventCheck(NamedTuple):
     """One contact event a request adds or removes, and whether the written animation has it.
 
@@ -429,6 +441,9 @@ class EditResult:
         target_precision, target_recall: f_δ(ĥ) against the pattern (the paper's measure of the solve).
         label_precision, label_recall: the written animation's labels against the pattern.
         path_mean_cm, path_max_cm: the written root's ground distance from the input's, frame by frame.
+        route_max_cm, time_lost_s: its largest distance from the input's route (the polyline, whenever) and
+            how much later it arrives along it (:func:`jaxcontact.metrics.route_distance`, ``time_lost``): a
+            removed step pauses the walk, so its path is judged by these.
         baselines: the same judgement for ``"no_edit"`` (the input as it is), ``"shifted_start"`` (the
             solve's start decoded as it is, no solve) and, for the ``"feet"`` objective, ``"eq6"`` (the Eq. 6
             solution it starts from, decoded): each ``{"realised", "events_realised", "label_precision",
@@ -448,6 +463,8 @@ class EditResult:
     label_recall: float | None
     path_mean_cm: float
     path_max_cm: float
+    route_max_cm: float
+    time_lost_s: float
     baselines: dict
     seconds: float
     labels: np.ndarray = dataclasses.field(repr=False)
@@ -466,7 +483,7 @@ class EditResult:
         """JSON-ready (non-finite numbers as None)."""
         d = {k: getattr(self, k) for k in ("realised", "tolerance", "target_precision", "target_recall",
                                            "label_precision", "label_recall", "path_mean_cm", "path_max_cm",
-                                           "seconds")}
+                                           "route_max_cm", "time_lost_s", "seconds")}
         d["events_requested"] = len(self.events)
         d["events_realised"] = self.events_realised
         d["requested_events"] = [{"change": e.change, "leg": e.leg, "kind": e.kind, "frame": e.frame}
@@ -521,7 +538,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     """
     from . import control
     from .fdelta import predict as fdelta_predict
-    from .metrics import contact_precision_recall
+    from .metrics import contact_precision_recall, route_distance, time_lost
     from .representation.clip import encode_motion
 
     lam, sigma, smoothing = (check_number(k, v) for k, v in (("lam", lam), ("sigma", sigma), ("smoothing", smoothing)))
@@ -560,9 +577,13 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     stages = 3 if baselines else 2
     say("solving Eq. 6", 0, stages)
     t0 = time.perf_counter()
+    # a removed step plants both feet for about a swing: the walk pauses there (the path Eq. 6 and the feet
+    # objective keep is the paused one; the route stays, the arrival is later)
+    pause = control.pause_frames(base, target)
+    path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
                                                          smoothing=smoothing, start=start, solver=solver,
-                                                         max_steps=int(max_steps))
+                                                         max_steps=int(max_steps), path=path)
     feet_loss, eq6_labels = None, None
     if objective == "feet":  # from the Eq. 6 solution, the animation's own feet asked for the pattern
         from .control import feet as ft
@@ -575,7 +596,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         while int(state.steps) < feet_steps:
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
-            state, feet_loss = ft.feet_steps(model, fdelta, mus, clip.hip, target, h_hat, state, lam, sigma,
+            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_hat, state, lam, sigma,
                                              weight=weight, steps=n, smoothing=smoothing, mode=rules.mode)
         say("feet solve", feet_steps, feet_steps)
         h_hat, feats = ft.feet_result(model, fdelta, mus, h_hat, state, smoothing)
@@ -602,13 +623,13 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         say("baselines", 2, stages)
         base_rows["no_edit"] = baseline(own.contacts)
         if smoothing > 0 and start == "shift":
-            h0 = np.asarray(control.shifted_start(fdelta, clip.hip, target))
+            h0 = np.asarray(control.shifted_start(fdelta, path, target))
             f0 = np.asarray(control.decode_along_jit(model, clip.features, clip.hip, h0))
             base_rows["shifted_start"] = baseline(labels_of(_written(model, on, f0, h0, rules)).contacts)
         if eq6_labels is not None:
             base_rows["eq6"] = baseline(eq6_labels)
     name = control.RESULT_NAMES[int(rep.result)]
-    solver_report = {"status": "converged" if bool(rep.converged) else f"not converged: {name}",
+    solver_report = {"status": solver_status(name, bool(rep.converged), float(rep.agreement)),
                      "result": name, "steps": int(rep.steps), "loss_before": float(rep.loss_before),
                      "loss_after": float(rep.loss_after), "agreement": float(rep.agreement),
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
@@ -618,7 +639,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,
-                        path_mean_cm=float(d.mean()), path_max_cm=float(d.max()), baselines=base_rows,
+                        path_mean_cm=float(d.mean()), path_max_cm=float(d.max()),
+                        route_max_cm=float(route_distance(written.encoded.root_pos, own.encoded.root_pos).max()),
+                        time_lost_s=time_lost(written.encoded.root_pos, own.encoded.root_pos), baselines=base_rows,
                         seconds=seconds, labels=written.contacts, target=target, predicted=np.asarray(predicted),
                         hip=h_hat)
     return out, result

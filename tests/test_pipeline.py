@@ -124,3 +124,12 @@ def test_messages_show_plain_numbers():
         check_number("speed", np.float32(0.0), 0.0, above=True)
     with pytest.raises(ValueError, match=r"got nan$"):
         InferenceRules(drift_gain=np.float64("nan"))
+
+
+def test_solver_status_never_says_converged_for_a_pattern_f_delta_does_not_read():
+    from jaxcontact.pipeline import solver_status
+
+    assert solver_status("successful", True, 0.97) == "converged"
+    # Levenberg-Marquardt stops "successfully" at a local minimum where f_δ reads 55 % of the pattern
+    assert solver_status("successful", False, 0.553) == "not converged: stopped where f_δ reads 55% of the pattern"
+    assert solver_status("nonlinear_max_steps_reached", False, 0.99) == "not converged: nonlinear max steps reached"

@@ -346,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
     s.add_argument("--json", action="store_true", help="keys: realised, events, requested_events, realised_events, "
                    "events_requested, events_realised, tolerance, label_precision, label_recall, target_precision, "
-                   "target_recall, path_mean_cm, path_max_cm, baselines, solver, seconds, output")
+                   "target_recall, path_mean_cm, path_max_cm, route_max_cm, time_lost_s, baselines, solver, seconds, output")
     add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_edit_contacts"))
 

@@ -6,9 +6,10 @@ Two departures from the paper's Eq. 6, both optional: the solve searches smooth 
 ``"input"`` = the paper's ĥ = h). Measured on held-out walks in ``experiments/results/control/``.
 """
 
-from .edit import RESULT_NAMES, SOLVERS, STARTS, EditReport, decode_along, decode_along_jit, edit_contacts, edit_hip, eq6_loss, replace_hip, scale_speed, shifted_start
-from .patterns import add_steps, check_pattern, load_pattern, remove_steps, runs, shift_timing, switch_legs
+from .edit import (PAUSE_KEEP, PAUSE_RAMP, RESULT_NAMES, SOLVERS, STARTS, EditReport, decode_along, decode_along_jit,
+                   edit_contacts, edit_hip, eq6_loss, paused_hip, replace_hip, scale_speed, shifted_start)
+from .patterns import add_steps, check_pattern, load_pattern, pause_frames, remove_steps, runs, shift_timing, switch_legs
 
-__all__ = ["RESULT_NAMES", "SOLVERS", "STARTS", "EditReport", "add_steps", "check_pattern", "decode_along", "decode_along_jit", "edit_contacts", "edit_hip",
-           "eq6_loss", "load_pattern", "remove_steps", "replace_hip", "runs", "scale_speed", "shift_timing",
+__all__ = ["PAUSE_KEEP", "PAUSE_RAMP", "RESULT_NAMES", "SOLVERS", "STARTS", "EditReport", "add_steps", "check_pattern", "decode_along", "decode_along_jit", "edit_contacts", "edit_hip",
+           "eq6_loss", "load_pattern", "pause_frames", "paused_hip", "remove_steps", "replace_hip", "runs", "scale_speed", "shift_timing",
            "shifted_start", "switch_legs"]

@@ -233,12 +233,14 @@ def decode_latents(manifold: ManifoldModel, mus, new_hip):
 
 @partial(jax.jit, static_argnames=("solver", "max_steps", "smoothing", "start", "reach"))
 def edit_contacts(manifold: ManifoldModel, fdelta: ContactModel, features, hip, target, lam=1e-3, sigma=1.0, *,
-                  smoothing=3.0, start="shift", solver="lm", max_steps=1024, reach=0.95):
+                  smoothing=3.0, start="shift", solver="lm", max_steps=1024, reach=0.95, path=None):
     """Reference-free contact editing (Eq. 6): a clip's features ``(F, 12·J)`` or ``(F, J, 12)`` and hip
     ``(F, 3)`` and a target pattern ``(F, 2)`` → ``(features (F, 12·J), ĥ (F, 3), predicted contacts (F, 2),
-    EditReport)``; reconstruct with :func:`jaxcontact.decode_clip` along ĥ."""
-    h_hat, report = edit_hip(fdelta, hip, target, lam, sigma, smoothing=smoothing, start=start, solver=solver,
-                             max_steps=max_steps, reach=reach)
+    EditReport)``; reconstruct with :func:`jaxcontact.decode_clip` along ĥ. ``path`` (default ``hip``) is the
+    hip Eq. 6 edits, keeps the path of and starts from (:func:`paused_hip` for a removed step); the latents
+    are always encoded with the clip's own ``hip``."""
+    h_hat, report = edit_hip(fdelta, hip if path is None else path, target, lam, sigma, smoothing=smoothing,
+                             start=start, solver=solver, max_steps=max_steps, reach=reach)
     return decode_along(manifold, features, hip, h_hat), h_hat, predict(fdelta, h_hat), report
 
 
@@ -246,6 +248,21 @@ def scale_speed(hip, s):
     """The hip's ground speed (v_x, v_z) scaled by ``s``, the turning rate ω_y kept."""
     hip = jnp.asarray(hip)
     return hip.at[..., :2].multiply(s)
+
+
+PAUSE_KEEP = 0.1  # the share of the hip's speed kept where a removed step plants both feet
+PAUSE_RAMP = 3.0  # frames (a Gaussian's σ) over which the hip slows into and out of a pause
+
+
+def paused_hip(hip, pause, keep: float = PAUSE_KEEP, ramp: float = PAUSE_RAMP):
+    """The hip slowed where ``pause (F,)`` is set (:func:`~jaxcontact.control.patterns.pause_frames`): its
+    three channels (ground velocity and turning rate, so the route keeps its shape) scaled by a weight that
+    falls smoothly to ``keep`` over ``ramp`` frames. A removed step's start: the walk stands while both feet
+    are down and arrives later along the same route."""
+    hip = jnp.asarray(hip)
+    m = jnp.asarray(pause, hip.dtype)
+    w = 1.0 - (1.0 - keep) * jnp.clip(gaussian_smooth(m, ramp, axis=0), 0.0, 1.0)
+    return hip * w[:, None]
 
 
 def replace_hip(hip, other):

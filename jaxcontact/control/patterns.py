@@ -107,6 +107,22 @@ def remove_steps(pattern, n: int = 1) -> np.ndarray:
     return p
 
 
+def pause_frames(base, target) -> np.ndarray:
+    """``(F,)`` booleans: the frames of each run of the target's double support (both feet down) that holds
+    half or more of a swing of the base (a step of either leg the base takes there, 3 frames or more; half,
+    because labels may give the other foot a frame or two in the air at either end). A removed step
+    (:func:`remove_steps`) plants both feet across a swing, which a walk cannot do while its hip keeps
+    going; a shift, a leg switch or an added step leaves no swing of the base under both feet, and pauses
+    nothing (nor does a stand, where the base has no swing)."""
+    b, t = check_pattern(base), check_pattern(target, len(base))
+    swings = [(a, c) for leg in range(b.shape[1]) for v, a, c in runs(b[:, leg]) if v == 0 and c - a >= 3]
+    out = np.zeros(len(t), bool)
+    for v, a, c in runs(t.min(axis=1)):
+        if v == 1 and any(min(c, e) - max(a, s) >= 0.5 * (e - s) for s, e in swings):
+            out[a:c] = True
+    return out
+
+
 def shift_timing(pattern, frames: int) -> np.ndarray:
     """The pattern ``frames`` frames later (earlier when negative), the first or last frame held at the end
     it leaves open."""

@@ -31,7 +31,7 @@ def test_edit_contacts_judges_each_requested_event_on_the_written_animation(shor
     rc = main(["edit-contacts", str(short_walk), "--switch-legs", "--max-steps", "3", "-o", str(out), "--json"])
     captured = capsys.readouterr()
     r = json.loads(captured.out)
-    assert r["solver"]["status"] == "not converged: nonlinear_max_steps_reached" and r["solver"]["steps"] == 3
+    assert r["solver"]["status"] == "not converged: nonlinear max steps reached" and r["solver"]["steps"] == 3
     assert r["solver"]["loss_after"] < r["solver"]["loss_before"] and 0 <= r["solver"]["agreement"] <= 1
     assert {"target_precision", "label_precision", "label_recall", "path_mean_cm", "path_max_cm", "seconds",
             "baselines", "requested_events", "realised_events"} <= set(r)

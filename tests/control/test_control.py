@@ -165,6 +165,43 @@ def test_remove_steps_fills_the_swing_nearest_the_middle():
         remove_steps(p, 3)
 
 
+def test_pause_frames_mark_a_removed_step_and_nothing_else():
+    from jaxcontact.control import pause_frames, remove_steps, switch_legs
+
+    # left:  stance 0-9, swing 10-15, stance 16-29; right: swing 0-3, stance 4-19, swing 20-25, stance 26-29
+    left = [1] * 10 + [0] * 6 + [1] * 14
+    right = [0] * 4 + [1] * 16 + [0] * 6 + [1] * 4
+    p = np.array([left, right], np.float32).T
+    # the left swing filled: both feet down on frames 4-19 (the right stance), which holds the whole swing 10-15
+    np.testing.assert_array_equal(np.nonzero(pause_frames(p, remove_steps(p, 1)))[0], np.arange(4, 20))
+    assert not pause_frames(p, p).any() and not pause_frames(p, switch_legs(p)).any()
+    # a right foot a frame in the air at each end of the left swing (frames 9 and 16): the both-down run 10-15
+    # still holds the whole filled swing; one that holds 2 of its 6 frames is no pause
+    q = p.copy()
+    q[[9, 16], 1] = 0
+    filled = remove_steps(q, 1)
+    assert filled[:, 0].all()
+    np.testing.assert_array_equal(np.nonzero(pause_frames(q, filled))[0], np.arange(10, 16))
+    short = q.copy()
+    short[10:12, 0] = 1  # both down on 10-11 only: 2 of the swing's 6 frames
+    assert not pause_frames(q, short).any()
+
+
+def test_paused_hip_slows_all_three_channels_to_keep_by_hand():
+    from scipy.ndimage import gaussian_filter1d
+
+    from jaxcontact.control import paused_hip
+
+    h = np.tile(np.array([[3.0, 1.0, 0.2]], np.float32), (40, 1))
+    pause = np.zeros(40, bool)
+    pause[15:27] = True
+    out = np.asarray(paused_hip(h, pause, keep=0.25, ramp=2.0))
+    w = 1.0 - 0.75 * np.clip(gaussian_filter1d(pause.astype(np.float64), 2.0, mode="nearest", truncate=3.0), 0, 1)
+    np.testing.assert_allclose(out, h * w[:, None], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(out[21], 0.25 * h[21], rtol=1e-2)  # mid-pause: keep (the smoothed box reaches 0.997)
+    np.testing.assert_array_equal(out[:5], h[:5])  # far from it: untouched
+
+
 def test_shift_timing_holds_the_edges():
     from jaxcontact.control import shift_timing
 

@@ -169,6 +169,21 @@ def test_trajectory_error_by_hand():
     assert ang == pytest.approx(0.2)
 
 
+def test_route_distance_and_time_lost_by_hand():
+    # the route: 0 -> 100 cm along x, then 100 cm along z (an L), 3 frames at 1 fps
+    route = np.array([[0, 0, 0], [100, 0, 0], [100, 0, 100]], np.float64)
+    pos = np.array([[50, 0, 3], [104, 0, 50], [100, 0, 100], [-6, 0, -8]], np.float64)
+    # nearest points: (50, 0) on the first leg (3 cm), (100, 50) on the second (4 cm), the corner end (0), the start (10)
+    np.testing.assert_allclose(M.route_distance(pos, route), [3.0, 4.0, 0.0, 10.0], atol=1e-12)
+    # a path that waits a frame and covers 100 of the route's 200 cm arrives 1 s late; one that goes on 50 cm
+    # further arrives 0.5 s early at the route's 100 cm/s
+    late = np.array([[0, 0, 0], [0, 0, 0], [100, 0, 0]], np.float64)
+    assert M.time_lost(late, route, fps=1.0) == pytest.approx(1.0)
+    far = np.array([[0, 0, 0], [100, 0, 0], [100, 0, 150]], np.float64)
+    assert M.time_lost(far, route, fps=1.0) == pytest.approx(-0.5)
+    assert M.time_lost(route, route, fps=1.0) == 0.0
+
+
 def test_frechet_distance_against_scipy():
     rng = np.random.default_rng(0)
     x = rng.normal(size=(500, 6)) @ rng.normal(size=(6, 6))

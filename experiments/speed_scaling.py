@@ -1,0 +1,114 @@
+"""Speed scaling against the data (issue "Contacts that happen", item 5).
+
+    python experiments/speed_scaling.py [--split test] [--clips N]
+
+In the data a leg's stance share falls as walking speed rises. (1) The relation is fitted on the Bandai-Namco
+training walks (straight walks, every style, whole clips): stance share = a + b · mean ground speed, by least
+squares, with its Pearson r and the residual spread, the spread a real walk has around the fit. (2) Each walk of
+the split is written by :func:`jaxcontact.project_motion` with ``speed`` ×0.5, ×0.75, ×1, ×1.25 and ×1.5 (the
+bundled manifold, its own rules), re-read from the written animation (labels at the rule the fit used) and
+compared with the fit at the written walk's own speed, and its distance travelled with the input's × the
+factor. Both label rules are reported: the bundled one (ε_v 1 cm², ε_H 5 cm) and the gait-checked one of
+``experiments/gait_shares.py`` (ε_v 12 cm², ε_H 3 cm), each with its own fit. Writes
+``experiments/results/control/speed-scaling/<split>/result.json``.
+"""
+
+import argparse
+import time
+
+import numpy as np
+from common import RESULTS, write_json
+from control import walks
+
+import jaxcontact as jc
+from jaxcontact import datasets as D
+from jaxcontact.core.checks import json_safe
+from jaxcontact.representation import contacts as ct
+from jaxcontact.representation.clip import encode_motion
+
+FACTORS = (0.5, 0.75, 1.0, 1.25, 1.5)
+RULES = {"bundled (1 cm², 5 cm above rest)": (ct.EPS_V, ct.EPS_H), "gait-checked (12 cm², 3 cm above rest)": (12.0, 3.0)}
+BAR = {"stance_share_from_fit": 0.04, "distance_ratio": 0.05}
+
+
+def path_length(root_pos):
+    """Ground distance travelled (cm) along a root path ``(F, 3)``."""
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(root_pos)[:, [0, 2]], axis=0), axis=-1)))
+
+
+def speed_of(clip):
+    """Mean ground speed (cm/s) of a clip at 30 fps."""
+    return path_length(clip.encoded.root_pos) / max(clip.num_frames - 1, 1) * 30.0
+
+
+def fit(clips):
+    v = np.array([speed_of(c) for c in clips])
+    st = np.array([float(c.contacts.mean()) for c in clips])
+    b, a = np.polyfit(v, st, 1)
+    res = st - (a + b * v)
+    return {"clips": len(v), "intercept": float(a), "per_100_cm_s": float(b * 100), "pearson_r": float(np.corrcoef(v, st)[0, 1]),
+            "residual_sd": float(res.std(ddof=2)), "speed_cm_s_range": [float(v.min()), float(v.max())]}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=("val", "test"), default="test")
+    ap.add_argument("--clips", type=int, help="the first N walks of the split (default: all)")
+    args = ap.parse_args()
+    m = jc.load_manifold()
+    train = walks("train")
+    fits = {}
+    for name, (ev, eh) in RULES.items():
+        fits[name] = fit([encode_motion(jc.load_bvh(s.path), m.profile, eps_v=ev, eps_h=eh, source=s.path) for s in train])
+    srcs = walks(args.split)[: args.clips]
+    rows = []
+    for n, src in enumerate(srcs):
+        motion = jc.load_bvh(src.path)
+        row = {"clip": src.path.split("/")[-1], "factors": {}}
+        inputs = {name: encode_motion(motion, m.profile, eps_v=ev, eps_h=eh, source=src.path) for name, (ev, eh) in RULES.items()}
+        d_in = path_length(next(iter(inputs.values())).encoded.root_pos)
+        row["input"] = {name: {"speed_cm_s": speed_of(c), "stance_share": float(c.contacts.mean())} for name, c in inputs.items()}
+        t = time.perf_counter()
+        for k in FACTORS:
+            out = jc.project_motion(motion, speed=k, model=m)
+            got = {}
+            for name, (ev, eh) in RULES.items():
+                w = encode_motion(out, m.profile, eps_v=ev, eps_h=eh)
+                f = fits[name]
+                v = speed_of(w)
+                pred = f["intercept"] + f["per_100_cm_s"] / 100 * v
+                got[name] = {"speed_cm_s": v, "stance_share": float(w.contacts.mean()), "fit_at_this_speed": pred,
+                             "off_fit": float(w.contacts.mean()) - pred}
+            w0 = encode_motion(out, m.profile)
+            row["factors"][f"{k:g}"] = {"distance_ratio": path_length(w0.encoded.root_pos) / max(k * d_in, 1e-6), **got}
+        row["seconds"] = round(time.perf_counter() - t, 1)
+        rows.append(row)
+        print(f"{n + 1}/{len(srcs)} {row['clip']}: " + "  ".join(
+            f"x{k}: d {row['factors'][k]['distance_ratio']:.3f} st {row['factors'][k][next(iter(RULES))]['stance_share']:.2f}"
+            for k in row["factors"]), flush=True)
+    totals = {}
+    for k in (f"{k:g}" for k in FACTORS):
+        t = {"distance_ratio_mean": float(np.mean([r["factors"][k]["distance_ratio"] for r in rows])),
+             "distance_within_5pct": sum(abs(r["factors"][k]["distance_ratio"] - 1) <= BAR["distance_ratio"] for r in rows)}
+        for name in RULES:
+            off = np.array([r["factors"][k][name]["off_fit"] for r in rows])
+            t[name] = {"stance_share_mean": float(np.mean([r["factors"][k][name]["stance_share"] for r in rows])),
+                       "fit_mean": float(np.mean([r["factors"][k][name]["fit_at_this_speed"] for r in rows])),
+                       "off_fit_mean": float(off.mean()), "within_0.04": int(np.sum(np.abs(off) <= BAR["stance_share_from_fit"]))}
+        totals[k] = t
+    real_off = {name: float(np.mean([abs(r["input"][name]["stance_share"] - fits[name]["intercept"]
+                                         - fits[name]["per_100_cm_s"] / 100 * r["input"][name]["speed_cm_s"]) <= 0.04
+                                     for r in rows])) for name in RULES}
+    cmd = f"python experiments/speed_scaling.py --split {args.split}" + (f" --clips {args.clips}" if args.clips else "")
+    write_json(RESULTS / "control" / "speed-scaling" / args.split / "result.json", json_safe({
+        "command": cmd, "fits": fits, "bars": BAR, "walks": len(rows), "totals": totals,
+        "inputs_within_0.04_of_fit": real_off, "clips": rows}))
+    for k, t in totals.items():
+        print(f"x{k}: distance {t['distance_ratio_mean']:.3f} ({t['distance_within_5pct']}/{len(rows)} within 5 %)  " + "  ".join(
+            f"{name.split(' ')[0]}: stance {t[name]['stance_share_mean']:.3f} fit {t[name]['fit_mean']:.3f} "
+            f"({t[name]['within_0.04']}/{len(rows)} within 0.04)" for name in RULES))
+    print("real walks within 0.04 of their fit:", real_off)
+
+
+if __name__ == "__main__":
+    main()
