@@ -76,7 +76,8 @@ def main():
     totals["time_lost_s_median"] = float(np.median([r["time_lost_s"] for r in per_clip]))
     totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
-    out = RESULTS / "control" / "edit-events" / f"{args.split}-{args.edit}" / "result.json"
+    name = f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
+    out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
                    + (f" --clips {args.clips}" if args.clips else "") + f" --edit {args.edit}"

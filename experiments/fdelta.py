@@ -74,7 +74,8 @@ def main():
     held = {k: test[k] for k in ("precision", "recall", "scaled_precision", "scaled_recall")}
     write_json(out / "card.json", {"profile": ds.profile, "trained_on": TRAINED_ON, "licence": LICENCE,
                                    "held_out": held, "command": result["command"]})
-    record_run("fdelta", args.run, recipe="paper" + "".join(f", labels {k} {v:g}" for k, v in rule.items()), steps=args.steps, command=result["command"], headline=held)
+    record_run("fdelta", args.run, **({"status": "study"} if rule else {}),
+               recipe="paper" + "".join(f", labels {k} {v:g}" for k, v in rule.items()), steps=args.steps, command=result["command"], headline=held)
     print(json.dumps({k: test[k] for k in ("precision", "recall", "scaled_precision", "scaled_recall", "clips", "events")}, indent=2))
 
 

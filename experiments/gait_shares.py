@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import bandai_folders, write_json  # noqa: E402
+from common import bandai_folders, record_run, write_json  # noqa: E402
 
 from jaxcontact import datasets as D  # noqa: E402
 from jaxcontact import load_bvh  # noqa: E402
@@ -148,6 +148,15 @@ def main():
            "rows": rows}
     OUT.mkdir(parents=True, exist_ok=True)
     write_json(OUT / "result.json", out)
+    walk = lambda r: next(g for g in r["groups"] if (g["source"], g["gait"], g["styles"], g["split"])  # noqa: E731
+                          == ("Bandai-Namco 2", "walk", "normal", "train"))
+    record_run("representation", "gait-shares", status="study", command=out["command"],
+               recipe="double-support and flight shares of the contact labels per dataset and gait, for the bundled "
+                      "rule, the paper's literal values and a grid; a rule chosen on training takes by a fixed criterion",
+               headline="Bandai 2 normal-style training walks, stance / double support / flight: " + "; ".join(
+                   f"{name} {walk(r)['stance']:.3f} / {walk(r)['double_support']:.3f} / {walk(r)['flight']:.3f}"
+                   for name, r in (("bundled rule", next(r for r in rows if r["bundled"])),
+                                   (f"chosen ({best['eps_v']:g} cm², {best['eps_h']:g} cm)", best))))
     shown = {"rows": [r for r in rows if r["bundled"] or r["paper"] or r.get("chosen")]}
     (ROOT / "docs" / "gait_shares.md").write_text(DOC.format(table=table(shown), **out["chosen"]))
     print(table(out))

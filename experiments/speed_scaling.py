@@ -10,14 +10,14 @@ bundled manifold, its own rules), re-read from the written animation (labels at 
 compared with the fit at the written walk's own speed, and its distance travelled with the input's × the
 factor. Both label rules are reported: the bundled one (ε_v 1 cm², ε_H 5 cm) and the gait-checked one of
 ``experiments/gait_shares.py`` (ε_v 12 cm², ε_H 3 cm), each with its own fit. Writes
-``experiments/results/control/speed-scaling/<split>/result.json``.
+``experiments/results/control/speed-scaling-<split>/result.json``.
 """
 
 import argparse
 import time
 
 import numpy as np
-from common import RESULTS, write_json
+from common import record_run, run_dir, write_json
 from control import walks
 
 import jaxcontact as jc
@@ -100,7 +100,7 @@ def main():
                                          - fits[name]["per_100_cm_s"] / 100 * r["input"][name]["speed_cm_s"]) <= 0.04
                                      for r in rows])) for name in RULES}
     cmd = f"python experiments/speed_scaling.py --split {args.split}" + (f" --clips {args.clips}" if args.clips else "")
-    write_json(RESULTS / "control" / "speed-scaling" / args.split / "result.json", json_safe({
+    write_json(run_dir("control", f"speed-scaling-{args.split}") / "result.json", json_safe({
         "command": cmd, "fits": fits, "bars": BAR, "walks": len(rows), "totals": totals,
         "inputs_within_0.04_of_fit": real_off, "clips": rows}))
     for k, t in totals.items():
@@ -108,6 +108,13 @@ def main():
             f"{name.split(' ')[0]}: stance {t[name]['stance_share_mean']:.3f} fit {t[name]['fit_mean']:.3f} "
             f"({t[name]['within_0.04']}/{len(rows)} within 0.04)" for name in RULES))
     print("real walks within 0.04 of their fit:", real_off)
+    first = next(iter(RULES))
+    record_run("control", f"speed-scaling-{args.split}", status="study", command=cmd,
+               recipe="project_motion with speed x0.5-x1.5 on the split's walks: stance share against the training walks' "
+                      "fit at the written speed, distance against the scaled distance",
+               headline="stance share (fit at its speed), distance ratio, bundled labels: " + "; ".join(
+                   f"x{k} {t[first]['stance_share_mean']:.3f} ({t[first]['fit_mean']:.3f}), {t['distance_ratio_mean']:.3f}"
+                   for k, t in totals.items()))
 
 
 if __name__ == "__main__":

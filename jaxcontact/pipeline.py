@@ -524,7 +524,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         objective: ``"fdelta"``, the paper's Eq. 6 alone (f_δ of the edited hip asked for the pattern);
             ``"feet"`` (a departure), Eq. 6 and then the animation's own soft contact labels asked for it, over
             the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps
-            (default :data:`~jaxcontact.control.feet.FEET_STEPS`).
+            (default :data:`~jaxcontact.control.feet.FEET_STEPS`, or ``FEET_STEPS_PAUSED`` when the pattern
+            removes a step and the walk pauses: :func:`jaxcontact.control.pause_frames`).
         tolerance: frames within which a requested event counts as realised.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
@@ -554,10 +555,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "feet" and smoothing == 0:
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
-    from .control.feet import FEET_STEPS
-
-    feet_steps = FEET_STEPS if feet_steps is None else feet_steps
-    check_count("feet_steps", feet_steps, 0)
+    if feet_steps is not None:
+        check_count("feet_steps", feet_steps, 0)
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -581,6 +580,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     # objective keep is the paused one; the route stays, the arrival is later)
     pause = control.pause_frames(base, target)
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
+    if feet_steps is None:
+        from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
+
+        feet_steps = FEET_STEPS_PAUSED if pause.any() else FEET_STEPS
     feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
                                                          smoothing=smoothing, start=start, solver=solver,
                                                          max_steps=int(max_steps), path=path)

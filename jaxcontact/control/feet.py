@@ -82,6 +82,7 @@ def soft_foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_W
 
 
 FEET_STEPS = 200  # Adam steps of the feet objective (chosen on validation walks: experiments/edit_events.py)
+FEET_STEPS_PAUSED = 400  # ... for an edit that pauses the walk (a removed step: 3 of 4 validation walks, 2 of 4 at 200)
 FEET_LEARNING_RATE = 0.1
 FEET_LATENT_WEIGHT = 1e-3  # ρ: the weight of ‖Δz‖² (Δz per window, in the latent's own units)
 
