@@ -223,7 +223,8 @@ def print_edit(report: dict) -> None:
         print(f"  baseline {name:<11} {b['events_realised']} of {len(report['requested_events'])} events; labels P / R "
               f"{fmt(b['label_precision'])} / {fmt(b['label_recall'])}")
     print(f"  path from input      mean {report['path_mean_cm']:.2f} cm, max {report['path_max_cm']:.2f} cm frame by frame; "
-          f"route max {report['route_max_cm']:.2f} cm, arriving {report['time_lost_s']:.2f} s later")
+          f"route max {report['route_max_cm']:.2f} cm, arriving {abs(report['time_lost_s']):.2f} s "
+          f"{'later' if report['time_lost_s'] >= 0 else 'earlier'}")
     sv = report["solver"]
     print(f"  solver               {sv['status']} after {sv['steps']} steps; f_δ agrees on {sv['agreement']:.0%} of frames")
     print(f"  seconds              {report['seconds']:.2f}")
