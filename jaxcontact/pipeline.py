@@ -521,6 +521,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             own labels that gives one (``jaxcontact.control.switch_legs``,
             ``functools.partial(jaxcontact.control.add_steps, n=2)``).
         lam, sigma, smoothing, start, solver, max_steps: the Eq. 6 solve (:func:`jaxcontact.control.edit_hip`).
+            With ``start="shift"`` (the default, a departure) a pattern that removes a step pauses the walk
+            there first (:func:`jaxcontact.control.pause_frames`, :func:`~jaxcontact.control.paused_hip`);
+            ``start="input"`` with ``smoothing=0`` is the paper's problem, from the input's own hip.
         objective: ``"fdelta"``, the paper's Eq. 6 alone (f_δ of the edited hip asked for the pattern);
             ``"feet"`` (a departure), Eq. 6 and then the animation's own soft contact labels asked for it, over
             the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps
@@ -577,8 +580,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     say("solving Eq. 6", 0, stages)
     t0 = time.perf_counter()
     # a removed step plants both feet for about a swing: the walk pauses there (the path Eq. 6 and the feet
-    # objective keep is the paused one; the route stays, the arrival is later)
-    pause = control.pause_frames(base, target)
+    # objective keep is the paused one; the route stays, the arrival is later). Part of this project's start;
+    # the paper's (start "input") edits the input's own hip
+    pause = control.pause_frames(base, target) if start != "input" else np.zeros(len(target), bool)
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
