@@ -133,7 +133,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     for key, name in DEMO_CLIPS.items():
         motion = load_bvh(_clip_path(name))
         n = min(motion.num_frames, int(round(frames * motion.fps / 30.0)))  # ``frames`` at 30 fps
-        motion = motion.replace(rotations=motion.rotations[:n], translations=motion.translations[:n])
+        motion = motion.frames(0, n)
         originals[key] = motion
         clips[key] = encode_motion(motion, m.profile, source=name)
     label_of = {key: clf.labels.index(key) for key in ("elderly", "feminine", "exhausted") if key in clf.labels}
@@ -255,7 +255,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     elderly = originals["elderly"]
     if clips["elderly"].num_frames > c.num_frames:  # cut to the donor hip's length (a shorter hip is refused)
         n = int(round(c.num_frames * elderly.fps / 30.0))
-        elderly = elderly.replace(rotations=elderly.rotations[:n], translations=elderly.translations[:n])
+        elderly = elderly.frames(0, n)
 
     def swap_metrics(clip):
         p, r = _pr(clip.contacts, c.contacts)
@@ -350,7 +350,7 @@ def write_index(out, manifest: dict) -> Path:
              "; the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
              "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
              "frame from h)" + "".join(f"; {esc(d)}" for d in manifest.get("generator_departures", ())) +
-             ". The project README reports the paper's rule beside each of these on held-out data.</p>"]
+             ". The project's docs/paper.md lists them and where the paper's rule is reported beside each on held-out data.</p>"]
     for group, its in groups.items():
         parts.append(f"<h2>{esc(group.capitalize())}</h2><div class=\"row\">")
         for it in its:

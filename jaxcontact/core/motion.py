@@ -93,6 +93,14 @@ class Motion:
     def replace(self, **changes) -> "Motion":
         return dataclasses.replace(self, **changes)
 
+    def frames(self, start: int = 0, stop: int | None = None) -> "Motion":
+        """The frames ``start`` to ``stop`` (exclusive; Python slice rules, negative counts from the end) as a
+        motion on the same skeleton and frame rate. Raises ``ValueError`` when that leaves no frame."""
+        rotations, translations = self.rotations[start:stop], self.translations[start:stop]
+        if rotations.shape[0] == 0:
+            raise ValueError(f"frames({start}, {stop}) of a {self.num_frames}-frame motion leaves no frame")
+        return dataclasses.replace(self, rotations=rotations, translations=translations)
+
 
 def default_channels(skeleton: Skeleton, order: str = "ZYX") -> tuple[tuple[str, ...], ...]:
     """A conventional layout: 6 channels on the root, 3 rotation channels elsewhere."""

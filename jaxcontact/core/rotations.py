@@ -1,6 +1,6 @@
 """Quaternion and rotation math in ``jax.numpy``.
 
-Glossary (the one convention of the project; see also the README):
+Glossary (the one convention of the project; see also docs/api.md, "Conventions in brief"):
 
 * **Quaternion** ``q``: an array of shape ``(..., 4)`` ordered ``(w, x, y, z)``, w first.
   Unit quaternions represent rotations; ``q`` and ``-q`` are the same rotation.

@@ -44,7 +44,7 @@ def _sample_velocities(gp, hip):
 def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", samples=20, mode="velocity",
                       seed=0, batch=16, max_windows=None, drift_gain=None) -> dict:
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
-    them and compare with the clip that gave the hip (see the README for the metric definitions).
+    them and compare with the clip that gave the hip (see docs/models.md for the metric definitions).
     ``drift_gain`` None: the model's own."""
     check_count("samples", samples)
     drift_gain = float(model.drift_gain if drift_gain is None else drift_gain)

@@ -63,6 +63,20 @@ def test_small_file_numbers():
     np.testing.assert_allclose(gp[1, 2], np.array([-1.5, 90.25, -3]) + R.apply([2, -1, 0]), atol=1e-12)
 
 
+def test_frames_keeps_the_file_numbers_of_the_frames_asked_for():
+    """``Motion.frames`` on the two-frame file: the second frame alone carries that frame's printed root
+    position and rotation; an empty range is refused."""
+    m = parse_bvh(SMALL, "small.bvh")
+    last = m.frames(1)
+    assert last.num_frames == 1 and last.frame_time == m.frame_time and last.channels == m.channels
+    np.testing.assert_array_equal(last.translations[0, 0], [-1.5, 90.25, -3])
+    ref = Rotation.from_euler("ZXY", [30, -20, 10], degrees=True).as_quat(scalar_first=True)
+    np.testing.assert_allclose(np.abs(np.dot(last.rotations[0, 0], ref)), 1, atol=1e-14)
+    np.testing.assert_array_equal(m.frames(0, -1).translations[0, 0], [1, 2, 3])
+    with pytest.raises(ValueError, match="leaves no frame"):
+        m.frames(2)
+
+
 def test_bundled_bandai_first_frame_matches_file_text():
     path = CLIPS / "dataset-1_walk_normal_001.bvh.gz"
     first = gzip.decompress(path.read_bytes()).decode().split("Frame Time:")[1].splitlines()[1].split()
