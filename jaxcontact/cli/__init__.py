@@ -383,6 +383,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--card", metavar="CARD.json",
                    help="model card merged into the metadata (data, licence, command, held-out numbers)")
     s.set_defaults(func=_lazy("models", "cmd_export"))
+
+    s = sub.add_parser("reproduce", help="the paper's tables with ours beside them (Markdown and JSON)")
+    s.add_argument("--from-results", action="store_true",
+                   help="rebuild the tables from the committed result files (no training, no evaluation)")
+    s.add_argument("--results", metavar="DIR", help="the results folder (default: experiments/results of the source "
+                                                    "checkout the package runs from)")
+    s.add_argument("-o", "--output", default="reproduce", metavar="DIR",
+                   help="folder for tables.md and tables.json (created if its parent exists; default ./reproduce)")
+    s.set_defaults(func=_lazy("reproduce", "cmd_reproduce"))
     return p
 
 
@@ -394,7 +403,7 @@ def main(argv=None) -> int:
     from ..io.bvh import BvhError
 
     try:
-        if args.command != "info":  # every command that compiles: reuse earlier compilations
+        if args.command not in ("info", "reproduce"):  # every command that compiles: reuse earlier compilations
             from .compile_cache import enable_compilation_cache
 
             enable_compilation_cache(not args.no_compile_cache)
