@@ -52,8 +52,8 @@ STYLE_STAGES = [("cpu-residual-scratch4-then-style2", 2, 100), ("cpu-residual-sc
 BUNDLED_TRANSFER = f"runs/transfer/{STYLE_STAGES[-1][0]}"
 TRANSFER_DRIFT_GAIN = "0.1"  # chosen on the validation pairs (the results README, "The bundled generator, inside the budget")
 # the trajectory dial moves the hip's slow part and the contact dial the rest of it (two departures), chosen on
-# the validation dials (the results README, "The trajectory and contact dials through the hip")
-TRANSFER_DIALS = ["--trajectory-dial", "path", "--contact-dial", "timing"]
+# the validation dials (the results README, "The trajectory and contact dials through the hip"); the trajectory dial anchored on the content's own path since 2026-12-24 (docs/transfer.md, "Visible style, whole clips")
+TRANSFER_DIALS = ["--trajectory-dial", "anchored", "--contact-dial", "timing"]
 PY = sys.executable
 
 

@@ -4,7 +4,7 @@
     python experiments/transfer.py probe                        # linear probes of the style label: from μ, from h
     python experiments/transfer.py eval [--run cpu] [--pairs 256] [--split test] [--drift-gain K] [--project] [--lock-feet L]
                                         [--trajectory-dial {code,path}] [--contact-dial {code,gait,timing}] [--slow-frames N]
-        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path][_ct-gait|_ct-timing].json (code, the paper's dials, by default)
+        # eval_<split>[_<pairs>][_k<K>][_projected][_locked-<L>][_tj-path|_tj-anchored][_ct-gait|_ct-timing][_st-gait].json (code, the paper's dials, by default)
     python experiments/transfer.py dials [--run cpu] [--pairs 64] [--split test] [--lock-feet L] [the dials' options]
     python experiments/transfer.py lock-select [--run R] [--pairs 64]   # the foot lock's half-life and leash, validation
     python experiments/transfer.py feet [--run cpu] [--pairs 256] [--split test]   # Fv beside the feet's heights
@@ -34,7 +34,7 @@ import numpy as np
 from common import RUNS, bandai_folders, record_run, run_dir, workdir_or_bundled, write_json
 
 from jaxcontact import datasets as D
-from jaxcontact.cli import CONTACT_DIALS, TRAJECTORY_DIALS  # the library's, kept light for the parser
+from jaxcontact.cli import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS  # the library's, kept light for the parser
 
 
 def _dataset():
@@ -139,7 +139,7 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m).with_drift_gain(drift_gain)
     if args is not None:
         model = model.with_dials(getattr(args, "trajectory_dial", None) or "code", getattr(args, "contact_dial", None) or "code",
-                                 getattr(args, "slow_frames", None) or 31)
+                                 getattr(args, "slow_frames", None) or 31, getattr(args, "style_dial", None) or "code")
     return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
@@ -166,7 +166,7 @@ def _variant(args) -> tuple[str, str]:
     frames = getattr(args, "slow_frames", None) or 31
     n = "" if frames == 31 else str(frames)
     departed = False
-    for which, tag in (("trajectory", "tj"), ("contact", "ct")):
+    for which, tag in (("trajectory", "tj"), ("contact", "ct"), ("style", "st")):
         dial = getattr(args, f"{which}_dial", None) or "code"
         if dial != "code":
             flags, suffix, departed = flags + f" --{which}-dial {dial}", suffix + f"_{tag}-{dial}{n}", True
@@ -792,6 +792,9 @@ def main():
                        help="what the contact weight interpolates: the paper's contact-timing code (the default), or "
                             "the hip's gait, what its moving average leaves (a departure), or that gait blended in step "
                             "(timing, a departure, the bundled file's)")
+        s.add_argument("--style-dial", choices=STYLE_DIALS, default="code",
+                       help="what the style weight moves besides the style codes: nothing (code, the paper's, the "
+                            "default), or the hip's gait too, re-timed into the output's steps (gait, a departure)")
         s.add_argument("--slow-frames", type=int, help="the path, gait and timing dials' moving average in frames (default 31)")
         if name == "eval":
             s.add_argument("--project", action="store_true",

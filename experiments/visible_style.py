@@ -9,8 +9,13 @@ every normal take against another (about 0). (2) Each normal walk of the split i
 each other style the style motion; whole clips, written as a user gets them, re-read from the written
 animation:
 
-* ``bundled``: ``jaxcontact.transfer_motion(content, style)``, style dial 1, the generator's own rules;
+* ``bundled``: ``jaxcontact.transfer_motion(content, style)``, style dial 1, the generator's own rules (since
+  2026-12-24 the ``"anchored"`` trajectory dial: the slow part of the output's hip is the content's own);
 * ``paper rules``: the same with ``InferenceRules.paper()`` (k = 0, the code dials);
+* ``path dial``: the bundled rules with the ``"path"`` trajectory dial the file carried before (the slow part
+  of the hip from the generator's own);
+* ``bundled, style gait``: the bundled rules with the ``"gait"`` style dial (the style weight moves the hip's
+  fast part towards the style motion's, re-timed into the output's own steps: a departure, not the default);
 * ``z-swap``: the style take's own latents decoded along the content's hip (no generator);
 * ``generator z, content hip``: the bundled output's latents (re-encoded) decoded along the content's hip;
 * ``generator z, style hip``: the same latents along the style take's hip;
@@ -41,10 +46,15 @@ from jaxcontact.core.checks import json_safe
 from jaxcontact.evaluation import style as vs
 from jaxcontact.manifold import project_clip
 from jaxcontact.manifold.clips import decoded_motion
+from jaxcontact.metrics import contact_precision_recall, foot_skating
+from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
 
-VARIANTS = ("bundled", "paper rules", "z-swap", "generator z, content hip", "generator z, style hip",
-            "projection of the style take")
+VARIANTS = ("bundled", "paper rules", "path dial", "bundled, style gait", "z-swap", "generator z, content hip",
+            "generator z, style hip", "projection of the style take")
+# the bundled rules changed in one dial each (jaxcontact.core.rules): the trajectory dial the bundled file carried
+# until 2026-12-24 (the slow part of the hip from the generator's own), and the style weight moving the gait too
+DEPARTURES = {"path dial": {"trajectory_dial": "path"}, "bundled, style gait": {"style_dial": "gait"}}
 
 
 def sources(split, manifold):
@@ -53,6 +63,13 @@ def sources(split, manifold):
     ds = ds.with_validation(val["fraction"], val["seed"])
     ids = ds.clip_ids(split) if split != "fit" else np.concatenate([ds.clip_ids("train"), ds.clip_ids("val")])
     return [ds.sources[i] for i in ids if ds.sources[i].content == "walk" and ds.sources[i].take.startswith("dataset-2")]
+
+
+def skating(clip):
+    """Fv of a clip's feet (cm a frame, on its floor)."""
+    feet = list(clip.joint_index().feet)
+    p = np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0])
+    return foot_skating(p)
 
 
 def ground_path(clip):
@@ -112,6 +129,7 @@ def main():
     labels = clf.labels
     pairs = []
     paper = jc.InferenceRules.paper()
+    own = model_rules(tm)
     for label in axes.labels:
         for s in held.get(label, [])[: args.takes]:
             smotion, sclip = jc.load_bvh(s.path), clips[s.path]
@@ -123,6 +141,8 @@ def main():
                 out = jc.transfer_motion(cmotion, smotion, model=tm)
                 written["bundled"] = enc(out)
                 written["paper rules"] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=paper))
+                for v, change in DEPARTURES.items():
+                    written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change)))
                 cL = enc(cmotion.frames(0, L))
                 sL = enc(smotion.frames(0, L))
                 zs = decode_along(m, sclip.features[:L], sclip.hip[:L], cclip.hip[:L])
@@ -144,6 +164,9 @@ def main():
                     if w.num_frames == cclip.num_frames:
                         r["frame_distance_cm"] = vs.frame_distance(w.features, content_feats)
                     if v not in ("generator z, style hip", "projection of the style take"):  # the content's path
+                        cc = contact_precision_recall([w.contacts], [cclip.contacts[: w.num_frames]])
+                        r["contact_precision"], r["contact_recall"] = cc.precision, cc.recall
+                        r["foot_skating_ratio"] = skating(w) / max(skating(cclip), 1e-9)
                         d = np.linalg.norm(ground_path(w) - ground_path(cclip)[: w.num_frames], axis=-1)
                         r["path_mean_cm"], r["path_end_cm"] = float(d.mean()), float(d[-1])
                         r["content_distance_cm"] = float(np.linalg.norm(np.diff(ground_path(cclip), axis=0), axis=-1).sum())
@@ -156,10 +179,13 @@ def main():
                 from jaxcontact.render.animation import figure_of_clip, render_strip
 
                 n = normals[0]
+                cm, sm = jc.load_bvh(n.path), jc.load_bvh(s.path)
                 figs = [figure_of_clip(clips[n.path], name=f"content: {n.path.split('/')[-1]}"),
                         figure_of_clip(clips[s.path], name=f"style: {s.path.split('/')[-1]}"),
-                        figure_of_clip(enc(jc.transfer_motion(jc.load_bvh(n.path), jc.load_bvh(s.path), model=tm)),
-                                       name="output (bundled, style dial 1)")]
+                        figure_of_clip(enc(jc.transfer_motion(cm, sm, model=tm)), name="output (bundled, style dial 1)"),
+                        figure_of_clip(enc(jc.transfer_motion(cm, sm, model=tm, rules=own.replace(
+                            **DEPARTURES["bundled, style gait"]))),
+                            name="output (bundled with the style gait dial, a departure; style dial 1)")]
                 render_strip(out_dir / f"strip_{label}.png", figs)
 
     table = {}

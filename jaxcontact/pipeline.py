@@ -74,7 +74,8 @@ def model_rules(model) -> InferenceRules:
     if isinstance(model, ManifoldModel):
         return InferenceRules(drift_gain=float(model.drift_gain))
     return InferenceRules(drift_gain=float(model.manifold.drift_gain), trajectory_dial=model.trajectory_dial,
-                          contact_dial=model.contact_dial, slow_frames=int(model.slow_frames))
+                          contact_dial=model.contact_dial, slow_frames=int(model.slow_frames),
+                          style_dial=model.style_dial)
 
 
 def with_rules(model, rules: InferenceRules):
@@ -85,7 +86,8 @@ def with_rules(model, rules: InferenceRules):
         raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
     if isinstance(model, ManifoldModel):
         return dataclasses.replace(model, drift_gain=rules.drift_gain)
-    return model.with_drift_gain(rules.drift_gain).with_dials(rules.trajectory_dial, rules.contact_dial, rules.slow_frames)
+    return model.with_drift_gain(rules.drift_gain).with_dials(rules.trajectory_dial, rules.contact_dial, rules.slow_frames,
+                                                              rules.style_dial)
 
 
 def _resolve(model, kind: str, rules: InferenceRules | None):

@@ -40,11 +40,17 @@ DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu", "mixamo", "smpl")
 MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
-TRAJECTORY_DIALS = ("code", "path")  # jaxcontact.transfer.TRAJECTORY_DIALS
+TRAJECTORY_DIALS = ("code", "path", "anchored")  # jaxcontact.transfer.TRAJECTORY_DIALS
 CONTACT_DIALS = ("code", "gait", "timing")  # jaxcontact.transfer.CONTACT_DIALS
+STYLE_DIALS = ("code", "gait")  # jaxcontact.core.rules.STYLE_DIALS
 TRAJECTORY_DIAL_HELP = ("what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; path, only the "
-                        "slow part of the hip (its moving average over about a gait cycle), the gait staying the "
-                        "content's (a departure; default: the generator's own, which its file carries)")
+                        "slow part of the hip (its moving average over about a gait cycle), from the generator's, "
+                        "the gait staying the content's (a departure); anchored, the same from the content's own "
+                        "slow part, so the path stays the content's at weight 0 (a departure; default: the "
+                        "generator's own, which its file carries)")
+STYLE_DIAL_HELP = ("what --style-weight moves besides the style codes: code, nothing (the paper's); gait, the hip's "
+                   "fast part (each step's surge, sway and turn) towards the style motion's, re-timed into the "
+                   "output's own steps and adding no path (a departure; default: the generator's own)")
 CONTACT_DIAL_HELP = ("what --contact-weight interpolates: code, the paper's contact-timing code z_ct; gait, only what the "
                      "hip's moving average leaves (each step's surge, sway and turn, from which f_δ reads the "
                      "contacts), the path and the codes staying the content's (a departure); timing, the same two "
@@ -248,12 +254,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
+    s.add_argument("--style-dial", choices=STYLE_DIALS, help=STYLE_DIAL_HELP)
     s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
                    "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
-                   "drift_gain, trajectory_dial, contact_dial, feet_locked")
+                   "drift_gain, trajectory_dial, contact_dial, style_dial, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     add_skeleton_flags(s)
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
@@ -272,10 +279,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
     s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
     s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
+    s.add_argument("--style-dial", choices=STYLE_DIALS, help=STYLE_DIAL_HELP)
     s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
                    "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
-                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial", "contact_dial"')
+                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial", "contact_dial", "style_dial"')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))
 
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")

@@ -8,7 +8,7 @@ from . import UsageError
 __all__ = ["rule_flags", "rules_of", "model_job"]
 
 _FLAGS = (("drift_gain", "--drift-gain"), ("trajectory_dial", "--trajectory-dial"), ("contact_dial", "--contact-dial"),
-          ("mode", "--mode"))
+          ("style_dial", "--style-dial"), ("mode", "--mode"))
 
 
 def rule_flags(args) -> dict | None:

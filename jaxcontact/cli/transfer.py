@@ -116,7 +116,7 @@ def cmd_transfer(args) -> int:
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
               "trajectory_weight": args.trajectory_weight, "drift_gain": rules.drift_gain,
               "trajectory_dial": rules.trajectory_dial, "contact_dial": rules.contact_dial,
-              "feet_locked": bool(args.lock_feet)}
+              "style_dial": rules.style_dial, "feet_locked": bool(args.lock_feet)}
     print_result(report, args.json, width=18)
     return 0
 
@@ -147,7 +147,8 @@ def cmd_eval_transfer(args) -> int:
                "fdelta|self": "f_δ(H) or their own contact labels"}
     locked = f"; the outputs' feet locked on {sources[args.lock_feet]}" if args.lock_feet else ""
     print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}, dials "
-          f"{res['trajectory_dial']} (trajectory) and {res['contact_dial']} (contact); Fv of the data "
+          f"{res['trajectory_dial']} (trajectory), {res['contact_dial']} (contact) and {res['style_dial']} (style); "
+          "Fv of the data "
           f"{res['style']['1.0']['foot_skating_data']:.3f}{locked}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))
     rows = [(f"{e} {f}", res[e][f]) for e in ("style", "contact", "trajectory") for f in res[e]] + [("z-swap", res["zswap"])]

@@ -7,6 +7,8 @@ weights, and the paper makes each of them one way:
   positions (0, the paper's rule: the plain prefix sum of the velocities);
 * ``trajectory_dial``, ``contact_dial``: what the trajectory and contact weights of a style transfer
   interpolate (``"code"``, the paper's rule: its codes z_tj and z_ct);
+* ``style_dial``: what the style weight moves besides the style codes (``"code"``, the paper's rule: the
+  codes z_s alone);
 * ``slow_frames``: the moving average the ``"path"``, ``"gait"`` and ``"timing"`` dials split the hip with;
 * ``mode``: how features become joint rotations (``"velocity"``, the paper's: integrated velocities).
 
@@ -24,10 +26,11 @@ import jax
 
 from .checks import shown
 
-__all__ = ["InferenceRules", "TRAJECTORY_DIALS", "CONTACT_DIALS", "RECONSTRUCTION_MODES"]
+__all__ = ["InferenceRules", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS", "RECONSTRUCTION_MODES"]
 
-TRAJECTORY_DIALS = ("code", "path")
+TRAJECTORY_DIALS = ("code", "path", "anchored")
 CONTACT_DIALS = ("code", "gait", "timing")
+STYLE_DIALS = ("code", "gait")
 RECONSTRUCTION_MODES = ("rotation", "position", "velocity")
 
 
@@ -38,8 +41,9 @@ class InferenceRules:
 
     Attributes:
         drift_gain: velocity mode's drift gain in [0, 1] (0: the paper's rule).
-        trajectory_dial: ``"code"`` (the paper's) or ``"path"`` (a departure).
+        trajectory_dial: ``"code"`` (the paper's), ``"path"`` or ``"anchored"`` (departures).
         contact_dial: ``"code"`` (the paper's), ``"gait"`` or ``"timing"`` (departures).
+        style_dial: ``"code"`` (the paper's) or ``"gait"`` (a departure).
         slow_frames: the moving average's length for the split dials (odd, frames at 30 fps).
         mode: the reconstruction mode, ``"velocity"`` (the paper's), ``"position"`` or ``"rotation"``.
     """
@@ -49,6 +53,7 @@ class InferenceRules:
     contact_dial: str = "code"
     slow_frames: int = 31
     mode: str = "velocity"
+    style_dial: str = "code"
 
     def __post_init__(self):
         g = self.drift_gain
@@ -56,7 +61,7 @@ class InferenceRules:
             raise ValueError(f"drift_gain must be in [0, 1], got {shown(g)}")
         object.__setattr__(self, "drift_gain", float(g))
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
-                              ("mode", RECONSTRUCTION_MODES)):
+                              ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {shown(getattr(self, name))}")
         s = self.slow_frames
@@ -81,6 +86,8 @@ class InferenceRules:
             out.append(f"the {self.trajectory_dial!r} trajectory dial (the paper interpolates z_tj)")
         if self.contact_dial != "code":
             out.append(f"the {self.contact_dial!r} contact dial (the paper interpolates z_ct)")
+        if self.style_dial != "code":
+            out.append(f"the {self.style_dial!r} style dial (the paper interpolates z_s alone)")
         if self.mode != "velocity":
             out.append(f"{self.mode}-based reconstruction (the paper's is velocity-based)")
         return out

@@ -33,6 +33,11 @@ MANIFOLD_COLUMNS = ("contact_precision", "contact_recall", "fmd_vel", "foot_skat
 BUNDLED_TRANSFER = "transfer/cpu-residual-scratch4-then-style5-style300-2"
 BUNDLED_TRANSFER_DEPARTURES = ("cpu configuration; residual hip head; L_style weighted 100, then 300; "
                                "path loss in decimetres")
+# the bundled generator's evaluations: by the rules its file carries (the "anchored" trajectory dial since
+# 2026-12-24), by those it carried before ("path"), and with the "gait" style dial (an option, not the default)
+BUNDLED_EVAL = f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-anchored_ct-timing.json"
+EARLIER_EVAL = f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-path_ct-timing.json"
+GAIT_EVAL = f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-anchored_ct-timing_st-gait.json"
 
 
 @dataclasses.dataclass
@@ -191,16 +196,16 @@ def _transfer_row(d: dict | None, rel: str, exp: str, factor: str, kind: str, la
 def _rules_of(d: dict | None) -> str:
     if d is None:
         return ""
+    style = f", style dial {d['style_dial']}" if d.get("style_dial", "code") != "code" else ""
     return (f"drift gain k = {d['drift_gain']:g}; trajectory dial {d.get('trajectory_dial', 'code')}, "
-            f"contact dial {d.get('contact_dial', 'code')}")
+            f"contact dial {d.get('contact_dial', 'code')}{style}")
 
 
 def _supp5(R, P, factors=("0.5", "1.0")) -> Table:
     cols = TRANSFER_COLUMNS
     paper = _paper_rows(P["6.7"], cols, 0, label_cols=2)
-    k0_rel = f"{BUNDLED_TRANSFER}/eval_test_k0.json"
-    b_rel = f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-path_ct-timing.json"
-    k0, b = R.get(k0_rel), R.get(b_rel)
+    k0_rel, b_rel = f"{BUNDLED_TRANSFER}/eval_test_k0.json", BUNDLED_EVAL
+    k0, b, e, g = R.get(k0_rel), R.get(b_rel), R.get(EARLIER_EVAL), R.get(GAIT_EVAL)
     names = {"style": "Style", "contact": "Contact", "trajectory": "Traj"}
     rows = []
     for exp, name in names.items():
@@ -210,6 +215,11 @@ def _supp5(R, P, factors=("0.5", "1.0")) -> Table:
                                       f"{BUNDLED_TRANSFER_DEPARTURES} (training); {_rules_of(k0)}"))
             rows.append(_transfer_row(b, b_rel, exp, factor, "ours, bundled", f"{name} {factor}, ours",
                                       f"{BUNDLED_TRANSFER_DEPARTURES}; {_rules_of(b)}"))
+            rows.append(_transfer_row(e, EARLIER_EVAL, exp, factor, "ours, bundled until 2026-12-24",
+                                      f"{name} {factor}, ours", f"{BUNDLED_TRANSFER_DEPARTURES}; {_rules_of(e)}"))
+            if exp != "contact":  # the style dial moves nothing at style weight 0
+                rows.append(_transfer_row(g, GAIT_EVAL, exp, factor, "ours, style gait dial (an option)",
+                                          f"{name} {factor}, ours", f"{BUNDLED_TRANSFER_DEPARTURES}; {_rules_of(g)}"))
             if exp == "style" and factor == "1.0" and b is not None:
                 z = b["zswap"]
                 rows.append(Row("ours, baseline", "Style 1.0, z-swap (the content's hip, the style's latent)",
@@ -242,7 +252,7 @@ def _supp4(R, P) -> Table:
     rows.append(_transfer_row(d, rel, "style", "1.0", "ours, ablation",
                               "+ style loss at the paper's weight 1 (the paper's hip head), style 1.0",
                               f"cpu configuration; path loss in decimetres; {_rules_of(d)}"))
-    b_rel = f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-path_ct-timing.json"
+    b_rel = BUNDLED_EVAL
     b = R.get(b_rel)
     rows.append(_transfer_row(b, b_rel, "style", "1.0", "ours, bundled", "+ style loss, bundled, style 1.0",
                               f"{BUNDLED_TRANSFER_DEPARTURES}; {_rules_of(b)}"))
@@ -262,8 +272,7 @@ def _main4(R, P) -> Table:
     rows = _paper_rows(P["6.7"], cols, 1)
     rows = [dataclasses.replace(r, label=r.label + " + IK") for r in rows]
     rows += [r for r in _paper_rows(P["6.7"], cols, 0, label_cols=2) if r.label.startswith("Style 1.0, Ours")]
-    for rel, label, kind in ((f"{BUNDLED_TRANSFER}/eval_test_k0.1_tj-path_ct-timing.json", "bundled, style 1.0",
-                              "ours, bundled"),
+    for rel, label, kind in ((BUNDLED_EVAL, "bundled, style 1.0", "ours, bundled"),
                              (f"{BUNDLED_TRANSFER}/eval_test_k0.1_locked-fdelta.json",
                               "bundled, style 1.0, feet locked by IK on f_δ's contacts", "ours, bundled + IK")):
         d = R.get(rel)

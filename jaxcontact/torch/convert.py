@@ -307,13 +307,15 @@ def frame_range(program) -> tuple[int, int | None]:
 def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
     """The whole window-level style transfer of a :class:`~jaxcontact.transfer.TransferModel` with the model's
     own dials, in torch (:class:`jaxcontact.torch.generator.Transfer`: the generator twin, the manifold twin's
-    decoder, f_δ (:class:`FdeltaExport`) where the ``"timing"`` contact dial reads the gait, and the statistics),
+    decoder, f_δ (:class:`FdeltaExport`) where the ``"timing"`` contact dial or the ``"gait"`` style dial reads the
+    gait, and the statistics),
     in eval mode.
     ``model.with_dials("code", "code")`` gives the paper's rule."""
     generator, _ = to_torch(model, dtype)
     manifold, _ = to_torch(model.manifold, dtype)
     m = model.manifold
     stats = [np.asarray(a) for a in (m.feature_mean, m.feature_std, m.hip_std, model.encoder_mean, model.encoder_std)]
-    fdelta = FdeltaExport(to_torch(model.fdelta, dtype)[0], model.fdelta.hip_std) if model.contact_dial == "timing" else None
+    reads_gait = model.contact_dial == "timing" or model.style_dial == "gait"
+    fdelta = FdeltaExport(to_torch(model.fdelta, dtype)[0], model.fdelta.hip_std) if reads_gait else None
     return Transfer(generator, manifold, *stats, trajectory_dial=model.trajectory_dial, contact_dial=model.contact_dial,
-                    slow_frames=model.slow_frames, fdelta=fdelta).to(dtype).eval()
+                    slow_frames=model.slow_frames, fdelta=fdelta, style_dial=model.style_dial).to(dtype).eval()

@@ -349,29 +349,33 @@ class Transfer(nn.Module):
     twin and the manifold twin's decoder. Each motion is ``(features (B, T, J, 12), hip (B, T, 3))``; the
     weights are floats or tensors broadcasting against the batch ``(B, 1, ...)``.
 
-    The dials are the model's: ``trajectory_dial = contact_dial = "code"`` is the paper's rule (z_s level by
-    level, z_ct and z_tj interpolated); ``"path"``, ``"gait"`` and ``"timing"`` are this project's departures
-    (the slow and fast parts of the hip signal, the ``"timing"`` one through ``fdelta``, f_δ on the raw hip:
-    :class:`jaxcontact.torch.FdeltaExport`). The animation of the output: :func:`jaxcontact.torch.animation_module`."""
+    The dials are the model's: ``trajectory_dial = contact_dial = style_dial = "code"`` is the paper's rule (z_s
+    level by level, z_ct and z_tj interpolated); ``"path"``, ``"anchored"``, ``"gait"`` and ``"timing"`` are this
+    project's departures (the slow and fast parts of the hip signal, the ``"timing"`` contact dial and the
+    ``"gait"`` style dial through ``fdelta``, f_δ on the raw hip: :class:`jaxcontact.torch.FdeltaExport`). The animation of the output: :func:`jaxcontact.torch.animation_module`."""
 
     def __init__(self, generator: Generator, manifold, feature_mean, feature_std, hip_std, encoder_mean, encoder_std,
-                 trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None):
+                 trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None,
+                 style_dial: str = "code"):
         super().__init__()
-        from ..transfer.model import CONTACT_DIALS, TRAJECTORY_DIALS
+        from ..transfer.model import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS
 
-        if trajectory_dial not in TRAJECTORY_DIALS or contact_dial not in CONTACT_DIALS:
-            raise ValueError(f"the dials must be one of {TRAJECTORY_DIALS} and {CONTACT_DIALS}, got "
-                             f"{trajectory_dial!r} and {contact_dial!r}")
+        if trajectory_dial not in TRAJECTORY_DIALS or contact_dial not in CONTACT_DIALS or style_dial not in STYLE_DIALS:
+            raise ValueError(f"the dials must be one of {TRAJECTORY_DIALS}, {CONTACT_DIALS} and {STYLE_DIALS}, got "
+                             f"{trajectory_dial!r}, {contact_dial!r} and {style_dial!r}")
         if contact_dial == "timing" and fdelta is None:
             raise ValueError("the 'timing' contact dial reads the gait through f_δ: pass fdelta")
+        if style_dial == "gait" and fdelta is None:
+            raise ValueError("the 'gait' style dial reads the gait through f_δ: pass fdelta")
         self.generator, self.manifold, self.fdelta = generator, manifold, fdelta
         self.trajectory_dial, self.contact_dial, self.slow_frames = trajectory_dial, contact_dial, int(slow_frames)
+        self.style_dial = style_dial
         for name, a in (("feature_mean", feature_mean), ("feature_std", feature_std), ("hip_std", hip_std),
                         ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
             self.register_buffer(name, _buffer(a))
         # the gait fits are numpy constants: torch.compile calls them outside its graph (imported here, not
         # with the module: torch.compiler.disable loads torch._dynamo)
-        self._gait_fits = torch.compiler.disable(_gait_fits) if contact_dial == "timing" else None
+        self._gait_fits = torch.compiler.disable(_gait_fits) if "timing" in (contact_dial,) or style_dial == "gait" else None
 
     def _normalised(self, motion, role: str, frames: int | None = None):
         f, h = motion
@@ -419,16 +423,31 @@ class Transfer(nn.Module):
         ok = (torch.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
         return torch.where(ok[:, None, None], blend - fast0, gait_change)
 
+    def _style_gait(self, H0, hs, w):
+        """The ``"gait"`` style dial's change to H₀ (:func:`jaxcontact.transfer.api._style_gait`)."""
+        from ..transfer.api import TIMING_MIN_AMPLITUDE
+
+        n = self.slow_frames
+        fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
+        (p0, a0), (ps, a_s) = (gait_phase(self._contact_probability(h).detach(), self._gait_fits) for h in (H0, hs))
+        two_pi = 2 * math.pi
+        ps = ps - two_pi * torch.round((ps - p0).mean(-1, keepdim=True) / two_pi)
+        change = self._weight(w, fast0) * (retime(fasts, ps, p0) - fast0)
+        change = change - slow_part(change, n)
+        spans = torch.minimum(p0[:, -1] - p0[:, 0], ps[:, -1] - ps[:, 0])
+        ok = (torch.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+        return torch.where(ok[:, None, None], change, torch.zeros_like(change))
+
     def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,
                 trajectory_weight=0.0):
         contact = style if contact is None else contact
         trajectory = style if trajectory is None else trajectory
         xc, hc = self._normalised(content, "content")
         T = xc.shape[1]
-        (xs, _), (xk, hk), (_, ht) = (self._normalised(m, r, T) for m, r in
-                                      ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
+        (xs, hs), (xk, hk), (_, ht) = (self._normalised(m, r, T) for m, r in
+                                       ((style, "style"), (contact, "contact"), (trajectory, "trajectory")))
         g = self.generator
-        path, split_contact = self.trajectory_dial == "path", self.contact_dial != "code"
+        path, split_contact = self.trajectory_dial in ("path", "anchored"), self.contact_dial != "code"
         ec = self._encoder_input(xc)  # the content's, for both of its codes
         z_s = tuple(self._lerp(a, b, style_weight) for a, b in zip(g.style(ec), g.style(self._encoder_input(xs))))
         if split_contact:
@@ -441,11 +460,15 @@ class Transfer(nn.Module):
             z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
             base = self._lerp(hc, ht, trajectory_weight)
         H0, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
-        H, n = H0, self.slow_frames
+        n = self.slow_frames
+        if self.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
+            H0 = H0 + self._style_gait(H0, hs, style_weight)
+        H = H0
         if path or split_contact:
             slow0 = slow_part(H0, n)
-        if path:  # the slow part, from H₀'s towards the trajectory motion's
-            H = H + self._weight(trajectory_weight, H0) * (slow_part(ht, n) - slow0)
+        if path:  # the slow part, from H₀'s (or the content's) towards the trajectory motion's
+            start = slow_part(hc, n) if self.trajectory_dial == "anchored" else slow0
+            H = H + (start - slow0) + self._weight(trajectory_weight, H0) * (slow_part(ht, n) - start)
         if split_contact:  # the rest, from H₀'s towards the contact motion's
             fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
             change = self._weight(contact_weight, H0) * (fastk - fast0)

@@ -22,6 +22,9 @@ runs with that dial's weight at 0, giving the hip H₀ and the latent z, and the
 of the hip alone, towards the trajectory motion's h_t or the contact motion's h_k:
 
 * ``model.trajectory_dial == "path"``:  H = H₀ + w_tj·(slow(h_t) − slow(H₀));
+* ``model.trajectory_dial == "anchored"``:  H = H₀ − slow(H₀) + (1 − w_tj)·slow(h_c) + w_tj·slow(h_t), the slow
+  part starting from the content's own, so that the output keeps the content's path at w_tj = 0 (with
+  ``"path"`` it keeps the generator's, which drifts from the content's over a whole clip);
 * ``model.contact_dial == "gait"``:  H = H₀ + w_ct·(fast(h_k) − fast(H₀)), fast(h) = h − slow(h);
 * ``model.contact_dial == "timing"``:
   H = H₀ + (1 − w_ct)·R(fast(H₀), φ₀→φ*) + w_ct·R(fast(h_k), φ_k→φ*) − fast(H₀),
@@ -35,6 +38,13 @@ of the hip alone, towards the trajectory motion's h_t or the contact motion's h_
 
 both at once add both terms; the result is decoded as D(z, H), so the manifold decodes legs that agree with
 the new hip while z, and with it the style, stays the one the codes gave.
+
+``model.style_dial == "gait"`` (a departure; ``"code"``, the paper's rule, moves z_s alone) moves the gait with
+the style weight too, before the other dials: H₀ ← H₀ + c − slow(c), c = w_s·(R(fast(h_s), φ_s→φ₀) − fast(H₀)),
+the style motion's gait re-timed into H₀'s own steps (its phase moved by whole cycles to within half a cycle of
+H₀'s), so that the contacts keep the content's timing, and re-centred so that it adds no path. Much of a
+walking style is in the hip (an elderly walk's bob and sway), which the style codes alone leave with the
+content. A window where either hip shows no alternating steps, or less than a cycle of them, is left as it is.
 
 All weights 0 is G_ccc (the content through the generator); ``style_weight=1`` alone is the paper's style
 transfer G_scc. The result is decoded through the frozen manifold: D(z, H).
@@ -180,6 +190,23 @@ def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
     return jnp.where(ok[..., None, None], blend - fast0, gait_change)
 
 
+def _style_gait(model: TransferModel, H0, hs, w):
+    """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait re-timed
+    into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so that it
+    adds no path; 0 where either hip has no gait to re-time."""
+    std = jnp.asarray(model.manifold.hip_std)
+    n = model.slow_frames
+    fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
+    (p0, a0), (ps, a_s) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hs)]
+    two_pi = 2 * jnp.pi
+    ps = ps - two_pi * jnp.round((ps - p0).mean(-1, keepdims=True) / two_pi)
+    change = w * (jax.vmap(retime)(fasts, ps, p0) - fast0)
+    change = change - slow_part(change, n)
+    spans = jnp.minimum(p0[..., -1] - p0[..., 0], ps[..., -1] - ps[..., 0])
+    ok = (jnp.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+    return jnp.where(ok[..., None, None], change, 0.0)
+
+
 def _normalised(model: TransferModel, motion, role: str, frames: int | None = None):
     features, hip = motion
     m = model.manifold
@@ -217,10 +244,10 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
     trajectory = style if trajectory is None else trajectory
     xc, hc = _normalised(model, content, "content")
     T = xc.shape[1]
-    xs, _ = _normalised(model, style, "style", T)
+    xs, hs = _normalised(model, style, "style", T)
     xk, hk = _normalised(model, contact, "contact", T)
     _, ht = _normalised(model, trajectory, "trajectory", T)
-    path, split_contact = model.trajectory_dial == "path", model.contact_dial != "code"
+    path, split_contact = model.trajectory_dial in ("path", "anchored"), model.contact_dial != "code"
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     if split_contact:
         z_ct = contact_code(model, xc)
@@ -232,12 +259,15 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
-    H = H0
     n = model.slow_frames
+    if model.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
+        H0 = H0 + _style_gait(model, H0, hs, style_weight)
+    H = H0
     if path or split_contact:
         slow0 = slow_part(H0, n)
-    if path:  # the slow part, from H₀'s towards the trajectory motion's
-        H = H + trajectory_weight * (slow_part(ht, n) - slow0)
+    if path:  # the slow part, from H₀'s (or the content's) towards the trajectory motion's
+        start = slow_part(hc, n) if model.trajectory_dial == "anchored" else slow0
+        H = H + (start - slow0) + trajectory_weight * (slow_part(ht, n) - start)
     if split_contact:  # the rest, from H₀'s towards the contact motion's
         fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
         change = contact_weight * (fastk - fast0)

@@ -342,7 +342,7 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     feet = model.manifold.feet()
     out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
            "drift_gain": float(model.manifold.drift_gain), "trajectory_dial": model.trajectory_dial,
-           "contact_dial": model.contact_dial, "slow_frames": int(model.slow_frames), "window": int(model.window), "labels": list(P["labels"]),
+           "contact_dial": model.contact_dial, "style_dial": model.style_dial, "slow_frames": int(model.slow_frames), "window": int(model.window), "labels": list(P["labels"]),
            **({"outputs_projected": True} if project else {}),
            **({"feet_locked": dict(zip(("on", "half_life", "radius_cm"), _lock_setting(lock)))} if lock else {})}
     for exp in experiments:

@@ -47,8 +47,7 @@ __all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIA
            "skeleton_graph", "encoder_stats"]
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
-TRAJECTORY_DIALS = ("code", "path")
-CONTACT_DIALS = ("code", "gait", "timing")
+from ..core.rules import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS  # noqa: E402  (one home for the dials)
 
 
 def skeleton_graph(skeleton, profile: str) -> GraphLevels:
@@ -81,7 +80,13 @@ class TransferModel:
             path staying the content's; ``"timing"`` (a departure), the same two gaits registered in time
             before they are blended, so that the steps fall between the two motions' times (the
             ``"gait"`` rule at weights 0 and 1).
-        slow_frames: the moving average's length for the ``"path"``, ``"gait"`` and ``"timing"`` dials (static; odd).
+        slow_frames: the moving average's length for the ``"path"``, ``"anchored"``, ``"gait"`` and ``"timing"``
+            dials (static; odd).
+        style_dial: what the style weight moves besides the style codes z_s (static): ``"code"``, the paper's
+            rule, nothing; ``"gait"`` (a departure), the output's gait (its hip's fast part) towards the style
+            motion's, re-timed into the output's own steps and re-centred so that it adds no path.
+        The ``"anchored"`` trajectory dial (a departure) is ``"path"`` with the slow part starting from the
+        content's own instead of the generator's, so that at weight 0 the output keeps the content's path.
     """
 
     config: GeneratorConfig
@@ -95,6 +100,7 @@ class TransferModel:
     trajectory_dial: str = "code"
     contact_dial: str = "code"
     slow_frames: int = 31
+    style_dial: str = "code"
 
     def __post_init__(self):
         if not isinstance(self.info, Info):
@@ -103,6 +109,8 @@ class TransferModel:
             raise ValueError(f"trajectory_dial must be one of {TRAJECTORY_DIALS}, got {self.trajectory_dial!r}")
         if self.contact_dial not in CONTACT_DIALS:
             raise ValueError(f"contact_dial must be one of {CONTACT_DIALS}, got {self.contact_dial!r}")
+        if self.style_dial not in STYLE_DIALS:
+            raise ValueError(f"style_dial must be one of {STYLE_DIALS}, got {self.style_dial!r}")
         if not (isinstance(self.slow_frames, int) and self.slow_frames >= 1 and self.slow_frames % 2):
             raise ValueError(f"slow_frames must be a positive odd number of frames, got {self.slow_frames!r}")
 
@@ -121,12 +129,14 @@ class TransferModel:
         return dataclasses.replace(self, manifold=dataclasses.replace(self.manifold, drift_gain=float(gain)))
 
     def with_dials(self, trajectory: str | None = None, contact: str | None = None,
-                   slow_frames: int | None = None) -> "TransferModel":
-        """This model with its trajectory dial ``trajectory`` (``"code"`` or ``"path"``), its contact dial
-        ``contact`` (``"code"``, ``"gait"`` or ``"timing"``) and a ``slow_frames``-frame moving average (each None: its own)."""
+                   slow_frames: int | None = None, style: str | None = None) -> "TransferModel":
+        """This model with its trajectory dial ``trajectory`` (``"code"``, ``"path"`` or ``"anchored"``), its
+        contact dial ``contact`` (``"code"``, ``"gait"`` or ``"timing"``), a ``slow_frames``-frame moving
+        average and its style dial ``style`` (``"code"`` or ``"gait"``); each None: its own."""
         return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if trajectory is None else trajectory,
                                    contact_dial=self.contact_dial if contact is None else contact,
-                                   slow_frames=self.slow_frames if slow_frames is None else int(slow_frames))
+                                   slow_frames=self.slow_frames if slow_frames is None else int(slow_frames),
+                                   style_dial=self.style_dial if style is None else style)
 
     @property
     def skeleton(self):
@@ -157,6 +167,8 @@ class TransferModel:
                 "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
                 "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "trajectory_dial": self.trajectory_dial,
                 "contact_dial": self.contact_dial, "slow_frames": int(self.slow_frames), "info": self.info.to_dict()}
+        if self.style_dial != "code":  # files without the key read as the paper's
+            meta["style_dial"] = self.style_dial
         save_bundle(path, params, meta, indent=None)
 
 
@@ -292,10 +304,15 @@ def departures(model: TransferModel) -> list[str]:
             out.append(f"{_ADDED_TERMS.get(k, f'the {k} term')}, not in the paper, is added to the loss with weight {v:g}")
         else:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
-    if getattr(model, "trajectory_dial", "code") == "path":
+    if getattr(model, "trajectory_dial", "code") in ("path", "anchored"):
+        start = "the content's own" if model.trajectory_dial == "anchored" else "the generator's"
         out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.slow_frames}-"
-                   "frame moving average) from the content's towards the trajectory motion's, the codes staying the "
+                   f"frame moving average) from {start} towards the trajectory motion's, the codes staying the "
                    "content's (the paper interpolates the trajectory code z_tj)")
+    if getattr(model, "style_dial", "code") == "gait":
+        out.append("the style weight also moves the output's gait (its hip's fast part: each step's surge, sway and "
+                   "turn) towards the style motion's, re-timed into the output's own steps and re-centred so that "
+                   "it adds no path (the paper interpolates the style codes z_s alone)")
     contact = getattr(model, "contact_dial", "code")
     if contact in ("gait", "timing"):
         in_step = (", the two registered in time by their gait phase and blended in step, so that the steps fall "
@@ -351,5 +368,5 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
                           np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info,
                           trajectory_dial=meta.get("trajectory_dial", "code"), contact_dial=meta.get("contact_dial", "code"),
-                          slow_frames=int(meta.get("slow_frames", 31)))
+                          slow_frames=int(meta.get("slow_frames", 31)), style_dial=meta.get("style_dial", "code"))
     return model.with_drift_gain(meta.get("drift_gain") if own_manifold and not path.is_dir() else None)

@@ -66,7 +66,7 @@ def test_the_page_refers_to_files_that_exist(demo):
         "the hip head predicts a correction to the hip signal the trajectory code was made from (the paper's head "
         "predicts the whole signal)", "the style loss term is weighted 0.5 for 3,000 steps, then 100 for 1,600 steps, then 300 for 800 steps (the paper: 0.5)",
         "the trajectory weight moves the slow part of the output's hip signal (its 31-frame moving average) from the "
-        "content's towards the trajectory motion's, the codes staying the content's (the paper interpolates the "
+        "content's own towards the trajectory motion's, the codes staying the content's (the paper interpolates the "
         "trajectory code z_tj)",
         "the contact weight moves the rest of the output's hip signal (what its 31-frame moving average leaves: each "
         "step's surge, sway and turn) from the content's towards the contact motion's, the two registered in time by "

@@ -88,6 +88,9 @@ def test_parser_names_match_the_registries():
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
     assert cli.MODES == MODES and cli.VARIANTS == VARIANTS and cli.TRAJECTORY_DIALS == transfer.TRAJECTORY_DIALS
     assert cli.CONTACT_DIALS == transfer.CONTACT_DIALS
+    from jaxcontact.core.rules import STYLE_DIALS
+
+    assert cli.STYLE_DIALS == STYLE_DIALS
     import inspect
 
     from jaxcontact import control

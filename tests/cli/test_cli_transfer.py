@@ -238,7 +238,7 @@ def test_transfer_refuses_bad_input_and_writes_nothing(tiny_model, clips, tmp_pa
     assert "--drift-gain must be in [0, 1], got 1.5" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(base + ["--style", str(clips / "style.bvh"), "--trajectory-dial", "hip"])
-    assert "invalid choice: 'hip' (choose from 'code', 'path')" in capsys.readouterr().err
+    assert "invalid choice: 'hip' (choose from 'code', 'path', 'anchored')" in capsys.readouterr().err
     assert main(base + ["--style", str(clips / "short.bvh")]) == 1
     assert "short.bvh (style): 40 frames at 30 fps, fewer than the model's 64-frame window" in capsys.readouterr().err
     assert main(base + ["--style", str(CLIPS / "angry_13_000.bvh.gz")]) == 1  # a CMU run, 35 frames at 30 fps

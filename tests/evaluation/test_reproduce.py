@@ -97,8 +97,8 @@ def test_our_rows_come_from_the_result_files_and_a_missing_run_says_so(tmp_path)
     assert [r.label for r in rules] == [f"{e} {f}, ours" for e in ("Style", "Contact", "Traj") for f in ("0.5", "1.0")]
     assert rules[1].values["sa"] == 0.875 and rules[1].values["xz_cm"] is None  # NaN in a file is no number
     assert "drift gain k = 0" in rules[0].departures and rules[0].data_fv == 0.1
-    bundled = [r for r in tables["supp-5"].rows if r.kind == "ours, bundled"]
-    assert len(bundled) == 6 and all(r.missing and set(r.values.values()) == {None} for r in bundled)
+    bundled = [r for r in tables["supp-5"].rows if r.kind.startswith("ours, bundled") or "option" in r.kind]
+    assert len(bundled) == 16 and all(r.missing and set(r.values.values()) == {None} for r in bundled)
     reproduce.write_tables(list(tables.values()), tmp_path)
     js = json.loads((tmp_path / "tables.json").read_text())  # strict: no NaN
     assert [t["ref"] for t in js["tables"]] == ["Main Tab. 1", "Main Tab. 2", "Main Tab. 3", "Main Tab. 4",
@@ -118,7 +118,7 @@ def test_reproduce_from_results_writes_the_papers_numbers_and_ours(tmp_path, cap
         assert paper_cells in md
     js = json.loads((tmp_path / "t" / "tables.json").read_text())
     res = ROOT / "experiments" / "results"
-    ev = json.loads((res / reproduce.BUNDLED_TRANSFER / "eval_test_k0.1_tj-path_ct-timing.json").read_text())
+    ev = json.loads((res / reproduce.BUNDLED_EVAL).read_text())
     t5 = next(t for t in js["tables"] if t["id"] == "supp-5")
     row = next(r for r in t5["rows"] if r["kind"] == "ours, bundled" and r["label"] == "Contact 1.0, ours")
     assert row["values"]["contact_precision"] == ev["contact"]["1.0"]["contact_precision"]

@@ -184,8 +184,9 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
     twins, the statistics) gives :func:`jaxcontact.transfer.transfer`'s features, hip and latent on bundled
     walks, for two sets of weights at once (a batch of two pairs with weight tensors), to 1e-10 in float64
     with the paper's code dials, and to 1e-5 in float32 and 1e-10 in float64 with the bundled file's own (the
-    slow part of the hip towards the trajectory motion's, the gaits registered in time through f_δ before
-    they are blended; both sets of weights re-time, which the test checks)."""
+    slow part of the hip from the content's towards the trajectory motion's, the gaits registered in time
+    through f_δ before they are blended; both sets of weights re-time, which the test checks), and in float64
+    with the ``"gait"`` style dial and the generator's own slow part (``"path"``) besides."""
     import jaxcontact as jc
     from jaxcontact.fdelta import probability
     from jaxcontact.torch import transfer_module
@@ -193,7 +194,7 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
     from jaxcontact.transfer import gait_phase, transfer
     from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
 
-    assert (bundled.trajectory_dial, bundled.contact_dial) == ("path", "timing")
+    assert (bundled.trajectory_dial, bundled.contact_dial, bundled.style_dial) == ("anchored", "timing", "code")
     J = bundled.manifold.num_joints
     names = ("dataset-2_walk_normal_001", "dataset-2_walk_exhausted_005", "dataset-2_walk_elderly_012")
     from helpers import CLIPS
@@ -205,7 +206,9 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
     pair = lambda m: tuple(torch.from_numpy(np.stack([a, a])) for a in m)  # noqa: E731
     # the paper's rule in float64 (the two agree but for rounding), the file's own in float32 too
     for model, weights, dtypes in ((bundled.with_dials("code", "code"), [[1.0, 0.0, 0.0], [0.5, 0.25, 0.75]], (np.float64,)),
-                                   (bundled, [[1.0, 0.6, 0.3], [0.5, 0.25, 1.0]], (np.float32, np.float64))):
+                                   (bundled, [[1.0, 0.6, 0.3], [0.5, 0.25, 1.0]], (np.float32, np.float64)),
+                                   (bundled.with_dials("path", style="gait"), [[1.0, 0.6, 0.3], [0.5, 0.25, 1.0]],
+                                    (np.float64,))):
         weights = np.array(weights)
         for dtype in dtypes:
             tol, tdt = (1e-5, torch.float32) if dtype == np.float32 else (1e-10, torch.float64)
@@ -219,7 +222,11 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
                 for got, ref in ((y[k], w.features), (H[k], w.hip), (z[k], w.z)):
                     assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (
                         model.contact_dial, dtype.__name__, k)
-            if model.contact_dial == "timing" and dtype == np.float32:
+            if model.style_dial == "gait":  # the style dial moved the hip: it re-timed a gait, not fell back
+                plain = [run(model.with_dials(style="code"), ms[0], ms[1], ms[2], ms[2], style_weight=w[0],
+                             contact_weight=w[1], trajectory_weight=w[2]).hip for w in weights]
+                assert min(_rel(np.asarray(a.hip), np.asarray(b)) for a, b in zip(want, plain)) > 1e-2
+            if model.contact_dial == "timing" and dtype == np.float32 and model.style_dial == "code":
                 # H₀ (the hip before the contact dial moves it: the same program at contact weight 0) and the
                 # contact motion's hip both show a gait of at least a cycle, so the timing rule re-times
                 # rather than falling back to the gait rule
@@ -230,6 +237,8 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
                 assert float(amplitude.min()) > TIMING_MIN_AMPLITUDE and float((phase[:, -1] - phase[:, 0]).min()) >= 2 * np.pi
     with pytest.raises(ValueError, match="reads the gait through f_δ: pass fdelta"):
         Transfer(*(None,) * 7, contact_dial="timing")
+    with pytest.raises(ValueError, match="'gait' style dial reads the gait through f_δ: pass fdelta"):
+        Transfer(*(None,) * 7, style_dial="gait")
     tm = transfer_module(model)
     c = pair(motions[0])
     with pytest.raises(ValueError, match=r"the style windows have 32 frames, the content's 64"):

@@ -5,9 +5,11 @@ own quantity monotonically over 0, 0.25, 0.5, 0.75, 1 while the other two stay w
 weight-0 values. A probability or an F1 score near 0 cannot stay within 20 % of itself, so for those
 (values in [0, 1]) the allowance is 20 % of the weight-0 value or 0.05, whichever is larger.
 
-The bundled generator's trajectory and contact dials are the "path" and "timing" departures (the first
-moves the hip signal's slow part, the second the gait riding on it, the content's and the contact motion's
-gaits registered in time by their gait phase before they are blended). On this pair the trajectory dial
+The bundled generator's trajectory and contact dials are the "anchored" and "timing" departures (the first
+moves the hip signal's slow part from the content's own, the second the gait riding on it, the content's and
+the contact motion's gaits registered in time by their gait phase before they are blended). The figures that
+follow were measured with the "path" trajectory dial the file carried until 2026-12-24, which starts from the
+generator's own slow part instead. On this pair the trajectory dial
 keeps the exhausted style's probability at 0 and the contact agreement with the exhausted walk within
 0.100 → 0.067, and the contact dial takes that agreement 0.100, 0.167, 0.310, 0.414, 0.857 with the style's
 probability at 0. With the paper's rules ("code": z_tj and z_ct interpolated) the trajectory dial gave the
@@ -50,7 +52,7 @@ def _windows(clip, T, n=4):
 @pytest.fixture(scope="module")
 def sweep():
     model, clf = jc.load_transfer(), jc.load_style_classifier()
-    assert (model.trajectory_dial, model.contact_dial) == ("path", "timing")  # the bundled file's (the departures named above)
+    assert (model.trajectory_dial, model.contact_dial) == ("anchored", "timing")  # the bundled file's (the departures named above)
     clip = lambda name: encode_motion(jc.load_bvh(CLIPS / f"dataset-2_walk_{name}.bvh.gz"), model.manifold.profile)  # noqa: E731
     content, other = _windows(clip("normal_017"), model.window), _windows(clip("exhausted_005"), model.window)
     return dial_sweep(model, clf, content, other, [clf.labels.index("exhausted")] * 4, batch=4)

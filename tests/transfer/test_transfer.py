@@ -282,13 +282,61 @@ def test_path_and_gait_dials_move_one_part_of_the_hip_each(tiny):
         model.with_dials(slow_frames=30)
 
 
+def test_anchored_path_and_style_gait_on_the_bundled_generator():
+    """The ``"anchored"`` trajectory dial and the ``"gait"`` style dial (departures), on real walks: anchored,
+    the hip's slow part (numpy's moving average) is the content's at trajectory weight 0 and the trajectory
+    motion's at 1, where ``"path"`` keeps the generator's own; the style dial at weight 0 changes nothing, at 1
+    changes the gait but not the slow part (it adds no path) and keeps the content's steps (f_δ's gait phase
+    of the output within a quarter cycle of the plain output's)."""
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    from jaxcontact.fdelta import probability
+    from jaxcontact.transfer import gait_phase
+
+    tm = jc.load_transfer().with_dials(contact="code")
+    J = tm.manifold.num_joints
+    enc = lambda n: jc.encode_motion(jc.load_bvh(CLIPS / f"{n}.bvh.gz"), tm.manifold.profile)  # noqa: E731
+    c, s = enc("dataset-2_walk_normal_017"), enc("dataset-2_walk_elderly_012")
+    win = lambda k, a: (np.asarray(k.features[a : a + 64]).reshape(64, J, 12), np.asarray(k.hip[a : a + 64]))  # noqa: E731
+    a, b, t = win(c, 40), win(s, 30), win(c, 150)
+    run = jax.jit(lambda m, ws, wt: transfer(m, a, b, b, t, style_weight=ws, contact_weight=0.0, trajectory_weight=wt))
+    slow = lambda h: _moving_average(np.asarray(h, np.float64), 31)  # noqa: E731
+    scale = np.abs(a[1]).max()
+    anchored, path = tm.with_dials(trajectory="anchored"), tm.with_dials(trajectory="path")
+    H0 = np.asarray(run(path, 1.0, 0.0).hip, np.float64)  # "path" at weight 0: the generator's own hip
+    h_anchored = np.asarray(run(anchored, 1.0, 0.0).hip, np.float64)
+    assert np.abs(h_anchored - (H0 - slow(H0) + slow(a[1]))).max() < 1e-4 * scale  # its slow part swapped for the content's
+    assert np.abs(np.asarray(run(anchored, 1.0, 1.0).hip) - (H0 - slow(H0) + slow(t[1]))).max() < 1e-4 * scale
+    assert np.abs(slow(h_anchored) - slow(a[1])).max() < 0.02 * scale  # so the path is about the content's
+    gap = lambda h: np.abs(slow(h) - slow(a[1])).mean()  # noqa: E731
+    assert gap(h_anchored) < 0.5 * gap(H0)  # the generator's own slow part sits farther from the content's
+    gait = anchored.with_dials(style="gait")
+    tree_allclose(run(gait, 0.0, 0.0), run(anchored, 0.0, 0.0), atol=1e-3, rtol=1e-5)  # float32 rounding (cm)
+    plain, styled = run(anchored, 1.0, 0.0), run(gait, 1.0, 0.0)
+    assert np.abs(np.asarray(styled.hip) - np.asarray(plain.hip)).max() > 0.05 * scale  # the gait moved
+    forward = lambda h: float(np.asarray(h)[:, 1].sum())  # noqa: E731  (cm walked forward over the window)
+    assert abs(forward(plain.hip) - forward(a[1])) < 1e-3 * forward(a[1])  # anchored: the content's distance
+    assert abs(forward(styled.hip) - forward(a[1])) < 1e-2 * forward(a[1])  # the style's gait added no path
+    (p0, _), (p1, _) = (gait_phase(probability(tm.fdelta, jnp.asarray(o.hip))) for o in (plain, styled))
+    d = np.angle(np.exp(1j * (np.asarray(p1) - np.asarray(p0))))
+    assert np.abs(d).max() < np.pi / 2
+    with pytest.raises(ValueError, match="style_dial must be one of"):
+        tm.with_dials(style="hip")
+
+
 def test_model_file_keeps_its_dials(tiny, tmp_path):
     from jaxcontact.transfer import departures, load
 
     model, _ = tiny
     model.with_dials("path", "gait", 15).save(tmp_path / "g.msgpack")
     back = load(tmp_path / "g.msgpack")
-    assert (back.trajectory_dial, back.contact_dial, back.slow_frames) == ("path", "gait", 15)
+    assert (back.trajectory_dial, back.contact_dial, back.slow_frames, back.style_dial) == ("path", "gait", 15, "code")
+    model.with_dials("anchored", style="gait").save(tmp_path / "g2.msgpack")
+    back2 = load(tmp_path / "g2.msgpack")
+    assert (back2.trajectory_dial, back2.style_dial) == ("anchored", "gait")
+    assert any("from the content's own" in d for d in departures(back2))
+    assert any("style weight also moves the output's gait" in d for d in departures(back2))
     got = departures(back)
     assert len(got) == 2 and "15-frame moving average" in got[0] and "the paper interpolates the trajectory code" in got[0]
     assert "what its 15-frame moving average leaves" in got[1] and "contact-timing code z_ct" in got[1]
