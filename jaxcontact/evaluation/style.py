@@ -26,7 +26,8 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["descriptor", "StyleAxes", "fit_axes", "shift", "posture_distance", "frame_distance", "FPS"]
+__all__ = ["descriptor", "StyleAxes", "fit_axes", "shift", "posture_distance", "frame_distance", "reach",
+           "joint_distances", "FPS"]
 
 FPS = 30.0  # the representation's frame rate
 
@@ -117,3 +118,20 @@ def frame_distance(a, b) -> float:
     if pa.shape != pb.shape:
         raise ValueError(f"frame_distance needs clips of one shape, got {pa.shape} and {pb.shape}")
     return float(np.linalg.norm(pa - pb, axis=-1).mean())
+
+
+def reach(features, joint: int) -> float:
+    """How far a joint reaches out over a clip (cm): the largest distance of its root-frame position from its
+    median position (a kicking foot's peak from where it stands, a punching hand's from where it is held)."""
+    p = _positions(features)[:, joint]
+    return float(np.linalg.norm(p - np.median(p, axis=0), axis=-1).max())
+
+
+def joint_distances(a, b, joints) -> np.ndarray:
+    """Each of ``joints``' mean distance (cm) between two clips of one length, frame by frame, in the root
+    frame (relative to the hips, facing forward): how far an output's limbs sit from its content's."""
+    pa, pb = _positions(a), _positions(b)
+    if pa.shape != pb.shape:
+        raise ValueError(f"joint_distances needs clips of one shape, got {pa.shape} and {pb.shape}")
+    j = list(joints)
+    return np.linalg.norm(pa[:, j] - pb[:, j], axis=-1).mean(0)

@@ -55,3 +55,13 @@ def test_distances_by_hand():
         vs.frame_distance(a, b)
     with pytest.raises(ValueError, match="two frames"):
         vs.descriptor(a[:1])
+
+
+def test_reach_and_joint_distances_by_hand():
+    # a foot standing at (0, 0, 0) for 4 frames, kicked to (0, 30, 40) in one: median (0, 0, 0), reach 50 cm
+    kick = clip([[[0, 0, 0], [0, 90, 0]]] * 4 + [[[0, 30, 40], [0, 90, 0]]])
+    assert vs.reach(kick, 0) == pytest.approx(50.0) and vs.reach(kick, 1) == 0.0
+    calm = clip([[[0, 0, 0], [0, 90, 0]]] * 4 + [[[0, 3, 4], [0, 90, 0]]])
+    np.testing.assert_allclose(vs.joint_distances(kick, calm, [0, 1]), [(50 - 5) / 5, 0.0])
+    with pytest.raises(ValueError, match="one shape"):
+        vs.joint_distances(kick, calm[:3], [0])
