@@ -425,7 +425,7 @@ class Transfer(nn.Module):
 
     def _style_gait(self, H0, hs, w):
         """The ``"gait"`` style dial's change to H₀ (:func:`jaxcontact.transfer.api._style_gait`)."""
-        from ..transfer.api import TIMING_MIN_AMPLITUDE
+        from ..transfer.api import STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_AMPLITUDE
 
         n = self.slow_frames
         fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
@@ -436,6 +436,8 @@ class Transfer(nn.Module):
         change = change - slow_part(change, n)
         spans = torch.minimum(p0[:, -1] - p0[:, 0], ps[:, -1] - ps[:, 0])
         ok = (torch.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+        rate0, rate_s = p0[:, -1] - p0[:, 0], ps[:, -1] - ps[:, 0]
+        ok = ok & (torch.maximum(rate0, rate_s) <= STYLE_GAIT_MAX_CADENCE_RATIO * torch.minimum(rate0, rate_s))
         return torch.where(ok[:, None, None], change, torch.zeros_like(change))
 
     def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,

@@ -44,7 +44,9 @@ the style weight too, before the other dials: H₀ ← H₀ + c − slow(c), c =
 the style motion's gait re-timed into H₀'s own steps (its phase moved by whole cycles to within half a cycle of
 H₀'s), so that the contacts keep the content's timing, and re-centred so that it adds no path. Much of a
 walking style is in the hip (an elderly walk's bob and sway), which the style codes alone leave with the
-content. A window where either hip shows no alternating steps, or less than a cycle of them, is left as it is.
+content. A window where either hip shows no alternating steps, or less than a cycle of them, or where one
+gait's strides are more than :data:`STYLE_GAIT_MAX_CADENCE_RATIO` times as frequent as the other's (a walk's
+onto a run), is left as it is.
 
 All weights 0 is G_ccc (the content through the generator); ``style_weight=1`` alone is the paper's style
 transfer G_scc. The result is decoded through the frozen manifold: D(z, H).
@@ -190,6 +192,9 @@ def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
     return jnp.where(ok[..., None, None], blend - fast0, gait_change)
 
 
+STYLE_GAIT_MAX_CADENCE_RATIO = 1.25  # the "gait" style dial re-times only gaits within this ratio of strides a window
+
+
 def _style_gait(model: TransferModel, H0, hs, w):
     """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait re-timed
     into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so that it
@@ -204,6 +209,9 @@ def _style_gait(model: TransferModel, H0, hs, w):
     change = change - slow_part(change, n)
     spans = jnp.minimum(p0[..., -1] - p0[..., 0], ps[..., -1] - ps[..., 0])
     ok = (jnp.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
+    # one gait onto another of a different cadence (a walk's onto a run) is not a style: left as it is
+    rate0, rate_s = (p[..., -1] - p[..., 0] for p in (p0, ps))
+    ok = ok & (jnp.maximum(rate0, rate_s) <= STYLE_GAIT_MAX_CADENCE_RATIO * jnp.minimum(rate0, rate_s))
     return jnp.where(ok[..., None, None], change, 0.0)
 
 

@@ -287,7 +287,8 @@ def test_anchored_path_and_style_gait_on_the_bundled_generator():
     the hip's slow part (numpy's moving average) is the content's at trajectory weight 0 and the trajectory
     motion's at 1, where ``"path"`` keeps the generator's own; the style dial at weight 0 changes nothing, at 1
     changes the gait but not the slow part (it adds no path) and keeps the content's steps (f_δ's gait phase
-    of the output within a quarter cycle of the plain output's)."""
+    of the output within a quarter cycle of the plain output's); a style motion of another cadence (the
+    elderly walk at twice its stride rate) leaves the hip as it is."""
     import jaxcontact as jc
     from helpers import CLIPS
 
@@ -321,6 +322,14 @@ def test_anchored_path_and_style_gait_on_the_bundled_generator():
     (p0, _), (p1, _) = (gait_phase(probability(tm.fdelta, jnp.asarray(o.hip))) for o in (plain, styled))
     d = np.angle(np.exp(1j * (np.asarray(p1) - np.asarray(p0))))
     assert np.abs(d).max() < np.pi / 2
+    # a style motion striding twice as often (the same walk, every other frame) is another gait: left as it is
+    fast_b = (np.asarray(s.features[0:128:2]).reshape(64, J, 12), 2 * np.asarray(s.hip[0:128:2]))
+    quick = jax.jit(lambda m: transfer(m, a, fast_b, fast_b, t, style_weight=1.0, contact_weight=0.0,
+                                       trajectory_weight=0.0))
+    (pa, _), (pb, _) = (gait_phase(probability(tm.fdelta, jnp.asarray(h))) for h in (a[1], fast_b[1]))
+    rates = [float(p[-1] - p[0]) for p in (pa, pb)]
+    assert max(rates) > 1.25 * min(rates)  # the two cadences differ as meant
+    tree_allclose(quick(gait), quick(anchored), atol=1e-3, rtol=1e-5)
     with pytest.raises(ValueError, match="style_dial must be one of"):
         tm.with_dials(style="hip")
 
