@@ -83,6 +83,8 @@ def main():
     ap.add_argument("--takes", type=int, help="the first N takes of each style (default all)")
     ap.add_argument("--run", help="result folder under experiments/results/transfer/")
     ap.add_argument("--no-strips", action="store_true")
+    ap.add_argument("--write-axes", action="store_true", help="also write the fitted directions into the package "
+                    "(jaxcontact/data/style_axes.json)")
     args = ap.parse_args()
     run = args.run or f"visible-style-{args.split}"
     out_dir = run_dir("transfer", run)
@@ -98,6 +100,12 @@ def main():
         fit.setdefault(s.style, []).append(vs.descriptor(enc(jc.load_bvh(s.path), s.path).features))
     axes = vs.fit_axes(fit)
     print(f"directions from {sum(axes.counts.values())} takes: {axes.counts}", flush=True)
+    if args.write_axes:  # the package's copy, which the demo and users read (jaxcontact.evaluation.style.load_axes)
+        from common import ROOT
+
+        vs.save_axes(axes, ROOT / "jaxcontact" / "data" / "style_axes.json",
+                     note="fitted by python experiments/visible_style.py --write-axes on the Bandai-Namco dataset-2 "
+                          "walks of the training and validation takes (CC BY-NC 4.0 data)")
 
     held = {}
     for s in sources(args.split, m):

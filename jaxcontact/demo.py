@@ -1,10 +1,12 @@
 """The demo behind ``jaxcontact demo``: the main job on the bundled clips and models, written to a folder
 with a page that shows it.
 
-On the bundled held-out Bandai-Namco walks (a normal walk as the content, elderly, feminine and exhausted
-walks as the other motions), :func:`run_demo` makes
+On the bundled held-out Bandai-Namco walks (the first normal walk of the test takes as the content, the first
+test take of each other style as the other motions: fixed pairs, not chosen ones), :func:`run_demo` makes
 
-* style transfer of the normal walk in each of the three styles (style dial 1, the others 0);
+* style transfer of the normal walk in each of the six styles (style dial 1, the others 0), each with its
+  visible style beside the classifier's verdict (:mod:`jaxcontact.evaluation.style`: how far the output
+  moved towards the style in posture and gait, 1 being as far as a real take of the style);
 * each dial alone at 0, 0.5 and 1 (style: elderly; contact timing: the exhausted walk's; trajectory: the
   feminine walk's path);
 * a speed change (the hip's ground speed × 1.5), a hip swap (the elderly walk decoded along the normal
@@ -37,8 +39,12 @@ DEMO_CLIPS = {
     "elderly": "dataset-2_walk_elderly_012",
     "feminine": "dataset-2_walk_feminine_001",
     "exhausted": "dataset-2_walk_exhausted_005",
+    "active": "dataset-2_walk_active_006",
+    "masculine": "dataset-2_walk_masculine_003",
+    "youthful": "dataset-2_walk_youthful_005",
     "raw": "dataset-1_walk_normal_001",
 }
+STYLES = ("elderly", "feminine", "exhausted", "active", "masculine", "youthful")
 DIAL_VALUES = (0.0, 0.5, 1.0)
 
 
@@ -107,6 +113,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from .render.plots import plot_contact_timelines
     from .pipeline import DialWeights, edit_motion, project_motion, transfer_motion
     from .representation.clip import encode_motion
+    from .evaluation import style as style_axes
 
     say = progress or (lambda msg: None)
     t_start = time.perf_counter()
@@ -136,7 +143,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         motion = motion.frames(0, n)
         originals[key] = motion
         clips[key] = encode_motion(motion, m.profile, source=name)
-    label_of = {key: clf.labels.index(key) for key in ("elderly", "feminine", "exhausted") if key in clf.labels}
+    label_of = {key: clf.labels.index(key) for key in STYLES if key in clf.labels}
+    axes = style_axes.load_axes()
     label_of["content"] = clf.labels.index("normal")
 
     def style_prob(feats, key):
@@ -176,11 +184,15 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                    f"path from {path_key}'s (cm)": round(_path_xz(clip.hip, clips[path_key].hip), 1),
                    f"P({style_key if style_key != 'content' else 'normal'})": round(prob, 3),
                    "classified as": top}
+            if style_key in axes.labels:  # how much of the style shows, beside whether it is recognised
+                res[f"visible style (towards {style_key}; a real take 1)"] = round(style_axes.shift(
+                    axes, style_key, style_axes.descriptor(clip.features),
+                    style_axes.descriptor(clips["content"].features)), 2)
             return res
         return fn
 
     # style transfer in three styles, and the last once more with its feet locked
-    for key in ("elderly", "feminine", "exhausted"):
+    for key in STYLES:
         say(f"style transfer: normal walk → {key}")
         styled = transfer_motion(originals["content"], originals[key], weights=DialWeights(1.0, 0.0, 0.0), model=model)
         finish(f"style_{key}", f"Normal walk in the {key} style",

@@ -23,11 +23,13 @@ Everything here is numpy on arrays of features ``(F, J, 12)``; nothing depends o
 from __future__ import annotations
 
 import dataclasses
+import json
+from importlib import resources
 
 import numpy as np
 
 __all__ = ["descriptor", "StyleAxes", "fit_axes", "shift", "posture_distance", "frame_distance", "reach",
-           "joint_distances", "FPS"]
+           "joint_distances", "save_axes", "load_axes", "FPS"]
 
 FPS = 30.0  # the representation's frame rate
 
@@ -135,3 +137,25 @@ def joint_distances(a, b, joints) -> np.ndarray:
         raise ValueError(f"joint_distances needs clips of one shape, got {pa.shape} and {pb.shape}")
     j = list(joints)
     return np.linalg.norm(pa[:, j] - pb[:, j], axis=-1).mean(0)
+
+
+def save_axes(axes: StyleAxes, path, note: str = "") -> None:
+    """``axes`` as JSON at ``path`` (atomically), with ``note`` saying what they were fitted on."""
+    from ..io.storage import atomic_write
+
+    d = {"descriptor": "per joint: mean root-frame position (3·J), its standard deviation (3·J), mean speed "
+                       "relative to the root frame (J); cm, 30 fps", "note": note, "reference": axes.reference,
+         "labels": list(axes.labels), "counts": axes.counts, "scale": axes.scale.tolist(),
+         "means": {k: v.tolist() for k, v in axes.means.items()}}
+    atomic_write(path, (json.dumps(d) + "\n").encode())
+
+
+def load_axes(path=None) -> StyleAxes:
+    """Style directions saved by :func:`save_axes`; by default the bundled ones
+    (``jaxcontact/data/style_axes.json``: the Bandai-Namco dataset-2 walks of the training and validation takes,
+    for the bundled models' 21-joint skeleton)."""
+    text = (resources.files("jaxcontact").joinpath("data/style_axes.json").read_text() if path is None
+            else open(path).read())
+    d = json.loads(text)
+    return StyleAxes(tuple(d["labels"]), d["reference"], {k: np.asarray(v) for k, v in d["means"].items()},
+                     np.asarray(d["scale"]), dict(d["counts"]))

@@ -17,7 +17,8 @@ from jaxcontact.cli.motion import load_clip
 from jaxcontact.demo import DEMO_CLIPS, write_index
 from jaxcontact.metrics import contact_precision_recall
 
-KEYS = {"style_elderly", "style_feminine", "style_exhausted", "style_exhausted_locked", *(f"dial_{d}_{w}" for d in ("style", "contact", "trajectory")
+KEYS = {*(f"style_{s}" for s in ("elderly", "feminine", "exhausted", "active", "masculine", "youthful")),
+        "style_exhausted_locked", *(f"dial_{d}_{w}" for d in ("style", "contact", "trajectory")
                                                                for w in ("0", "0.5", "1")),
         "speed_1.5", "hip_swap", "switch_legs", "projection"}
 
@@ -98,6 +99,16 @@ def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(d
     # all dials at 0 gives the content back; the styled walk is classified as its style
     assert min(items["dial_style_0"]["metrics"]["contacts vs content (P / R)"]) >= 0.85
     assert items["style_feminine"]["metrics"]["classified as"] == "feminine"
+    # beside the verdict, the visible style: the written output's shift from the content towards its style, by the
+    # bundled directions (recomputed here from the written file and the content's cut)
+    from jaxcontact.evaluation import style as vs
+
+    axes = vs.load_axes()
+    cut_clip = load_clip(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz")
+    for s in ("elderly", "youthful"):
+        w = load_clip(out / items[f"style_{s}"]["bvh"])
+        want = vs.shift(axes, s, vs.descriptor(w.features), vs.descriptor(cut_clip.features[: w.num_frames]))
+        assert items[f"style_{s}"]["metrics"][f"visible style (towards {s}; a real take 1)"] == pytest.approx(want, abs=0.006)
     # the locked output differs from the plain one in the legs only, and the Fv shown are the written files'
     # on the content's floor: lower with the lock on this cut (0.321 → 0.293 when written)
     from jaxcontact.metrics import foot_skating

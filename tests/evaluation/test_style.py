@@ -65,3 +65,24 @@ def test_reach_and_joint_distances_by_hand():
     np.testing.assert_allclose(vs.joint_distances(kick, calm, [0, 1]), [(50 - 5) / 5, 0.0])
     with pytest.raises(ValueError, match="one shape"):
         vs.joint_distances(kick, calm[:3], [0])
+
+
+def test_saved_axes_round_trip_and_the_bundled_ones_read_real_takes(tmp_path):
+    """``save_axes``/``load_axes`` keep every number; the bundled directions (fitted on training and validation
+    takes) read a held-out elderly take against a held-out normal one as most of the way to elderly, and two
+    normal takes as close to nothing."""
+    axes = vs.fit_axes({"normal": [[0.0, 1.0], [2.0, 3.0]], "x": [[5.0, 1.0], [9.0, 2.0]]})
+    vs.save_axes(axes, tmp_path / "a.json", note="test")
+    back = vs.load_axes(tmp_path / "a.json")
+    assert back.labels == axes.labels and back.counts == axes.counts
+    np.testing.assert_array_equal(back.scale, axes.scale)
+    assert vs.shift(back, "x", [4.0, 2.0], [1.0, 2.0]) == vs.shift(axes, "x", [4.0, 2.0], [1.0, 2.0])
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    bundled = vs.load_axes()
+    assert set(bundled.labels) == {"active", "elderly", "exhausted", "feminine", "masculine", "youthful"}
+    d = {n: vs.descriptor(jc.encode_motion(jc.load_bvh(CLIPS / f"dataset-2_walk_{n}.bvh.gz")).features)
+         for n in ("normal_017", "normal_001", "elderly_012")}
+    assert 0.7 < vs.shift(bundled, "elderly", d["elderly_012"], d["normal_017"]) < 1.3
+    assert abs(vs.shift(bundled, "elderly", d["normal_001"], d["normal_017"])) < 0.3
