@@ -240,7 +240,8 @@ def _check_weights(weights) -> DialWeights:
 
 
 def transfer_motion(content, style, *, contact=None, trajectory=None, weights=DialWeights(), rules=None, model=None,
-                    lock_feet: bool = False, skeleton_map: dict | None = None, units=None) -> Motion:
+                    lock_feet: bool = False, realise_contacts: bool = False, skeleton_map: dict | None = None,
+                    units=None, progress: Callable[[str, int, int], None] | None = None) -> Motion:
     """Style transfer of whole motions: ``content`` restyled by ``style``, with the contact timing of
     ``contact`` and the path of ``trajectory`` dialled in (each default: the style motion).
 
@@ -253,6 +254,12 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         rules: :class:`InferenceRules` (default: the model's own).
         model: a :class:`~jaxcontact.transfer.TransferModel` (default: the bundled one).
         lock_feet: lock the output's feet by IK on f_δ of its hip (a post-process, not the paper's method).
+        realise_contacts: at contact weight 1, solve the written animation's feet for the contact motion's own
+            footfalls (its contact labels, frame by frame: window k of the content is paired with window k of
+            the contact motion, which must be at least as long), as :func:`edit_motion`'s ``"feet"`` objective
+            does (a departure: the decoded legs follow the latent more than the hip, so the contact motion's
+            timing otherwise reaches the written feet in part). Not with ``lock_feet``.
+        progress: with ``realise_contacts``, the solve's ``progress(stage, done, total)``.
         skeleton_map, units: for the content's skeleton (see :func:`onto_model`); the other motions are read
             as their joint names say.
 
@@ -263,6 +270,11 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     from .transfer.api import lock_output_feet, transfer_clip
 
     weights = _check_weights(weights)
+    if lock_feet and realise_contacts:
+        raise ValueError("lock_feet and realise_contacts both set the feet: choose one")
+    if realise_contacts and weights.contact != 1.0:
+        raise ValueError(f"realise_contacts asks the written feet for the contact motion's own footfalls: it needs "
+                         f"contact weight 1, got {weights.contact:g}")
     model, rules = _resolve(model, "transfer", rules)
     m = model.manifold
     motions = {"content": content, "style": style, "contact": contact, "trajectory": trajectory}
@@ -277,6 +289,12 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         clips[role] = on.clip
         if role == "content":
             on_content = on
+    if realise_contacts:
+        timing = clips["contact"] if clips["contact"] is not None else clips["style"]
+        if timing.num_frames < clips["content"].num_frames:
+            raise ValueError(f"realise_contacts: the contact motion has {timing.num_frames} frames at 30 fps, the "
+                             f"content {clips['content'].num_frames}; its footfalls are asked for frame by frame, so "
+                             "it must be at least as long")
     pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
     feats, hip = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
                                contact_weight=weights.contact, trajectory_weight=weights.trajectory)
@@ -285,6 +303,12 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     out = decoded_motion(m, clips["content"], feats, hip, rules.mode, rules.drift_gain)
     if lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
         out = lock_output_feet(model, clips["content"], out, hip)
+    if realise_contacts:  # the written feet solved for the contact motion's own footfalls
+        target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
+        edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
+                                rules=InferenceRules(drift_gain=rules.drift_gain, mode=rules.mode), baselines=False,
+                                progress=progress)
+        return edited
     return on_content.back(out)
 
 

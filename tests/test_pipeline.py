@@ -133,3 +133,32 @@ def test_solver_status_never_says_converged_for_a_pattern_f_delta_does_not_read(
     # Levenberg-Marquardt stops "successfully" at a local minimum where f_δ reads 55 % of the pattern
     assert solver_status("successful", False, 0.553) == "not converged: stopped where f_δ reads 55% of the pattern"
     assert solver_status("nonlinear_max_steps_reached", False, 0.99) == "not converged: nonlinear max steps reached"
+
+
+def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfalls():
+    """``transfer_motion(..., realise_contacts=True)`` at contact weight 1: the written animation's labels
+    match the contact motion's own, frame by frame, at least as well as the dial alone does and better than
+    they match the content's; it refuses a weight other than 1, a contact motion shorter than the content and
+    the foot lock beside it, before any work."""
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    from jaxcontact.metrics import contact_precision_recall
+
+    content = jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz").frames(0, 96)
+    contact = jc.load_bvh(CLIPS / "dataset-2_walk_exhausted_005.bvh.gz")
+    w = {"style": 1.0, "contact": 1.0, "trajectory": 0.0}
+    enc = lambda m: jc.encode_motion(m)  # noqa: E731
+    target, own = enc(contact).contacts[:96], enc(content).contacts
+    plain = enc(jc.transfer_motion(content, contact, weights=w)).contacts
+    done = enc(jc.transfer_motion(content, contact, weights=w, realise_contacts=True)).contacts
+    f1 = lambda a, b: (lambda c: 2 * c.precision * c.recall / max(c.precision + c.recall, 1e-9))(  # noqa: E731
+        contact_precision_recall([a], [b]))
+    assert f1(done, target) >= f1(plain, target) - 0.05 and f1(done, target) > 0.6 and f1(done, own) < 0.5
+    with pytest.raises(ValueError, match="needs contact weight 1, got 0.5"):
+        jc.transfer_motion(content, contact, weights={"contact": 0.5}, realise_contacts=True)
+    with pytest.raises(ValueError, match="choose one"):
+        jc.transfer_motion(content, contact, weights=w, realise_contacts=True, lock_feet=True)
+    with pytest.raises(ValueError, match="must be at least as long"):
+        jc.transfer_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), contact.frames(0, 100),
+                           weights=w, realise_contacts=True)

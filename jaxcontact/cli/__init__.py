@@ -259,6 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
+    s.add_argument("--realise-contacts", action="store_true", help="with --contact-weight 1: solve the written feet for the "
+                   "contact motion's own footfalls, frame by frame (the edit's feet objective; a departure; the contact "
+                   "motion must be at least as long as the content)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
                    "drift_gain, trajectory_dial, contact_dial, style_dial, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")

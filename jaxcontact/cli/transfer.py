@@ -102,12 +102,18 @@ def cmd_transfer(args) -> int:
         w = getattr(args, name)
         if not 0.0 <= w <= 1.0:
             raise UsageError(f"--{name.replace('_', '-')} must be in [0, 1], got {w}")
+    if args.realise_contacts and args.lock_feet:
+        raise UsageError("--realise-contacts and --lock-feet both set the feet: give one")
+    if args.realise_contacts and args.contact_weight != 1.0:
+        raise UsageError(f"--realise-contacts asks for the contact motion's own footfalls: it needs --contact-weight 1, "
+                         f"got {args.contact_weight:g}")
     from .skeleton import profile_of
 
     model, rules, skel = model_job(args, load)
     motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
                              weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
-                             rules=rules, model=model, lock_feet=args.lock_feet, **skel)
+                             rules=rules, model=model, lock_feet=args.lock_feet,
+                             realise_contacts=args.realise_contacts, **skel)
     save_bvh(args.output, motion)
     written = encode_motion(motion, profile_of(motion, skel), source=str(args.output))
     stance = written.contacts.mean(axis=0)
@@ -116,7 +122,8 @@ def cmd_transfer(args) -> int:
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
               "trajectory_weight": args.trajectory_weight, "drift_gain": rules.drift_gain,
               "trajectory_dial": rules.trajectory_dial, "contact_dial": rules.contact_dial,
-              "style_dial": rules.style_dial, "feet_locked": bool(args.lock_feet)}
+              "style_dial": rules.style_dial, "feet_locked": bool(args.lock_feet),
+              "contacts_realised": bool(args.realise_contacts)}
     print_result(report, args.json, width=18)
     return 0
 

@@ -429,3 +429,16 @@ def test_export_reads_the_loss_weights_of_each_run_in_an_init_from_chain(tmp_pat
                                                    {"steps": 400, "weights": {"style": 100.0}},
                                                    {"steps": 400, "weights": {"style": 300.0}}]
     assert _loss_weight_stages(tmp_path / "d") == [{"steps": 200, "weights": {"style": 300.0}}]
+
+
+def test_realise_contacts_is_refused_beside_what_it_cannot_go_with(tmp_path, capsys):
+    """``--realise-contacts`` needs ``--contact-weight 1`` and no ``--lock-feet``: exit 2 before anything loads."""
+    from helpers import CLIPS
+
+    base = ["transfer", "--content", str(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), "--style",
+            str(CLIPS / "dataset-2_walk_elderly_012.bvh.gz"), "--realise-contacts", "-o", str(tmp_path / "o.bvh")]
+    assert main(base + ["--contact-weight", "0.5"]) == 2
+    assert "needs --contact-weight 1, got 0.5" in capsys.readouterr().err
+    assert main(base + ["--contact-weight", "1", "--lock-feet"]) == 2
+    assert "--realise-contacts and --lock-feet" in capsys.readouterr().err
+    assert not (tmp_path / "o.bvh").exists()
