@@ -73,7 +73,7 @@ def check_fdelta_manifold(ds, models, tol):
 
 def check_classifier_transfer(ds, models, tol):
     from jaxcontact.classifier import evaluate_classifier
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     ok = True
     clf = jc.load_style_classifier()

@@ -176,7 +176,7 @@ def _variant(args) -> tuple[str, str]:
 
 
 def cmd_eval(args):
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -200,7 +200,7 @@ def cmd_zswap(args):
     pairs, through the generator's manifold or another (``--manifold``, a workdir or a file): what that
     manifold gives by itself, whatever generator is trained through it. The generator named by ``--run``
     only carries the manifold; none of its outputs are computed."""
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain)
@@ -217,7 +217,7 @@ def cmd_zswap(args):
 
 def cmd_dials(args):
     """Each dial from 0 to 1 in steps of 0.25 with the other two at 0: its own quantity and the other two."""
-    from jaxcontact.transfer.evaluate import dial_sweep, draw_pairs
+    from jaxcontact.evaluation.transfer import dial_sweep, draw_pairs
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -246,7 +246,7 @@ def cmd_root_path(args):
     from jaxcontact.manifold import model as mm
     from jaxcontact.manifold.model import animation_encoding
     from jaxcontact.metrics import trajectory_error
-    from jaxcontact.transfer.evaluate import _path, draw_pairs, run_windows
+    from jaxcontact.evaluation.transfer import _path, draw_pairs, run_windows
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -300,7 +300,7 @@ LOCK_GRID = {"half_life": (2.0, 4.0, 8.0), "radius_cm": (None, 5.0)}
 def _lock_per_pair(model, clf, ds, pairs, seed):
     """Style 1.0 on the validation pairs, per pair: how many outputs skate more with the default lock on
     f_δ(H) than without it, and the largest rise (Fv in cm per frame, the feet on the model's floor)."""
-    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_pairs
+    from jaxcontact.evaluation.transfer import draw_pairs, pair_skating, run_pairs
 
     P = draw_pairs(ds, "val", pairs, seed, labels=clf.labels)
     feet = model.manifold.feet()
@@ -323,7 +323,7 @@ def _lock_pull_on_real_windows(model, ds, pairs, seed):
     from jaxcontact.manifold import model as mm
     from jaxcontact.metrics import foot_skating
     from jaxcontact.representation.footlock import HALF_LIFE, leg_chains
-    from jaxcontact.transfer.evaluate import draw_pairs
+    from jaxcontact.evaluation.transfer import draw_pairs
 
     m = model.manifold
     w = ds.gather(draw_pairs(ds, "val", pairs, seed)["content"])
@@ -358,7 +358,7 @@ def cmd_lock_select(args):
     moves Fv, SA, FMD and the contacts, beside the unlocked output and the footlock module's defaults; then
     the defaults with the other contact sources (the output's own labels, either, the content's)."""
     from jaxcontact.representation.footlock import HALF_LIFE, RADIUS_CM
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     ds = _dataset()
     model, clf = _load(args.run)
@@ -388,7 +388,7 @@ def cmd_lock_select(args):
 def cmd_per_style(args):
     """SA of style transfer at 1.0 and of the z-swap, by the style motion's label, on the eval pairs, with
     each label's foot skating (Fv of the outputs, and of the content windows reconstructed as the data's)."""
-    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
+    from jaxcontact.evaluation.transfer import draw_pairs, pair_skating, run_windows
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -418,7 +418,7 @@ def cmd_feet(args):
     of a leg's lowest joint on the content's stance frames. A lower Fv with feet hovering above 2.5 cm is
     not less skating."""
     from jaxcontact.metrics import foot_skating
-    from jaxcontact.transfer.evaluate import draw_pairs
+    from jaxcontact.evaluation.transfer import draw_pairs
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -485,7 +485,7 @@ def cmd_gait(args):
     from jaxcontact.metrics import contact_events
     from jaxcontact.representation.prepare import FPS as fps
     from jaxcontact.transfer import CONFIGS
-    from jaxcontact.transfer.evaluate import draw_pairs, pair_skating, run_windows
+    from jaxcontact.evaluation.transfer import draw_pairs, pair_skating, run_windows
 
     ds = _dataset()
     model, clf = _load(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
@@ -724,7 +724,7 @@ def record_reference():
     import jaxcontact as jc
     from common import ROOT
     from jaxcontact.classifier import evaluate_classifier
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     ref_path = ROOT / "tests" / "data" / "bundled_subset_reference.json"
     ref = json.loads(ref_path.read_text())

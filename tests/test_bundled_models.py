@@ -53,7 +53,7 @@ def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers
     """Recorded with the bundled files by ``python experiments/transfer.py bundle`` (the whole test split:
     ``experiments/results/transfer/``)."""
     from jaxcontact.classifier import evaluate_classifier
-    from jaxcontact.transfer.evaluate import evaluate_transfer
+    from jaxcontact.evaluation.transfer import evaluate_transfer
 
     clf = jc.load_style_classifier()
     got = evaluate_classifier(clf, subset, "all")

@@ -134,7 +134,7 @@ def cmd_eval_transfer(args) -> int:
     from .. import datasets
     from ..classifier import load as load_classifier
     from ..transfer import load
-    from ..transfer.evaluate import evaluate_transfer
+    from ..evaluation.transfer import evaluate_transfer
 
     from ..pipeline import with_rules
 

@@ -1,6 +1,6 @@
 """Style transfer: the generator G(M_s, M_ct, M_h) decoded through the frozen manifold (main paper §3),
 with three dials (:func:`transfer`, :func:`transfer_clip`); the evaluation of the paper's experiments is in
-:mod:`jaxcontact.transfer.evaluate`."""
+:mod:`jaxcontact.evaluation.transfer`."""
 
 from .api import Transferred, gait_phase, lock_output_feet, retime, slow_part, transfer, transfer_clip
 from .configs import CONFIGS, TransferTrainConfig

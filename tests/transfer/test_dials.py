@@ -34,7 +34,7 @@ from helpers import CLIPS
 
 import jaxcontact as jc
 from jaxcontact.representation.clip import encode_motion
-from jaxcontact.transfer.evaluate import DIAL_GRID, dial_sweep
+from jaxcontact.evaluation.transfer import DIAL_GRID, dial_sweep
 
 pytestmark = pytest.mark.xdist_group("dials")  # one worker builds the sweep once
 OWN = {"style": "style_probability", "contact": "contact_f1_vs_contact_motion",

@@ -422,7 +422,7 @@ def evaluated_pair(tiny):
     """Two content and two style windows of the bundled walk, and the plain evaluation outputs of style
     transfer at 1.0 through the tiny generator: ``(model, classifier, content, style, outputs)``."""
     from jaxcontact import classifier as C
-    from jaxcontact.transfer.evaluate import run_windows
+    from jaxcontact.evaluation.transfer import run_windows
 
     model, clip = tiny
     J = model.manifold.num_joints
@@ -437,7 +437,7 @@ def test_evaluation_projects_each_output_along_its_own_hip(evaluated_pair):
     """``run_windows(project=True)`` (the evaluation's post-process probe) decodes the encoder's μ of each
     output along that output's own hip, worked out here from the unprojected outputs with the manifold's
     encoder and decoder; the hip and the content's reconstruction are left as they are."""
-    from jaxcontact.transfer.evaluate import run_windows
+    from jaxcontact.evaluation.transfer import run_windows
 
     model, clf, content, style, plain = evaluated_pair
     m = model.manifold
@@ -460,7 +460,7 @@ def test_evaluation_locks_the_feet_on_the_outputs_contacts(evaluated_pair):
     content's reconstruction are left as they are, and an unknown lock is refused."""
     from jaxcontact.fdelta import predict
     from jaxcontact.representation.footlock import RADIUS_CM, held_targets
-    from jaxcontact.transfer.evaluate import run_windows
+    from jaxcontact.evaluation.transfer import run_windows
 
     model, clf, content, style, plain = evaluated_pair
     m = model.manifold

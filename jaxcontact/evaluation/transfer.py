@@ -54,8 +54,8 @@ from ..manifold import model as mm
 from ..metrics import contact_precision_recall, foot_skating, frechet_distance, trajectory_error
 from ..representation.contacts import foot_contacts
 from ..representation.features import integrate_hip
-from .api import transfer
-from .model import TransferModel
+from ..transfer.api import transfer
+from ..transfer.model import TransferModel
 
 __all__ = ["EXPERIMENTS", "DIAL_GRID", "LOCKS", "dial_quantities", "dial_sweep", "draw_pairs", "run_pairs", "run_windows",
            "evaluate_transfer", "experiment_weights", "score"]
