@@ -17,6 +17,7 @@ from ..core.pytree import Info, bundle
 from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle
 from ..nn.classifier import ClassifierConfig, StyleNet
 from ..transfer.model import hide_root
+from ..core.normalizer import Normalizer
 
 __all__ = ["StyleClassifier", "DEFAULT_CLASSIFIER", "classifier_input", "window_outputs", "logits", "embedding", "probabilities", "clip_logits",
            "clip_embedding", "load", "init_params"]
@@ -42,6 +43,11 @@ class StyleClassifier:
         if not isinstance(self.info, Info):
             object.__setattr__(self, "info", Info(self.info))
 
+    @property
+    def feature_norm(self) -> Normalizer:
+        """The hip-hidden features' normalisation (``feature_mean``, ``feature_std``)."""
+        return Normalizer(self.feature_mean, self.feature_std)
+
     def save(self, path) -> None:
         params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
         meta = {"model": "style_classifier", "model_config": dataclasses.asdict(self.config),
@@ -56,7 +62,7 @@ def classifier_input(model: StyleClassifier, features):
     f = jnp.asarray(features)
     if f.ndim < 3 or f.shape[-1] != 12:
         raise ValueError(f"the style classifier takes features (..., T, J, 12), got {f.shape}")
-    x = (hide_root(f) - model.feature_mean) / model.feature_std
+    x = model.feature_norm.normalize(hide_root(f))
     return x.reshape(x.shape[:-2] + (-1,))
 
 

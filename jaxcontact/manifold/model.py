@@ -33,6 +33,7 @@ from ..representation.features import encode as encode_features
 from ..representation.footlock import HALF_LIFE, RADIUS_CM, leg_chains, lock_feet
 from ..representation.features import joint_index
 from ..representation.reconstruct import decode as reconstruct_decode
+from ..core.normalizer import Normalizer
 
 __all__ = ["DEFAULT_MANIFOLD", "ManifoldModel", "encode", "decode", "sample", "project", "animate",
            "animate_and_encode", "animation_features", "animation_encoding", "flat",
@@ -74,6 +75,11 @@ class ManifoldModel:
             object.__setattr__(self, "info", Info(self.info))
         if not 0.0 <= float(self.drift_gain) <= 1.0:
             raise ValueError(f"drift_gain must be in [0, 1], got {self.drift_gain}")
+
+    @property
+    def feature_norm(self) -> Normalizer:
+        """The features' normalisation (``feature_mean``, ``feature_std``)."""
+        return Normalizer(self.feature_mean, self.feature_std)
 
     @property
     def num_joints(self) -> int:
@@ -181,7 +187,7 @@ def encode(model: ManifoldModel, x, h=None):
     """Raw features ``(..., T, 12·J)`` (and the hip, used only when the config says so) → the posterior
     ``(mu, logvar)``, each ``(..., *latent_shape(T))``."""
     x = flat(model, x)
-    f = (x.reshape(x.shape[:-1] + (model.num_joints, 12)) - model.feature_mean) / model.feature_std
+    f = model.feature_norm.normalize(x.reshape(x.shape[:-1] + (model.num_joints, 12)))
     f = f.reshape(x.shape)
     if h is None:
         h = jnp.zeros(x.shape[:-1] + (3,), f.dtype)
@@ -202,7 +208,7 @@ def decode(model: ManifoldModel, z, h):
     apply = lambda a, b: model.net.apply({"params": model.params}, a, b, method=Manifold.decode)  # noqa: E731
     y = _batched(apply, z, h / model.hip_std, core=(2, 2))
     J = model.num_joints
-    y = y.reshape(y.shape[:-1] + (J, 12)) * model.feature_std + model.feature_mean
+    y = model.feature_norm.denormalize(y.reshape(y.shape[:-1] + (J, 12)))
     return y.reshape(y.shape[:-2] + (12 * J,))
 
 

@@ -230,7 +230,7 @@ def _normalised(model: TransferModel, motion, role: str, frames: int | None = No
     if frames is not None and f.shape[0] != frames:
         raise ValueError(f"the {role} window has {f.shape[0]} frames, the content window {frames}: transfer takes "
                          "windows of one length (transfer_clip pairs clips of any lengths)")
-    return ((f - m.feature_mean) / m.feature_std)[None], (h / m.hip_std)[None]
+    return m.feature_norm.normalize(f)[None], (h / m.hip_std)[None]
 
 
 def transfer(model: TransferModel, content, style, contact=None, trajectory=None, *, style_weight=1.0,
@@ -284,7 +284,7 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         H = H + change
     y = decode_motion(model, z, H)[0]
     m = model.manifold
-    return Transferred(y * m.feature_std + m.feature_mean, H[0] * m.hip_std, z[0])
+    return Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])
 
 
 _transfer_jit = jax.jit(_transfer)

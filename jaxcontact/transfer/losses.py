@@ -235,7 +235,6 @@ def _foot_term(model: TransferModel, y, H, x_c, h_c):
 
     m = model.manifold
     feet = list(m.feet())
-    raw = lambda x: x * m.feature_std + m.feature_mean  # noqa: E731
-    out = mm.animate(m, raw(y), H * m.hip_std)[..., feet, :]
-    ref = mm.animate(m, raw(x_c), h_c * m.hip_std)[..., feet, 1]
+    out = mm.animate(m, m.feature_norm.denormalize(y), H * m.hip_std)[..., feet, :]
+    ref = mm.animate(m, m.feature_norm.denormalize(x_c), h_c * m.hip_std)[..., feet, 1]
     return foot_slide(out, ref)

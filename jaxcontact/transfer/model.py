@@ -48,6 +48,7 @@ __all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIA
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
 from ..core.rules import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS  # noqa: E402  (one home for the dials)
+from ..core.normalizer import Normalizer
 
 
 def skeleton_graph(skeleton, profile: str) -> GraphLevels:
@@ -139,6 +140,11 @@ class TransferModel:
                                    style_dial=self.style_dial if style is None else style)
 
     @property
+    def encoder_norm(self) -> Normalizer:
+        """The graph encoders' input normalisation (``encoder_mean``, ``encoder_std``)."""
+        return Normalizer(self.encoder_mean, self.encoder_std)
+
+    @property
     def skeleton(self):
         return self.manifold.skeleton
 
@@ -186,12 +192,12 @@ def hide_root(features):
 
 def _physical(model: TransferModel, x):
     m = model.manifold
-    return mm.per_joint(m, x) * m.feature_std + m.feature_mean
+    return m.feature_norm.denormalize(mm.per_joint(m, x))
 
 
 def encoder_input(model: TransferModel, x):
     """Manifold-normalised features (either layout) → the graph encoders' input ``(..., T, J, 12)``."""
-    return (hide_root(_physical(model, x)) - model.encoder_mean) / model.encoder_std
+    return model.encoder_norm.normalize(hide_root(_physical(model, x)))
 
 
 _hide_root_jit = jax.jit(hide_root)  # compiled once per shape
