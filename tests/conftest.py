@@ -47,7 +47,7 @@ def pytest_unconfigure(config):
 HEAVY_FIRST = ["cli/test_cli_transfer.py", "transfer/test_transfer.py", "test_readme.py", "cli/test_cli_models.py",
                "cli/test_cli_demo.py", "test_bundled_models.py", "transfer/test_dials.py", "manifold/test_manifold.py",
                "torch/test_parity.py", "torch/test_transfer_parity.py", "training/test_training.py",
-               "representation/test_reconstruct.py", "cli/test_cli_control.py", "control/test_feet.py"]
+               "representation/test_reconstruct.py", "cli/test_cli_control.py", "control/test_feet.py", "test_pipeline.py"]
 
 
 def _heavy_rank(item):

@@ -110,10 +110,16 @@ def cmd_transfer(args) -> int:
     from .skeleton import profile_of
 
     model, rules, skel = model_job(args, load)
-    motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
-                             weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
-                             rules=rules, model=model, lock_feet=args.lock_feet,
-                             realise_contacts=args.realise_contacts, **skel)
+    from .progress import StageProgress
+
+    bar = StageProgress(unit="step")  # the feet solve of --realise-contacts takes seconds
+    try:
+        motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
+                                 weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
+                                 rules=rules, model=model, lock_feet=args.lock_feet,
+                                 realise_contacts=args.realise_contacts, progress=bar, **skel)
+    finally:
+        bar.close()
     save_bvh(args.output, motion)
     written = encode_motion(motion, profile_of(motion, skel), source=str(args.output))
     stance = written.contacts.mean(axis=0)
