@@ -24,7 +24,11 @@ def bandai_folders():
 
 
 def run_dir(study: str, run: str) -> Path:
-    """``experiments/results/<study>/<run>/`` (created)."""
+    """``experiments/results/<study>/<run>/`` (created), or ``<study>/attempts/<run>/`` for a run archived there
+    (a recipe tried and not shipped)."""
+    archived = RESULTS / study / "attempts" / run
+    if archived.is_dir():
+        return archived
     d = RESULTS / study / run
     d.mkdir(parents=True, exist_ok=True)
     return d

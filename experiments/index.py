@@ -1,4 +1,5 @@
-"""Writes experiments/README.md: one row per run folder under experiments/results/<study>/<run>/, with its
+"""Writes experiments/README.md: one row per run folder under experiments/results/<study>/<run>/ (and, in a
+table of their own, the attempts archived under experiments/results/<study>/attempts/<run>/), with its
 recipe, steps, status (shipped, ablation, superseded, attempt, study, benchmark), headline held-out
 numbers and the command that produced it, read from the run's own files (run.json, result*.json,
 selection*.json).
@@ -96,7 +97,8 @@ def render() -> str:
         "",
         "Statuses: **shipped** (bundled in the package), **ablation** (a variant trained like a shipped run, for",
         "the paper's comparisons), **superseded** (an earlier recipe), **attempt** (a recipe change tried and not",
-        "shipped, with the reason in the study's notes), **study**/**benchmark** (no model).",
+        "shipped, with the reason in the study's notes; archived under `<study>/attempts/`), **study**/**benchmark**",
+        "(no model).",
         "",
         "Numbers on the manifold are contact precision/recall of prior samples against the clip that gave the",
         "hip, velocity-based reconstruction, and foot skating Fv against the data's own; k is the drift gain",
@@ -112,18 +114,27 @@ def render() -> str:
         notes = [p for p in (folder / "README.md", folder / "attempts.md") if p.exists()]
         if notes:
             lines += ["Notes: " + ", ".join(f"[`{p.relative_to(ROOT)}`]({p.relative_to(RESULTS.parent)})" for p in notes), ""]
-        lines += ["| run | status | recipe | steps | headline held-out numbers | command |", "|---|---|---|---|---|---|"]
-        rows = []
-        for run_dir in sorted(p for p in folder.iterdir() if p.is_dir()):
-            rec = _load(run_dir / "run.json") or {"status": "?", "recipe": ""}
-            res = _latest_result(run_dir)
-            cmd = rec.get("command") or (res or {}).get("command", "")
-            status = rec["status"] + (f" as `{rec['bundled_as']}`" if rec.get("bundled_as") else "")
-            rows.append((STATUS_ORDER.index(rec["status"]) if rec["status"] in STATUS_ORDER else 99, run_dir.name,
-                         f"| [`{run_dir.name}`](results/{study}/{run_dir.name}/) | {status} | {rec.get('recipe', '')} | "
-                         f"{steps_of(study, run_dir, res) if study in ('fdelta', 'manifold') else _steps(rec)} | "
-                         f"{headline(study, run_dir) or rec.get('headline', '')} | {'`' + cmd + '`' if cmd else ''} |"))
-        lines += [r[2] for r in sorted(rows)] + [""]
+        header = ["| run | status | recipe | steps | headline held-out numbers | command |", "|---|---|---|---|---|---|"]
+        archive = folder / "attempts"
+        for runs, title in (([p for p in folder.iterdir() if p.is_dir() and p != archive], None),
+                            (list(archive.iterdir()) if archive.is_dir() else [], "Attempts")):
+            if not runs:
+                continue
+            if title:  # archived: recipes tried and not shipped, each with its reason in the study's notes
+                lines += [f"{title} (archived in [`{archive.relative_to(ROOT)}/`]({archive.relative_to(RESULTS.parent)}/)): "
+                          "recipe changes tried and not shipped; the study's notes give each one's reason.", ""]
+            rows = []
+            for run_dir in sorted(p for p in runs if p.is_dir()):
+                rec = _load(run_dir / "run.json") or {"status": "?", "recipe": ""}
+                res = _latest_result(run_dir)
+                cmd = rec.get("command") or (res or {}).get("command", "")
+                status = rec["status"] + (f" as `{rec['bundled_as']}`" if rec.get("bundled_as") else "")
+                link = run_dir.relative_to(RESULTS.parent)
+                rows.append((STATUS_ORDER.index(rec["status"]) if rec["status"] in STATUS_ORDER else 99, run_dir.name,
+                             f"| [`{run_dir.name}`]({link}/) | {status} | {rec.get('recipe', '')} | "
+                             f"{steps_of(study, run_dir, res) if study in ('fdelta', 'manifold') else _steps(rec)} | "
+                             f"{headline(study, run_dir) or rec.get('headline', '')} | {'`' + cmd + '`' if cmd else ''} |"))
+            lines += header + [r[2] for r in sorted(rows)] + [""]
     return "\n".join(lines)
 
 

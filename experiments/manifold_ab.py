@@ -4,7 +4,7 @@
     python experiments/manifold_ab.py nodrop 300
 
 Prints the wall time and the last logged reconstruction losses. The 300-step comparison that set the
-`cpu` configuration's dropout to 0 is in experiments/results/manifold/sequence-cpu-dropout-ab/result.txt
+`cpu` configuration's dropout to 0 is in experiments/results/manifold/attempts/sequence-cpu-dropout-ab/result.txt
 ("sin" there was a sinusoidal positional encoding, since removed: it did not help).
 """
 

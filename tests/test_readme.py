@@ -107,3 +107,17 @@ def test_python_examples_run(page, tmp_path, monkeypatch, capsys):
         assert ns["out"][0].shape == (64, 21, 12) and ns["feats"].shape[0] == ns["content"].num_frames
     elif page == "docs/torch.md":
         assert ns["back"].config == ns["m"].config
+
+
+def test_every_result_path_the_pages_name_exists():
+    """Each ``experiments/results/...`` path written in the README, docs/, the results' notes and the models'
+    README is a file or folder of the project (a moved or renamed run would break the reader's trail)."""
+    pages = [ROOT / "README.md", ROOT / "jaxcontact" / "data" / "models" / "README.md",
+             *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "experiments" / "results").glob("*/*.md"))]
+    missing = []
+    for page in pages:
+        for path in re.findall(r"`(experiments/results/[^`\s]+)`", page.read_text()):
+            path = path.rstrip(".,;:)")
+            if not any(c in path for c in "<*{") and not (ROOT / path).exists():
+                missing.append(f"{page.relative_to(ROOT)}: {path}")
+    assert not missing, "\n".join(missing)
