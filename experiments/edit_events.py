@@ -43,6 +43,7 @@ def main():
     ap.add_argument("--clips", type=int, help="the first N walks of the split (default: all)")
     ap.add_argument("--edit", choices=tuple(EDITS), default="add-steps-1")
     ap.add_argument("--feet-steps", type=int)
+    ap.add_argument("--feet-lam", type=float, help="the path's weight in the feet objective (default: Eq. 6's λ)")
     args = ap.parse_args()
     m, f = jc.load_manifold(), jc.load_fdelta()
     srcs = walks(args.split)[: args.clips]
@@ -51,7 +52,7 @@ def main():
         motion = jc.load_bvh(src.path)
         t = time.perf_counter()
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
-                                  feet_steps=args.feet_steps, source=src.path)
+                                  feet_steps=args.feet_steps, feet_lam=args.feet_lam, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
@@ -76,12 +77,14 @@ def main():
     totals["time_lost_s_median"] = float(np.median([r["time_lost_s"] for r in per_clip]))
     totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
-    name = f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
+    name = (f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
+            + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
                    + (f" --clips {args.clips}" if args.clips else "") + f" --edit {args.edit}"
-                   + (f" --feet-steps {args.feet_steps}" if args.feet_steps is not None else ""),
+                   + (f" --feet-steps {args.feet_steps}" if args.feet_steps is not None else "")
+                   + (f" --feet-lam {args.feet_lam:g}" if args.feet_lam is not None else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",
                  "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)"},

@@ -531,7 +531,7 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
-                feet_steps: int | None = None, tolerance: int = EVENT_TOLERANCE,
+                feet_steps: int | None = None, feet_lam: float | None = None, tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
                 units=None) -> tuple[Motion, EditResult]:
@@ -555,6 +555,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps
             (default :data:`~jaxcontact.control.feet.FEET_STEPS`, or ``FEET_STEPS_PAUSED`` when the pattern
             removes a step and the walk pauses: :func:`jaxcontact.control.pause_frames`).
+        feet_lam: the path's weight λ in the feet objective (default
+            :data:`~jaxcontact.control.feet.FEET_PATH_WEIGHT`, chosen on validation walks; Eq. 6's is ``lam``).
         tolerance: frames within which a requested event counts as realised.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
@@ -586,6 +588,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
+    if feet_lam is not None:
+        check_number("feet_lam", feet_lam)
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -610,6 +614,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     # the paper's (start "input") edits the input's own hip
     pause = control.pause_frames(base, target) if start != "input" else np.zeros(len(target), bool)
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
+    if feet_lam is None:
+        from .control.feet import FEET_PATH_WEIGHT as feet_lam
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
@@ -629,7 +635,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         while int(state.steps) < feet_steps:
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
-            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_hat, state, lam, sigma,
+            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_hat, state, feet_lam, sigma,
                                              weight=weight, steps=n, smoothing=smoothing, mode=rules.mode)
         say("feet solve", feet_steps, feet_steps)
         h_hat, feats = ft.feet_result(model, fdelta, mus, h_hat, state, smoothing)

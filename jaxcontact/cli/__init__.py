@@ -350,6 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "written animation's own soft contact labels asked for it, over the hip and the latents "
                         "(a departure)")
     s.add_argument("--feet-steps", type=int, metavar="N", help="Adam steps of --objective feet (default: the library's)")
+    s.add_argument("--feet-lam", type=float, metavar="L", help="the path's weight in --objective feet (default: the library's)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
     s.add_argument("--mode", choices=MODES, help=MODE_HELP)

@@ -44,7 +44,7 @@ from ..representation.contacts import EPS_H, EPS_V
 from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, soft_min
 from .edit import change_basis, decode_latents, knots, window_latents
 
-__all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FeetState",
+__all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT", "FeetState",
            "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
            "feet_result"]
 
@@ -85,6 +85,10 @@ FEET_STEPS = 200  # Adam steps of the feet objective (chosen on validation walks
 FEET_STEPS_PAUSED = 400  # ... for an edit that pauses the walk (a removed step: 3 of 4 validation walks, 2 of 4 at 200)
 FEET_LEARNING_RATE = 0.1
 FEET_LATENT_WEIGHT = 1e-3  # ρ: the weight of ‖Δz‖² (Δz per window, in the latent's own units)
+# λ of the feet objective's path term (Eq. 6's is 1e-3): chosen on 8 validation walks, switched legs and two added
+# steps, among 1e-3, 1e-2, 0.1 (experiments/results/control/edit-events/val-*-feet-lam-*/): at 0.1 the legs switched
+# on 6 walks (4 at 1e-3), two steps were added on 6 (6), and the largest path error fell 15.6 → 10.5 cm and 12.8 → 7.3 cm
+FEET_PATH_WEIGHT = 0.1
 
 
 def _feet_loss(params, args):
