@@ -23,6 +23,16 @@ def bandai_folders():
     return data
 
 
+def clip_skating(clip) -> float:
+    """Fv of a clip's feet (cm a frame) on the floor its encoding found (``jaxcontact.metrics.foot_skating``)."""
+    import numpy as np
+
+    from jaxcontact.metrics import foot_skating
+
+    feet = list(clip.joint_index().feet)
+    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0]))
+
+
 def run_dir(study: str, run: str) -> Path:
     """``experiments/results/<study>/<run>/`` (created), or ``<study>/attempts/<run>/`` for a run archived there
     (a recipe tried and not shipped)."""

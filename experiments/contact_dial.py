@@ -22,8 +22,8 @@ import argparse
 import time
 
 import numpy as np
-from common import record_run, run_dir, write_json
-from visible_style import ground_path, skating, sources
+from common import clip_skating, record_run, run_dir, write_json
+from visible_style import ground_path, sources
 
 import jaxcontact as jc
 from jaxcontact.classifier import model as clf_model
@@ -81,7 +81,7 @@ def main():
             row["variants"][name] = {"precision_vs_contact": a.precision, "recall_vs_contact": a.recall,
                                      "precision_vs_content": b.precision, "recall_vs_content": b.recall,
                                      "path_mean_cm": float(d.mean()), "path_max_cm": float(d.max()),
-                                     "sa": bool(top == o.style), "fv_ratio": skating(w) / max(skating(c), 1e-9),
+                                     "sa": bool(top == o.style), "fv_ratio": clip_skating(w) / max(clip_skating(c), 1e-9),
                                      "seconds": round(time.perf_counter() - t, 1)}
         rows.append(row)
         print(f"{row['contact']:<34} onto {row['content']:<32} " + "  ".join(

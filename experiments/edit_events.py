@@ -18,23 +18,17 @@ import functools
 import time
 
 import numpy as np
-from common import RESULTS, write_json
+from common import RESULTS, clip_skating, write_json
 from control import walks
 
 import jaxcontact as jc
 from jaxcontact import control
-from jaxcontact.metrics import foot_skating
 from jaxcontact.pipeline import edit_motion, model_clip
 from jaxcontact.representation.clip import encode_motion
 
 EDITS = {"add-steps-1": functools.partial(control.add_steps, n=1), "add-steps-2": functools.partial(control.add_steps, n=2),
          "remove-steps-1": functools.partial(control.remove_steps, n=1), "switch-legs": control.switch_legs}
 ROWS = ("no_edit", "shifted_start", "eq6", "feet")
-
-
-def fv(clip) -> float:
-    feet = list(clip.joint_index().feet)
-    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0]))
 
 
 def main():
@@ -58,7 +52,7 @@ def main():
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
                "seconds": round(seconds, 1), "path_max_cm": res.path_max_cm, "path_mean_cm": res.path_mean_cm,
                "route_max_cm": res.route_max_cm, "time_lost_s": res.time_lost_s,
-               "fv_written": fv(written), "fv_input": fv(model_clip(motion, m, src.path)),
+               "fv_written": clip_skating(written), "fv_input": clip_skating(model_clip(motion, m, src.path)),
                "feet": {"realised": res.realised, "events_realised": res.events_realised,
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
                **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},

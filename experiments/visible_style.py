@@ -36,7 +36,7 @@ import argparse
 import time
 
 import numpy as np
-from common import bandai_folders, record_run, run_dir, write_json
+from common import bandai_folders, clip_skating, record_run, run_dir, write_json
 
 import jaxcontact as jc
 from jaxcontact import datasets as D
@@ -46,7 +46,7 @@ from jaxcontact.core.checks import json_safe
 from jaxcontact.evaluation import style as vs
 from jaxcontact.manifold import project_clip
 from jaxcontact.manifold.clips import decoded_motion
-from jaxcontact.metrics import contact_precision_recall, foot_skating
+from jaxcontact.metrics import contact_precision_recall
 from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
 
@@ -63,13 +63,6 @@ def sources(split, manifold):
     ds = ds.with_validation(val["fraction"], val["seed"])
     ids = ds.clip_ids(split) if split != "fit" else np.concatenate([ds.clip_ids("train"), ds.clip_ids("val")])
     return [ds.sources[i] for i in ids if ds.sources[i].content == "walk" and ds.sources[i].take.startswith("dataset-2")]
-
-
-def skating(clip):
-    """Fv of a clip's feet (cm a frame, on its floor)."""
-    feet = list(clip.joint_index().feet)
-    p = np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0])
-    return foot_skating(p)
 
 
 def ground_path(clip):
@@ -138,11 +131,12 @@ def main():
     pairs = []
     paper = jc.InferenceRules.paper()
     own = model_rules(tm)
+    contents = {n.path: jc.load_bvh(n.path) for n in normals}
     for label in axes.labels:
         for s in held.get(label, [])[: args.takes]:
             smotion, sclip = jc.load_bvh(s.path), clips[s.path]
             for n in normals:
-                cmotion, cclip = jc.load_bvh(n.path), clips[n.path]
+                cmotion, cclip = contents[n.path], clips[n.path]
                 t = time.perf_counter()
                 L = min(cclip.num_frames, sclip.num_frames)
                 written = {}
@@ -174,12 +168,14 @@ def main():
                     if v not in ("generator z, style hip", "projection of the style take"):  # the content's path
                         cc = contact_precision_recall([w.contacts], [cclip.contacts[: w.num_frames]])
                         r["contact_precision"], r["contact_recall"] = cc.precision, cc.recall
-                        r["foot_skating_ratio"] = skating(w) / max(skating(cclip), 1e-9)
+                        r["foot_skating_ratio"] = clip_skating(w) / max(clip_skating(cclip), 1e-9)
                         d = np.linalg.norm(ground_path(w) - ground_path(cclip)[: w.num_frames], axis=-1)
                         r["path_mean_cm"], r["path_end_cm"] = float(d.mean()), float(d[-1])
                         r["content_distance_cm"] = float(np.linalg.norm(np.diff(ground_path(cclip), axis=0), axis=-1).sum())
                     row["variants"][v] = r
                 pairs.append(row)
+                if n is normals[0]:
+                    first = written  # the film strip's outputs
                 print(f"{label:<10} {row['style']:<34} onto {row['content']:<30} "
                       + " ".join(f"{v.split(',')[0][:8]} {row['variants'][v]['shift']:+.2f}" for v in VARIANTS)
                       + f"  ({time.perf_counter() - t:.1f} s)", flush=True)
@@ -187,13 +183,11 @@ def main():
                 from jaxcontact.render.animation import figure_of_clip, render_strip
 
                 n = normals[0]
-                cm, sm = jc.load_bvh(n.path), jc.load_bvh(s.path)
                 figs = [figure_of_clip(clips[n.path], name=f"content: {n.path.split('/')[-1]}"),
                         figure_of_clip(clips[s.path], name=f"style: {s.path.split('/')[-1]}"),
-                        figure_of_clip(enc(jc.transfer_motion(cm, sm, model=tm)), name="output (bundled, style dial 1)"),
-                        figure_of_clip(enc(jc.transfer_motion(cm, sm, model=tm, rules=own.replace(
-                            **DEPARTURES["bundled, style gait"]))),
-                            name="output (bundled with the style gait dial, a departure; style dial 1)")]
+                        figure_of_clip(first["bundled"], name="output (bundled, style dial 1)"),
+                        figure_of_clip(first["bundled, style gait"],
+                                       name="output (bundled with the style gait dial, a departure; style dial 1)")]
                 render_strip(out_dir / f"strip_{label}.png", figs)
 
     table = {}

@@ -145,6 +145,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         clips[key] = encode_motion(motion, m.profile, source=name)
     label_of = {key: clf.labels.index(key) for key in STYLES if key in clf.labels}
     axes = style_axes.load_axes()
+    content_style = style_axes.descriptor(clips["content"].features)  # what each output's visible style starts from
     label_of["content"] = clf.labels.index("normal")
 
     def style_prob(feats, key):
@@ -186,8 +187,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                    "classified as": top}
             if style_key in axes.labels:  # how much of the style shows, beside whether it is recognised
                 res[f"visible style (towards {style_key}; a real take 1)"] = round(style_axes.shift(
-                    axes, style_key, style_axes.descriptor(clip.features),
-                    style_axes.descriptor(clips["content"].features)), 2)
+                    axes, style_key, style_axes.descriptor(clip.features), content_style), 2)
             return res
         return fn
 

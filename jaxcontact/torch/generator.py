@@ -375,7 +375,7 @@ class Transfer(nn.Module):
             self.register_buffer(name, _buffer(a))
         # the gait fits are numpy constants: torch.compile calls them outside its graph (imported here, not
         # with the module: torch.compiler.disable loads torch._dynamo)
-        self._gait_fits = torch.compiler.disable(_gait_fits) if "timing" in (contact_dial,) or style_dial == "gait" else None
+        self._gait_fits = torch.compiler.disable(_gait_fits) if contact_dial == "timing" or style_dial == "gait" else None
 
     def _normalised(self, motion, role: str, frames: int | None = None):
         f, h = motion
@@ -408,36 +408,37 @@ class Transfer(nn.Module):
 
         return torch.sigmoid(self.fdelta.logits(H * self.hip_std) * SURROGATE_SLOPE)
 
-    def _in_step(self, H0, hk, fast0, fastk, w, gait_change):
-        """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""
+    def _registered_phases(self, H0, hk):
+        """The two hips' gait phases, the second moved by whole cycles towards the first, whether each window can
+        be re-timed and each phase's extent ``(2, B)`` (:func:`jaxcontact.transfer.api._registered_phases`)."""
         from ..transfer.api import TIMING_MIN_AMPLITUDE
 
         (p0, a0), (pk, ak) = (gait_phase(self._contact_probability(h).detach(), self._gait_fits) for h in (H0, hk))
         two_pi = 2 * math.pi
         pk = pk - two_pi * torch.round((pk - p0).mean(-1, keepdim=True) / two_pi)
+        spans = torch.stack([p0[:, -1] - p0[:, 0], pk[:, -1] - pk[:, 0]])
+        ok = (torch.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans.min(0).values >= two_pi)
+        return p0, pk, ok, spans
+
+    def _in_step(self, H0, hk, fast0, fastk, w, gait_change):
+        """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""
+        p0, pk, ok, _ = self._registered_phases(H0, hk)
         w2 = self._weight(w, p0)
         target = (1.0 - w2) * p0 + w2 * pk
         w3 = self._weight(w, fast0)
         blend = (1.0 - w3) * retime(fast0, p0, target) + w3 * retime(fastk, pk, target)
-        spans = torch.minimum(p0[:, -1] - p0[:, 0], pk[:, -1] - pk[:, 0])
-        ok = (torch.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
         return torch.where(ok[:, None, None], blend - fast0, gait_change)
 
     def _style_gait(self, H0, hs, w):
         """The ``"gait"`` style dial's change to H₀ (:func:`jaxcontact.transfer.api._style_gait`)."""
-        from ..transfer.api import STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_AMPLITUDE
+        from ..transfer.api import STYLE_GAIT_MAX_CADENCE_RATIO
 
         n = self.slow_frames
         fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
-        (p0, a0), (ps, a_s) = (gait_phase(self._contact_probability(h).detach(), self._gait_fits) for h in (H0, hs))
-        two_pi = 2 * math.pi
-        ps = ps - two_pi * torch.round((ps - p0).mean(-1, keepdim=True) / two_pi)
+        p0, ps, ok, spans = self._registered_phases(H0, hs)
         change = self._weight(w, fast0) * (retime(fasts, ps, p0) - fast0)
         change = change - slow_part(change, n)
-        spans = torch.minimum(p0[:, -1] - p0[:, 0], ps[:, -1] - ps[:, 0])
-        ok = (torch.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
-        rate0, rate_s = p0[:, -1] - p0[:, 0], ps[:, -1] - ps[:, 0]
-        ok = ok & (torch.maximum(rate0, rate_s) <= STYLE_GAIT_MAX_CADENCE_RATIO * torch.minimum(rate0, rate_s))
+        ok = ok & (spans.max(0).values <= STYLE_GAIT_MAX_CADENCE_RATIO * spans.min(0).values)
         return torch.where(ok[:, None, None], change, torch.zeros_like(change))
 
     def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,

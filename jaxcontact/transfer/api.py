@@ -174,6 +174,20 @@ def retime(signal, phase, target):
 TIMING_MIN_AMPLITUDE = 0.3  # gait_phase's amplitude below which a window has no gait to re-time
 
 
+def _registered_phases(model: TransferModel, H0, hk):
+    """The gait phases of two normalised hips ``(B, T, 3)`` from f_δ's contacts (no gradient through them),
+    the second moved by whole cycles to lie within half a cycle of the first on average, and whether a window
+    can be re-timed: both show a gait (:data:`TIMING_MIN_AMPLITUDE`) spanning a cycle or more. Returns
+    ``(p0, pk, ok, spans)``, ``spans`` each phase's extent ``(2, B)``."""
+    std = jnp.asarray(model.manifold.hip_std)
+    (p0, a0), (pk, ak) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hk)]
+    two_pi = 2 * jnp.pi
+    pk = pk - two_pi * jnp.round((pk - p0).mean(-1, keepdims=True) / two_pi)
+    spans = jnp.stack([p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0]])
+    ok = (jnp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans.min(0) >= two_pi)
+    return p0, pk, ok, spans
+
+
 def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
     """The ``"timing"`` contact dial's change to H₀: the gaits ``fast0`` of H₀ and ``fastk`` of the contact
     motion (what their moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the contact
@@ -181,14 +195,9 @@ def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
     (1 − w)·H₀'s + w·the contact motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at
     w = 1. Windows where either has no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than
     a cycle keep ``gait_change``, the ``"gait"`` rule's."""
-    std = jnp.asarray(model.manifold.hip_std)
-    (p0, a0), (pk, ak) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hk)]
-    two_pi = 2 * jnp.pi
-    pk = pk - two_pi * jnp.round((pk - p0).mean(-1, keepdims=True) / two_pi)
+    p0, pk, ok, _ = _registered_phases(model, H0, hk)
     target = (1.0 - w) * p0 + w * pk
     blend = (1.0 - w) * jax.vmap(retime)(fast0, p0, target) + w * jax.vmap(retime)(fastk, pk, target)
-    spans = jnp.minimum(p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0])
-    ok = (jnp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
     return jnp.where(ok[..., None, None], blend - fast0, gait_change)
 
 
@@ -198,20 +207,14 @@ STYLE_GAIT_MAX_CADENCE_RATIO = 1.25  # the "gait" style dial re-times only gaits
 def _style_gait(model: TransferModel, H0, hs, w):
     """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait re-timed
     into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so that it
-    adds no path; 0 where either hip has no gait to re-time."""
-    std = jnp.asarray(model.manifold.hip_std)
+    adds no path; 0 where either hip has no gait to re-time or the two cadences differ too much."""
     n = model.slow_frames
     fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
-    (p0, a0), (ps, a_s) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hs)]
-    two_pi = 2 * jnp.pi
-    ps = ps - two_pi * jnp.round((ps - p0).mean(-1, keepdims=True) / two_pi)
+    p0, ps, ok, spans = _registered_phases(model, H0, hs)
     change = w * (jax.vmap(retime)(fasts, ps, p0) - fast0)
     change = change - slow_part(change, n)
-    spans = jnp.minimum(p0[..., -1] - p0[..., 0], ps[..., -1] - ps[..., 0])
-    ok = (jnp.minimum(a0, a_s) > TIMING_MIN_AMPLITUDE) & (spans >= two_pi)
     # one gait onto another of a different cadence (a walk's onto a run) is not a style: left as it is
-    rate0, rate_s = (p[..., -1] - p[..., 0] for p in (p0, ps))
-    ok = ok & (jnp.maximum(rate0, rate_s) <= STYLE_GAIT_MAX_CADENCE_RATIO * jnp.minimum(rate0, rate_s))
+    ok = ok & (spans.max(0) <= STYLE_GAIT_MAX_CADENCE_RATIO * spans.min(0))
     return jnp.where(ok[..., None, None], change, 0.0)
 
 
