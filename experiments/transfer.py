@@ -664,7 +664,7 @@ def cmd_recard(args):
     meta["info"].update(held)
     for which in ("trajectory", "contact"):  # the dials the card's numbers were measured with
         if getattr(args, f"{which}_dial") is not None:
-            meta[f"{which}_dial"], meta["slow_frames"] = getattr(args, f"{which}_dial"), 31
+            meta["settings"]["rules"].update({f"{which}_dial": getattr(args, f"{which}_dial"), "slow_frames": 31})
     atomic_write(bundled, json.dumps(meta).encode())
     record_reference()
 

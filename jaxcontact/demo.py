@@ -107,7 +107,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
-    from .io.storage import bundle_metadata
+    from .io.bundles import read_model
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
@@ -122,8 +122,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     m, fd = model.manifold, model.fdelta
     # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
     # (the same network, at the gain its own file records: read from that file's metadata, not loaded again)
-    named = bundle_metadata(transfer.DEFAULT_TRANSFER)["manifold_file"]
-    own_gain = float(bundle_metadata(transfer.DEFAULT_TRANSFER.parent / named).get("drift_gain", 0.0))
+    named = read_model(transfer.DEFAULT_TRANSFER, "transfer").setting("manifold_file")
+    own_gain = float(read_model(transfer.DEFAULT_TRANSFER.parent / named, "manifold").setting("rules")["drift_gain"])
     m_own = dataclasses.replace(m, drift_gain=own_gain)
     clf = clf_mod.load()
     frames = int(round(seconds * 30))

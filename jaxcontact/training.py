@@ -26,6 +26,8 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from .core.checks import check_count
+from .core.train_config import LR_SCHEDULES, TrainConfig
+from .io.checkpoints import Checkpoints, restore_params, workdir_config
 from .io.storage import write_json_atomic
 
 __all__ = [
@@ -48,57 +50,6 @@ class NonFiniteLossError(FloatingPointError):
     """Raised when a step produced a non-finite loss; the last good checkpoint is kept."""
 
 
-@dataclasses.dataclass(frozen=True)
-class TrainConfig:
-    """Optimisation and bookkeeping settings (saved with every checkpoint).
-
-    The learning rate rises linearly from 0 over ``warmup_steps``, then is ``constant`` or follows a
-    half ``cosine`` from ``learning_rate`` down to ``final_lr_fraction · learning_rate`` at step
-    ``decay_steps`` (default: ``steps``; held there after it).
-    """
-
-    steps: int = 10000
-    batch_size: int = 256
-    learning_rate: float = 1e-4
-    weight_decay: float = 1e-2
-    warmup_steps: int = 0
-    clip_norm: float | None = None
-    seed: int = 0
-    checkpoint_every: int = 1000
-    keep_checkpoints: int = 3
-    log_every: int = 50
-    lr_schedule: str = "constant"
-    final_lr_fraction: float = 0.0
-    decay_steps: int | None = None
-
-    def __post_init__(self):
-        for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every"):
-            check_count(f"TrainConfig.{name}", getattr(self, name))
-        check_count("TrainConfig.warmup_steps", self.warmup_steps, 0)
-        check_count("TrainConfig.decay_steps", self.decay_steps, none_ok=True)
-        if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
-            raise ValueError(f"TrainConfig.learning_rate must be a positive number, got {self.learning_rate!r}")
-        if not (np.isfinite(self.weight_decay) and self.weight_decay >= 0):
-            raise ValueError(f"TrainConfig.weight_decay must be a number of at least 0, got {self.weight_decay!r}")
-        if self.clip_norm is not None and not (np.isfinite(self.clip_norm) and self.clip_norm > 0):
-            raise ValueError(f"TrainConfig.clip_norm must be None or a positive number, got {self.clip_norm!r}")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ValueError(f"TrainConfig.lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
-        if not 0.0 <= self.final_lr_fraction <= 1.0:
-            raise ValueError(f"TrainConfig.final_lr_fraction must lie in [0, 1], got {self.final_lr_fraction}")
-        if self.lr_schedule == "cosine" and self.schedule_horizon <= self.warmup_steps:
-            raise ValueError(
-                f"TrainConfig: the cosine decay ends at step {self.schedule_horizon}, which is not after the "
-                f"{self.warmup_steps} warm-up steps"
-            )
-
-    @property
-    def schedule_horizon(self) -> int:
-        """The step at which a decaying learning rate reaches its final value."""
-        return self.steps if self.decay_steps is None else self.decay_steps
-
-
-LR_SCHEDULES = ("constant", "cosine")
 
 
 @flax.struct.dataclass
@@ -215,8 +166,6 @@ def fit(
         frozen: a pytree passed to ``loss_fn`` as its fourth argument (replicated, not trained, not
             checkpointed), e.g. pretrained models the loss goes through; None: ``loss_fn`` takes three.
     """
-    import orbax.checkpoint as ocp
-
     workdir = Path(workdir).absolute()
     tx = make_optimizer(config)
     mesh = data_mesh()
@@ -232,21 +181,18 @@ def fit(
     state = jax.device_put(state, replicated)
     full_config = {"train": dataclasses.asdict(config), **run_config}
 
-    options = ocp.CheckpointManagerOptions(
-        max_to_keep=config.keep_checkpoints, save_interval_steps=1, create=True, enable_async_checkpointing=False,
-        cleanup_tmp_directories=True,
-    )
-    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=options)
+    mngr = Checkpoints(workdir, keep=config.keep_checkpoints)
     metrics_path = workdir / "metrics.jsonl"
     latest = mngr.latest_step()
+    if (latest is not None) != bool(resume):
+        mngr.close()
     if latest is not None and not resume:
         raise FileExistsError(f"{workdir} already has checkpoints (latest step {latest}); pass resume to continue")
     if resume:
         if latest is None:
             raise FileNotFoundError(f"no checkpoint to resume from in {workdir / 'checkpoints'}")
         _check_resumable(TrainConfig(**json.loads((workdir / "config.json").read_text())["train"]), config, workdir)
-        abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, state)
-        state = mngr.restore(latest, args=ocp.args.StandardRestore(abstract))
+        state = mngr.restore(latest, like=state)
         state = jax.device_put(state, replicated)
         _truncate_metrics(metrics_path, int(state.step))
     write_json_atomic(workdir / "config.json", full_config)
@@ -272,8 +218,8 @@ def fit(
             )
             state, m = step_fn(state, batch, rng, *extra)
             if not bool(m["finite"]):
-                mngr.wait_until_finished()
                 good = mngr.latest_step()
+                mngr.close()
                 raise NonFiniteLossError(
                     f"non-finite loss or gradient at step {step} (loss {float(m['loss'])}); training stopped. "
                     f"The last good checkpoint is step {good} in {workdir / 'checkpoints'}."
@@ -286,8 +232,7 @@ def fit(
                 if callback:
                     callback(done, metrics)
             if done % config.checkpoint_every == 0 or done == end:
-                mngr.save(done, args=ocp.args.StandardSave(state))
-    mngr.wait_until_finished()
+                mngr.save(done, state)
     mngr.close()
     if metrics:
         metrics["compiled_step_variants"] = int(step_fn._cache_size())
@@ -315,57 +260,3 @@ def _truncate_metrics(path: Path, step: int) -> None:
         return
     keep = [ln for ln in path.read_text().splitlines() if ln.strip() and json.loads(ln).get("step", 0) <= step]
     path.write_text("".join(ln + "\n" for ln in keep))
-
-
-def workdir_config(workdir, model: str | None = None) -> dict:
-    """The ``config.json`` a training run saved in ``workdir`` (everything needed to rebuild its model);
-    with ``model``, an error unless the run trained that model (``contact_net``, ``manifold``, ...)."""
-    path = Path(workdir) / "config.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"{workdir}: not a training workdir (no config.json) and not a .msgpack file")
-    meta = json.loads(path.read_text())
-    if model is not None:
-        from .io.storage import expect_model
-
-        expect_model(meta, workdir, model)
-    return meta
-
-
-def restore_params(workdir, template_params, step=None):
-    """The parameters of the latest checkpoint in ``workdir`` (or of ``step``), with ``template_params``
-    (arrays or ``jax.ShapeDtypeStruct``) for structure and dtypes."""
-    import orbax.checkpoint as ocp
-
-    workdir = Path(workdir).absolute()
-    # one manager for the metadata and the partial restore (PyTree is the format the standard handler writes)
-    mngr = ocp.CheckpointManager(workdir / "checkpoints", options=ocp.CheckpointManagerOptions(create=False),
-                                 item_handlers=ocp.PyTreeCheckpointHandler())
-    if step is None:
-        step = mngr.latest_step()
-        if step is None:
-            mngr.close()
-            raise FileNotFoundError(f"no checkpoint in {workdir / 'checkpoints'}")
-    elif step not in mngr.all_steps():
-        kept = sorted(mngr.all_steps())
-        mngr.close()
-        raise FileNotFoundError(f"no checkpoint of step {step} in {workdir / 'checkpoints'} (kept: {kept})")
-    # the checkpoint's own parameter tree, from its metadata, must be the template's
-    tree = mngr.item_metadata(step).tree.get("params", {})
-    got = {jax.tree_util.keystr(k): tuple(m.shape) for k, m in jax.tree_util.tree_leaves_with_path(tree)}
-    want = {jax.tree_util.keystr(k): tuple(np.shape(t)) for k, t in jax.tree_util.tree_leaves_with_path(template_params)}
-    if got != want:
-        mngr.close()
-        bad = sorted(set(want) ^ set(got)) or [k for k in want if want[k] != got[k]]
-        raise ValueError(f"the checkpoint of step {step} in {workdir / 'checkpoints'} does not hold this model's "
-                         f"parameters ({len(bad)} differ; first params{bad[0]}: this model's {want.get(bad[0])}, "
-                         f"the checkpoint's {got.get(bad[0])})")
-    # then the parameters alone, not the optimiser's state beside them (for the tiny generator's checkpoint
-    # 191 of its 576 arrays)
-    item = {"params": jax.tree_util.tree_map(lambda t: jax.ShapeDtypeStruct(np.shape(t), t.dtype), template_params)}
-    restore_args = jax.tree_util.tree_map(lambda _: ocp.RestoreArgs(restore_type=np.ndarray), item)
-    try:
-        restored = mngr.restore(step, args=ocp.args.PyTreeRestore(item=item, restore_args=restore_args, partial_restore=True))
-    finally:
-        mngr.close()
-    params = restored["params"]
-    return jax.tree_util.tree_map(lambda t, v: np.asarray(v, dtype=t.dtype), template_params, params), step

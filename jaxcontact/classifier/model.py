@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core.batching import pad_frames, window_starts
 from ..core.pytree import Info, bundle
-from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle
+from ..io.bundles import read_model, write_model
 from ..nn.classifier import ClassifierConfig, StyleNet
 from ..transfer.model import hide_root
 from ..core.normalizer import Normalizer
@@ -49,12 +49,10 @@ class StyleClassifier:
         return Normalizer(self.feature_mean, self.feature_std)
 
     def save(self, path) -> None:
-        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
-        meta = {"model": "style_classifier", "model_config": dataclasses.asdict(self.config),
-                "feature_mean": np.asarray(self.feature_mean).tolist(),
-                "feature_std": np.asarray(self.feature_std).tolist(), "labels": list(self.labels),
-                "window": self.window, "info": self.info.to_dict()}
-        save_bundle(path, params, meta, indent=None)
+        """``path`` (.msgpack parameters) and ``path.json`` (configuration, statistics, labels, window, card)."""
+        write_model(path, "style_classifier", self.params, config=self.config,
+                    arrays={"feature_mean": self.feature_mean, "feature_std": self.feature_std},
+                    settings={"labels": list(self.labels), "window": self.window}, info=self.info)
 
 
 def classifier_input(model: StyleClassifier, features):
@@ -129,24 +127,9 @@ def init_params(cfg: ClassifierConfig, joints: int, frames: int, rng=None):
 
 def load(path=None, step=None) -> StyleClassifier:
     """A training workdir (latest checkpoint or ``step``), a ``.msgpack`` file, or the bundled default."""
-    from ..training import restore_params, workdir_config
-
-    path = Path(path) if path is not None else DEFAULT_CLASSIFIER
-    if path.is_dir():
-        meta = workdir_config(path, "style_classifier")
-        cfg = ClassifierConfig(**meta["model_config"])
-        J = len(meta["feature_mean"])
-        tmpl = jax.eval_shape(lambda: init_params(cfg, J, meta["window"]))
-        params, step = restore_params(path, tmpl, step)
-        info = {"step": step, "workdir": str(path)}
-    else:
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no style classifier here (a training workdir or a .msgpack file)")
-        meta = bundle_metadata(path)
-        expect_model(meta, path, "style_classifier")
-        cfg = ClassifierConfig(**meta["model_config"])
-        J = len(meta["feature_mean"])
-        params, _ = load_bundle(path, jax.eval_shape(lambda: init_params(cfg, J, meta["window"])))
-        info = meta.get("info", {})
-    return StyleClassifier(cfg, params, np.asarray(meta["feature_mean"], np.float32),
-                           np.asarray(meta["feature_std"], np.float32), tuple(meta["labels"]), meta["window"], info)
+    stored = read_model(DEFAULT_CLASSIFIER if path is None else path, "style_classifier", step)
+    cfg = ClassifierConfig(**stored.config)
+    mean, window = stored.array("feature_mean"), stored.setting("window")
+    params, step = stored.params(jax.eval_shape(lambda: init_params(cfg, len(mean), window)))
+    info = stored.info if step is None else {"step": step, "workdir": str(stored.path)}
+    return StyleClassifier(cfg, params, mean, stored.array("feature_std"), tuple(stored.setting("labels")), window, info)

@@ -93,9 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--every", type=int, default=2, metavar="K", help="GIF: draw every K-th frame (default 2)")
     s.set_defaults(func=_lazy("demo", "cmd_demo"))
 
-    s = sub.add_parser("info", help="describe a BVH file (joints, channels, frames, fps)")
-    s.add_argument("file", help="a .bvh or .bvh.gz file")
-    s.add_argument("--json", action="store_true", help="print JSON (keys: frames, fps, joints, ...)")
+    s = sub.add_parser("info", help="describe a BVH file (joints, channels, frames, fps) or a model (.msgpack or "
+                                    "training workdir: kind, configuration, rules, model card)")
+    s.add_argument("file", help="a .bvh or .bvh.gz file, a model's .msgpack, or a training workdir")
+    s.add_argument("--json", action="store_true", help="print JSON (a BVH's keys: frames, fps, joints, ...; a model's: "
+                                                       "kind, version, model_config, arrays, settings, info)")
     s.set_defaults(func=_lazy("motion", "cmd_info"))
 
     s = sub.add_parser("skeleton", help="which joint of a BVH file is which body part, and its length unit")

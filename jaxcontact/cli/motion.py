@@ -1,5 +1,6 @@
-"""Commands on one motion file: ``info``, ``contacts`` and ``reconstruct``. Labels and representations
-only: none of these imports Flax, Optax or Orbax (``contacts --predict`` loads f_δ on demand)."""
+"""Commands on one motion file: ``info``, ``contacts`` and ``reconstruct`` (``info`` also describes a model
+file or workdir). Labels and representations only: none of these imports Optax or Orbax (``contacts
+--predict`` loads f_δ on demand)."""
 
 from __future__ import annotations
 
@@ -38,7 +39,31 @@ def motion_info(path: str) -> dict:
     }
 
 
+def cmd_model_info(path: Path, as_json: bool) -> int:
+    """``info`` on a model file or training workdir: what it holds, without loading its weights."""
+    from ..io.bundles import describe_model
+
+    d = describe_model(path)
+    if as_json:
+        print(json.dumps(d, indent=2, allow_nan=False))
+        return 0
+    print(f"{d['path']}: {d['description']} ({d['kind']}; metadata version {d['version']}, {d['dtype']} parameters)")
+    print("  configuration  " + ", ".join(f"{k}={v}" for k, v in d["model_config"].items()))
+    if d["arrays"]:
+        print("  statistics     " + ", ".join(f"{k} {tuple(v)}" for k, v in d["arrays"].items()))
+    for k, v in d["settings"].items():
+        print(f"  {k:<14} {json.dumps(v) if isinstance(v, (dict, list)) else v}")
+    card = d["info"]
+    for k in ("licence", "license", "trained_on", "command", "step", "workdir"):
+        if k in card:
+            print(f"  {k:<14} {card[k]}")
+    return 0
+
+
 def cmd_info(args) -> int:
+    path = Path(args.file)
+    if path.suffix == ".msgpack" or path.is_dir():
+        return cmd_model_info(path, args.json)
     info = motion_info(args.file)
     if args.json:
         print(json.dumps(info, indent=2))

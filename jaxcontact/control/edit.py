@@ -22,7 +22,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optax
 import optimistix as optx
 
 from ..core.batching import crossfade_ramp, window_starts
@@ -66,7 +65,9 @@ def _solver(name: str, rtol: float, atol: float):
         return optx.GaussNewton(rtol=rtol, atol=atol)
     if name == "bfgs":
         return optx.BFGS(rtol=rtol, atol=atol)
-    if name == "adam":
+    if name == "adam":  # optax only for this solver: the hip controls and the Eq. 6 solve do without it
+        import optax
+
         return optx.OptaxMinimiser(optax.adam(1e-2), rtol=rtol, atol=atol)
     raise ValueError(f"solver must be one of {SOLVERS}, got {name!r}")
 

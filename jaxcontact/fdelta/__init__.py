@@ -10,7 +10,18 @@ train and score it.
 from .configs import CONFIGS, ContactTrainConfig
 from .evaluate import clip_arrays, evaluate_contact
 from .model import DEFAULT_MODEL, ContactModel, hard_probability, load, logits, predict, probability
-from .train import contact_loss, train_contact
 
 __all__ = ["CONFIGS", "ContactModel", "ContactTrainConfig", "DEFAULT_MODEL", "clip_arrays", "contact_loss",
            "evaluate_contact", "hard_probability", "load", "logits", "predict", "probability", "train_contact"]
+
+# the training side is imported when first asked for: loading and running a model never imports the trainer
+# (optax, orbax)
+_LAZY = {"contact_loss": ".train", "train_contact": ".train"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

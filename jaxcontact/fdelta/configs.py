@@ -12,7 +12,7 @@ import dataclasses
 
 from ..datasets import DatasetConfig
 from ..nn.contact_net import ContactNetConfig
-from ..training import TrainConfig
+from ..core.train_config import TrainConfig
 
 __all__ = ["ContactTrainConfig", "CONFIGS"]
 

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.pytree import Info, bundle
-from ..io.storage import load_bundle, save_bundle
+from ..io.bundles import read_model, write_model
 from ..nn.contact_net import ContactNet, ContactNetConfig, hard_sigmoid, smooth_sigmoid
 
 __all__ = ["ContactModel", "DEFAULT_MODEL", "logits", "hard_probability", "probability", "predict", "load",
@@ -62,9 +62,8 @@ class ContactModel:
 
     def save(self, path) -> None:
         """Write ``path`` (.msgpack parameters) and ``path.json`` (config, hip std, info), atomically."""
-        meta = {"model": "contact_net", "config": dataclasses.asdict(self.config),
-                "hip_std": np.asarray(self.hip_std).tolist(), "info": self.info.to_dict()}
-        save_bundle(path, self.params, meta)
+        write_model(path, "contact_net", self.params, config=self.config, arrays={"hip_std": self.hip_std},
+                    info=self.info)
 
 
 # logits, hard_probability, probability and predict compile themselves (one program per shape; inlined under an
@@ -118,23 +117,8 @@ def param_template(cfg: ContactNetConfig):
 def load(path=None) -> ContactModel:
     """A trained f_δ: a training workdir (its latest checkpoint), a bundled ``.msgpack`` file, or the
     package's default (trained on Bandai-Namco, CC BY-NC 4.0) when ``path`` is None."""
-    from ..training import restore_params, workdir_config
-
-    path = Path(path) if path is not None else DEFAULT_MODEL
-    if path.is_dir():
-        meta = workdir_config(path, "contact_net")
-        cfg = config_from_json(meta["model_config"])
-        params, step = restore_params(path, param_template(cfg))
-        return ContactModel(cfg, params, np.asarray(meta["hip_std"], np.float32),
-                            {"profile": meta.get("profile"), "step": step, "workdir": str(path)})
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no f_δ model here (a training workdir or a .msgpack file)")
-    from ..io.storage import bundle_metadata, expect_model
-
-    meta = bundle_metadata(path)
-    expect_model(meta, path, "contact_net")
-    if "config" not in meta:
-        raise ValueError(f"{path}: its metadata has no f_δ configuration ('config')")
-    cfg = config_from_json(meta["config"])
-    params, meta = load_bundle(path, param_template(cfg))
-    return ContactModel(cfg, params, np.asarray(meta["hip_std"], np.float32), meta.get("info", {}))
+    stored = read_model(DEFAULT_MODEL if path is None else path, "contact_net")
+    cfg = config_from_json(stored.config)
+    params, step = stored.params(param_template(cfg))
+    info = stored.info if step is None else {"profile": stored.setting("profile", None), "step": step, **stored.info}
+    return ContactModel(cfg, params, stored.array("hip_std"), info)

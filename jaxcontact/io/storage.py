@@ -5,7 +5,7 @@ name in the target folder, flushed to disk and renamed over the target, so a cra
 leaves a half-written file and an existing file is only ever replaced whole.
 
 A *bundle* is a model's parameters in ``NAME.msgpack`` (Flax serialisation) with ``NAME.json`` beside it
-(configuration, statistics, model card); :func:`save_bundle` / :func:`load_bundle` read and write both.
+(configuration, statistics, model card); :mod:`jaxcontact.io.bundles` reads and writes both, for every model.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import numpy as np
 
 from ..core.skeleton import Skeleton
 
-__all__ = ["MODEL_KINDS", "ModelKindError", "model_kind", "expect_model", "atomic_write", "write_json_atomic", "skeleton_to_json", "skeleton_from_json", "save_bundle",
-           "load_bundle", "bundle_metadata"]
+__all__ = ["MODEL_KINDS", "ModelKindError", "model_kind", "expect_model", "atomic_write", "write_json_atomic", "skeleton_to_json", "skeleton_from_json",
+           "bundle_metadata"]
 
 
 def atomic_write(path, data: bytes) -> None:
@@ -71,17 +71,6 @@ def skeleton_from_json(d: dict, dtype=np.float32) -> Skeleton:
                     tuple((int(j), tuple(float(v) for v in o)) for j, o in d.get("end_sites", ())))
 
 
-def save_bundle(path, params, meta: dict, indent: int | None = 2) -> None:
-    """Write ``path`` (the parameters, Flax msgpack) and ``path`` with suffix ``.json`` (``meta``), each
-    atomically."""
-    import jax
-    from flax import serialization
-
-    path = Path(path)
-    atomic_write(path, serialization.to_bytes(jax.device_get(params)))
-    atomic_write(path.with_suffix(".json"), json.dumps(meta, indent=indent).encode())
-
-
 def bundle_metadata(path) -> dict:
     """The ``.json`` beside a bundle's ``.msgpack`` (a clear error when either is missing)."""
     path = Path(path)
@@ -123,15 +112,3 @@ def expect_model(meta: dict, path, kind: str) -> dict:
     if got is None:
         raise ModelKindError(f"{path}: no jaxcontact metadata (expected a {MODEL_KINDS[kind]})")
     raise ModelKindError(f"{path} holds a {MODEL_KINDS[got]}, not a {MODEL_KINDS[kind]}")
-
-
-def load_bundle(path, template):
-    """``(params, meta)`` of a bundle; ``template`` is a parameter tree of the right structure."""
-    from flax import serialization
-
-    meta = bundle_metadata(path)
-    try:
-        params = serialization.from_bytes(template, Path(path).read_bytes())
-    except Exception as e:  # msgpack raises several kinds
-        raise ValueError(f"{path}: not a parameter file of this model ({type(e).__name__}: {e})") from None
-    return params, meta

@@ -14,7 +14,6 @@ from .evaluate import evaluate_manifold
 from .losses import foot_contact_error, integrated_velocity_error, manifold_loss, smooth_l1, velocity_self_drift
 from .model import (DEFAULT_MANIFOLD, ManifoldModel, animate, decode, encode, flat, load, per_joint, project,
                     sample)
-from .train import train_manifold
 
 __all__ = [
     "CONFIGS", "DEFAULT_MANIFOLD", "ManifoldModel", "ManifoldTrainConfig", "animate", "decode", "decoded_motion", "encode",
@@ -22,3 +21,15 @@ __all__ = [
     "per_joint", "project", "project_clip", "sample", "sample_clip", "smooth_l1", "train_manifold",
     "velocity_self_drift",
 ]
+
+# the training side is imported when first asked for: loading and running a model never imports the trainer
+# (optax, orbax)
+_LAZY = {"train_manifold": ".train"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -18,7 +18,7 @@ import dataclasses
 
 from ..datasets import DatasetConfig
 from ..nn.manifold import ManifoldConfig
-from ..training import TrainConfig
+from ..core.train_config import TrainConfig
 
 __all__ = ["ManifoldTrainConfig", "CONFIGS"]
 

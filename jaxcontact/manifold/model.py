@@ -27,7 +27,9 @@ from ..core.bodyparts import body_graph, main_children
 from ..core.profiles import get_profile
 from ..core.pytree import Info, bundle
 from ..core.skeleton import Skeleton, forward_kinematics
-from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle, skeleton_from_json, skeleton_to_json
+from ..core.rules import InferenceRules
+from ..io.bundles import read_model, write_model
+from ..io.storage import skeleton_from_json, skeleton_to_json
 from ..nn.manifold import Manifold, ManifoldConfig, latent_shape
 from ..representation.features import encode as encode_features
 from ..representation.footlock import HALF_LIFE, RADIUS_CM, leg_chains, lock_feet
@@ -125,16 +127,13 @@ class ManifoldModel:
         return sample_clip(self, hip, n, rng)
 
     def save(self, path, dtype: str = "float32") -> None:
-        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else)."""
-        cast = jnp.bfloat16 if dtype == "bfloat16" else jnp.float32
-        params = jax.tree_util.tree_map(lambda a: np.asarray(jnp.asarray(a, cast)), jax.device_get(self.params))
-        meta = {"model": "manifold", "model_config": dataclasses.asdict(self.config), "dtype": dtype,
-                "feature_mean": np.asarray(self.feature_mean).tolist(),
-                "feature_std": np.asarray(self.feature_std).tolist(),
-                "hip_std": np.asarray(self.hip_std).tolist(), "profile": self.profile,
-                "skeleton": skeleton_to_json(self.skeleton), "info": self.info.to_dict(), "window": self.window,
-                "drift_gain": float(self.drift_gain)}
-        save_bundle(path, params, meta, indent=None)
+        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else; the drift
+        gain as the file's inference rules)."""
+        write_model(path, "manifold", self.params, config=self.config, dtype=dtype,
+                    arrays={"feature_mean": self.feature_mean, "feature_std": self.feature_std, "hip_std": self.hip_std},
+                    settings={"profile": self.profile, "skeleton": skeleton_to_json(self.skeleton), "window": self.window,
+                              "rules": InferenceRules(drift_gain=float(self.drift_gain)).to_dict()},
+                    info=self.info)
 
 
 # ------------------------------------------------------------------------------ layouts
@@ -322,31 +321,12 @@ def param_template(cfg: ManifoldConfig, joints: int):
 def load(path=None, step=None) -> ManifoldModel:
     """A training workdir (its latest checkpoint, or that of ``step``), a ``.msgpack`` file, or the
     bundled default (trained on Bandai-Namco, CC BY-NC 4.0) when ``path`` is None."""
-    from ..training import restore_params, workdir_config
-
-    path = Path(path) if path is not None else DEFAULT_MANIFOLD
-    if path.is_dir():
-        meta = workdir_config(path, "manifold")
-        cfg = ManifoldConfig(**meta["model_config"])
-        skel = skeleton_from_json(meta["skeleton"])
-        params, step = restore_params(path, param_template(cfg, len(skel.names)), step)
-        info = {"step": step, "workdir": str(path)}
-        if "validation" in meta:
-            info["validation"] = meta["validation"]
-        window = meta["data_config"]["window"]
-    else:
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no manifold here (a training workdir or a .msgpack file)")
-        if step is not None:
-            raise ValueError(f"{path}: a .msgpack file holds one set of weights; step applies to training workdirs")
-        meta = bundle_metadata(path)
-        expect_model(meta, path, "manifold")
-        cfg = ManifoldConfig(**meta["model_config"])
-        skel = skeleton_from_json(meta["skeleton"])
-        params, _ = load_bundle(path, param_template(cfg, len(skel.names)))
-        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
-        info = meta.get("info", {})
-        window = meta.get("window", 64)
-    return ManifoldModel(cfg, params, np.asarray(meta["feature_mean"], np.float32),
-                         np.asarray(meta["feature_std"], np.float32), np.asarray(meta["hip_std"], np.float32),
-                         skel, meta["profile"], info, window, float(meta.get("drift_gain", 0.0)))
+    stored = read_model(DEFAULT_MANIFOLD if path is None else path, "manifold", step)
+    cfg = ManifoldConfig(**stored.config)
+    skel = skeleton_from_json(stored.setting("skeleton"))
+    params, step = stored.params(param_template(cfg, len(skel.names)))
+    info = stored.info if step is None else {"step": step, **stored.info}
+    window = stored.setting("data_config")["window"] if stored.is_workdir else stored.setting("window", 64)
+    gain = stored.setting("rules", {}).get("drift_gain", 0.0)
+    return ManifoldModel(cfg, params, stored.array("feature_mean"), stored.array("feature_std"), stored.array("hip_std"),
+                         skel, stored.setting("profile"), info, window, float(gain))

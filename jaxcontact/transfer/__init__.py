@@ -7,9 +7,20 @@ from .configs import CONFIGS, TransferTrainConfig
 from .losses import LossWeights, foot_slide, gram, ground_path, style_loss, transfer_loss
 from .model import (CONTACT_DIALS, DEFAULT_TRANSFER, TRAJECTORY_DIALS, TransferModel, contact_code, decode_motion, departures, encoder_input, generate,
                     hide_root, load, style_codes, trajectory_code)
-from .train import TrainingPairs, train_transfer
 
 __all__ = ["CONFIGS", "TransferTrainConfig", "LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss",
            "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIALS", "TransferModel", "contact_code", "decode_motion", "departures", "encoder_input", "generate",
            "hide_root", "load", "style_codes", "trajectory_code", "TrainingPairs", "train_transfer", "Transferred",
            "transfer", "transfer_clip", "lock_output_feet", "slow_part", "gait_phase", "retime"]
+
+# the training side is imported when first asked for: loading and running a model never imports the trainer
+# (optax, orbax)
+_LAZY = {"TrainingPairs": ".train", "train_transfer": ".train"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..nn.generator import GeneratorConfig
-from ..training import TrainConfig
+from ..core.train_config import TrainConfig
 from .losses import LossWeights
 
 __all__ = ["TransferTrainConfig", "CONFIGS"]

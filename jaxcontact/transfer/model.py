@@ -35,7 +35,8 @@ from ..core.bodyparts import body_graph
 from ..core.profiles import get_profile
 from ..core.pytree import Info, bundle
 from ..fdelta import model as fdm
-from ..io.storage import bundle_metadata, expect_model, load_bundle, save_bundle
+from ..core.rules import InferenceRules
+from ..io.bundles import read_model, write_model
 from ..manifold import model as mm
 from ..nn.generator import Generator, GeneratorConfig
 from ..nn.graph import GraphLevels, graph_levels
@@ -167,15 +168,12 @@ class TransferModel:
         for name in (manifold_file, fdelta_file):
             if not (path.parent / name).is_file():
                 raise FileNotFoundError(f"{path.parent / name}: the model saved with {path} must sit beside it")
-        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), jax.device_get(self.params))
-        meta = {"model": "transfer", "model_config": dataclasses.asdict(self.config),
-                "encoder_mean": np.asarray(self.encoder_mean).tolist(),
-                "encoder_std": np.asarray(self.encoder_std).tolist(), "manifold_file": manifold_file,
-                "fdelta_file": fdelta_file, "drift_gain": float(self.manifold.drift_gain), "trajectory_dial": self.trajectory_dial,
-                "contact_dial": self.contact_dial, "slow_frames": int(self.slow_frames), "info": self.info.to_dict()}
-        if self.style_dial != "code":  # files without the key read as the paper's
-            meta["style_dial"] = self.style_dial
-        save_bundle(path, params, meta, indent=None)
+        rules = InferenceRules(drift_gain=float(self.manifold.drift_gain), trajectory_dial=self.trajectory_dial,
+                               contact_dial=self.contact_dial, slow_frames=int(self.slow_frames),
+                               style_dial=self.style_dial).to_dict()
+        write_model(path, "transfer", self.params, config=self.config,
+                    arrays={"encoder_mean": self.encoder_mean, "encoder_std": self.encoder_std},
+                    settings={"manifold_file": manifold_file, "fdelta_file": fdelta_file, "rules": rules}, info=self.info)
 
 
 # ------------------------------------------------------------------------------ encoder input
@@ -347,32 +345,24 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
     own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's. The
     dials are the file's (files saved before they recorded them, and workdirs: the paper's ``"code"``)."""
-    from ..training import restore_params, workdir_config
-
-    path = Path(path) if path is not None else DEFAULT_TRANSFER
+    stored = read_model(DEFAULT_TRANSFER if path is None else path, "transfer", step)
     own_manifold = manifold is None
-    if path.is_dir():
-        meta = workdir_config(path, "transfer")
-        manifold = manifold if manifold is not None else mm.load(meta["manifold"])
-        fdelta = fdelta if fdelta is not None else fdm.load(meta["fdelta"])
-        cfg = config_from_json(meta["model_config"])
-        graph = skeleton_graph(manifold.skeleton, manifold.profile)
-        params, step = restore_params(path, param_template(cfg, graph, manifold.num_joints, manifold.window), step)
-        info = {"step": step, "workdir": str(path), **({"loss_weights": meta["weights"]} if "weights" in meta else {})}
+    if stored.is_workdir:
+        manifold = manifold if manifold is not None else mm.load(stored.setting("manifold"))
+        fdelta = fdelta if fdelta is not None else fdm.load(stored.setting("fdelta"))
     else:
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no style-transfer model here (a training workdir or a .msgpack file)")
-        meta = bundle_metadata(path)
-        expect_model(meta, path, "transfer")
-        manifold = manifold if manifold is not None else mm.load(path.parent / meta["manifold_file"])
-        fdelta = fdelta if fdelta is not None else fdm.load(path.parent / meta["fdelta_file"])
-        cfg = config_from_json(meta["model_config"])
-        graph = skeleton_graph(manifold.skeleton, manifold.profile)
-        params, _ = load_bundle(path, param_template(cfg, graph, manifold.num_joints, manifold.window))
-        params = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float32), params)
-        info = meta.get("info", {})
-    model = TransferModel(cfg, params, np.asarray(meta["encoder_mean"], np.float32),
-                          np.asarray(meta["encoder_std"], np.float32), manifold, fdelta, graph, info,
-                          trajectory_dial=meta.get("trajectory_dial", "code"), contact_dial=meta.get("contact_dial", "code"),
-                          slow_frames=int(meta.get("slow_frames", 31)), style_dial=meta.get("style_dial", "code"))
-    return model.with_drift_gain(meta.get("drift_gain") if own_manifold and not path.is_dir() else None)
+        manifold = manifold if manifold is not None else mm.load(stored.path.parent / stored.setting("manifold_file"))
+        fdelta = fdelta if fdelta is not None else fdm.load(stored.path.parent / stored.setting("fdelta_file"))
+    cfg = config_from_json(stored.config)
+    graph = skeleton_graph(manifold.skeleton, manifold.profile)
+    params, step = stored.params(param_template(cfg, graph, manifold.num_joints, manifold.window))
+    info = stored.info
+    if stored.is_workdir:
+        weights = stored.setting("weights", None)
+        info = {"step": step, "workdir": str(stored.path), **({"loss_weights": weights} if weights is not None else {})}
+    rules = stored.setting("rules", {})
+    model = TransferModel(cfg, params, stored.array("encoder_mean"), stored.array("encoder_std"), manifold, fdelta, graph,
+                          info, trajectory_dial=rules.get("trajectory_dial", "code"),
+                          contact_dial=rules.get("contact_dial", "code"), slow_frames=int(rules.get("slow_frames", 31)),
+                          style_dial=rules.get("style_dial", "code"))
+    return model.with_drift_gain(rules.get("drift_gain") if own_manifold and not stored.is_workdir else None)

@@ -375,7 +375,7 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert not (out / "g.msgpack").exists()
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "-o", str(out / "g.msgpack")]) == 0
-    assert json.loads((out / "g.json").read_text())["manifold_file"] == "m.msgpack"
+    assert json.loads((out / "g.json").read_text())["settings"]["manifold_file"] == "m.msgpack"
     assert not (out / "g.manifold.msgpack").exists()
     back = load_transfer(out / "g.msgpack")
     assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(back), leaves(first)))
@@ -383,7 +383,7 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     # a generator file carries the drift gain its outputs are reconstructed at, over its manifold file's
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "--drift-gain", "0.1", "-o", str(out / "g1.msgpack")]) == 0
-    assert json.loads((out / "g1.json").read_text())["drift_gain"] == 0.1
+    assert json.loads((out / "g1.json").read_text())["settings"]["rules"]["drift_gain"] == 0.1
     g1 = load_transfer(out / "g1.msgpack")
     assert g1.manifold.drift_gain == 0.1 and M.load(out / "m.msgpack").drift_gain == 0.05
     assert g1.with_drift_gain(0.0).manifold.drift_gain == 0.0
