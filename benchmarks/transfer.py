@@ -86,8 +86,8 @@ def bench_transfer(checkpoint, style_path, repeats, dials=None):
     s = (style.features[:300], style.hip[:300])
     for m in [model] + ([model.with_dials(*dials)] if dials else []):
         compile_s, warm = _median_time(lambda: transfer_clip(m, c, s), repeats)  # noqa: B023
-        print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames), dials {m.trajectory_dial} "
-              f"(trajectory) and {m.contact_dial} (contact): compile {compile_s:.1f} s | warm {warm:.3f} s (median of {repeats})")
+        print(f"transfer_clip, {len(c[1]) / 30:.1f} s content and style ({len(c[1])} frames), dials {m.rules.trajectory_dial} "
+              f"(trajectory) and {m.rules.contact_dial} (contact): compile {compile_s:.1f} s | warm {warm:.3f} s (median of {repeats})")
     # the foot lock of `jaxcontact transfer --lock-feet` on that output: f_δ of its hip, then the IK
     from jaxcontact.manifold import decoded_motion
     from jaxcontact.transfer.api import lock_output_feet
@@ -96,7 +96,7 @@ def bench_transfer(checkpoint, style_path, repeats, dials=None):
     m = model.manifold
     raw = jc.load_bvh(CLIP)
     clip = jc.encode_motion(raw.replace(rotations=raw.rotations[:300], translations=raw.translations[:300]), m.profile)
-    motion = decoded_motion(m, clip, feats, hip, "velocity", m.drift_gain)
+    motion = decoded_motion(m, clip, feats, hip)
     locked = lambda: lock_output_feet(model, clip, motion, hip).rotations  # noqa: E731
 
     compile_s, warm = _median_time(locked, repeats)

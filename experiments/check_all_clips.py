@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 import bvh_reference  # noqa: E402  (the test suite's independent reader)
 
 from jaxcontact import datasets as D  # noqa: E402
+import jaxcontact as jc  # noqa: E402
 from jaxcontact import load_bvh, save_bvh  # noqa: E402
 from jaxcontact.core.profiles import detect_profile  # noqa: E402
 from jaxcontact.representation.clip import decode_clip, encode_motion  # noqa: E402
@@ -55,7 +56,7 @@ def check(path: Path, reconstruct: bool, tmp: Path) -> dict:
         clip = encode_motion(m)
         worst = 0.0
         for mode in ("rotation", "position", "velocity"):
-            r = decode_clip(clip, mode)
+            r = decode_clip(clip, jc.InferenceRules(mode=mode))
             cols = [names.index(n) for n in r.skeleton.names]
             worst = max(worst, float(np.linalg.norm(r.global_positions() * scale - ref30[:, cols], axis=-1).max()))
         out["reconstruction_cm"] = worst

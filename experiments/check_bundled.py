@@ -60,10 +60,10 @@ def check_fdelta_manifold(ds, models, tol):
     if "manifold" in models:
         t0 = time.time()
         at_k = evaluate_manifold(mf, ds, split="test")
-        at_0 = evaluate_manifold(mf, ds, split="test", drift_gain=0.0)
+        at_0 = evaluate_manifold(mf, ds, split="test", rules=jc.InferenceRules.paper())
         recorded_0 = json.loads((RESULTS / "manifold" / "sequence-cpu" / "result.json").read_text())["held_out"]
         out_m = {"command": "python experiments/check_bundled.py",
-                 f"k={mf.drift_gain:g}": compare(f"manifold, k = {mf.drift_gain:g}", at_k, mf.info["held_out"], MANIFOLD_KEYS, tol),
+                 f"k={mf.rules.drift_gain:g}": compare(f"manifold, k = {mf.rules.drift_gain:g}", at_k, mf.info["held_out"], MANIFOLD_KEYS, tol),
                  "k=0": compare("manifold, k = 0", at_0, recorded_0, MANIFOLD_KEYS, tol),
                  "seconds": round(time.time() - t0, 1)}
         write_json(RESULTS / "manifold" / "sequence-cpu" / "check.json", out_m)

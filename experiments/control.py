@@ -57,7 +57,7 @@ def load(src, profile):
 
 def written(clip, m, feats, hip):
     """The animation D(z, ĥ) reconstructs to, re-encoded (its contact labels, root path)."""
-    return encode_motion(decoded_motion(m, clip, feats, hip, "velocity", m.drift_gain), clip.profile)
+    return encode_motion(decoded_motion(m, clip, feats, hip), clip.profile)
 
 
 def target_of(clip, edit):
@@ -259,14 +259,13 @@ def duty(args):
                                       "fit": {"stance_per_100_cm_s": float(slope * 100), "intercept": float(icpt)},
                                       "quartiles": binned}}
     clips = [load(s, m.profile) for s in walks("test")]
-    motions = {1.0: [decoded_motion(m, c, project_clip(m, c.features, c.hip), c.hip, "velocity", m.drift_gain)
+    motions = {1.0: [decoded_motion(m, c, project_clip(m, c.features, c.hip), c.hip)
                      for c in clips]}
     for s in (0.5, 1.5):
         motions[s] = []
         for c in clips:
             h = np.asarray(control.scale_speed(c.hip, s))
-            motions[s].append(decoded_motion(m, c, control.decode_along_jit(m, c.features, c.hip, h), h, "velocity",
-                                             m.drift_gain))
+            motions[s].append(decoded_motion(m, c, control.decode_along_jit(m, c.features, c.hip, h), h))
     label = lambda mo, ev, eh: encode_motion(mo, m.profile, eps_v=ev, eps_h=eh).contacts  # noqa: E731
     unscaled = {name: [label(mo, ev, eh) for mo in motions[1.0]] for name, (ev, eh) in READINGS.items()}
     for s, ms in motions.items():

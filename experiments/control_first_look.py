@@ -38,7 +38,7 @@ def main():
                                                             smoothing=smoothing, max_steps=100)
             feats = np.asarray(feats)
             seconds = time.perf_counter() - t
-            motion = decoded_motion(m, clip, feats, np.asarray(h_hat), "velocity", m.drift_gain)
+            motion = decoded_motion(m, clip, feats, np.asarray(h_hat))
             written = encode_motion(motion, clip.profile)
             lab = contact_precision_recall([written.contacts], [target.astype(bool)])
             fd = contact_precision_recall([np.asarray(pred)], [target.astype(bool)])

@@ -64,7 +64,7 @@ def main():
     def judged(name, f, h, r):
         out = {f"{name}_features": pr(np.asarray(feature_contacts(f, feet, *eps)), r)}
         for m in ("velocity", "position"):
-            out[f"{name}_{m}"] = pr(np.asarray(foot_contacts(animate(model, f, h, mode=m), feet, *eps)), r)
+            out[f"{name}_{m}"] = pr(np.asarray(foot_contacts(animate(model, f, h, rules=model.rules.replace(mode=m)), feet, *eps)), r)
         return out
 
     feats, hip = b["features"], b["hip"]
@@ -76,7 +76,7 @@ def main():
     res.update(judged("posterior", post, hip, ref))
     res.update(judged("prior", prior.reshape((-1,) + prior.shape[2:]), np.repeat(hip, n, 0), np.repeat(ref, n, 0)))
     # how far velocity-based reconstruction moves the feet off the decoded heights, by frame
-    gp = np.asarray(animate(model, post, hip, mode="velocity"))[..., list(feet), 1]
+    gp = np.asarray(animate(model, post, hip))[..., list(feet), 1]
     drift = np.abs(gp - post[..., list(feet), 1]).mean(axis=(0, 2))
     res["posterior_foot_height_drift_cm"] = {int(t): round(float(drift[t]), 2) for t in (0, 16, 32, len(drift) - 1)}
     std = model.feature_std

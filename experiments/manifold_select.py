@@ -53,13 +53,14 @@ def main():
     rows = []
     for k in args.gains:
         t0 = time.time()
-        r = evaluate_manifold(model, ds, split="val", samples=args.samples, drift_gain=k)
+        r = evaluate_manifold(model, ds, split="val", samples=args.samples, rules=model.rules.replace(drift_gain=k))
         rows.append({"drift_gain": k, **{key: r[key] for key in KEYS}, "seconds": round(time.time() - t0, 1)})
         print(f"val  k={k:<5g} P {r['contact_precision']:.4f}  R {r['contact_recall']:.4f}  "
               f"Fv {r['foot_skating']:.3f} (data {r['foot_skating_data']:.3f})  Rec {r['reconstruction_cm']:.2f} cm",
               flush=True)
     best = max(rows, key=lambda r: (min(r["contact_precision"], r["contact_recall"]), -r["drift_gain"]))
-    test = evaluate_manifold(model, ds, split="test", samples=args.samples, drift_gain=best["drift_gain"])
+    test = evaluate_manifold(model, ds, split="test", samples=args.samples,
+                             rules=model.rules.replace(drift_gain=best["drift_gain"]))
     print(f"test k={best['drift_gain']:g} P {test['contact_precision']:.4f}  R {test['contact_recall']:.4f}  "
           f"Fv {test['foot_skating']:.3f} (data {test['foot_skating_data']:.3f})  Rec {test['reconstruction_cm']:.2f} cm")
     out = {

@@ -123,7 +123,7 @@ def _selection(stem="manifold/sequence-cpu/selection.json", bundled=True):
             f"{t['foot_skating_data']:.3f}), Rec {t['reconstruction_cm']:.2f} cm, diversity {t['sample_diversity_cm']:.1f} cm, "
             f"on features {t['feature_contact_precision']:.3f} / {t['feature_contact_recall']:.3f} "
             f"({t['windows']} windows × {t['samples']} samples)."
-            + (" The bundled model carries this k as its default reconstruction setting (`ManifoldModel.drift_gain`)."
+            + (" The bundled model carries this k as its default reconstruction setting (its `rules`, an `InferenceRules`)."
                if bundled else ""), ""]
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+import jaxcontact as jc
 from jaxcontact import load_bvh
 from jaxcontact.representation.clip import decode_clip, encode_motion
 from jaxcontact.datasets import mocap_dir
@@ -39,7 +40,7 @@ def main():
             ref = clip.positions
             frames += len(ref)
             for m in MODES:
-                out = decode_clip(clip, m)
+                out = decode_clip(clip, jc.InferenceRules(mode=m))
                 errs[m].append(np.linalg.norm(out.global_positions() * clip.profile.scale - ref, axis=-1).ravel())
         cells = []
         for m in MODES:

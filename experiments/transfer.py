@@ -136,7 +136,8 @@ def _load(run, classifier="default", manifold=None, drift_gain=None, args=None):
     from jaxcontact.transfer import DEFAULT_TRANSFER, load
 
     m = None if manifold is None else load_manifold(manifold)
-    model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m).with_drift_gain(drift_gain)
+    model = load(workdir_or_bundled("transfer", run, DEFAULT_TRANSFER), manifold=m)
+    model = model.with_rules(model.rules.replace(drift_gain=drift_gain))
     if args is not None:
         model = model.with_dials(getattr(args, "trajectory_dial", None) or "code", getattr(args, "contact_dial", None) or "code",
                                  getattr(args, "slow_frames", None) or 31, getattr(args, "style_dial", None) or "code")
@@ -265,7 +266,7 @@ def cmd_root_path(args):
 
     def hip_joint(feats, hip):  # the hip joint on the ground as the motion has it (rotation mode places the
         # joints' positions along the hip, as the data are)
-        return np.asarray(mm.animate(m, jnp.asarray(feats), jnp.asarray(hip), mode="rotation"))[..., 0, :][..., [0, 2]]
+        return np.asarray(mm.animate(m, jnp.asarray(feats), jnp.asarray(hip), rules=m.rules.replace(mode="rotation")))[..., 0, :][..., [0, 2]]
 
     def joint_dist(a, b):  # both from the same start, as the paths are
         return float(np.mean(np.linalg.norm((a - a[:, :1]) - (b - b[:, :1]), axis=-1)))

@@ -148,14 +148,14 @@ def main():
                 cL = enc(cmotion.frames(0, L))
                 sL = enc(smotion.frames(0, L))
                 zs = decode_along(m, sclip.features[:L], sclip.hip[:L], cclip.hip[:L])
-                written["z-swap"] = enc(decoded_motion(m, cL, zs, cclip.hip[:L], "velocity", m.drift_gain))
+                written["z-swap"] = enc(decoded_motion(m, cL, zs, cclip.hip[:L]))
                 b = written["bundled"]
                 gz = decode_along(m, b.features, b.hip, cclip.hip)
-                written["generator z, content hip"] = enc(decoded_motion(m, cclip, gz, cclip.hip, "velocity", m.drift_gain))
+                written["generator z, content hip"] = enc(decoded_motion(m, cclip, gz, cclip.hip))
                 gs = decode_along(m, b.features[:L], b.hip[:L], sclip.hip[:L])
-                written["generator z, style hip"] = enc(decoded_motion(m, sL, gs, sclip.hip[:L], "velocity", m.drift_gain))
+                written["generator z, style hip"] = enc(decoded_motion(m, sL, gs, sclip.hip[:L]))
                 pj = project_clip(m, sclip.features, sclip.hip)
-                written["projection of the style take"] = enc(decoded_motion(m, sclip, pj, sclip.hip, "velocity", m.drift_gain))
+                written["projection of the style take"] = enc(decoded_motion(m, sclip, pj, sclip.hip))
                 row = {"content": n.path.split("/")[-1], "style": s.path.split("/")[-1], "label": label, "variants": {}}
                 for v, w in written.items():
                     content_feats = cclip.features[: w.num_frames]

@@ -107,6 +107,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from . import classifier as clf_mod
     from . import control, transfer
     from .io.bvh import load_bvh, save_bvh
+    from .core.rules import InferenceRules
     from .io.bundles import read_model
     from .metrics import foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
@@ -123,8 +124,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
     # (the same network, at the gain its own file records: read from that file's metadata, not loaded again)
     named = read_model(transfer.DEFAULT_TRANSFER, "transfer").setting("manifold_file")
-    own_gain = float(read_model(transfer.DEFAULT_TRANSFER.parent / named, "manifold").setting("rules")["drift_gain"])
-    m_own = dataclasses.replace(m, drift_gain=own_gain)
+    m_own = m.with_rules(InferenceRules(**read_model(transfer.DEFAULT_TRANSFER.parent / named, "manifold").setting("rules")))
     clf = clf_mod.load()
     frames = int(round(seconds * 30))
     if frames < m.window:
@@ -236,14 +236,14 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
                 return res
 
             how = ""
-            if dial == "trajectory" and model.trajectory_dial == "path":
+            if dial == "trajectory" and model.rules.trajectory_dial == "path":
                 how = (" This dial moves only the slow part of the hip, the gait staying the normal walk's (a departure: "
                        "the paper interpolates the trajectory code).")
-            if dial == "contact" and model.contact_dial in ("gait", "timing"):
+            if dial == "contact" and model.rules.contact_dial in ("gait", "timing"):
                 how = (" This dial moves only the gait riding on the hip's slow part (each step's surge, sway and turn), "
                        + ("the two walks' steps registered in time and blended in step, so that between 0 and 1 each "
                           "step falls between the two walks' times and matches neither within the contact measure's "
-                          "one-frame tolerance, " if model.contact_dial == "timing" else "")
+                          "one-frame tolerance, " if model.rules.contact_dial == "timing" else "")
                        + "the path and the style staying the normal walk's (a departure: the paper interpolates the "
                        "contact-timing code).")
             finish(f"dial_{dial}_{w:g}", f"{dial.capitalize()} dial at {w:g}",
@@ -320,7 +320,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
 
     manifest = {"items": [dataclasses.asdict(i) for i in items], "timeline": "timeline.png", "strips": strips,
                 "clips": DEMO_CLIPS, "generator_departures": transfer.departures(model),
-                "drift_gain": {"generator": float(m.drift_gain), "manifold": float(m_own.drift_gain)},
+                "drift_gain": {"generator": m.rules.drift_gain, "manifold": m_own.rules.drift_gain},
                 "seconds_of_motion": seconds, "index": "index.html",
                 "wall_seconds": round(time.perf_counter() - t_start, 1)}
     write_index(out, manifest)

@@ -67,27 +67,15 @@ def _bundled(kind: str):
 
 
 def model_rules(model) -> InferenceRules:
-    """The rules a loaded model runs by: a manifold's drift gain, and for a style-transfer model also its
-    dials and moving average (as its file carries them)."""
-    from .manifold.model import ManifoldModel
-
-    if isinstance(model, ManifoldModel):
-        return InferenceRules(drift_gain=float(model.drift_gain))
-    return InferenceRules(drift_gain=float(model.manifold.drift_gain), trajectory_dial=model.trajectory_dial,
-                          contact_dial=model.contact_dial, slow_frames=int(model.slow_frames),
-                          style_dial=model.style_dial)
+    """The rules a loaded model (a manifold or a style-transfer model) runs by, as its file carries them."""
+    return model.rules
 
 
 def with_rules(model, rules: InferenceRules):
     """``model`` (a manifold or a style-transfer model) running by ``rules``."""
-    from .manifold.model import ManifoldModel
-
     if not isinstance(rules, InferenceRules):
         raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
-    if isinstance(model, ManifoldModel):
-        return dataclasses.replace(model, drift_gain=rules.drift_gain)
-    return model.with_drift_gain(rules.drift_gain).with_dials(rules.trajectory_dial, rules.contact_dial, rules.slow_frames,
-                                                              rules.style_dial)
+    return model.with_rules(rules)
 
 
 def _resolve(model, kind: str, rules: InferenceRules | None):
@@ -222,7 +210,7 @@ def _written(manifold, on: OnModel, features, hip, rules: InferenceRules) -> Mot
     """Decoded features along ``hip`` from the clip's start, on the input's own rig."""
     from .manifold import decoded_motion
 
-    return on.back(decoded_motion(manifold, on.clip, features, hip, rules.mode, rules.drift_gain))
+    return on.back(decoded_motion(manifold, on.clip, features, hip, rules))
 
 
 # ------------------------------------------------------------------------------ the jobs
@@ -300,13 +288,13 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
                                contact_weight=weights.contact, trajectory_weight=weights.trajectory)
     from .manifold import decoded_motion
 
-    out = decoded_motion(m, clips["content"], feats, hip, rules.mode, rules.drift_gain)
+    out = decoded_motion(m, clips["content"], feats, hip, rules)
     if lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
         out = lock_output_feet(model, clips["content"], out, hip)
     if realise_contacts:  # the written feet solved for the contact motion's own footfalls
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
-                                rules=InferenceRules(drift_gain=rules.drift_gain, mode=rules.mode), baselines=False,
+                                rules=InferenceRules(**rules.reconstruction()), baselines=False,
                                 progress=progress)
         return edited
     return on_content.back(out)
@@ -636,7 +624,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
             state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_hat, state, feet_lam, sigma,
-                                             weight=weight, steps=n, smoothing=smoothing, mode=rules.mode)
+                                             weight=weight, steps=n, smoothing=smoothing, rules=rules)
         say("feet solve", feet_steps, feet_steps)
         h_hat, feats = ft.feet_result(model, fdelta, mus, h_hat, state, smoothing)
         predicted = fdelta_predict(fdelta, h_hat)

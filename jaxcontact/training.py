@@ -25,8 +25,7 @@ import optax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from .core.checks import check_count
-from .core.train_config import LR_SCHEDULES, TrainConfig
+from .core.train_config import LR_SCHEDULES, TrainConfig  # noqa: F401  (re-exported: the trainer's settings)
 from .io.checkpoints import Checkpoints, restore_params, workdir_config
 from .io.storage import write_json_atomic
 

@@ -41,7 +41,7 @@ def test_bundled_fdelta_reproduces_its_recorded_numbers(subset):
 def test_bundled_manifold_reproduces_its_recorded_numbers(subset):
     model = jc.load_manifold()
     ref = REFERENCE["manifold"]
-    assert model.drift_gain == ref["drift_gain"]
+    assert model.rules.drift_gain == ref["drift_gain"]
     got = evaluate_manifold(model, subset, split="all", samples=ref["samples"], max_windows=ref["windows"])
     _compare(got, ref, ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
                         "reconstruction_cm", "projection_contact_precision", "projection_contact_recall",

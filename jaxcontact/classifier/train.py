@@ -10,7 +10,7 @@ import numpy as np
 import optax
 
 from ..datasets import WindowDataset
-from ..nn.classifier import ClassifierConfig, StyleNet
+from ..nn.classifier import StyleNet
 from ..training import fit
 from ..transfer.model import encoder_stats
 from .configs import CONFIGS, ClassifierTrainConfig

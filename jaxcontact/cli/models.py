@@ -89,8 +89,7 @@ def cmd_eval_manifold(args) -> int:
     model = load(args.checkpoint)
     rules = rules_of(args, model)
     ds = build_dataset(args, saved_data_config(args.checkpoint), quiet=args.json)
-    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, mode=rules.mode,
-                            drift_gain=rules.drift_gain)
+    res = evaluate_manifold(model, ds, split=args.split, samples=args.samples, rules=rules)
     print_result(res, args.json, width=30)
     return 0
 
@@ -259,13 +258,13 @@ def cmd_export(args) -> int:
         model = dataclasses.replace(model, info={**info, **card})
     else:
         model = manifold.load(args.checkpoint, step=args.step)
-        gain = model.drift_gain if args.drift_gain is None else args.drift_gain
+        gain = model.rules.drift_gain if args.drift_gain is None else args.drift_gain
         held = card.get("held_out", {})
         if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
             raise UsageError(f"--drift-gain {gain:g}: the card's held-out numbers were evaluated at drift gain "
                              f"{held['drift_gain']:g}; a bundled model carries the numbers of its own gain")
         info = {k: v for k, v in model.info.items() if k != "workdir"}
-        model = dataclasses.replace(model, info={**info, **card}, drift_gain=float(gain))
+        model = dataclasses.replace(model, info={**info, **card}).with_rules(model.rules.replace(drift_gain=float(gain)))
     model.save(args.output)
     print(f"{args.output}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
     return 0
@@ -350,9 +349,10 @@ def _export_transfer_stage(args, card) -> int:
             names.append(src.name if same_folder else None)  # None: a copy is written beside the output
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
-        model = model.with_drift_gain(args.drift_gain).with_dials(**dials)  # all recorded in its file
+        model = model.with_rules(model.rules.replace(drift_gain=args.drift_gain, trajectory_dial=dials["trajectory"],
+                                                     contact_dial=dials["contact"]))  # all recorded in its file
         if args.drift_gain is None:  # the manifold's own, known once the workdir is read
-            _check_card_gain(card, model.manifold.drift_gain)
+            _check_card_gain(card, model.rules.drift_gain)
         stages = _loss_weight_stages(args.checkpoint)
         info = {**{k: v for k, v in model.info.items() if k != "workdir"},
                 **({"loss_weights_by_stage": stages} if len(stages) > 1 else {})}

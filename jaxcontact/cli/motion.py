@@ -186,13 +186,14 @@ def cmd_render(args) -> int:
 
 def cmd_reconstruct(args) -> int:
     from ..io.bvh import save_bvh
+    from ..core.rules import InferenceRules
     from ..representation.clip import decode_clip, encode_motion
     from ..representation.prepare import onto_skeleton
 
     check_output(args.output)
     original = load_bvh(args.file)
     clip = encode_motion(original, args.dataset, source=str(args.file))
-    out = decode_clip(clip, args.mode)
+    out = decode_clip(clip, InferenceRules(mode=args.mode))
     save_bvh(args.output, onto_skeleton(original, out))  # the file's whole skeleton (a static root above the profile's too)
     ref = clip.positions
     got = out.global_positions() * clip.profile.scale

@@ -126,9 +126,7 @@ def cmd_transfer(args) -> int:
     report = {"output": str(args.output), "frames": int(written.num_frames), "joints": len(motion.skeleton.names),
               "left_stance": float(stance[0]), "right_stance": float(stance[1]),
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
-              "trajectory_weight": args.trajectory_weight, "drift_gain": rules.drift_gain,
-              "trajectory_dial": rules.trajectory_dial, "contact_dial": rules.contact_dial,
-              "style_dial": rules.style_dial, "feet_locked": bool(args.lock_feet),
+              "trajectory_weight": args.trajectory_weight, **rules.to_dict(), "feet_locked": bool(args.lock_feet),
               "contacts_realised": bool(args.realise_contacts)}
     print_result(report, args.json, width=18)
     return 0

@@ -95,9 +95,9 @@ def _feet_loss(params, args):
     """Σ miss² + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg:
     1 − c̃ where the pattern says stance, the soft "ankle or toe low" where it says swing."""
     delta, dz = params
-    manifold, mus, h, h0, target, weight, lam, sigma, rho, basis, std, feet, mode, gain = args
+    manifold, mus, h, h0, target, weight, lam, sigma, rho, basis, std, feet, rules = args
     h_hat = h0 + (basis @ delta) * std
-    pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, mode=mode, drift_gain=gain)
+    pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, rules=rules)
     slow, low = soft_foot_tests(pos, feet)
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
@@ -128,10 +128,10 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
     return mus, FeetState(delta, dz, optax.adam(learning_rate).init((delta, dz)), jnp.zeros((), jnp.int32))
 
 
-@partial(jax.jit, static_argnames=("steps", "smoothing", "mode", "learning_rate"))
+@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
                sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, *, steps: int = 20, smoothing: float = 3.0,
-               mode: str = "velocity", learning_rate: float = FEET_LEARNING_RATE):
+               rules=None, learning_rate: float = FEET_LEARNING_RATE):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
     the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
@@ -142,7 +142,7 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     target = jnp.asarray(target, h.dtype)
     weight = jnp.ones_like(target) if weight is None else jnp.asarray(weight, h.dtype)
     args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, basis,
-            jnp.asarray(fdelta.hip_std), manifold.feet(), mode, float(manifold.drift_gain))
+            jnp.asarray(fdelta.hip_std), manifold.feet(), manifold.rules if rules is None else rules)
     opt = optax.adam(learning_rate)
 
     def body(_, carry):

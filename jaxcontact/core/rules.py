@@ -94,3 +94,8 @@ class InferenceRules:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def reconstruction(self) -> dict:
+        """The two fields that decide how features become an animation (``mode`` and the drift gain), as a
+        report lists them."""
+        return {"mode": self.mode, "drift_gain": self.drift_gain}

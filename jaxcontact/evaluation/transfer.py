@@ -340,9 +340,8 @@ def evaluate_transfer(model: TransferModel, clf: StyleClassifier, ds: WindowData
     real_emb = np.concatenate([np.asarray(_real_embedding(model, clf, real["features"][k : k + batch], real["hip"][k : k + batch]))
                                for k in range(0, len(real["hip"]), batch)])
     feet = model.manifold.feet()
-    out = {"pairs": int(pairs), "split": split, "seed": seed, "mode": "velocity",
-           "drift_gain": float(model.manifold.drift_gain), "trajectory_dial": model.trajectory_dial,
-           "contact_dial": model.contact_dial, "style_dial": model.style_dial, "slow_frames": int(model.slow_frames), "window": int(model.window), "labels": list(P["labels"]),
+    out = {"pairs": int(pairs), "split": split, "seed": seed, **model.rules.to_dict(), "window": int(model.window),
+           "labels": list(P["labels"]),
            **({"outputs_projected": True} if project else {}),
            **({"feet_locked": dict(zip(("on", "half_life", "radius_cm"), _lock_setting(lock)))} if lock else {})}
     for exp in experiments:

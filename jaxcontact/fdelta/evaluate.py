@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax
 import numpy as np
 
+from ..core.rules import InferenceRules
 from ..datasets import WindowDataset
 from ..metrics import contact_precision_recall
 from .model import ContactModel, logits
@@ -40,7 +41,7 @@ def evaluate_contact(model: ContactModel, clips, seed: int = 0, scale_range=(0.5
         "scaled_matched": sc.matched, "scaled_predicted_events": sc.predicted,
         "frame_accuracy": float(np.mean(np.concatenate([(p == (r > 0)).ravel() for p, r in zip(preds, refs)]))),
         # f_δ is judged on the data's own hip signals and labels: no reconstruction is involved
-        "mode": None, "drift_gain": None,
+        **dict.fromkeys(InferenceRules().reconstruction()),
     }
 
 

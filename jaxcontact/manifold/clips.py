@@ -69,13 +69,14 @@ def sample_clip(model: ManifoldModel, hip, n: int, rng) -> np.ndarray:
     return crossfade(F, T, pieces, axis=-2)
 
 
-def decoded_motion(model: ManifoldModel, clip, features, hip=None, mode: str = "velocity", drift_gain: float = 0.0):
+def decoded_motion(model: ManifoldModel, clip, features, hip=None, rules=None):
     """Decoded features ``(F, 12·J)`` of ``clip`` (along ``hip``, default the clip's own) reconstructed as a
-    :class:`jaxcontact.Motion` from the clip's first root position and heading, in its world frame and units."""
+    :class:`jaxcontact.Motion` from the clip's first root position and heading, in its world frame and units,
+    by ``rules`` (an :class:`~jaxcontact.InferenceRules`; None: the model's own)."""
     from ..representation.clip import decode_clip
     from ..representation.features import Encoded
 
     enc = clip.encoded
     h = enc.hip if hip is None else np.asarray(hip)
     e = Encoded(np.asarray(per_joint(model, features)), h, enc.root_pos, enc.root_yaw, enc.floor)
-    return decode_clip(clip, mode, e, drift_gain)
+    return decode_clip(clip, model.rules if rules is None else rules, e)

@@ -20,17 +20,17 @@ from .model import ManifoldModel, animate, decode, encode, per_joint, sample
 __all__ = ["evaluate_manifold"]
 
 
-@partial(jax.jit, static_argnames=("samples", "mode", "drift_gain", "feet", "eps_v", "eps_h"))
-def _evaluate_batch(model, features, hip, rng, *, samples, mode, drift_gain, feet, eps_v, eps_h):
+@partial(jax.jit, static_argnames=("samples", "rules", "feet", "eps_v", "eps_h"))
+def _evaluate_batch(model, features, hip, rng, *, samples, rules, feet, eps_v, eps_h):
     """Real, encoded-decoded and sampled motions of a batch of windows, as joint positions, and the
     samples' contacts judged on their features."""
     B, T = hip.shape[:2]
-    real_gp = animate(model, features, hip, mode=mode, drift_gain=drift_gain)
+    real_gp = animate(model, features, hip, rules=rules)
     mu, _ = encode(model, features, hip)
-    rec_gp = animate(model, decode(model, mu, hip), hip, mode=mode, drift_gain=drift_gain)
+    rec_gp = animate(model, decode(model, mu, hip), hip, rules=rules)
     smp = sample(model, hip, samples, rng)  # (B, n, T, 12·J)
     hh = jnp.broadcast_to(hip[:, None], (B, samples, T, 3))
-    smp_gp = animate(model, smp, hh, mode=mode, drift_gain=drift_gain)
+    smp_gp = animate(model, smp, hh, rules=rules)
     return real_gp, rec_gp, smp_gp, feature_contacts(per_joint(model, smp), feet, eps_v, eps_h)
 
 
@@ -41,13 +41,14 @@ def _sample_velocities(gp, hip):
     return joint_velocities(gp, yaw)
 
 
-def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", samples=20, mode="velocity",
-                      seed=0, batch=16, max_windows=None, drift_gain=None) -> dict:
+def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", samples=20, *, rules=None,
+                      seed=0, batch=16, max_windows=None) -> dict:
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
     them and compare with the clip that gave the hip (see docs/models.md for the metric definitions).
-    ``drift_gain`` None: the model's own."""
+    ``rules`` (an :class:`~jaxcontact.InferenceRules`: its reconstruction mode and drift gain) None: the model's
+    own."""
     check_count("samples", samples)
-    drift_gain = float(model.drift_gain if drift_gain is None else drift_gain)
+    rules = model.rules if rules is None else rules
     ids = ds.window_ids(split)
     if max_windows is not None:
         ids = ids[:max_windows]
@@ -55,7 +56,7 @@ def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", sam
         raise ValueError(f"no windows in split {split!r}")
     feet = model.feet()
     cfg = ds.config
-    settings = dict(samples=samples, mode=mode, drift_gain=drift_gain, feet=feet, eps_v=cfg.eps_v, eps_h=cfg.eps_h)
+    settings = dict(samples=samples, rules=rules, feet=feet, eps_v=cfg.eps_v, eps_h=cfg.eps_h)
 
     rng = jax.random.PRNGKey(seed)
     pred_c, ref_c, proj_c, feat_c = [], [], [], []
@@ -100,6 +101,6 @@ def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", sam
         "projection_contact_precision": proj.precision, "projection_contact_recall": proj.recall,
         "sample_diversity_cm": float(np.mean(div)),
         "feature_contact_precision": feat.precision, "feature_contact_recall": feat.recall,
-        "windows": int(len(ids)), "samples": samples, "mode": mode, "drift_gain": drift_gain, "split": split,
+        "windows": int(len(ids)), "samples": samples, **rules.reconstruction(), "split": split,
         "events": counts.reference // samples if samples else 0,
     }

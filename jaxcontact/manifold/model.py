@@ -57,8 +57,8 @@ class ManifoldModel:
         profile: the skeleton profile's name (static).
         info: metadata (model card, provenance; static).
         window: the training window length in frames (static).
-        drift_gain: the velocity-mode drift gain this model is reconstructed with by default (static; 0 is
-            the paper's rule; a shipped model records how it was chosen in ``info["drift_gain_selection"]``).
+        rules: the :class:`~jaxcontact.InferenceRules` this model is reconstructed by (static; its file's; the
+            paper's: velocity mode, drift gain 0; a shipped model records how its gain was chosen in ``info``).
     """
 
     config: ManifoldConfig
@@ -70,13 +70,13 @@ class ManifoldModel:
     profile: str
     info: Info = Info()
     window: int = 64
-    drift_gain: float = 0.0
+    rules: InferenceRules = InferenceRules()
 
     def __post_init__(self):
         if not isinstance(self.info, Info):
             object.__setattr__(self, "info", Info(self.info))
-        if not 0.0 <= float(self.drift_gain) <= 1.0:
-            raise ValueError(f"drift_gain must be in [0, 1], got {self.drift_gain}")
+        if not isinstance(self.rules, InferenceRules):
+            raise TypeError(f"rules must be an InferenceRules, got {type(self.rules).__name__}")
 
     @property
     def feature_norm(self) -> Normalizer:
@@ -113,8 +113,14 @@ class ManifoldModel:
     def project(self, x, h):
         return project(self, x, h)
 
-    def animate(self, x, h, start_pos=None, start_yaw=None, mode: str = "velocity", drift_gain=None):
-        return animate(self, x, h, start_pos, start_yaw, mode=mode, drift_gain=drift_gain)
+    def animate(self, x, h, start_pos=None, start_yaw=None, rules=None):
+        return animate(self, x, h, start_pos, start_yaw, rules=rules)
+
+    def with_rules(self, rules: InferenceRules) -> "ManifoldModel":
+        """This model reconstructing by ``rules``."""
+        if not isinstance(rules, InferenceRules):
+            raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
+        return dataclasses.replace(self, rules=rules)
 
     def project_clip(self, features, hip):
         from .clips import project_clip
@@ -132,7 +138,7 @@ class ManifoldModel:
         write_model(path, "manifold", self.params, config=self.config, dtype=dtype,
                     arrays={"feature_mean": self.feature_mean, "feature_std": self.feature_std, "hip_std": self.hip_std},
                     settings={"profile": self.profile, "skeleton": skeleton_to_json(self.skeleton), "window": self.window,
-                              "rules": InferenceRules(drift_gain=float(self.drift_gain)).to_dict()},
+                              "rules": self.rules.to_dict()},
                     info=self.info)
 
 
@@ -233,16 +239,16 @@ def project(model: ManifoldModel, x, h):
     return decode(model, mu, h)
 
 
-def _reconstructed(model: ManifoldModel, x, h, start_pos, start_yaw, mode, drift_gain):
-    """:func:`jaxcontact.representation.reconstruct.decode` of features (either layout) and hip:
-    ``(local rotations, root positions, global positions)``."""
-    drift_gain = model.drift_gain if drift_gain is None else drift_gain
+def _reconstructed(model: ManifoldModel, x, h, start_pos, start_yaw, rules):
+    """:func:`jaxcontact.representation.reconstruct.decode` of features (either layout) and hip by ``rules``
+    (None: the model's own): ``(local rotations, root positions, global positions)``."""
+    rules = model.rules if rules is None else rules
     f = per_joint(model, x)
     lead = f.shape[:-3]
     sp = jnp.zeros(lead + (3,), f.dtype) if start_pos is None else start_pos
     sy = jnp.zeros(lead, f.dtype) if start_yaw is None else start_yaw
     return reconstruct_decode(f, h, model.skeleton.offsets, sp, sy, parents=model.skeleton.parents,
-                              main_child=model.main_children(), mode=mode, drift_gain=float(drift_gain))
+                              main_child=model.main_children(), rules=rules)
 
 
 def lock(model: ManifoldModel, lq, root, contacts, half_life: float = HALF_LIFE, radius: float | None = RADIUS_CM):
@@ -253,19 +259,19 @@ def lock(model: ManifoldModel, lq, root, contacts, half_life: float = HALF_LIFE,
                      half_life=float(half_life), radius=None if radius is None else float(radius))
 
 
-def animate_and_encode(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None, lock_contacts=None,
+def animate_and_encode(model: ManifoldModel, x, h, *, rules=None, lock_contacts=None,
                        half_life: float = HALF_LIFE, radius: float | None = RADIUS_CM):
     """``(positions, features)`` of one reconstruction: what :func:`animate` and
     :func:`animation_features` give, without reconstructing twice. ``lock_contacts (..., T, 2)`` (or a
     function of the unlocked animation's global positions that gives them): the feet locked on those
     contacts after reconstruction (:func:`lock` with ``half_life`` and ``radius``, an IK
     post-process, not the paper's)."""
-    gp, enc = _animated(model, x, h, mode, drift_gain, lock_contacts, half_life, radius)
+    gp, enc = _animated(model, x, h, rules, lock_contacts, half_life, radius)
     return gp, enc.features
 
 
-def _animated(model, x, h, mode, drift_gain, lock_contacts=None, half_life=HALF_LIFE, radius=RADIUS_CM):
-    lq, root, gp = _reconstructed(model, x, h, None, None, mode, drift_gain)
+def _animated(model, x, h, rules, lock_contacts=None, half_life=HALF_LIFE, radius=RADIUS_CM):
+    lq, root, gp = _reconstructed(model, x, h, None, None, rules)
     if callable(lock_contacts):  # contacts worked out from the unlocked animation's positions
         lock_contacts = lock_contacts(gp)
     if lock_contacts is not None:
@@ -275,27 +281,26 @@ def _animated(model, x, h, mode, drift_gain, lock_contacts=None, half_life=HALF_
     return gp, encode_features(gq, gp, joint_index(model.skeleton, get_profile(model.profile)))
 
 
-def animation_encoding(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+def animation_encoding(model: ManifoldModel, x, h, *, rules=None):
     """The whole :class:`~jaxcontact.representation.features.Encoded` of the animation that ``x`` and ``h``
     reconstruct to (features, the hip signal re-estimated from the animated body, root, headings, floor),
     encoded the way the data are; :func:`animation_features` is its ``features``."""
-    return _animated(model, x, h, mode, drift_gain)[1]
+    return _animated(model, x, h, rules)[1]
 
 
-def animation_features(model: ManifoldModel, x, h, *, mode: str = "velocity", drift_gain=None):
+def animation_features(model: ManifoldModel, x, h, *, rules=None):
     """The 12·J features ``(..., T, J, 12)`` of the animation that features ``x`` and hip ``h`` reconstruct
     to, encoded the way the data are (:func:`jaxcontact.representation.features.encode`: floor, facing
     direction and velocities measured on the animated joints): what a classifier of the saved animation
     sees, rather than the decoded features, which velocity-based reconstruction does not follow exactly."""
-    return animate_and_encode(model, x, h, mode=mode, drift_gain=drift_gain)[1]
+    return animate_and_encode(model, x, h, rules=rules)[1]
 
 
-def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, mode: str = "velocity", drift_gain=None,
-            lock_contacts=None):
+def animate(model: ManifoldModel, x, h, start_pos=None, start_yaw=None, *, rules=None, lock_contacts=None):
     """Features (either layout) and hip → global joint positions ``(..., T, J, 3)`` in cm with the floor at
-    y = 0 (the start defaults to the origin facing +Z; ``drift_gain`` None: the model's own;
-    ``lock_contacts``: see :func:`animate_and_encode`)."""
-    lq, root, gp = _reconstructed(model, x, h, start_pos, start_yaw, mode, drift_gain)
+    y = 0 (the start defaults to the origin facing +Z; ``rules``, an :class:`~jaxcontact.InferenceRules`, None:
+    the model's own; ``lock_contacts``: see :func:`animate_and_encode`)."""
+    lq, root, gp = _reconstructed(model, x, h, start_pos, start_yaw, rules)
     return gp if lock_contacts is None else lock(model, lq, root, lock_contacts)[1]
 
 
@@ -327,6 +332,6 @@ def load(path=None, step=None) -> ManifoldModel:
     params, step = stored.params(param_template(cfg, len(skel.names)))
     info = stored.info if step is None else {"step": step, **stored.info}
     window = stored.setting("data_config")["window"] if stored.is_workdir else stored.setting("window", 64)
-    gain = stored.setting("rules", {}).get("drift_gain", 0.0)
+    rules = InferenceRules(**stored.setting("rules", {}))
     return ManifoldModel(cfg, params, stored.array("feature_mean"), stored.array("feature_std"), stored.array("hip_std"),
-                         skel, stored.setting("profile"), info, window, float(gain))
+                         skel, stored.setting("profile"), info, window, rules)

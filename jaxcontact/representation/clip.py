@@ -9,6 +9,7 @@ import numpy as np
 from ..core import bodyparts
 from ..core.batching import bucket_size, pad_frames
 from ..core.motion import Motion
+from ..core.rules import InferenceRules
 from ..core.profiles import SkeletonProfile, detect_profile, get_profile
 from .contacts import EPS_H, EPS_V, foot_contacts
 from .features import Encoded, JointIndex, encode, joint_index
@@ -103,9 +104,9 @@ def encode_motion(motion: Motion, profile: SkeletonProfile | str | None = None, 
     return Clip(pm, profile, enc, contacts[:F], np.asarray(gp))
 
 
-def decode_clip(clip: Clip, mode: str = "velocity", encoded: Encoded | None = None, drift_gain: float = 0.0) -> Motion:
+def decode_clip(clip: Clip, rules: InferenceRules = InferenceRules(), encoded: Encoded | None = None) -> Motion:
     """Back to a :class:`Motion` in the input's world frame and units (optionally from other
-    features/hip of the same length, e.g. a model's output; ``drift_gain`` for the velocity mode, see
-    :func:`jaxcontact.representation.reconstruct.decode`)."""
+    features/hip of the same length, e.g. a model's output), by ``rules``' reconstruction mode and drift gain
+    (default the paper's: velocity, 0; see :func:`jaxcontact.representation.reconstruct.decode`)."""
     enc = clip.encoded if encoded is None else encoded
-    return reconstruct(enc, clip.motion, clip.profile.scale, clip.main_children(), mode, drift_gain)
+    return reconstruct(enc, clip.motion, clip.profile.scale, clip.main_children(), rules)

@@ -7,9 +7,11 @@
   Eq. 1), then each joint's rotation is the predicted one with the minimal swing that aims its bone
   at the corrected position of its main child (keeping the predicted twist); FK as above.
 * ``velocity``: positions by integrating the joint velocities from the first frame,
-  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``. With ``drift_gain`` k > 0 each integrated
+  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``. With a drift gain k > 0 each integrated
   step is pulled towards the predicted position, ``p_{t+1} = (1 − k)(p_t + R_root(t)·v_t) + k·p̂_{t+1}``,
   which bounds the drift of imperfect velocities (k = 0 is the paper's rule, k = 1 the ``position`` mode).
+
+The mode and k are an :class:`~jaxcontact.InferenceRules` (its ``mode`` and drift gain), the one home of both.
 
 ``decode`` is pure, jit-able and differentiable; ``reconstruct`` returns a :class:`~jaxcontact.Motion`
 in the input's world frame and file units.
@@ -26,13 +28,12 @@ import numpy as np
 from ..core import rotations as rot
 from ..core.batching import bucket_size, pad_frames
 from ..core.motion import Motion
+from ..core.rules import RECONSTRUCTION_MODES as MODES
+from ..core.rules import InferenceRules
 from ..core.skeleton import Skeleton, forward_kinematics, global_to_local, tree_levels
 from .features import Encoded, integrate_hip
 
 __all__ = ["MODES", "decode", "reconstruct", "correct_bone_lengths"]
-
-MODES = ("rotation", "position", "velocity")
-
 
 def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
     """Supplement Eq. 1, root outwards: p_i ← p'_parent + b_i · normalise(p_i − p'_parent)."""
@@ -46,8 +47,8 @@ def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
     return p
 
 
-@partial(jax.jit, static_argnames=("parents", "main_child", "mode", "drift_gain"))
-def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, mode="velocity", drift_gain=0.0):
+@partial(jax.jit, static_argnames=("parents", "main_child", "rules"))
+def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child, rules=InferenceRules()):
     """Representation → local rotations ``(..., F, J, 4)`` and root translations ``(..., F, 3)``
     (centimetres, floor at y = 0), plus global positions ``(..., F, J, 3)`` after FK.
 
@@ -56,12 +57,13 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         offsets: ``(J, 3)`` bone offsets in cm (the root's is ignored).
         start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
         parents, main_child: static skeleton tuples (see :func:`jaxcontact.core.bodyparts.main_children`).
-        mode: ``rotation``, ``position`` or ``velocity``.
-        drift_gain: for ``velocity``, the pull k ∈ [0, 1] towards the predicted positions (see above);
-            static (a setting: each value compiles once), 0 uses a prefix sum.
+        rules: :class:`~jaxcontact.InferenceRules` (static: each compiles once): its ``mode`` (``rotation``,
+            ``position`` or ``velocity``) and, for ``velocity``, its drift gain, the pull k ∈ [0, 1] towards the
+            predicted positions (see above; 0, the paper's, uses a prefix sum).
     """
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if not isinstance(rules, InferenceRules):
+        raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
+    mode, k = rules.mode, rules.drift_gain
     f = jnp.asarray(features)
     offsets = jnp.asarray(offsets, f.dtype)
     root_pos, yaw = integrate_hip(hip, start_pos, start_yaw)
@@ -74,12 +76,11 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
     else:
         if mode == "velocity":
             steps = rot.rotate(ry, f[..., 3:6])
-            if drift_gain == 0.0:  # the paper's rule: a prefix sum
+            if k == 0.0:  # the paper's rule: a prefix sum
                 world = world[..., :1, :, :] + jnp.concatenate(
                     [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
                 )
             else:
-                k = float(drift_gain)
 
                 def step(p, xs):
                     s_t, target = xs
@@ -109,10 +110,9 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
     return lq, root, gp
 
 
-def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: str = "velocity",
-                drift_gain: float = 0.0) -> Motion:
+def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, rules: InferenceRules = InferenceRules()) -> Motion:
     """Decode an encoded clip into a :class:`Motion` on the prepared skeleton, back in the input's
-    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps (``drift_gain``: see
+    world frame (floor restored) and file units (``scale`` cm per unit), at 30 fps, by ``rules`` (see
     :func:`decode`)."""
     skel = prepared.skeleton
     F = np.shape(enc.features)[0]
@@ -120,7 +120,7 @@ def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, mode: 
     lq, root, _ = decode(
         pad_frames(enc.features, size), pad_frames(enc.hip, size), skel.offsets,
         np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
-        parents=skel.parents, main_child=tuple(main_child), mode=mode, drift_gain=float(drift_gain),
+        parents=skel.parents, main_child=tuple(main_child), rules=rules,
     )
     lq = np.asarray(lq[:F], dtype=np.float64)
     root = np.asarray(root[:F], dtype=np.float64)

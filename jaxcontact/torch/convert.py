@@ -315,7 +315,7 @@ def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
     manifold, _ = to_torch(model.manifold, dtype)
     m = model.manifold
     stats = [np.asarray(a) for a in (m.feature_mean, m.feature_std, m.hip_std, model.encoder_mean, model.encoder_std)]
-    reads_gait = model.contact_dial == "timing" or model.style_dial == "gait"
+    reads_gait = model.rules.contact_dial == "timing" or model.rules.style_dial == "gait"
     fdelta = FdeltaExport(to_torch(model.fdelta, dtype)[0], model.fdelta.hip_std) if reads_gait else None
-    return Transfer(generator, manifold, *stats, trajectory_dial=model.trajectory_dial, contact_dial=model.contact_dial,
-                    slow_frames=model.slow_frames, fdelta=fdelta, style_dial=model.style_dial).to(dtype).eval()
+    return Transfer(generator, manifold, *stats, trajectory_dial=model.rules.trajectory_dial, contact_dial=model.rules.contact_dial,
+                    slow_frames=model.rules.slow_frames, fdelta=fdelta, style_dial=model.rules.style_dial).to(dtype).eval()

@@ -17,7 +17,7 @@ import torch
 from torch import nn
 
 from ..core.skeleton import tree_levels
-from ..representation.reconstruct import MODES
+from ..core.rules import InferenceRules
 from .representation import integrate_hip
 
 __all__ = ["Animation", "animation_module", "decode", "forward_kinematics", "global_to_local", "correct_bone_lengths",
@@ -167,11 +167,9 @@ def correct_bone_lengths(positions, parents, lengths):
 # ------------------------------------------------------------------------------ the reconstruction
 
 
-def _check_setting(mode: str, drift_gain) -> None:
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    if not 0.0 <= float(drift_gain) <= 1.0:
-        raise ValueError(f"drift_gain must be in [0, 1], got {drift_gain}")
+def _check_rules(rules) -> None:
+    if not isinstance(rules, InferenceRules):
+        raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
 
 
 def _pulled_path(world, steps, k: float):
@@ -186,14 +184,15 @@ def _pulled_path(world, steps, k: float):
     return torch.einsum("ti,...ijc->...tjc", decay, u)
 
 
-def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child, mode: str = "velocity",
-           drift_gain: float = 0.0):
+def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child,
+           rules: InferenceRules = InferenceRules()):
     """Physical features ``(..., T, J, 12)`` and hip ``(..., T, 3)`` → ``(local rotations (..., T, J, 4), root
     positions (..., T, 3), global positions (..., T, J, 3))``: :func:`jaxcontact.representation.reconstruct.decode`
-    (``mode`` one of rotation, position, velocity; ``drift_gain`` k the velocity mode's pull towards the
-    predicted positions, 0 the paper's prefix sum). ``offsets (J, 3)`` in cm; ``main_child`` as
-    :func:`jaxcontact.core.bodyparts.main_children` gives it."""
-    _check_setting(mode, drift_gain)
+    by ``rules`` (an :class:`~jaxcontact.InferenceRules`: its mode, rotation, position or velocity, and its drift
+    gain k, the velocity mode's pull towards the predicted positions, 0 the paper's prefix sum). ``offsets (J,
+    3)`` in cm; ``main_child`` as :func:`jaxcontact.core.bodyparts.main_children` gives it."""
+    _check_rules(rules)
+    mode, k = rules.mode, rules.drift_gain
     J = len(parents)
     if features.shape[-2:] != (J, 12) or tuple(hip.shape) != tuple(features.shape[:-2]) + (3,):
         raise ValueError(f"features must be (..., T, {J}, 12) and hip (..., T, 3) with the same leading axes, got "
@@ -209,7 +208,6 @@ def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, m
     else:
         if mode == "velocity":
             steps = quat_rotate(ry, f[..., 3:6])
-            k = float(drift_gain)
             if k == 0.0:  # the paper's rule: a prefix sum
                 world = world[..., :1, :, :] + torch.cat(
                     [torch.zeros_like(steps[..., :1, :, :]), torch.cumsum(steps[..., :-1, :, :], dim=-3)], dim=-3)
@@ -231,24 +229,24 @@ def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, m
 
 
 class Animation(nn.Module):
-    """:func:`decode` on one skeleton with one mode and drift gain: ``forward(features, hip, start_pos=None,
-    start_yaw=None)`` → ``(local rotations, root positions, global positions)``, physical features and hip."""
+    """:func:`decode` on one skeleton by one :class:`~jaxcontact.InferenceRules` (its reconstruction):
+    ``forward(features, hip, start_pos=None, start_yaw=None)`` → ``(local rotations, root positions, global
+    positions)``, physical features and hip."""
 
-    def __init__(self, offsets, parents, main_child, mode: str = "velocity", drift_gain: float = 0.0):
+    def __init__(self, offsets, parents, main_child, rules: InferenceRules = InferenceRules()):
         super().__init__()
-        _check_setting(mode, drift_gain)
+        _check_rules(rules)
         self.register_buffer("offsets", torch.as_tensor(np.asarray(offsets, np.float64)))  # cast to the inputs' dtype
         self.parents, self.main_child = tuple(int(p) for p in parents), tuple(int(c) for c in main_child)
-        self.mode, self.drift_gain = mode, float(drift_gain)
+        self.rules = InferenceRules(**rules.reconstruction())
 
     def forward(self, features, hip, start_pos=None, start_yaw=None):
         return decode(features, hip, self.offsets, start_pos, start_yaw, parents=self.parents,
-                      main_child=self.main_child, mode=self.mode, drift_gain=self.drift_gain)
+                      main_child=self.main_child, rules=self.rules)
 
 
-def animation_module(manifold, mode: str = "velocity", drift_gain: float | None = None, dtype=torch.float32) -> Animation:
-    """:class:`Animation` on a :class:`~jaxcontact.manifold.ManifoldModel`'s skeleton, with its own drift gain
-    unless ``drift_gain`` is given (what :func:`jaxcontact.manifold.animate` computes)."""
-    k = manifold.drift_gain if drift_gain is None else drift_gain
+def animation_module(manifold, rules: InferenceRules | None = None, dtype=torch.float32) -> Animation:
+    """:class:`Animation` on a :class:`~jaxcontact.manifold.ManifoldModel`'s skeleton, by its own rules unless
+    ``rules`` are given (what :func:`jaxcontact.manifold.animate` computes)."""
     return Animation(np.asarray(manifold.skeleton.offsets), manifold.skeleton.parents, manifold.main_children(),
-                     mode, float(k)).to(dtype)
+                     manifold.rules if rules is None else rules).to(dtype)

@@ -11,22 +11,22 @@ content's and the other motion's (spec §4):
   G_ssc takes the style motion's contact timing);
 * ``trajectory_weight``: z_tj between the content and ``trajectory`` (default: the style motion).
 
-Those are the paper's rules, ``model.trajectory_dial == "code"`` and ``model.contact_dial == "code"``. The
+Those are the paper's rules, ``model.rules.trajectory_dial == "code"`` and ``model.rules.contact_dial == "code"``. The
 paper says trajectory interpolation keeps the content's contact timing; with the bundled generator it
 does not (its output takes the trajectory motion's timing, and some of its style, with its path), and its
 contact code carries some of the contact motion's style. Two departures (see
 :func:`jaxcontact.transfer.departures`) split the hip signal instead, into its slow part, the centred
-moving average over ``model.slow_frames`` frames (:func:`slow_part`, about one gait cycle), and the rest,
+moving average over ``model.rules.slow_frames`` frames (:func:`slow_part`, about one gait cycle), and the rest,
 the gait riding on it (each step's surge, sway and turn: what f_δ reads the contacts from). The generator
 runs with that dial's weight at 0, giving the hip H₀ and the latent z, and the weight then moves one part
 of the hip alone, towards the trajectory motion's h_t or the contact motion's h_k:
 
-* ``model.trajectory_dial == "path"``:  H = H₀ + w_tj·(slow(h_t) − slow(H₀));
-* ``model.trajectory_dial == "anchored"``:  H = H₀ − slow(H₀) + (1 − w_tj)·slow(h_c) + w_tj·slow(h_t), the slow
+* ``model.rules.trajectory_dial == "path"``:  H = H₀ + w_tj·(slow(h_t) − slow(H₀));
+* ``model.rules.trajectory_dial == "anchored"``:  H = H₀ − slow(H₀) + (1 − w_tj)·slow(h_c) + w_tj·slow(h_t), the slow
   part starting from the content's own, so that the output keeps the content's path at w_tj = 0 (with
   ``"path"`` it keeps the generator's, which drifts from the content's over a whole clip);
-* ``model.contact_dial == "gait"``:  H = H₀ + w_ct·(fast(h_k) − fast(H₀)), fast(h) = h − slow(h);
-* ``model.contact_dial == "timing"``:
+* ``model.rules.contact_dial == "gait"``:  H = H₀ + w_ct·(fast(h_k) − fast(H₀)), fast(h) = h − slow(h);
+* ``model.rules.contact_dial == "timing"``:
   H = H₀ + (1 − w_ct)·R(fast(H₀), φ₀→φ*) + w_ct·R(fast(h_k), φ_k→φ*) − fast(H₀),
   the two gaits registered in time before they are blended: R(g, φ→φ*) re-times gait g of phase φ to the
   phase φ* = (1 − w_ct)·φ₀ + w_ct·φ_k (:func:`retime`). Each phase is a steady gait cycle fitted to f_δ's
@@ -39,7 +39,7 @@ of the hip alone, towards the trajectory motion's h_t or the contact motion's h_
 both at once add both terms; the result is decoded as D(z, H), so the manifold decodes legs that agree with
 the new hip while z, and with it the style, stays the one the codes gave.
 
-``model.style_dial == "gait"`` (a departure; ``"code"``, the paper's rule, moves z_s alone) moves the gait with
+``model.rules.style_dial == "gait"`` (a departure; ``"code"``, the paper's rule, moves z_s alone) moves the gait with
 the style weight too, before the other dials: H₀ ← H₀ + c − slow(c), c = w_s·(R(fast(h_s), φ_s→φ₀) − fast(H₀)),
 the style motion's gait re-timed into H₀'s own steps (its phase moved by whole cycles to within half a cycle of
 H₀'s), so that the contacts keep the content's timing, and re-centred so that it adds no path. Much of a
@@ -208,7 +208,7 @@ def _style_gait(model: TransferModel, H0, hs, w):
     """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait re-timed
     into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so that it
     adds no path; 0 where either hip has no gait to re-time or the two cadences differ too much."""
-    n = model.slow_frames
+    n = model.rules.slow_frames
     fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
     p0, ps, ok, spans = _registered_phases(model, H0, hs)
     change = w * (jax.vmap(retime)(fasts, ps, p0) - fast0)
@@ -258,7 +258,7 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
     xs, hs = _normalised(model, style, "style", T)
     xk, hk = _normalised(model, contact, "contact", T)
     _, ht = _normalised(model, trajectory, "trajectory", T)
-    path, split_contact = model.trajectory_dial in ("path", "anchored"), model.contact_dial != "code"
+    path, split_contact = model.rules.trajectory_dial in ("path", "anchored"), model.rules.contact_dial != "code"
     z_s = lerp_codes(style_codes(model, xc), style_codes(model, xs), style_weight)
     if split_contact:
         z_ct = contact_code(model, xc)
@@ -270,19 +270,19 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
-    n = model.slow_frames
-    if model.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
+    n = model.rules.slow_frames
+    if model.rules.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
         H0 = H0 + _style_gait(model, H0, hs, style_weight)
     H = H0
     if path or split_contact:
         slow0 = slow_part(H0, n)
     if path:  # the slow part, from H₀'s (or the content's) towards the trajectory motion's
-        start = slow_part(hc, n) if model.trajectory_dial == "anchored" else slow0
+        start = slow_part(hc, n) if model.rules.trajectory_dial == "anchored" else slow0
         H = H + (start - slow0) + trajectory_weight * (slow_part(ht, n) - start)
     if split_contact:  # the rest, from H₀'s towards the contact motion's
         fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
         change = contact_weight * (fastk - fast0)
-        if model.contact_dial == "timing":  # the two registered in time before they are blended
+        if model.rules.contact_dial == "timing":  # the two registered in time before they are blended
             change = _in_step(model, H0, hk, fast0, fastk, contact_weight, change)
         H = H + change
     y = decode_motion(model, z, H)[0]

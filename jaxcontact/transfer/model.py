@@ -48,7 +48,7 @@ __all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIA
            "skeleton_graph", "encoder_stats"]
 
 DEFAULT_TRANSFER = Path(__file__).resolve().parents[1] / "data" / "models" / "transfer_bandai.msgpack"
-from ..core.rules import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS  # noqa: E402  (one home for the dials)
+from ..core.rules import CONTACT_DIALS, TRAJECTORY_DIALS  # noqa: E402  (one home for the dials)
 from ..core.normalizer import Normalizer
 
 
@@ -70,25 +70,12 @@ class TransferModel:
         fdelta: the frozen contact network f_δ.
         graph: the skeleton's graph levels (static, derived from the manifold's skeleton and profile).
         info: metadata (model card; static).
-        trajectory_dial: what the trajectory weight interpolates (static): ``"code"``, the paper's rule,
-            z_tj between the content's and the trajectory motion's codes; ``"path"`` (a departure), the
-            slow part of the output's hip signal (its ``slow_frames``-frame centred moving average) from the
-            content's towards the trajectory motion's, the generator's codes and its gait staying the
-            content's (see :func:`jaxcontact.transfer.api.transfer`).
-        contact_dial: what the contact weight interpolates (static): ``"code"``, the paper's rule, z_ct
-            between the content's and the contact motion's codes; ``"gait"`` (a departure), the rest of the
-            hip signal (what its moving average leaves: each step's surge, sway and turn, from which f_δ
-            reads the contacts) from the content output's towards the contact motion's, the codes and the
-            path staying the content's; ``"timing"`` (a departure), the same two gaits registered in time
-            before they are blended, so that the steps fall between the two motions' times (the
-            ``"gait"`` rule at weights 0 and 1).
-        slow_frames: the moving average's length for the ``"path"``, ``"anchored"``, ``"gait"`` and ``"timing"``
-            dials (static; odd).
-        style_dial: what the style weight moves besides the style codes z_s (static): ``"code"``, the paper's
-            rule, nothing; ``"gait"`` (a departure), the output's gait (its hip's fast part) towards the style
-            motion's, re-timed into the output's own steps and re-centred so that it adds no path.
-        The ``"anchored"`` trajectory dial (a departure) is ``"path"`` with the slow part starting from the
-        content's own instead of the generator's, so that at weight 0 the output keeps the content's path.
+        rules: the :class:`~jaxcontact.InferenceRules` it runs by (static; its file's): what the trajectory,
+            contact and style weights interpolate (``trajectory_dial``, ``contact_dial``, ``style_dial``;
+            ``"code"`` each, the paper's rule: its codes z_tj, z_ct, z_s; the departures ``"path"``,
+            ``"anchored"``, ``"gait"``, ``"timing"`` are described in :mod:`jaxcontact.transfer.api`), the
+            moving average's length ``slow_frames`` for the split dials, and the reconstruction (mode and drift
+            gain) of its outputs, which its ``manifold`` carries too (:meth:`with_rules` keeps the two the same).
     """
 
     config: GeneratorConfig
@@ -99,22 +86,17 @@ class TransferModel:
     fdelta: fdm.ContactModel
     graph: GraphLevels
     info: Info = Info()
-    trajectory_dial: str = "code"
-    contact_dial: str = "code"
-    slow_frames: int = 31
-    style_dial: str = "code"
+    rules: InferenceRules | None = None
 
     def __post_init__(self):
         if not isinstance(self.info, Info):
             object.__setattr__(self, "info", Info(self.info))
-        if self.trajectory_dial not in TRAJECTORY_DIALS:
-            raise ValueError(f"trajectory_dial must be one of {TRAJECTORY_DIALS}, got {self.trajectory_dial!r}")
-        if self.contact_dial not in CONTACT_DIALS:
-            raise ValueError(f"contact_dial must be one of {CONTACT_DIALS}, got {self.contact_dial!r}")
-        if self.style_dial not in STYLE_DIALS:
-            raise ValueError(f"style_dial must be one of {STYLE_DIALS}, got {self.style_dial!r}")
-        if not (isinstance(self.slow_frames, int) and self.slow_frames >= 1 and self.slow_frames % 2):
-            raise ValueError(f"slow_frames must be a positive odd number of frames, got {self.slow_frames!r}")
+        if self.rules is None:  # the paper's dials, reconstructing as its manifold does
+            object.__setattr__(self, "rules", InferenceRules(**self.manifold.rules.reconstruction()))
+        if not isinstance(self.rules, InferenceRules):
+            raise TypeError(f"rules must be an InferenceRules, got {type(self.rules).__name__}")
+        if self.manifold.rules.reconstruction() != self.rules.reconstruction():  # one reconstruction: the rules'
+            object.__setattr__(self, "manifold", self.manifold.with_rules(self.manifold.rules.replace(**self.rules.reconstruction())))
 
     @property
     def net(self) -> Generator:
@@ -124,21 +106,20 @@ class TransferModel:
     def window(self) -> int:
         return self.manifold.window
 
-    def with_drift_gain(self, gain: float | None) -> "TransferModel":
-        """This model reconstructing its outputs at drift gain ``gain`` (None: the manifold's own)."""
-        if gain is None:
-            return self
-        return dataclasses.replace(self, manifold=dataclasses.replace(self.manifold, drift_gain=float(gain)))
+    def with_rules(self, rules: InferenceRules) -> "TransferModel":
+        """This model running by ``rules``: its dials, and its outputs reconstructed by the rules' mode and drift
+        gain (its manifold's rules carry the same reconstruction)."""
+        if not isinstance(rules, InferenceRules):
+            raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
+        return dataclasses.replace(self, rules=rules)
 
     def with_dials(self, trajectory: str | None = None, contact: str | None = None,
                    slow_frames: int | None = None, style: str | None = None) -> "TransferModel":
-        """This model with its trajectory dial ``trajectory`` (``"code"``, ``"path"`` or ``"anchored"``), its
-        contact dial ``contact`` (``"code"``, ``"gait"`` or ``"timing"``), a ``slow_frames``-frame moving
-        average and its style dial ``style`` (``"code"`` or ``"gait"``); each None: its own."""
-        return dataclasses.replace(self, trajectory_dial=self.trajectory_dial if trajectory is None else trajectory,
-                                   contact_dial=self.contact_dial if contact is None else contact,
-                                   slow_frames=self.slow_frames if slow_frames is None else int(slow_frames),
-                                   style_dial=self.style_dial if style is None else style)
+        """:meth:`with_rules` for the dials alone: its trajectory dial ``trajectory`` (``"code"``, ``"path"`` or
+        ``"anchored"``), contact dial ``contact`` (``"code"``, ``"gait"`` or ``"timing"``), a ``slow_frames``-frame
+        moving average and style dial ``style`` (``"code"`` or ``"gait"``); each None: its own."""
+        return self.with_rules(self.rules.replace(trajectory_dial=trajectory, contact_dial=contact,
+                                                  slow_frames=slow_frames, style_dial=style))
 
     @property
     def encoder_norm(self) -> Normalizer:
@@ -153,10 +134,9 @@ class TransferModel:
         """``path`` (.msgpack: the generator's parameters) and ``path.json`` (its configuration, encoder
         statistics, model card). The manifold and f_δ it works through are either named (``manifold_file``,
         ``fdelta_file``: files in the same folder that already hold them, as the bundled models do) or
-        written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records the
-        drift gain this model reconstructs its outputs at (its manifold's, or what :meth:`with_drift_gain`
-        set) and its two dials, and :func:`load` gives it back at that gain with those dials, whatever gain the manifold file itself carries (unless
-        the caller hands it another manifold)."""
+        written beside it as ``<stem>.manifold.msgpack`` and ``<stem>.fdelta.msgpack``. The file records its
+        :attr:`rules` (dials and reconstruction), and :func:`load` gives it back running by them, whatever rules
+        the manifold file itself carries (unless the caller hands it another manifold)."""
         path = Path(path)
         base = path.with_suffix("")
         if manifold_file is None:
@@ -168,9 +148,7 @@ class TransferModel:
         for name in (manifold_file, fdelta_file):
             if not (path.parent / name).is_file():
                 raise FileNotFoundError(f"{path.parent / name}: the model saved with {path} must sit beside it")
-        rules = InferenceRules(drift_gain=float(self.manifold.drift_gain), trajectory_dial=self.trajectory_dial,
-                               contact_dial=self.contact_dial, slow_frames=int(self.slow_frames),
-                               style_dial=self.style_dial).to_dict()
+        rules = self.rules.to_dict()
         write_model(path, "transfer", self.params, config=self.config,
                     arrays={"encoder_mean": self.encoder_mean, "encoder_std": self.encoder_std},
                     settings={"manifold_file": manifold_file, "fdelta_file": fdelta_file, "rules": rules}, info=self.info)
@@ -308,20 +286,21 @@ def departures(model: TransferModel) -> list[str]:
             out.append(f"{_ADDED_TERMS.get(k, f'the {k} term')}, not in the paper, is added to the loss with weight {v:g}")
         else:
             out.append(f"the {k} loss term is weighted {v:g} (the paper: {getattr(paper, k):g})")
-    if getattr(model, "trajectory_dial", "code") in ("path", "anchored"):
-        start = "the content's own" if model.trajectory_dial == "anchored" else "the generator's"
-        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {model.slow_frames}-"
+    rules = getattr(model, "rules", None) or InferenceRules()  # a description without rules: the paper's
+    if rules.trajectory_dial in ("path", "anchored"):
+        start = "the content's own" if rules.trajectory_dial == "anchored" else "the generator's"
+        out.append(f"the trajectory weight moves the slow part of the output's hip signal (its {rules.slow_frames}-"
                    f"frame moving average) from {start} towards the trajectory motion's, the codes staying the "
                    "content's (the paper interpolates the trajectory code z_tj)")
-    if getattr(model, "style_dial", "code") == "gait":
+    if rules.style_dial == "gait":
         out.append("the style weight also moves the output's gait (its hip's fast part: each step's surge, sway and "
                    "turn) towards the style motion's, re-timed into the output's own steps and re-centred so that "
                    "it adds no path (the paper interpolates the style codes z_s alone)")
-    contact = getattr(model, "contact_dial", "code")
+    contact = rules.contact_dial
     if contact in ("gait", "timing"):
         in_step = (", the two registered in time by their gait phase and blended in step, so that the steps fall "
                    "between the two motions' times") if contact == "timing" else ""
-        out.append(f"the contact weight moves the rest of the output's hip signal (what its {model.slow_frames}-frame "
+        out.append(f"the contact weight moves the rest of the output's hip signal (what its {rules.slow_frames}-frame "
                    "moving average leaves: each step's surge, sway and turn) from the content's towards the contact "
                    f"motion's{in_step}, the codes and the path staying the content's (the paper interpolates the "
                    "contact-timing code z_ct)")
@@ -360,9 +339,12 @@ def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     if stored.is_workdir:
         weights = stored.setting("weights", None)
         info = {"step": step, "workdir": str(stored.path), **({"loss_weights": weights} if weights is not None else {})}
-    rules = stored.setting("rules", {})
+    stored_rules = stored.setting("rules", {})
+    # the file's reconstruction, unless it is a workdir, it predates recording one, or a manifold is handed in:
+    # then the manifold's own
+    own = own_manifold and not stored.is_workdir and bool(set(InferenceRules().reconstruction()) & set(stored_rules))
+    recon = manifold.rules.reconstruction()
+    rules = InferenceRules(**({**recon, **stored_rules} if own else {**stored_rules, **recon}))
     model = TransferModel(cfg, params, stored.array("encoder_mean"), stored.array("encoder_std"), manifold, fdelta, graph,
-                          info, trajectory_dial=rules.get("trajectory_dial", "code"),
-                          contact_dial=rules.get("contact_dial", "code"), slow_frames=int(rules.get("slow_frames", 31)),
-                          style_dial=rules.get("style_dial", "code"))
-    return model.with_drift_gain(rules.get("drift_gain") if own_manifold and not stored.is_workdir else None)
+                          info)
+    return model.with_rules(rules)

@@ -85,7 +85,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
 
     model, clip = manifold.load(w), encode_motion(load_bvh(clips[0]))
     feats = np.asarray(manifold.per_joint(model, manifold.project_clip(model, clip.features, clip.hip)))
-    want = decode_clip(clip, "velocity", clip.encoded._replace(features=feats)).global_positions()
+    want = decode_clip(clip, encoded=clip.encoded._replace(features=feats)).global_positions()
     written = load_bvh(tmp_path / "p.bvh")
     assert written.skeleton.names == load_bvh(clips[0]).skeleton.names  # the input's whole skeleton, joint_Root too
     ix = [written.skeleton.names.index(n) for n in clip.motion.skeleton.names]
@@ -103,7 +103,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
                  "-o", str(tmp_path / "m.msgpack")]) == 0
     bundled, trained = load_manifold(tmp_path / "m.msgpack"), load_manifold(w)
     tree_allclose(bundled.params, trained.params)
-    assert bundled.drift_gain == 0.1 and bundled.info["licence"] == "CC BY-NC 4.0" and bundled.info["step"] == 2
+    assert bundled.rules.drift_gain == 0.1 and bundled.info["licence"] == "CC BY-NC 4.0" and bundled.info["step"] == 2
     assert bundled.info["held_out"]["contact_precision"] == 0.5
     # (a skeleton the manifold was not trained on is retargeted: tests/core/test_skeleton_map.py)
 

@@ -52,7 +52,7 @@ def test_transfer_writes_the_contents_whole_skeleton(tiny_model, clips, tmp_path
     r = json.loads(capsys.readouterr().out)
     assert rc == 0 and r["frames"] == 100 and r["joints"] == 22 and 0 <= r["left_stance"] <= 1
     assert (r["trajectory_dial"], r["contact_dial"], r["trajectory_weight"]) == ("path", "gait", 0.5)
-    assert r["drift_gain"] == M.load().drift_gain  # the manifold's own unless --drift-gain says otherwise
+    assert r["drift_gain"] == M.load().rules.drift_gain  # the manifold's own unless --drift-gain says otherwise
     written, content = load_bvh(out), load_bvh(clips / "content.bvh")
     assert written.skeleton.names == content.skeleton.names and written.num_frames == 100
     assert abs(written.fps - 30.0) < 1e-3
@@ -189,7 +189,7 @@ def test_paper_rules_set_the_papers_gain_and_dials(tiny_model, clips, tmp_path, 
     assert main(base + ["--paper-rules", "--trajectory-weight", "0.5", "--contact-weight", "0.5"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert (r["drift_gain"], r["trajectory_dial"], r["contact_dial"]) == (0.0, "code", "code") and out.exists()
-    assert M.load().drift_gain > 0  # not the manifold's own gain
+    assert M.load().rules.drift_gain > 0  # not the manifold's own gain
     # the same motion as the library's transfer_motion at InferenceRules.paper()
     from jaxcontact.pipeline import DialWeights, InferenceRules, transfer_motion
     from jaxcontact.transfer import load
@@ -379,15 +379,15 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert not (out / "g.manifold.msgpack").exists()
     back = load_transfer(out / "g.msgpack")
     assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(leaves(back), leaves(first)))
-    assert back.manifold.drift_gain == M.load().drift_gain == 0.05  # the manifold's own, recorded
+    assert back.rules.drift_gain == back.manifold.rules.drift_gain == M.load().rules.drift_gain == 0.05  # the manifold's own, recorded
     # a generator file carries the drift gain its outputs are reconstructed at, over its manifold file's
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "--drift-gain", "0.1", "-o", str(out / "g1.msgpack")]) == 0
     assert json.loads((out / "g1.json").read_text())["settings"]["rules"]["drift_gain"] == 0.1
     g1 = load_transfer(out / "g1.msgpack")
-    assert g1.manifold.drift_gain == 0.1 and M.load(out / "m.msgpack").drift_gain == 0.05
-    assert g1.with_drift_gain(0.0).manifold.drift_gain == 0.0
-    assert load_transfer(out / "g1.msgpack", manifold=back.manifold).manifold.drift_gain == 0.05  # a manifold handed in keeps its own
+    assert g1.rules.drift_gain == g1.manifold.rules.drift_gain == 0.1 and M.load(out / "m.msgpack").rules.drift_gain == 0.05
+    assert g1.with_rules(g1.rules.replace(drift_gain=0.0)).manifold.rules.drift_gain == 0.0
+    assert load_transfer(out / "g1.msgpack", manifold=back.manifold).rules.drift_gain == 0.05  # a manifold handed in keeps its own
     (out / "card.json").write_text(json.dumps({"held_out": {"drift_gain": 0.05}}))
     capsys.readouterr()
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--drift-gain",
@@ -406,7 +406,7 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
                  "path", "--contact-dial", "gait", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 0
     g3 = load_transfer(out / "g3.msgpack")
-    assert (g3.trajectory_dial, g3.contact_dial) == ("path", "gait") and back.trajectory_dial == back.contact_dial == "code"
+    assert (g3.rules.trajectory_dial, g3.rules.contact_dial) == ("path", "gait") and back.rules.trajectory_dial == back.rules.contact_dial == "code"
     assert main(["export", "manifold", "--checkpoint", str(w), "--trajectory-dial", "path", "-o", str(out / "x.msgpack")]) == 2
 
 

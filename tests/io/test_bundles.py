@@ -42,7 +42,7 @@ def test_the_bundled_rules_are_the_ones_the_models_run_by():
     rules = json.loads((MODELS / "transfer_bandai.json").read_text())["settings"]["rules"]
     assert model_rules(jc.load_transfer()) == jc.InferenceRules(**rules)
     gain = json.loads((MODELS / "manifold_bandai.json").read_text())["settings"]["rules"]["drift_gain"]
-    assert jc.load_manifold().drift_gain == gain == 0.05 and rules["drift_gain"] == 0.1
+    assert jc.load_manifold().rules.drift_gain == gain == 0.05 and rules["drift_gain"] == 0.1
 
 
 def legacy_fdelta(v1: dict) -> dict:
@@ -77,7 +77,7 @@ def test_files_written_before_the_schema_load_the_same_and_upgrade(tmp_path):
             assert np.array_equal(np.asarray(jc.fdelta.logits(a, hip)), np.asarray(jc.fdelta.logits(b, hip)))
         else:
             assert again["settings"]["rules"] == jc.InferenceRules(drift_gain=0.05).to_dict()
-            assert jc.load_manifold(path).drift_gain == 0.05
+            assert jc.load_manifold(path).rules.drift_gain == 0.05
 
 
 def test_write_and_read_round_trip_and_refusals(tmp_path):

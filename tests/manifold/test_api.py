@@ -103,13 +103,13 @@ def test_animation_features_reencode_the_animation_not_the_decoded_features(mode
 
     f, h = np.asarray(walk.features), np.asarray(walk.hip)
     for k in (0.0, 0.05):
-        got = np.asarray(animation_features(model, f, h, drift_gain=k))
+        got = np.asarray(animation_features(model, f, h, rules=jc.InferenceRules(drift_gain=k)))
         err = np.abs(got - f)
         assert err[..., 0:3].max() < 2e-3 and err[..., 3:6].max() < 2e-3 and err[..., 6:].max() < 2e-4, (k, err.max())
     still = f.copy()
     still[..., 3:6] = 0.0
     still[..., 6:12] = still[:1, :, 6:12]
-    got = np.asarray(animation_features(model, still, np.zeros_like(h), drift_gain=0.0))
+    got = np.asarray(animation_features(model, still, np.zeros_like(h), rules=jc.InferenceRules()))
     assert np.abs(got[..., 3:6]).max() < 1e-3  # the animation's own velocities
     assert np.abs(got[..., 0:3] - got[:1, :, 0:3]).max() < 1e-3  # one pose throughout
     assert np.abs(still[..., 0:3] - still[:1, :, 0:3]).max() > 10.0  # though the decoded positions walk
@@ -117,6 +117,6 @@ def test_animation_features_reencode_the_animation_not_the_decoded_features(mode
     # as the data pipeline encodes it; the animation starts at the origin, so positions are not compared)
     from jaxcontact.manifold.model import animation_encoding
 
-    enc = animation_encoding(model, f, h, drift_gain=0.05)
-    assert np.abs(np.asarray(enc.features) - np.asarray(animation_features(model, f, h, drift_gain=0.05))).max() == 0.0
+    enc = animation_encoding(model, f, h, rules=jc.InferenceRules(drift_gain=0.05))
+    assert np.abs(np.asarray(enc.features) - np.asarray(animation_features(model, f, h, rules=jc.InferenceRules(drift_gain=0.05)))).max() == 0.0
     assert np.abs(np.asarray(enc.hip) - h).max() < 1e-3 and np.abs(h).max() > 1.0

@@ -21,8 +21,8 @@ def setup(tmp_path_factory):
 
 
 def oracle(kind):
-    def run(model, features, hip, rng, *, samples, mode, drift_gain, feet, eps_v, eps_h):
-        real = manifold.animate(model, features, hip, mode=mode, drift_gain=drift_gain)  # (B, T, J, 3)
+    def run(model, features, hip, rng, *, samples, rules, feet, eps_v, eps_h):
+        real = manifold.animate(model, features, hip, rules=rules)  # (B, T, J, 3)
         smp = real if kind == "data" else jnp.broadcast_to(real[:, :1], real.shape)
         smp = jnp.broadcast_to(smp[:, None], (smp.shape[0], samples) + smp.shape[1:])
         fc = feature_contacts(jnp.asarray(features), feet, eps_v, eps_h)
@@ -35,7 +35,7 @@ def oracle(kind):
 def test_samples_that_are_the_data_score_as_the_data(setup, monkeypatch):
     model, ds = setup
     monkeypatch.setattr(E, "_evaluate_batch", oracle("data"))
-    r = manifold.evaluate_manifold(model, ds, split="all", samples=3, batch=4, drift_gain=0.0)
+    r = manifold.evaluate_manifold(model, ds, split="all", samples=3, batch=4, rules=jc.InferenceRules.paper())
     assert r["windows"] == len(ds.windows) == 12 and r["samples"] == 3
     assert r["reconstruction_cm"] == 0.0 and r["sample_diversity_cm"] == 0.0
     assert r["foot_skating"] == pytest.approx(r["foot_skating_data"], rel=1e-12)
@@ -53,7 +53,7 @@ def test_samples_that_are_the_data_score_as_the_data(setup, monkeypatch):
 def test_samples_that_stand_still_have_known_scores(setup, monkeypatch):
     model, ds = setup
     monkeypatch.setattr(E, "_evaluate_batch", oracle("still"))
-    r = manifold.evaluate_manifold(model, ds, split="all", samples=2, batch=4, drift_gain=0.0)
+    r = manifold.evaluate_manifold(model, ds, split="all", samples=2, batch=4, rules=jc.InferenceRules.paper())
     # no contact changes: nothing predicted (precision 0), nothing found (recall 0), no skating, no diversity
     assert r["contact_precision"] == 0.0 and r["contact_recall"] == 0.0 and r["events"] > 20
     assert r["foot_skating"] == 0.0 and r["sample_diversity_cm"] == 0.0

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from helpers import CLIPS, reference_30fps_cm, sample_files, shared_files
 
-from jaxcontact import load_bvh
+from jaxcontact import InferenceRules, load_bvh
 from jaxcontact.representation.clip import decode_clip, encode_motion
 
 FIXTURES = ["dataset-1_walk_normal_001.bvh.gz", "dataset-2_walk_normal_001.bvh.gz", "neutral_01_000.bvh.gz",
@@ -14,7 +14,7 @@ FIXTURES = ["dataset-1_walk_normal_001.bvh.gz", "dataset-2_walk_normal_001.bvh.g
 def reconstruction_errors(path, mode):
     names, ref = reference_30fps_cm(path)
     clip = encode_motion(load_bvh(path))
-    out = decode_clip(clip, mode)
+    out = decode_clip(clip, InferenceRules(mode=mode))
     got = out.global_positions() * clip.profile.scale
     cols = [names.index(n) for n in out.skeleton.names]
     assert got.shape[0] == ref.shape[0]
@@ -51,7 +51,7 @@ def test_reconstructed_file_keeps_world_frame_and_units(tmp_path):
     from jaxcontact import save_bvh
 
     path = CLIPS / "neutral_01_000.bvh.gz"  # CMU units, 120 fps
-    out = decode_clip(encode_motion(load_bvh(path)), "velocity")
+    out = decode_clip(encode_motion(load_bvh(path)))
     save_bvh(tmp_path / "r.bvh", out)
     back = load_bvh(tmp_path / "r.bvh")
     assert abs(back.fps - 30) < 1e-6
@@ -72,7 +72,7 @@ def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
 
     def positions(features, k):
         _, _, gp = decode(features, enc.hip, skel.offsets, np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
-                          parents=skel.parents, main_child=tuple(clip.main_children()), mode="velocity", drift_gain=k)
+                          parents=skel.parents, main_child=tuple(clip.main_children()), rules=InferenceRules(drift_gain=k))
         return np.asarray(gp)
 
     def root_y(features, k):
@@ -137,10 +137,10 @@ def test_position_mode_follows_moved_positions_and_restores_bone_lengths():
     moved = p[:, knee] + shift
     f[:, knee, 0:3] = p[:, hip_j] + 1.5 * (moved - p[:, hip_j])
     enc = clip.encoded._replace(features=f)
-    base = decode_clip(clip, "position").global_positions()
-    out = decode_clip(clip, "position", enc).global_positions()
-    rot = decode_clip(clip, "rotation", enc).global_positions()
-    np.testing.assert_allclose(rot, decode_clip(clip, "rotation").global_positions(), atol=1e-4)
+    base = decode_clip(clip, InferenceRules(mode="position")).global_positions()
+    out = decode_clip(clip, InferenceRules(mode="position"), enc).global_positions()
+    rot = decode_clip(clip, InferenceRules(mode="rotation"), enc).global_positions()
+    np.testing.assert_allclose(rot, decode_clip(clip, InferenceRules(mode="rotation")).global_positions(), atol=1e-4)
     # expected knee: from the reconstructed hip joint, along the moved direction (rotated into the world by the
     # heading, as the features are in the root frame), at the skeleton's bone length
     bone = float(np.linalg.norm(np.asarray(skel.offsets)[knee]))

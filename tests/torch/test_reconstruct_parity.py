@@ -29,7 +29,7 @@ def test_torch_reconstruction_of_a_walk_matches_the_independent_reader():
                                                                               enc.root_yaw[0]))
     for mode in ("rotation", "velocity"):
         _, _, gp = decode(f, h, np.asarray(skel.offsets), p0, yaw0, parents=skel.parents,
-                          main_child=clip.main_children(), mode=mode)
+                          main_child=clip.main_children(), rules=jc.InferenceRules(mode=mode))
         got = gp.numpy() + np.array([0.0, float(enc.floor), 0.0])  # the floor the encoding took out
         err = np.linalg.norm(got - ref[:, cols], axis=-1)
         assert got.shape == ref[:, cols].shape and err.max() < 2e-3, (mode, err.max())
@@ -45,7 +45,7 @@ def test_torch_reconstruction_matches_jax_in_every_mode(x64):
     from jaxcontact.representation.reconstruct import decode as jdecode
 
     m = jc.load_manifold()
-    assert m.drift_gain > 0
+    assert m.rules.drift_gain > 0
     clip = encode_motion(jc.load_bvh(WALK), m.profile)
     J = m.num_joints
     f = np.stack([clip.features[0:64], clip.features[60:124]]).reshape(2, 64, J, 12)
@@ -55,13 +55,14 @@ def test_torch_reconstruction_matches_jax_in_every_mode(x64):
     rel = lambda a, b: np.abs(np.asarray(a, np.float64) - b).max() / max(1.0, np.abs(b).max())  # noqa: E731
     for mode, k, dtype in (("rotation", 0.0, np.float64), ("position", 0.0, np.float64), ("velocity", 0.0, np.float64),
                            ("velocity", None, np.float64), ("velocity", None, np.float32)):
-        gain = m.drift_gain if k is None else k
+        gain = m.rules.drift_gain if k is None else k
+        rules = jc.InferenceRules(mode=mode, drift_gain=gain)
         ins = [np.asarray(a, dtype) for a in (f, h, sp, sy)]
         want = [np.asarray(a) for a in jdecode(*(jnp.asarray(a) for a in ins[:2]), skel.offsets,
                                                *(jnp.asarray(a) for a in ins[2:]), parents=skel.parents, main_child=mc,
-                                               mode=mode, drift_gain=float(gain))]
-        module = animation_module(m, mode, k, torch.float32 if dtype == np.float32 else torch.float64)
-        assert module.drift_gain == gain
+                                               rules=rules)]
+        module = animation_module(m, None if k is None else rules, torch.float32 if dtype == np.float32 else torch.float64)
+        assert module.rules == rules
         got = module(*(torch.from_numpy(a) for a in ins))
         tol = 1e-5 if dtype == np.float32 else 1e-10
         for name, g, w in zip(("local rotations", "root", "positions"), got, want):
@@ -71,9 +72,9 @@ def test_torch_reconstruction_matches_jax_in_every_mode(x64):
     _, _, gp = animation_module(m, dtype=torch.float64)(x, torch.from_numpy(h.astype(np.float64)))
     gp[..., 0].sum().backward()
     assert torch.isfinite(x.grad).all() and x.grad.abs().max() > 0
-    with pytest.raises(ValueError, match="mode must be one of"):
-        Animation(skel.offsets, skel.parents, mc, mode="positions")
+    with pytest.raises(TypeError, match="rules must be an InferenceRules, got str"):
+        Animation(skel.offsets, skel.parents, mc, "positions")
     with pytest.raises(ValueError, match=r"drift_gain must be in \[0, 1\]"):
-        animation_module(m, drift_gain=1.5)
+        animation_module(m, m.rules.replace(drift_gain=1.5))
     with pytest.raises(ValueError, match=rf"features must be \(\.\.\., T, {J}, 12\) and hip"):
         module(torch.zeros(2, 64, J, 6), torch.zeros(2, 64, 3))

@@ -194,7 +194,7 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
     from jaxcontact.transfer import gait_phase, transfer
     from jaxcontact.transfer.api import TIMING_MIN_AMPLITUDE
 
-    assert (bundled.trajectory_dial, bundled.contact_dial, bundled.style_dial) == ("anchored", "timing", "code")
+    assert (bundled.rules.trajectory_dial, bundled.rules.contact_dial, bundled.rules.style_dial) == ("anchored", "timing", "code")
     J = bundled.manifold.num_joints
     names = ("dataset-2_walk_normal_001", "dataset-2_walk_exhausted_005", "dataset-2_walk_elderly_012")
     from helpers import CLIPS
@@ -221,12 +221,12 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
             for k, w in enumerate(want):
                 for got, ref in ((y[k], w.features), (H[k], w.hip), (z[k], w.z)):
                     assert got.dtype == tdt and got.shape == ref.shape and _rel(got.numpy(), ref) < tol, (
-                        model.contact_dial, dtype.__name__, k)
-            if model.style_dial == "gait":  # the style dial moved the hip: it re-timed a gait, not fell back
+                        model.rules.contact_dial, dtype.__name__, k)
+            if model.rules.style_dial == "gait":  # the style dial moved the hip: it re-timed a gait, not fell back
                 plain = [run(model.with_dials(style="code"), ms[0], ms[1], ms[2], ms[2], style_weight=w[0],
                              contact_weight=w[1], trajectory_weight=w[2]).hip for w in weights]
                 assert min(_rel(np.asarray(a.hip), np.asarray(b)) for a, b in zip(want, plain)) > 1e-2
-            if model.contact_dial == "timing" and dtype == np.float32 and model.style_dial == "code":
+            if model.rules.contact_dial == "timing" and dtype == np.float32 and model.rules.style_dial == "code":
                 # H₀ (the hip before the contact dial moves it: the same program at contact weight 0) and the
                 # contact motion's hip both show a gait of at least a cycle, so the timing rule re-times
                 # rather than falling back to the gait rule

@@ -52,7 +52,7 @@ def _windows(clip, T, n=4):
 @pytest.fixture(scope="module")
 def sweep():
     model, clf = jc.load_transfer(), jc.load_style_classifier()
-    assert (model.trajectory_dial, model.contact_dial) == ("anchored", "timing")  # the bundled file's (the departures named above)
+    assert (model.rules.trajectory_dial, model.rules.contact_dial) == ("anchored", "timing")  # the bundled file's (the departures named above)
     clip = lambda name: encode_motion(jc.load_bvh(CLIPS / f"dataset-2_walk_{name}.bvh.gz"), model.manifold.profile)  # noqa: E731
     content, other = _windows(clip("normal_017"), model.window), _windows(clip("exhausted_005"), model.window)
     return dial_sweep(model, clf, content, other, [clf.labels.index("exhausted")] * 4, batch=4)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from helpers import CLIPS, count_compiles, fresh_params, tree_allclose
 
+import jaxcontact as jc
 from jaxcontact import fdelta as FD
 from jaxcontact import manifold as M
 from jaxcontact.core import rotations as rot
@@ -140,7 +141,7 @@ def test_grad_of_joint_positions_wrt_the_contents_local_rotations(tiny):
         gq, gp = forward_kinematics(mot.skeleton.parents, lq, lt)
         enc = encode(gq, gp, idx)
         out = transfer(model, (enc.features, enc.hip), style, style_weight=0.5)
-        pos = M.animate(m, out.features, out.hip, mode="rotation")
+        pos = M.animate(m, out.features, out.hip, rules=jc.InferenceRules(mode="rotation"))
         return pos[40, m.feet()[0], 1] + pos[20, 5, 0]
 
     g = jax.jit(jax.grad(objective))(lq)
@@ -251,7 +252,7 @@ def test_path_and_gait_dials_move_one_part_of_the_hip_each(tiny):
     ``"code"`` dials differ."""
     model, clip = tiny
     both = model.with_dials(trajectory="path", contact="gait")
-    assert both.slow_frames == 31 and (model.trajectory_dial, model.contact_dial) == ("code", "code")
+    assert both.rules.slow_frames == 31 and (model.rules.trajectory_dial, model.rules.contact_dial) == ("code", "code")
     a = (clip.features[:64], clip.hip[:64])
     k = (clip.features[120:184], clip.hip[120:184])  # the contact motion
     t = (clip.features[200:264], clip.hip[200:264])  # the trajectory motion
@@ -340,10 +341,10 @@ def test_model_file_keeps_its_dials(tiny, tmp_path):
     model, _ = tiny
     model.with_dials("path", "gait", 15).save(tmp_path / "g.msgpack")
     back = load(tmp_path / "g.msgpack")
-    assert (back.trajectory_dial, back.contact_dial, back.slow_frames, back.style_dial) == ("path", "gait", 15, "code")
+    assert (back.rules.trajectory_dial, back.rules.contact_dial, back.rules.slow_frames, back.rules.style_dial) == ("path", "gait", 15, "code")
     model.with_dials("anchored", style="gait").save(tmp_path / "g2.msgpack")
     back2 = load(tmp_path / "g2.msgpack")
-    assert (back2.trajectory_dial, back2.style_dial) == ("anchored", "gait")
+    assert (back2.rules.trajectory_dial, back2.rules.style_dial) == ("anchored", "gait")
     assert any("from the content's own" in d for d in departures(back2))
     assert any("style weight also moves the output's gait" in d for d in departures(back2))
     got = departures(back)
@@ -351,10 +352,10 @@ def test_model_file_keeps_its_dials(tiny, tmp_path):
     assert "what its 15-frame moving average leaves" in got[1] and "contact-timing code z_ct" in got[1]
     model.with_dials("path", "timing").save(tmp_path / "t.msgpack")
     timed = departures(load(tmp_path / "t.msgpack"))
-    assert load(tmp_path / "t.msgpack").contact_dial == "timing" and len(timed) == 2
+    assert load(tmp_path / "t.msgpack").rules.contact_dial == "timing" and len(timed) == 2
     assert "registered in time by their gait phase" in timed[1] and "contact-timing code z_ct" in timed[1]
     model.save(tmp_path / "c.msgpack")
-    assert load(tmp_path / "c.msgpack").contact_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
+    assert load(tmp_path / "c.msgpack").rules.contact_dial == "code" and departures(load(tmp_path / "c.msgpack")) == []
 
 
 def test_departures_name_the_residual_head_and_reweighted_losses():
