@@ -22,6 +22,7 @@ STUDIES = {
     "representation": "the motion representation and contact labels",
     "control": "control through the hip (main paper §4, Eq. 6)",
     "transfer": "style transfer: the generator, the style classifier, what z carries (main paper §3, Tables 3 and 5)",
+    "reproduce": "the paper's tables with the bundled models' evaluations re-run (`jaxcontact reproduce`)",
     "benchmarks": "benchmark outputs",
 }
 STATUS_ORDER = ("shipped", "ablation", "study", "benchmark", "superseded", "attempt")
@@ -50,6 +51,10 @@ def _fmt_manifold(h):
 
 def headline(study, folder):
     res = _latest_result(folder)
+    if study == "reproduce" and res:
+        d = [v["max_difference"] for v in res["against_committed"].values() if v["max_difference"] is not None]
+        return (f"{len(res['against_committed'])} result files re-run in {res['total_seconds']:.0f} s, within "
+                f"{max(d):.1e} of the committed numbers")
     if study == "fdelta" and res:
         h = res["held_out"]
         return f"P/R {h['precision']:.3f} / {h['recall']:.3f} (hip × U[0.5, 1.5]: {h['scaled_precision']:.3f} / {h['scaled_recall']:.3f})"

@@ -32,21 +32,39 @@ def _compare(got, ref, keys):
         assert got[k] == pytest.approx(ref[k], abs=1e-4), k
 
 
-def test_bundled_fdelta_reproduces_its_recorded_numbers(subset):
-    got = evaluate_contact(jc.load_fdelta(), clip_arrays(subset, "all"))
+def test_reproduce_reruns_fdelta_and_the_manifold_to_their_recorded_numbers(subset, tmp_path):
+    """``jaxcontact reproduce``'s re-run (:func:`~jaxcontact.evaluation.reproduce.rerun_evaluations`) of the
+    bundled f_δ and manifold, on the subset: the files it writes hold the numbers recorded before the package
+    was reorganised (f_δ; the manifold at its own k and at the paper's k = 0), and the tables built with them
+    take those rows from the re-run, saying so, the rest from the committed results."""
+    from jaxcontact.evaluation import reproduce
+
+    ref, ref0 = REFERENCE["manifold"], REFERENCE["manifold_k0"]
+    assert jc.load_manifold().rules.drift_gain == ref["drift_gain"] and ref0["drift_gain"] == 0.0
+    seconds = reproduce.rerun_evaluations(tmp_path / "r", subset, only=("fdelta", "manifold"), split="all",
+                                          samples=ref["samples"], max_windows=ref["windows"])
+    assert set(seconds) == {"fdelta/paper-bandai/result.json", "manifold/sequence-cpu/result.json",
+                            "manifold/sequence-cpu/selection.json"}
+    read = lambda rel: json.loads((tmp_path / "r" / rel).read_text())  # noqa: E731
+    got = read("fdelta/paper-bandai/result.json")["held_out"]
     _compare(got, REFERENCE["fdelta"], ("precision", "recall", "scaled_precision", "scaled_recall", "frame_accuracy"))
     assert got["events"] == REFERENCE["fdelta"]["events"]
-
-
-def test_bundled_manifold_reproduces_its_recorded_numbers(subset):
-    model = jc.load_manifold()
-    ref = REFERENCE["manifold"]
-    assert model.rules.drift_gain == ref["drift_gain"]
-    got = evaluate_manifold(model, subset, split="all", samples=ref["samples"], max_windows=ref["windows"])
-    _compare(got, ref, ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data",
-                        "reconstruction_cm", "projection_contact_precision", "projection_contact_recall",
-                        "sample_diversity_cm", "feature_contact_precision", "feature_contact_recall"))
-    assert (got["mode"], got["drift_gain"], got["events"]) == ("velocity", ref["drift_gain"], ref["events"])
+    keys = ("contact_precision", "contact_recall", "fmd_vel", "foot_skating", "foot_skating_data", "reconstruction_cm",
+            "projection_contact_precision", "projection_contact_recall", "sample_diversity_cm",
+            "feature_contact_precision", "feature_contact_recall")
+    for got, want in ((read("manifold/sequence-cpu/selection.json")["test"], ref),
+                      (read("manifold/sequence-cpu/result.json")["held_out"], ref0)):
+        _compare(got, want, keys)
+        assert (got["mode"], got["drift_gain"], got["events"]) == ("velocity", want["drift_gain"], want["events"])
+    tables = {t.id: t for t in reproduce.build_tables(rerun=tmp_path / "r")}
+    row = next(r for r in tables["supp-1"].rows if r.kind == "ours, bundled")
+    assert row.source == "re-run: fdelta/paper-bandai/result.json"
+    assert row.values["precision"] == pytest.approx(REFERENCE["fdelta"]["precision"], abs=1e-12)
+    gen = next(r for r in tables["supp-5"].rows if r.kind == "ours, bundled")
+    assert not gen.source.startswith("re-run")  # the generator was not re-run: its committed file
+    diff = reproduce.compare_results(tmp_path / "r", reproduce.default_results())
+    assert diff["fdelta/paper-bandai/result.json"]["shared"] >= 10  # five takes differ from the whole test split
+    assert diff["fdelta/paper-bandai/result.json"]["max_difference"] > 1e-3
 
 
 def test_bundled_style_classifier_and_generator_reproduce_their_recorded_numbers(subset):

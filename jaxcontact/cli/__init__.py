@@ -400,7 +400,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("reproduce", help="the paper's tables with ours beside them (Markdown and JSON)")
     s.add_argument("--from-results", action="store_true",
-                   help="rebuild the tables from the committed result files (no training, no evaluation)")
+                   help="rebuild the tables from the committed result files alone (no evaluation; under a second); "
+                        "without it the bundled models' evaluations are re-run first (minutes) and their rows taken "
+                        "from the re-run")
+    s.add_argument("--data", nargs="+", metavar="DIR", help="without --from-results: the Bandai-Namco folders to "
+                                                            "evaluate on (default ../shared/mocap/bandai-namco-1 and -2)")
+    s.add_argument("--only", nargs="+", choices=("fdelta", "manifold", "transfer"), default=["fdelta", "manifold", "transfer"],
+                   help="without --from-results: re-run these models' evaluations (default all three)")
+    s.add_argument("--pairs", type=int, default=256, help="test pairs for the generator's evaluations (default 256, "
+                                                         "as the committed numbers)")
+    s.add_argument("--samples", type=int, default=20, help="prior samples per held-out hip for the manifold's (default 20)")
     s.add_argument("--results", metavar="DIR", help="the results folder (default: experiments/results of the source "
                                                     "checkout the package runs from)")
     s.add_argument("-o", "--output", default="reproduce", metavar="DIR",

@@ -1,19 +1,31 @@
-"""``jaxcontact reproduce``: the paper's tables, ours beside them, from the committed result files."""
+"""``jaxcontact reproduce``: the paper's tables, ours beside them, from the committed result files
+(``--from-results``) or with the bundled models' evaluations re-run first."""
 
 from __future__ import annotations
 
+import json
+import time
 from pathlib import Path
 
 from . import UsageError
+
+RERUN_MODELS = ("fdelta", "manifold", "transfer")
+
+
+def _data_folders(args) -> list[Path]:
+    from ..datasets import mocap_dir
+
+    folders = [Path(d) for d in args.data] if args.data else [mocap_dir() / "bandai-namco-1", mocap_dir() / "bandai-namco-2"]
+    missing = [str(d) for d in folders if not d.is_dir()]
+    if missing:
+        raise UsageError(f"--data: no such folder {', '.join(missing)} (the Bandai-Namco datasets 1 and 2 the bundled "
+                         "models were evaluated on; default ../shared/mocap/bandai-namco-1 and -2, or $JAXCONTACT_MOCAP)")
+    return folders
 
 
 def cmd_reproduce(args) -> int:
     from ..evaluation import reproduce
 
-    if not args.from_results:
-        raise UsageError("reproduce re-runs evaluations only with --from-results for now: re-running them from the "
-                         "bundled models is not available yet (each row's source names its result file, whose "
-                         "folder holds the command that made it)")
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise UsageError(f"-o {out}: is a file; give a folder")
@@ -23,13 +35,43 @@ def cmd_reproduce(args) -> int:
     if results is None or not results.is_dir():
         raise UsageError(f"--results {results or ''}: no results folder (give the experiments/results folder of a "
                          "source checkout)".replace("--results : ", "--results: "))
-    tables = reproduce.build_tables(results)
+    rerun = None
+    if not args.from_results:
+        if args.pairs < 1 or args.samples < 1:
+            raise UsageError(f"--pairs and --samples must be at least 1, got {args.pairs} and {args.samples}")
+        folders = _data_folders(args)
+        from .. import datasets
+        from .progress import StageProgress
+
+        out.mkdir(exist_ok=True)
+        rerun = out / "results"
+        prog = StageProgress(unit="evaluation")
+        try:
+            t0 = time.perf_counter()
+            ds = datasets.build_dataset(folders, datasets.DatasetConfig(), progress=prog)
+            seconds = reproduce.rerun_evaluations(rerun, ds, only=tuple(args.only), pairs=args.pairs,
+                                                  samples=args.samples, progress=prog)
+        finally:
+            prog.close()
+        diff = reproduce.compare_results(rerun, results)
+        summary = {"data": [str(d) for d in folders], "pairs": args.pairs, "samples": args.samples,
+                   "seconds": {k: round(v, 1) for k, v in seconds.items()}, "total_seconds": round(time.perf_counter() - t0, 1),
+                   "against_committed": diff}
+        from ..io.storage import write_json_atomic
+
+        write_json_atomic(out / "rerun.json", summary)
+        for rel, d in diff.items():
+            worst = "no committed file" if d["max_difference"] is None else (
+                f"largest difference {d['max_difference']:.2e} over {d['shared']} numbers ({d['worst']})")
+            print(f"re-ran {rel} in {seconds[rel]:.0f} s: {worst}")
+    tables = reproduce.build_tables(results, rerun)
     out.mkdir(exist_ok=True)
     md, js = reproduce.write_tables(tables, out)
     for t in tables:
         kinds = [r.kind for r in t.rows]
         missing = sum(r.missing is not None for r in t.rows)
+        fresh = sum(r.source.startswith("re-run") for r in t.rows)
         print(f"{t.ref:<14} {kinds.count('paper'):>3} rows of the paper, {len(kinds) - kinds.count('paper') - missing:>2} "
-              f"of ours, {missing} without a run  ({t.title})")
-    print(f"wrote {md} and {js}")
+              f"of ours ({fresh} re-run), {missing} without a run  ({t.title})")
+    print(f"wrote {md} and {js}" + (f" (re-run results in {rerun}, compared in {out / 'rerun.json'})" if rerun else ""))
     return 0

@@ -4,8 +4,14 @@
 and the paper's numbers (:func:`jaxcontact.evaluation.paper.load`), and gives every table of the paper's main
 text and supplement with three kinds of row side by side: the paper's own, ours at the paper's rules and ours
 as bundled, each departure named in its row, plus the ablations and baselines that have a run. A row whose
-run does not exist says so (``missing``) and holds no number. Nothing here trains or evaluates a model;
-:func:`write_tables` writes the tables as Markdown and JSON.
+run does not exist says so (``missing``) and holds no number; :func:`write_tables` writes the tables as
+Markdown and JSON.
+
+:func:`rerun_evaluations` re-runs, from the bundled models, the evaluations behind the bundled rows and the
+rows at the paper's rules (f_δ; the manifold at k = 0 and at its own k; the generator by its file's rules, the
+paper's, with feet locked on f_δ's contacts, with its earlier dials and with the gait style dial), each
+writing the file the committed one is (same name, same keys); :func:`build_tables` given both folders takes
+those rows from the re-run files and says so in each row's source, the rest from the committed results.
 """
 
 from __future__ import annotations
@@ -17,7 +23,8 @@ from pathlib import Path
 
 from . import paper as paper_tables
 
-__all__ = ["Row", "Table", "build_tables", "write_tables", "to_markdown", "default_results"]
+__all__ = ["Row", "Table", "RERUN", "build_tables", "rerun_evaluations", "compare_results", "write_tables",
+           "to_markdown", "default_results"]
 
 # the paper's column headers → our result files' keys
 PAPER_KEYS = {"Precision": "precision", "Recall": "recall", "Precision (scaled h, factor ∈ [0.5,1.5])": "scaled_precision",
@@ -74,14 +81,29 @@ def default_results() -> Path | None:
 
 
 class _Results:
-    def __init__(self, root: Path):
-        self.root = Path(root)
+    """Result files by path relative to a results folder, looked up in ``roots`` in order (a re-run folder
+    first, then the committed results)."""
+
+    def __init__(self, *roots: Path):
+        self.roots = [Path(r) for r in roots if r is not None]
 
     def get(self, rel: str):
-        path = self.root / rel
-        if not path.is_file():
-            return None
-        return json.loads(path.read_text())
+        for root in self.roots:
+            path = root / rel
+            if path.is_file():
+                return json.loads(path.read_text())
+        return None
+
+
+# the files rerun_evaluations writes, by what it re-runs: f_δ's held-out numbers; the manifold at the paper's
+# k = 0 (``held_out``) and at its own (``test``); the generator by its file's rules, the paper's, with feet locked
+# on f_δ's contacts at k = 0.1, with the dials it carried before (trajectory "path") and with the gait style dial
+RERUN = {
+    "fdelta": ("fdelta/paper-bandai/result.json",),
+    "manifold": ("manifold/sequence-cpu/result.json", "manifold/sequence-cpu/selection.json"),
+    "transfer": (BUNDLED_EVAL, f"{BUNDLED_TRANSFER}/eval_test_k0.json",
+                 f"{BUNDLED_TRANSFER}/eval_test_k0.1_locked-fdelta.json", EARLIER_EVAL, GAIT_EVAL),
+}
 
 
 def _finite(x):
@@ -302,16 +324,115 @@ def _main5(R, P) -> Table:
                               "25 raw held-out walks (no FMD or SA: no style to judge)."])
 
 
-def build_tables(results: Path | str | None = None) -> list[Table]:
+def build_tables(results: Path | str | None = None, rerun: Path | str | None = None) -> list[Table]:
     """Every table of the paper (main Tabs. 1–5, supplement Tabs. 1–5), ours beside the paper's, read from
-    ``results`` (default: :func:`default_results`). Raises ``FileNotFoundError`` when there is no such folder."""
+    ``results`` (default: :func:`default_results`), and with ``rerun`` (a folder :func:`rerun_evaluations` wrote)
+    the rows it re-ran from there, their source marked ``re-run``. Raises ``FileNotFoundError`` when there is no
+    results folder."""
     root = Path(results) if results is not None else default_results()
     if root is None or not root.is_dir():
         raise FileNotFoundError(f"results folder not found: {root or 'experiments/results of a source checkout'}"
                                 " (give --results DIR)")
-    R, P = _Results(root), paper_tables.load()["sections"]
-    return [_main1(R, P), _main2(R, P), _supp5(R, P, ("1.0",)), _main4(R, P), _main5(R, P),
-            _fdelta(R, P), _supp2(R, P), _supp3(R, P), _supp4(R, P), _supp5(R, P)]
+    R, P = _Results(rerun, root), paper_tables.load()["sections"]
+    tables = [_main1(R, P), _main2(R, P), _supp5(R, P, ("1.0",)), _main4(R, P), _main5(R, P),
+              _fdelta(R, P), _supp2(R, P), _supp3(R, P), _supp4(R, P), _supp5(R, P)]
+    if rerun is not None:
+        fresh = {str(p.relative_to(rerun)) for p in Path(rerun).rglob("*.json")}
+        for t in tables:
+            t.rows = [dataclasses.replace(r, source=f"re-run: {r.source}") if r.source in fresh else r for r in t.rows]
+    return tables
+
+
+def _jobs(split: str, pairs: int, samples: int, max_windows: int | None):
+    """``(name, result file, evaluation)`` of each re-run; an evaluation takes (models, dataset) and returns
+    the file's content."""
+    from ..core.rules import InferenceRules
+    from ..fdelta import clip_arrays, evaluate_contact
+    from ..manifold import evaluate_manifold
+    from .transfer import evaluate_transfer
+
+    def manifold(rules):
+        return lambda M, ds: evaluate_manifold(M["manifold"], ds, split=split, samples=samples, rules=rules(M["manifold"]),
+                                               max_windows=max_windows)
+
+    def generator(rules, lock=None):
+        def run(M, ds):
+            model = M["transfer"].with_rules(rules(M["transfer"].rules))
+            return evaluate_transfer(model, M["classifier"], ds, split=split, pairs=pairs, lock=lock)
+        return run
+
+    f, m, t = RERUN["fdelta"], RERUN["manifold"], RERUN["transfer"]
+    return [
+        ("fdelta", f[0], lambda M, ds: {"held_out": evaluate_contact(M["fdelta"], clip_arrays(ds, split))}),
+        ("manifold", m[0], lambda M, ds: {"held_out": manifold(lambda _: InferenceRules.paper())(M, ds)}),
+        ("manifold", m[1], lambda M, ds: {"test": manifold(lambda mm: mm.rules)(M, ds)}),
+        ("transfer", t[0], generator(lambda r: r)),
+        ("transfer", t[1], generator(lambda r: InferenceRules.paper())),
+        ("transfer", t[2], generator(lambda r: InferenceRules(drift_gain=r.drift_gain), lock="fdelta")),
+        ("transfer", t[3], generator(lambda r: r.replace(trajectory_dial="path", style_dial="code"))),
+        ("transfer", t[4], generator(lambda r: r.replace(style_dial="gait"))),
+    ]
+
+
+def rerun_evaluations(out: Path | str, ds, *, only=tuple(RERUN), split: str = "test", pairs: int = 256,
+                      samples: int = 20, max_windows: int | None = None, models: dict | None = None,
+                      progress=None) -> dict:
+    """Re-run the evaluations of :data:`RERUN` (those of the models named in ``only``) with the bundled models
+    (or ``models``: ``fdelta``, ``manifold``, ``transfer``, ``classifier``) on ``ds``'s ``split``, each written
+    to ``out/<its file>`` as the committed file is (``pairs`` test pairs for the generator, ``samples`` prior
+    samples per hip and at most ``max_windows`` windows for the manifold: the committed numbers used 256, 20
+    and all). ``progress(stage, done, total)`` before and after each. Returns ``{file: seconds}``."""
+    import time
+
+    from ..io.storage import write_json_atomic
+
+    unknown = set(only) - set(RERUN)
+    if unknown:
+        raise ValueError(f"only: unknown models {sorted(unknown)}; they are {sorted(RERUN)}")
+    out = Path(out)
+    if models is None:
+        from .. import classifier, fdelta, manifold, transfer
+
+        models = {"fdelta": fdelta.load(), "manifold": manifold.load(), "transfer": transfer.load(),
+                  "classifier": classifier.load()}
+    jobs = [j for j in _jobs(split, pairs, samples, max_windows) if j[0] in only]
+    say = progress or (lambda stage, done, total: None)
+    seconds = {}
+    for i, (_, rel, run) in enumerate(jobs):
+        say(rel, i, len(jobs))
+        t0 = time.perf_counter()
+        result = run(models, ds)
+        seconds[rel] = time.perf_counter() - t0
+        write_json_atomic(out / rel, {"re_run_by": "jaxcontact reproduce", "split": split, **result})
+    say("done", len(jobs), len(jobs))
+    return seconds
+
+
+def _numbers(d, prefix=""):
+    """Every finite number of a nested result, by its key path."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _numbers(v, f"{prefix}/{k}" if prefix else str(k))
+    elif isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d):
+        yield prefix, float(d)
+
+
+def compare_results(rerun: Path | str, results: Path | str) -> dict:
+    """Per re-run file, the largest difference of any number it shares with the committed file (relative for
+    numbers above 1), and how many it shares: what a re-run changed."""
+    out = {}
+    for path in sorted(Path(rerun).rglob("*.json")):
+        rel = str(path.relative_to(rerun))
+        committed = Path(results) / rel
+        if not committed.is_file():
+            out[rel] = {"shared": 0, "max_difference": None}
+            continue
+        a, b = dict(_numbers(json.loads(path.read_text()))), dict(_numbers(json.loads(committed.read_text())))
+        shared = [k for k in a if k in b and not k.endswith("seconds")]
+        diffs = [abs(a[k] - b[k]) / max(1.0, abs(b[k])) for k in shared]
+        out[rel] = {"shared": len(shared), "max_difference": max(diffs) if diffs else None,
+                    "worst": shared[diffs.index(max(diffs))] if diffs else None}
+    return out
 
 
 def _fmt(v) -> str:
@@ -331,8 +452,8 @@ def _fmt(v) -> str:
 
 def to_markdown(tables: list[Table]) -> str:
     out = ["# The paper's tables, ours beside them", "",
-           "Rebuilt by `jaxcontact reproduce --from-results` from the result files under `experiments/results/` "
-           "and the paper's numbers (`jaxcontact/data/paper_tables.json`, from `shared/paper/spec.md` §6). "
+           "Rebuilt by `jaxcontact reproduce` from the result files under `experiments/results/` (rows whose "
+           "source says `re-run` from evaluations it re-ran with the bundled models) and the paper's numbers (`jaxcontact/data/paper_tables.json`, from `shared/paper/spec.md` §6). "
            "Kinds: **paper** (the paper's own numbers), **ours, paper's rules** (this project's models run by the "
            "paper's inference rules), **ours, bundled** (as the package ships, each departure named), ablations "
            "and baselines. Fv: ours with the data's own in brackets. *: the paper's mark (a figure computed "

@@ -132,8 +132,10 @@ def test_reproduce_from_results_writes_the_papers_numbers_and_ours(tmp_path, cap
 
 
 def test_reproduce_refuses_what_it_cannot_do(tmp_path, capsys):
-    assert main(["reproduce", "-o", str(tmp_path / "t")]) == 2
-    assert "--from-results" in capsys.readouterr().err and not (tmp_path / "t").exists()
+    assert main(["reproduce", "--data", str(tmp_path / "none"), "-o", str(tmp_path / "t")]) == 2
+    assert "--data: no such folder" in capsys.readouterr().err and not (tmp_path / "t").exists()
+    assert main(["reproduce", "--pairs", "0", "-o", str(tmp_path / "t")]) == 2
+    assert "--pairs and --samples must be at least 1" in capsys.readouterr().err and not (tmp_path / "t").exists()
     (tmp_path / "f").write_text("")
     assert main(["reproduce", "--from-results", "-o", str(tmp_path / "f")]) == 2
     assert main(["reproduce", "--from-results", "-o", str(tmp_path / "no" / "t")]) == 2
