@@ -24,13 +24,10 @@ def bandai_folders():
 
 
 def clip_skating(clip) -> float:
-    """Fv of a clip's feet (cm a frame) on the floor its encoding found (``jaxcontact.metrics.foot_skating``)."""
-    import numpy as np
+    """Fv of a clip's feet (cm a frame) on the floor its encoding found (``jaxcontact.metrics.clip_foot_skating``)."""
+    from jaxcontact.metrics import clip_foot_skating
 
-    from jaxcontact.metrics import foot_skating
-
-    feet = list(clip.joint_index().feet)
-    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, float(clip.encoded.floor), 0.0]))
+    return clip_foot_skating(clip)
 
 
 def run_dir(study: str, run: str) -> Path:

@@ -109,7 +109,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     from .io.bvh import load_bvh, save_bvh
     from .core.rules import InferenceRules
     from .io.bundles import read_model
-    from .metrics import foot_skating
+    from .metrics import clip_foot_skating
     from .render.animation import aligned, figure_of_clip, render_animation, render_strip
     from .render.plots import plot_contact_timelines
     from .pipeline import DialWeights, edit_motion, project_motion, transfer_motion
@@ -154,12 +154,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
         p /= p.sum()
         return float(p[label_of[key]]), clf.labels[int(np.argmax(p))]
 
-    def fv(clip, floor=None):
-        """Foot skating Fv (cm per frame) of a clip's feet on ``floor`` (cm; default the floor its own encoding
-        finds)."""
-        feet = list(clip.joint_index().feet)
-        floor = float(clip.encoded.floor) if floor is None else floor
-        return float(foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, floor, 0.0])))
+    fv = clip_foot_skating
 
     items: list[DemoItem] = []
     written: dict[str, object] = {}

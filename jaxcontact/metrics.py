@@ -19,6 +19,7 @@ import dataclasses
 import numpy as np
 
 __all__ = [
+    "clip_foot_skating",
     "ContactCounts",
     "contact_events",
     "match_events",
@@ -139,6 +140,14 @@ def foot_skating(positions, height_limit: float = 2.5) -> float:
     if p.shape[0] < 2:
         return 0.0
     return float(np.mean(_weighted_steps(p, height_limit)))
+
+
+def clip_foot_skating(clip, floor: float | None = None) -> float:
+    """:func:`foot_skating` of a :class:`~jaxcontact.Clip`'s foot joints (cm per frame) on ``floor`` (cm; default
+    the floor its own encoding found)."""
+    feet = list(clip.joint_index().feet)
+    floor = float(clip.encoded.floor) if floor is None else float(floor)
+    return foot_skating(np.asarray(clip.positions)[:, feet] - np.array([0.0, floor, 0.0]))
 
 
 def _foot_positions(positions) -> np.ndarray:

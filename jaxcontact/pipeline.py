@@ -38,6 +38,8 @@ __all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_
            "requested_events", "EVENT_TOLERANCE", "OBJECTIVES"]
 
 EVENT_TOLERANCE = 3  # frames at 30 fps (0.1 s) within which a requested contact event counts as realised
+FEET_CHECK_EVERY = 40  # with feet_stop, the feet solve's steps between two judgements of the written animation
+FEET_STOP_SKATING = 1.3  # ... and the most its feet may skate (Fv) against the input's for the solve to stop there
 OBJECTIVES = ("fdelta", "feet")  # what a contact edit asks for the pattern: f_δ of the hip (Eq. 6), the written feet
 
 
@@ -291,10 +293,11 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     out = decoded_motion(m, clips["content"], feats, hip, rules)
     if lock_feet:  # on the output's own f_δ(H), the contacts its hip asks for
         out = lock_output_feet(model, clips["content"], out, hip)
-    if realise_contacts:  # the written feet solved for the contact motion's own footfalls
+    if realise_contacts:  # the written feet solved for the contact motion's own footfalls (the whole solve, as
+        # its numbers were measured: experiments/results/control/contact-dial-*)
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
-                                rules=InferenceRules(**rules.reconstruction()), baselines=False,
+                                rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
                                 progress=progress)
         return edited
     return on_content.back(out)
@@ -519,7 +522,8 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
-                feet_steps: int | None = None, feet_lam: float | None = None, tolerance: int = EVENT_TOLERANCE,
+                feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
+                tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
                 units=None) -> tuple[Motion, EditResult]:
@@ -545,6 +549,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             removes a step and the walk pauses: :func:`jaxcontact.control.pause_frames`).
         feet_lam: the path's weight λ in the feet objective (default
             :data:`~jaxcontact.control.feet.FEET_PATH_WEIGHT`, chosen on validation walks; Eq. 6's is ``lam``).
+        feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
+            of its steps (as the result is judged), and stop once it realises every requested event with its
+            feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
+            ``feet_steps`` (the default since 2026-12-24, chosen on validation walks: at least as many edits
+            realised, paths as close or closer, fewer steps; ``experiments/results/control/edit-events/``).
         tolerance: frames within which a requested event counts as realised.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
@@ -558,7 +567,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     """
     from . import control
     from .fdelta import predict as fdelta_predict
-    from .metrics import contact_precision_recall, route_distance, time_lost
+    from .metrics import clip_foot_skating, contact_precision_recall, route_distance, time_lost
     from .representation.clip import encode_motion
 
     lam, sigma, smoothing = (check_number(k, v) for k, v in (("lam", lam), ("sigma", sigma), ("smoothing", smoothing)))
@@ -620,13 +629,30 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
-        while int(state.steps) < feet_steps:
+        h_start = h_hat
+
+        fv_input = clip_foot_skating(own) if feet_stop else None
+
+        def realised_now():  # the written animation of the solve as it stands, judged as the result is (its
+            # labels and Fv on the floor its own encoding finds: the model side's positions, floor at y = 0,
+            # give another Fv)
+            hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
+            now = labels_of(_written(model, on, np.asarray(ff), np.asarray(hh), rules))
+            labels, fv = now.contacts, clip_foot_skating(now)
+            return (all(e.realised for e in judge_events(base, target, labels, tolerance))
+                    and fv <= FEET_STOP_SKATING * fv_input)
+
+        # with feet_stop, judged before the first step too: an edit Eq. 6 already realises is not solved again
+        stop = feet_stop and realised_now()
+        while int(state.steps) < feet_steps and not stop:
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
-            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_hat, state, feet_lam, sigma,
+            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_start, state, feet_lam, sigma,
                                              weight=weight, steps=n, smoothing=smoothing, rules=rules)
+            if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
+                stop = realised_now()
         say("feet solve", feet_steps, feet_steps)
-        h_hat, feats = ft.feet_result(model, fdelta, mus, h_hat, state, smoothing)
+        h_hat, feats = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
         predicted = fdelta_predict(fdelta, h_hat)
     h_hat = np.asarray(h_hat)
     say("decoding", 1, stages)
@@ -661,7 +687,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "loss_after": float(rep.loss_after), "agreement": float(rep.agreement),
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
-                     "feet_steps": feet_steps if objective == "feet" else 0,
+                     "feet_steps": int(state.steps) if objective == "feet" else 0,
                      "feet_loss": None if feet_loss is None else float(feet_loss)}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,

@@ -162,3 +162,32 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     with pytest.raises(ValueError, match="must be at least as long"):
         jc.transfer_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), contact.frames(0, 100),
                            weights=w, realise_contacts=True)
+
+
+def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
+    """``feet_stop``: the feet solve ends at a judgement (before it, or every 40 steps) whose animation realises
+    every requested event with its feet skating at most ``FEET_STOP_SKATING`` times the input's, judged here
+    again on the returned motion with the metrics' own Fv; the motion is the one the same solve cut at that step
+    gives. With a skating bound no animation meets the solve takes every step."""
+    import functools
+
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    from jaxcontact import control, pipeline
+    from jaxcontact.metrics import clip_foot_skating
+
+    walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
+    add = functools.partial(control.add_steps, n=1)
+    kw = dict(objective="feet", feet_steps=120, baselines=False)
+    fv = lambda m: clip_foot_skating(jc.encode_motion(m))  # noqa: E731
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
+    out, res = jc.edit_motion(walk, add, feet_stop=True, **kw)
+    steps = res.solver["feet_steps"]
+    assert steps % pipeline.FEET_CHECK_EVERY == 0 and steps < 120  # stopped at a judgement, before the last step
+    assert res.realised and all(e.realised for e in res.events) and fv(out) <= 10.0 * fv(walk)
+    same, again = jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": steps})
+    assert again.solver["feet_steps"] == steps
+    np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
+    assert jc.edit_motion(walk, add, feet_stop=True, **kw)[1].solver["feet_steps"] == 120

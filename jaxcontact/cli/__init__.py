@@ -353,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(a departure)")
     s.add_argument("--feet-steps", type=int, metavar="N", help="Adam steps of --objective feet (default: the library's)")
     s.add_argument("--feet-lam", type=float, metavar="L", help="the path's weight in --objective feet (default: the library's)")
+    s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
+                   help="stop the feet solve once the written animation realises every requested event with its feet "
+                        "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
     s.add_argument("--mode", choices=MODES, help=MODE_HELP)

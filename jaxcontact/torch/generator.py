@@ -358,7 +358,7 @@ class Transfer(nn.Module):
                  trajectory_dial: str = "code", contact_dial: str = "code", slow_frames: int = 31, fdelta=None,
                  style_dial: str = "code"):
         super().__init__()
-        from ..transfer.model import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS
+        from ..core.rules import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS
 
         if trajectory_dial not in TRAJECTORY_DIALS or contact_dial not in CONTACT_DIALS or style_dial not in STYLE_DIALS:
             raise ValueError(f"the dials must be one of {TRAJECTORY_DIALS}, {CONTACT_DIALS} and {STYLE_DIALS}, got "
