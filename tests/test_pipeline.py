@@ -3,7 +3,6 @@ written animation (hand-made patterns, each event worked out by hand)."""
 
 import json
 
-import jax
 import numpy as np
 import pytest
 
@@ -85,31 +84,6 @@ def test_a_removed_step_is_realised_only_when_the_foot_stays_planted():
 def test_judge_events_refuses_patterns_of_different_shapes():
     with pytest.raises(ValueError, match="one \\(F, 2\\) shape"):
         judge_events(BEFORE, ADDED, BEFORE[:-1])
-
-
-def test_inference_rules():
-    paper = InferenceRules.paper()
-    assert (paper.drift_gain, paper.trajectory_dial, paper.contact_dial, paper.mode) == (0.0, "code", "code", "velocity")
-    assert paper.departures() == []
-    bundled = paper.replace(drift_gain=0.1, trajectory_dial="path", contact_dial="timing", mode=None)
-    assert bundled.mode == "velocity" and len(bundled.departures()) == 3
-    assert hash(bundled) == hash(InferenceRules(0.1, "path", "timing")) and bundled != paper
-    for bad in (dict(drift_gain=float("nan")), dict(drift_gain=1.5), dict(drift_gain=True), dict(contact_dial="z"),
-                dict(mode="euler"), dict(slow_frames=30), dict(slow_frames=0)):
-        with pytest.raises(ValueError):
-            InferenceRules(**bad)
-    # static: no leaves, and a jit argument as it is (one program for equal rules)
-    assert jax.tree_util.tree_leaves(bundled) == []
-    traced = []
-
-    @jax.jit
-    def f(x, rules):
-        traced.append(1)
-        return x * rules.drift_gain
-
-    assert float(f(2.0, bundled)) == pytest.approx(0.2)
-    f(3.0, InferenceRules(0.1, "path", "timing"))
-    assert len(traced) == 1
 
 
 def test_json_safe_writes_null_for_non_finite_numbers():

@@ -59,18 +59,7 @@ def test_training_improves_round_trip_and_storage(fixture_dataset, tmp_path):
     assert smp.shape == (3, 50, 12 * 21)
     gp = after.animate(jnp.asarray(smp), jnp.broadcast_to(hip[:50], (3, 50, 3)))
     assert gp.shape == (3, 50, 21, 3) and np.all(np.isfinite(np.asarray(gp)))
-    # a model's own drift gain is stored with it and is what animate uses unless told otherwise
-    tuned = after.with_rules(after.rules.replace(drift_gain=0.2))
-    tuned.save(tmp_path / "k.msgpack")
-    back = load_manifold(tmp_path / "k.msgpack")
-    assert back.rules.drift_gain == 0.2 and after.rules.drift_gain == 0.0
-    hb = jnp.broadcast_to(hip[:50], (3, 50, 3))
-    np.testing.assert_allclose(np.asarray(back.animate(smp, hb)), np.asarray(after.animate(smp, hb, rules=after.rules.replace(drift_gain=0.2))), atol=1e-4)
-    assert np.abs(np.asarray(back.animate(smp, hb)) - np.asarray(gp)).max() > 1e-3
-    with pytest.raises(ValueError, match="drift_gain must be in"):
-        after.rules.replace(drift_gain=1.5)
-    with pytest.raises(TypeError, match="rules must be an InferenceRules, got dict"):
-        after.with_rules({"drift_gain": 0.2})
+    after.save(tmp_path / "k.msgpack")  # (a model's rules stored with it: tests/test_rules.py)
     with pytest.raises(ValueError, match="step applies to training workdirs"):
         load_manifold(tmp_path / "k.msgpack", step=25)
     with pytest.raises(FileNotFoundError, match="no checkpoint of step 7"):

@@ -62,46 +62,6 @@ def test_reconstructed_file_keeps_world_frame_and_units(tmp_path):
     assert np.abs(got - ref_units[:, cols]).max() < 0.01  # CMU units
 
 
-def test_velocity_drift_gain_bounds_the_drift_of_biased_velocities():
-    from jaxcontact.representation.reconstruct import decode
-
-    clip = encode_motion(load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz"))
-    enc, skel = clip.encoded, clip.motion.skeleton
-    f = np.asarray(enc.features)
-    F = f.shape[0]
-
-    def positions(features, k):
-        _, _, gp = decode(features, enc.hip, skel.offsets, np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
-                          parents=skel.parents, main_child=tuple(clip.main_children()), rules=InferenceRules(drift_gain=k))
-        return np.asarray(gp)
-
-    def root_y(features, k):
-        return positions(features, k)[:, 0, 1]
-
-    exact = root_y(f, 0.0)
-    # exact velocities: any gain reconstructs the same motion
-    np.testing.assert_allclose(root_y(f, 0.2), exact, atol=1e-3)
-    biased = f.copy()
-    biased[..., 4] += 0.3  # every joint rises 0.3 cm per frame too fast
-    # the paper's rule integrates the bias: 0.3 cm × t
-    np.testing.assert_allclose(root_y(biased, 0.0) - exact, 0.3 * np.arange(F), atol=1e-2)
-    # with k = 0.2 the error e_{t+1} = (1 − k)(e_t + b) settles at (1 − k) b / k = 1.2 cm
-    err = root_y(biased, 0.2) - exact
-    assert np.all(err <= 1.2 + 1e-3) and abs(err[-1] - 1.2) < 1e-2
-    # every joint: the same vertical offset, 1.2 cm at the end, and nothing else moves (bone lengths kept)
-    off = positions(biased, 0.2) - positions(f, 0.2)
-    np.testing.assert_allclose(off[-1, :, 1], 1.2, atol=2e-2)
-    np.testing.assert_allclose(off[..., [0, 2]], 0.0, atol=2e-2)
-    # a bias on one foot's forward velocity only: the foot is pulled back to its predicted place by k = 0.3
-    # (error ≤ (1 − k) b / k = 2.33 cm), while k = 0 lets it run away by 0.5 cm × t (bone lengths then drag it)
-    foot = clip.joint_index().feet[1]
-    one = f.copy()
-    one[:, foot, 5] += 0.5
-    far = np.linalg.norm(positions(one, 0.0)[:, foot] - positions(f, 0.0)[:, foot], axis=-1)
-    near = np.linalg.norm(positions(one, 0.3)[:, foot] - positions(f, 0.3)[:, foot], axis=-1)
-    assert near.max() <= 0.7 * 0.5 / 0.3 + 1e-2 and far[-1] > 5 * near.max()
-
-
 def test_correct_bone_lengths_against_a_joint_by_joint_loop(x64):
     """Supplement Eq. 1 on noisy positions with wrong bone lengths, against a float64 loop in index order:
     p'_i = p'_parent + b_i · (p_i − p'_parent) / |p_i − p'_parent|."""
