@@ -620,7 +620,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
                                                          smoothing=smoothing, start=start, solver=solver,
                                                          max_steps=int(max_steps), path=path)
-    feet_loss, eq6_labels = None, None
+    feet_loss, eq6_labels, out = None, None, None
     if objective == "feet":  # from the Eq. 6 solution, the animation's own feet asked for the pattern
         from .control import feet as ft
 
@@ -630,17 +630,21 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
         h_start = h_hat
-
         fv_input = clip_foot_skating(own) if feet_stop else None
+        judged = {}  # the last judgement's solve state and written animation: reused when the solve stops there
+
+        def write_now():
+            hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
+            motion = _written(model, on, np.asarray(ff), np.asarray(hh), rules)
+            judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels_of(motion))
+            return judged["clip"]
 
         def realised_now():  # the written animation of the solve as it stands, judged as the result is (its
             # labels and Fv on the floor its own encoding finds: the model side's positions, floor at y = 0,
             # give another Fv)
-            hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
-            now = labels_of(_written(model, on, np.asarray(ff), np.asarray(hh), rules))
-            labels, fv = now.contacts, clip_foot_skating(now)
-            return (all(e.realised for e in judge_events(base, target, labels, tolerance))
-                    and fv <= FEET_STOP_SKATING * fv_input)
+            now = write_now()
+            return (all(e.realised for e in judge_events(base, target, now.contacts, tolerance))
+                    and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input)
 
         # with feet_stop, judged before the first step too: an edit Eq. 6 already realises is not solved again
         stop = feet_stop and realised_now()
@@ -652,13 +656,16 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
                 stop = realised_now()
         say("feet solve", feet_steps, feet_steps)
-        h_hat, feats = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
+        if judged.get("steps") != int(state.steps):
+            write_now()
+        h_hat, feats, out, written = judged["hip"], judged["feats"], judged["motion"], judged["clip"]
         predicted = fdelta_predict(fdelta, h_hat)
     h_hat = np.asarray(h_hat)
     say("decoding", 1, stages)
-    out = _written(model, on, np.asarray(feats), h_hat, rules)
+    if out is None:
+        out = _written(model, on, np.asarray(feats), h_hat, rules)
+        written = labels_of(out)
     seconds = time.perf_counter() - t0
-    written = labels_of(out)
     events = judge_events(base, target, written.contacts, tolerance)
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
