@@ -19,6 +19,8 @@ from torch import nn
 
 from ..nn.generator import TIME_FACTOR, GeneratorConfig, check_generate
 from ..nn.graph import GraphLevels
+from ..core.rules import InferenceRules
+from ..transfer.hip_parts import dialled_hip, gait_phase, hide_root, retime, sinusoid_fits, slow_part
 from .nets import Block
 
 __all__ = ["Generator", "Transfer", "GraphConv", "TemporalConv", "STGCNBlock", "StyleBlock", "hide_root", "sinusoidal_positions",
@@ -262,85 +264,9 @@ class Generator(nn.Module):
         return self.generate(self.style(x_s), self.contact(x_ct), self.trajectory(h), hip_base=h)
 
 
-def hide_root(features):
-    """Physical features ``(..., T, J, 12)`` with the hip hidden, as :func:`jaxcontact.transfer.hide_root`:
-    positions relative to the hip joint, velocities their frame-to-frame change (the last frame repeating the
-    one before), orientations kept."""
-    pos = features[..., 0:3] - features[..., 0:1, 0:3]
-    if pos.shape[-3] < 2:
-        vel = torch.zeros_like(pos)
-    else:
-        d = pos[..., 1:, :, :] - pos[..., :-1, :, :]
-        vel = torch.cat([d, d[..., -1:, :, :]], dim=-3)
-    return torch.cat([pos, vel, features[..., 6:12]], dim=-1)
-
-
-def slow_part(hip, frames: int):
-    """The centred ``frames``-frame moving average of ``hip (B, T, C)`` along T, the ends mirrored, as
-    :func:`jaxcontact.transfer.slow_part` computes it (a prefix sum of the mirrored signal)."""
-    p = frames // 2
-    T = hip.shape[-2]
-    if T <= p:
-        raise ValueError(f"a {frames}-frame moving average needs more than {p} frames, got {T}")
-    padded = torch.cat([torch.flip(hip[..., 1 : p + 1, :], [-2]), hip, torch.flip(hip[..., T - 1 - p : T - 1, :], [-2])], dim=-2)
-    c = torch.cumsum(padded, dim=-2)
-    c = torch.cat([torch.zeros_like(c[..., :1, :]), c], dim=-2)
-    return (c[..., frames:, :] - c[..., :-frames, :]) / frames
-
-
 def _gait_fits(T: int, dtype):
-    """:func:`jaxcontact.transfer.api.sinusoid_fits` (float64 numpy, cached per length) as tensors of ``dtype``."""
-    from ..transfer.api import sinusoid_fits
-
+    """:func:`jaxcontact.transfer.hip_parts.sinusoid_fits` (float64 numpy, cached per length) as tensors of ``dtype``."""
     return tuple(torch.tensor(a, dtype=dtype) for a in sinusoid_fits(T))
-
-
-def gait_phase(probability, fits=_gait_fits):
-    """Each frame's gait phase ``(B, T)`` and the fitted amplitude ``(B,)`` from contact probabilities
-    ``(B, T, 2)``: the steady cycle :func:`jaxcontact.transfer.gait_phase` fits, with the same 256 candidate
-    frequencies (the first best fit where two tie, as ``jnp.argmax`` takes it). ``fits``: ``(T, dtype)`` →
-    the fits' tensors (:class:`Transfer` passes a copy of the default left out of ``torch.compile``'s graph)."""
-    sig = probability[..., 0] - probability[..., 1]
-    omega, tau, fit, basis = fits(sig.shape[-1], sig.dtype)
-    coef = torch.einsum("fkt,bt->bfk", fit, sig)
-    explained = torch.einsum("bfk,ftk,bt->bf", coef, basis, sig)
-    best = torch.argmax(explained, dim=-1)
-    c = coef[torch.arange(coef.shape[0]), best]
-    phase = omega[best][:, None] * tau - torch.atan2(c[:, 2], c[:, 1])[:, None]
-    return phase, torch.hypot(c[:, 1], c[:, 2])
-
-
-def interp(x, xp, fp):
-    """``jnp.interp`` row by row: ``x (B, N)`` read off the increasing ``xp (B, T)`` against ``fp (B, T)`` or
-    ``(B, T, C)``, clamped to the ends, with jnp's formula (so the two agree to rounding)."""
-    i = torch.clamp(torch.searchsorted(xp, x.contiguous(), right=True), 1, xp.shape[-1] - 1)
-    x0, x1 = torch.gather(xp, 1, i - 1), torch.gather(xp, 1, i)
-    if fp.dim() == 3:
-        idx = lambda j: j[..., None].expand(-1, -1, fp.shape[-1])  # noqa: E731
-        f0, f1 = torch.gather(fp, 1, idx(i - 1)), torch.gather(fp, 1, idx(i))
-        x, x0, x1, lo, hi = x[..., None], x0[..., None], x1[..., None], xp[:, :1, None], xp[:, -1:, None]
-        first, last = fp[:, :1], fp[:, -1:]
-    else:
-        f0, f1 = torch.gather(fp, 1, i - 1), torch.gather(fp, 1, i)
-        lo, hi, first, last = xp[:, :1], xp[:, -1:], fp[:, :1], fp[:, -1:]
-    dx = x1 - x0
-    eps = float(np.spacing(np.finfo(np.float64 if xp.dtype == torch.float64 else np.float32).eps))
-    flat = dx.abs() <= eps
-    f = torch.where(flat, f0, f0 + ((x - x0) / torch.where(flat, torch.ones_like(dx), dx)) * (f1 - f0))
-    f = torch.where(x < lo, first, f)
-    return torch.where(x > hi, last, f)
-
-
-def retime(signal, phase, target):
-    """``signal (B, T, C)`` of phase ``phase (B, T)`` re-timed so that frame t shows it where its phase is
-    ``target[:, t]``, as :func:`jaxcontact.transfer.retime` does for one window."""
-    two_pi = 2 * math.pi
-    lo, hi = phase[:, :1], phase[:, -1:]
-    q = target + two_pi * torch.ceil(torch.clamp(lo - target, min=0.0) / two_pi)
-    q = q - two_pi * torch.ceil(torch.clamp(q - hi, min=0.0) / two_pi)
-    frames = torch.arange(phase.shape[1], dtype=phase.dtype).expand_as(phase).contiguous()
-    t = interp(q, phase.contiguous(), frames)
-    return interp(t, frames, signal)
 
 
 class Transfer(nn.Module):
@@ -370,6 +296,9 @@ class Transfer(nn.Module):
         self.generator, self.manifold, self.fdelta = generator, manifold, fdelta
         self.trajectory_dial, self.contact_dial, self.slow_frames = trajectory_dial, contact_dial, int(slow_frames)
         self.style_dial = style_dial
+        # the dials' fields of the rules the shared hip maths reads (jaxcontact.transfer.hip_parts)
+        self.rules = InferenceRules(trajectory_dial=trajectory_dial, contact_dial=contact_dial,
+                                    slow_frames=int(slow_frames), style_dial=style_dial)
         for name, a in (("feature_mean", feature_mean), ("feature_std", feature_std), ("hip_std", hip_std),
                         ("encoder_mean", encoder_mean), ("encoder_std", encoder_std)):
             self.register_buffer(name, _buffer(a))
@@ -403,43 +332,11 @@ class Transfer(nn.Module):
         w = self._weight(w, a)
         return (1.0 - w) * a + w * b
 
-    def _contact_probability(self, H):  # f_δ's smooth probability of a normalised hip, as fdelta.probability
+    def _contact_probability(self, H):  # f_δ's smooth probability of a normalised hip, as fdelta.probability,
+        # with no gradient through it (as the JAX side's stop_gradient)
         from ..nn.contact_net import SURROGATE_SLOPE
 
-        return torch.sigmoid(self.fdelta.logits(H * self.hip_std) * SURROGATE_SLOPE)
-
-    def _registered_phases(self, H0, hk):
-        """The two hips' gait phases, the second moved by whole cycles towards the first, whether each window can
-        be re-timed and each phase's extent ``(2, B)`` (:func:`jaxcontact.transfer.api._registered_phases`)."""
-        from ..transfer.api import TIMING_MIN_AMPLITUDE
-
-        (p0, a0), (pk, ak) = (gait_phase(self._contact_probability(h).detach(), self._gait_fits) for h in (H0, hk))
-        two_pi = 2 * math.pi
-        pk = pk - two_pi * torch.round((pk - p0).mean(-1, keepdim=True) / two_pi)
-        spans = torch.stack([p0[:, -1] - p0[:, 0], pk[:, -1] - pk[:, 0]])
-        ok = (torch.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans.min(0).values >= two_pi)
-        return p0, pk, ok, spans
-
-    def _in_step(self, H0, hk, fast0, fastk, w, gait_change):
-        """The ``"timing"`` dial's change to H₀ (:func:`jaxcontact.transfer.api._in_step`)."""
-        p0, pk, ok, _ = self._registered_phases(H0, hk)
-        w2 = self._weight(w, p0)
-        target = (1.0 - w2) * p0 + w2 * pk
-        w3 = self._weight(w, fast0)
-        blend = (1.0 - w3) * retime(fast0, p0, target) + w3 * retime(fastk, pk, target)
-        return torch.where(ok[:, None, None], blend - fast0, gait_change)
-
-    def _style_gait(self, H0, hs, w):
-        """The ``"gait"`` style dial's change to H₀ (:func:`jaxcontact.transfer.api._style_gait`)."""
-        from ..transfer.api import STYLE_GAIT_MAX_CADENCE_RATIO
-
-        n = self.slow_frames
-        fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
-        p0, ps, ok, spans = self._registered_phases(H0, hs)
-        change = self._weight(w, fast0) * (retime(fasts, ps, p0) - fast0)
-        change = change - slow_part(change, n)
-        ok = ok & (spans.max(0).values <= STYLE_GAIT_MAX_CADENCE_RATIO * spans.min(0).values)
-        return torch.where(ok[:, None, None], change, torch.zeros_like(change))
+        return torch.sigmoid(self.fdelta.logits(H * self.hip_std) * SURROGATE_SLOPE).detach()
 
     def forward(self, content, style, contact=None, trajectory=None, style_weight=1.0, contact_weight=0.0,
                 trajectory_weight=0.0):
@@ -463,21 +360,11 @@ class Transfer(nn.Module):
             z_tj = self._lerp(g.trajectory(hc), g.trajectory(ht), trajectory_weight)
             base = self._lerp(hc, ht, trajectory_weight)
         H0, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
-        n = self.slow_frames
-        if self.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
-            H0 = H0 + self._style_gait(H0, hs, style_weight)
-        H = H0
-        if path or split_contact:
-            slow0 = slow_part(H0, n)
-        if path:  # the slow part, from H₀'s (or the content's) towards the trajectory motion's
-            start = slow_part(hc, n) if self.trajectory_dial == "anchored" else slow0
-            H = H + (start - slow0) + self._weight(trajectory_weight, H0) * (slow_part(ht, n) - start)
-        if split_contact:  # the rest, from H₀'s towards the contact motion's
-            fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
-            change = self._weight(contact_weight, H0) * (fastk - fast0)
-            if self.contact_dial == "timing":
-                change = self._in_step(H0, hk, fast0, fastk, contact_weight, change)
-            H = H + change
+        fits = self._gait_fits(H0.shape[1], H0.dtype) if self._gait_fits is not None else None
+        H = dialled_hip(H0, hc, hs, hk, ht, self.rules, style_weight=self._weight(style_weight, H0[:, 0, 0]),
+                        contact_weight=self._weight(contact_weight, H0[:, 0, 0]),
+                        trajectory_weight=self._weight(trajectory_weight, H0[:, 0, 0]),
+                        probability=self._contact_probability if self.fdelta is not None else None, fits=fits)
         y = self.manifold.decode(z, H)
         y = y.reshape(tuple(y.shape[:-1]) + (-1, 12)) * self.feature_std + self.feature_mean
         return y, H * self.hip_std, z

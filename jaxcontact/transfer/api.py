@@ -59,7 +59,6 @@ the output always has the content's length.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
@@ -69,10 +68,12 @@ import numpy as np
 from ..core.batching import crossfade, window_starts
 from ..fdelta import model as fdm
 from ..nn.generator import TIME_FACTOR
+from .hip_parts import (GAIT_PERIODS, STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_AMPLITUDE, dialled_hip, gait_phase,
+                        retime, sinusoid_fits, slow_part)
 from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
 
 __all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part",
-           "gait_phase", "retime", "sinusoid_fits"]
+           "gait_phase", "retime", "sinusoid_fits", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE", "STYLE_GAIT_MAX_CADENCE_RATIO"]
 
 
 class Transferred(NamedTuple):
@@ -108,114 +109,11 @@ def lerp_codes(a, b, w):
     return jax.tree_util.tree_map(lambda x, y: (1.0 - w) * x + w * y, a, b)
 
 
-def slow_part(hip, frames: int):
-    """The centred moving average of ``hip (..., T, C)`` over ``frames`` (odd) frames along T, the ends
-    mirrored (frame −k is frame k, frame T−1+k is frame T−1−k); T must exceed ``frames // 2``."""
-    h = jnp.asarray(hip)
-    p = frames // 2
-    T = h.shape[-2]
-    if T <= p:
-        raise ValueError(f"a {frames}-frame moving average needs more than {p} frames, got {T}")
-    padded = jnp.concatenate([jnp.flip(h[..., 1 : p + 1, :], -2), h, jnp.flip(h[..., T - 1 - p : T - 1, :], -2)], axis=-2)
-    c = jnp.cumsum(padded, axis=-2)
-    c = jnp.concatenate([jnp.zeros_like(c[..., :1, :]), c], axis=-2)
-    return (c[..., frames:, :] - c[..., :-frames, :]) / frames
-
-
-GAIT_PERIODS = (12.0, 128.0)  # the gait cycles gait_phase looks for, in frames (0.4 to 4.3 s at 30 fps)
-
-
-@functools.lru_cache(maxsize=8)
-def sinusoid_fits(T: int, n: int = 256):
-    """For ``n`` frequencies ω of cycles of :data:`GAIT_PERIODS` frames, the least-squares fit of
-    c + a·cos ωτ + b·sin ωτ (τ = t − (T − 1)/2) as a matrix ``(n, 3, T)`` and the basis ``(n, T, 3)``
-    (float64 numpy arrays, read-only: computed once per length and shared)."""
-    tau = np.arange(T) - (T - 1) / 2
-    omega = np.linspace(2 * np.pi / GAIT_PERIODS[1], 2 * np.pi / GAIT_PERIODS[0], n)
-    basis = np.stack([np.ones((n, T)), np.cos(omega[:, None] * tau), np.sin(omega[:, None] * tau)], -1)
-    out = omega, tau, np.linalg.pinv(basis), basis
-    for a in out:
-        a.flags.writeable = False
-    return out
-
-
-def gait_phase(probability):
-    """The gait cycle's phase of each frame from contact probabilities ``(..., T, 2)`` (left, right), as a
-    steady cycle over the window: s = left − right is a wave of one cycle a stride, fitted by least squares
-    with c + A·cos(ω(t − (T − 1)/2) − θ) for 256 frequencies ω of cycles of :data:`GAIT_PERIODS` frames; at
-    the best fit the phase is ω·(t − (T − 1)/2) − θ: radians, 2π a stride, 0 in the middle of the left
-    foot's single support. Also the fitted amplitude A ``(...,)`` (about 1.2 for a walk, 0 where neither
-    foot alternates)."""
-    p = jnp.asarray(probability)
-    sig = p[..., 0] - p[..., 1]
-    T = sig.shape[-1]
-    omega, tau, fit, basis = sinusoid_fits(T)
-    coef = jnp.einsum("fkt,...t->...fk", jnp.asarray(fit, sig.dtype), sig)  # (..., n, 3)
-    explained = jnp.einsum("...fk,ftk,...t->...f", coef, jnp.asarray(basis, sig.dtype), sig)
-    best = jnp.argmax(explained, axis=-1)
-    c = jnp.take_along_axis(coef, best[..., None, None], axis=-2)[..., 0, :]
-    w = jnp.asarray(omega, sig.dtype)[best]
-    phase = w[..., None] * jnp.asarray(tau, sig.dtype) - jnp.arctan2(c[..., 2], c[..., 1])[..., None]
-    return phase, jnp.hypot(c[..., 1], c[..., 2])
-
-
-def retime(signal, phase, target):
-    """``signal (T, C)`` of phase ``phase (T,)`` (non-decreasing) re-timed so that frame t shows the
-    signal where its phase is ``target[t]``, each target first moved by whole cycles (2π) into the phase's
-    range, then read off by linear interpolation (clamped where the range is under a cycle)."""
-    lo, hi = phase[0], phase[-1]
-    q = target + 2 * jnp.pi * jnp.ceil(jnp.maximum(lo - target, 0.0) / (2 * jnp.pi))
-    q = q - 2 * jnp.pi * jnp.ceil(jnp.maximum(q - hi, 0.0) / (2 * jnp.pi))
-    t = jnp.interp(q, phase, jnp.arange(phase.shape[0], dtype=phase.dtype))
-    frames = jnp.arange(signal.shape[0], dtype=t.dtype)
-    return jax.vmap(lambda col: jnp.interp(t, frames, col), in_axes=1, out_axes=1)(signal)
-
-
-TIMING_MIN_AMPLITUDE = 0.3  # gait_phase's amplitude below which a window has no gait to re-time
-
-
-def _registered_phases(model: TransferModel, H0, hk):
-    """The gait phases of two normalised hips ``(B, T, 3)`` from f_δ's contacts (no gradient through them),
-    the second moved by whole cycles to lie within half a cycle of the first on average, and whether a window
-    can be re-timed: both show a gait (:data:`TIMING_MIN_AMPLITUDE`) spanning a cycle or more. Returns
-    ``(p0, pk, ok, spans)``, ``spans`` each phase's extent ``(2, B)``."""
+def _probability(model: TransferModel):
+    """A normalised hip ``(B, T, 3)`` → f_δ's contact probabilities, with no gradient through them: what the
+    dials that read a gait (:mod:`jaxcontact.transfer.hip_parts`) are given."""
     std = jnp.asarray(model.manifold.hip_std)
-    (p0, a0), (pk, ak) = [gait_phase(jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))) for h in (H0, hk)]
-    two_pi = 2 * jnp.pi
-    pk = pk - two_pi * jnp.round((pk - p0).mean(-1, keepdims=True) / two_pi)
-    spans = jnp.stack([p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0]])
-    ok = (jnp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (spans.min(0) >= two_pi)
-    return p0, pk, ok, spans
-
-
-def _in_step(model: TransferModel, H0, hk, fast0, fastk, w, gait_change):
-    """The ``"timing"`` contact dial's change to H₀: the gaits ``fast0`` of H₀ and ``fastk`` of the contact
-    motion (what their moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the contact
-    motion's phase moved by whole cycles to lie within half a cycle of H₀'s on average, and blended
-    (1 − w)·H₀'s + w·the contact motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at
-    w = 1. Windows where either has no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than
-    a cycle keep ``gait_change``, the ``"gait"`` rule's."""
-    p0, pk, ok, _ = _registered_phases(model, H0, hk)
-    target = (1.0 - w) * p0 + w * pk
-    blend = (1.0 - w) * jax.vmap(retime)(fast0, p0, target) + w * jax.vmap(retime)(fastk, pk, target)
-    return jnp.where(ok[..., None, None], blend - fast0, gait_change)
-
-
-STYLE_GAIT_MAX_CADENCE_RATIO = 1.25  # the "gait" style dial re-times only gaits within this ratio of strides a window
-
-
-def _style_gait(model: TransferModel, H0, hs, w):
-    """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait re-timed
-    into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so that it
-    adds no path; 0 where either hip has no gait to re-time or the two cadences differ too much."""
-    n = model.rules.slow_frames
-    fast0, fasts = H0 - slow_part(H0, n), hs - slow_part(hs, n)
-    p0, ps, ok, spans = _registered_phases(model, H0, hs)
-    change = w * (jax.vmap(retime)(fasts, ps, p0) - fast0)
-    change = change - slow_part(change, n)
-    # one gait onto another of a different cadence (a walk's onto a run) is not a style: left as it is
-    ok = ok & (spans.max(0) <= STYLE_GAIT_MAX_CADENCE_RATIO * spans.min(0))
-    return jnp.where(ok[..., None, None], change, 0.0)
+    return lambda h: jax.lax.stop_gradient(fdm.probability(model.fdelta, h * std))
 
 
 def _normalised(model: TransferModel, motion, role: str, frames: int | None = None):
@@ -270,21 +168,8 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
-    n = model.rules.slow_frames
-    if model.rules.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
-        H0 = H0 + _style_gait(model, H0, hs, style_weight)
-    H = H0
-    if path or split_contact:
-        slow0 = slow_part(H0, n)
-    if path:  # the slow part, from H₀'s (or the content's) towards the trajectory motion's
-        start = slow_part(hc, n) if model.rules.trajectory_dial == "anchored" else slow0
-        H = H + (start - slow0) + trajectory_weight * (slow_part(ht, n) - start)
-    if split_contact:  # the rest, from H₀'s towards the contact motion's
-        fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
-        change = contact_weight * (fastk - fast0)
-        if model.rules.contact_dial == "timing":  # the two registered in time before they are blended
-            change = _in_step(model, H0, hk, fast0, fastk, contact_weight, change)
-        H = H + change
+    H = dialled_hip(H0, hc, hs, hk, ht, model.rules, style_weight=style_weight, contact_weight=contact_weight,
+                    trajectory_weight=trajectory_weight, probability=_probability(model))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     return Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])

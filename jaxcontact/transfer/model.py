@@ -41,7 +41,7 @@ from ..manifold import model as mm
 from ..nn.generator import Generator, GeneratorConfig
 from ..nn.graph import GraphLevels, graph_levels
 from ..nn.manifold import Manifold
-from ..representation.features import next_diff
+from .hip_parts import hide_root
 
 __all__ = ["TransferModel", "DEFAULT_TRANSFER", "TRAJECTORY_DIALS", "CONTACT_DIALS", "hide_root", "encoder_input", "style_codes", "contact_code",
            "trajectory_code", "generate", "decode_motion", "init_params", "param_template", "load",
@@ -155,15 +155,6 @@ class TransferModel:
 
 
 # ------------------------------------------------------------------------------ encoder input
-
-
-def hide_root(features):
-    """Physical features ``(..., T, J, 12)`` → the same with the hip hidden (see the module docstring):
-    positions relative to the hip joint, velocities their frame-to-frame change, orientations kept."""
-    f = jnp.asarray(features)
-    pos = f[..., 0:3] - f[..., 0:1, 0:3]
-    vel = next_diff(pos, axis=-3)
-    return jnp.concatenate([pos, vel, f[..., 6:12]], axis=-1)
 
 
 def _physical(model: TransferModel, x):
