@@ -17,6 +17,10 @@ Glossary (the one convention of the project; see also docs/api.md, "Conventions 
   the y column (up)** of the rotation matrix. This is columns, not pytorch3d's "6D" rows.
 * **Axes**: Y is up; a character faces +Z and its left is +X.
 
+The functions the torch twin shares (``normalize``, ``mul``, ``conj``, ``inv_mul``, ``rotate``, ``inv_rotate``,
+``from_matrix``, ``from_2axis_matrix``, ``from_2axis``, ``between``, ``unroll``, ``from_yaw``) take torch tensors
+too and then compute in torch (:mod:`jaxcontact.core.xp`); anything else becomes a JAX array.
+
 Every function broadcasts over leading axes, keeps the input dtype (float32 by default, float64 when
 x64 is enabled), and has finite gradients at the identity and at zero vectors: divisions by a norm and
 square roots go through the "double where" pattern.
@@ -25,6 +29,11 @@ square roots go through the "double where" pattern.
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
+
+from .xp import asarray as _asarray
+from .xp import cross as _cross
+from .xp import namespace as _ns
 
 __all__ = [
     "EULER_ORDERS",
@@ -87,7 +96,8 @@ def _safe_normalize(v, xp=jnp, eps=0.0):
 
 def normalize(x):
     """Scale the last axis to unit length; a zero vector stays zero (with zero gradient)."""
-    return _safe_normalize(x)
+    xp = _ns(x)
+    return _safe_normalize(_asarray(xp, x), xp)
 
 
 # --------------------------------------------------------------------------- basic algebra
@@ -115,13 +125,15 @@ def _mul(a, b, xp):
 
 def mul(a, b):
     """Hamilton product ``a ⊗ b``: rotate by ``b`` first, then by ``a``. Broadcasts."""
-    return _mul(jnp.asarray(a), jnp.asarray(b), jnp)
+    xp = _ns(a, b)
+    return _mul(_asarray(xp, a), _asarray(xp, b), xp)
 
 
 def conj(q):
     """Conjugate ``(w, -x, -y, -z)``."""
-    q = jnp.asarray(q)
-    return q * jnp.array([1, -1, -1, -1], dtype=q.dtype)
+    xp = _ns(q)
+    q = _asarray(xp, q)
+    return q * _asarray(xp, [1, -1, -1, -1], dtype=q.dtype)
 
 
 def inv(q):
@@ -146,18 +158,19 @@ def mul_inv(a, b):
 def _rotate(q, v, xp):
     w = q[..., :1]
     u = q[..., 1:]
-    t = 2 * xp.cross(u, v)
-    return v + w * t + xp.cross(u, t)
+    t = 2 * _cross(u, v, xp)
+    return v + w * t + _cross(u, t, xp)
 
 
 def rotate(q, v):
     """Rotate vectors ``v`` (..., 3) by unit quaternions ``q`` (..., 4). Broadcasts."""
-    q = jnp.asarray(q)
-    v = jnp.asarray(v)
-    shape = jnp.broadcast_shapes(q.shape[:-1], v.shape[:-1])
-    q = jnp.broadcast_to(q, shape + (4,))
-    v = jnp.broadcast_to(v, shape + (3,))
-    return _rotate(q, v, jnp)
+    xp = _ns(q, v)
+    q = _asarray(xp, q)
+    v = _asarray(xp, v)
+    shape = tuple(np.broadcast_shapes(tuple(q.shape[:-1]), tuple(v.shape[:-1])))
+    q = xp.broadcast_to(q, shape + (4,))
+    v = xp.broadcast_to(v, shape + (3,))
+    return _rotate(q, v, xp)
 
 
 def inv_rotate(q, v):
@@ -207,7 +220,7 @@ def _from_matrix(m, xp):
     )  # (..., 4, 4)
     ts = xp.stack([t0, t1, t2, t3], axis=-1)
     best = xp.argmax(ts, axis=-1)
-    onehot = (xp.arange(4) == best[..., None]).astype(m.dtype)
+    onehot = xp.astype(xp.arange(4) == best[..., None], m.dtype)
     q = xp.sum(cands * onehot[..., :, None], axis=-2)
     t = xp.sum(ts * onehot, axis=-1)
     q = q * (0.5 / _safe_sqrt(xp.where(t > 0, t, 1), xp))[..., None]
@@ -217,7 +230,8 @@ def _from_matrix(m, xp):
 
 def from_matrix(m):
     """Rotation matrix (..., 3, 3) → unit quaternion (..., 4) with ``w >= 0``. Accurate near π."""
-    return _from_matrix(jnp.asarray(m), jnp)
+    xp = _ns(m)
+    return _from_matrix(_asarray(xp, m), xp)
 
 
 # --------------------------------------------------------------------------- Euler angles
@@ -340,24 +354,25 @@ def slerp(q0, q1, t):
 def between(u, v):
     """Shortest rotation taking direction ``u`` to direction ``v`` (..., 3) → (..., 4).
     Zero vectors give the identity; opposite vectors give a half turn about an axis orthogonal to u."""
-    u = normalize(jnp.asarray(u))
-    v = normalize(jnp.asarray(v))
-    u, v = jnp.broadcast_arrays(u, v)
-    d = jnp.sum(u * v, axis=-1, keepdims=True)
-    c = jnp.cross(u, v)
+    xp = _ns(u, v)
+    u = normalize(_asarray(xp, u))
+    v = normalize(_asarray(xp, v))
+    u, v = xp.broadcast_arrays(u, v)
+    d = xp.sum(u * v, axis=-1, keepdims=True)
+    c = _cross(u, v, xp)
     # antiparallel: choose an axis orthogonal to u (cross with the basis vector least aligned with u)
-    ax = jnp.abs(u)
+    ax = xp.abs(u)
     pick_x = (ax[..., 0:1] <= ax[..., 1:2]) & (ax[..., 0:1] <= ax[..., 2:3])
     pick_y = (~pick_x) & (ax[..., 1:2] <= ax[..., 2:3])
-    basis = jnp.where(pick_x, jnp.array([1.0, 0, 0], u.dtype),
-                      jnp.where(pick_y, jnp.array([0, 1.0, 0], u.dtype), jnp.array([0, 0, 1.0], u.dtype)))
-    ortho = normalize(jnp.cross(u, basis))
-    zero_in = jnp.sum(u * u, axis=-1, keepdims=True) == 0
-    zero_in = zero_in | (jnp.sum(v * v, axis=-1, keepdims=True) == 0)
+    e = lambda *c: _asarray(xp, c, dtype=u.dtype)  # noqa: E731
+    basis = xp.where(pick_x, e(1.0, 0, 0), xp.where(pick_y, e(0, 1.0, 0), e(0, 0, 1.0)))
+    ortho = normalize(_cross(u, basis, xp))
+    zero_in = xp.sum(u * u, axis=-1, keepdims=True) == 0
+    zero_in = zero_in | (xp.sum(v * v, axis=-1, keepdims=True) == 0)
     anti = (d < -1 + 1e-7) & ~zero_in
-    q = jnp.concatenate([1 + d, c], axis=-1)
-    q = jnp.where(anti, jnp.concatenate([jnp.zeros_like(d), ortho], axis=-1), q)
-    q = jnp.where(zero_in, jnp.array([1.0, 0, 0, 0], u.dtype), q)
+    q = xp.concat([1 + d, c], axis=-1)
+    q = xp.where(anti, xp.concat([xp.zeros_like(d), ortho], axis=-1), q)
+    q = xp.where(zero_in, e(1.0, 0, 0, 0), q)
     return normalize(q)
 
 
@@ -376,12 +391,13 @@ def to_2axis(q):
 def from_2axis_matrix(f):
     """(..., 6) forward (z column) and up (y column) → rotation matrix (..., 3, 3), by Gram-Schmidt:
     z = normalise(forward), y = normalise(up − (up·z) z), x = y × z. Exact for a valid rotation."""
-    f = jnp.asarray(f)
+    xp = _ns(f)
+    f = _asarray(xp, f)
     z = normalize(f[..., :3])
     up = f[..., 3:]
-    y = normalize(up - jnp.sum(up * z, axis=-1, keepdims=True) * z)
-    x = jnp.cross(y, z)
-    return jnp.stack([x, y, z], axis=-1)
+    y = normalize(up - xp.sum(up * z, axis=-1, keepdims=True) * z)
+    x = _cross(y, z, xp)
+    return xp.stack([x, y, z], axis=-1)
 
 
 def from_2axis(f):
@@ -395,18 +411,20 @@ def from_2axis(f):
 def unroll(q, axis=0):
     """Flip signs along ``axis`` (time) so consecutive quaternions lie in one hemisphere
     (dot(q_t, q_{t-1}) >= 0). The first frame keeps its sign."""
-    q = jnp.moveaxis(jnp.asarray(q), axis, 0)
-    d = jnp.sum(q[1:] * q[:-1], axis=-1, keepdims=True)
-    flips = jnp.where(d < 0, -1.0, 1.0).astype(q.dtype)
-    signs = jnp.concatenate([jnp.ones_like(flips[:1]), jnp.cumprod(flips, axis=0)], axis=0)
-    return jnp.moveaxis(q * signs, 0, axis)
+    xp = _ns(q)
+    q = xp.moveaxis(_asarray(xp, q), axis, 0)
+    d = xp.sum(q[1:] * q[:-1], axis=-1, keepdims=True)
+    flips = xp.astype(xp.where(d < 0, -1.0, 1.0), q.dtype)
+    signs = xp.concat([xp.ones_like(flips[:1]), xp.cumulative_prod(flips, axis=0)], axis=0)
+    return xp.moveaxis(q * signs, 0, axis)
 
 
 def from_yaw(theta):
     """Rotation about +Y by ``theta`` radians (...) → (..., 4)."""
-    theta = jnp.asarray(theta)
-    zero = jnp.zeros_like(theta)
-    return jnp.stack([jnp.cos(theta / 2), zero, jnp.sin(theta / 2), zero], axis=-1)
+    xp = _ns(theta)
+    theta = _asarray(xp, theta)
+    zero = xp.zeros_like(theta)
+    return xp.stack([xp.cos(theta / 2), zero, xp.sin(theta / 2), zero], axis=-1)
 
 
 def yaw(q):

@@ -19,6 +19,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import rotations as rot
+from .xp import asarray as _asarray
+from .xp import set_rows
 
 __all__ = ["Skeleton", "forward_kinematics", "forward_kinematics_loop", "global_to_local", "tree_levels"]
 
@@ -122,6 +124,35 @@ def tree_levels(parents: tuple[int, ...]) -> tuple[_Level, ...]:
     return tuple(levels)
 
 
+def forward_kinematics_arrays(parents: tuple[int, ...], q, t, xp):
+    """:func:`forward_kinematics` in any namespace ``xp`` (:mod:`jaxcontact.core.xp`): one level of the tree
+    at a time."""
+    lead = tuple(np.broadcast_shapes(tuple(q.shape[:-2]), tuple(t.shape[:-2])))
+    q = xp.broadcast_to(q, lead + tuple(q.shape[-2:]))
+    t = xp.broadcast_to(t, lead + tuple(t.shape[-2:]))
+    if q.shape[-2] != len(parents) or t.shape[-2] != len(parents):
+        raise ValueError(
+            f"skeleton has {len(parents)} joints; rotations {tuple(q.shape)}, translations {tuple(t.shape)}"
+        )
+    gq, gp = q, t
+    for level in tree_levels(parents):
+        js, ps = list(level.joints), list(level.parents)
+        pq = gq[..., ps, :]
+        gp = set_rows(gp, js, gp[..., ps, :] + rot.rotate(pq, t[..., js, :]), xp)
+        gq = set_rows(gq, js, rot.mul(pq, q[..., js, :]), xp)
+    return gq, gp
+
+
+def global_to_local_arrays(parents: tuple[int, ...], gq, gp, xp):
+    """:func:`global_to_local` in any namespace ``xp``."""
+    par = [max(p, 0) for p in parents]
+    is_root = _asarray(xp, np.asarray([p < 0 for p in parents])[:, None])
+    pq = gq[..., par, :]
+    lq = xp.where(is_root, gq, rot.inv_mul(pq, gq))
+    lt = xp.where(is_root, gp, rot.inv_rotate(pq, gp - gp[..., par, :]))
+    return lq, lt
+
+
 @partial(jax.jit, static_argnames=("parents",))
 def forward_kinematics(parents: tuple[int, ...], local_rotations, local_translations):
     """Local joint transforms → global ones.
@@ -135,23 +166,7 @@ def forward_kinematics(parents: tuple[int, ...], local_rotations, local_translat
     Returns:
         ``(global_rotations (..., J, 4), global_positions (..., J, 3))``.
     """
-    q = jnp.asarray(local_rotations)
-    t = jnp.asarray(local_translations)
-    lead = jnp.broadcast_shapes(q.shape[:-2], t.shape[:-2])
-    q = jnp.broadcast_to(q, lead + q.shape[-2:])
-    t = jnp.broadcast_to(t, lead + t.shape[-2:])
-    if q.shape[-2] != len(parents) or t.shape[-2] != len(parents):
-        raise ValueError(
-            f"skeleton has {len(parents)} joints; rotations {q.shape}, translations {t.shape}"
-        )
-    gq, gp = q, t
-    for level in tree_levels(parents):
-        js = np.asarray(level.joints)
-        ps = np.asarray(level.parents)
-        pq = gq[..., ps, :]
-        gp = gp.at[..., js, :].set(gp[..., ps, :] + rot.rotate(pq, t[..., js, :]))
-        gq = gq.at[..., js, :].set(rot.mul(pq, q[..., js, :]))
-    return gq, gp
+    return forward_kinematics_arrays(parents, jnp.asarray(local_rotations), jnp.asarray(local_translations), jnp)
 
 
 def forward_kinematics_loop(parents, local_rotations, local_translations):
@@ -172,11 +187,4 @@ def forward_kinematics_loop(parents, local_rotations, local_translations):
 @partial(jax.jit, static_argnames=("parents",))
 def global_to_local(parents: tuple[int, ...], global_rotations, global_positions):
     """Inverse of :func:`forward_kinematics`: global transforms → (local rotations, local translations)."""
-    gq = jnp.asarray(global_rotations)
-    gp = jnp.asarray(global_positions)
-    par = np.asarray([max(p, 0) for p in parents])
-    is_root = np.asarray([p < 0 for p in parents])[:, None]
-    pq = gq[..., par, :]
-    lq = jnp.where(is_root, gq, rot.inv_mul(pq, gq))
-    lt = jnp.where(is_root, gp, rot.inv_rotate(pq, gp - gp[..., par, :]))
-    return lq, lt
+    return global_to_local_arrays(parents, jnp.asarray(global_rotations), jnp.asarray(global_positions), jnp)

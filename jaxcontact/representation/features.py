@@ -28,6 +28,8 @@ import numpy as np
 from ..core import rotations as rot
 from ..core.profiles import SkeletonProfile
 from ..core.skeleton import Skeleton
+from ..core.xp import asarray as _asarray
+from ..core.xp import namespace
 
 __all__ = [
     "Encoded",
@@ -181,16 +183,17 @@ def integrate_hip(hip, start_pos=None, start_yaw=None):
     """The paper's ``proj``: the hip signal ``(..., F, 3)`` and a start root position ``(..., 3)`` and
     heading ``(...)`` → root positions ``(..., F, 3)`` (y = 0) and headings ``(..., F)``.
     θ_{t+1} = θ_t + ω_t;  x_{t+1} = x_t + R_y(θ_t)·(v_x, 0, v_z). Defaults start at the origin facing +Z."""
-    hip = jnp.asarray(hip)
-    lead = hip.shape[:-2]
-    start_pos = jnp.zeros(lead + (3,), hip.dtype) if start_pos is None else jnp.asarray(start_pos, hip.dtype)
-    start_yaw = jnp.zeros(lead, hip.dtype) if start_yaw is None else jnp.asarray(start_yaw, hip.dtype)
+    xp = namespace(hip)  # jax.numpy, or torch's for the torch twin (jaxcontact.core.xp)
+    hip = _asarray(xp, hip)
+    lead = tuple(hip.shape[:-2])
+    start_pos = xp.zeros(lead + (3,), dtype=hip.dtype) if start_pos is None else _asarray(xp, start_pos, dtype=hip.dtype)
+    start_yaw = xp.zeros(lead, dtype=hip.dtype) if start_yaw is None else _asarray(xp, start_yaw, dtype=hip.dtype)
     w = hip[..., 2]
-    yaw = start_yaw[..., None] + jnp.concatenate([jnp.zeros_like(w[..., :1]), jnp.cumsum(w[..., :-1], axis=-1)], -1)
-    step = jnp.stack([hip[..., 0], jnp.zeros_like(w), hip[..., 1]], axis=-1)
+    yaw = start_yaw[..., None] + xp.concat([xp.zeros_like(w[..., :1]), xp.cumulative_sum(w[..., :-1], axis=-1)], axis=-1)
+    step = xp.stack([hip[..., 0], xp.zeros_like(w), hip[..., 1]], axis=-1)
     step = rot.rotate(rot.from_yaw(yaw), step)
-    pos = jnp.concatenate([jnp.zeros_like(step[..., :1, :]), jnp.cumsum(step[..., :-1, :], axis=-2)], axis=-2)
-    pos = pos + (start_pos * jnp.array([1.0, 0.0, 1.0], hip.dtype))[..., None, :]
+    pos = xp.concat([xp.zeros_like(step[..., :1, :]), xp.cumulative_sum(step[..., :-1, :], axis=-2)], axis=-2)
+    pos = pos + (start_pos * _asarray(xp, [1.0, 0.0, 1.0], dtype=hip.dtype))[..., None, :]
     return pos, yaw
 
 

@@ -30,21 +30,94 @@ from ..core.batching import bucket_size, pad_frames
 from ..core.motion import Motion
 from ..core.rules import RECONSTRUCTION_MODES as MODES
 from ..core.rules import InferenceRules
-from ..core.skeleton import Skeleton, forward_kinematics, global_to_local, tree_levels
+from ..core.skeleton import Skeleton, forward_kinematics_arrays, global_to_local_arrays, tree_levels
+from ..core.xp import asarray as _asarray
+from ..core.xp import is_jax, namespace, set_rows
 from .features import Encoded, integrate_hip
 
-__all__ = ["MODES", "decode", "reconstruct", "correct_bone_lengths"]
+__all__ = ["MODES", "decode", "decode_arrays", "reconstruct", "correct_bone_lengths"]
 
 def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
     """Supplement Eq. 1, root outwards: p_i ← p'_parent + b_i · normalise(p_i − p'_parent)."""
-    p = jnp.asarray(positions)
-    lengths = jnp.asarray(lengths, p.dtype)
+    xp = namespace(positions)
+    p = _asarray(xp, positions)
+    lengths = _asarray(xp, lengths, dtype=p.dtype)
     for level in tree_levels(parents):
-        js = np.asarray(level.joints)
-        ps = np.asarray(level.parents)
+        js, ps = list(level.joints), list(level.parents)
         d = rot.normalize(p[..., js, :] - p[..., ps, :])
-        p = p.at[..., js, :].set(p[..., ps, :] + lengths[js, None] * d)
+        p = set_rows(p, js, p[..., ps, :] + lengths[np.asarray(js)][:, None] * d, xp)
     return p
+
+
+def _pulled_path(world, steps, k: float, xp):
+    """p_0 = ŵ_0, p_{t+1} = (1 − k)(p_t + s_t) + k·ŵ_{t+1} over the frames of ``world`` and ``steps``
+    ``(..., F, J, 3)``: a scan over frames in JAX; elsewhere all frames at once, p_t = Σ_{i≤t} (1 − k)^{t−i} u_i
+    with u_0 = ŵ_0 and u_i = (1 − k)·s_{i−1} + k·ŵ_i, one product with the decay matrix (its powers at most 1)."""
+    if is_jax(xp):
+
+        def step(p, x):
+            s_t, target = x
+            p = (1.0 - k) * (p + s_t) + k * target
+            return p, p
+
+        s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)  # (F, ..., J, 3)
+        tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
+        _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
+        return jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
+    a = 1.0 - k
+    F = world.shape[-3]
+    u = xp.concat([world[..., :1, :, :], a * steps[..., :-1, :, :] + k * world[..., 1:, :, :]], axis=-3)
+    lag = np.arange(F)[:, None] - np.arange(F)[None, :]
+    decay = _asarray(xp, np.where(lag >= 0, a ** np.clip(lag, 0, None), 0.0), dtype=world.dtype)
+    return xp.moveaxis(xp.tensordot(decay, u, axes=([1], [u.ndim - 3])), 0, -3)
+
+
+def decode_arrays(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child,
+                  rules: InferenceRules = InferenceRules()):
+    """:func:`decode` in the namespace of its arrays (``jax.numpy``, or torch's for the torch twin:
+    :mod:`jaxcontact.core.xp`), not compiled: the one implementation both call."""
+    if not isinstance(rules, InferenceRules):
+        raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
+    mode, k = rules.mode, rules.drift_gain
+    xp = namespace(features, hip)
+    f = _asarray(xp, features)
+    J = len(parents)
+    if f.ndim < 3 or tuple(f.shape[-2:]) != (J, 12) or tuple(hip.shape[-2:]) != (f.shape[-3], 3):
+        raise ValueError(f"features must be (..., T, {J}, 12) and hip (..., T, 3), got {tuple(f.shape)} and "
+                         f"{tuple(hip.shape)}")
+    offsets = _asarray(xp, offsets, dtype=f.dtype)
+    root_pos, yaw = integrate_hip(hip, start_pos, start_yaw)
+    ry = rot.from_yaw(yaw)[..., None, :]
+    gq = rot.mul(ry, rot.from_2axis(f[..., 6:12]))
+    world = root_pos[..., None, :] + rot.rotate(ry, f[..., 0:3])
+    if mode == "rotation":
+        lq, _ = global_to_local_arrays(parents, gq, world, xp)
+        root = world[..., 0, :]
+    else:
+        if mode == "velocity":
+            steps = rot.rotate(ry, f[..., 3:6])
+            if k == 0.0:  # the paper's rule: a prefix sum
+                world = world[..., :1, :, :] + xp.concat(
+                    [xp.zeros_like(steps[..., :1, :, :]), xp.cumulative_sum(steps[..., :-1, :, :], axis=-3)], axis=-3
+                )
+            else:  # each integrated step pulled towards the predicted position
+                world = _pulled_path(world, steps, k, xp)
+        lengths = xp.linalg.vector_norm(offsets, axis=-1)
+        world = correct_bone_lengths(world, parents, lengths)
+        mc = np.asarray(main_child)
+        has = _asarray(xp, (mc >= 0)[:, None])
+        child = np.where(mc >= 0, mc, 0)
+        u = rot.rotate(gq, offsets[child])  # where the predicted rotation points the bone
+        d = world[..., child, :] - world
+        swing = rot.between(u, d)
+        gq = xp.where(has, rot.mul(swing, gq), gq)
+        lq, _ = global_to_local_arrays(parents, gq, world, xp)
+        root = world[..., 0, :]
+    lq = rot.unroll(lq, axis=-3)  # consecutive frames in one hemisphere
+    t = xp.broadcast_to(offsets, tuple(lq.shape[:-1]) + (3,))
+    t = set_rows(t, [0], root[..., None, :], xp)
+    _, gp = forward_kinematics_arrays(parents, lq, t, xp)
+    return lq, root, gp
 
 
 @partial(jax.jit, static_argnames=("parents", "main_child", "rules"))
@@ -61,53 +134,8 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
             ``position`` or ``velocity``) and, for ``velocity``, its drift gain, the pull k ∈ [0, 1] towards the
             predicted positions (see above; 0, the paper's, uses a prefix sum).
     """
-    if not isinstance(rules, InferenceRules):
-        raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
-    mode, k = rules.mode, rules.drift_gain
-    f = jnp.asarray(features)
-    offsets = jnp.asarray(offsets, f.dtype)
-    root_pos, yaw = integrate_hip(hip, start_pos, start_yaw)
-    ry = rot.from_yaw(yaw)[..., None, :]
-    gq = rot.mul(ry, rot.from_2axis(f[..., 6:12]))
-    world = root_pos[..., None, :] + rot.rotate(ry, f[..., 0:3])
-    if mode == "rotation":
-        lq, _ = global_to_local(parents, gq, world)
-        root = world[..., 0, :]
-    else:
-        if mode == "velocity":
-            steps = rot.rotate(ry, f[..., 3:6])
-            if k == 0.0:  # the paper's rule: a prefix sum
-                world = world[..., :1, :, :] + jnp.concatenate(
-                    [jnp.zeros_like(steps[..., :1, :, :]), jnp.cumsum(steps[..., :-1, :, :], axis=-3)], axis=-3
-                )
-            else:
-
-                def step(p, xs):
-                    s_t, target = xs
-                    p = (1.0 - k) * (p + s_t) + k * target
-                    return p, p
-
-                # scan over frames: (F, ..., J, 3)
-                s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)
-                tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
-                _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
-                world = jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
-        lengths = jnp.linalg.norm(offsets, axis=-1)
-        world = correct_bone_lengths(world, parents, lengths)
-        mc = np.asarray(main_child)
-        has = mc >= 0
-        child = np.where(has, mc, 0)
-        u = rot.rotate(gq, offsets[child])  # where the predicted rotation points the bone
-        d = world[..., child, :] - world
-        swing = rot.between(u, d)
-        gq = jnp.where(has[:, None], rot.mul(swing, gq), gq)
-        lq, _ = global_to_local(parents, gq, world)
-        root = world[..., 0, :]
-    lq = rot.unroll(lq, axis=-3)  # consecutive frames in one hemisphere
-    t = jnp.broadcast_to(offsets, lq.shape[:-1] + (3,))
-    t = t.at[..., 0, :].set(root)
-    _, gp = forward_kinematics(parents, lq, t)
-    return lq, root, gp
+    return decode_arrays(jnp.asarray(features), jnp.asarray(hip), offsets, start_pos, start_yaw, parents=parents,
+                         main_child=main_child, rules=rules)
 
 
 def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, rules: InferenceRules = InferenceRules()) -> Motion:

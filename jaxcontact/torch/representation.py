@@ -1,11 +1,13 @@
-"""The representation functions the manifold's losses need, in torch (twins of
-:func:`jaxcontact.representation.features.integrate_hip` and :mod:`jaxcontact.manifold.losses`)."""
+"""The representation functions the manifold's losses need, in torch (twins of :mod:`jaxcontact.manifold.losses`;
+``integrate_hip`` is the JAX side's own, :func:`jaxcontact.representation.features.integrate_hip`, which runs on
+torch tensors)."""
 
 from __future__ import annotations
 
 import torch
 
 from ..nn.manifold import ManifoldConfig
+from ..representation.features import integrate_hip
 
 __all__ = ["rotate_yaw", "integrate_hip", "velocity_placement", "smooth_l1", "manifold_loss"]
 
@@ -15,22 +17,6 @@ def rotate_yaw(theta, v):
     c, s = torch.cos(theta), torch.sin(theta)
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
     return torch.stack([c * x + s * z, y, -s * x + c * z], dim=-1)
-
-
-def integrate_hip(hip, start_pos=None, start_yaw=None):
-    """The paper's proj: hip ``(..., T, 3)`` → root positions ``(..., T, 3)`` (y = 0) and headings ``(..., T)``
-    from ``start_pos (..., 3)`` and ``start_yaw (...)`` (default: the origin, facing +Z);
-    θ_{t+1} = θ_t + ω_t, x_{t+1} = x_t + R_y(θ_t)·(v_x, 0, v_z)."""
-    w = hip[..., 2]
-    yaw = torch.cat([torch.zeros_like(w[..., :1]), torch.cumsum(w[..., :-1], dim=-1)], dim=-1)
-    if start_yaw is not None:
-        yaw = yaw + start_yaw[..., None]
-    step = torch.stack([hip[..., 0], torch.zeros_like(w), hip[..., 1]], dim=-1)
-    step = rotate_yaw(yaw, step)
-    pos = torch.cat([torch.zeros_like(step[..., :1, :]), torch.cumsum(step[..., :-1, :], dim=-2)], dim=-2)
-    if start_pos is not None:
-        pos = pos + (start_pos * start_pos.new_tensor([1.0, 0.0, 1.0]))[..., None, :]
-    return pos, yaw
 
 
 def velocity_placement(f, yaw):
