@@ -33,7 +33,7 @@ from .core.checks import check_count, check_number, json_safe
 from .core.motion import Motion
 from .core.rules import InferenceRules
 
-__all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "onto_model", "OnModel", "transfer_motion",
+__all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "onto_model", "OnModel", "transfer_motion", "TransferReport",
            "project_motion", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
            "requested_events", "EVENT_TOLERANCE", "OBJECTIVES"]
 
@@ -229,9 +229,44 @@ def _check_weights(weights) -> DialWeights:
     return DialWeights(*(check_number(f"the {name} weight", w, 0.0, maximum=1.0) for name, w in zip(DialWeights._fields, weights)))
 
 
+class TransferReport(NamedTuple):
+    """What a whole-clip transfer decided window by window, beside its motion.
+
+    ``windows``: the content's windows ``[(start, stop)]`` in seconds (30 fps frames of the model's clip);
+    ``no_gait``: for each dial of the rules that needs a steady gait in both hips (``"style"``, the ``"gait"``
+    style dial; ``"contact"``, the ``"timing"`` contact dial; each only at a weight above 0), the windows where it
+    found none (f_δ's contacts
+    of a hip do not alternate, or cover less than a cycle, or, for the style dial, the two cadences differ by
+    more than ``STYLE_GAIT_MAX_CADENCE_RATIO``): there the style dial left the hip's gait as it is, and the
+    contact dial blended the two gaits out of step (its ``"gait"`` rule). Dials that need no gait are absent."""
+
+    windows: tuple
+    no_gait: dict
+
+    def message(self) -> str | None:
+        """One line per dial that found no gait somewhere, or None."""
+        what = {"style": "the gait style dial left the hip's gait as it is there",
+                "contact": "the timing contact dial blended the two gaits out of step there (its gait rule)"}
+        lines = []
+        for dial, spans in self.no_gait.items():
+            if spans:
+                merged = []
+                for a, b in spans:
+                    if merged and a <= merged[-1][1]:
+                        merged[-1][1] = max(merged[-1][1], b)
+                    else:
+                        merged.append([a, b])
+                at = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in merged)
+                lines.append(f"no steady gait in {len(spans)} of {len(self.windows)} windows ({at}): {what[dial]}")
+        return "\n".join(lines) or None
+
+    def to_dict(self) -> dict:
+        return {"windows": len(self.windows), "no_gait": {k: [list(v) for v in spans] for k, spans in self.no_gait.items()}}
+
+
 def transfer_motion(content, style, *, contact=None, trajectory=None, weights=DialWeights(), rules=None, model=None,
                     lock_feet: bool = False, realise_contacts: bool = False, skeleton_map: dict | None = None,
-                    units=None, progress: Callable[[str, int, int], None] | None = None) -> Motion:
+                    units=None, progress: Callable[[str, int, int], None] | None = None, report: bool = False):
     """Style transfer of whole motions: ``content`` restyled by ``style``, with the contact timing of
     ``contact`` and the path of ``trajectory`` dialled in (each default: the style motion).
 
@@ -252,10 +287,12 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         progress: with ``realise_contacts``, the solve's ``progress(stage, done, total)``.
         skeleton_map, units: for the content's skeleton (see :func:`onto_model`); the other motions are read
             as their joint names say.
+        report: also return a :class:`TransferReport` (the windows where a dial that needs a gait found none:
+            a kick, a bow, a pose held).
 
     Returns:
         The transferred motion on the content's skeleton, in its units, world frame and frame rate (30 fps
-        for the model's own skeleton family).
+        for the model's own skeleton family); with ``report``, ``(motion, TransferReport)``.
     """
     from .transfer.api import lock_output_feet, transfer_clip
 
@@ -286,8 +323,19 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
                              f"content {clips['content'].num_frames}; its footfalls are asked for frame by frame, so "
                              "it must be at least as long")
     pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
-    feats, hip = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
-                               contact_weight=weights.contact, trajectory_weight=weights.trajectory)
+    feats, hip, gaits = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
+                                      contact_weight=weights.contact, trajectory_weight=weights.trajectory, with_gaits=True)
+    from .representation.prepare import FPS
+
+    wins = next(iter(gaits.values()), None)
+    if wins is None:  # no dial of these rules needs a gait: the windows alone
+        from .core.batching import window_starts
+
+        wins = [(s, s + model.window, True) for s in window_starts(clips["content"].num_frames, model.window)]
+    acting = {"style": weights.style > 0, "contact": weights.contact > 0}  # a dial at 0 changes nothing anyway
+    summary = TransferReport(tuple((a / FPS, b / FPS) for a, b, _ in wins),
+                             {dial: tuple((a / FPS, b / FPS) for a, b, ok in w if not ok) for dial, w in gaits.items()
+                              if acting[dial]})
     from .manifold import decoded_motion
 
     out = decoded_motion(m, clips["content"], feats, hip, rules)
@@ -299,8 +347,9 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
                                 progress=progress)
-        return edited
-    return on_content.back(out)
+        return (edited, summary) if report else edited
+    out = on_content.back(out)
+    return (out, summary) if report else out
 
 
 def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None, skeleton_map: dict | None = None,

@@ -165,3 +165,33 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
     assert jc.edit_motion(walk, add, feet_stop=True, **kw)[1].solver["feet_steps"] == 120
+
+
+def test_a_dial_that_needs_a_gait_says_where_it_found_none(tmp_path, capsys):
+    """The bundled timing contact dial re-times two gaits: on a content that stands still (one frame of a
+    walk held for 128 frames, so f_δ's feet never alternate) ``transfer_motion(report=True)`` names every
+    window as having no gait for it, and the command line says so on standard error and in its JSON; on a
+    real walk it names none; at contact weight 0 the dial does nothing and nothing is reported."""
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    from jaxcontact.cli import main
+
+    walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz").frames(0, 128)
+    held = walk.replace(rotations=np.repeat(walk.rotations[40:41], 128, 0),
+                        translations=np.repeat(walk.translations[40:41], 128, 0))
+    style = CLIPS / "dataset-2_walk_elderly_012.bvh.gz"
+    w = {"style": 1.0, "contact": 0.5, "trajectory": 0.0}
+    _, still = jc.transfer_motion(held, style, weights=w, report=True)
+    assert len(still.windows) == 3 and still.no_gait == {"contact": still.windows}
+    assert "no steady gait in 3 of 3 windows (0.0-4.3 s)" in still.message()
+    _, walking = jc.transfer_motion(walk, style, weights=w, report=True)
+    assert walking.no_gait == {"contact": ()} and walking.message() is None
+    _, off = jc.transfer_motion(held, style, weights={"style": 1.0}, report=True)
+    assert off.no_gait == {} and off.message() is None
+    jc.save_bvh(tmp_path / "held.bvh", held)
+    assert main(["transfer", "--content", str(tmp_path / "held.bvh"), "--style", str(style), "--contact-weight", "0.5",
+                 "-o", str(tmp_path / "out.bvh"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert "note: no steady gait in 3 of 3 windows" in err and "timing contact dial" in err
+    assert json.loads(out)["windows_without_gait"] == {"contact": [[a, b] for a, b in still.windows]}

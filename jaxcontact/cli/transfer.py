@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 from . import UsageError
 from .data import build_dataset, run_training, replace_checked, training_start
@@ -114,12 +115,14 @@ def cmd_transfer(args) -> int:
 
     bar = StageProgress(unit="step")  # the feet solve of --realise-contacts takes seconds
     try:
-        motion = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
-                                 weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
-                                 rules=rules, model=model, lock_feet=args.lock_feet,
-                                 realise_contacts=args.realise_contacts, progress=bar, **skel)
+        motion, decided = transfer_motion(args.content, args.style, contact=args.contact, trajectory=args.trajectory,
+                                          weights=DialWeights(args.style_weight, args.contact_weight, args.trajectory_weight),
+                                          rules=rules, model=model, lock_feet=args.lock_feet,
+                                          realise_contacts=args.realise_contacts, progress=bar, report=True, **skel)
     finally:
         bar.close()
+    if decided.message():  # a dial that needs a gait found none somewhere (a kick, a bow): said, not hidden
+        print(f"note: {decided.message()}", file=sys.stderr)
     save_bvh(args.output, motion)
     written = encode_motion(motion, profile_of(motion, skel), source=str(args.output))
     stance = written.contacts.mean(axis=0)
@@ -128,6 +131,9 @@ def cmd_transfer(args) -> int:
               "style_weight": args.style_weight, "contact_weight": args.contact_weight,
               "trajectory_weight": args.trajectory_weight, **rules.to_dict(), "feet_locked": bool(args.lock_feet),
               "contacts_realised": bool(args.realise_contacts)}
+    gaits = decided.to_dict()
+    report["windows_without_gait"] = (gaits["no_gait"] if args.json else  # the dials that need one, each its windows
+                                      ", ".join(f"{d} dial {len(w)} of {gaits['windows']}" for d, w in gaits["no_gait"].items()) or "-")
     print_result(report, args.json, width=18)
     return 0
 

@@ -144,11 +144,14 @@ def transfer(model: TransferModel, content, style, contact=None, trajectory=None
     call of 23 s, compiled 16–18 ms after 5.5 s (2 cores). Under an outer ``jit``, ``vmap`` or ``grad`` it is inlined."""
     weights = _checked_weights(False, style_weight=style_weight, contact_weight=contact_weight,
                                trajectory_weight=trajectory_weight)
-    return _transfer_jit(model, content, style, contact, trajectory, **weights)
+    # the program transfer_clip runs (it also returns where a dial found no gait): one compilation for both
+    return _transfer_jit(model, content, style, contact, trajectory, **weights)[0]
 
 
 def _transfer(model: TransferModel, content, style, contact, trajectory, *, style_weight, contact_weight,
-              trajectory_weight) -> Transferred:
+              trajectory_weight) -> tuple[Transferred, dict]:
+    """The window's transfer and, per dial of the rules that needs a gait, whether it found one (see
+    :func:`transfer_clip`)."""
     contact = style if contact is None else contact
     trajectory = style if trajectory is None else trajectory
     xc, hc = _normalised(model, content, "content")
@@ -168,11 +171,12 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         z_tj = lerp_codes(trajectory_code(model, hc), trajectory_code(model, ht), trajectory_weight)
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
-    H = dialled_hip(H0, hc, hs, hk, ht, model.rules, style_weight=style_weight, contact_weight=contact_weight,
-                    trajectory_weight=trajectory_weight, probability=_probability(model))
+    H, gaits = dialled_hip(H0, hc, hs, hk, ht, model.rules, style_weight=style_weight, contact_weight=contact_weight,
+                           trajectory_weight=trajectory_weight, probability=_probability(model), with_gaits=True)
     y = decode_motion(model, z, H)[0]
     m = model.manifold
-    return Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])
+    out = Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])
+    return out, {k: v[0] for k, v in gaits.items()}
 
 
 _transfer_jit = jax.jit(_transfer)
@@ -186,10 +190,14 @@ def _windows(features, hip, T):
 
 
 def transfer_clip(model: TransferModel, content, style, contact=None, trajectory=None, *, style_weight=1.0,
-                  contact_weight=0.0, trajectory_weight=0.0):
+                  contact_weight=0.0, trajectory_weight=0.0, with_gaits: bool = False):
     """Whole clips: each motion a ``(features (F, J, 12), hip (F, 3))`` pair (a :class:`~jaxcontact.Clip`'s
     ``features`` and ``hip``) of at least one window → ``(features (F_c, J, 12), hip (F_c, 3))`` as numpy,
-    with F_c the content's length (see the module docstring for how the windows are paired)."""
+    with F_c the content's length (see the module docstring for how the windows are paired).
+
+    ``with_gaits``: also return, for each dial of the model's rules that needs a gait in both hips
+    (:func:`jaxcontact.transfer.hip_parts.dialled_hip`), ``{dial: [(start, stop, found), ...]}``, one entry
+    per content window (frames at 30 fps): whether the dial found a gait there and acted as meant."""
     T = model.window
     # plain floats: traced (one program for every value), as a user's jax.jit(transfer) sees them
     weights = {name: float(w) for name, w in _checked_weights(True, style_weight=style_weight, contact_weight=contact_weight,
@@ -205,14 +213,17 @@ def transfer_clip(model: TransferModel, content, style, contact=None, trajectory
         if w is None:
             raise ValueError(f"the {name} motion has {len(h)} frames, fewer than the model's {T}-frame window")
         wins[name] = w
-    feats, hips = [], []
+    feats, hips, gaits = [], [], {}
     for k, (s, cw) in enumerate(wins["content"]):
         pick = {n: wins[n][k % len(wins[n])][1] for n in ("style", "contact", "trajectory")}
-        out = _transfer_jit(model, cw, pick["style"], pick["contact"], pick["trajectory"], **weights)
+        out, found = _transfer_jit(model, cw, pick["style"], pick["contact"], pick["trajectory"], **weights)
         feats.append((s, np.asarray(out.features)))
         hips.append((s, np.asarray(out.hip)))
+        for dial, ok in found.items():
+            gaits.setdefault(dial, []).append((int(s), int(s) + T, bool(ok)))
     F = len(np.asarray(content[1]))
-    return crossfade(F, T, feats, axis=-3), crossfade(F, T, hips, axis=-2)
+    result = crossfade(F, T, feats, axis=-3), crossfade(F, T, hips, axis=-2)
+    return (*result, gaits) if with_gaits else result
 
 
 def lock_output_feet(model: TransferModel, clip, motion, hip):
