@@ -681,6 +681,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         h_start = h_hat
         fv_input = clip_foot_skating(own) if feet_stop else None
         judged = {}  # the last judgement's solve state and written animation: reused when the solve stops there
+        first_realised = {}  # the first judgement that realised every event (its feet skating more than the bound)
 
         def write_now():
             hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
@@ -692,8 +693,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             # labels and Fv on the floor its own encoding finds: the model side's positions, floor at y = 0,
             # give another Fv)
             now = write_now()
-            return (all(e.realised for e in judge_events(base, target, now.contacts, tolerance))
-                    and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input)
+            realised = all(e.realised for e in judge_events(base, target, now.contacts, tolerance))
+            if realised and not first_realised:
+                first_realised.update(judged)
+            return realised and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input
 
         # with feet_stop, judged before the first step too: an edit Eq. 6 already realises is not solved again
         stop = feet_stop and realised_now()
@@ -707,7 +710,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         say("feet solve", feet_steps, feet_steps)
         if judged.get("steps") != int(state.steps):
             write_now()
+        if (feet_stop and not stop and first_realised
+                and not all(e.realised for e in judge_events(base, target, judged["clip"].contacts, tolerance))):
+            judged = first_realised  # the whole solve lost what a judgement on the way had: that state is the result
         h_hat, feats, out, written = judged["hip"], judged["feats"], judged["motion"], judged["clip"]
+        feet_done = judged["steps"]  # the steps of the state that is the result
         predicted = fdelta_predict(fdelta, h_hat)
     h_hat = np.asarray(h_hat)
     say("decoding", 1, stages)
@@ -743,7 +750,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "loss_after": float(rep.loss_after), "agreement": float(rep.agreement),
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
-                     "feet_steps": int(state.steps) if objective == "feet" else 0,
+                     "feet_steps": feet_done if objective == "feet" else 0,
                      "feet_loss": None if feet_loss is None else float(feet_loss)}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,

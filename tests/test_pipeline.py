@@ -142,7 +142,8 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     """``feet_stop``: the feet solve ends at a judgement (before it, or every 40 steps) whose animation realises
     every requested event with its feet skating at most ``FEET_STOP_SKATING`` times the input's, judged here
     again on the returned motion with the metrics' own Fv; the motion is the one the same solve cut at that step
-    gives. With a skating bound no animation meets the solve takes every step."""
+    gives. With a skating bound no animation meets the solve takes every step, and its result is the first
+    judgement that realised the edit when the whole solve no longer does."""
     import functools
 
     import jaxcontact as jc
@@ -165,6 +166,20 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
     assert jc.edit_motion(walk, add, feet_stop=True, **kw)[1].solver["feet_steps"] == 120
+    # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is
+    # its start again): the first realising judgement is the result, as the same solve cut there gives it
+    from jaxcontact.control import feet as ft
+
+    real, start = ft.feet_result, {}
+
+    def forgetting(model, fdelta, mus, h_start, state, smoothing=3.0):
+        start.setdefault("state", state)
+        return real(model, fdelta, mus, h_start, start["state"] if int(state.steps) > steps else state, smoothing)
+
+    monkeypatch.setattr(ft, "feet_result", forgetting)
+    out, res = jc.edit_motion(walk, add, feet_stop=True, **kw)
+    assert res.realised and res.solver["feet_steps"] == steps
+    np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
 
 
 def test_a_dial_that_needs_a_gait_says_where_it_found_none(tmp_path, capsys):
