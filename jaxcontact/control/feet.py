@@ -81,7 +81,9 @@ def soft_foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_W
     return _legs_or(slow * low)
 
 
-FEET_STEPS = 200  # Adam steps of the feet objective (chosen on validation walks: experiments/edit_events.py)
+FEET_STEPS = 400  # Adam steps of the feet objective, most edits stopping earlier at a judgement (chosen on 8 validation
+# walks with the feet stop, experiments/edit_events.py: one added step 8/8 walks against 6/8 at 200, two 8/8 against 6/8,
+# switched legs 7/8 either way)
 FEET_STEPS_PAUSED = 400  # ... for an edit that pauses the walk (a removed step: 3 of 4 validation walks, 2 of 4 at 200)
 FEET_LEARNING_RATE = 0.1
 FEET_LATENT_WEIGHT = 1e-3  # ρ: the weight of ‖Δz‖² (Δz per window, in the latent's own units)
