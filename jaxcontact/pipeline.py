@@ -229,6 +229,10 @@ def _check_weights(weights) -> DialWeights:
     return DialWeights(*(check_number(f"the {name} weight", w, 0.0, maximum=1.0) for name, w in zip(DialWeights._fields, weights)))
 
 
+REALISE_FEET_STEPS = 200  # the whole feet solve of realise_contacts, as its numbers were measured
+# (experiments/results/control/contact-dial-*; the edits' own default, FEET_STEPS, is 400 since)
+
+
 class TransferReport(NamedTuple):
     """What a whole-clip transfer decided window by window, beside its motion.
 
@@ -346,7 +350,7 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
-                                progress=progress)
+                                feet_steps=REALISE_FEET_STEPS, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
     return (out, summary) if report else out
