@@ -329,15 +329,12 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     pair = lambda c: None if c is None else (c.features, c.hip)  # noqa: E731
     feats, hip, gaits = transfer_clip(model, *(pair(clips[r]) for r in motions), style_weight=weights.style,
                                       contact_weight=weights.contact, trajectory_weight=weights.trajectory, with_gaits=True)
+    from .core.batching import window_starts
     from .representation.prepare import FPS
 
-    wins = next(iter(gaits.values()), None)
-    if wins is None:  # no dial of these rules needs a gait: the windows alone
-        from .core.batching import window_starts
-
-        wins = [(s, s + model.window, True) for s in window_starts(clips["content"].num_frames, model.window)]
     acting = {"style": weights.style > 0, "contact": weights.contact > 0}  # a dial at 0 changes nothing anyway
-    summary = TransferReport(tuple((a / FPS, b / FPS) for a, b, _ in wins),
+    starts = window_starts(clips["content"].num_frames, model.window)  # the content's windows, as transfer_clip's
+    summary = TransferReport(tuple((s / FPS, (s + model.window) / FPS) for s in starts),
                              {dial: tuple((a / FPS, b / FPS) for a, b, ok in w if not ok) for dial, w in gaits.items()
                               if acting[dial]})
     from .manifold import decoded_motion
@@ -690,17 +687,18 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         def write_now():
             hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
             motion = _written(model, on, np.asarray(ff), np.asarray(hh), rules)
-            judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels_of(motion))
-            return judged["clip"]
+            labels = labels_of(motion)
+            judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
+                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance)))
+            return labels
 
         def realised_now():  # the written animation of the solve as it stands, judged as the result is (its
             # labels and Fv on the floor its own encoding finds: the model side's positions, floor at y = 0,
             # give another Fv)
             now = write_now()
-            realised = all(e.realised for e in judge_events(base, target, now.contacts, tolerance))
-            if realised and not first_realised:
+            if judged["realised"] and not first_realised:
                 first_realised.update(judged)
-            return realised and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input
+            return judged["realised"] and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input
 
         # with feet_stop, judged before the first step too: an edit Eq. 6 already realises is not solved again
         stop = feet_stop and realised_now()
@@ -714,8 +712,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         say("feet solve", feet_steps, feet_steps)
         if judged.get("steps") != int(state.steps):
             write_now()
-        if (feet_stop and not stop and first_realised
-                and not all(e.realised for e in judge_events(base, target, judged["clip"].contacts, tolerance))):
+        if first_realised and not judged["realised"]:
             judged = first_realised  # the whole solve lost what a judgement on the way had: that state is the result
         h_hat, feats, out, written = judged["hip"], judged["feats"], judged["motion"], judged["clip"]
         feet_done = judged["steps"]  # the steps of the state that is the result

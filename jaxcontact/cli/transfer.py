@@ -121,8 +121,9 @@ def cmd_transfer(args) -> int:
                                           realise_contacts=args.realise_contacts, progress=bar, report=True, **skel)
     finally:
         bar.close()
-    if decided.message():  # a dial that needs a gait found none somewhere (a kick, a bow): said, not hidden
-        print(f"note: {decided.message()}", file=sys.stderr)
+    note = decided.message()
+    if note:  # a dial that needs a gait found none somewhere (a kick, a bow): said, not hidden
+        print(f"note: {note}", file=sys.stderr)
     save_bvh(args.output, motion)
     written = encode_motion(motion, profile_of(motion, skel), source=str(args.output))
     stance = written.contacts.mean(axis=0)

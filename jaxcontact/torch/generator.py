@@ -361,7 +361,7 @@ class Transfer(nn.Module):
             base = self._lerp(hc, ht, trajectory_weight)
         H0, z = g.generate(z_s, z_ct, z_tj, hip_base=base)
         fits = self._gait_fits(H0.shape[1], H0.dtype) if self._gait_fits is not None else None
-        H = dialled_hip(H0, hc, hs, hk, ht, self.rules, style_weight=self._weight(style_weight, H0[:, 0, 0]),
+        H, _ = dialled_hip(H0, hc, hs, hk, ht, self.rules, style_weight=self._weight(style_weight, H0[:, 0, 0]),
                         contact_weight=self._weight(contact_weight, H0[:, 0, 0]),
                         trajectory_weight=self._weight(trajectory_weight, H0[:, 0, 0]),
                         probability=self._contact_probability if self.fdelta is not None else None, fits=fits)

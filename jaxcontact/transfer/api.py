@@ -172,7 +172,7 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
         base = lerp_codes(hc, ht, trajectory_weight)
     H0, z = generate(model, z_s, z_ct, z_tj, hip_base=base)
     H, gaits = dialled_hip(H0, hc, hs, hk, ht, model.rules, style_weight=style_weight, contact_weight=contact_weight,
-                           trajectory_weight=trajectory_weight, probability=_probability(model), with_gaits=True)
+                           trajectory_weight=trajectory_weight, probability=_probability(model))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     out = Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])

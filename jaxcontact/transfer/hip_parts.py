@@ -157,30 +157,29 @@ def registered_phases(prob0, probk, fits=None):
     return p0, pk, ok, spans
 
 
-def in_step(prob0, probk, fast0, fastk, w, gait_change, fits=None, with_ok: bool = False):
+def in_step(prob0, probk, fast0, fastk, w, gait_change, fits=None):
     """The ``"timing"`` contact dial's change to H₀: the gaits ``fast0`` of H₀ and ``fastk`` of the contact
     motion ``(B, T, 3)`` (what their moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the
     contact motion's phase moved by whole cycles to lie within half a cycle of H₀'s on average, and blended
     (1 − w)·H₀'s + w·the contact motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at
     w = 1. Windows where either has no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than a
     cycle keep ``gait_change``, the ``"gait"`` rule's. ``prob0``, ``probk``: the two hips' contact
-    probabilities. ``with_ok``: also return whether each window was re-timed ``(B,)``."""
+    probabilities. Returns the change and whether each window was re-timed ``(B,)``."""
     xp = array_namespace(fast0, fastk)
     p0, pk, ok, _ = registered_phases(prob0, probk, fits)
     wp = _weight(xp, w, p0)
     target = (1.0 - wp) * p0 + wp * pk
     wf = _weight(xp, w, fast0)
     blend = (1.0 - wf) * retime(fast0, p0, target) + wf * retime(fastk, pk, target)
-    change = xp.where(ok[..., None, None], blend - fast0, gait_change)
-    return (change, ok) if with_ok else change
+    return xp.where(ok[..., None, None], blend - fast0, gait_change), ok
 
 
-def style_gait(prob0, probs, H0, hs, w, frames: int, fits=None, with_ok: bool = False):
+def style_gait(prob0, probs, H0, hs, w, frames: int, fits=None):
     """The ``"gait"`` style dial's change to H₀ (normalised hips ``(B, T, 3)``): the style motion's gait
     re-timed into H₀'s steps, towards which H₀'s own moves by ``w``, re-centred (its moving average removed) so
     that it adds no path; 0 where either hip has no gait to re-time or the two cadences differ by more than
     :data:`STYLE_GAIT_MAX_CADENCE_RATIO` (one gait onto another of a different cadence, a walk's onto a run,
-    is not a style). ``prob0``, ``probs``: the two hips' contact probabilities. ``with_ok``: also return whether
+    is not a style). ``prob0``, ``probs``: the two hips' contact probabilities. Returns the change and whether
     each window's gait was moved ``(B,)``."""
     xp = array_namespace(H0, hs)
     fast0, fasts = H0 - slow_part(H0, frames), hs - slow_part(hs, frames)
@@ -188,12 +187,11 @@ def style_gait(prob0, probs, H0, hs, w, frames: int, fits=None, with_ok: bool = 
     change = _weight(xp, w, fast0) * (retime(fasts, ps, p0) - fast0)
     change = change - slow_part(change, frames)
     ok = ok & (xp.max(spans, axis=0) <= STYLE_GAIT_MAX_CADENCE_RATIO * xp.min(spans, axis=0))
-    change = xp.where(ok[..., None, None], change, xp.zeros_like(change))
-    return (change, ok) if with_ok else change
+    return xp.where(ok[..., None, None], change, xp.zeros_like(change)), ok
 
 
 def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, trajectory_weight, probability=None,
-                fits=None, with_gaits: bool = False):
+                fits=None):
     """The generator's hip H₀ ``(B, T, 3)`` (normalised, as are the content's ``hc``, the style motion's
     ``hs``, the contact motion's ``hk`` and the trajectory motion's ``ht``) changed by the dials that
     ``rules`` (an :class:`~jaxcontact.InferenceRules`) name, each departure moving one part of the hip (see
@@ -202,7 +200,7 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
     dials leave H₀ as it is. ``probability``: a normalised hip → f_δ's contact probabilities with no gradient
     (needed by the ``"timing"`` and ``"gait"`` dials).
 
-    ``with_gaits``: also return ``{dial: ok (B,)}`` for each dial of ``rules`` that needs a gait in both
+    Returns ``(H, gaits)``: ``gaits`` is ``{dial: ok (B,)}`` for each dial of ``rules`` that needs a gait in both
     hips (``"style"`` for the gait style dial, ``"contact"`` for the timing contact dial): whether it found
     one in each window and acted as it is meant to, where False means it left that window's gait as it is
     (style) or blended the two gaits out of step, its ``"gait"`` rule (contact)."""
@@ -213,7 +211,7 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
     if (rules.style_dial == "gait" or rules.contact_dial == "timing") and probability is None:
         raise ValueError("the 'gait' style dial and the 'timing' contact dial read the gait through f_δ: pass probability")
     if rules.style_dial == "gait":  # the gait towards the style motion's, in H₀'s own steps
-        change, gaits["style"] = style_gait(probability(H0), probability(hs), H0, hs, style_weight, n, fits, with_ok=True)
+        change, gaits["style"] = style_gait(probability(H0), probability(hs), H0, hs, style_weight, n, fits)
         H0 = H0 + change
     H = H0
     if path or split_contact:
@@ -225,7 +223,6 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
         fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
         change = _weight(xp, contact_weight, H0) * (fastk - fast0)
         if rules.contact_dial == "timing":  # the two registered in time before they are blended
-            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight, change, fits,
-                                               with_ok=True)
+            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight, change, fits)
         H = H + change
-    return (H, gaits) if with_gaits else H
+    return H, gaits

@@ -76,13 +76,13 @@ def test_retime_reads_a_signal_at_the_target_phase(name, to, back):
 def test_the_papers_dials_leave_the_generators_hip_as_it_is():
     rng = np.random.default_rng(5)
     H0, hc, hs, hk, ht = (jnp.asarray(rng.normal(size=(2, 64, 3))) for _ in range(5))
-    H = hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules.paper(), style_weight=1.0, contact_weight=1.0,
-                       trajectory_weight=1.0)
+    H, _ = hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules.paper(), style_weight=1.0, contact_weight=1.0,
+                          trajectory_weight=1.0)
     np.testing.assert_array_equal(np.asarray(H), np.asarray(H0))
     with pytest.raises(ValueError, match="pass probability"):
         hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules(contact_dial="timing"), style_weight=1.0, contact_weight=1.0,
                        trajectory_weight=0.0)
     # the anchored path at weight 0: the content's slow part under H₀'s gait
-    H = hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules(trajectory_dial="anchored", slow_frames=7), style_weight=1.0,
-                       contact_weight=0.0, trajectory_weight=0.0)
+    H, _ = hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules(trajectory_dial="anchored", slow_frames=7),
+                          style_weight=1.0, contact_weight=0.0, trajectory_weight=0.0)
     np.testing.assert_allclose(np.asarray(H), np.asarray(H0 - hp.slow_part(H0, 7) + hp.slow_part(hc, 7)), atol=1e-12)
