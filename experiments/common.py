@@ -1,13 +1,16 @@
 """Where experiments read data and write results: one folder per study and run,
-``experiments/results/<study>/<run>/``, and training workdirs under ``runs/<study>/<run>/`` (not committed)."""
+``experiments/results/<study>/<run>/``, and training workdirs under ``runs/<study>/<run>/`` (not committed).
+``$JAXCONTACT_RESULTS`` and ``$JAXCONTACT_RUNS`` put them elsewhere (``jaxcontact reproduce --train`` re-trains
+into its own folder so)."""
 
 import json
+import os
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "experiments" / "results"
-RUNS = ROOT / "runs"
+RESULTS = Path(os.environ.get("JAXCONTACT_RESULTS") or ROOT / "experiments" / "results")
+RUNS = Path(os.environ.get("JAXCONTACT_RUNS") or ROOT / "runs")
 LICENCE = "CC BY-NC 4.0 (trained on Bandai-Namco data)"
 TRAINED_ON = "Bandai-Namco 1+2 training split"
 

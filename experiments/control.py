@@ -21,16 +21,14 @@ import json
 import time
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from common import RESULTS, bandai_folders, record_run, run_dir, write_json
 
 import jaxcontact as jc
 from jaxcontact import control
 from jaxcontact import datasets as D
-from jaxcontact.core import rotations as rot
-from jaxcontact.manifold import decoded_motion, per_joint, project_clip, sample_clip
-from jaxcontact.metrics import contact_precision_recall, event_offsets, foot_skating, trajectory_error
+from jaxcontact.manifold import decoded_motion, project_clip
+from jaxcontact.metrics import contact_precision_recall, trajectory_error
 from jaxcontact.representation.clip import encode_motion
 
 # the sweep's grid: this project's problem (smooth changes from the shifted start) and the paper's (per frame, from h)
@@ -158,82 +156,31 @@ def _path_length(root_pos):
     return float(np.sum(np.linalg.norm(np.diff(np.asarray(root_pos)[:, [0, 2]], axis=0), axis=-1)))
 
 
-def _path_metrics(w, pos, yaw):
-    return trajectory_error(w.encoded.root_pos, w.encoded.root_yaw, pos, yaw)
+TABLE5_RULES = {"own": "table5", "paper": "table5-paper-rules"}  # --rules: the run folder
 
 
 def table5(args):
-    """The rows of the paper's Table 5 that need no generator, on the test walks; FMD and SA need the style
-    classifier (not here)."""
+    """The rows of the paper's Table 5 that need no generator, on the test walks
+    (:func:`jaxcontact.evaluation.capability.evaluate_capability`), by the manifold's own rules or the paper's."""
+    from jaxcontact.evaluation.capability import evaluate_capability
+
     m = jc.load_manifold()
     srcs = walks("test")
     clips = [load(s, m.profile) for s in srcs]
-    feet = lambda w: w.positions[:, list(w.joint_index().feet)] - np.array([0.0, float(w.encoded.floor), 0.0])  # noqa: E731
-    rows = {}
-
-    def add(name, ref_clips, outs, path_refs, note):
-        c = contact_precision_recall([o.contacts for o in outs], [r.contacts for r in ref_clips])
-        xz = [trajectory_error(o.encoded.root_pos, o.encoded.root_yaw, p, y) for o, (p, y) in zip(outs, path_refs)]
-        rows[name] = {"xz_cm": float(np.mean([x[0] for x in xz])), "angle_rad": float(np.mean([x[1] for x in xz])),
-                      "contact_precision": c.precision, "contact_recall": c.recall,
-                      "foot_skating": float(np.mean([foot_skating(feet(o)) for o in outs])), "note": note}
-        print(name, rows[name], flush=True)
-
-    own = [(c.encoded.root_pos, c.encoded.root_yaw) for c in clips]
-    proj = [written(c, m, project_clip(m, c.features, c.hip), c.hip) for c in clips]
-    add("projection of raw clips", clips, proj, own, "z = E(M) (posterior mean), D(z, h); against the clip itself")
-    rows["data"] = {"foot_skating": float(np.mean([foot_skating(feet(c)) for c in clips]))}
-    for s in (0.5, 1.5):
-        outs, refs, ratio = [], [], []
-        for c, p in zip(clips, proj):
-            h = np.asarray(control.scale_speed(c.hip, s))
-            w = written(c, m, control.decode_along_jit(m, c.features, c.hip, h), h)
-            outs.append(w)
-            refs.append(_hip_path(c, h))
-            ratio.append(_path_length(w.encoded.root_pos) / _path_length(p.encoded.root_pos))
-        add(f"hip scaling {s:g}", proj, outs, refs,
-            "D(z, s·(v_x, v_z), ω_y); contacts against the unscaled projection, path against the scaled hip's")
-        r = rows[f"hip scaling {s:g}"]
-        within2 = contact_precision_recall([o.contacts for o in outs], [p.contacts for p in proj], tolerance=2)
-        r["contact_precision_within_2_frames"], r["contact_recall_within_2_frames"] = within2.precision, within2.recall
-        off = [event_offsets(o.contacts, q.contacts) for o, q in zip(outs, proj)]
-        for kind in ("touch_down", "lift_off"):  # the stance's ends: where the events move, and by how much
-            o = np.concatenate([x[kind] for x in off])
-            r[f"{kind}_offset_frames_mean"] = float(o.mean())
-            r[f"{kind}_offset_within_1_frame"] = float(np.mean(np.abs(o) <= 1))
-        r["events_unmatched_within_5_frames"] = int(sum(x["unmatched"] for x in off))
-        r["stance_share"] = float(np.mean([o.contacts.mean() for o in outs]))
-        r["stance_share_unscaled"] = float(np.mean([p.contacts.mean() for p in proj]))
-        rows[f"hip scaling {s:g}"]["distance_ratio"] = float(np.mean(ratio))
-        rows[f"hip scaling {s:g}"]["distance_ratio_min_max"] = [float(np.min(ratio)), float(np.max(ratio))]
-    outs, donors, refs = [], [], []
-    for k, c in enumerate(clips):  # each clip with the next one's hip, both cut to the shorter length
-        d = clips[(k + 1) % len(clips)]
-        n = min(c.num_frames, d.num_frames)
-        c, d = _crop(c, n, m.profile), _crop(d, n, m.profile)
-        h = np.asarray(control.replace_hip(c.hip, d.hip))
-        outs.append(written(c, m, control.decode_along_jit(m, c.features, c.hip, h), h))
-        donors.append(d)
-        refs.append(_hip_path(c, h))  # the donor's hip integrated from the clip's start, where the output starts
-    add("hip replacing", donors, outs, refs, "D(z of the clip, h of the next test walk), both cut to the shorter; contacts against the donor's, "
-        "path against the donor's hip integrated from the clip's start")
-    samples = []
-    for k, c in enumerate(clips):
-        x = np.asarray(sample_clip(m, c.hip, 1, jax.random.PRNGKey(k))[0])
-        samples.append(written(c, m, x, c.hip))
-    add("samples along a test hip", clips, samples, own, "z ~ N(0, I), D(z, h); against the clip that gave h")
-    proj_s = [written(c, m, project_clip(m, per_joint(m, s_.features), s_.hip), s_.hip) for c, s_ in zip(clips, samples)]
-    add("projection of the samples", clips, proj_s, own, "the samples above projected again")
-    out = run_dir("control", "table5")
-    cmd = "python experiments/control.py table5"
+    rules = jc.InferenceRules.paper() if args.rules == "paper" else None
+    res = evaluate_capability(m, clips, rules=rules, progress=lambda row: print(row, flush=True))
+    run = TABLE5_RULES[args.rules]
+    out = run_dir("control", run)
+    cmd = "python experiments/control.py table5" + (" --rules paper" if args.rules == "paper" else "")
     paper = {"Hip scaling": {"xz_cm": 0.62, "angle_rad": 0.0065, "contact_precision": 0.760, "contact_recall": 0.763, "foot_skating": 0.86},
              "Hip replacing": {"xz_cm": 0.44, "angle_rad": 0.0044, "contact_precision": 0.927, "contact_recall": 0.908, "foot_skating": 0.57},
              "Project MP+dec": {"xz_cm": 1.2, "angle_rad": 0.009, "contact_precision": 0.794, "contact_recall": 0.839, "foot_skating": 0.53}}
     write_json(out / "result.json", {"command": cmd, "split": "test", "clips": [s.path.split("/")[-1] for s in srcs],
-                                     "rows": rows, "paper_table5": paper,
+                                     **res, "paper_table5": paper,
                                      "note": "the paper applies these to its style-transfer outputs on its own data; here to raw test walks"})
-    record_run("control", "table5", status="study", command=cmd,
-               recipe="Table 5 rows without a generator on the test walks (speed 0.5/1.5, hip replacing, projection)")
+    record_run("control", run, status="study", command=cmd,
+               recipe="Table 5 rows without a generator on the test walks (speed 0.5/1.5, hip replacing, projection)"
+                      + (", by the paper's inference rules" if args.rules == "paper" else ""))
 
 
 READINGS = {"project (1 cm², 5 cm above rest)": (1.0, 5.0),
@@ -332,23 +279,12 @@ def keep_timing(args):
                recipe="hip scaling then Eq. 6 towards the unscaled timing, on validation walks")
 
 
-def _hip_path(clip, h):
-    """The root path a hip signal integrates to, from the clip's first root position and heading."""
-    pos, yaw = jc.representation.integrate_hip(jnp.asarray(h))
-    y0 = float(clip.encoded.root_yaw[0])
-    start = rot.from_yaw(jnp.asarray(y0, jnp.float32))
-    return np.asarray(clip.encoded.root_pos[0] + rot.rotate(start, pos)), np.asarray(yaw) + y0
-
-
-def _crop(clip, frames, profile):
-    mo = clip.motion
-    return encode_motion(mo.replace(rotations=mo.rotations[:frames], translations=mo.translations[:frames]), profile)
-
-
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("stage", choices=["sweep", "edit", "table5", "duty", "keep-timing"])
     ap.add_argument("--clips", type=int, help="sweep: only the first N validation walks, printed, not recorded; keep-timing: the first N")
     ap.add_argument("--paper-clips", type=int, default=8, help="edit: test walks the paper's per-frame problem is scored on")
+    ap.add_argument("--rules", choices=tuple(TABLE5_RULES), default="own",
+                    help="table5: the manifold's own inference rules (control/table5) or the paper's (control/table5-paper-rules)")
     a = ap.parse_args()
     {"sweep": sweep, "edit": edit, "table5": table5, "duty": duty, "keep-timing": keep_timing}[a.stage](a)

@@ -3,6 +3,16 @@
     python experiments/train_defaults.py                    # every stage, in order, resuming where it stopped
     python experiments/train_defaults.py --stages classifier transfer
     python experiments/train_defaults.py --dry-run          # print the commands, run nothing
+    python experiments/train_defaults.py --out DIR [--config paper]   # into DIR, the package untouched
+
+With ``--out DIR`` (what ``jaxcontact reproduce --train -o DIR`` runs) the workdirs go to ``DIR/runs``, the
+result files to ``DIR/results`` and the exported models to ``DIR/models`` (the generator trained through the
+manifold and f_δ of ``DIR/models``), and the test suite's subset numbers are not re-recorded. ``--config paper``
+trains the paper-size networks instead (``paper`` configurations of the manifold and the generator, 100,000
+steps each, one generator run from a random start, evaluated and exported at its manifold's chosen gain and
+the paper's code dials; f_δ and the classifier are
+the same at either size): days on this project's 2-core CPU, hours on one GPU; only ``--out`` takes it, as the
+package ships the ``cpu`` models.
 
 Stages, each a list of the committed commands the bundled models were made with (the model cards in
 ``jaxcontact/data/models/*.json`` name them):
@@ -30,26 +40,27 @@ CC BY-NC 4.0, as the data; the cards say so. The generator's seven runs took 117
 import argparse
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from common import RESULTS, ROOT, RUNS, bandai_folders
+from common import ROOT, bandai_folders
 
 from jaxcontact.io.storage import atomic_write
 
-MODELS = ROOT / "jaxcontact" / "data" / "models"
-STATE = RUNS / "train_defaults.json"
 STAGES = ("fdelta", "manifold", "classifier", "transfer")
+CONFIGS = ("cpu", "paper")
 # the bundled generator: the residual hip head from a random start, then six style stages (L_style 100 four
 # times, then 300 twice), reconstructed at drift gain 0.1: three departures (experiments/results/transfer/README.md)
-BASE_TRANSFER = "runs/transfer/cpu-residual-scratch4"
+BASE_TRANSFER = "cpu-residual-scratch4"
 STYLE_STAGES = [("cpu-residual-scratch4-then-style2", 2, 100), ("cpu-residual-scratch4-then-style3", 3, 100),
                 ("cpu-residual-scratch4-then-style4", 4, 100), ("cpu-residual-scratch4-then-style5", 5, 100),
                 ("cpu-residual-scratch4-then-style5-style300", 6, 300),
                 ("cpu-residual-scratch4-then-style5-style300-2", 7, 300)]
-BUNDLED_TRANSFER = f"runs/transfer/{STYLE_STAGES[-1][0]}"
+BUNDLED_TRANSFER = STYLE_STAGES[-1][0]
 TRANSFER_DRIFT_GAIN = "0.1"  # chosen on the validation pairs (the results README, "The bundled generator, inside the budget")
 # the trajectory dial moves the hip's slow part and the contact dial the rest of it (two departures), chosen on
 # the validation dials (the results README, "The trajectory and contact dials through the hip"); the trajectory dial anchored on the content's own path since 2026-12-24 (docs/transfer.md, "Visible style, whole clips")
@@ -57,67 +68,108 @@ TRANSFER_DIALS = ["--trajectory-dial", "anchored", "--contact-dial", "timing"]
 PY = sys.executable
 
 
+@dataclass(frozen=True)
+class Where:
+    """Where a retraining writes: workdirs, result files, exported models; ``config`` its size."""
+
+    runs: Path
+    results: Path
+    models: Path
+    config: str = "cpu"
+
+    @classmethod
+    def of(cls, out: Path | None, config: str = "cpu") -> "Where":
+        if out is None:
+            return cls(ROOT / "runs", ROOT / "experiments" / "results", ROOT / "jaxcontact" / "data" / "models", config)
+        out = out.resolve()
+        return cls(out / "runs", out / "results", out / "models", config)
+
+    @property
+    def in_package(self) -> bool:
+        return self.models == ROOT / "jaxcontact" / "data" / "models"
+
+    def env(self) -> dict:
+        return {**os.environ, "JAXCONTACT_RUNS": str(self.runs), "JAXCONTACT_RESULTS": str(self.results)}
+
+
 def _data_args():
     return ["--data", *[str(p) for p in bandai_folders()]]
 
 
-def _resume(workdir, init_from=None):
+def _resume(workdir: Path, init_from: Path | None = None):
     """At run time: ``--resume`` when ``workdir`` has checkpoints; otherwise nothing, or ``--init-from``
     for a run continued from another."""
 
     def flag():
-        if (ROOT / workdir / "checkpoints").is_dir() and any((ROOT / workdir / "checkpoints").iterdir()):
+        if (workdir / "checkpoints").is_dir() and any((workdir / "checkpoints").iterdir()):
             return ["--resume"]
-        return [] if init_from is None else ["--init-from", init_from]
+        return [] if init_from is None else ["--init-from", str(init_from)]
 
-    flag.dry = f"[--resume{'' if init_from is None else ' | --init-from ' + init_from}]"
+    flag.dry = f"[--resume{'' if init_from is None else ' | --init-from ' + str(init_from)}]"
     return flag
 
 
-def _chosen_gain() -> str:
-    sel = json.loads((RESULTS / "manifold" / "sequence-cpu" / "selection.json").read_text())
-    return f"{sel['chosen_drift_gain']:g}"
+def _chosen_gain(where: Where, run: str):
+    def gain():
+        sel = json.loads((where.results / "manifold" / run / "selection.json").read_text())
+        return f"{sel['chosen_drift_gain']:g}"
+
+    gain.dry = "<the gain its selection chose>"
+    return gain
 
 
-def stage_commands(stage: str):
+def stage_commands(stage: str, where: Where):
     """The commands of a stage (callables stand for values read from an earlier command's output), and the
-    package files it writes."""
-    jc = ["jaxcontact"]
+    model files it writes into ``where.models``."""
+    jc, W, R, M = ["jaxcontact"], where.runs, where.results, where.models
+    paper = where.config == "paper"
     if stage == "fdelta":
-        return [[PY, "experiments/fdelta.py", "--steps", "20000", _resume("runs/fdelta/paper-bandai")],
-                jc + ["export", "fdelta", "--checkpoint", "runs/fdelta/paper-bandai", "--card",
-                      "experiments/results/fdelta/paper-bandai/card.json", "-o", "jaxcontact/data/models/fdelta_bandai.msgpack"]
+        return [[PY, "experiments/fdelta.py", "--steps", "20000", _resume(W / "fdelta" / "paper-bandai")],
+                jc + ["export", "fdelta", "--checkpoint", str(W / "fdelta" / "paper-bandai"), "--card",
+                      str(R / "fdelta" / "paper-bandai" / "card.json"), "-o", str(M / "fdelta_bandai.msgpack")]
                 ], ["fdelta_bandai.msgpack", "fdelta_bandai.json"]
     if stage == "manifold":
-        return [[PY, "experiments/manifold.py", "--variant", "sequence", "--config", "cpu", "--steps", "12000", "--run",
-                 "sequence-cpu", "--keep-checkpoints", "25", _resume("runs/manifold/sequence-cpu")],
-                [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", "sequence-cpu", "--gains", "0",
+        run, steps = ("sequence-paper", "100000") if paper else ("sequence-cpu", "12000")
+        return [[PY, "experiments/manifold.py", "--variant", "sequence", "--config", where.config, "--steps", steps,
+                 "--run", run, "--keep-checkpoints", "25", _resume(W / "manifold" / run)],
+                [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", run, "--gains", "0",
                  "0.05", "0.1", "0.2", "0.3"],
-                jc + ["export", "manifold", "--checkpoint", "runs/manifold/sequence-cpu", "--card",
-                      "experiments/results/manifold/sequence-cpu/card.json", "--drift-gain", _chosen_gain, "-o",
-                      "jaxcontact/data/models/manifold_bandai.msgpack"]
+                jc + ["export", "manifold", "--checkpoint", str(W / "manifold" / run), "--card",
+                      str(R / "manifold" / run / "card.json"), "--drift-gain", _chosen_gain(where, run), "-o",
+                      str(M / "manifold_bandai.msgpack")]
                 ], ["manifold_bandai.msgpack", "manifold_bandai.json"]
     if stage == "classifier":
-        return [jc + ["train-style-classifier", *_data_args(), "--workdir", "runs/classifier/default",
-                      _resume("runs/classifier/default")],
+        return [jc + ["train-style-classifier", *_data_args(), "--workdir", str(W / "classifier" / "default"),
+                      _resume(W / "classifier" / "default")],
                 [PY, "experiments/transfer.py", "classifier", "--run", "default"]], []
     if stage == "transfer":
-        cmds = [jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "3000", "--workdir",
-                      BASE_TRANSFER, _resume(BASE_TRANSFER)]]
-        prev = BASE_TRANSFER
+        frozen = [] if where.in_package else ["--manifold", str(M / "manifold_bandai.msgpack"), "--contact-net",
+                                              str(M / "fdelta_bandai.msgpack")]
+        out = [] if where.in_package else ["--models", str(M)]
+        files = ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
+                 "style_classifier_bandai.json"]
+        if paper:  # the paper's recipe: one run from a random start, at the manifold's gain and the code dials
+            work = W / "transfer" / "paper"
+            return [jc + ["train-transfer", *_data_args(), *frozen, "--config", "paper", "--workdir", str(work),
+                          _resume(work)],
+                    [PY, "experiments/transfer.py", "eval", "--run", "paper"],
+                    [PY, "experiments/transfer.py", "bundle", "--run", "paper", "--classifier", "default", *out]], files
+        base = W / "transfer" / BASE_TRANSFER
+        cmds = [jc + ["train-transfer", *_data_args(), *frozen, "--config", "cpu-residual", "--steps", "3000",
+                      "--workdir", str(base), _resume(base)]]
+        prev = base
         for name, seed, weight in STYLE_STAGES:
-            work = f"runs/transfer/{name}"
-            cmds.append(jc + ["train-transfer", *_data_args(), "--config", "cpu-residual", "--steps", "400",
+            work = W / "transfer" / name
+            cmds.append(jc + ["train-transfer", *_data_args(), *frozen, "--config", "cpu-residual", "--steps", "400",
                               "--learning-rate", "3e-4", "--warmup-steps", "50", "--seed", str(seed), "--loss-weight",
-                              f"style={weight}", "--workdir", work, _resume(work, init_from=prev)])
+                              f"style={weight}", "--workdir", str(work), _resume(work, init_from=prev)])
             prev = work
-        run = Path(BUNDLED_TRANSFER).name
         return cmds + [
-            [PY, "experiments/transfer.py", "eval", "--run", run, "--drift-gain", TRANSFER_DRIFT_GAIN, *TRANSFER_DIALS],
-            [PY, "experiments/transfer.py", "bundle", "--run", run, "--classifier", "default", "--drift-gain",
-             TRANSFER_DRIFT_GAIN, *TRANSFER_DIALS]
-        ], ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
-            "style_classifier_bandai.json"]
+            [PY, "experiments/transfer.py", "eval", "--run", BUNDLED_TRANSFER, "--drift-gain", TRANSFER_DRIFT_GAIN,
+             *TRANSFER_DIALS],
+            [PY, "experiments/transfer.py", "bundle", "--run", BUNDLED_TRANSFER, "--classifier", "default", "--drift-gain",
+             TRANSFER_DRIFT_GAIN, *TRANSFER_DIALS, *out]
+        ], files
     raise ValueError(f"unknown stage {stage!r}; the stages are {STAGES}")
 
 
@@ -141,10 +193,21 @@ def main():
     ap.add_argument("--stages", nargs="+", choices=STAGES, default=list(STAGES))
     ap.add_argument("--dry-run", action="store_true", help="print the commands and run nothing")
     ap.add_argument("--force", action="store_true", help="rerun stages recorded as finished")
+    ap.add_argument("--out", type=Path, metavar="DIR", help="train into DIR/runs, DIR/results and DIR/models, the "
+                    "package untouched (default: runs/, experiments/results/ and the package's models)")
+    ap.add_argument("--config", choices=CONFIGS, default="cpu", help="cpu: the bundled models' recipe (default); "
+                    "paper: the paper-size networks (with --out only)")
     args = ap.parse_args()
-    state = json.loads(STATE.read_text()) if STATE.is_file() else {}
+    if args.config == "paper" and args.out is None:
+        ap.error("--config paper trains into --out DIR only (the package ships the cpu models)")
+    where = Where.of(args.out, args.config)
+    if not args.dry_run:
+        for d in (where.runs, where.results, where.models):
+            d.mkdir(parents=True, exist_ok=True)
+    state_path = where.runs / f"train_defaults{'' if args.config == 'cpu' else '-' + args.config}.json"
+    state = json.loads(state_path.read_text()) if state_path.is_file() else {}
     for stage in [s for s in STAGES if s in args.stages]:
-        cmds, outputs = stage_commands(stage)
+        cmds, outputs = stage_commands(stage, where)
         if stage in state and not args.force and not args.dry_run:
             print(f"[{stage}] finished {state[stage]['finished']}; skipped (--force reruns it)")
             continue
@@ -153,16 +216,16 @@ def main():
             shown = resolved(cmd, args.dry_run)
             print(f"[{stage}] {' '.join(shown)}", flush=True)
             if not args.dry_run:
-                subprocess.run(shown, check=True, cwd=ROOT)
+                subprocess.run(shown, check=True, cwd=ROOT, env=where.env())
         if args.dry_run:
             continue
         state[stage] = {"finished": time.strftime("%Y-%m-%d %H:%M:%S"), "hours": round((time.time() - t0) / 3600, 2),
-                        "commands": [" ".join(resolved(c, False)) for c in cmds],
-                        "wrote": {f"jaxcontact/data/models/{n}": sha256(MODELS / n) for n in outputs}}
-        STATE.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(STATE, json.dumps(state, indent=2).encode())
+                        "config": args.config, "commands": [" ".join(resolved(c, False)) for c in cmds],
+                        "wrote": {n: sha256(where.models / n) for n in outputs}}
+        atomic_write(state_path, json.dumps(state, indent=2).encode())
     if not args.dry_run:
-        print(f"stages recorded in {STATE}; re-check every bundled model: python experiments/check_bundled.py")
+        print(f"stages recorded in {state_path}" + ("; re-check every bundled model: python experiments/check_bundled.py"
+                                                    if where.in_package else f"; the models are in {where.models}"))
 
 
 if __name__ == "__main__":

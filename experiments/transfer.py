@@ -32,7 +32,7 @@ goes to its own file. Models trained on Bandai-Namco data are CC BY-NC 4.0.
 import argparse
 import importlib
 
-from jaxcontact.cli import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS  # the library's, kept light for the parser
+from jaxcontact.core.rules import CONTACT_DIALS, STYLE_DIALS, TRAJECTORY_DIALS
 
 # each subcommand: (the module that studies it, its function)
 COMMANDS = {"classifier": ("transfer_classifier", "cmd_classifier"), "probe": ("transfer_classifier", "cmd_probe"),
@@ -51,6 +51,8 @@ def main():
     sub.add_parser("probe")
     s = sub.add_parser("bundle")
     s.add_argument("--run", default="cpu")
+    s.add_argument("--models", metavar="DIR", help="export into DIR instead of the package (its test subset numbers "
+                   "then not re-recorded)")
     s.add_argument("--classifier", default="default")
     s.add_argument("--manifold", metavar="FILE", help="the manifold file in the package, exported from the run's "
                    "manifold workdir, that the bundled generator names (its evaluation read from eval_test_manifold-<stem>.json)")

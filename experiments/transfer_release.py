@@ -22,7 +22,8 @@ def cmd_bundle(args):
 
     from common import LICENCE, ROOT
 
-    models = ROOT / "jaxcontact" / "data" / "models"
+    package = ROOT / "jaxcontact" / "data" / "models"
+    models = Path(args.models) if args.models else package
     _, suffix = variant(args)
     ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
     run_cfg = json_load(RUNS / "transfer" / args.run / "config.json")
@@ -57,8 +58,10 @@ def cmd_bundle(args):
                 named += [f"--{which}-dial", getattr(args, f"{which}_dial")]
         subprocess.run(["jaxcontact", "export", kind, "--checkpoint", str(ckpt), "--card", str(card), "-o", str(out), *named],
                        check=True)
-        record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
-    record_reference()
+        if models == package:
+            record_run("transfer", card.parent.name, status=f"shipped as {out.relative_to(ROOT)}")
+    if models == package:  # the suite's subset numbers are those of the package's models
+        record_reference()
 
 
 def cmd_recard(args):

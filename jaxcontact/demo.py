@@ -121,8 +121,8 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
     say("loading the bundled models")
     model = transfer.load()
     m, fd = model.manifold, model.fdelta
-    # the generator's outputs at the drift gain its file carries; the manifold's own items at the manifold's
-    # (the same network, at the gain its own file records: read from that file's metadata, not loaded again)
+    # the generator's outputs by the rules its file carries; the manifold's own items by the manifold's
+    # (the same network, by the rules its own file records: read from that file's metadata, not loaded again)
     named = read_model(transfer.DEFAULT_TRANSFER, "transfer").setting("manifold_file")
     m_own = m.with_rules(InferenceRules(**read_model(transfer.DEFAULT_TRANSFER.parent / named, "manifold").setting("rules")))
     clf = clf_mod.load()
@@ -315,7 +315,7 @@ def run_demo(out, *, seconds: float = 4.0, every: int = 2, progress=None) -> dic
 
     manifest = {"items": [dataclasses.asdict(i) for i in items], "timeline": "timeline.png", "strips": strips,
                 "clips": DEMO_CLIPS, "generator_departures": transfer.departures(model),
-                "drift_gain": {"generator": m.rules.drift_gain, "manifold": m_own.rules.drift_gain},
+                "rules": {"generator": model.rules.to_dict(), "manifold": m_own.rules.to_dict()},
                 "seconds_of_motion": seconds, "index": "index.html",
                 "wall_seconds": round(time.perf_counter() - t_start, 1)}
     write_index(out, manifest)
@@ -338,9 +338,11 @@ def write_index(out, manifest: dict) -> Path:
     groups: dict[str, list] = {}
     for it in manifest["items"]:
         groups.setdefault(it["group"], []).append(it)
-    k = manifest.get("drift_gain")
-    gains = (f": the generator's outputs at the k = {k['generator']:g} its file carries, the manifold's own items at "
-             f"its k = {k['manifold']:g}") if k else ""
+    from .core.rules import InferenceRules
+
+    r = {who: InferenceRules.from_record(d) for who, d in manifest.get("rules", {}).items()}
+    gains = (f": the generator's outputs by the rules its file carries ({r['generator'].describe()}), the manifold's "
+             f"own items by its own ({r['manifold'].describe()})") if r else ""
     parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
              "<title>jaxcontact demo</title>",
              "<style>body{font-family:sans-serif;margin:1.5em;color:#222}"
@@ -353,7 +355,8 @@ def write_index(out, manifest: dict) -> Path:
              "inputs stand on the left and the output on the right; feet are red on the ground and blue in the air, "
              "from the contact labels of the drawn motion. Contacts are compared event by event at the paper's tolerance (precision / recall of touch-downs and lift-offs).</p>",
              "<p>Where this departs from the paper: the bundled models are reduced <code>cpu</code> configurations; every "
-             "motion is reconstructed from its velocities with a drift gain (the paper's rule is k = 0)" + gains +
+             "motion is reconstructed from its velocities pulled towards the predicted positions (the paper's rule "
+             "is the plain sum, k = 0)" + gains +
              "; the generator's path loss is measured in decimetres (the paper gives no unit); the contact edit "
              "starts from the input hip shifted to the pattern's gait phase and searches smooth changes (the paper: ĥ per "
              "frame from h)" + "".join(f"; {esc(d)}" for d in manifest.get("generator_departures", ())) +

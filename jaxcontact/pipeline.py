@@ -13,8 +13,8 @@ cross-fades, resampling and putting the output back on the input's skeleton happ
   edited motion and an :class:`EditResult` that judges every requested contact event on the labels of the
   animation it returns.
 
-The command line, the demo and the experiments call these. How a model runs (drift gain, dials,
-reconstruction mode) comes from :class:`~jaxcontact.core.rules.InferenceRules`: the model's own, as its
+The command line, the demo and the experiments call these. How a model runs (its dials and
+reconstruction) comes from :class:`~jaxcontact.core.rules.InferenceRules`: the model's own, as its
 file carries them (:func:`model_rules`), unless ``rules`` is given; ``InferenceRules.paper()`` gives the
 paper's. Nothing here prints; :func:`edit_motion` reports its stages through ``progress(stage, done, total)``.
 """
@@ -364,7 +364,7 @@ def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None,
             ``units`` for it); the result is on its rig, at its frame rate.
         speed: a factor > 0 (None or 1: the motion's own speed).
         hip_from: a :class:`Motion` or BVH path (any skeleton) at least as long (at 30 fps) as ``motion``.
-        rules: :class:`InferenceRules` (default: the manifold's own); its drift gain and mode reconstruct.
+        rules: :class:`InferenceRules` (default: the manifold's own); they decide the reconstruction.
         model: a :class:`~jaxcontact.manifold.ManifoldModel` (default: the bundled one).
     """
     from .control import decode_along_jit, replace_hip, scale_speed

@@ -99,3 +99,39 @@ def test_a_models_rules_are_stored_in_its_file_and_used_by_its_functions(tmp_pat
     assert t.rules.drift_gain == t.manifold.rules.drift_gain == 0.1
     k0 = t.with_rules(InferenceRules.paper())
     assert k0.manifold.rules.reconstruction() == InferenceRules.paper().reconstruction()
+
+
+def test_records_cards_and_the_command_lines_flags_read_the_rules_fields():
+    """A record's rules (a result file's keys) read back; a card's held-out rules are compared field by field
+    (a dial the card leaves out is the paper's, a gain it leaves out unchecked); each command's rule flags carry
+    their field's choices and refuse what the field refuses, with the flag's name."""
+    from jaxcontact.cli import build_parser
+    from jaxcontact.cli.rules import rule_flags
+    from jaxcontact.core.rules import RUN_RULES
+    from jaxcontact.io.bundles import card_rule_mismatches
+
+    r = InferenceRules.from_record({"drift_gain": 0.1, "contact_dial": "timing", "pairs": 256, "style": {}})
+    assert r == InferenceRules(drift_gain=0.1, contact_dial="timing")
+    assert r.describe() == "drift gain k = 0.1; trajectory dial code, contact dial timing"
+    assert InferenceRules(mode="position", style_dial="gait").describe() == (
+        "drift gain k = 0; trajectory dial code, contact dial code, style dial gait; position reconstruction")
+    card = {"held_out": {"drift_gain": 0.05, "trajectory_dial": "path"}}
+    assert card_rule_mismatches(card, {"drift_gain": 0.05, "trajectory_dial": "path", "contact_dial": "code"}) == []
+    assert card_rule_mismatches(card, {"drift_gain": 0.1, "contact_dial": "gait"}) == [
+        ("drift_gain", 0.05, 0.1), ("contact_dial", "code", "gait")]
+    assert card_rule_mismatches({}, {"drift_gain": 0.3, "trajectory_dial": "code"}) == []
+    p = build_parser()
+    for command, extra in (("transfer", ["--content", "a", "--style", "b", "-o", "o.bvh"]), ("project", ["a", "-o", "o"])):
+        kind = "transfer" if command == "transfer" else "manifold"
+        given = {"drift_gain": ["0.25"], "mode": ["position"], "trajectory_dial": ["path"], "contact_dial": ["gait"],
+                 "style_dial": ["gait"]}
+        argv = [command, *extra] + [x for n in RUN_RULES[kind] for x in [InferenceRules.flags()[n], *given[n]]]
+        args = p.parse_args(argv)
+        got = rule_flags(args)
+        assert set(got) == set(RUN_RULES[kind]) and InferenceRules(**got).departures()
+        with pytest.raises(jc.cli.UsageError, match="^--drift-gain must be in \\[0, 1\\], got 1.5$"):
+            rule_flags(p.parse_args([command, *extra, "--drift-gain", "1.5"]))
+        with pytest.raises(jc.cli.UsageError, match="--paper-rules sets --drift-gain itself"):
+            rule_flags(p.parse_args([command, *extra, "--drift-gain", "0", "--paper-rules"]))
+    with pytest.raises(SystemExit):  # argparse refuses a dial the field does not have
+        p.parse_args(["transfer", "--content", "a", "--style", "b", "-o", "o", "--contact-dial", "z"])

@@ -7,7 +7,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "TRANSFER_CONFIGS", "CLASSIFIER_CONFIGS", "DATASET_NAMES", "PROFILE_NAMES", "MODES"]
+__all__ = ["main", "build_parser", "UsageError", "MANIFOLD_CONFIGS", "TRANSFER_CONFIGS", "CLASSIFIER_CONFIGS", "DATASET_NAMES",
+           "PROFILE_NAMES", "add_rule_flags"]
 
 
 class UsageError(ValueError):
@@ -25,11 +26,6 @@ def check_output(path, flag: str = "-o") -> None:
         raise UsageError(f"{flag} {p}: the folder {p.parent} does not exist (output folders are not created)")
 
 
-def check_drift_gain(gain) -> None:
-    """``--drift-gain`` (None: the model's own) must be in [0, 1]."""
-    if gain is not None and not 0.0 <= gain <= 1.0:
-        raise UsageError(f"--drift-gain must be in [0, 1], got {gain}")
-
 # names of registries that live in heavier modules, repeated here so the parser stays light; tests check
 # that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes,
 # the contact edit's defaults, the foot lock's and the generator's dials
@@ -38,34 +34,50 @@ TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")
 DATASET_NAMES = ("bandai", "100style", "xia")
 PROFILE_NAMES = ("100style", "bandai", "cmu", "mixamo", "smpl")
-MODES = ("rotation", "position", "velocity")
 VARIANTS = ("sequence", "frame", "nohip")
-TRAJECTORY_DIALS = ("code", "path", "anchored")  # jaxcontact.transfer.TRAJECTORY_DIALS
-CONTACT_DIALS = ("code", "gait", "timing")  # jaxcontact.transfer.CONTACT_DIALS
-STYLE_DIALS = ("code", "gait")  # jaxcontact.core.rules.STYLE_DIALS
-TRAJECTORY_DIAL_HELP = ("what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; path, only the "
-                        "slow part of the hip (its moving average over about a gait cycle), from the generator's, "
-                        "the gait staying the content's (a departure); anchored, the same from the content's own "
-                        "slow part, so the path stays the content's at weight 0 (a departure; default: the "
-                        "generator's own, which its file carries)")
-STYLE_DIAL_HELP = ("what --style-weight moves besides the style codes: code, nothing (the paper's); gait, the hip's "
-                   "fast part (each step's surge, sway and turn) towards the style motion's, re-timed into the "
-                   "output's own steps and adding no path (a departure; default: the generator's own)")
-CONTACT_DIAL_HELP = ("what --contact-weight interpolates: code, the paper's contact-timing code z_ct; gait, only what the "
-                     "hip's moving average leaves (each step's surge, sway and turn, from which f_δ reads the "
-                     "contacts), the path and the codes staying the content's (a departure); timing, the same two "
-                     "gaits registered in time by their gait phase before they are blended, so that the steps fall "
-                     "between the two motions' times (a departure; default: the generator's own, which its file carries)")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
-MODE_HELP = "how features become joint rotations (default velocity, the paper's)"
-PAPER_RULES_HELP = "the paper's inference rules: drift gain 0, velocity reconstruction (refused beside --drift-gain and --mode)"
-DRIFT_HELP = ("velocity mode: pull each integrated step towards the predicted positions by K in [0, 1] "
-              "(default: the manifold's own setting; 0 is the paper's rule)")
+
+
+def add_rule_flags(s, names, *, paper: str | None = "", prefix: str = "") -> None:
+    """The flags of the :class:`~jaxcontact.InferenceRules` fields ``names``, each with the flag, help and
+    choices its field carries, and ``--paper-rules`` (``paper``: what its help adds; None: no such flag)."""
+    import dataclasses
+
+    from ..core.rules import PAPER_RULES, InferenceRules
+
+    fields = {f.name: f.metadata for f in dataclasses.fields(InferenceRules)}
+    for name in names:
+        meta = dict(fields[name])
+        flag, text = meta.pop("flag"), meta.pop("help")
+        s.add_argument(flag, help=prefix + text, **meta)
+    if paper is not None:
+        s.add_argument("--paper-rules", action="store_true", help=f"the paper's inference rules: {PAPER_RULES}"
+                       f"{paper} (refused beside the flags it sets)")
+
+
+def rule_keys(*names) -> str:
+    """The JSON keys of a command's rules (``names`` of :class:`~jaxcontact.InferenceRules` fields; none: all)."""
+    import dataclasses
+
+    from ..core.rules import InferenceRules
+
+    return ", ".join(names or [f.name for f in dataclasses.fields(InferenceRules)])
+
+
+def rules_by_model(table: dict) -> str:
+    """``{model kind: rule fields}`` as the flags each kind takes, for a help text or a message."""
+    from ..core.rules import InferenceRules
+
+    flags = InferenceRules.flags()
+    return "; ".join(f"{kind}: {', '.join(flags[n] for n in names)}" for kind, names in table.items())
+
+
+GENERATOR_PAPER = " (the generator's training departures are in its weights and stay)"
 
 
 def _lazy(module: str, name: str):
@@ -81,6 +93,9 @@ def _lazy(module: str, name: str):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command (handlers are imported when their command runs)."""
+    from ..core.rules import EXPORT_RULES, RECONSTRUCTION_MODES, RUN_RULES
+    from ..evaluation.reproduce import RERUN
+
     p = argparse.ArgumentParser(prog="jaxcontact", description="Decoupled contact for motion style transfer, in JAX.")
     p.add_argument("--no-compile-cache", action="store_true",
                    help="do not use JAX's persistent compilation cache (also JAXCONTACT_COMPILATION_CACHE=off)")
@@ -153,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("reconstruct", help="encode into the representation and decode back")
     s.add_argument("file", help="a .bvh or .bvh.gz file")
-    s.add_argument("--mode", choices=MODES, default="velocity")
+    s.add_argument("--mode", choices=RECONSTRUCTION_MODES, default="velocity", help="how features become joint "
+                   "rotations (default velocity, the paper's)")
     s.add_argument("--dataset", choices=PROFILE_NAMES, help="skeleton profile (default: detected)")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.set_defaults(func=_lazy("motion", "cmd_reconstruct"))
@@ -189,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluate every clip (default) or one part of the builder's split")
     s.add_argument("--seed", type=int, default=0, help="seed of the random hip scaling")
     s.add_argument("--json", action="store_true",
-                   help="keys: precision, recall, scaled_precision, scaled_recall, clips, events, mode, drift_gain")
+                   help=f"keys: precision, recall, scaled_precision, scaled_recall, clips, events, {rule_keys(*RUN_RULES['manifold'])}")
     s.set_defaults(func=_lazy("models", "cmd_eval_contact"))
 
     s = sub.add_parser("train-manifold", help="train the CVAE motion manifold")
@@ -253,19 +269,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--contact-weight", type=float, default=0.0, metavar="W", help="0: the content's contact timing")
     s.add_argument("--trajectory-weight", type=float, default=0.0, metavar="W", help="0: the content's trajectory")
     s.add_argument("--checkpoint", help="generator training workdir or .msgpack (default: the bundled model)")
-    s.add_argument("--drift-gain", type=float, metavar="K", help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
-    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
-    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
-    s.add_argument("--style-dial", choices=STYLE_DIALS, help=STYLE_DIAL_HELP)
-    s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
-                   "dials (the generator's training departures are in its weights and stay)")
+    add_rule_flags(s, RUN_RULES["transfer"], paper=GENERATOR_PAPER)
     s.add_argument("--lock-feet", action="store_true", help="lock the feet by IK on the contacts the output's hip gives "
                    "through f_δ (a post-process the paper compares against, not its method)")
     s.add_argument("--realise-contacts", action="store_true", help="with --contact-weight 1: solve the written feet for the "
                    "contact motion's own footfalls, frame by frame (the edit's feet objective; a departure; the contact "
                    "motion must be at least as long as the content)")
     s.add_argument("--json", action="store_true", help="keys: output, frames, joints, left_stance, right_stance, the weights, "
-                   "drift_gain, trajectory_dial, contact_dial, style_dial, feet_locked")
+                   f"{rule_keys()}, feet_locked")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     add_skeleton_flags(s)
     s.set_defaults(func=_lazy("transfer", "cmd_transfer"))
@@ -278,17 +289,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--split", choices=("test", "val", "train"), default="test")
     s.add_argument("--pairs", type=int, default=256)
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--drift-gain", type=float, help="reconstruct at this drift gain in [0, 1] (default: the generator's own, which its file carries; else its manifold's)")
+    add_rule_flags(s, RUN_RULES["transfer"], paper=GENERATOR_PAPER)
     s.add_argument("--lock-feet", choices=("fdelta", "content", "self", "fdelta|self"), help="lock the outputs' feet by IK on f_δ(H) of the output "
                    "(fdelta), on the content's contacts (content), on the unlocked animation's own labels (self) or on either of "
                    "f_δ(H) and those (fdelta|self): the post-process of the paper's Table 4, not its method")
-    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help=TRAJECTORY_DIAL_HELP)
-    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help=CONTACT_DIAL_HELP)
-    s.add_argument("--style-dial", choices=STYLE_DIALS, help=STYLE_DIAL_HELP)
-    s.add_argument("--paper-rules", action="store_true", help="the paper's inference rules: --drift-gain 0 and the code "
-                   "dials (the generator's training departures are in its weights and stay)")
     s.add_argument("--json", action="store_true", help='keys: "style", "contact", "trajectory" (each by factor "0.5", "1.0"), '
-                                                         '"zswap", "pairs", "mode", "drift_gain", "trajectory_dial", "contact_dial", "style_dial"')
+                                                         f'"zswap", "pairs", {rule_keys()}')
     s.set_defaults(func=_lazy("transfer", "cmd_eval_transfer"))
 
     s = sub.add_parser("eval-manifold", help="sample from the manifold along held-out hips and score it")
@@ -297,9 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dataset", choices=DATASET_NAMES)
     s.add_argument("--split", choices=("all", "train", "test"), default="all")
     s.add_argument("--samples", type=int, default=20)
-    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
-    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
-    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
+    add_rule_flags(s, RUN_RULES["manifold"])
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_lazy("models", "cmd_eval_manifold"))
 
@@ -309,9 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, metavar="DIR", help="folder for the BVH files (created if absent)")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
-    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
-    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
+    add_rule_flags(s, RUN_RULES["manifold"])
     add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_sample"))
 
@@ -319,9 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file")
     s.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
     s.add_argument("--checkpoint", help="training workdir or .msgpack (default: the bundled manifold)")
-    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
-    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
-    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
+    add_rule_flags(s, RUN_RULES["manifold"])
     s.add_argument("--speed", type=float, default=1.0, metavar="S", help="scale the hip's ground speed by S (turns kept)")
     s.add_argument("--hip-from", metavar="OTHER.bvh", help="decode along another motion's hip signal")
     add_skeleton_flags(s)
@@ -358,9 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
-    s.add_argument("--mode", choices=MODES, help=MODE_HELP)
-    s.add_argument("--drift-gain", type=float, metavar="K", help=DRIFT_HELP)
-    s.add_argument("--paper-rules", action="store_true", help=PAPER_RULES_HELP)
+    add_rule_flags(s, RUN_RULES["manifold"])
     s.add_argument("--json", action="store_true", help="keys: realised, events, requested_events, realised_events, "
                    "events_requested, events_realised, tolerance, label_precision, label_recall, target_precision, "
                    "target_recall, path_mean_cm, path_max_cm, route_max_cm, time_lost_s, baselines, solver, seconds, output")
@@ -390,10 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--checkpoint", required=True, metavar="W", help="the training workdir")
     s.add_argument("-o", "--output", required=True, metavar="OUT.msgpack", help="also writes OUT.json beside it")
     s.add_argument("--step", type=int, help="manifold: a kept checkpoint's step (default: the latest)")
-    s.add_argument("--drift-gain", type=float, metavar="K", help="manifold, transfer: the drift gain the model reconstructs at (a transfer file records its own)")
-    s.add_argument("--trajectory-dial", choices=TRAJECTORY_DIALS, help="transfer: the trajectory dial its file carries "
-                   "(code, the paper's rule, by default; the card's held-out numbers must be of the same dial)")
-    s.add_argument("--contact-dial", choices=CONTACT_DIALS, help="transfer: the contact dial its file carries (likewise)")
+    add_rule_flags(s, dict.fromkeys(n for names in EXPORT_RULES.values() for n in names), paper=None,
+                   prefix=f"the rule the exported file carries, the card's held-out numbers measured by it "
+                          f"({rules_by_model(EXPORT_RULES)}): ")
     s.add_argument("--manifold", metavar="FILE.msgpack",
                    help="transfer: a manifold file beside OUT, exported from the manifold workdir the generator was "
                         "trained with, to name instead of writing a copy (its weights must be that manifold's)")
@@ -408,8 +405,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "from the re-run")
     s.add_argument("--data", nargs="+", metavar="DIR", help="without --from-results: the Bandai-Namco folders to "
                                                             "evaluate on (default ../shared/mocap/bandai-namco-1 and -2)")
-    s.add_argument("--only", nargs="+", choices=("fdelta", "manifold", "transfer"), default=["fdelta", "manifold", "transfer"],
-                   help="without --from-results: re-run these models' evaluations (default all three)")
+    s.add_argument("--only", nargs="+", choices=tuple(RERUN), default=list(RERUN),
+                   help="without --from-results: re-run these evaluations (default all: f_δ, the manifold, the "
+                        "generator, the manifold's capability rows of Main Tab. 5)")
+    s.add_argument("--train", action="store_true",
+                   help="re-train the four models first, into -o DIR/train (the package untouched; resumable: the same "
+                        "command continues a stopped run), then re-run the evaluations with them. Needs a source "
+                        "checkout (experiments/train_defaults.py) and the shared Bandai-Namco folders; cpu: hours on a "
+                        "2-core CPU, the generator's seven runs alone 118 min)")
+    s.add_argument("--config", choices=("cpu", "paper"), default="cpu",
+                   help="with --train: the bundled models' recipe (cpu, default) or the paper-size networks (paper: "
+                        "100,000 steps each for the manifold and the generator; days on a CPU, hours on one GPU)")
     s.add_argument("--pairs", type=int, default=256, help="test pairs for the generator's evaluations (default 256, "
                                                          "as the committed numbers)")
     s.add_argument("--samples", type=int, default=20, help="prior samples per held-out hip for the manifold's (default 20)")

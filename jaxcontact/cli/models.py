@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import UsageError, check_drift_gain
+from . import UsageError
 from .data import build_dataset, replace_checked, run_training, saved_data_config, training_start
 from .progress import print_result
 from .rules import model_job, rule_flags, rules_of
@@ -235,7 +235,14 @@ def cmd_export(args) -> int:
     """A training workdir's checkpoint as a bundled ``.msgpack`` + ``.json`` with its model card."""
     from .. import fdelta, manifold
 
-    check_drift_gain(args.drift_gain)
+    from ..core.rules import EXPORT_RULES, InferenceRules
+    from . import rules_by_model
+
+    given = rule_flags(args)  # checked before anything is read
+    flags = InferenceRules.flags()
+    wrong = [flags[n] for n in given if n not in EXPORT_RULES.get(args.model, ())]
+    if wrong:
+        raise UsageError(f"{', '.join(wrong)}: not a rule the {args.model} file carries ({rules_by_model(EXPORT_RULES)})")
     card = {}
     if args.card:
         card = json.loads(Path(args.card).read_text())
@@ -245,27 +252,21 @@ def cmd_export(args) -> int:
         raise NotADirectoryError(f"--checkpoint {args.checkpoint}: export reads a training workdir")
     if args.manifold is not None and args.model != "transfer":
         raise UsageError("--manifold applies to the transfer generator")
-    if (args.trajectory_dial is not None or args.contact_dial is not None) and args.model != "transfer":
-        raise UsageError("--trajectory-dial and --contact-dial apply to the transfer generator")
+    if args.step is not None and args.model != "manifold":
+        raise UsageError("--step applies to manifolds")
     if args.model in ("transfer", "style-classifier"):
-        if args.step is not None or (args.drift_gain is not None and args.model != "transfer"):
-            raise UsageError("--step applies to manifolds, --drift-gain to manifolds and the transfer generator")
-        return _export_transfer_stage(args, card)
+        return _export_transfer_stage(args, card, given)
     if args.model == "fdelta":
-        if args.drift_gain is not None:
-            raise UsageError("--drift-gain applies to manifolds")
         model = fdelta.load(args.checkpoint)
         info = {**{k: v for k, v in model.info.items() if k not in ("workdir", "step")}, "step": model.info["step"]}
         model = dataclasses.replace(model, info={**info, **card})
     else:
+        _check_card_rules(card, given)
         model = manifold.load(args.checkpoint, step=args.step)
-        gain = model.rules.drift_gain if args.drift_gain is None else args.drift_gain
-        held = card.get("held_out", {})
-        if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
-            raise UsageError(f"--drift-gain {gain:g}: the card's held-out numbers were evaluated at drift gain "
-                             f"{held['drift_gain']:g}; a bundled model carries the numbers of its own gain")
+        model = model.with_rules(model.rules.replace(**given))
+        _check_card_rules(card, model.rules, EXPORT_RULES["manifold"])
         info = {k: v for k, v in model.info.items() if k != "workdir"}
-        model = dataclasses.replace(model, info={**info, **card}).with_rules(model.rules.replace(drift_gain=float(gain)))
+        model = dataclasses.replace(model, info={**info, **card})
     model.save(args.output)
     print(f"{args.output}: {args.model} of {args.checkpoint} (step {model.info.get('step')}) with its model card")
     return 0
@@ -309,19 +310,26 @@ def _loss_weight_stages(workdir) -> list[dict]:
     return stages
 
 
-def _check_card_gain(card, gain) -> None:
-    """A generator's card must carry held-out numbers measured at the drift gain it reconstructs at."""
-    held = card.get("held_out", {})
-    if "drift_gain" in held and float(held["drift_gain"]) != float(gain):
-        raise UsageError(f"the card's held-out numbers were evaluated at drift gain {held['drift_gain']:g}, the "
-                         f"generator would reconstruct at {gain:g} (--drift-gain): a bundled model carries the "
-                         "numbers of its own gain")
+def _check_card_rules(card: dict, rules, names=None) -> None:
+    """A bundled model carries the held-out numbers of its own rules: the card's must have been measured by
+    ``rules`` (an InferenceRules, its fields ``names``; or the ``{field: value}`` the flags give)."""
+    from ..core.rules import InferenceRules
+    from ..io.bundles import card_rule_mismatches
+
+    values = rules if isinstance(rules, dict) else {n: getattr(rules, n) for n in names}
+    bad = card_rule_mismatches(card, values)
+    if bad:
+        flags = InferenceRules.flags()
+        raise UsageError("the card's held-out numbers were measured with " + ", ".join(f"{n} {h}" for n, h, _ in bad)
+                         + "; the file would carry " + ", ".join(f"{g} ({flags[n]})" for n, _, g in bad)
+                         + ": a bundled model carries the numbers of its own rules")
 
 
-def _export_transfer_stage(args, card) -> int:
+def _export_transfer_stage(args, card, given: dict) -> int:
     """The generator (with references to, or copies of, the manifold and f_δ it was trained with) or the
     style classifier."""
     from .. import classifier, transfer
+    from ..core.rules import EXPORT_RULES
     from ..fdelta.model import DEFAULT_MODEL
     from ..manifold.model import DEFAULT_MANIFOLD
     from ..training import workdir_config
@@ -332,15 +340,9 @@ def _export_transfer_stage(args, card) -> int:
         model = dataclasses.replace(model, info={**{k: v for k, v in model.info.items() if k != "workdir"}, **card})
         model.save(out)
     else:
-        if args.drift_gain is not None:  # refused before the workdir is read
-            _check_card_gain(card, args.drift_gain)
-        dials = {"trajectory": args.trajectory_dial or "code", "contact": args.contact_dial or "code"}
-        for which, dial in dials.items():
-            held_dial = card.get("held_out", {}).get(f"{which}_dial", "code")
-            if held_dial != dial:
-                raise UsageError(f"the card's held-out numbers were measured with the {held_dial!r} {which} dial, the "
-                                 f"file would carry {dial!r} (--{which}-dial): a bundled model carries the numbers of "
-                                 "its own dials")
+        # the dials a file carries are the given ones or the paper's; the gain, the given one or its manifold's
+        given = {**{n: given.get(n, "code") for n in ("trajectory_dial", "contact_dial")}, **given}
+        _check_card_rules(card, given)  # refused before the workdir is read
         model = transfer.load(args.checkpoint)
         meta = workdir_config(args.checkpoint, "transfer")
         names = []
@@ -350,10 +352,8 @@ def _export_transfer_stage(args, card) -> int:
             names.append(src.name if same_folder else None)  # None: a copy is written beside the output
         if args.manifold is not None:  # a file already exported beside OUT from the run's manifold workdir
             names[0] = _same_manifold(Path(args.manifold), model.manifold, out)
-        model = model.with_rules(model.rules.replace(drift_gain=args.drift_gain, trajectory_dial=dials["trajectory"],
-                                                     contact_dial=dials["contact"]))  # all recorded in its file
-        if args.drift_gain is None:  # the manifold's own, known once the workdir is read
-            _check_card_gain(card, model.rules.drift_gain)
+        model = model.with_rules(model.rules.replace(**given))  # all recorded in its file
+        _check_card_rules(card, model.rules, EXPORT_RULES["transfer"])  # the gain known once the workdir is read
         stages = _loss_weight_stages(args.checkpoint)
         info = {**{k: v for k, v in model.info.items() if k != "workdir"},
                 **({"loss_weights_by_stage": stages} if len(stages) > 1 else {})}

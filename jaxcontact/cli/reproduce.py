@@ -3,13 +3,12 @@
 
 from __future__ import annotations
 
-import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 from . import UsageError
-
-RERUN_MODELS = ("fdelta", "manifold", "transfer")
 
 
 def _data_folders(args) -> list[Path]:
@@ -35,7 +34,15 @@ def cmd_reproduce(args) -> int:
     if results is None or not results.is_dir():
         raise UsageError(f"--results {results or ''}: no results folder (give the experiments/results folder of a "
                          "source checkout)".replace("--results : ", "--results: "))
-    rerun = None
+    if args.train and (args.from_results or args.data):
+        raise UsageError("--train re-trains on the shared Bandai-Namco folders and evaluates on them; it takes "
+                         "neither --from-results nor --data")
+    if args.config != "cpu" and not args.train:
+        raise UsageError("--config applies to --train")
+    script = reproduce.train_script()
+    if args.train and script is None:
+        raise UsageError("--train runs experiments/train_defaults.py of a source checkout; this package is not one")
+    rerun, note = None, None
     if not args.from_results:
         if args.pairs < 1 or args.samples < 1:
             raise UsageError(f"--pairs and --samples must be at least 1, got {args.pairs} and {args.samples}")
@@ -45,16 +52,28 @@ def cmd_reproduce(args) -> int:
 
         out.mkdir(exist_ok=True)
         rerun = out / "results"
+        t0 = time.perf_counter()
+        models = None
+        if args.train:  # the recipe's own commands, each showing its progress; resumes where a stopped run left off
+            train = out / "train"
+            print(f"re-training the four models ({args.config} recipe) into {train}", file=sys.stderr, flush=True)
+            subprocess.run([sys.executable, str(script), "--out", str(train), "--config", args.config], check=True,
+                           cwd=script.parents[1])
+            models = reproduce.load_models(train / "models")
+            note = (f"The re-run rows are of models re-trained by `jaxcontact reproduce --train --config {args.config}` "
+                    f"(their files in `{train / 'models'}`), not the bundled ones" +
+                    ("; the row texts that say `cpu configuration` are of the paper-size networks here." if
+                     args.config == "paper" else "."))
         prog = StageProgress(unit="evaluation")
         try:
-            t0 = time.perf_counter()
             ds = datasets.build_dataset(folders, datasets.DatasetConfig(), progress=prog)
             seconds = reproduce.rerun_evaluations(rerun, ds, only=tuple(args.only), pairs=args.pairs,
-                                                  samples=args.samples, progress=prog)
+                                                  samples=args.samples, models=models, progress=prog)
         finally:
             prog.close()
         diff = reproduce.compare_results(rerun, results)
         summary = {"data": [str(d) for d in folders], "pairs": args.pairs, "samples": args.samples,
+                   "models": f"re-trained, {args.config} recipe: {out / 'train' / 'models'}" if args.train else "bundled",
                    "seconds": {k: round(v, 1) for k, v in seconds.items()}, "total_seconds": round(time.perf_counter() - t0, 1),
                    "against_committed": diff}
         from ..io.storage import write_json_atomic
@@ -66,7 +85,7 @@ def cmd_reproduce(args) -> int:
             print(f"re-ran {rel} in {seconds[rel]:.0f} s: {worst}")
     tables = reproduce.build_tables(results, rerun)
     out.mkdir(exist_ok=True)
-    md, js = reproduce.write_tables(tables, out)
+    md, js = reproduce.write_tables(tables, out, note)
     for t in tables:
         kinds = [r.kind for r in t.rows]
         missing = sum(r.missing is not None for r in t.rows)

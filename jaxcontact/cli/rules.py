@@ -1,5 +1,6 @@
-"""The command line's inference rules: a model's own, changed by ``--drift-gain``, ``--mode`` and the dial
-flags, or the paper's with ``--paper-rules`` (refused beside any flag it sets)."""
+"""The command line's inference rules: a model's own, changed by the flags of its
+:class:`~jaxcontact.InferenceRules` fields, or the paper's with ``--paper-rules`` (refused beside any flag it
+sets)."""
 
 from __future__ import annotations
 
@@ -7,28 +8,25 @@ from . import UsageError
 
 __all__ = ["rule_flags", "rules_of", "model_job"]
 
-_FLAGS = (("drift_gain", "--drift-gain"), ("trajectory_dial", "--trajectory-dial"), ("contact_dial", "--contact-dial"),
-          ("style_dial", "--style-dial"), ("mode", "--mode"))
-
 
 def rule_flags(args) -> dict | None:
     """The rules the flags of ``args`` set, checked before anything loads: ``{field: value}``, or None for
     ``--paper-rules``."""
-    from ..core.rules import InferenceRules
+    from ..core.rules import PAPER_RULES, InferenceRules
 
-    given = {name: getattr(args, name) for name, _ in _FLAGS if getattr(args, name, None) is not None}
+    flags = InferenceRules.flags()
+    given = {name: getattr(args, name) for name in flags if getattr(args, name, None) is not None}
     if getattr(args, "paper_rules", False):
         if given:
-            flags = ", ".join(flag for name, flag in _FLAGS if name in given)
-            raise UsageError(f"--paper-rules sets {flags} itself (the paper's rules: drift gain 0, the code dials, "
-                             "velocity reconstruction); give one or the other")
+            raise UsageError(f"--paper-rules sets {', '.join(flags[n] for n in given)} itself (the paper's rules: "
+                             f"{PAPER_RULES}); give one or the other")
         return None
     try:
         InferenceRules(**given)
     except ValueError as e:  # the field's message, with the flag's name for the field's
         msg = str(e)
-        flag = next(((n, f) for n, f in _FLAGS if msg.startswith(n + " ")), None)
-        raise UsageError(flag[1] + msg[len(flag[0]):] if flag else msg) from None
+        name = next((n for n in flags if msg.startswith(n + " ")), None)
+        raise UsageError(flags[name] + msg[len(name):] if name else msg) from None
     return given
 
 

@@ -145,8 +145,8 @@ def cmd_eval_transfer(args) -> int:
     from .. import datasets
     from ..classifier import load as load_classifier
     from ..transfer import load
+    from ..core.rules import InferenceRules
     from ..evaluation.transfer import evaluate_transfer
-
     from ..pipeline import with_rules
 
     if args.pairs < 2:
@@ -164,8 +164,7 @@ def cmd_eval_transfer(args) -> int:
     sources = {"fdelta": "f_δ(H)", "content": "the content's contacts", "self": "their own contact labels",
                "fdelta|self": "f_δ(H) or their own contact labels"}
     locked = f"; the outputs' feet locked on {sources[args.lock_feet]}" if args.lock_feet else ""
-    print(f"{res['pairs']} pairs from the {res['split']} takes, drift gain {res['drift_gain']:g}, dials "
-          f"{res['trajectory_dial']} (trajectory), {res['contact_dial']} (contact) and {res['style_dial']} (style); "
+    print(f"{res['pairs']} pairs from the {res['split']} takes, {InferenceRules.from_record(res).describe()}; "
           "Fv of the data "
           f"{res['style']['1.0']['foot_skating_data']:.3f}{locked}")
     print(f"{'':16s}" + "".join(f"{k:>18s}" for k in keys))

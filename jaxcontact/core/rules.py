@@ -23,15 +23,32 @@ import dataclasses
 import math
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
 from .checks import shown
+from .xp import asarray as _asarray
+from .xp import is_jax
 
-__all__ = ["InferenceRules", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS", "RECONSTRUCTION_MODES"]
+__all__ = ["InferenceRules", "PAPER_RULES", "RUN_RULES", "EXPORT_RULES", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS", "RECONSTRUCTION_MODES"]
 
 TRAJECTORY_DIALS = ("code", "path", "anchored")
 CONTACT_DIALS = ("code", "gait", "timing")
 STYLE_DIALS = ("code", "gait")
 RECONSTRUCTION_MODES = ("rotation", "position", "velocity")
+PAPER_RULES = "drift gain 0, the code dials, velocity reconstruction"  # InferenceRules.paper() in words
+# the rules a command running each kind of model can set, and those an exported file of it is given
+RUN_RULES = {"manifold": ("mode", "drift_gain"), "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial")}
+EXPORT_RULES = {"manifold": ("drift_gain",), "transfer": ("drift_gain", "trajectory_dial", "contact_dial")}
+
+
+_DEFAULT = "default: the model's own, which its file carries"
+
+
+def _rule(default, flag: str | None = None, help: str = "", **argparse_kw):
+    """A field of :class:`InferenceRules` with its command-line flag (None: no flag), help and argparse
+    keywords, read by the command line's parser, so each rule is named once."""
+    return dataclasses.field(default=default, metadata={"flag": flag, "help": help, **argparse_kw})
 
 
 @jax.tree_util.register_static
@@ -40,7 +57,8 @@ class InferenceRules:
     """How a model is run (static: no leaves, hashable, so it can be a ``jit`` argument as it is).
 
     Attributes:
-        drift_gain: velocity mode's drift gain in [0, 1] (0: the paper's rule).
+        drift_gain: velocity mode's drift gain in [0, 1] (0: the paper's rule); :meth:`integrate_steps`
+            applies it.
         trajectory_dial: ``"code"`` (the paper's), ``"path"`` or ``"anchored"`` (departures).
         contact_dial: ``"code"`` (the paper's), ``"gait"`` or ``"timing"`` (departures).
         style_dial: ``"code"`` (the paper's) or ``"gait"`` (a departure).
@@ -48,12 +66,27 @@ class InferenceRules:
         mode: the reconstruction mode, ``"velocity"`` (the paper's), ``"position"`` or ``"rotation"``.
     """
 
-    drift_gain: float = 0.0
-    trajectory_dial: str = "code"
-    contact_dial: str = "code"
-    slow_frames: int = 31
-    mode: str = "velocity"
-    style_dial: str = "code"
+    drift_gain: float = _rule(
+        0.0, "--drift-gain", "velocity mode: pull each integrated step towards the predicted positions by K in "
+        f"[0, 1] (0 is the paper's rule; {_DEFAULT})", type=float, metavar="K")
+    trajectory_dial: str = _rule(
+        "code", "--trajectory-dial", "what --trajectory-weight interpolates: code, the paper's trajectory code z_tj; "
+        "path, only the slow part of the hip (its moving average over about a gait cycle), from the generator's, the "
+        "gait staying the content's (a departure); anchored, the same from the content's own slow part, so the path "
+        f"stays the content's at weight 0 (a departure; {_DEFAULT})", choices=TRAJECTORY_DIALS)
+    contact_dial: str = _rule(
+        "code", "--contact-dial", "what --contact-weight interpolates: code, the paper's contact-timing code z_ct; "
+        "gait, only what the hip's moving average leaves (each step's surge, sway and turn, from which f_δ reads the "
+        "contacts), the path and the codes staying the content's (a departure); timing, the same two gaits "
+        "registered in time by their gait phase before they are blended, so that the steps fall between the two "
+        f"motions' times (a departure; {_DEFAULT})", choices=CONTACT_DIALS)
+    slow_frames: int = _rule(31)
+    mode: str = _rule("velocity", "--mode", f"how features become joint rotations (velocity is the paper's; {_DEFAULT})",
+                      choices=RECONSTRUCTION_MODES)
+    style_dial: str = _rule(
+        "code", "--style-dial", "what --style-weight moves besides the style codes: code, nothing (the paper's); "
+        "gait, the hip's fast part (each step's surge, sway and turn) towards the style motion's, re-timed into the "
+        f"output's own steps and adding no path (a departure; {_DEFAULT})", choices=STYLE_DIALS)
 
     def __post_init__(self):
         g = self.drift_gain
@@ -70,8 +103,19 @@ class InferenceRules:
 
     @classmethod
     def paper(cls) -> "InferenceRules":
-        """The paper's rules: drift gain 0, the code dials, velocity reconstruction."""
+        """The paper's rules (:data:`PAPER_RULES` in words)."""
         return cls()
+
+    @classmethod
+    def flags(cls) -> dict[str, str]:
+        """``{field: command-line flag}`` of the rules a command can set (all but ``slow_frames``)."""
+        return {f.name: f.metadata["flag"] for f in dataclasses.fields(cls) if f.metadata.get("flag")}
+
+    @classmethod
+    def from_record(cls, record: dict) -> "InferenceRules":
+        """The rules a record (a result file, a report, a model card's held-out numbers) names, the paper's
+        for the fields it leaves out."""
+        return cls(**{f.name: record[f.name] for f in dataclasses.fields(cls) if f.name in record})
 
     def replace(self, **changes) -> "InferenceRules":
         """These rules with some fields changed; ``None`` values keep the field as it is."""
@@ -92,10 +136,52 @@ class InferenceRules:
             out.append(f"{self.mode}-based reconstruction (the paper's is velocity-based)")
         return out
 
+    def describe(self) -> str:
+        """One phrase naming the rules a table row needs: gain and dials (the style dial and the mode where they
+        are not the paper's)."""
+        style = f", style dial {self.style_dial}" if self.style_dial != "code" else ""
+        mode = f"; {self.mode} reconstruction" if self.mode != "velocity" else ""
+        return (f"drift gain k = {self.drift_gain:g}; trajectory dial {self.trajectory_dial}, contact dial "
+                f"{self.contact_dial}{style}{mode}")
+
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def integrate_steps(self, world, steps, xp):
+        """The velocity mode's path of each joint: ``world`` (..., F, J, 3), the predicted positions, and
+        ``steps`` (..., F, J, 3), the world-frame velocities, in namespace ``xp``. With drift gain 0 (the
+        paper's rule) the prefix sum from the first frame, ``p_{t+1} = p_t + s_t``; with k > 0 each integrated
+        step pulled towards the predicted position, ``p_{t+1} = (1 − k)(p_t + s_t) + k·ŵ_{t+1}``, which bounds the
+        drift of imperfect velocities (k = 1 gives the predicted positions)."""
+        if self.drift_gain == 0.0:
+            return world[..., :1, :, :] + xp.concat(
+                [xp.zeros_like(steps[..., :1, :, :]), xp.cumulative_sum(steps[..., :-1, :, :], axis=-3)], axis=-3)
+        return _pulled_path(world, steps, self.drift_gain, xp)
 
     def reconstruction(self) -> dict:
         """The two fields that decide how features become an animation (``mode`` and the drift gain), as a
         report lists them."""
         return {"mode": self.mode, "drift_gain": self.drift_gain}
+
+
+def _pulled_path(world, steps, k: float, xp):
+    """p_0 = ŵ_0, p_{t+1} = (1 − k)(p_t + s_t) + k·ŵ_{t+1} over the frames of ``world`` and ``steps``
+    ``(..., F, J, 3)``: a scan over frames in JAX; elsewhere all frames at once, p_t = Σ_{i≤t} (1 − k)^{t−i} u_i
+    with u_0 = ŵ_0 and u_i = (1 − k)·s_{i−1} + k·ŵ_i, one product with the decay matrix (its powers at most 1)."""
+    if is_jax(xp):
+
+        def step(p, x):
+            s_t, target = x
+            p = (1.0 - k) * (p + s_t) + k * target
+            return p, p
+
+        s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)  # (F, ..., J, 3)
+        tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
+        _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
+        return jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
+    a = 1.0 - k
+    F = world.shape[-3]
+    u = xp.concat([world[..., :1, :, :], a * steps[..., :-1, :, :] + k * world[..., 1:, :, :]], axis=-3)
+    lag = np.arange(F)[:, None] - np.arange(F)[None, :]
+    decay = _asarray(xp, np.where(lag >= 0, a ** np.clip(lag, 0, None), 0.0), dtype=world.dtype)
+    return xp.moveaxis(xp.tensordot(decay, u, axes=([1], [u.ndim - 3])), 0, -3)

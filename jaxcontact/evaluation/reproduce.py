@@ -23,8 +23,8 @@ from pathlib import Path
 
 from . import paper as paper_tables
 
-__all__ = ["Row", "Table", "RERUN", "build_tables", "rerun_evaluations", "compare_results", "write_tables",
-           "to_markdown", "default_results"]
+__all__ = ["Row", "Table", "RERUN", "MODEL_FILES", "build_tables", "rerun_evaluations", "compare_results", "write_tables",
+           "to_markdown", "default_results", "load_models", "train_script"]
 
 # the paper's column headers → our result files' keys
 PAPER_KEYS = {"Precision": "precision", "Recall": "recall", "Precision (scaled h, factor ∈ [0.5,1.5])": "scaled_precision",
@@ -74,6 +74,30 @@ class Table:
     notes: list
 
 
+MODEL_FILES = {"fdelta": "fdelta_bandai.msgpack", "manifold": "manifold_bandai.msgpack",
+               "transfer": "transfer_bandai.msgpack", "classifier": "style_classifier_bandai.msgpack"}
+
+
+def load_models(folder: Path | str | None = None) -> dict:
+    """The four models :func:`rerun_evaluations` runs, from ``folder`` (the files a retraining exported, named
+    as the package's: :data:`MODEL_FILES`; None: the bundled ones)."""
+    from .. import classifier, fdelta, manifold, transfer
+
+    loaders = {"fdelta": fdelta.load, "manifold": manifold.load, "transfer": transfer.load, "classifier": classifier.load}
+    if folder is None:
+        return {k: load() for k, load in loaders.items()}
+    missing = [n for n in MODEL_FILES.values() if not (Path(folder) / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{folder}: no {', '.join(missing)} (a retraining exports all four)")
+    return {k: load(Path(folder) / MODEL_FILES[k]) for k, load in loaders.items()}
+
+
+def train_script() -> Path | None:
+    """``experiments/train_defaults.py`` of the source checkout this package is imported from, if it is one."""
+    path = Path(__file__).resolve().parents[2] / "experiments" / "train_defaults.py"
+    return path if path.is_file() else None
+
+
 def default_results() -> Path | None:
     """``experiments/results`` of the source checkout this package is imported from, if it is one."""
     path = Path(__file__).resolve().parents[2] / "experiments" / "results"
@@ -98,11 +122,13 @@ class _Results:
 # the files rerun_evaluations writes, by what it re-runs: f_δ's held-out numbers; the manifold at the paper's
 # k = 0 (``held_out``) and at its own (``test``); the generator by its file's rules, the paper's, with feet locked
 # on f_δ's contacts at k = 0.1, with the dials it carried before (trajectory "path") and with the gait style dial
+CAPABILITY, CAPABILITY_PAPER_RULES = "control/table5/result.json", "control/table5-paper-rules/result.json"
 RERUN = {
     "fdelta": ("fdelta/paper-bandai/result.json",),
     "manifold": ("manifold/sequence-cpu/result.json", "manifold/sequence-cpu/selection.json"),
     "transfer": (BUNDLED_EVAL, f"{BUNDLED_TRANSFER}/eval_test_k0.json",
                  f"{BUNDLED_TRANSFER}/eval_test_k0.1_locked-fdelta.json", EARLIER_EVAL, GAIT_EVAL),
+    "capability": (CAPABILITY, CAPABILITY_PAPER_RULES),
 }
 
 
@@ -180,10 +206,9 @@ def _manifold_rows(R: _Results, cols) -> list[Row]:
                         _finite(h.get("foot_skating_data"))))
         if sel and sel.get("test"):
             t = sel["test"]
-            rows.append(Row(kind, f"{label}, k = {t['drift_gain']:g} (chosen on validation takes), velocity",
+            rows.append(Row(kind, f"{label}, velocity, gain chosen on validation takes",
                             _pick(t, cols, {"reconstruction": "reconstruction_cm"}),
-                            f"manifold/{run}/selection.json",
-                            f"cpu configuration; drift gain k = {t['drift_gain']:g}",
+                            f"manifold/{run}/selection.json", f"cpu configuration; {_rules_of(t)}",
                             _finite(t.get("foot_skating_data"))))
     return rows
 
@@ -216,11 +241,9 @@ def _transfer_row(d: dict | None, rel: str, exp: str, factor: str, kind: str, la
 
 
 def _rules_of(d: dict | None) -> str:
-    if d is None:
-        return ""
-    style = f", style dial {d['style_dial']}" if d.get("style_dial", "code") != "code" else ""
-    return (f"drift gain k = {d['drift_gain']:g}; trajectory dial {d.get('trajectory_dial', 'code')}, "
-            f"contact dial {d.get('contact_dial', 'code')}{style}")
+    from ..core.rules import InferenceRules
+
+    return "" if d is None else InferenceRules.from_record(d).describe()
 
 
 def _supp5(R, P, factors=("0.5", "1.0")) -> Table:
@@ -306,19 +329,21 @@ def _main4(R, P) -> Table:
 
 
 def _main5(R, P) -> Table:
+    from ..core.rules import InferenceRules
+
     cols = TRANSFER_COLUMNS
     rows = _paper_rows(P["6.8"], cols)
-    rel = "control/table5/result.json"
-    d = R.get(rel)
-    if d is None:
-        rows.append(_missing("ours, bundled", "hip scaling, hip replacing, projection", cols, f"no run ({rel} absent)"))
-    else:
+    for kind, rel in (("ours, paper's rules", CAPABILITY_PAPER_RULES), ("ours, bundled", CAPABILITY)):
+        d = R.get(rel)
+        if d is None:
+            rows.append(_missing(kind, "hip scaling, hip replacing, projection", cols, f"no run ({rel} absent)"))
+            continue
         fv = _finite(d["rows"].get("data", {}).get("foot_skating"))
+        deps = InferenceRules.from_record(d["rules"]).departures()  # the rules it ran by, as it records them
         for name in ("hip scaling 0.5", "hip scaling 1.5", "hip replacing", "projection of raw clips"):
             if name in d["rows"]:
-                rows.append(Row("ours, bundled", f"{name} (raw test walks)", _pick(d["rows"][name], cols), rel,
-                                "the bundled manifold at its drift gain k = 0.05", fv))
-    rows.append(_missing("ours, paper's rules", "the same at k = 0", cols, "no run"))
+                rows.append(Row(kind, f"{name} (raw test walks)", _pick(d["rows"][name], cols), rel,
+                                "; ".join(["the bundled manifold", *deps]), fv))
     return Table("main-5", "Main Tab. 5", "The manifold's capability: hip scaling, hip replacing, projection",
                  cols, rows, ["The paper applies these to its style-transfer outputs and to the baselines'; ours to "
                               "25 raw held-out walks (no FMD or SA: no style to judge)."])
@@ -355,22 +380,32 @@ def _jobs(split: str, pairs: int, samples: int, max_windows: int | None):
         return lambda M, ds: evaluate_manifold(M["manifold"], ds, split=split, samples=samples, rules=rules(M["manifold"]),
                                                max_windows=max_windows)
 
+    def capability(rules):
+        def run(M, ds):
+            from .capability import capability_clips, evaluate_capability
+
+            m = M["manifold"]
+            return evaluate_capability(m, capability_clips(ds, m.profile, split), rules=rules(m.rules))
+        return run
+
     def generator(rules, lock=None):
         def run(M, ds):
             model = M["transfer"].with_rules(rules(M["transfer"].rules))
             return evaluate_transfer(model, M["classifier"], ds, split=split, pairs=pairs, lock=lock)
         return run
 
-    f, m, t = RERUN["fdelta"], RERUN["manifold"], RERUN["transfer"]
+    f, m, t, c = RERUN["fdelta"], RERUN["manifold"], RERUN["transfer"], RERUN["capability"]
     return [
         ("fdelta", f[0], lambda M, ds: {"held_out": evaluate_contact(M["fdelta"], clip_arrays(ds, split))}),
         ("manifold", m[0], lambda M, ds: {"held_out": manifold(lambda _: InferenceRules.paper())(M, ds)}),
         ("manifold", m[1], lambda M, ds: {"test": manifold(lambda mm: mm.rules)(M, ds)}),
         ("transfer", t[0], generator(lambda r: r)),
         ("transfer", t[1], generator(lambda r: InferenceRules.paper())),
-        ("transfer", t[2], generator(lambda r: InferenceRules(drift_gain=r.drift_gain), lock="fdelta")),
+        ("transfer", t[2], generator(lambda r: r.replace(trajectory_dial="code", contact_dial="code", style_dial="code"), lock="fdelta")),
         ("transfer", t[3], generator(lambda r: r.replace(trajectory_dial="path", style_dial="code"))),
         ("transfer", t[4], generator(lambda r: r.replace(style_dial="gait"))),
+        ("capability", c[0], capability(lambda r: r)),
+        ("capability", c[1], capability(lambda r: InferenceRules.paper())),
     ]
 
 
@@ -391,10 +426,7 @@ def rerun_evaluations(out: Path | str, ds, *, only=tuple(RERUN), split: str = "t
         raise ValueError(f"only: unknown models {sorted(unknown)}; they are {sorted(RERUN)}")
     out = Path(out)
     if models is None:
-        from .. import classifier, fdelta, manifold, transfer
-
-        models = {"fdelta": fdelta.load(), "manifold": manifold.load(), "transfer": transfer.load(),
-                  "classifier": classifier.load()}
+        models = load_models()
     jobs = [j for j in _jobs(split, pairs, samples, max_windows) if j[0] in only]
     say = progress or (lambda stage, done, total: None)
     seconds = {}
@@ -450,8 +482,8 @@ def _fmt(v) -> str:
     return f"{v:.3g}"
 
 
-def to_markdown(tables: list[Table]) -> str:
-    out = ["# The paper's tables, ours beside them", "",
+def to_markdown(tables: list[Table], note: str | None = None) -> str:
+    out = ["# The paper's tables, ours beside them", "", *([note, ""] if note else []),
            "Rebuilt by `jaxcontact reproduce` from the result files under `experiments/results/` (rows whose "
            "source says `re-run` from evaluations it re-ran with the bundled models) and the paper's numbers (`jaxcontact/data/paper_tables.json`, from `shared/paper/spec.md` §6). "
            "Kinds: **paper** (the paper's own numbers), **ours, paper's rules** (this project's models run by the "
@@ -482,12 +514,13 @@ def to_json(tables: list[Table]) -> dict:
                         "rows": [dataclasses.asdict(r) for r in t.rows]} for t in tables]}
 
 
-def write_tables(tables: list[Table], out: Path | str) -> tuple[Path, Path]:
-    """``tables.md`` and ``tables.json`` in the folder ``out`` (which must exist), each written atomically."""
+def write_tables(tables: list[Table], out: Path | str, note: str | None = None) -> tuple[Path, Path]:
+    """``tables.md`` and ``tables.json`` in the folder ``out`` (which must exist), each written atomically;
+    ``note``, a paragraph above the tables (what made the re-run rows)."""
     from ..io.storage import atomic_write
 
     out = Path(out)
     md, js = out / "tables.md", out / "tables.json"
-    atomic_write(md, to_markdown(tables).encode())
+    atomic_write(md, to_markdown(tables, note).encode())
     atomic_write(js, (json.dumps(to_json(tables), indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode())
     return md, js

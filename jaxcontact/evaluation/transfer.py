@@ -3,7 +3,7 @@ and 1.0 (spec §5.7), and the z-swap baseline, on pairs of held-out windows.
 
 Pairs: a content window and a style window (the manifold's length, about 2 s) from clips of different
 style labels, at seeded random offsets. Every metric is computed on the reconstructed animation
-(velocity-based, the manifold's drift gain):
+(velocity-based, by the generator's :class:`~jaxcontact.InferenceRules`):
 
 * ``xz_cm``, ``angle_rad``: the ground path of the output against the reference trajectory (the content's,
   or in the trajectory experiment at 1.0 the trajectory motion's), both from the same start, averaged

@@ -29,7 +29,8 @@ import numpy as np
 
 from .storage import MODEL_KINDS, atomic_write, bundle_metadata, expect_model
 
-__all__ = ["FORMAT", "VERSION", "ModelFile", "write_model", "read_model", "describe_model", "metadata", "upgrade_metadata"]
+__all__ = ["FORMAT", "VERSION", "ModelFile", "write_model", "read_model", "describe_model", "metadata", "upgrade_metadata",
+           "card_rule_mismatches"]
 
 FORMAT = "jaxcontact-model"
 VERSION = 1
@@ -199,6 +200,22 @@ def write_model(path, kind: str, params, *, config, arrays: dict | None = None, 
     path = Path(path)
     atomic_write(path, serialization.to_bytes(params))
     atomic_write(path.with_suffix(".json"), text)
+
+
+def card_rule_mismatches(card: dict, rules: dict) -> list[tuple[str, Any, Any]]:
+    """``(field, the card's value, the file's)`` for each of ``rules`` (``{InferenceRules field: value}``, the
+    rules a file is to carry) that differs from the rules a model card's held-out numbers were measured by: the
+    ``held_out`` keys of the same names, a dial the card leaves out being the paper's (``"code"``, as on every
+    card written before the dials were recorded) and a gain it leaves out unchecked."""
+    from ..core.rules import InferenceRules
+
+    held, paper = card.get("held_out", {}), InferenceRules.paper()
+    out = []
+    for name, value in rules.items():
+        recorded = held.get(name, getattr(paper, name) if name.endswith("_dial") else None)
+        if recorded is not None and recorded != value:
+            out.append((name, recorded, value))
+    return out
 
 
 def describe_model(path) -> dict:

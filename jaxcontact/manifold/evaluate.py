@@ -45,7 +45,7 @@ def evaluate_manifold(model: ManifoldModel, ds: WindowDataset, split="test", sam
                       seed=0, batch=16, max_windows=None) -> dict:
     """Sample ``samples`` motions per held-out hip trajectory (window) with z ~ N(0, I), reconstruct
     them and compare with the clip that gave the hip (see docs/models.md for the metric definitions).
-    ``rules`` (an :class:`~jaxcontact.InferenceRules`: its reconstruction mode and drift gain) None: the model's
+    ``rules`` (an :class:`~jaxcontact.InferenceRules`: how it reconstructs) None: the model's
     own."""
     check_count("samples", samples)
     rules = model.rules if rules is None else rules

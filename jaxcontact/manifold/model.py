@@ -1,7 +1,7 @@
 """The trained manifold as a pytree, and the paper's operations as pure functions of it.
 
 :class:`ManifoldModel` holds the network's parameters, the normalisation statistics and the skeleton's
-bone offsets (leaves) with the configuration, profile, window length and drift gain (static). Every
+bone offsets (leaves) with the configuration, profile, window length and inference rules (static). Every
 function takes raw (unnormalised) arrays in physical units (cm, rad, 30 fps):
 
 * motion features ``x (..., T, 12·J)``, the network's 12·J vector per frame (``(..., T, J, 12)`` as
@@ -58,7 +58,7 @@ class ManifoldModel:
         info: metadata (model card, provenance; static).
         window: the training window length in frames (static).
         rules: the :class:`~jaxcontact.InferenceRules` this model is reconstructed by (static; its file's; the
-            paper's: velocity mode, drift gain 0; a shipped model records how its gain was chosen in ``info``).
+            paper's by default; a shipped model records how its rules were chosen in ``info``).
     """
 
     config: ManifoldConfig
@@ -133,8 +133,7 @@ class ManifoldModel:
         return sample_clip(self, hip, n, rng)
 
     def save(self, path, dtype: str = "float32") -> None:
-        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else; the drift
-        gain as the file's inference rules)."""
+        """``path`` (.msgpack parameters, float32 or bfloat16) and ``path.json`` (everything else; the inference rules among it)."""
         write_model(path, "manifold", self.params, config=self.config, dtype=dtype,
                     arrays={"feature_mean": self.feature_mean, "feature_std": self.feature_std, "hip_std": self.hip_std},
                     settings={"profile": self.profile, "skeleton": skeleton_to_json(self.skeleton), "window": self.window,

@@ -106,7 +106,7 @@ def encode_motion(motion: Motion, profile: SkeletonProfile | str | None = None, 
 
 def decode_clip(clip: Clip, rules: InferenceRules = InferenceRules(), encoded: Encoded | None = None) -> Motion:
     """Back to a :class:`Motion` in the input's world frame and units (optionally from other
-    features/hip of the same length, e.g. a model's output), by ``rules``' reconstruction mode and drift gain
-    (default the paper's: velocity, 0; see :func:`jaxcontact.representation.reconstruct.decode`)."""
+    features/hip of the same length, e.g. a model's output), by ``rules``' reconstruction
+    (default the paper's; see :func:`jaxcontact.representation.reconstruct.decode`)."""
     enc = clip.encoded if encoded is None else encoded
     return reconstruct(enc, clip.motion, clip.profile.scale, clip.main_children(), rules)

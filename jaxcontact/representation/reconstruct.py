@@ -7,11 +7,11 @@
   Eq. 1), then each joint's rotation is the predicted one with the minimal swing that aims its bone
   at the corrected position of its main child (keeping the predicted twist); FK as above.
 * ``velocity``: positions by integrating the joint velocities from the first frame,
-  ``p_{t+1} = p_t + R_root(t)·v_t``, then as ``position``. With a drift gain k > 0 each integrated
-  step is pulled towards the predicted position, ``p_{t+1} = (1 − k)(p_t + R_root(t)·v_t) + k·p̂_{t+1}``,
-  which bounds the drift of imperfect velocities (k = 0 is the paper's rule, k = 1 the ``position`` mode).
+  ``p_{t+1} = p_t + R_root(t)·v_t`` (the paper's rule), then as ``position``; the integration is
+  :meth:`jaxcontact.InferenceRules.integrate_steps`, which may pull each step towards the predicted
+  position (a departure the rules name).
 
-The mode and k are an :class:`~jaxcontact.InferenceRules` (its ``mode`` and drift gain), the one home of both.
+The mode and the integration are an :class:`~jaxcontact.InferenceRules`, the one home of both.
 
 ``decode`` is pure, jit-able and differentiable; ``reconstruct`` returns a :class:`~jaxcontact.Motion`
 in the input's world frame and file units.
@@ -32,7 +32,7 @@ from ..core.rules import RECONSTRUCTION_MODES as MODES
 from ..core.rules import InferenceRules
 from ..core.skeleton import Skeleton, forward_kinematics_arrays, global_to_local_arrays, tree_levels
 from ..core.xp import asarray as _asarray
-from ..core.xp import is_jax, namespace, set_rows
+from ..core.xp import namespace, set_rows
 from .features import Encoded, integrate_hip
 
 __all__ = ["MODES", "decode", "decode_arrays", "reconstruct", "correct_bone_lengths"]
@@ -49,36 +49,13 @@ def correct_bone_lengths(positions, parents: tuple[int, ...], lengths):
     return p
 
 
-def _pulled_path(world, steps, k: float, xp):
-    """p_0 = ŵ_0, p_{t+1} = (1 − k)(p_t + s_t) + k·ŵ_{t+1} over the frames of ``world`` and ``steps``
-    ``(..., F, J, 3)``: a scan over frames in JAX; elsewhere all frames at once, p_t = Σ_{i≤t} (1 − k)^{t−i} u_i
-    with u_0 = ŵ_0 and u_i = (1 − k)·s_{i−1} + k·ŵ_i, one product with the decay matrix (its powers at most 1)."""
-    if is_jax(xp):
-
-        def step(p, x):
-            s_t, target = x
-            p = (1.0 - k) * (p + s_t) + k * target
-            return p, p
-
-        s_f = jnp.moveaxis(steps[..., :-1, :, :], -3, 0)  # (F, ..., J, 3)
-        tgt = jnp.moveaxis(world[..., 1:, :, :], -3, 0)
-        _, path = jax.lax.scan(step, world[..., 0, :, :], (s_f, tgt))
-        return jnp.concatenate([world[..., :1, :, :], jnp.moveaxis(path, 0, -3)], axis=-3)
-    a = 1.0 - k
-    F = world.shape[-3]
-    u = xp.concat([world[..., :1, :, :], a * steps[..., :-1, :, :] + k * world[..., 1:, :, :]], axis=-3)
-    lag = np.arange(F)[:, None] - np.arange(F)[None, :]
-    decay = _asarray(xp, np.where(lag >= 0, a ** np.clip(lag, 0, None), 0.0), dtype=world.dtype)
-    return xp.moveaxis(xp.tensordot(decay, u, axes=([1], [u.ndim - 3])), 0, -3)
-
-
 def decode_arrays(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, main_child,
                   rules: InferenceRules = InferenceRules()):
     """:func:`decode` in the namespace of its arrays (``jax.numpy``, or torch's for the torch twin:
     :mod:`jaxcontact.core.xp`), not compiled: the one implementation both call."""
     if not isinstance(rules, InferenceRules):
         raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
-    mode, k = rules.mode, rules.drift_gain
+    mode = rules.mode
     xp = namespace(features, hip)
     f = _asarray(xp, features)
     J = len(parents)
@@ -95,13 +72,7 @@ def decode_arrays(features, hip, offsets, start_pos=None, start_yaw=None, *, par
         root = world[..., 0, :]
     else:
         if mode == "velocity":
-            steps = rot.rotate(ry, f[..., 3:6])
-            if k == 0.0:  # the paper's rule: a prefix sum
-                world = world[..., :1, :, :] + xp.concat(
-                    [xp.zeros_like(steps[..., :1, :, :]), xp.cumulative_sum(steps[..., :-1, :, :], axis=-3)], axis=-3
-                )
-            else:  # each integrated step pulled towards the predicted position
-                world = _pulled_path(world, steps, k, xp)
+            world = rules.integrate_steps(world, rot.rotate(ry, f[..., 3:6]), xp)
         lengths = xp.linalg.vector_norm(offsets, axis=-1)
         world = correct_bone_lengths(world, parents, lengths)
         mc = np.asarray(main_child)
@@ -131,8 +102,8 @@ def decode(features, hip, offsets, start_pos, start_yaw, *, parents, main_child,
         start_pos, start_yaw: the first frame's root position ``(..., 3)`` and heading ``(...)``.
         parents, main_child: static skeleton tuples (see :func:`jaxcontact.core.bodyparts.main_children`).
         rules: :class:`~jaxcontact.InferenceRules` (static: each compiles once): its ``mode`` (``rotation``,
-            ``position`` or ``velocity``) and, for ``velocity``, its drift gain, the pull k ∈ [0, 1] towards the
-            predicted positions (see above; 0, the paper's, uses a prefix sum).
+            ``position`` or ``velocity``) and, for ``velocity``, how the velocities are integrated
+            (:meth:`~jaxcontact.InferenceRules.integrate_steps`).
     """
     return decode_arrays(jnp.asarray(features), jnp.asarray(hip), offsets, start_pos, start_yaw, parents=parents,
                          main_child=main_child, rules=rules)

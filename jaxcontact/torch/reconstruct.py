@@ -1,11 +1,11 @@
 """The reconstruction of an animation from the 12·J features and the hip signal, in torch:
-:func:`jaxcontact.representation.reconstruct.decode` (its three modes and the velocity mode's drift gain) run
+:func:`jaxcontact.representation.reconstruct.decode` (its three modes and the rules' integration) run
 on torch tensors, with the quaternion, FK and bone-length functions it needs. They are the JAX side's own,
 written once over the array API (:mod:`jaxcontact.core.xp`), so a torch user compares joint positions, not
 only features, with the JAX side, and a change to the reconstruction is made once.
 
     from jaxcontact.torch import animation_module
-    animate = animation_module(jaxcontact.load_manifold())      # the manifold's skeleton, mode and drift gain
+    animate = animation_module(jaxcontact.load_manifold())      # the manifold's skeleton and inference rules
     local_rotations, root, positions = animate(features, hip)  # (B, T, J, 12), (B, T, 3): physical, in cm
 
 Quaternions are ``(w, x, y, z)``, y is up, as in :mod:`jaxcontact.core.rotations`.
@@ -64,9 +64,8 @@ def decode(features, hip, offsets, start_pos=None, start_yaw=None, *, parents, m
            rules: InferenceRules = InferenceRules()):
     """Physical features ``(..., T, J, 12)`` and hip ``(..., T, 3)`` → ``(local rotations (..., T, J, 4), root
     positions (..., T, 3), global positions (..., T, J, 3))``: :func:`jaxcontact.representation.reconstruct.decode`
-    by ``rules`` (an :class:`~jaxcontact.InferenceRules`: its mode, rotation, position or velocity, and its drift
-    gain k, the velocity mode's pull towards the predicted positions, 0 the paper's prefix sum). ``offsets (J,
-    3)`` in cm; ``main_child`` as :func:`jaxcontact.core.bodyparts.main_children` gives it."""
+    by ``rules`` (an :class:`~jaxcontact.InferenceRules`: its mode, rotation, position or velocity, and how the
+    velocity mode integrates, :meth:`~jaxcontact.InferenceRules.integrate_steps`). ``offsets (J, 3)`` in cm; ``main_child`` as :func:`jaxcontact.core.bodyparts.main_children` gives it."""
     _check_rules(rules)
     offsets = torch.as_tensor(offsets, dtype=features.dtype, device=features.device)
     return decode_arrays(features, hip, offsets, start_pos, start_yaw, parents=tuple(parents),

@@ -74,8 +74,8 @@ class TransferModel:
             contact and style weights interpolate (``trajectory_dial``, ``contact_dial``, ``style_dial``;
             ``"code"`` each, the paper's rule: its codes z_tj, z_ct, z_s; the departures ``"path"``,
             ``"anchored"``, ``"gait"``, ``"timing"`` are described in :mod:`jaxcontact.transfer.api`), the
-            moving average's length ``slow_frames`` for the split dials, and the reconstruction (mode and drift
-            gain) of its outputs, which its ``manifold`` carries too (:meth:`with_rules` keeps the two the same).
+            moving average's length ``slow_frames`` for the split dials, and the reconstruction of its outputs,
+            which its ``manifold`` carries too (:meth:`with_rules` keeps the two the same).
     """
 
     config: GeneratorConfig
@@ -107,8 +107,8 @@ class TransferModel:
         return self.manifold.window
 
     def with_rules(self, rules: InferenceRules) -> "TransferModel":
-        """This model running by ``rules``: its dials, and its outputs reconstructed by the rules' mode and drift
-        gain (its manifold's rules carry the same reconstruction)."""
+        """This model running by ``rules``: its dials, and its outputs reconstructed by the rules (its manifold's
+        rules carry the same reconstruction)."""
         if not isinstance(rules, InferenceRules):
             raise TypeError(f"rules must be an InferenceRules, got {type(rules).__name__}")
         return dataclasses.replace(self, rules=rules)
@@ -312,8 +312,8 @@ def config_from_json(d: dict) -> GeneratorConfig:
 def load(path=None, step=None, manifold=None, fdelta=None) -> TransferModel:
     """A training workdir (its latest checkpoint or ``step``; the manifold and f_δ it was trained with,
     unless given), a ``.msgpack`` file saved by :meth:`TransferModel.save`, or the bundled default. A file
-    gives the model at the drift gain it was saved with (files saved before it recorded one: the manifold's
-    own), unless ``manifold`` is given, which keeps its own gain; a workdir reconstructs at its manifold's. The
+    gives the model by the inference rules it was saved with (files saved before it recorded them: the manifold's
+    own), unless ``manifold`` is given, which keeps its own rules; a workdir reconstructs by its manifold's. The
     dials are the file's (files saved before they recorded them, and workdirs: the paper's ``"code"``)."""
     stored = read_model(DEFAULT_TRANSFER if path is None else path, "transfer", step)
     own_manifold = manifold is None

@@ -8,7 +8,7 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from helpers import CLIPS
+from helpers import CLIPS, ROOT
 from PIL import Image
 
 from jaxcontact import load_bvh
@@ -73,10 +73,13 @@ def test_the_page_refers_to_files_that_exist(demo):
         "step's surge, sway and turn) from the content's towards the contact motion's, the two registered in time by "
         "their gait phase and blended in step, so that the steps fall between the two motions' times, the codes and "
         "the path staying the content's (the paper interpolates the contact-timing code z_ct)"]
-    # the generator's outputs at the drift gain its file carries, the manifold's items at the manifold's own
-    assert manifest["drift_gain"] == {"generator": 0.1, "manifold": 0.05}
-    assert "the generator's outputs at the k = 0.1 its file carries, the manifold's own items at its k = 0.05" in (
-        out / "index.html").read_text()
+    # the generator's outputs by the rules its file carries, the manifold's items by the manifold's own
+    files = {who: json.loads((ROOT / "jaxcontact" / "data" / "models" / f"{who}_bandai.json").read_text())["settings"]["rules"]
+             for who in ("transfer", "manifold")}
+    assert manifest["rules"] == {"generator": files["transfer"], "manifold": files["manifold"]}
+    assert ("the generator's outputs by the rules its file carries (drift gain k = 0.1; trajectory dial anchored, "
+            "contact dial timing), the manifold's own items by its own (drift gain k = 0.05; "
+            "trajectory dial code, contact dial code)") in html.unescape((out / "index.html").read_text())
     text = html.unescape((out / "index.html").read_text())
     assert all(d in text for d in manifest["generator_departures"])
 

@@ -98,7 +98,7 @@ def test_cli_train_eval_sample_project(tmp_path, monkeypatch, capsys):
     card.write_text(json.dumps({"licence": "CC BY-NC 4.0", "held_out": {"drift_gain": 0.1, "contact_precision": 0.5}}))
     assert main(["export", "manifold", "--checkpoint", w, "--card", str(card), "--drift-gain", "0.2",
                  "-o", str(tmp_path / "bad.msgpack")]) == 2
-    assert "evaluated at drift gain 0.1" in capsys.readouterr().err and not (tmp_path / "bad.msgpack").exists()
+    assert "measured with drift_gain 0.1; the file would carry 0.2 (--drift-gain)" in capsys.readouterr().err and not (tmp_path / "bad.msgpack").exists()
     assert main(["export", "manifold", "--checkpoint", w, "--card", str(card), "--drift-gain", "0.1",
                  "-o", str(tmp_path / "m.msgpack")]) == 0
     bundled, trained = load_manifold(tmp_path / "m.msgpack"), load_manifold(w)

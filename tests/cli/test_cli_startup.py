@@ -77,7 +77,6 @@ def test_parser_names_match_the_registries():
     from jaxcontact import cli, datasets, manifold, transfer
     from jaxcontact.core.profiles import PROFILES
     from jaxcontact.nn.manifold import VARIANTS
-    from jaxcontact.representation.reconstruct import MODES
 
     assert cli.MANIFOLD_CONFIGS == tuple(sorted(manifold.CONFIGS))
     assert cli.TRANSFER_CONFIGS == tuple(sorted(transfer.CONFIGS))
@@ -86,11 +85,7 @@ def test_parser_names_match_the_registries():
     assert cli.CLASSIFIER_CONFIGS == tuple(sorted(classifier.CONFIGS))
     assert cli.DATASET_NAMES == datasets.DATASETS
     assert cli.PROFILE_NAMES == tuple(sorted(PROFILES))
-    assert cli.MODES == MODES and cli.VARIANTS == VARIANTS and cli.TRAJECTORY_DIALS == transfer.TRAJECTORY_DIALS
-    assert cli.CONTACT_DIALS == transfer.CONTACT_DIALS
-    from jaxcontact.core.rules import STYLE_DIALS
-
-    assert cli.STYLE_DIALS == STYLE_DIALS
+    assert cli.VARIANTS == VARIANTS
     import inspect
 
     from jaxcontact import control

@@ -392,17 +392,17 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     capsys.readouterr()
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--drift-gain",
                  "0.1", "--card", str(out / "card.json"), "-o", str(out / "g2.msgpack")]) == 2
-    assert "evaluated at drift gain 0.05" in capsys.readouterr().err and not (out / "g2.msgpack").exists()
+    assert "measured with drift_gain 0.05; the file would carry 0.1 (--drift-gain)" in capsys.readouterr().err and not (out / "g2.msgpack").exists()
     assert main(["export", "style-classifier", "--checkpoint", str(w), "--drift-gain", "0.1", "-o", str(out / "c.msgpack")]) == 2
     # and the trajectory dial its card's numbers were measured with (the paper's "code" unless the card says)
     (out / "card.json").write_text(json.dumps({"held_out": {"trajectory_dial": "path"}}))
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"),
                  "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 2
-    assert "measured with the 'path' trajectory dial, the file would carry 'code'" in capsys.readouterr().err
+    assert "measured with trajectory_dial path; the file would carry code (--trajectory-dial)" in capsys.readouterr().err
     (out / "card.json").write_text(json.dumps({"held_out": {"trajectory_dial": "path", "contact_dial": "gait"}}))
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
                  "path", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 2
-    assert "measured with the 'gait' contact dial, the file would carry 'code'" in capsys.readouterr().err
+    assert "measured with contact_dial gait; the file would carry code (--contact-dial)" in capsys.readouterr().err
     assert main(["export", "transfer", "--checkpoint", str(w), "--manifold", str(out / "m.msgpack"), "--trajectory-dial",
                  "path", "--contact-dial", "gait", "--card", str(out / "card.json"), "-o", str(out / "g3.msgpack")]) == 0
     g3 = load_transfer(out / "g3.msgpack")

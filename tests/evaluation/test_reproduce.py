@@ -88,7 +88,15 @@ def test_our_rows_come_from_the_result_files_and_a_missing_run_says_so(tmp_path)
     exp = {"0.5": cell, "1.0": dict(cell, sa=0.875, xz_cm=float("nan"))}
     _write(tmp_path, f"{reproduce.BUNDLED_TRANSFER}/eval_test_k0.json",
            {"drift_gain": 0.0, "style": exp, "contact": exp, "trajectory": exp, "zswap": cell})
+    cap = {"xz_cm": 1.5, "angle_rad": 0.02, "contact_precision": 0.625, "contact_recall": 0.75, "foot_skating": 0.3}
+    _write(tmp_path, reproduce.CAPABILITY_PAPER_RULES,
+           {"rows": {"hip scaling 0.5": cap, "data": {"foot_skating": 0.2}}, "rules": {"drift_gain": 0.0}})
     tables = {t.id: t for t in reproduce.build_tables(tmp_path)}
+    ours5 = [r for r in tables["main-5"].rows if r.kind != "paper"]
+    assert [(r.kind, r.label) for r in ours5] == [("ours, paper's rules", "hip scaling 0.5 (raw test walks)"),
+                                                   ("ours, bundled", "hip scaling, hip replacing, projection")]
+    assert ours5[0].values == {**{c: None for c in ours5[0].values}, **cap} and ours5[0].data_fv == 0.2
+    assert ours5[0].departures == "the bundled manifold" and ours5[1].missing.startswith("no run")
     fd = {r.kind: r for r in tables["supp-1"].rows if r.kind != "paper"}
     assert fd["ours, bundled"].values == {"precision": 0.5, "recall": 0.25, "scaled_precision": 0.125,
                                           "scaled_recall": 0.0625}
@@ -141,3 +149,30 @@ def test_reproduce_refuses_what_it_cannot_do(tmp_path, capsys):
     assert main(["reproduce", "--from-results", "-o", str(tmp_path / "no" / "t")]) == 2
     assert main(["reproduce", "--from-results", "--results", str(tmp_path / "none"), "-o", str(tmp_path / "t")]) == 2
     assert "no results folder" in capsys.readouterr().err
+    for bad, why in ((["--train", "--from-results"], "it takes neither --from-results nor --data"),
+                     (["--train", "--data", str(tmp_path)], "it takes neither"),
+                     (["--config", "paper"], "--config applies to --train")):
+        assert main(["reproduce", *bad, "-o", str(tmp_path / "t")]) == 2
+        assert why in capsys.readouterr().err and not (tmp_path / "t").exists()
+
+
+def test_the_retraining_writes_only_into_its_own_folder(tmp_path):
+    """``reproduce --train`` runs the retraining recipe with ``--out``: every workdir, result file and model
+    its commands name lies in that folder, the generator is trained through the re-trained manifold and f_δ, and
+    the paper-size recipe trains the ``paper`` configurations."""
+    import subprocess
+    import sys
+
+    script = reproduce.train_script()
+    for config in ("cpu", "paper"):
+        out = subprocess.run([sys.executable, str(script), "--dry-run", "--out", str(tmp_path), "--config", config],
+                             capture_output=True, text=True, cwd=ROOT, check=True).stdout.splitlines()
+        paths = [a for line in out for a in line.split() if a.startswith("/") and "python" not in a]
+        written = [p for p in paths if "/mocap/" not in p]
+        assert written and all(p.startswith(str(tmp_path)) for p in written), written
+        models = str(tmp_path / "models")
+        train = [line for line in out if " train-transfer " in line]
+        assert train and all(f"--manifold {models}/manifold_bandai.msgpack --contact-net {models}/fdelta_bandai.msgpack"
+                             in line for line in train)
+        assert sum(f"--config {config} " in line for line in out) == (2 if config == "paper" else 1)
+        assert any(line.endswith(f"--models {models}") for line in out)
