@@ -10,9 +10,10 @@ result files to ``DIR/results`` and the exported models to ``DIR/models`` (the g
 manifold and f_δ of ``DIR/models``), and the test suite's subset numbers are not re-recorded. ``--config paper``
 trains the paper-size networks instead (``paper`` configurations of the manifold and the generator, 100,000
 steps each, one generator run from a random start, evaluated and exported at its manifold's chosen gain and
-the paper's code dials; f_δ and the classifier are
-the same at either size): days on this project's 2-core CPU, hours on one GPU; only ``--out`` takes it, as the
-package ships the ``cpu`` models.
+the paper's code dials; f_δ and the classifier are the same at either size): days on this project's 2-core
+CPU, hours on one GPU by estimate; only ``--out`` takes it, as the package ships the ``cpu`` models.
+``--config tiny`` (``--out`` only) runs the same commands with the ``tiny`` configurations and a few steps
+each: minutes, models of no use, to check that the recipe runs end to end.
 
 Stages, each a list of the committed commands the bundled models were made with (the model cards in
 ``jaxcontact/data/models/*.json`` name them):
@@ -52,7 +53,7 @@ from common import ROOT, bandai_folders
 from jaxcontact.io.storage import atomic_write
 
 STAGES = ("fdelta", "manifold", "classifier", "transfer")
-CONFIGS = ("cpu", "paper")
+CONFIGS = ("cpu", "paper", "tiny")
 # the bundled generator: the residual hip head from a random start, then six style stages (L_style 100 four
 # times, then 300 twice), reconstructed at drift gain 0.1: three departures (experiments/results/transfer/README.md)
 BASE_TRANSFER = "cpu-residual-scratch4"
@@ -122,24 +123,30 @@ def stage_commands(stage: str, where: Where):
     """The commands of a stage (callables stand for values read from an earlier command's output), and the
     model files it writes into ``where.models``."""
     jc, W, R, M = ["jaxcontact"], where.runs, where.results, where.models
-    paper = where.config == "paper"
+    paper, tiny = where.config == "paper", where.config == "tiny"
     if stage == "fdelta":
-        return [[PY, "experiments/fdelta.py", "--steps", "20000", _resume(W / "fdelta" / "paper-bandai")],
+        return [[PY, "experiments/fdelta.py", "--steps", "20" if tiny else "20000", _resume(W / "fdelta" / "paper-bandai")],
                 jc + ["export", "fdelta", "--checkpoint", str(W / "fdelta" / "paper-bandai"), "--card",
                       str(R / "fdelta" / "paper-bandai" / "card.json"), "-o", str(M / "fdelta_bandai.msgpack")]
                 ], ["fdelta_bandai.msgpack", "fdelta_bandai.json"]
     if stage == "manifold":
-        run, steps = ("sequence-paper", "100000") if paper else ("sequence-cpu", "12000")
+        run, steps = {"paper": ("sequence-paper", "100000"), "cpu": ("sequence-cpu", "12000"),
+                      "tiny": ("sequence-tiny", "20")}[where.config]
+        samples = ["--samples", "2"] if tiny else []
+        val = ["--validation-fraction", "0.1"] if tiny else []  # the tiny configuration holds out none itself
         return [[PY, "experiments/manifold.py", "--variant", "sequence", "--config", where.config, "--steps", steps,
-                 "--run", run, "--keep-checkpoints", "25", _resume(W / "manifold" / run)],
+                 "--run", run, "--keep-checkpoints", "25", *samples, *val, _resume(W / "manifold" / run)],
                 [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", run, "--gains", "0",
-                 "0.05", "0.1", "0.2", "0.3"],
+                 "0.05", "0.1", "0.2", "0.3", *samples],
+                # the card carries the held-out numbers at the chosen gain, as the export requires
+                [PY, "experiments/manifold_select.py", "--variant", "sequence", "--run", run, "--card"],
                 jc + ["export", "manifold", "--checkpoint", str(W / "manifold" / run), "--card",
                       str(R / "manifold" / run / "card.json"), "--drift-gain", _chosen_gain(where, run), "-o",
                       str(M / "manifold_bandai.msgpack")]
                 ], ["manifold_bandai.msgpack", "manifold_bandai.json"]
     if stage == "classifier":
-        return [jc + ["train-style-classifier", *_data_args(), "--workdir", str(W / "classifier" / "default"),
+        small = ["--config", "tiny", "--steps", "20"] if tiny else []
+        return [jc + ["train-style-classifier", *_data_args(), *small, "--workdir", str(W / "classifier" / "default"),
                       _resume(W / "classifier" / "default")],
                 [PY, "experiments/transfer.py", "classifier", "--run", "default"]], []
     if stage == "transfer":
@@ -148,12 +155,12 @@ def stage_commands(stage: str, where: Where):
         out = [] if where.in_package else ["--models", str(M)]
         files = ["transfer_bandai.msgpack", "transfer_bandai.json", "style_classifier_bandai.msgpack",
                  "style_classifier_bandai.json"]
-        if paper:  # the paper's recipe: one run from a random start, at the manifold's gain and the code dials
-            work = W / "transfer" / "paper"
-            return [jc + ["train-transfer", *_data_args(), *frozen, "--config", "paper", "--workdir", str(work),
+        if paper or tiny:  # the paper's recipe: one run from a random start, at the manifold's gain and the code dials
+            work = W / "transfer" / where.config
+            return [jc + ["train-transfer", *_data_args(), *frozen, "--config", where.config, "--workdir", str(work),
                           _resume(work)],
-                    [PY, "experiments/transfer.py", "eval", "--run", "paper"],
-                    [PY, "experiments/transfer.py", "bundle", "--run", "paper", "--classifier", "default", *out]], files
+                    [PY, "experiments/transfer.py", "eval", "--run", where.config],
+                    [PY, "experiments/transfer.py", "bundle", "--run", where.config, "--classifier", "default", *out]], files
         base = W / "transfer" / BASE_TRANSFER
         cmds = [jc + ["train-transfer", *_data_args(), *frozen, "--config", "cpu-residual", "--steps", "3000",
                       "--workdir", str(base), _resume(base)]]
@@ -196,10 +203,11 @@ def main():
     ap.add_argument("--out", type=Path, metavar="DIR", help="train into DIR/runs, DIR/results and DIR/models, the "
                     "package untouched (default: runs/, experiments/results/ and the package's models)")
     ap.add_argument("--config", choices=CONFIGS, default="cpu", help="cpu: the bundled models' recipe (default); "
-                    "paper: the paper-size networks (with --out only)")
+                    "paper: the paper-size networks; tiny: the same commands at a few steps, to check the recipe "
+                    "(both with --out only)")
     args = ap.parse_args()
-    if args.config == "paper" and args.out is None:
-        ap.error("--config paper trains into --out DIR only (the package ships the cpu models)")
+    if args.config != "cpu" and args.out is None:
+        ap.error(f"--config {args.config} trains into --out DIR only (the package ships the cpu models)")
     where = Where.of(args.out, args.config)
     if not args.dry_run:
         for d in (where.runs, where.results, where.models):

@@ -9,8 +9,9 @@ from common import bandai_folders, workdir_or_bundled
 from jaxcontact import datasets as D
 
 
-def dataset():
-    return D.build_dataset(bandai_folders(), D.DatasetConfig())
+def dataset(window: int = 64):
+    """The Bandai-Namco windows at ``window`` frames (the generator's manifold's; the bundled one's is 64)."""
+    return D.build_dataset(bandai_folders(), D.DatasetConfig(window=window))
 
 
 def load_models(run, classifier="default", manifold=None, drift_gain=None, args=None):

@@ -12,8 +12,8 @@ from transfer_common import dataset, load_models, pairs_suffix, variant
 def cmd_eval(args):
     from jaxcontact.evaluation.transfer import evaluate_transfer
 
-    ds = dataset()
     model, clf = load_models(args.run, manifold=args.manifold, drift_gain=args.drift_gain, args=args)
+    ds = dataset(model.window)
     flags, suffix = variant(args)
     t0 = time.time()
     res = evaluate_transfer(model, clf, ds, split=args.split, pairs=args.pairs, seed=args.seed, project=args.project,

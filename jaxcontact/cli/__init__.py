@@ -413,9 +413,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "command continues a stopped run), then re-run the evaluations with them. Needs a source "
                         "checkout (experiments/train_defaults.py) and the shared Bandai-Namco folders; cpu: hours on a "
                         "2-core CPU, the generator's seven runs alone 118 min)")
-    s.add_argument("--config", choices=("cpu", "paper"), default="cpu",
-                   help="with --train: the bundled models' recipe (cpu, default) or the paper-size networks (paper: "
-                        "100,000 steps each for the manifold and the generator; days on a CPU, hours on one GPU)")
+    s.add_argument("--config", choices=("cpu", "paper", "tiny"), default="cpu",
+                   help="with --train: the bundled models' recipe (cpu, default), the paper-size networks (paper: "
+                        "100,000 steps each for the manifold and the generator; days on a CPU, hours on one GPU by "
+                        "estimate) or the same commands at a few steps each (tiny: minutes, to check the recipe runs)")
     s.add_argument("--pairs", type=int, default=256, help="test pairs for the generator's evaluations (default 256, "
                                                          "as the committed numbers)")
     s.add_argument("--samples", type=int, default=20, help="prior samples per held-out hip for the manifold's (default 20)")

@@ -53,7 +53,7 @@ def cmd_reproduce(args) -> int:
         out.mkdir(exist_ok=True)
         rerun = out / "results"
         t0 = time.perf_counter()
-        models = None
+        models = None if args.train else reproduce.load_models()
         if args.train:  # the recipe's own commands, each showing its progress; resumes where a stopped run left off
             train = out / "train"
             print(f"re-training the four models ({args.config} recipe) into {train}", file=sys.stderr, flush=True)
@@ -66,7 +66,8 @@ def cmd_reproduce(args) -> int:
                      args.config == "paper" else "."))
         prog = StageProgress(unit="evaluation")
         try:
-            ds = datasets.build_dataset(folders, datasets.DatasetConfig(), progress=prog)
+            # the windows of the manifold the models run through (the bundled one's: 64 frames)
+            ds = datasets.build_dataset(folders, datasets.DatasetConfig(window=models["manifold"].window), progress=prog)
             seconds = reproduce.rerun_evaluations(rerun, ds, only=tuple(args.only), pairs=args.pairs,
                                                   samples=args.samples, models=models, progress=prog)
         finally:
