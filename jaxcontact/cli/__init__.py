@@ -26,9 +26,10 @@ def check_output(path, flag: str = "-o") -> None:
         raise UsageError(f"{flag} {p}: the folder {p.parent} does not exist (output folders are not created)")
 
 
-# names of registries that live in heavier modules, repeated here so the parser stays light; tests check
-# that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the profiles, the modes,
-# the contact edit's defaults, the foot lock's and the generator's dials
+# names of registries that live in heavier modules (Flax, Optax), repeated here so the parser stays light; tests
+# check that they equal jaxcontact.manifold.CONFIGS, jaxcontact.transfer.CONFIGS, jaxcontact.datasets.DATASETS, the
+# profiles, the variants, the contact edit's defaults and the foot lock's (the inference rules' flags, modes and dials
+# come from jaxcontact.core.rules itself, which is light)
 MANIFOLD_CONFIGS = ("cpu", "paper", "tiny")
 TRANSFER_CONFIGS = ("cpu", "cpu-residual", "paper", "tiny")
 CLASSIFIER_CONFIGS = ("default", "tiny")
@@ -40,7 +41,6 @@ EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3
 EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
-
 
 
 def add_rule_flags(s, names, *, paper: str | None = "", prefix: str = "") -> None:

@@ -234,7 +234,6 @@ def print_edit(report: dict) -> None:
 def cmd_export(args) -> int:
     """A training workdir's checkpoint as a bundled ``.msgpack`` + ``.json`` with its model card."""
     from .. import fdelta, manifold
-
     from ..core.rules import EXPORT_RULES, InferenceRules
     from . import rules_by_model
 

@@ -30,7 +30,8 @@ from .checks import shown
 from .xp import asarray as _asarray
 from .xp import is_jax
 
-__all__ = ["InferenceRules", "PAPER_RULES", "RUN_RULES", "EXPORT_RULES", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS", "RECONSTRUCTION_MODES"]
+__all__ = ["InferenceRules", "PAPER_RULES", "RUN_RULES", "EXPORT_RULES", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS",
+           "RECONSTRUCTION_MODES"]
 
 TRAJECTORY_DIALS = ("code", "path", "anchored")
 CONTACT_DIALS = ("code", "gait", "timing")
