@@ -27,12 +27,13 @@ def cmd_bundle(args):
     _, suffix = variant(args)
     ev = json_load(run_dir("transfer", args.run) / f"eval_test{suffix}.json")
     run_cfg = json_load(RUNS / "transfer" / args.run / "config.json")
-    through = ("the bundled manifold" if args.manifold is None else
+    where = "bundled" if models == package else "re-trained"  # the frozen models: the package's or those beside OUT
+    through = (f"the {where} manifold" if args.manifold is None else
                f"the manifold {Path(args.manifold).name} (its card says how it was made)")
     clf_res = json_load(run_dir("transfer", f"classifier-{args.classifier}") / "result.json")
     cards = {
         "transfer": {"trained_on": "Bandai-Namco dataset 2 training split (the manifold's training takes, its "
-                                   f"validation takes left out), with {through} and the bundled f_δ frozen",
+                                   f"validation takes left out), with {through} and the {where} f_δ frozen",
                      "licence": LICENCE, "config": run_cfg["config"],  # the loss weights come with the model's info
                      "command": _train_commands(args.run),
                      "held_out": {k: ev[k] for k in HELD_OUT_KEYS if k in ev},
