@@ -38,6 +38,8 @@ def main():
     ap.add_argument("--edit", choices=tuple(EDITS), default="add-steps-1")
     ap.add_argument("--feet-steps", type=int)
     ap.add_argument("--feet-lam", type=float, help="the path's weight in the feet objective (default: Eq. 6's λ)")
+    ap.add_argument("--feet-stance", choices=("log", "squared"), help="the feet objective's stance term (default: the "
+                    "library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     args = ap.parse_args()
@@ -49,6 +51,7 @@ def main():
         t = time.perf_counter()
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
+                                  feet_stance=args.feet_stance,
                                   source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
@@ -75,13 +78,15 @@ def main():
     totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
     name = (f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
-            + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else "") + ("-feet-stop" if args.feet_stop else ""))
+            + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else "")
+            + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "") + ("-feet-stop" if args.feet_stop else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
                    + (f" --clips {args.clips}" if args.clips else "") + f" --edit {args.edit}"
                    + (f" --feet-steps {args.feet_steps}" if args.feet_steps is not None else "")
                    + (f" --feet-lam {args.feet_lam:g}" if args.feet_lam is not None else "")
+                   + (f" --feet-stance {args.feet_stance}" if args.feet_stance else "")
                    + (" --feet-stop" if args.feet_stop else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",

@@ -3,8 +3,9 @@ the removed swing, and three changes that do not realise it.
 
     python experiments/remove_step_study.py     # the 8 validation walks of experiments/edit_events.py
 
-For each walk, ``jaxcontact.edit_motion`` with one step removed and the feet objective (the library's
-defaults, as ``edit_events.py --split val --clips 8 --edit remove-steps-1 --feet-stop``). Where the edit is not
+For each walk, ``jaxcontact.edit_motion`` with one step removed and the feet objective with its squared stance
+term (the library's defaults before 2026-12-24, as ``edit_events.py --split val --clips 8 --edit remove-steps-1
+--feet-stop --feet-stance squared``; the default since, ``"log"``, realises all 8: ``val-remove-steps-1-feet-stance-log-feet-stop``). Where the edit is not
 realised: the written foot of the removed swing, frame by frame over it (ankle and toe height above the floor,
 their squared displacement to the next frame against the contact rule's ε_v, and the root's ground speed
 against the input's), and the same edit with (a) the walk stopped entirely across the pause (``keep=0`` in
@@ -37,7 +38,7 @@ PAUSE, WEIGHT = control.paused_hip, ft.edit_weight
 def edit(motion, pause=PAUSE, weight=WEIGHT):
     control.paused_hip, ft.edit_weight = pause, weight
     try:
-        return edit_motion(motion, REMOVE, objective="feet", baselines=False)
+        return edit_motion(motion, REMOVE, objective="feet", feet_stance="squared", baselines=False)
     finally:
         control.paused_hip, ft.edit_weight = PAUSE, WEIGHT
 

@@ -230,6 +230,7 @@ def _check_weights(weights) -> DialWeights:
 
 
 REALISE_FEET_STEPS = 200  # the whole feet solve of realise_contacts, as its numbers were measured
+REALISE_FEET_STANCE = "squared"  # ... and its stance term
 # (experiments/results/control/contact-dial-*; the edits' own default, FEET_STEPS, is 400 since)
 
 
@@ -347,7 +348,7 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
-                                feet_steps=REALISE_FEET_STEPS, progress=progress)
+                                feet_steps=REALISE_FEET_STEPS, feet_stance=REALISE_FEET_STANCE, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
     return (out, summary) if report else out
@@ -573,6 +574,7 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
+                feet_stance: str | None = None,
                 tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -599,6 +601,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             removes a step and the walk pauses: :func:`jaxcontact.control.pause_frames`).
         feet_lam: the path's weight λ in the feet objective (default
             :data:`~jaxcontact.control.feet.FEET_PATH_WEIGHT`, chosen on validation walks; Eq. 6's is ``lam``).
+        feet_stance: the feet objective's stance term (default
+            :data:`~jaxcontact.control.feet.FEET_STANCE_LOSS`; :data:`~jaxcontact.control.feet.FEET_STANCE_LOSSES`).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -637,6 +641,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         check_count("feet_steps", feet_steps, 0)
     if feet_lam is not None:
         check_number("feet_lam", feet_lam)
+    if feet_stance is not None:
+        from .control.feet import FEET_STANCE_LOSSES
+
+        if feet_stance not in FEET_STANCE_LOSSES:
+            raise ValueError(f"feet_stance must be one of {FEET_STANCE_LOSSES}, got {feet_stance!r}")
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -663,6 +672,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     if feet_lam is None:
         from .control.feet import FEET_PATH_WEIGHT as feet_lam
+    if feet_stance is None:
+        from .control.feet import FEET_STANCE_LOSS as feet_stance
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
@@ -706,7 +717,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
             state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_start, state, feet_lam, sigma,
-                                             weight=weight, steps=n, smoothing=smoothing, rules=rules)
+                                             weight=weight, steps=n, smoothing=smoothing, rules=rules, stance=feet_stance)
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
                 stop = realised_now()
         say("feet solve", feet_steps, feet_steps)

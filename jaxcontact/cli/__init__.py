@@ -39,6 +39,7 @@ VARIANTS = ("sequence", "frame", "nohip")
 # the Eq. 6 solve's defaults (jaxcontact.control.edit_hip's), chosen on validation walks
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
+EDIT_FEET_STANCES = ("log", "squared")  # jaxcontact.control.feet.FEET_STANCE_LOSSES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -353,6 +354,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(a departure)")
     s.add_argument("--feet-steps", type=int, metavar="N", help="Adam steps of --objective feet (default: the library's)")
     s.add_argument("--feet-lam", type=float, metavar="L", help="the path's weight in --objective feet (default: the library's)")
+    s.add_argument("--feet-stance", choices=EDIT_FEET_STANCES, help="the stance frames' term of --objective feet: log, "
+                   "-log of the soft label (default); squared, (1 - label)^2, as before 2026-12-24 (saturates where the "
+                   "foot slides fast)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the written animation realises every requested event with its feet "
                         "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")

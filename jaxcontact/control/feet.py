@@ -11,11 +11,13 @@ the foot lifts, the decoded foot stays down). This module puts the written anima
 and solves, over the same smooth hip changes as :func:`jaxcontact.control.edit_hip` (impulses every few
 frames through a Gaussian, in units of the hip's std) *and* a change Δz of each window's latent,
 
-    min  Σ miss(ĥ, z + Δz)² + λ ‖proj(ĥ) − proj(h)‖² + σ ‖δ‖² + ρ ‖Δz‖²,
+    min  Σ miss(ĥ, z + Δz) + λ ‖proj(ĥ) − proj(h)‖² + σ ‖δ‖² + ρ ‖Δz‖²,
 
-``miss`` being 1 − c̃ on the pattern's stance frames and, on its swing frames, the soft "ankle or toe low"
-(a swing must lift the foot: Eq. 2 also reads a foot sliding fast along the floor as off it, and an earlier
-form of this objective, ‖c̃ − c_t‖², realised added steps that way, with the feet skating 1.9× the input's),
+``miss`` being −log c̃ on the pattern's stance frames (a cross-entropy, whose gradient stays where the foot
+moves far faster than the rule's threshold; (1 − c̃)² before 2026-12-24, ``stance="squared"``, saturated there)
+and, on its swing frames, the squared soft "ankle or toe low" (a swing must lift the foot: Eq. 2 also reads a
+foot sliding fast along the floor as off it, and an earlier form of this objective, ‖c̃ − c_t‖², realised
+added steps that way, with the feet skating 1.9× the input's),
 
 on the frames near the requested events only (:func:`edit_weight`), from a start ĥ₀ (the Eq. 6
 solution), with Adam for a fixed number of steps. The hip alone does not
@@ -44,7 +46,8 @@ from ..representation.contacts import EPS_H, EPS_V
 from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, soft_min
 from .edit import change_basis, decode_latents, knots, window_latents
 
-__all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT", "FeetState",
+__all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FeetState", "stance_miss",
            "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
            "feet_result"]
 
@@ -91,11 +94,23 @@ FEET_LATENT_WEIGHT = 1e-3  # ρ: the weight of ‖Δz‖² (Δz per window, in t
 # steps, among 1e-3, 1e-2, 0.1 (experiments/results/control/edit-events/val-*-feet-lam-*/): at 0.1 the legs switched
 # on 6 walks (4 at 1e-3), two steps were added on 6 (6), and the largest path error fell 15.6 → 10.5 cm and 12.8 → 7.3 cm
 FEET_PATH_WEIGHT = 0.1
+# the stance frames' term: "log", −log c̃ (a cross-entropy; its gradient stays where the foot moves far faster than
+# ε_v), or "squared", (1 − c̃)² (before 2026-12-24), whose logistic saturates there: a removed step's foot sliding
+# 8–10 cm a frame along the floor gave it no gradient (experiments/results/control/remove-step-study/)
+FEET_STANCE_LOSSES = ("log", "squared")
+FEET_STANCE_LOSS = "log"
 
 
-def _feet_loss(params, args):
-    """Σ miss² + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg:
-    1 − c̃ where the pattern says stance, the soft "ankle or toe low" where it says swing."""
+def stance_miss(c, stance: str = FEET_STANCE_LOSS):
+    """The feet objective's term on a stance frame of soft contact label ``c`` ∈ (0, 1]: ``-log c`` (``"log"``) or
+    ``(1 − c)²`` (``"squared"``)."""
+    return -jnp.log(jnp.clip(c, 1e-6, 1.0)) if stance == "log" else (1.0 - c) ** 2
+
+
+def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS):
+    """Σ miss + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
+    the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing the
+    squared soft "ankle or toe low"."""
     delta, dz = params
     manifold, mus, h, h0, target, weight, lam, sigma, rho, basis, std, feet, rules = args
     h_hat = h0 + (basis @ delta) * std
@@ -103,10 +118,10 @@ def _feet_loss(params, args):
     slow, low = soft_foot_tests(pos, feet)
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
-    miss = jnp.where(target > 0.5, 1.0 - _legs_or(slow * low), _legs_or(low))
+    miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), _legs_or(low) ** 2)
     p_hat, _ = integrate_hip(h_hat)
     p, _ = integrate_hip(h)
-    return (jnp.sum(weight * miss**2) + lam * jnp.sum((p_hat[:, [0, 2]] - p[:, [0, 2]]) ** 2)
+    return (jnp.sum(weight * miss) + lam * jnp.sum((p_hat[:, [0, 2]] - p[:, [0, 2]]) ** 2)
             + sigma * jnp.sum(delta**2) + rho * jnp.sum(dz**2))
 
 
@@ -130,15 +145,18 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
     return mus, FeetState(delta, dz, optax.adam(learning_rate).init((delta, dz)), jnp.zeros((), jnp.int32))
 
 
-@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate"))
+@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
                sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, *, steps: int = 20, smoothing: float = 3.0,
-               rules=None, learning_rate: float = FEET_LEARNING_RATE):
+               rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
     the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
-    changes) is non-zero, the path kept near ``hip``'s. Returns ``(state, loss)``; compiled once per clip length
-    and step count (the weights are arguments)."""
+    changes) is non-zero, the path kept near ``hip``'s; ``stance`` the stance frames' term
+    (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``; compiled once per clip length and step count (the
+    weights are arguments)."""
+    if stance not in FEET_STANCE_LOSSES:
+        raise ValueError(f"stance must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
     h = jnp.asarray(hip)
     basis = jnp.asarray(change_basis(h.shape[0], smoothing))
     target = jnp.asarray(target, h.dtype)
@@ -149,12 +167,12 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
 
     def body(_, carry):
         params, opt_state = carry
-        g = jax.grad(_feet_loss)(params, args)
+        g = jax.grad(_feet_loss)(params, args, stance)
         upd, opt_state = opt.update(g, opt_state, params)
         return optax.apply_updates(params, upd), opt_state
 
     (delta, dz), opt_state = jax.lax.fori_loop(0, steps, body, ((state.delta, state.dz), state.opt_state))
-    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args)
+    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args, stance)
 
 
 def edit_weight(frames: int, event_frames, radius: int = 15) -> np.ndarray:

@@ -9,7 +9,8 @@ from helpers import CLIPS
 
 import jaxcontact as jc
 from jaxcontact.control import decode_along
-from jaxcontact.control.feet import decode_latents, edit_weight, feet_init, feet_steps, soft_foot_contacts, window_latents
+from jaxcontact.control.feet import (decode_latents, edit_weight, feet_init, feet_steps, soft_foot_contacts, stance_miss,
+                                     window_latents)
 from jaxcontact.representation.contacts import foot_contacts
 
 
@@ -87,3 +88,23 @@ def test_edit_weight_covers_the_frames_near_the_requested_events():
     np.testing.assert_array_equal(w[:, 0], w[:, 1])
     np.testing.assert_array_equal(np.flatnonzero(w[:, 0]), np.arange(7, 16))
     assert edit_weight(10, [], radius=3).sum() == 0 and edit_weight(10, [0, 9], radius=3).sum() == 16
+
+
+def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
+    """A stance frame whose soft label is a logistic σ(x) of its margin x: far below the threshold (x = −12, a
+    foot sliding about 8 cm a frame) −log σ(x) still has slope −(1 − σ(x)) ≈ −1 in x (hand-worked), where the
+    squared form (1 − σ)² has −2σ(1 − σ)² ≈ −1.2e-5; both vanish as the foot comes to rest (x = 12)."""
+    for x in (-12.0, 12.0):
+        s = 1.0 / (1.0 + np.exp(-x))  # σ(x) in float64
+        want_log, want_sq = -(1.0 - s), -2.0 * s * (1.0 - s) ** 2  # d/dx of −log σ and of (1 − σ)²
+        g_log = float(jax.grad(lambda v: stance_miss(jax.nn.sigmoid(v), "log"))(x))
+        g_sq = float(jax.grad(lambda v: stance_miss(jax.nn.sigmoid(v), "squared"))(x))
+        # float32: σ(12) rounds, so near rest the slopes are compared to 1e-7 and 1e-9
+        assert g_log == pytest.approx(want_log, rel=1e-4, abs=1e-7), (x, g_log, want_log)
+        assert g_sq == pytest.approx(want_sq, rel=1e-3, abs=1e-9), (x, g_sq, want_sq)
+    assert abs(float(jax.grad(lambda v: stance_miss(jax.nn.sigmoid(v), "log"))(-12.0))) > 1e4 * abs(
+        float(jax.grad(lambda v: stance_miss(jax.nn.sigmoid(v), "squared"))(-12.0)))
+    from jaxcontact.pipeline import edit_motion
+
+    with pytest.raises(ValueError, match="feet_stance must be one of"):  # refused before any work
+        edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_stance="cubic")
