@@ -103,7 +103,8 @@ FEET_STANCE_LOSS = "log"
 
 def stance_miss(c, stance: str = FEET_STANCE_LOSS):
     """The feet objective's term on a stance frame of soft contact label ``c`` ∈ (0, 1]: ``-log c`` (``"log"``) or
-    ``(1 − c)²`` (``"squared"``)."""
+    ``(1 − c)²`` (``"squared"``). The log's argument is clipped at 1e-6, below which it has no slope (a foot both
+    well above the floor and moving fast on a stance frame); the validation and test figures are of this form."""
     return -jnp.log(jnp.clip(c, 1e-6, 1.0)) if stance == "log" else (1.0 - c) ** 2
 
 
