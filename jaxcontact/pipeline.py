@@ -642,10 +642,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     if feet_lam is not None:
         check_number("feet_lam", feet_lam)
     if feet_stance is not None:
-        from .control.feet import FEET_STANCE_LOSSES
+        from .control.feet import check_stance
 
-        if feet_stance not in FEET_STANCE_LOSSES:
-            raise ValueError(f"feet_stance must be one of {FEET_STANCE_LOSSES}, got {feet_stance!r}")
+        check_stance(feet_stance, "feet_stance")  # before any work
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)

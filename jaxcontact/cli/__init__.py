@@ -94,7 +94,7 @@ def _lazy(module: str, name: str):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command (handlers are imported when their command runs)."""
-    from ..core.rules import EXPORT_RULES, RECONSTRUCTION_MODES, RUN_RULES
+    from ..core.rules import EXPORT_RULES, RECONSTRUCTION_MODES, RUN_RULES, InferenceRules
     from ..evaluation.reproduce import RERUN
 
     p = argparse.ArgumentParser(prog="jaxcontact", description="Decoupled contact for motion style transfer, in JAX.")
@@ -206,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluate every clip (default) or one part of the builder's split")
     s.add_argument("--seed", type=int, default=0, help="seed of the random hip scaling")
     s.add_argument("--json", action="store_true",
-                   help=f"keys: precision, recall, scaled_precision, scaled_recall, clips, events, {rule_keys(*RUN_RULES['manifold'])}")
+                   help=f"keys: precision, recall, scaled_precision, scaled_recall, clips, events, {rule_keys(*InferenceRules().reconstruction())}")
     s.set_defaults(func=_lazy("models", "cmd_eval_contact"))
 
     s = sub.add_parser("train-manifold", help="train the CVAE motion manifold")

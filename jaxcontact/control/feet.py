@@ -47,7 +47,7 @@ from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, 
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FeetState", "stance_miss",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FeetState", "check_stance", "stance_miss",
            "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
            "feet_result"]
 
@@ -99,6 +99,14 @@ FEET_PATH_WEIGHT = 0.1
 # 8–10 cm a frame along the floor gave it no gradient (experiments/results/control/remove-step-study/)
 FEET_STANCE_LOSSES = ("log", "squared")
 FEET_STANCE_LOSS = "log"
+
+
+def check_stance(stance: str, name: str = "stance") -> str:
+    """``stance`` if it is one of :data:`FEET_STANCE_LOSSES`, else a ValueError naming them (and ``name``, the
+    caller's argument)."""
+    if stance not in FEET_STANCE_LOSSES:
+        raise ValueError(f"{name} must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
+    return stance
 
 
 def stance_miss(c, stance: str = FEET_STANCE_LOSS):
@@ -156,8 +164,7 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     changes) is non-zero, the path kept near ``hip``'s; ``stance`` the stance frames' term
     (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``; compiled once per clip length and step count (the
     weights are arguments)."""
-    if stance not in FEET_STANCE_LOSSES:
-        raise ValueError(f"stance must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
+    check_stance(stance)
     h = jnp.asarray(hip)
     basis = jnp.asarray(change_basis(h.shape[0], smoothing))
     target = jnp.asarray(target, h.dtype)
