@@ -19,7 +19,7 @@ import argparse
 import time
 
 import numpy as np
-from common import bandai_folders, record_run, run_dir, write_json
+from common import bandai_folders, generator, record_run, run_dir, write_json
 from visible_style import sources
 
 import jaxcontact as jc
@@ -38,15 +38,19 @@ BARS = {"reach_share": (0.75, 1.25), "effector_distance_cm": 12.0}
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="action-content")
+    ap.add_argument("--generator", help="a candidate generator (workdir or .msgpack) in place of the bundled one, run "
+                    "by the bundled one's rules (the rows keep their names)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     out_dir = run_dir("transfer", args.run)
-    tm = jc.load_transfer()
+    tm = generator(args.generator)
     m = tm.manifold
     enc = lambda motion: encode_motion(motion, m.profile)  # noqa: E731
     own = model_rules(tm)
     rules = {"bundled": own, "paper rules": jc.InferenceRules.paper(), "path dial": own.replace(trajectory_dial="path"),
-             "bundled, style gait": own.replace(style_dial="gait")}
+             "bundled, style gait": own.replace(style_dial="gait"),
+             "bundled, content detail": own.replace(content_detail=1.0),
+             "bundled, style gait, content detail": own.replace(style_dial="gait", content_detail=1.0)}
     ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
     val = m.info["validation"]
     ds = ds.with_validation(val["fraction"], val["seed"])
@@ -102,12 +106,14 @@ def main():
                       "effector_distance_max_cm_range": [min(r["variants"][name]["effector_distance_max_cm"] for r in rows),
                                                          max(r["variants"][name]["effector_distance_max_cm"] for r in rows)]}
                for name in rules}
-    res = {"command": f"python experiments/action_content.py --run {args.run}", "bars": BARS, "effectors": EFFECTORS,
+    command = f"python experiments/action_content.py --run {args.run}" + (
+        f" --generator {args.generator}" if args.generator else "")
+    res = {"command": command, "generator": args.generator or "bundled", "bars": BARS, "effectors": EFFECTORS,
            "summary": summary, "pairs": rows, "seconds": round(time.perf_counter() - t0, 1)}
     write_json(out_dir / "result.json", json_safe(res))
     record_run("transfer", args.run, status="study", recipe="non-walking dataset-1 actions with an elderly walk as the "
                "style: reach of the most-moving end-effector and the limbs' distance from the content's",
-               command=res["command"])
+               command=command)
     for name, s in summary.items():
         print(f"{name:<22} bars met on {s['meeting_both_bars']}/{s['pairs']}; reach share {s['reach_share_range'][0]:.2f}-"
               f"{s['reach_share_range'][1]:.2f}; worst end-effector distance {s['effector_distance_max_cm_range'][0]:.1f}-"

@@ -26,6 +26,16 @@ def bandai_folders():
     return data
 
 
+def generator(path=None):
+    """The bundled generator, or the one at ``path`` (a training workdir or an exported ``.msgpack``) run by the
+    bundled generator's rules, so that a candidate and the bundled model are compared on the same rules."""
+    import jaxcontact as jc
+    from jaxcontact.pipeline import model_rules
+
+    bundled = jc.load_transfer()
+    return bundled if path is None else jc.load_transfer(path).with_rules(model_rules(bundled))
+
+
 def clip_skating(clip) -> float:
     """Fv of a clip's feet (cm a frame) on the floor its encoding found (``jaxcontact.metrics.clip_foot_skating``)."""
     from jaxcontact.metrics import clip_foot_skating

@@ -36,7 +36,7 @@ import argparse
 import time
 
 import numpy as np
-from common import bandai_folders, clip_skating, record_run, run_dir, write_json
+from common import bandai_folders, clip_skating, generator, record_run, run_dir, write_json
 
 import jaxcontact as jc
 from jaxcontact import datasets as D
@@ -50,11 +50,14 @@ from jaxcontact.metrics import contact_precision_recall
 from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
 
-VARIANTS = ("bundled", "paper rules", "path dial", "bundled, style gait", "z-swap", "generator z, content hip",
-            "generator z, style hip", "projection of the style take")
+VARIANTS = ("bundled", "paper rules", "path dial", "bundled, style gait", "bundled, content detail",
+            "bundled, style gait, content detail", "z-swap", "generator z, content hip", "generator z, style hip",
+            "projection of the style take")
 # the bundled rules changed in one dial each (jaxcontact.core.rules): the trajectory dial the bundled file carried
 # until 2026-12-24 (the slow part of the hip from the generator's own), and the style weight moving the gait too
-DEPARTURES = {"path dial": {"trajectory_dial": "path"}, "bundled, style gait": {"style_dial": "gait"}}
+DEPARTURES = {"path dial": {"trajectory_dial": "path"}, "bundled, style gait": {"style_dial": "gait"},
+              "bundled, content detail": {"content_detail": 1.0},
+              "bundled, style gait, content detail": {"style_dial": "gait", "content_detail": 1.0}}
 
 
 def sources(split, manifold):
@@ -76,13 +79,15 @@ def main():
     ap.add_argument("--takes", type=int, help="the first N takes of each style (default all)")
     ap.add_argument("--run", help="result folder under experiments/results/transfer/")
     ap.add_argument("--no-strips", action="store_true")
+    ap.add_argument("--generator", help="a candidate generator (workdir or .msgpack) in place of the bundled one, run "
+                    "by the bundled one's rules (the rows keep their names)")
     ap.add_argument("--write-axes", action="store_true", help="also write the fitted directions into the package "
                     "(jaxcontact/data/style_axes.json)")
     args = ap.parse_args()
     run = args.run or f"visible-style-{args.split}"
     out_dir = run_dir("transfer", run)
     t0 = time.perf_counter()
-    tm, clf = jc.load_transfer(), clf_model.load()
+    tm, clf = generator(args.generator), clf_model.load()
     m = tm.manifold
     profile = m.profile
     enc = lambda motion, src=None: encode_motion(motion, profile, source=src)  # noqa: E731
@@ -201,7 +206,7 @@ def main():
                for v in VARIANTS}
     res = {"command": "python experiments/visible_style.py " + " ".join(
                f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if v not in (None, False)),
-           "split": args.split, "fit_takes": axes.counts,
+           "split": args.split, "generator": args.generator or "bundled", "fit_takes": axes.counts,
            "descriptor": "per joint: mean root-frame position, its standard deviation, mean speed relative to the root frame",
            "calibration": calib, "normal_vs_normal_posture_distance_cm": float(np.mean(nn_dist)) if nn_dist else None,
            "per_style": table, "overall": overall, "pairs": pairs, "seconds": round(time.perf_counter() - t0, 1)}

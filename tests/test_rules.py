@@ -124,13 +124,16 @@ def test_records_cards_and_the_command_lines_flags_read_the_rules_fields():
     for command, extra in (("transfer", ["--content", "a", "--style", "b", "-o", "o.bvh"]), ("project", ["a", "-o", "o"])):
         kind = "transfer" if command == "transfer" else "manifold"
         given = {"drift_gain": ["0.25"], "mode": ["position"], "trajectory_dial": ["path"], "contact_dial": ["gait"],
-                 "style_dial": ["gait"]}
+                 "style_dial": ["gait"], "content_detail": ["0.5"]}
         argv = [command, *extra] + [x for n in RUN_RULES[kind] for x in [InferenceRules.flags()[n], *given[n]]]
         args = p.parse_args(argv)
         got = rule_flags(args)
         assert set(got) == set(RUN_RULES[kind]) and InferenceRules(**got).departures()
         with pytest.raises(jc.cli.UsageError, match="^--drift-gain must be in \\[0, 1\\], got 1.5$"):
             rule_flags(p.parse_args([command, *extra, "--drift-gain", "1.5"]))
+        if kind == "transfer":
+            with pytest.raises(jc.cli.UsageError, match="^--content-detail must be in \\[0, 1\\], got -0.5$"):
+                rule_flags(p.parse_args([command, *extra, "--content-detail", "-0.5"]))
         with pytest.raises(jc.cli.UsageError, match="--paper-rules sets --drift-gain itself"):
             rule_flags(p.parse_args([command, *extra, "--drift-gain", "0", "--paper-rules"]))
     with pytest.raises(SystemExit):  # argparse refuses a dial the field does not have

@@ -242,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override one of the loss's weights (cyc, style, tj, ctt, alpha_tj, hip_rec, path_unit_cm; foot, latent, "
                         "latent_self: terms the paper does not have, 0 there; style.LABEL: L_style's weight on the pairs "
                         "whose style motion has LABEL, 1 in the paper); repeatable; the paper's are the default")
+    s.add_argument("--contents-from", metavar="PREFIX",
+                   help="content windows from the training clips whose take starts with PREFIX, or 'all' (every "
+                        "training clip, Bandai dataset 1's actions among them: a departure); default: the style "
+                        "clips' (dataset-2), as the paper")
     s.add_argument("--init-from", metavar="W",
                    help="start from this trained generator (workdir or .msgpack) with a fresh optimiser and schedule")
     s.add_argument("--resume", action="store_true")

@@ -26,6 +26,8 @@ def cmd_train_transfer(args) -> int:
     try:
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides),
                                   weights=_loss_weights(cfg.weights, args.loss_weight))
+        if args.contents_from is not None:
+            cfg = dataclasses.replace(cfg, contents_from=None if args.contents_from == "all" else args.contents_from)
     except ValueError as e:
         raise UsageError(f"train-transfer: {e}") from None
     if args.resume:  # before the data are read

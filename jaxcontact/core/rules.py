@@ -10,7 +10,9 @@ weights, and the paper makes each of them one way:
 * ``style_dial``: what the style weight moves besides the style codes (``"code"``, the paper's rule: the
   codes z_s alone);
 * ``slow_frames``: the moving average the ``"path"``, ``"gait"`` and ``"timing"`` dials split the hip with;
-* ``mode``: how features become joint rotations (``"velocity"``, the paper's: integrated velocities).
+* ``mode``: how features become joint rotations (``"velocity"``, the paper's: integrated velocities);
+* ``content_detail``: how much of what the manifold cannot represent of the content a style transfer adds
+  back to its output (0, the paper's rule: the output is D(z, H) alone).
 
 A bundled model file carries the rules its held-out numbers were measured with (its ``drift_gain`` and
 dial keys); :func:`jaxcontact.pipeline.model_rules` reads them from a loaded model, and
@@ -39,7 +41,8 @@ STYLE_DIALS = ("code", "gait")
 RECONSTRUCTION_MODES = ("rotation", "position", "velocity")
 PAPER_RULES = "drift gain 0, the code dials, velocity reconstruction"  # InferenceRules.paper() in words
 # the rules a command running each kind of model can set, and those an exported file of it is given
-RUN_RULES = {"manifold": ("mode", "drift_gain"), "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial")}
+RUN_RULES = {"manifold": ("mode", "drift_gain"),
+             "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial", "content_detail")}
 EXPORT_RULES = {"manifold": ("drift_gain",), "transfer": ("drift_gain", "trajectory_dial", "contact_dial")}
 
 
@@ -65,6 +68,8 @@ class InferenceRules:
         style_dial: ``"code"`` (the paper's) or ``"gait"`` (a departure).
         slow_frames: the moving average's length for the split dials (odd, frames at 30 fps).
         mode: the reconstruction mode, ``"velocity"`` (the paper's), ``"position"`` or ``"rotation"``.
+        content_detail: in [0, 1], the share of the content's detail a style transfer adds to its output
+            (0: the paper's rule; see :mod:`jaxcontact.transfer.api`).
     """
 
     drift_gain: float = _rule(
@@ -88,12 +93,21 @@ class InferenceRules:
         "code", "--style-dial", "what --style-weight moves besides the style codes: code, nothing (the paper's); "
         "gait, the hip's fast part (each step's surge, sway and turn) towards the style motion's, re-timed into the "
         f"output's own steps and adding no path (a departure; {_DEFAULT})", choices=STYLE_DIALS)
+    content_detail: float = _rule(
+        0.0, "--content-detail", "add D in [0, 1] of the content's detail to the output: what the manifold cannot "
+        "represent of the content (the content less its own projection, x_c - D(mu(x_c), h_c)), so that a kick or a "
+        "wave the decoder smooths away is kept; scaled by 1 - the contact weight, whose steps are not the content's "
+        f"(0 is the paper's rule; a departure; {_DEFAULT})", type=float, metavar="D")
 
     def __post_init__(self):
         g = self.drift_gain
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g) or not 0.0 <= g <= 1.0:
             raise ValueError(f"drift_gain must be in [0, 1], got {shown(g)}")
         object.__setattr__(self, "drift_gain", float(g))
+        d = self.content_detail
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or not 0.0 <= d <= 1.0:
+            raise ValueError(f"content_detail must be in [0, 1], got {shown(d)}")
+        object.__setattr__(self, "content_detail", float(d))
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
                               ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES)):
             if getattr(self, name) not in allowed:
@@ -135,6 +149,8 @@ class InferenceRules:
             out.append(f"the {self.style_dial!r} style dial (the paper interpolates z_s alone)")
         if self.mode != "velocity":
             out.append(f"{self.mode}-based reconstruction (the paper's is velocity-based)")
+        if self.content_detail:
+            out.append(f"{self.content_detail:g} of the content's detail added to the output (the paper: D(z, H) alone)")
         return out
 
     def describe(self) -> str:
@@ -142,8 +158,9 @@ class InferenceRules:
         are not the paper's)."""
         style = f", style dial {self.style_dial}" if self.style_dial != "code" else ""
         mode = f"; {self.mode} reconstruction" if self.mode != "velocity" else ""
+        detail = f"; content detail {self.content_detail:g}" if self.content_detail else ""
         return (f"drift gain k = {self.drift_gain:g}; trajectory dial {self.trajectory_dial}, contact dial "
-                f"{self.contact_dial}{style}{mode}")
+                f"{self.contact_dial}{style}{mode}{detail}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

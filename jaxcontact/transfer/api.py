@@ -51,6 +51,14 @@ onto a run), is left as it is.
 All weights 0 is G_ccc (the content through the generator); ``style_weight=1`` alone is the paper's style
 transfer G_scc. The result is decoded through the frozen manifold: D(z, H).
 
+``model.rules.content_detail = d > 0`` (a departure; 0 is the paper's rule) adds back what the manifold cannot
+represent of the content window, its detail x_c − D(μ(x_c, h_c), h_c) (μ the frozen encoder's posterior mean;
+normalised units): the output is D(z, H) + d·(1 − w_ct)·(x_c − D(μ(x_c, h_c), h_c)). The ``cpu`` manifold smooths
+rare, fast movements away even on its training takes (a kick keeps about a third of its reach through it:
+``experiments/manifold_ceiling.py``); the detail carries them through, while the style's change, D(z, H) less the
+content's projection, stays the generator's. It is scaled down by the contact weight, as its steps are the
+content's.
+
 :func:`transfer_clip` does the same on clips of any length: the content is cut into half-overlapping
 windows of the manifold's length that are cross-faded back together; window k of the content is paired
 with window k of each other motion, and an other motion with fewer windows is cycled (window k mod n), so
@@ -70,9 +78,10 @@ from ..fdelta import model as fdm
 from ..nn.generator import TIME_FACTOR
 from .hip_parts import (GAIT_PERIODS, STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_AMPLITUDE, dialled_hip, gait_phase,
                         retime, sinusoid_fits, slow_part)
-from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
+from .model import TransferModel, contact_code, decode_motion, encode_mean, generate, style_codes, trajectory_code
 
-__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "slow_part",
+__all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "content_detail",
+           "slow_part",
            "gait_phase", "retime", "sinusoid_fits", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE", "STYLE_GAIT_MAX_CADENCE_RATIO"]
 
 
@@ -175,11 +184,19 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
                            trajectory_weight=trajectory_weight, probability=_probability(model))
     y = decode_motion(model, z, H)[0]
     m = model.manifold
+    if model.rules.content_detail:
+        y = y + model.rules.content_detail * (1.0 - contact_weight) * content_detail(model, xc, hc)[0]
     out = Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])
     return out, {k: v[0] for k, v in gaits.items()}
 
 
 _transfer_jit = jax.jit(_transfer)
+
+
+def content_detail(model: TransferModel, x, h):
+    """What the frozen manifold leaves out of normalised windows ``x (B, T, J, 12)`` along their hips ``h
+    (B, T, 3)``: x − D(μ(x, h), h), in the same units."""
+    return x - decode_motion(model, encode_mean(model, x, h), h)
 
 
 def _windows(features, hip, T):

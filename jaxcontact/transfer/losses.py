@@ -51,9 +51,8 @@ import jax
 import jax.numpy as jnp
 
 from ..fdelta import model as fdm
-from ..nn.manifold import Manifold
 from ..representation.features import integrate_hip
-from .model import TransferModel, contact_code, decode_motion, generate, style_codes, trajectory_code
+from .model import TransferModel, contact_code, decode_motion, encode_mean, generate, style_codes, trajectory_code
 
 __all__ = ["LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
 
@@ -137,16 +136,6 @@ def ground_path(hip_raw, unit_cm: float = 10.0):
     return jnp.stack([pos[..., 0] / unit_cm, pos[..., 2] / unit_cm, yaw], axis=-1)
 
 
-def _mu(model: TransferModel, x, h=None):
-    """The frozen encoder's μ of normalised features ``(B, T, J, 12)`` and their normalised hip (zeros when
-    None, as L_style uses it)."""
-    m = model.manifold
-    flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
-    h = jnp.zeros(flat.shape[:-1] + (3,), flat.dtype) if h is None else h
-    mu, _ = m.net.apply({"params": m.params}, flat, h, method=Manifold.encode)
-    return mu
-
-
 def _run(fn, model, *inputs, stack: bool = False):
     """``[fn(model, a) for a in inputs]``; with ``stack``, one call on the inputs stacked along the batch."""
     if not stack:
@@ -158,7 +147,7 @@ def style_loss(model: TransferModel, generated, target, *, stack: bool = False, 
     """L_style between two batches of normalised motions ``(B, T, J, 12)`` (``stack``: one encoder call on both).
     ``pair_weights (B,)``: each pair's squared Gram difference weighted by it (the mean over the batch of
     w · ‖·‖², so weights of 1 give the paper's term)."""
-    mu_generated, mu_target = _run(_mu, model, generated, target, stack=stack)
+    mu_generated, mu_target = _run(encode_mean, model, generated, target, stack=stack)
     per_pair = jnp.mean((gram(mu_generated) - gram(mu_target)) ** 2, axis=(-2, -1))
     return jnp.mean(per_pair if pair_weights is None else pair_weights * per_pair)
 
@@ -218,11 +207,11 @@ def transfer_loss(weights: LossWeights = LossWeights(), *, stack: bool = False):
             aux["foot"] = _foot_term(model, y_scc, H_scc, x_c, h_c)
             loss = loss + weights.foot * aux["foot"]
         if weights.latent > 0:
-            target = lambda x, h: jax.lax.stop_gradient(_mu(model, x, h))  # noqa: E731
+            target = lambda x, h: jax.lax.stop_gradient(encode_mean(model, x, h))  # noqa: E731
             aux["latent"] = l2(z_ccc, target(x_c, h_c)) + l2(z_sss, target(x_s, h_s))
             loss = loss + weights.latent * aux["latent"]
         if weights.latent_self > 0:
-            aux["latent_self"] = l2(z_scc, jax.lax.stop_gradient(_mu(model, y_scc, H_scc)))
+            aux["latent_self"] = l2(z_scc, jax.lax.stop_gradient(encode_mean(model, y_scc, H_scc)))
             loss = loss + weights.latent_self * aux["latent_self"]
         return loss, aux
 

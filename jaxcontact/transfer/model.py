@@ -213,6 +213,16 @@ def generate(model: TransferModel, z_s, z_ct, z_tj, hip_base=None, rng=None):
     return _apply(model, Generator.generate, z_s, z_ct, z_tj, hip_base=base, deterministic=rng is None, rng=rng)
 
 
+def encode_mean(model: TransferModel, x, h=None):
+    """The frozen manifold encoder's posterior mean μ of normalised features ``(B, T, J, 12)`` along their
+    normalised hip ``(B, T, 3)`` (zeros when None, as L_style uses it)."""
+    m = model.manifold
+    flat = x.reshape(x.shape[:-2] + (m.num_joints * 12,))
+    h = jnp.zeros(flat.shape[:-1] + (3,), flat.dtype) if h is None else h
+    mu, _ = m.net.apply({"params": m.params}, flat, h, method=Manifold.encode)
+    return mu
+
+
 def decode_motion(model: TransferModel, z, H):
     """The frozen manifold decoder D(z, H) on normalised inputs → normalised features ``(B, T, J, 12)``."""
     m = model.manifold

@@ -22,31 +22,46 @@ __all__ = ["train_transfer", "TrainingPairs"]
 
 @dataclasses.dataclass
 class TrainingPairs:
-    """Content windows (at every start of the training clips) and, for each, a style window of another
-    style label, drawn from the index alone (seeded), so a resumed run sees the same pairs."""
+    """Content windows (at every start of the training clips whose take starts with ``contents_from``; None:
+    every training clip) and, for each, a style window of another style label (from the clips whose take
+    starts with ``styles_from``), drawn from the index alone (seeded), so a resumed run sees the same pairs.
+    A content clip outside the style clips whose label is one of theirs is paired with the other labels only."""
 
     ds: WindowDataset
     starts: np.ndarray  # (N, 2) content windows
-    style_of_clip: np.ndarray  # (C,) style label index per clip (-1: not used)
+    style_of_clip: np.ndarray  # (C,) style label index per clip that gives style windows (-1: none)
     by_style: list  # per label, the starts of its training windows
+    label_of_clip: np.ndarray  # (C,) style label index per clip (-1: a label the style clips do not have)
+    style_starts: np.ndarray  # (M, 2) the style clips' windows (the encoder statistics' sample)
     seed: int
     labels: tuple[str, ...] = ()
     label_weights: np.ndarray | None = None  # (labels,) L_style's weight by the style window's label
 
     @classmethod
     def build(cls, ds: WindowDataset, split: str, styles_from: str | None, seed: int,
-              style_labels=()) -> "TrainingPairs":
-        clips = [c for c in ds.clip_ids(split)
-                 if styles_from is None or ds.sources[c].take.startswith(styles_from)]
+              style_labels=(), contents_from: str | None = "styles") -> "TrainingPairs":
+        """``contents_from``: ``"styles"`` (the default) takes the content windows from the style clips."""
+        taken = lambda c, prefix: prefix is None or ds.sources[c].take.startswith(prefix)  # noqa: E731
+        clips = [c for c in ds.clip_ids(split) if taken(c, styles_from)]
         labels = sorted({ds.sources[c].style for c in clips})
         if len(labels) < 2:
             raise ValueError(f"training pairs need clips of at least two style labels, got {labels}")
-        style_of_clip = np.full(ds.num_clips, -1)
+        style_of_clip, label_of_clip = np.full(ds.num_clips, -1), np.full(ds.num_clips, -1)
         for c in clips:
             style_of_clip[c] = labels.index(ds.sources[c].style)
+        for c in range(ds.num_clips):
+            label_of_clip[c] = labels.index(ds.sources[c].style) if ds.sources[c].style in labels else -1
         all_starts = ds.window_starts(split)
-        starts = all_starts[style_of_clip[all_starts[:, 0]] >= 0]
-        by_style = [starts[style_of_clip[starts[:, 0]] == k] for k in range(len(labels))]
+        style_starts = all_starts[style_of_clip[all_starts[:, 0]] >= 0]
+        if contents_from == "styles":
+            starts = style_starts
+        else:
+            content = np.array([taken(c, contents_from) for c in range(ds.num_clips)], bool)
+            in_split = np.isin(np.arange(ds.num_clips), ds.clip_ids(split))
+            starts = all_starts[(content & in_split)[all_starts[:, 0]]]
+            if not len(starts):
+                raise ValueError(f"no {split} clip's take starts with {contents_from!r}")
+        by_style = [style_starts[style_of_clip[style_starts[:, 0]] == k] for k in range(len(labels))]
         weights = None
         if style_labels:
             unknown = sorted({k for k, _ in style_labels} - set(labels))
@@ -56,11 +71,11 @@ class TrainingPairs:
             weights = np.ones(len(labels), np.float32)
             for k, w in style_labels:
                 weights[labels.index(k)] = w
-        return cls(ds, starts, style_of_clip, by_style, seed, tuple(labels), weights)
+        return cls(ds, starts, style_of_clip, by_style, label_of_clip, style_starts, seed, tuple(labels), weights)
 
     def style_partner(self, i: int) -> np.ndarray:
         rng = np.random.default_rng([self.seed, int(i)])
-        own = self.style_of_clip[self.starts[i, 0]]
+        own = self.label_of_clip[self.starts[i, 0]]
         others = [k for k in range(len(self.by_style)) if k != own and len(self.by_style[k])]
         k = others[rng.integers(len(others))]
         return self.by_style[k][rng.integers(len(self.by_style[k]))]
@@ -95,11 +110,15 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
         raise ValueError(f"the dataset's windows have {ds.config.window} frames, the manifold's {manifold.window}")
     saved = resumed_config(workdir, cfg.weights) if resume else None  # refused before anything is built
     ds = ds.with_validation(cfg.validation_fraction, cfg.validation_seed)
-    pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed, cfg.weights.style_labels)
+    pairs = TrainingPairs.build(ds, "train", cfg.styles_from, cfg.train.seed, cfg.weights.style_labels,
+                                cfg.contents_from)
     gcfg = dataclasses.replace(cfg.model, latent_tokens=manifold.latent_shape(manifold.window)[0],
                                latent_width=manifold.latent_shape(manifold.window)[1])
-    sample = np.random.default_rng(0).choice(len(pairs.starts), size=min(2048, len(pairs.starts)), replace=False)
-    emean, estd = encoder_stats(ds.gather(pairs.starts[sample])["features"])
+    # the graph encoders' statistics from the style clips' windows, whatever the contents (so a run with more
+    # contents can continue one without them)
+    sample = np.random.default_rng(0).choice(len(pairs.style_starts), size=min(2048, len(pairs.style_starts)),
+                                             replace=False)
+    emean, estd = encoder_stats(ds.gather(pairs.style_starts[sample])["features"])
     graph = skeleton_graph(manifold.skeleton, manifold.profile)
     frozen = TransferModel(gcfg, None, emean, estd, manifold, fdelta, graph)
     J, T = manifold.num_joints, manifold.window
@@ -112,6 +131,7 @@ def train_transfer(ds: WindowDataset, manifold: ManifoldModel, fdelta: ContactMo
     run_config = {"model": "transfer", "model_config": dataclasses.asdict(gcfg),
                   "weights": dataclasses.asdict(cfg.weights), "stack_motions": cfg.stack_motions, "encoder_mean": emean.tolist(),
                   "encoder_std": estd.tolist(), "styles": list(pairs.labels), "styles_from": cfg.styles_from,
+                  "contents_from": cfg.contents_from,
                   "train_windows": int(len(pairs.starts)),
                   "validation": {"fraction": cfg.validation_fraction, "seed": cfg.validation_seed,
                                  "clips": int(len(ds.clip_ids("val")))},

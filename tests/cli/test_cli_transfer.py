@@ -329,6 +329,26 @@ def test_train_transfer_overfits_one_pair_and_continues_with_init_from(tmp_path,
     assert "w_style" not in TrainingPairs.build(ds, "train", None, 0).batch(np.array([0]), first.manifold)
     with pytest.raises(ValueError, match=r"style labels \['active'\], which the training pairs do not have"):
         TrainingPairs.build(ds, "train", None, 0, (("active", 2.0),))
+    # contents from every clip (a departure), styles from dataset 2's: a dataset-1 normal walk is a content
+    # only, paired with the other label; the style windows (and so the encoder statistics) stay dataset 2's
+    m1 = load_bvh(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
+    save_bvh(data / "dataset-1_walk_normal_001.bvh", m1.replace(rotations=m1.rotations[:64], translations=m1.translations[:64]))
+    shutil.copy(CLIPS / "dataset-1_walk_normal_001.json", data / "dataset-1_walk_normal_001.json")
+    ds3 = datasets.build_dataset([data], datasets.DatasetConfig(window=first.window))
+    one = [c for c in range(ds3.num_clips) if ds3.sources[c].take.startswith("dataset-1")]
+    paper_pairs = TrainingPairs.build(ds3, "train", "dataset-2", 0)
+    wide = TrainingPairs.build(ds3, "train", "dataset-2", 0, contents_from=None)
+    assert len(one) == 1 and one[0] not in paper_pairs.starts[:, 0] and len(paper_pairs.starts) == 2
+    assert sorted(wide.starts[:, 0].tolist()) == sorted(paper_pairs.starts[:, 0].tolist() + one)
+    np.testing.assert_array_equal(wide.style_starts, paper_pairs.starts)
+    i = int(np.flatnonzero(wide.starts[:, 0] == one[0])[0])
+    for seed in range(5):
+        partner = dataclasses.replace(wide, seed=seed).style_partner(i)
+        assert ds3.sources[partner[0]].take.startswith("dataset-2") and ds3.sources[partner[0]].style == "elderly"
+    with pytest.raises(ValueError, match="no train clip's take starts with 'dataset-9'"):
+        TrainingPairs.build(ds3, "train", "dataset-2", 0, contents_from="dataset-9")
+    (data / "dataset-1_walk_normal_001.bvh").unlink()
+    (data / "dataset-1_walk_normal_001.json").unlink()
     w5 = tmp_path / "w5"
     w5.mkdir()
     (w5 / "config.json").write_text(json.dumps({"model": "transfer", "weights": dataclasses.asdict(lw)}))

@@ -624,3 +624,32 @@ def test_transfer_refuses_windows_that_do_not_fit_naming_the_motion(tiny):
                 fn(model, *args, **kw)
     with pytest.raises(ValueError, match=r"contact_weight must be in \[0, 1\], got 1.5"):  # a concrete weight;
         transfer(model, a, b, contact_weight=1.5)  # a traced one (under jax.jit) is not checked
+
+
+def test_content_detail_adds_what_the_manifold_leaves_out_of_the_content(tiny):
+    """``content_detail = d`` (a departure): the output is the paper's D(z, H) plus d·(1 − w_ct) times the content
+    less its projection, the projection taken through the manifold's own public ``project`` on raw features (cm),
+    not through the generator's code; 0 leaves the paper's output bit for bit, and values outside [0, 1] are
+    refused."""
+    model, clip = tiny
+    a = (clip.features[:64], clip.hip[:64])
+    s = (clip.features[120:184], clip.hip[120:184])
+    m = model.manifold
+    flat = np.asarray(clip.features[:64], np.float64).reshape(64, -1)
+    leftover = (flat - np.asarray(M.model.project(m, clip.features[:64].reshape(64, -1), clip.hip[:64]), np.float64))
+    leftover = leftover.reshape(64, m.num_joints, 12)
+    assert np.abs(leftover).max() > 1.0  # the manifold leaves out centimetres of the real walk
+    run = jax.jit(lambda mm, wc: transfer(mm, a, s, style_weight=0.7, contact_weight=wc))
+    paper = run(model, 0.0)
+    for d, wc in ((1.0, 0.0), (0.5, 0.0), (1.0, 0.4), (1.0, 1.0)):
+        out = run(model.with_rules(model.rules.replace(content_detail=d)), wc)
+        want_z = run(model, wc).z
+        np.testing.assert_allclose(out.z, want_z, atol=1e-5)  # the generator's codes are untouched (float32 rounding)
+        want = np.asarray(run(model, wc).features, np.float64) + d * (1 - wc) * leftover
+        err = np.abs(np.asarray(out.features, np.float64) - want).max()
+        assert err < 2e-4 * np.abs(leftover).max(), (d, wc, err)  # float32 rounding: 3.5e-5 cm of 13 cm left out
+    np.testing.assert_array_equal(run(model.with_rules(model.rules.replace(content_detail=0.0)), 0.0).features, paper.features)
+    for bad in (-0.1, 1.5, float("nan"), True):
+        with pytest.raises(ValueError, match="content_detail must be in"):
+            model.rules.replace(content_detail=bad)
+    assert "content detail 0.5" in model.rules.replace(content_detail=0.5).describe()
