@@ -10,9 +10,10 @@ largest distance from its median root-frame position) and the share of that reac
 %); each end-effector's mean distance from the content's, frame by frame relative to the hips
 (``joint_distances``; bar 12 cm for all five); and the shift towards elderly in posture and gait, by the
 directions fitted on walks (``visible_style.py``; indicative only, a kick is not a walk). Rules: the bundled
-generator's own, the paper's, the ``"path"`` trajectory dial the file carried before 2026-12-24 and the
-``"gait"`` style dial (an option). Writes ``experiments/results/transfer/<run>/result.json`` (default
-``action-content``) and a film strip of the kick.
+generator's own, the paper's, the ``"path"`` trajectory dial the file carried before 2026-12-24, the
+``"gait"`` style dial and content detail 1 (options), alone and together. Writes
+``experiments/results/transfer/<run>/result.json`` (default ``action-content``) and a film strip of the kick
+(content, style, bundled output, the output with content detail).
 """
 
 import argparse
@@ -98,7 +99,10 @@ def main():
                 figs = [figure_of_clip(cclip, name=f"content: {path.name}"),
                         figure_of_clip(enc(smotion), name=f"style: {row['style']}"),
                         figure_of_clip(enc(jc.transfer_motion(cmotion, smotion, model=tm)),
-                                       name="output (bundled, style dial 1)")]
+                                       name="output (bundled, style dial 1)"),
+                        figure_of_clip(enc(jc.transfer_motion(cmotion, smotion, model=tm,
+                                                              rules=rules["bundled, content detail"])),
+                                       name="output (bundled with content detail 1, an option; style dial 1)")]
                 render_strip(out_dir / "strip_kick.png", figs)
     summary = {name: {"pairs": len(rows), "meeting_both_bars": sum(r["variants"][name]["meets_bars"] for r in rows),
                       "reach_share_range": [min(r["variants"][name]["reach_share"] for r in rows),

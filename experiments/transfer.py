@@ -101,6 +101,9 @@ def main():
                        help="what the style weight moves besides the style codes: nothing (code, the paper's, the "
                             "default), or the hip's gait too, re-timed into the output's steps (gait, a departure)")
         s.add_argument("--slow-frames", type=int, help="the path, gait and timing dials' moving average in frames (default 31)")
+        s.add_argument("--content-detail", type=float, default=0.0,
+                       help="add this share of the content's detail (what the manifold leaves out of it) to the outputs "
+                            "(0, the paper's rule, the default; a departure)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

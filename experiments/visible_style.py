@@ -205,7 +205,8 @@ def main():
                    "sa_mean_over_styles": float(np.mean([table[l][v]["sa"] for l in axes.labels if table[l]]))}
                for v in VARIANTS}
     res = {"command": "python experiments/visible_style.py " + " ".join(
-               f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if v not in (None, False)),
+               f"--{k.replace('_', '-')}" + ("" if v is True else f" {v}") for k, v in vars(args).items()
+               if v not in (None, False)),
            "split": args.split, "generator": args.generator or "bundled", "fit_takes": axes.counts,
            "descriptor": "per joint: mean root-frame position, its standard deviation, mean speed relative to the root frame",
            "calibration": calib, "normal_vs_normal_posture_distance_cm": float(np.mean(nn_dist)) if nn_dist else None,
