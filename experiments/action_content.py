@@ -9,11 +9,13 @@ end-effector (head, hands, toes) that moves most in the content (``jaxcontact.ev
 largest distance from its median root-frame position) and the share of that reach the output keeps (bar 75-125
 %); each end-effector's mean distance from the content's, frame by frame relative to the hips
 (``joint_distances``; bar 12 cm for all five); and the shift towards elderly in posture and gait, by the
-directions fitted on walks (``visible_style.py``; indicative only, a kick is not a walk). Rules: the bundled
+directions fitted on walks (``visible_style.py``; indicative only, a kick is not a walk), and the elderly
+posture of the spine alone (the mean root-frame pose of the hips, spine, neck and head along the fitted
+elderly-minus-normal change of it; 1 as far as a real elderly take's from a normal one's). Rules: the bundled
 generator's own, the paper's, the ``"path"`` trajectory dial the file carried before 2026-12-24, the
-``"gait"`` style dial and content detail 1 (options), alone and together. Writes
+``"gait"`` style dial, content detail 1 and the ``"walking"`` style limbs (options), alone and together. Writes
 ``experiments/results/transfer/<run>/result.json`` (default ``action-content``) and a film strip of the kick
-(content, style, bundled output, the output with content detail).
+(content, style, bundled output, the output with content detail, and with the walking limbs too).
 """
 
 import argparse
@@ -25,7 +27,9 @@ from visible_style import sources
 
 import jaxcontact as jc
 from jaxcontact import datasets as D
+from jaxcontact.core.bodyparts import PART_NAMES, body_graph
 from jaxcontact.core.checks import json_safe
+from jaxcontact.core.profiles import get_profile
 from jaxcontact.evaluation import style as vs
 from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
@@ -51,7 +55,9 @@ def main():
     rules = {"bundled": own, "paper rules": jc.InferenceRules.paper(), "path dial": own.replace(trajectory_dial="path"),
              "bundled, style gait": own.replace(style_dial="gait"),
              "bundled, content detail": own.replace(content_detail=1.0),
-             "bundled, style gait, content detail": own.replace(style_dial="gait", content_detail=1.0)}
+             "bundled, style gait, content detail": own.replace(style_dial="gait", content_detail=1.0),
+             "bundled, walking limbs": own.replace(style_limbs="walking"),
+             "bundled, walking limbs, content detail": own.replace(style_limbs="walking", content_detail=1.0)}
     ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
     val = m.info["validation"]
     ds = ds.with_validation(val["fraction"], val["seed"])
@@ -60,6 +66,16 @@ def main():
     for s in sources("fit", m):
         fit.setdefault(s.style, []).append(vs.descriptor(enc(jc.load_bvh(s.path)).features))
     axes = vs.fit_axes(fit)
+    # the elderly posture in the spine: the mean root-frame pose of the hips, spine, neck and head along the
+    # fitted elderly-minus-normal change of it (1: as far as a real elderly take's mean pose from a normal one's)
+    J = m.num_joints
+    spine = [j for j, p in enumerate(body_graph(m.skeleton, get_profile(m.profile)).joint_part)
+             if p == PART_NAMES.index("spine")]
+    u = (axes.means["elderly"] - axes.means[axes.reference])[: 3 * J].reshape(J, 3)[spine]
+
+    def spine_posture(out, content):
+        d = (vs.descriptor(out) - vs.descriptor(content))[: 3 * J].reshape(J, 3)[spine]
+        return float((d * u).sum() / (u * u).sum())
     styles = sorted((s for s in sources("test", m) if s.style == "elderly"), key=lambda s: s.path)
     folder = bandai_folders()[0] / "data"
     rows = []
@@ -87,6 +103,7 @@ def main():
                     "effector_distance_max_cm": float(d.max()),
                     "shift_towards_elderly_walk_fitted": vs.shift(axes, "elderly", vs.descriptor(w.features),
                                                                   vs.descriptor(cclip.features)),
+                    "elderly_spine_posture": spine_posture(w.features, cclip.features),
                     "meets_bars": bool(BARS["reach_share"][0] <= share <= BARS["reach_share"][1]
                                        and d.max() <= BARS["effector_distance_cm"])}
             rows.append(row)
@@ -102,7 +119,10 @@ def main():
                                        name="output (bundled, style dial 1)"),
                         figure_of_clip(enc(jc.transfer_motion(cmotion, smotion, model=tm,
                                                               rules=rules["bundled, content detail"])),
-                                       name="output (bundled with content detail 1, an option; style dial 1)")]
+                                       name="output (bundled with content detail 1, an option; style dial 1)"),
+                        figure_of_clip(enc(jc.transfer_motion(cmotion, smotion, model=tm,
+                                                              rules=rules["bundled, walking limbs, content detail"])),
+                                       name="output (bundled with walking limbs and content detail 1, options; style dial 1)")]
                 render_strip(out_dir / "strip_kick.png", figs)
     summary = {name: {"pairs": len(rows), "meeting_both_bars": sum(r["variants"][name]["meets_bars"] for r in rows),
                       "reach_share_range": [min(r["variants"][name]["reach_share"] for r in rows),
@@ -110,6 +130,9 @@ def main():
                       "effector_distance_max_cm_range": [min(r["variants"][name]["effector_distance_max_cm"] for r in rows),
                                                          max(r["variants"][name]["effector_distance_max_cm"] for r in rows)]}
                for name in rules}
+    for name in rules:
+        summary[name]["elderly_spine_posture_mean"] = float(np.mean([r["variants"][name]["elderly_spine_posture"]
+                                                                     for r in rows]))
     command = f"python experiments/action_content.py --run {args.run}" + (
         f" --generator {args.generator}" if args.generator else "")
     res = {"command": command, "generator": args.generator or "bundled", "bars": BARS, "effectors": EFFECTORS,

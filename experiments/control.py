@@ -42,10 +42,15 @@ RULE = ("max over settings where every solve converged of min(label precision, l
         "path within 10 cm; ties to the larger σ")
 
 
-def walks(split):
+def split_dataset():
+    """The Bandai-Namco clips with the bundled manifold's validation takes held out."""
     ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
     val = jc.load_manifold().info["validation"]
-    ds = ds.with_validation(val["fraction"], val["seed"])
+    return ds.with_validation(val["fraction"], val["seed"])
+
+
+def walks(split):
+    ds = split_dataset()
     return [ds.sources[i] for i in ds.clip_ids(split) if ds.sources[i].content == "walk"]
 
 
@@ -121,7 +126,7 @@ def sweep(args):
     best = max(rows, key=_score)
     out = run_dir("control", "sweep")
     cmd = "python experiments/control.py sweep"
-    write_json(out / "result.json", {"command": cmd, "split": "val", "clips": [s.path.split("/")[-1] for s in srcs],
+    write_json(out / "result.json", {"command": cmd, "split": "val", "clips": names,
                                      "rule": RULE, "rows": rows, "chosen": best})
     record_run("control", "sweep", status="study", command=cmd,
                recipe="Eq. 6 λ, σ chosen on the validation walks for switch-legs and add-one-step edits",
@@ -142,7 +147,7 @@ def edit(args):
     rows.append(paper)
     out = run_dir("control", "edit")
     cmd = "python experiments/control.py edit"
-    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": [s.path.split("/")[-1] for s in srcs],
+    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": names,
                                      "settings_from": "experiments/results/control/sweep/result.json", "rows": rows})
     r = rows[0]
     record_run("control", "edit", status="study", command=cmd,
@@ -162,11 +167,12 @@ TABLE5_RULES = {"own": "table5", "paper": "table5-paper-rules"}  # --rules: the 
 def table5(args):
     """The rows of the paper's Table 5 that need no generator, on the test walks
     (:func:`jaxcontact.evaluation.capability.evaluate_capability`), by the manifold's own rules or the paper's."""
-    from jaxcontact.evaluation.capability import evaluate_capability
+    from jaxcontact.evaluation.capability import capability_clips, evaluate_capability
 
     m = jc.load_manifold()
-    srcs = walks("test")
-    clips = [load(s, m.profile) for s in srcs]
+    ds = split_dataset()
+    clips = capability_clips(ds, m.profile, "test")  # the clips reproduce re-runs the rows on
+    names = [ds.sources[i].path.split("/")[-1] for i in ds.clip_ids("test") if ds.sources[i].content == "walk"]
     rules = jc.InferenceRules.paper() if args.rules == "paper" else None
     res = evaluate_capability(m, clips, rules=rules, progress=lambda row: print(row, flush=True))
     run = TABLE5_RULES[args.rules]
@@ -175,7 +181,7 @@ def table5(args):
     paper = {"Hip scaling": {"xz_cm": 0.62, "angle_rad": 0.0065, "contact_precision": 0.760, "contact_recall": 0.763, "foot_skating": 0.86},
              "Hip replacing": {"xz_cm": 0.44, "angle_rad": 0.0044, "contact_precision": 0.927, "contact_recall": 0.908, "foot_skating": 0.57},
              "Project MP+dec": {"xz_cm": 1.2, "angle_rad": 0.009, "contact_precision": 0.794, "contact_recall": 0.839, "foot_skating": 0.53}}
-    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": [s.path.split("/")[-1] for s in srcs],
+    write_json(out / "result.json", {"command": cmd, "split": "test", "clips": names,
                                      **res, "paper_table5": paper,
                                      "note": "the paper applies these to its style-transfer outputs on its own data; here to raw test walks"})
     record_run("control", run, status="study", command=cmd,

@@ -51,13 +51,15 @@ from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
 
 VARIANTS = ("bundled", "paper rules", "path dial", "bundled, style gait", "bundled, content detail",
-            "bundled, style gait, content detail", "z-swap", "generator z, content hip", "generator z, style hip",
-            "projection of the style take")
+            "bundled, style gait, content detail", "bundled, style gait, content detail, walking limbs", "z-swap",
+            "generator z, content hip", "generator z, style hip", "projection of the style take")
 # the bundled rules changed in one dial each (jaxcontact.core.rules): the trajectory dial the bundled file carried
 # until 2026-12-24 (the slow part of the hip from the generator's own), and the style weight moving the gait too
 DEPARTURES = {"path dial": {"trajectory_dial": "path"}, "bundled, style gait": {"style_dial": "gait"},
               "bundled, content detail": {"content_detail": 1.0},
-              "bundled, style gait, content detail": {"style_dial": "gait", "content_detail": 1.0}}
+              "bundled, style gait, content detail": {"style_dial": "gait", "content_detail": 1.0},
+              "bundled, style gait, content detail, walking limbs": {"style_dial": "gait", "content_detail": 1.0,
+                                                                     "style_limbs": "walking"}}
 
 
 def sources(split, manifold):
@@ -79,6 +81,8 @@ def main():
     ap.add_argument("--takes", type=int, help="the first N takes of each style (default all)")
     ap.add_argument("--run", help="result folder under experiments/results/transfer/")
     ap.add_argument("--no-strips", action="store_true")
+    ap.add_argument("--content-detail", type=float, default=1.0, help="the content detail of the rows that add it "
+                    "(default 1)")
     ap.add_argument("--generator", help="a candidate generator (workdir or .msgpack) in place of the bundled one, run "
                     "by the bundled one's rules (the rows keep their names)")
     ap.add_argument("--write-axes", action="store_true", help="also write the fitted directions into the package "
@@ -149,6 +153,7 @@ def main():
                 written["bundled"] = enc(out)
                 written["paper rules"] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=paper))
                 for v, change in DEPARTURES.items():
+                    change = {**change, "content_detail": args.content_detail} if "content_detail" in change else change
                     written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change)))
                 cL = enc(cmotion.frames(0, L))
                 sL = enc(smotion.frames(0, L))

@@ -243,7 +243,9 @@ class TransferReport(NamedTuple):
     found none (f_δ's contacts
     of a hip do not alternate, or cover less than a cycle, or, for the style dial, the two cadences differ by
     more than ``STYLE_GAIT_MAX_CADENCE_RATIO``): there the style dial left the hip's gait as it is, and the
-    contact dial blended the two gaits out of step (its ``"gait"`` rule). Dials that need no gait are absent."""
+    contact dial blended the two gaits out of step (its ``"gait"`` rule); ``"limbs"``, the ``"walking"`` style-limbs rule,
+    the windows where the content does not walk, whose arms and legs kept the content's. Dials that need no gait
+    are absent."""
 
     windows: tuple
     no_gait: dict
@@ -251,7 +253,9 @@ class TransferReport(NamedTuple):
     def message(self) -> str | None:
         """One line per dial that found no gait somewhere, or None."""
         what = {"style": "the gait style dial left the hip's gait as it is there",
-                "contact": "the timing contact dial blended the two gaits out of step there (its gait rule)"}
+                "contact": "the timing contact dial blended the two gaits out of step there (its gait rule)",
+                "limbs": "the arms and legs kept the content's there, the spine its motion in the styled posture"}
+        lack = {"limbs": "no walk"}  # the limbs rule asks for a walk, the dials for a steady gait
         lines = []
         for dial, spans in self.no_gait.items():
             if spans:
@@ -262,7 +266,8 @@ class TransferReport(NamedTuple):
                     else:
                         merged.append([a, b])
                 at = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in merged)
-                lines.append(f"no steady gait in {len(spans)} of {len(self.windows)} windows ({at}): {what[dial]}")
+                lines.append(f"{lack.get(dial, 'no steady gait')} in {len(spans)} of {len(self.windows)} windows ({at}): "
+                             f"{what[dial]}")
         return "\n".join(lines) or None
 
     def to_dict(self) -> dict:
@@ -333,7 +338,8 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     from .core.batching import window_starts
     from .representation.prepare import FPS
 
-    acting = {"style": weights.style > 0, "contact": weights.contact > 0}  # a dial at 0 changes nothing anyway
+    # a dial at 0 changes nothing anyway
+    acting = {"style": weights.style > 0, "contact": weights.contact > 0, "limbs": weights.style > 0}
     starts = window_starts(clips["content"].num_frames, model.window)  # the content's windows, as transfer_clip's
     summary = TransferReport(tuple((s / FPS, (s + model.window) / FPS) for s in starts),
                              {dial: tuple((a / FPS, b / FPS) for a, b, ok in w if not ok) for dial, w in gaits.items()

@@ -12,7 +12,8 @@ weights, and the paper makes each of them one way:
 * ``slow_frames``: the moving average the ``"path"``, ``"gait"`` and ``"timing"`` dials split the hip with;
 * ``mode``: how features become joint rotations (``"velocity"``, the paper's: integrated velocities);
 * ``content_detail``: how much of what the manifold cannot represent of the content a style transfer adds
-  back to its output (0, the paper's rule: the output is D(z, H) alone).
+  back to its output (0, the paper's rule: the output is D(z, H) alone);
+* ``style_limbs``: where the style reaches the arms and legs (``"always"``, the paper's rule).
 
 A bundled model file carries the rules its held-out numbers were measured with (its ``drift_gain`` and
 dial keys); :func:`jaxcontact.pipeline.model_rules` reads them from a loaded model, and
@@ -33,16 +34,18 @@ from .xp import asarray as _asarray
 from .xp import is_jax
 
 __all__ = ["InferenceRules", "PAPER_RULES", "RUN_RULES", "EXPORT_RULES", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS",
+           "STYLE_LIMBS",
            "RECONSTRUCTION_MODES"]
 
 TRAJECTORY_DIALS = ("code", "path", "anchored")
 CONTACT_DIALS = ("code", "gait", "timing")
 STYLE_DIALS = ("code", "gait")
+STYLE_LIMBS = ("always", "walking")
 RECONSTRUCTION_MODES = ("rotation", "position", "velocity")
 PAPER_RULES = "drift gain 0, the code dials, velocity reconstruction"  # InferenceRules.paper() in words
 # the rules a command running each kind of model can set, and those an exported file of it is given
 RUN_RULES = {"manifold": ("mode", "drift_gain"),
-             "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial", "content_detail")}
+             "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial", "content_detail", "style_limbs")}
 EXPORT_RULES = {"manifold": ("drift_gain",), "transfer": ("drift_gain", "trajectory_dial", "contact_dial")}
 
 
@@ -70,6 +73,8 @@ class InferenceRules:
         mode: the reconstruction mode, ``"velocity"`` (the paper's), ``"position"`` or ``"rotation"``.
         content_detail: in [0, 1], the share of the content's detail a style transfer adds to its output
             (0: the paper's rule; see :mod:`jaxcontact.transfer.api`).
+        style_limbs: ``"always"`` (the paper's) or ``"walking"`` (a departure: in a window where the content does
+            not walk the arms and legs keep the content's, the spine its motion in the output's mean pose).
     """
 
     drift_gain: float = _rule(
@@ -98,6 +103,11 @@ class InferenceRules:
         "represent of the content (the content less its own projection, x_c - D(mu(x_c), h_c)), so that a kick or a "
         "wave the decoder smooths away is kept; scaled by 1 - the contact weight, whose steps are not the content's "
         f"(0 is the paper's rule; a departure; {_DEFAULT})", type=float, metavar="D")
+    style_limbs: str = _rule(
+        "always", "--style-limbs", "where the style reaches the arms and legs: always (the paper's); walking, only in "
+        "the windows where the content walks (a steady gait in f_δ's contacts of its hip while it travels), elsewhere "
+        "the limbs keep the content's own and the spine and head the content's motion in the output's mean pose, so "
+        f"that a kick, a punch or a bow is kept and the style shows in the posture (a departure; {_DEFAULT})", choices=STYLE_LIMBS)
 
     def __post_init__(self):
         g = self.drift_gain
@@ -109,7 +119,7 @@ class InferenceRules:
             raise ValueError(f"content_detail must be in [0, 1], got {shown(d)}")
         object.__setattr__(self, "content_detail", float(d))
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
-                              ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES)):
+                              ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES), ("style_limbs", STYLE_LIMBS)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {shown(getattr(self, name))}")
         s = self.slow_frames
@@ -151,6 +161,8 @@ class InferenceRules:
             out.append(f"{self.mode}-based reconstruction (the paper's is velocity-based)")
         if self.content_detail:
             out.append(f"{self.content_detail:g} of the content's detail added to the output (the paper: D(z, H) alone)")
+        if self.style_limbs != "always":
+            out.append("where the content does not walk, its limbs and its spine's motion kept (the paper styles the whole body)")
         return out
 
     def describe(self) -> str:
@@ -159,8 +171,9 @@ class InferenceRules:
         style = f", style dial {self.style_dial}" if self.style_dial != "code" else ""
         mode = f"; {self.mode} reconstruction" if self.mode != "velocity" else ""
         detail = f"; content detail {self.content_detail:g}" if self.content_detail else ""
+        limbs = f"; style limbs {self.style_limbs}" if self.style_limbs != "always" else ""
         return (f"drift gain k = {self.drift_gain:g}; trajectory dial {self.trajectory_dial}, contact dial "
-                f"{self.contact_dial}{style}{mode}{detail}")
+                f"{self.contact_dial}{style}{mode}{detail}{limbs}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -311,10 +311,11 @@ def transfer_module(model: TransferModel, dtype=torch.float32) -> Transfer:
     gait, and the statistics),
     in eval mode.
     ``model.with_dials("code", "code")`` gives the paper's rule."""
-    if model.rules.content_detail:
-        raise ValueError(f"the torch twin's transfer has no content detail; this model's rules add "
-                         f"{model.rules.content_detail:g} of it (model.with_rules(rules.replace(content_detail=0)) "
-                         "converts the rest)")
+    if model.rules.content_detail or model.rules.style_limbs != "always":
+        raise ValueError(f"the torch twin's transfer has no content detail and styles the limbs always; this model's "
+                         f"rules add {model.rules.content_detail:g} of the detail and style the limbs "
+                         f"{model.rules.style_limbs!r} (model.with_rules(rules.replace(content_detail=0, "
+                         "style_limbs='always')) converts the rest)")
     generator, _ = to_torch(model, dtype)
     manifold, _ = to_torch(model.manifold, dtype)
     m = model.manifold

@@ -59,6 +59,13 @@ rare, fast movements away even on its training takes (a kick keeps about a third
 content's projection, stays the generator's. It is scaled down by the contact weight, as its steps are the
 content's.
 
+``model.rules.style_limbs = "walking"`` (a departure; ``"always"`` is the paper's rule): in a window where the
+content does not walk (:func:`jaxcontact.transfer.hip_parts.walks`: a steady gait in f_δ's contacts of its hip,
+travelling at least ``WALK_MIN_SPEED``), the arms and legs (every body part but the spine, :func:`limb_joints`)
+keep the content's own features, and the spine and head keep the content's motion in the output's mean pose (the
+content's features plus the window's mean difference from the output's), so that a kick, a punch or a bow keeps
+what it does and the style shows in the posture; the windows are cross-faded as any others.
+
 :func:`transfer_clip` does the same on clips of any length: the content is cut into half-overlapping
 windows of the manifold's length that are cross-faded back together; window k of the content is paired
 with window k of each other motion, and an other motion with fewer windows is cycled (window k mod n), so
@@ -74,14 +81,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.batching import crossfade, window_starts
+from ..core.bodyparts import PART_NAMES, body_graph
+from ..core.profiles import get_profile
 from ..fdelta import model as fdm
 from ..nn.generator import TIME_FACTOR
 from .hip_parts import (GAIT_PERIODS, STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_AMPLITUDE, dialled_hip, gait_phase,
-                        retime, sinusoid_fits, slow_part)
+                        retime, sinusoid_fits, slow_part, walks)
 from .model import TransferModel, contact_code, decode_motion, encode_mean, generate, style_codes, trajectory_code
 
 __all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "content_detail",
-           "slow_part",
+           "limb_joints", "slow_part",
            "gait_phase", "retime", "sinusoid_fits", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE", "STYLE_GAIT_MAX_CADENCE_RATIO"]
 
 
@@ -186,11 +195,23 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
     m = model.manifold
     if model.rules.content_detail:
         y = y + model.rules.content_detail * (1.0 - contact_weight) * content_detail(model, xc, hc)[0]
+    if model.rules.style_limbs == "walking":  # where the content does not walk, its own arms and legs
+        gaits["limbs"] = walks(_probability(model)(hc), hc * m.hip_std)
+        limbs = jnp.asarray(limb_joints(model))[:, None]
+        posture = xc[0] + jnp.mean(y - xc[0], axis=0)  # the content's motion in the output's mean pose
+        y = jnp.where(gaits["limbs"][0], y, jnp.where(limbs, xc[0], posture))
     out = Transferred(m.feature_norm.denormalize(y), H[0] * m.hip_std, z[0])
     return out, {k: v[0] for k, v in gaits.items()}
 
 
 _transfer_jit = jax.jit(_transfer)
+
+
+def limb_joints(model: TransferModel) -> np.ndarray:
+    """``(J,)`` bool: the joints of the arms and legs (every body part but the spine) of the model's skeleton."""
+    m = model.manifold
+    spine = PART_NAMES.index("spine")
+    return np.array([p != spine for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
 
 
 def content_detail(model: TransferModel, x, h):

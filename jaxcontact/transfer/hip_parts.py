@@ -17,13 +17,16 @@ import math
 import numpy as np
 from array_api_compat import array_namespace
 
-__all__ = ["slow_part", "hide_root", "sinusoid_fits", "gait_phase", "interp", "retime", "registered_phases",
+__all__ = ["slow_part", "hide_root", "sinusoid_fits", "gait_phase", "has_gait", "walks", "interp", "retime", "registered_phases",
            "in_step", "style_gait", "dialled_hip", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE",
-           "STYLE_GAIT_MAX_CADENCE_RATIO"]
+           "STYLE_GAIT_MAX_CADENCE_RATIO", "WALK_MIN_SPEED"]
 
 GAIT_PERIODS = (12.0, 128.0)  # the gait cycles gait_phase looks for, in frames (0.4 to 4.3 s at 30 fps)
 TIMING_MIN_AMPLITUDE = 0.3  # gait_phase's amplitude below which a window has no gait to re-time
 STYLE_GAIT_MAX_CADENCE_RATIO = 1.25  # the "gait" style dial re-times only gaits within this ratio of strides a window
+# a window whose root travels slower than this (cm/s, its mean ground velocity) does not walk: on the Bandai-Namco
+# training takes the slowest walking window goes 37.8 cm/s and no dataset-1 action's median window 15 cm/s
+WALK_MIN_SPEED = 25.0
 
 
 def slow_part(hip, frames: int):
@@ -143,6 +146,21 @@ def _weight(xp, w, like):
     return xp.reshape(w, tuple(w.shape) + (1,) * (like.ndim - w.ndim))
 
 
+def has_gait(phase, amplitude):
+    """Whether a window's gait phase ``(..., T)`` and amplitude ``(...,)`` (:func:`gait_phase`) show a steady gait:
+    alternating steps (:data:`TIMING_MIN_AMPLITUDE`) over a cycle or more."""
+    return (amplitude > TIMING_MIN_AMPLITUDE) & (phase[..., -1] - phase[..., 0] >= 2 * math.pi)
+
+
+def walks(probability, hip, fits=None):
+    """Whether a window walks ``(...,)``: a steady gait (:func:`has_gait`) in the contact probabilities
+    ``(..., T, 2)`` of its raw hip ``(..., T, 3)`` (cm a frame at 30 fps), which travels at least
+    :data:`WALK_MIN_SPEED`."""
+    xp = array_namespace(probability, hip)
+    v = xp.mean(hip[..., 0:2], axis=-2) * 30.0
+    return has_gait(*gait_phase(probability, fits)) & (xp.linalg.vector_norm(v, axis=-1) >= WALK_MIN_SPEED)
+
+
 def registered_phases(prob0, probk, fits=None):
     """The gait phases ``(B, T)`` of two hips from their contact probabilities ``(B, T, 2)`` (f_δ's, with no
     gradient through them: the caller's), the second moved by whole cycles to lie within half a cycle of the
@@ -153,8 +171,7 @@ def registered_phases(prob0, probk, fits=None):
     two_pi = 2 * math.pi
     pk = pk - two_pi * xp.round(xp.mean(pk - p0, axis=-1, keepdims=True) / two_pi)
     spans = xp.stack([p0[..., -1] - p0[..., 0], pk[..., -1] - pk[..., 0]])
-    ok = (xp.minimum(a0, ak) > TIMING_MIN_AMPLITUDE) & (xp.min(spans, axis=0) >= two_pi)
-    return p0, pk, ok, spans
+    return p0, pk, has_gait(p0, a0) & has_gait(pk, ak), spans
 
 
 def in_step(prob0, probk, fast0, fastk, w, gait_change, fits=None):

@@ -653,3 +653,48 @@ def test_content_detail_adds_what_the_manifold_leaves_out_of_the_content(tiny):
         with pytest.raises(ValueError, match="content_detail must be in"):
             model.rules.replace(content_detail=bad)
     assert "content detail 0.5" in model.rules.replace(content_detail=0.5).describe()
+
+
+def test_walks_needs_alternating_steps_and_travel():
+    """``hip_parts.walks``: an even walk's contacts with the root travelling 40 cm/s walk; the same steps in place
+    (a shuffle, 10 cm/s), both feet down (a stand, at walking speed) and a walk of under one cycle do not; the
+    speed is the mean ground velocity's length (hand-worked: 1.2 cm a frame forward and 0.9 sideways is 45 cm/s)."""
+    from jaxcontact.transfer.hip_parts import WALK_MIN_SPEED, walks
+
+    assert WALK_MIN_SPEED == 25.0
+    hip = lambda vx, vz: np.tile(np.array([[vx, vz, 0.0]], np.float32), (64, 1))  # noqa: E731
+    steps = _walk_contacts(64, 32.0, 4.0)
+    cases = [(steps, hip(0.9, 1.2), True), (steps, hip(0.0, 40 / 30), True), (steps, hip(0.0, 10 / 30), False),
+             (np.ones((64, 2), np.float32), hip(0.0, 40 / 30), False), (_walk_contacts(64, 100.0, 4.0), hip(0.0, 1.5), False),
+             (steps, hip(0.0, 24.9 / 30), False), (steps, hip(0.0, 25.1 / 30), True)]
+    got = np.asarray(walks(np.stack([c[0] for c in cases]), np.stack([c[1] for c in cases])))
+    assert got.tolist() == [c[2] for c in cases]
+
+
+def test_walking_limbs_keep_a_still_contents_limbs_and_its_spines_motion(tiny):
+    """``style_limbs = "walking"`` (a departure): in a window where the content stands (its hip still), the output's
+    arm and leg joints are the content's features exactly and its spine's are the content's plus the window's mean
+    difference of the paper's output from the content (worked out with numpy from the paper's output); on a walking
+    window it is the paper's output; a bad value is refused."""
+    from jaxcontact.transfer.api import limb_joints
+
+    model, clip = tiny
+    walking = (clip.features[:64], clip.hip[:64])
+    still = (clip.features[:64], np.zeros((64, 3), np.float32))
+    s = (clip.features[120:184], clip.hip[120:184])
+    limbs = limb_joints(model)
+    names = model.manifold.skeleton.names
+    assert limbs[names.index("Hand_L")] and limbs[names.index("Toes_R")] and not limbs[names.index("Head")]
+    assert not limbs[0] and 12 < limbs.sum() < len(names)  # the hips and the spine are not limbs
+    rules = model.rules.replace(style_limbs="walking")
+    run = jax.jit(lambda mm, c: transfer(mm, c, s, style_weight=1.0))
+    paper, kept = run(model, still), run(model.with_rules(rules), still)
+    c = np.asarray(still[0], np.float64)
+    y = np.asarray(paper.features, np.float64)
+    want = np.where(limbs[:, None], c, c + (y - c).mean(axis=0))
+    assert np.abs(np.asarray(kept.features, np.float64) - want).max() < 1e-3
+    assert np.abs(np.asarray(kept.features)[:, limbs] - c[:, limbs]).max() < 1e-3  # to float32 rounding of cm
+    assert np.abs(y[:, limbs] - c[:, limbs]).max() > 1.0  # the paper's output moved the limbs
+    tree_allclose(run(model.with_rules(rules), walking), run(model, walking), atol=1e-4, rtol=1e-5)
+    with pytest.raises(ValueError, match="style_limbs must be one of"):
+        model.rules.replace(style_limbs="sometimes")
