@@ -239,7 +239,7 @@ def test_torch_transfer_matches_jax_transfer_with_either_rule_of_dials(bundled, 
         Transfer(*(None,) * 7, contact_dial="timing")
     with pytest.raises(ValueError, match="'gait' style dial reads the gait through f_δ: pass fdelta"):
         Transfer(*(None,) * 7, style_dial="gait")
-    for change in ({"content_detail": 0.5}, {"style_limbs": "gait"}):  # refused, not dropped
+    for change in ({"content_detail": 0.5}, {"style_limbs": "walking"}):  # refused, not dropped
         with pytest.raises(ValueError, match="the torch twin's transfer has no content detail and styles the limbs"):
             transfer_module(model.with_rules(model.rules.replace(**change)))
     tm = transfer_module(model)
