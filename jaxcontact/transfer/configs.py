@@ -28,11 +28,12 @@ __all__ = ["TransferTrainConfig", "CONFIGS"]
 @dataclasses.dataclass(frozen=True)
 class TransferTrainConfig:
     """``validation_fraction`` / ``validation_seed``: the training takes held out as a ``val`` split (the
-    manifold's own, so neither model trains on them); ``styles_from``: only clips whose take starts with
-    this prefix are used (Bandai dataset 2 carries the seven style labels the experiments use);
+    manifold's own, so neither model trains on them); ``styles_from``: the style windows come from the clips
+    whose take starts with this prefix (Bandai dataset 2 carries the seven style labels the experiments use);
     ``contents_from``: the content windows' clips, by the same rule: ``"styles"`` (the default) the clips of
     ``styles_from``; None every training clip (Bandai dataset 1's actions among them, as contents only: a
-    departure, the paper trains on one dataset's pairs) or another prefix; ``stack_motions``: the loss runs each network on its inputs stacked along the batch (the same loss to
+    departure, the paper trains on one dataset's pairs) or another prefix; ``stack_motions``: the loss runs
+    each network on its inputs stacked along the batch (the same loss to
     rounding; faster to compile, slower per step on a CPU: see :func:`jaxcontact.transfer.transfer_loss`)."""
 
     model: GeneratorConfig

@@ -17,6 +17,8 @@ import math
 import numpy as np
 from array_api_compat import array_namespace
 
+from ..representation.prepare import FPS
+
 __all__ = ["slow_part", "hide_root", "sinusoid_fits", "gait_phase", "has_gait", "walks", "interp", "retime", "registered_phases",
            "in_step", "style_gait", "dialled_hip", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE",
            "STYLE_GAIT_MAX_CADENCE_RATIO", "WALK_MIN_SPEED"]
@@ -157,7 +159,7 @@ def walks(probability, hip, fits=None):
     ``(..., T, 2)`` of its raw hip ``(..., T, 3)`` (cm a frame at 30 fps), which travels at least
     :data:`WALK_MIN_SPEED`."""
     xp = array_namespace(probability, hip)
-    v = xp.mean(hip[..., 0:2], axis=-2) * 30.0
+    v = xp.mean(hip[..., 0:2], axis=-2) * FPS
     return has_gait(*gait_phase(probability, fits)) & (xp.linalg.vector_norm(v, axis=-1) >= WALK_MIN_SPEED)
 
 
