@@ -647,10 +647,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         check_count("feet_steps", feet_steps, 0)
     if feet_lam is not None:
         check_number("feet_lam", feet_lam)
-    if feet_stance is not None:
-        from .control.feet import check_stance
+    from .control.feet import FEET_STANCE_LOSS, check_stance
 
-        check_stance(feet_stance, "feet_stance")  # before any work
+    feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -677,8 +676,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     if feet_lam is None:
         from .control.feet import FEET_PATH_WEIGHT as feet_lam
-    if feet_stance is None:
-        from .control.feet import FEET_STANCE_LOSS as feet_stance
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 

@@ -57,8 +57,7 @@ class TrainingPairs:
             starts = style_starts
         else:
             content = np.array([taken(c, contents_from) for c in range(ds.num_clips)], bool)
-            in_split = np.isin(np.arange(ds.num_clips), ds.clip_ids(split))
-            starts = all_starts[(content & in_split)[all_starts[:, 0]]]
+            starts = all_starts[content[all_starts[:, 0]]]  # the split's windows, of the clips taken
             if not len(starts):
                 raise ValueError(f"no {split} clip's take starts with {contents_from!r}")
         by_style = [style_starts[style_of_clip[style_starts[:, 0]] == k] for k in range(len(labels))]
