@@ -40,6 +40,9 @@ def main():
     ap.add_argument("--feet-lam", type=float, help="the path's weight in the feet objective (default: Eq. 6's λ)")
     ap.add_argument("--feet-stance", choices=("log", "squared"), help="the feet objective's stance term (default: the "
                     "library's)")
+    ap.add_argument("--feet-path", choices=("written", "hip"), help="the path the feet objective keeps (default: the "
+                    "library's)")
+    ap.add_argument("--feet-mu", type=float, help="the feet's slide weight in the feet objective (default: the library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     args = ap.parse_args()
@@ -51,7 +54,7 @@ def main():
         t = time.perf_counter()
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
-                                  feet_stance=args.feet_stance,
+                                  feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
                                   source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
@@ -79,7 +82,9 @@ def main():
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
     name = (f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
             + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else "")
-            + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "") + ("-feet-stop" if args.feet_stop else ""))
+            + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "")
+            + (f"-feet-path-{args.feet_path}" if args.feet_path else "")
+            + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "") + ("-feet-stop" if args.feet_stop else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
@@ -87,6 +92,8 @@ def main():
                    + (f" --feet-steps {args.feet_steps}" if args.feet_steps is not None else "")
                    + (f" --feet-lam {args.feet_lam:g}" if args.feet_lam is not None else "")
                    + (f" --feet-stance {args.feet_stance}" if args.feet_stance else "")
+                   + (f" --feet-path {args.feet_path}" if args.feet_path else "")
+                   + (f" --feet-mu {args.feet_mu:g}" if args.feet_mu is not None else "")
                    + (" --feet-stop" if args.feet_stop else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",

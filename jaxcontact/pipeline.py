@@ -231,6 +231,7 @@ def _check_weights(weights) -> DialWeights:
 
 REALISE_FEET_STEPS = 200  # the whole feet solve of realise_contacts, as its numbers were measured
 REALISE_FEET_STANCE = "squared"  # ... and its stance term
+REALISE_FEET_PATH = "hip"  # ... and its path term
 # (experiments/results/control/contact-dial-*; the edits' own default, FEET_STEPS, is 400 since)
 
 
@@ -354,7 +355,8 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
-                                feet_steps=REALISE_FEET_STEPS, feet_stance=REALISE_FEET_STANCE, progress=progress)
+                                feet_steps=REALISE_FEET_STEPS, feet_stance=REALISE_FEET_STANCE,
+                                feet_path=REALISE_FEET_PATH, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
     return (out, summary) if report else out
@@ -580,7 +582,7 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
-                feet_stance: str | None = None,
+                feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
                 tolerance: int = EVENT_TOLERANCE,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -609,6 +611,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             :data:`~jaxcontact.control.feet.FEET_PATH_WEIGHT`, chosen on validation walks; Eq. 6's is ``lam``).
         feet_stance: the feet objective's stance term (default
             :data:`~jaxcontact.control.feet.FEET_STANCE_LOSS`; :data:`~jaxcontact.control.feet.FEET_STANCE_LOSSES`).
+        feet_path: the path the feet objective's path term keeps (default
+            :data:`~jaxcontact.control.feet.FEET_PATH`, the written root's; ``"hip"``, the integrated hip's, as
+            before 2026-12-24: :data:`~jaxcontact.control.feet.FEET_PATHS`).
+        feet_mu: the weight μ of the feet's slide in the feet objective (default
+            :data:`~jaxcontact.control.feet.FEET_SKATING_WEIGHT`).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -647,9 +654,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         check_count("feet_steps", feet_steps, 0)
     if feet_lam is not None:
         check_number("feet_lam", feet_lam)
-    from .control.feet import FEET_STANCE_LOSS, check_stance
+    if feet_mu is not None:
+        check_number("feet_mu", feet_mu)
+    from .control.feet import FEET_PATH, FEET_STANCE_LOSS, check_path, check_stance
 
     feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
+    feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -676,6 +686,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     if feet_lam is None:
         from .control.feet import FEET_PATH_WEIGHT as feet_lam
+    if feet_mu is None:
+        from .control.feet import FEET_SKATING_WEIGHT as feet_mu
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
@@ -691,6 +703,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             eq6_labels = labels_of(_written(model, on, np.asarray(feats), np.asarray(h_hat), rules)).contacts
         weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
+        # the root path to keep: the input's own, or, where the walk pauses, the paused hip's decoded
+        p_ref = (ft.path_reference(model, ft.decode_latents(model, mus, path) if pause.any() else clip.features,
+                                   path, rules) if feet_path == "written" else None)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
         h_start = h_hat
         fv_input = clip_foot_skating(own) if feet_stop else None
@@ -719,7 +734,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
             state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_start, state, feet_lam, sigma,
-                                             weight=weight, steps=n, smoothing=smoothing, rules=rules, stance=feet_stance)
+                                             weight=weight, p_ref=p_ref, mu=feet_mu, steps=n, smoothing=smoothing, rules=rules,
+                                             stance=feet_stance, path=feet_path)
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
                 stop = realised_now()
         say("feet solve", feet_steps, feet_steps)

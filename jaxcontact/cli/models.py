@@ -183,7 +183,7 @@ def cmd_edit_contacts(args) -> int:
         edited, res = edit_motion(motion, contacts, lam=args.lam, sigma=args.sigma, smoothing=args.smoothing,
                                   start=args.start, solver=args.solver, max_steps=args.max_steps,
                                   objective=args.objective, feet_steps=args.feet_steps, feet_lam=args.feet_lam,
-                                  feet_stance=args.feet_stance,
+                                  feet_stance=args.feet_stance, feet_path=args.feet_path,
                                   **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}), rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:

@@ -11,7 +11,7 @@ the foot lifts, the decoded foot stays down). This module puts the written anima
 and solves, over the same smooth hip changes as :func:`jaxcontact.control.edit_hip` (impulses every few
 frames through a Gaussian, in units of the hip's std) *and* a change Δz of each window's latent,
 
-    min  Σ miss(ĥ, z + Δz) + λ ‖proj(ĥ) − proj(h)‖² + σ ‖δ‖² + ρ ‖Δz‖²,
+    min  Σ miss(ĥ, z + Δz) + λ ‖path(ĥ, z + Δz) − path_ref‖² + μ Σ slide(ĥ, z + Δz) + σ ‖δ‖² + ρ ‖Δz‖²,
 
 ``miss`` being −log c̃ on the pattern's stance frames (a cross-entropy, whose gradient stays where the foot
 moves far faster than the rule's threshold; (1 − c̃)² before 2026-12-24, ``stance="squared"``, saturated there)
@@ -20,7 +20,12 @@ foot sliding fast along the floor as off it, and an earlier form of this objecti
 added steps that way, with the feet skating 1.9× the input's),
 
 on the frames near the requested events only (:func:`edit_weight`), from a start ĥ₀ (the Eq. 6
-solution), with Adam for a fixed number of steps. The hip alone does not
+solution), with Adam for a fixed number of steps. ``path`` is the ground path of the decoded animation's root,
+``path_ref`` the input's (:func:`path_reference`; ``path="written"``, the default since 2026-12-24), or, as
+before (``path="hip"``), the integrated hip proj(ĥ) against proj(h): the written root follows the decoded
+features, not ĥ alone, and strayed 4.6–10 cm from the input's while proj(ĥ) stayed within 1 cm. ``slide``
+is each foot joint's horizontal step at every frame weighted as the foot skating Fv weighs it (near the floor:
+:func:`~jaxcontact.representation.features.foot_slide`), μ = 0 before 2026-12-24. The hip alone does not
 suffice: solved over ĥ only (Levenberg–Marquardt), an added swing in a long stance stayed on the ground in
 each of three validation walks, the decoder's legs following the latent more than the hip
 (``experiments/results/control/edit-events/``). The labels the written animation is judged by are the hard
@@ -43,11 +48,12 @@ import optax
 from ..fdelta.model import ContactModel
 from ..manifold.model import ManifoldModel, animate
 from ..representation.contacts import EPS_H, EPS_V
-from ..representation.features import FLOOR_SOFTNESS, integrate_hip, next_diff, soft_min
+from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip, next_diff, soft_min
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FeetState", "check_stance", "stance_miss",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FeetState", "check_stance", "check_path",
+           "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
            "feet_result"]
 
@@ -99,6 +105,11 @@ FEET_PATH_WEIGHT = 0.1
 # 8–10 cm a frame along the floor gave it no gradient (experiments/results/control/remove-step-study/)
 FEET_STANCE_LOSSES = ("log", "squared")
 FEET_STANCE_LOSS = "log"
+# the path term's path: "written", the decoded animation's root on the ground against the input's
+# (path_reference), or "hip", the integrated hip proj(ĥ) against proj(h) (before 2026-12-24)
+FEET_PATHS = ("written", "hip")
+FEET_PATH = "written"
+FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over frames and foot joints (cm a frame)
 
 
 def check_stance(stance: str, name: str = "stance") -> str:
@@ -109,6 +120,22 @@ def check_stance(stance: str, name: str = "stance") -> str:
     return stance
 
 
+def check_path(path: str, name: str = "path") -> str:
+    """``path`` if it is one of :data:`FEET_PATHS`, else a ValueError naming them (and ``name``)."""
+    if path not in FEET_PATHS:
+        raise ValueError(f"{name} must be one of {FEET_PATHS}, got {path!r}")
+    return path
+
+
+@partial(jax.jit, static_argnames=("rules",))
+def path_reference(manifold: ManifoldModel, features, hip, rules=None):
+    """``(F, 2)``: the ground path (x, z, cm) of the root of ``features`` animated along ``hip`` (the input's
+    own animation, in the frame :func:`~jaxcontact.manifold.model.animate` places it; the root is joint 0), which the feet
+    objective's ``path="written"`` term keeps the edited animation's root on."""
+    pos = animate(manifold, jnp.asarray(features), jnp.asarray(hip), rules=rules)
+    return pos[:, 0][:, jnp.array([0, 2])]
+
+
 def stance_miss(c, stance: str = FEET_STANCE_LOSS):
     """The feet objective's term on a stance frame of soft contact label ``c`` ∈ (0, 1]: ``-log c`` (``"log"``) or
     ``(1 − c)²`` (``"squared"``). The log's argument is clipped at 1e-6, below which it has no slope (a foot both
@@ -116,21 +143,26 @@ def stance_miss(c, stance: str = FEET_STANCE_LOSS):
     return -jnp.log(jnp.clip(c, 1e-6, 1.0)) if stance == "log" else (1.0 - c) ** 2
 
 
-def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS):
+def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH):
     """Σ miss + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
     the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing the
-    squared soft "ankle or toe low"."""
+    squared soft "ankle or toe low"; proj the decoded root's ground path against ``p_ref`` (``path="written"``)
+    or the integrated hip against h's (``"hip"``)."""
     delta, dz = params
-    manifold, mus, h, h0, target, weight, lam, sigma, rho, basis, std, feet, rules = args
+    manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref = args
     h_hat = h0 + (basis @ delta) * std
     pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, rules=rules)
     slow, low = soft_foot_tests(pos, feet)
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
     miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), _legs_or(low) ** 2)
-    p_hat, _ = integrate_hip(h_hat)
-    p, _ = integrate_hip(h)
-    return (jnp.sum(weight * miss) + lam * jnp.sum((p_hat[:, [0, 2]] - p[:, [0, 2]]) ** 2)
+    if path == "written":
+        off = pos[:, 0][:, jnp.array([0, 2])] - p_ref
+    else:
+        off = integrate_hip(h_hat)[0][:, [0, 2]] - integrate_hip(h)[0][:, [0, 2]]
+    fp = pos[:, jnp.asarray(feet)]
+    slide = foot_slide(fp, fp[..., 1]) * (fp.shape[0] - 1) * fp.shape[1]  # the sum over frame steps and joints
+    return (jnp.sum(weight * miss) + lam * jnp.sum(off**2) + mu * slide
             + sigma * jnp.sum(delta**2) + rho * jnp.sum(dz**2))
 
 
@@ -154,33 +186,39 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
     return mus, FeetState(delta, dz, optax.adam(learning_rate).init((delta, dz)), jnp.zeros((), jnp.int32))
 
 
-@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance"))
+@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
-               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, *, steps: int = 20, smoothing: float = 3.0,
-               rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS):
+               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, *, steps: int = 20, smoothing: float = 3.0,
+               rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
+               path: str = FEET_PATH):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
     the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
-    changes) is non-zero, the path kept near ``hip``'s; ``stance`` the stance frames' term
-    (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``; compiled once per clip length and step count (the
-    weights are arguments)."""
+    changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``p_ref (F, 2)`` (``path="written"``, the decoded root's ground path
+    against it: :func:`path_reference` of the input) or near ``hip``'s integrated path (``"hip"``, where ``p_ref``
+    is not read); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``;
+    compiled once per clip length and step count (the weights are arguments)."""
     check_stance(stance)
+    check_path(path)
+    if path == "written" and p_ref is None:
+        raise ValueError("path 'written' needs p_ref, the input's root path (path_reference)")
     h = jnp.asarray(hip)
     basis = jnp.asarray(change_basis(h.shape[0], smoothing))
     target = jnp.asarray(target, h.dtype)
     weight = jnp.ones_like(target) if weight is None else jnp.asarray(weight, h.dtype)
-    args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, basis,
-            jnp.asarray(fdelta.hip_std), manifold.feet(), manifold.rules if rules is None else rules)
+    args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, mu, basis,
+            jnp.asarray(fdelta.hip_std), manifold.feet(), manifold.rules if rules is None else rules,
+            None if p_ref is None else jnp.asarray(p_ref, h.dtype))
     opt = optax.adam(learning_rate)
 
     def body(_, carry):
         params, opt_state = carry
-        g = jax.grad(_feet_loss)(params, args, stance)
+        g = jax.grad(_feet_loss)(params, args, stance, path)
         upd, opt_state = opt.update(g, opt_state, params)
         return optax.apply_updates(params, upd), opt_state
 
     (delta, dz), opt_state = jax.lax.fori_loop(0, steps, body, ((state.delta, state.dz), state.opt_state))
-    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args, stance)
+    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args, stance, path)
 
 
 def edit_weight(frames: int, event_frames, radius: int = 15) -> np.ndarray:

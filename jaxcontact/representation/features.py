@@ -32,6 +32,7 @@ from ..core.xp import asarray as _asarray
 from ..core.xp import namespace
 
 __all__ = [
+    "foot_slide",
     "Encoded",
     "JointIndex",
     "joint_index",
@@ -109,6 +110,18 @@ def gaussian_smooth(x, sigma: float, axis: int = -2):
     out = jnp.tensordot(x[idx], jnp.asarray(w, x.dtype), axes=[[1], [0]]) if F > 0 else x
     # x[idx]: (F, K, ...) → contract K
     return jnp.moveaxis(out, 0, axis)
+
+
+def foot_slide(positions, reference_heights, height_limit: float = 2.5):
+    """L_foot: ``positions (..., T, K, 3)`` of foot joints in cm (floor at y = 0) and the heights
+    ``(..., T, K)`` in cm of the same joints in the motion whose contacts they should keep → the mean over
+    frames and joints of w · ‖Δp_xz‖ (cm per frame), w = clamp(2 − 2^(h̄/H), 0, 1) from the reference heights
+    (no gradient flows into them). The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
+    h = jax.lax.stop_gradient(reference_heights)
+    d = positions[..., 1:, :, :] - positions[..., :-1, :, :]
+    v = jnp.sqrt(d[..., 0] ** 2 + d[..., 2] ** 2 + 1e-8)
+    w = jnp.clip(2.0 - 2.0 ** (0.5 * (h[..., 1:, :] + h[..., :-1, :]) / height_limit), 0.0, 1.0)
+    return jnp.mean(w * v)
 
 
 def soft_min(x, softness: float, axis=-1, length=None):

@@ -51,7 +51,7 @@ import jax
 import jax.numpy as jnp
 
 from ..fdelta import model as fdm
-from ..representation.features import integrate_hip
+from ..representation.features import foot_slide, integrate_hip
 from .model import TransferModel, contact_code, decode_motion, encode_mean, generate, style_codes, trajectory_code
 
 __all__ = ["LossWeights", "foot_slide", "gram", "ground_path", "style_loss", "transfer_loss", "l1", "l2"]
@@ -98,18 +98,6 @@ def l1(a, b):
 
 def l2(a, b):
     return jnp.mean((a - b) ** 2)
-
-
-def foot_slide(positions, reference_heights, height_limit: float = 2.5):
-    """L_foot: ``positions (..., T, K, 3)`` of foot joints in cm (floor at y = 0) and the heights
-    ``(..., T, K)`` in cm of the same joints in the motion whose contacts they should keep → the mean over
-    frames and joints of w · ‖Δp_xz‖ (cm per frame), w = clamp(2 − 2^(h̄/H), 0, 1) from the reference heights
-    (no gradient flows into them). The norm is √(‖Δ‖² + 10⁻⁸) so that its gradient is finite at rest."""
-    h = jax.lax.stop_gradient(reference_heights)
-    d = positions[..., 1:, :, :] - positions[..., :-1, :, :]
-    v = jnp.sqrt(d[..., 0] ** 2 + d[..., 2] ** 2 + 1e-8)
-    w = jnp.clip(2.0 - 2.0 ** (0.5 * (h[..., 1:, :] + h[..., :-1, :]) / height_limit), 0.0, 1.0)
-    return jnp.mean(w * v)
 
 
 def _cat(*trees):

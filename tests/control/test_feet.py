@@ -9,8 +9,8 @@ from helpers import CLIPS
 
 import jaxcontact as jc
 from jaxcontact.control import decode_along
-from jaxcontact.control.feet import (decode_latents, edit_weight, feet_init, feet_steps, soft_foot_contacts, stance_miss,
-                                     window_latents)
+from jaxcontact.control.feet import (decode_latents, edit_weight, feet_init, feet_steps, path_reference, soft_foot_contacts,
+                                     stance_miss, window_latents)
 from jaxcontact.representation.contacts import foot_contacts
 
 
@@ -75,12 +75,33 @@ def test_feet_steps_lower_the_loss_with_gradients_in_the_hip_and_the_latents(wal
     m, f, clip = walk
     target = jc.control.add_steps(clip.contacts.astype(np.float32), 1)
     mus, state = feet_init(m, clip.features, clip.hip)
-    s1, loss1 = feet_steps(m, f, mus, clip.hip, target, clip.hip, state, steps=2)
-    s2, loss2 = feet_steps(m, f, mus, clip.hip, target, clip.hip, s1, steps=2)  # the same program again
+    p_ref = path_reference(m, clip.features, clip.hip)
+    s1, loss1 = feet_steps(m, f, mus, clip.hip, target, clip.hip, state, p_ref=p_ref, steps=2)
+    s2, loss2 = feet_steps(m, f, mus, clip.hip, target, clip.hip, s1, p_ref=p_ref, steps=2)  # the same program again
     assert int(s2.steps) == 4 and float(loss2) < float(loss1)
     # an Adam step moves each parameter with a gradient by about the learning rate: it reached δ and Δz
     assert float(jnp.abs(s1.delta).max()) > 0.05 and float(jnp.abs(s1.dz).max()) > 0.05
     assert all(bool(jnp.all(jnp.isfinite(a))) for a in jax.tree_util.tree_leaves(s2))
+
+
+def test_the_path_reference_is_the_files_root_on_the_ground(walk):
+    """The input's own features animated along its own hip put the root where the BVH file does, up to where the
+    animation starts and faces: each frame's ground distance from the first frame's, and the turn of each
+    frame's step, as the file's root translations give them (float64, the file's numbers)."""
+    m, _, clip = walk
+    ref = np.asarray(path_reference(m, clip.features, clip.hip), np.float64)
+    motion = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz")
+    assert motion.skeleton.names[:2] == ("joint_Root", "Hips")  # a still root above the hips, the model's root
+    assert not np.any(motion.translations[:, 0]) and not np.any(motion.rotations[:, 0, 1:])
+    bvh = motion.translations[:80, 1][:, [0, 2]].astype(np.float64)
+    np.testing.assert_allclose(np.linalg.norm(ref - ref[0], axis=1), np.linalg.norm(bvh - bvh[0], axis=1), atol=1e-3)
+    a, b = np.diff(ref, axis=0), np.diff(bvh, axis=0)
+    turn = np.arctan2(a[:, 1], a[:, 0]) - np.arctan2(b[:, 1], b[:, 0])  # one rotation about y for every step
+    turn = np.angle(np.exp(1j * turn))
+    assert np.ptp(turn[np.linalg.norm(b, axis=1) > 0.5]) < 2e-3
+    with pytest.raises(ValueError, match="p_ref"):
+        feet_steps(m, jc.load_fdelta(), *feet_init(m, clip.features, clip.hip)[:1], clip.hip, clip.contacts, clip.hip,
+                   feet_init(m, clip.features, clip.hip)[1], steps=1)
 
 
 def test_edit_weight_covers_the_frames_near_the_requested_events():
