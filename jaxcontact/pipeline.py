@@ -612,8 +612,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         feet_stance: the feet objective's stance term (default
             :data:`~jaxcontact.control.feet.FEET_STANCE_LOSS`; :data:`~jaxcontact.control.feet.FEET_STANCE_LOSSES`).
         feet_path: the path the feet objective's path term keeps (default
-            :data:`~jaxcontact.control.feet.FEET_PATH`, the written root's; ``"hip"``, the integrated hip's, as
-            before 2026-12-24: :data:`~jaxcontact.control.feet.FEET_PATHS`).
+            :data:`~jaxcontact.control.feet.FEET_PATH`, the integrated hip's; ``"written"``, the written root's
+            ground path: :data:`~jaxcontact.control.feet.FEET_PATHS`).
         feet_mu: the weight μ of the feet's slide in the feet objective (default
             :data:`~jaxcontact.control.feet.FEET_SKATING_WEIGHT`).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`

@@ -40,7 +40,7 @@ VARIANTS = ("sequence", "frame", "nohip")
 EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3.0, ("shift", "input"), 1024
 EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
 EDIT_FEET_STANCES = ("log", "squared")  # jaxcontact.control.feet.FEET_STANCE_LOSSES, the default first
-EDIT_FEET_PATHS = ("written", "hip")  # jaxcontact.control.feet.FEET_PATHS, the default first
+EDIT_FEET_PATHS = ("hip", "written")  # jaxcontact.control.feet.FEET_PATHS, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -362,9 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--feet-stance", choices=EDIT_FEET_STANCES, help="the stance frames' term of --objective feet: log, "
                    "-log of the soft label (default); squared, (1 - label)^2, as before 2026-12-24 (saturates where the "
                    "foot slides fast)")
-    s.add_argument("--feet-path", choices=EDIT_FEET_PATHS, help="the path --objective feet keeps: written, the written "
-                   "root's ground path on the input's (default); hip, the integrated hip on the input's, as before "
-                   "2026-12-24 (the written root strays several cm)")
+    s.add_argument("--feet-path", choices=EDIT_FEET_PATHS, help="the path --objective feet keeps: hip, the integrated "
+                   "hip on the input's (default; the written root strays several cm); written, the written root's "
+                   "ground path on the input's (within 1.3 cm on validation walks, the feet skating more)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the written animation realises every requested event with its feet "
                         "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")

@@ -21,8 +21,8 @@ added steps that way, with the feet skating 1.9× the input's),
 
 on the frames near the requested events only (:func:`edit_weight`), from a start ĥ₀ (the Eq. 6
 solution), with Adam for a fixed number of steps. ``path`` is the ground path of the decoded animation's root,
-``path_ref`` the input's (:func:`path_reference`; ``path="written"``, the default since 2026-12-24), or, as
-before (``path="hip"``), the integrated hip proj(ĥ) against proj(h): the written root follows the decoded
+``path_ref`` the input's (:func:`path_reference`; ``path="written"``, an option since 2026-12-24), or
+(``path="hip"``, the default) the integrated hip proj(ĥ) against proj(h): the written root follows the decoded
 features, not ĥ alone, and strayed 4.6–10 cm from the input's while proj(ĥ) stayed within 1 cm. ``slide``
 is each foot joint's horizontal step at every frame weighted as the foot skating Fv weighs it (near the floor:
 :func:`~jaxcontact.representation.features.foot_slide`), μ = 0 before 2026-12-24. The hip alone does not
@@ -105,10 +105,13 @@ FEET_PATH_WEIGHT = 0.1
 # 8–10 cm a frame along the floor gave it no gradient (experiments/results/control/remove-step-study/)
 FEET_STANCE_LOSSES = ("log", "squared")
 FEET_STANCE_LOSS = "log"
-# the path term's path: "written", the decoded animation's root on the ground against the input's
-# (path_reference), or "hip", the integrated hip proj(ĥ) against proj(h) (before 2026-12-24)
-FEET_PATHS = ("written", "hip")
-FEET_PATH = "written"
+# the path term's path: "hip", the integrated hip proj(ĥ) against proj(h), or "written", the decoded animation's
+# root on the ground against the input's (path_reference). On 8 validation walks with one added step "written" kept
+# every walk's path within 5 cm (3 of 8 with "hip") and realised as many, with the feet skating more (4 walks within
+# 1.3x the input's Fv against 5); not validated on the other edits, so not the default
+# (experiments/results/control/edit-events/val-add-steps-1-*feet-path-written*/)
+FEET_PATHS = ("hip", "written")
+FEET_PATH = "hip"
 FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over frames and foot joints (cm a frame)
 
 
@@ -144,10 +147,10 @@ def stance_miss(c, stance: str = FEET_STANCE_LOSS):
 
 
 def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH):
-    """Σ miss + λ‖proj(ĥ) − proj(h)‖² + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
+    """Σ miss + λ‖path − path_ref‖² + μ Σ slide + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
     the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing the
-    squared soft "ankle or toe low"; proj the decoded root's ground path against ``p_ref`` (``path="written"``)
-    or the integrated hip against h's (``"hip"``)."""
+    squared soft "ankle or toe low"; the path the integrated hip against h's (``path="hip"``) or the decoded root's
+    ground path against ``p_ref`` (``"written"``); slide the feet's Fv-weighted steps over every frame."""
     delta, dz = params
     manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref = args
     h_hat = h0 + (basis @ delta) * std
@@ -188,15 +191,15 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
 
 @partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
-               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, *, steps: int = 20, smoothing: float = 3.0,
-               rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
+               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, *, steps: int = 20,
+               smoothing: float = 3.0, rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
                path: str = FEET_PATH):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
     the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
-    changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``p_ref (F, 2)`` (``path="written"``, the decoded root's ground path
-    against it: :func:`path_reference` of the input) or near ``hip``'s integrated path (``"hip"``, where ``p_ref``
-    is not read); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``;
+    changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``hip``'s integrated path
+    (``path="hip"``; ``p_ref`` is not read) or the decoded root's ground path near ``p_ref (F, 2)`` (``"written"``:
+    :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``;
     compiled once per clip length and step count (the weights are arguments)."""
     check_stance(stance)
     check_path(path)

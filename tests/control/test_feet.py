@@ -76,8 +76,9 @@ def test_feet_steps_lower_the_loss_with_gradients_in_the_hip_and_the_latents(wal
     target = jc.control.add_steps(clip.contacts.astype(np.float32), 1)
     mus, state = feet_init(m, clip.features, clip.hip)
     p_ref = path_reference(m, clip.features, clip.hip)
-    s1, loss1 = feet_steps(m, f, mus, clip.hip, target, clip.hip, state, p_ref=p_ref, steps=2)
-    s2, loss2 = feet_steps(m, f, mus, clip.hip, target, clip.hip, s1, p_ref=p_ref, steps=2)  # the same program again
+    # the written root's path term (the default's, the integrated hip's, runs in the edit tests)
+    s1, loss1 = feet_steps(m, f, mus, clip.hip, target, clip.hip, state, p_ref=p_ref, steps=2, path="written")
+    s2, loss2 = feet_steps(m, f, mus, clip.hip, target, clip.hip, s1, p_ref=p_ref, steps=2, path="written")  # same program
     assert int(s2.steps) == 4 and float(loss2) < float(loss1)
     # an Adam step moves each parameter with a gradient by about the learning rate: it reached δ and Δz
     assert float(jnp.abs(s1.delta).max()) > 0.05 and float(jnp.abs(s1.dz).max()) > 0.05
@@ -101,7 +102,7 @@ def test_the_path_reference_is_the_files_root_on_the_ground(walk):
     assert np.ptp(turn[np.linalg.norm(b, axis=1) > 0.5]) < 2e-3
     with pytest.raises(ValueError, match="p_ref"):
         feet_steps(m, jc.load_fdelta(), *feet_init(m, clip.features, clip.hip)[:1], clip.hip, clip.contacts, clip.hip,
-                   feet_init(m, clip.features, clip.hip)[1], steps=1)
+                   feet_init(m, clip.features, clip.hip)[1], steps=1, path="written")
 
 
 def test_edit_weight_covers_the_frames_near_the_requested_events():
@@ -129,3 +130,5 @@ def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
 
     with pytest.raises(ValueError, match="feet_stance must be one of"):  # refused before any work
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_stance="cubic")
+    with pytest.raises(ValueError, match="feet_path must be one of"):
+        edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_path="root")
