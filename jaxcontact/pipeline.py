@@ -621,6 +621,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
             ``feet_steps`` (the default since 2026-12-24, chosen on validation walks: at least as many edits
             realised, paths as close or closer, fewer steps; ``experiments/results/control/edit-events/``).
+            The result is the judgement that realised every event with the least foot skating (the one it
+            stopped at, when it stopped; before 2026-12-24 the solve's last state, or the first realising
+            judgement when the last lost the edit), or the last state when none realised it.
         tolerance: frames within which a requested event counts as realised.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
@@ -708,25 +711,27 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                                    path, rules) if feet_path == "written" else None)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
         h_start = h_hat
-        fv_input = clip_foot_skating(own) if feet_stop else None
+        fv_input = clip_foot_skating(own)
         judged = {}  # the last judgement's solve state and written animation: reused when the solve stops there
-        first_realised = {}  # the first judgement that realised every event (its feet skating more than the bound)
+        best = {}  # the judgement that realised every event with the least foot skating: the result, if any did
 
         def write_now():
             hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
             motion = _written(model, on, np.asarray(ff), np.asarray(hh), rules)
             labels = labels_of(motion)
             judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
-                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance)))
+                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance)),
+                          fv=clip_foot_skating(labels))
+            if judged["realised"] and (not best or judged["fv"] < best["fv"]):
+                best.clear()
+                best.update(judged)
             return labels
 
         def realised_now():  # the written animation of the solve as it stands, judged as the result is (its
             # labels and Fv on the floor its own encoding finds: the model side's positions, floor at y = 0,
             # give another Fv)
-            now = write_now()
-            if judged["realised"] and not first_realised:
-                first_realised.update(judged)
-            return judged["realised"] and clip_foot_skating(now) <= FEET_STOP_SKATING * fv_input
+            write_now()
+            return judged["realised"] and judged["fv"] <= FEET_STOP_SKATING * fv_input
 
         # with feet_stop, judged before the first step too: an edit Eq. 6 already realises is not solved again
         stop = feet_stop and realised_now()
@@ -741,8 +746,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         say("feet solve", feet_steps, feet_steps)
         if judged.get("steps") != int(state.steps):
             write_now()
-        if first_realised and not judged["realised"]:
-            judged = first_realised  # the whole solve lost what a judgement on the way had: that state is the result
+        if best and feet_stop:
+            judged = best  # of the judgements that realised the edit, the one whose feet skate least (where the
+            # solve stopped, if it stopped at the bound; else the whole solve's, or one on the way)
         h_hat, feats, out, written = judged["hip"], judged["feats"], judged["motion"], judged["clip"]
         feet_done = judged["steps"]  # the steps of the state that is the result
         predicted = fdelta_predict(fdelta, h_hat)

@@ -142,8 +142,9 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     """``feet_stop``: the feet solve ends at a judgement (before it, or every 40 steps) whose animation realises
     every requested event with its feet skating at most ``FEET_STOP_SKATING`` times the input's, judged here
     again on the returned motion with the metrics' own Fv; the motion is the one the same solve cut at that step
-    gives. With a skating bound no animation meets the solve takes every step, and its result is the first
-    judgement that realised the edit when the whole solve no longer does."""
+    gives. With a skating bound no animation meets, the solve takes every step and its result is the realising
+    judgement whose feet skate least, as the same solve cut there gives it; a judgement that does not realise
+    the edit is never the result while one that does exists."""
     import functools
 
     import jaxcontact as jc
@@ -165,7 +166,12 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     assert again.solver["feet_steps"] == steps
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
-    assert jc.edit_motion(walk, add, feet_stop=True, **kw)[1].solver["feet_steps"] == 120
+    least, res0 = jc.edit_motion(walk, add, feet_stop=True, **kw)
+    cut = res0.solver["feet_steps"]
+    assert res0.realised and cut % pipeline.FEET_CHECK_EVERY == 0
+    judged = {k: jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": k}) for k in range(0, 121, 40)}
+    np.testing.assert_array_equal(np.asarray(least.rotations), np.asarray(judged[cut][0].rotations))
+    assert all(fv(least) <= fv(m) + 1e-9 for m, r in judged.values() if r.realised)
     # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is
     # its start again): the first realising judgement is the result, as the same solve cut there gives it
     from jaxcontact.control import feet as ft

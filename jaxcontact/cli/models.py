@@ -151,6 +151,10 @@ def cmd_edit_contacts(args) -> int:
         raise UsageError(f"--max-steps must be at least 1, got {args.max_steps}")
     if args.feet_steps is not None and args.feet_steps < 0:
         raise UsageError(f"--feet-steps must be at least 0, got {args.feet_steps}")
+    for name in ("feet_lam", "feet_mu"):
+        v = getattr(args, name)
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise UsageError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
     if args.objective == "feet" and args.smoothing == 0:
         raise UsageError("--objective feet searches smooth hip changes: it needs --smoothing > 0")
     for flag in ("add_steps", "remove_steps"):
@@ -183,7 +187,7 @@ def cmd_edit_contacts(args) -> int:
         edited, res = edit_motion(motion, contacts, lam=args.lam, sigma=args.sigma, smoothing=args.smoothing,
                                   start=args.start, solver=args.solver, max_steps=args.max_steps,
                                   objective=args.objective, feet_steps=args.feet_steps, feet_lam=args.feet_lam,
-                                  feet_stance=args.feet_stance, feet_path=args.feet_path,
+                                  feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
                                   **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}), rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:

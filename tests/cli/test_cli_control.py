@@ -82,6 +82,8 @@ def test_edit_contacts_refuses_bad_input_before_any_work(short_walk, tmp_path, c
              (["--remove-steps", "4"], "--remove-steps must be 1, 2 or 3, got 4"),
              (["--switch-legs", "--smoothing", "0"], "--start input"),
              (["--switch-legs", "--lam", "nan"], "--lam must be a finite number"),
+             (["--switch-legs", "--objective", "feet", "--feet-mu", "-1"], "--feet-mu must be a finite number >= 0, got -1"),
+             (["--switch-legs", "--objective", "feet", "--feet-lam", "inf"], "--feet-lam must be a finite number"),
              (["--switch-legs", "--drift-gain", "nan"], "--drift-gain must be in [0, 1]"),
              (["--switch-legs", "--paper-rules", "--mode", "position"], "--paper-rules sets --mode")]
     for extra, expect in cases:
