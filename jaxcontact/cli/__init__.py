@@ -366,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "hip on the input's (default; the written root strays several cm); written, the written root's "
                    "ground path on the input's (within 1.3 cm on validation walks, the feet skating more)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
-                   "over every frame) in --objective feet (default: the library's, 0)")
+                   "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the written animation realises every requested event with its feet "
                         "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
