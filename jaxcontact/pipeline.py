@@ -655,11 +655,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
-    if feet_lam is not None:
-        check_number("feet_lam", feet_lam)
-    if feet_mu is not None:
-        check_number("feet_mu", feet_mu)
-    from .control.feet import FEET_PATH, FEET_STANCE_LOSS, check_path, check_stance
+    from .control.feet import FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, check_path, check_stance
+
+    feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
+    feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
 
     feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
     feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
@@ -687,10 +686,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     # the paper's (start "input") edits the input's own hip
     pause = control.pause_frames(base, target) if start != "input" else np.zeros(len(target), bool)
     path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
-    if feet_lam is None:
-        from .control.feet import FEET_PATH_WEIGHT as feet_lam
-    if feet_mu is None:
-        from .control.feet import FEET_SKATING_WEIGHT as feet_mu
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
@@ -711,7 +706,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                                    path, rules) if feet_path == "written" else None)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
         h_start = h_hat
-        fv_input = clip_foot_skating(own)
+        fv_input = clip_foot_skating(own) if feet_stop else None
         judged = {}  # the last judgement's solve state and written animation: reused when the solve stops there
         best = {}  # the judgement that realised every event with the least foot skating: the result, if any did
 
@@ -746,7 +741,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         say("feet solve", feet_steps, feet_steps)
         if judged.get("steps") != int(state.steps):
             write_now()
-        if best and feet_stop:
+        if best:
             judged = best  # of the judgements that realised the edit, the one whose feet skate least (where the
             # solve stopped, if it stopped at the bound; else the whole solve's, or one on the way)
         h_hat, feats, out, written = judged["hip"], judged["feats"], judged["motion"], judged["clip"]

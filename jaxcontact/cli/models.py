@@ -141,20 +141,16 @@ def cmd_edit_contacts(args) -> int:
     from ..representation.clip import encode_motion
     from .progress import StageProgress
 
-    for name in ("lam", "sigma", "smoothing"):
+    for name in ("lam", "sigma", "smoothing", "feet_lam", "feet_mu"):  # the feet ones only when given
         v = getattr(args, name)
-        if not (math.isfinite(v) and v >= 0):
-            raise UsageError(f"--{name} must be a finite number >= 0, got {v}")
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise UsageError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
     if args.start == "shift" and args.smoothing == 0:
         raise UsageError("--start shift needs --smoothing > 0; the paper's per-frame problem starts from the input (--start input)")
     if args.max_steps < 1:
         raise UsageError(f"--max-steps must be at least 1, got {args.max_steps}")
     if args.feet_steps is not None and args.feet_steps < 0:
         raise UsageError(f"--feet-steps must be at least 0, got {args.feet_steps}")
-    for name in ("feet_lam", "feet_mu"):
-        v = getattr(args, name)
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            raise UsageError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
     if args.objective == "feet" and args.smoothing == 0:
         raise UsageError("--objective feet searches smooth hip changes: it needs --smoothing > 0")
     for flag in ("add_steps", "remove_steps"):
