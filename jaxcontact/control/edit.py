@@ -214,8 +214,10 @@ def window_latents(manifold: ManifoldModel, features, hip):
     or ``(F, J, 12)``, hip ``(F, 3)``; F at least one window): ``(n, *latent)``, windows starting at
     :func:`~jaxcontact.core.batching.window_starts`."""
     x = flat(manifold, features)
-    T = manifold.window
-    return jnp.stack([encode(manifold, x[s : s + T], hip[s : s + T])[0] for s in window_starts(x.shape[0], T)])
+    T, h = manifold.window, jnp.asarray(hip)
+    starts = window_starts(x.shape[0], T)
+    # one batched pass of the encoder over the stacked windows: one copy of it in a traced program, not one a window
+    return encode(manifold, jnp.stack([x[s : s + T] for s in starts]), jnp.stack([h[s : s + T] for s in starts]))[0]
 
 
 def decode_latents(manifold: ManifoldModel, mus, new_hip):
@@ -223,11 +225,14 @@ def decode_latents(manifold: ManifoldModel, mus, new_hip):
     (:func:`window_latents`), windows cross-faded: ``(F, 12·J)``."""
     F, T = new_hip.shape[0], manifold.window
     ramp = crossfade_ramp(T)
+    starts = window_starts(F, T)
+    # one batched pass of the decoder (as in window_latents): the feet solve's gradient traces, lowers and loads
+    # one decoder, not one per window of the clip
+    y = decode(manifold, mus, jnp.stack([new_hip[s : s + T] for s in starts])) * ramp[:, None]
     weight = np.zeros(F, np.float32)
-    out = None
-    for k, s in enumerate(window_starts(F, T)):
-        y = decode(manifold, mus[k], new_hip[s : s + T]) * ramp[:, None]
-        out = (jnp.zeros((F, y.shape[-1]), y.dtype) if out is None else out).at[s : s + T].add(y)
+    out = jnp.zeros((F, y.shape[-1]), y.dtype)
+    for k, s in enumerate(starts):
+        out = out.at[s : s + T].add(y[k])
         weight[s : s + T] += ramp
     return out / weight[:, None]
 
