@@ -690,9 +690,13 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
         feet_steps = FEET_STEPS_PAUSED if pause.any() else FEET_STEPS
-    feats, h_hat, predicted, rep = control.edit_contacts(model, fdelta, clip.features, clip.hip, target, lam, sigma,
-                                                         smoothing=smoothing, start=start, solver=solver,
-                                                         max_steps=int(max_steps), path=path)
+    from .core import exported
+
+    # the two large programs through exported.call: traced once per machine where the command line keeps them
+    feats, h_hat, predicted, rep = exported.call(control.edit_contacts, model, fdelta, clip.features, clip.hip, target,
+                                                 lam, sigma, path=path,
+                                                 static=dict(smoothing=smoothing, start=start, solver=solver,
+                                                             max_steps=int(max_steps)))
     feet_loss, eq6_labels, out = None, None, None
     if objective == "feet":  # from the Eq. 6 solution, the animation's own feet asked for the pattern
         from .control import feet as ft
@@ -733,9 +737,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         while int(state.steps) < feet_steps and not stop:
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
-            state, feet_loss = ft.feet_steps(model, fdelta, mus, path, target, h_start, state, feet_lam, sigma,
-                                             weight=weight, p_ref=p_ref, mu=feet_mu, steps=n, smoothing=smoothing, rules=rules,
-                                             stance=feet_stance, path=feet_path)
+            state, feet_loss = exported.call(ft.feet_steps, model, fdelta, mus, path, target, h_start, state, feet_lam,
+                                             sigma, weight=weight, p_ref=p_ref, mu=feet_mu,
+                                             static=dict(steps=n, smoothing=smoothing, rules=rules, stance=feet_stance,
+                                                         path=feet_path))
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
                 stop = realised_now()
         say("feet solve", feet_steps, feet_steps)

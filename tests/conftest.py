@@ -78,3 +78,13 @@ def mocap():
 def x64():
     with jax.enable_x64(True):
         yield
+
+
+@pytest.fixture(autouse=True)
+def _no_kept_programs():
+    """The command line, run in-process, keeps the contact edit's programs on disk
+    (:mod:`jaxcontact.core.exported`); the tests after it call the library as a user's script does."""
+    yield
+    from jaxcontact.core import exported
+
+    exported.keep_in(None)

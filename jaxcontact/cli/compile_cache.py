@@ -2,8 +2,9 @@
 
 Compiled programs are kept in ``$JAXCONTACT_COMPILATION_CACHE`` (default: ``compilation/`` in the
 package's cache folder, :func:`jaxcontact.datasets.cache_dir`), so a second ``jaxcontact project`` or
-``sample`` of the same shapes loads them instead of compiling again. ``--no-compile-cache`` or
-``JAXCONTACT_COMPILATION_CACHE=off`` turns it off.
+``sample`` of the same shapes loads them instead of compiling again; the contact edit's two large programs are
+kept there exported too (``exported/``, :mod:`jaxcontact.core.exported`), so a second edit does not trace them
+again. ``--no-compile-cache`` or ``JAXCONTACT_COMPILATION_CACHE=off`` turns both off.
 """
 
 from __future__ import annotations
@@ -29,7 +30,10 @@ def compilation_cache_dir() -> Path | None:
 def enable_compilation_cache(enabled: bool = True) -> Path | None:
     """Point JAX's persistent cache at :func:`compilation_cache_dir` (every compiled program is kept,
     however quick its compile); returns the folder, or None when off."""
+    from ..core import exported
+
     folder = compilation_cache_dir() if enabled else None
+    exported.keep_in(folder)  # the contact edit's large programs, traced once (jaxcontact.core.exported)
     if folder is None:
         return None
     import jax

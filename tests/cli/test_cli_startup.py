@@ -70,7 +70,19 @@ def test_compilation_cache_folder_and_off_switch(monkeypatch, tmp_path):
     monkeypatch.delenv("JAXCONTACT_COMPILATION_CACHE")
     monkeypatch.setenv("JAXCONTACT_CACHE", str(tmp_path / "c"))
     assert compilation_cache_dir() == tmp_path / "c" / "compilation"
+    from jaxcontact.core import exported
+
+    # the contact edit's exported programs go with it
+    import jax
+
+    before = jax.config.jax_compilation_cache_dir  # the suite's own, put back
+    try:
+        assert enable_compilation_cache() == tmp_path / "c" / "compilation"
+    finally:
+        jax.config.update("jax_compilation_cache_dir", before)
+    assert exported.kept_folder() == tmp_path / "c" / "compilation" / "exported"
     assert enable_compilation_cache(enabled=False) is None  # --no-compile-cache
+    assert exported.kept_folder() is None
 
 
 def test_parser_names_match_the_registries():
