@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
+from jax.custom_derivatives import SymbolicZero
 
 from ..core.batching import crossfade_ramp, window_starts
 from ..fdelta.model import ContactModel, predict, probability
@@ -106,12 +107,78 @@ def smooth_change(fdelta: ContactModel, delta, frames: int, smoothing: float):
     return jnp.asarray(change_basis(frames, smoothing)) @ delta * fdelta.hip_std
 
 
+def receptive_radius(fdelta: ContactModel) -> int:
+    """The frames either side of an input frame that f_δ's output can depend on: the sum of its convolutions'
+    half-widths (reflect padding folds the edges back inside the same band)."""
+    return int(sum(max((k - 1) // 2, k - 1 - (k - 1) // 2) for k in fdelta.config.kernels))
+
+
+def column_groups(basis: np.ndarray, radius: int) -> tuple[np.ndarray, int, np.ndarray]:
+    """Group the columns of a banded change basis ``(T, K)`` so that no two columns in a group reach the same
+    output frame of a map whose outputs depend on inputs within ``radius`` frames: ``(group (K,), groups, reach
+    (T, K) bool)``, ``reach`` the output frames each column can move. One tangent per group and hip channel
+    then gives every column of the Jacobian (greedily, in frame order: a few dozen tangents instead of 3·K)."""
+    T, K = basis.shape
+    nz = basis != 0
+    lo = np.array([max(int(np.argmax(nz[:, k])) - radius, 0) for k in range(K)])
+    hi = np.array([min(T - 1 - int(np.argmax(nz[::-1, k])) + radius, T - 1) for k in range(K)])
+    group, last = np.zeros(K, np.int64), []  # last: the highest output frame each group reaches so far
+    for k in np.argsort(lo, kind="stable"):
+        g = next((g for g, h in enumerate(last) if h < lo[k]), len(last))
+        if g == len(last):
+            last.append(-1)
+        group[k], last[g] = g, hi[k]
+    reach = (np.arange(T)[:, None] >= lo[None]) & (np.arange(T)[:, None] <= hi[None])
+    return group, len(last), reach
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(3,))
+def _probability_along(fdelta: ContactModel, h0, delta, smoothing: float):
+    """f_δ's smooth probability ``(T, 2)`` along ĥ = ĥ₀ + G∗δ·std (:func:`smooth_change`). Its derivative in δ
+    is f_δ's banded Jacobian, built from one tangent per group of :func:`column_groups` rather than one per
+    column: the same numbers (the grouped columns never share an output frame), a sixth of the work of each
+    Levenberg-Marquardt step's Jacobian on a walk."""
+    return probability(fdelta, h0 + smooth_change(fdelta, delta, h0.shape[-2], smoothing))
+
+
+def _probability_along_jvp(smoothing, primals, tangents):
+    fdelta, h0, delta = primals
+    t_fdelta, t_h0, t_delta = tangents
+    T, (K, C) = h0.shape[-2], delta.shape
+    group, groups, reach = column_groups(change_basis(T, smoothing), receptive_radius(fdelta))
+    f = lambda fd, hh, d: probability(fd, hh + smooth_change(fd, d, T, smoothing))  # noqa: E731
+    # seeds (groups·C, K, C): seed (g, c) is 1 at channel c of every knot of group g
+    seeds = np.zeros((groups, C, K, C), np.float32)
+    seeds[group, :, np.arange(K), :] = np.eye(C, dtype=np.float32)[None]
+    seeds = jnp.asarray(seeds.reshape(groups * C, K, C), delta.dtype)
+    y, cols = jax.vmap(lambda s: jax.jvp(lambda d: f(fdelta, h0, d), (delta,), (s,)), out_axes=(None, 0))(seeds)
+    cols = cols.reshape(groups, C, T, -1)
+    zero = lambda t: all(isinstance(x, SymbolicZero) for x in jax.tree_util.tree_leaves(  # noqa: E731
+        t, is_leaf=lambda x: isinstance(x, SymbolicZero)))
+    out = jnp.zeros_like(y)
+    if not zero(t_delta):
+        # column (k, c) of the Jacobian: its group's tangent on the frames it reaches, zero elsewhere
+        jac = cols[jnp.asarray(group)] * jnp.asarray(reach.T, cols.dtype)[:, None, :, None]  # (K, C, T, 2)
+        out = out + jnp.einsum("kcto,kc->to", jac, t_delta)
+    if not (zero(t_fdelta) and zero(t_h0)):  # f_δ's parameters or the start moved too: their part as usual
+        inst = lambda p, t: jax.tree_util.tree_map(  # noqa: E731
+            lambda a, b: jnp.zeros_like(a) if isinstance(b, SymbolicZero) else b, p, t,
+            is_leaf=lambda x: isinstance(x, SymbolicZero))
+        out = out + jax.jvp(lambda fd, hh: f(fd, hh, delta), (fdelta, h0), (inst(fdelta, t_fdelta), inst(h0, t_h0)))[1]
+    return y, out
+
+
+_probability_along.defjvp(_probability_along_jvp, symbolic_zeros=True)
+
+
 def _smooth_residuals(delta, args):
     """Eq. 6 over smooth hip changes ĥ = ĥ₀ + G∗δ·std from the start ĥ₀ (the change from h in std units)."""
     fdelta, h, target, lam, sigma, smoothing, h0 = args
     h_hat = h0 + smooth_change(fdelta, delta, h0.shape[-2], smoothing)
-    r = _residuals(h_hat, (fdelta, h, target, lam, 0.0))
-    return r[0], r[1], jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
+    p_hat, _ = integrate_hip(h_hat)
+    p, _ = integrate_hip(h)
+    err = _probability_along(fdelta, h0, delta, smoothing) - target  # f_δ(ĥ), its Jacobian banded
+    return jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]), err, jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
 
 
 def shifted_start(fdelta: ContactModel, h, target, max_shift: int = 30, lowpass: float = 12.0):
