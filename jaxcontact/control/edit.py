@@ -181,6 +181,7 @@ def _smooth_residuals(delta, args):
     return jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]), err, jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
 
 
+@partial(jax.jit, static_argnames=("max_shift", "lowpass"))
 def shifted_start(fdelta: ContactModel, h, target, max_shift: int = 30, lowpass: float = 12.0):
     """A start for the solve that is already near the pattern: the input hip ``h (T, 3)`` shifted in time
     (edges held) by the shift in ±``max_shift`` frames whose f_δ states best agree with ``target (T, 2)``

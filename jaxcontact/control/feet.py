@@ -179,6 +179,7 @@ class FeetState(NamedTuple):
     steps: jax.Array
 
 
+@partial(jax.jit, static_argnames=("smoothing", "learning_rate"))
 def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, learning_rate: float = FEET_LEARNING_RATE):
     """``(latents, FeetState)`` to start a feet solve of a clip: its windows' posterior means and zero
     changes."""
@@ -234,6 +235,7 @@ def edit_weight(frames: int, event_frames, radius: int = 15) -> np.ndarray:
     return w
 
 
+@partial(jax.jit, static_argnames=("smoothing",))
 def feet_result(manifold: ManifoldModel, fdelta: ContactModel, mus, h_start, state: FeetState, smoothing: float = 3.0):
     """The solved hip ĥ ``(F, 3)`` and its decoded features ``(F, 12·J)`` of a feet solve's state."""
     h0 = jnp.asarray(h_start)

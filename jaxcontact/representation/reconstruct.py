@@ -121,8 +121,8 @@ def reconstruct(enc: Encoded, prepared: Motion, scale: float, main_child, rules:
         np.asarray(enc.root_pos)[0], np.asarray(enc.root_yaw)[0],
         parents=skel.parents, main_child=tuple(main_child), rules=rules,
     )
-    lq = np.asarray(lq[:F], dtype=np.float64)
-    root = np.asarray(root[:F], dtype=np.float64)
+    lq = np.asarray(lq, dtype=np.float64)[:F]  # cut in numpy: no slicing program per clip length
+    root = np.asarray(root, dtype=np.float64)[:F]
     root[:, 1] += float(enc.floor)
     offsets = np.asarray(skel.offsets, dtype=np.float64) / scale
     trans = np.broadcast_to(offsets, lq.shape[:-1] + (3,)).copy()
