@@ -1,6 +1,8 @@
 """First and second call of the model commands, each in a fresh process, with JAX's persistent
-compilation cache starting empty: ``project`` and ``sample -n 3`` of a 13 s held-out Bandai walk, and
-``contacts --predict`` of the same walk. The second call finds the first one's compiled programs on disk.
+compilation cache starting empty: ``project`` and ``sample -n 3`` of a 13 s held-out Bandai walk,
+``contacts --predict`` of the same walk, and one added step by ``edit-contacts`` with each objective (Eq. 6, the
+default, and ``--objective feet``; exit status 1, an edit not realised, counts as a run). The second call finds
+the first one's compiled programs on disk (and the contact edit's exported programs, ``jaxcontact.core.exported``).
 
     python benchmarks/cli.py [--clip FILE] [--repeats 1]
 
@@ -21,7 +23,10 @@ DEFAULT = Path("bandai-namco-2") / "data" / "dataset-2_walk_elderly_017.bvh.gz" 
 
 def timed(args, env):
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "jaxcontact", *args], check=True, env=env, stdout=subprocess.DEVNULL)
+    rc = subprocess.run([sys.executable, "-m", "jaxcontact", *args], env=env, stdout=subprocess.DEVNULL,
+                        stderr=subprocess.DEVNULL).returncode
+    if rc not in ((0, 1) if "edit-contacts" in args else (0,)):
+        raise SystemExit(f"jaxcontact {' '.join(args)}: exit status {rc}")
     return time.perf_counter() - t
 
 
@@ -41,6 +46,9 @@ def main():
             "project": ["project", str(clip), "-o", f"{tmp}/p.bvh"],
             "sample -n 3": ["sample", "--hip-from", str(clip), "-n", "3", "--out", f"{tmp}/s"],
             "contacts --predict": ["contacts", str(clip), "--predict", "--json"],
+            "edit-contacts --add-steps 1": ["edit-contacts", str(clip), "--add-steps", "1", "-o", f"{tmp}/e.bvh"],
+            "edit-contacts --add-steps 1 --objective feet": ["edit-contacts", str(clip), "--add-steps", "1", "--objective",
+                                                             "feet", "-o", f"{tmp}/f.bvh"],
         }
         for name, cmd in commands.items():
             firsts, seconds = [], []
