@@ -162,14 +162,15 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     steps = res.solver["feet_steps"]
     assert steps % pipeline.FEET_CHECK_EVERY == 0 and steps < 120  # stopped at a judgement, before the last step
     assert res.realised and all(e.realised for e in res.events) and fv(out) <= 10.0 * fv(walk)
-    same, again = jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": steps})
+    # the same solve cut at each judgement, without the stop
+    judged = {k: jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": k}) for k in range(0, 121, 40)}
+    same, again = judged[steps]
     assert again.solver["feet_steps"] == steps
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
     least, res0 = jc.edit_motion(walk, add, feet_stop=True, **kw)
     cut = res0.solver["feet_steps"]
     assert res0.realised and cut % pipeline.FEET_CHECK_EVERY == 0
-    judged = {k: jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": k}) for k in range(0, 121, 40)}
     np.testing.assert_array_equal(np.asarray(least.rotations), np.asarray(judged[cut][0].rotations))
     assert all(fv(least) <= fv(m) + 1e-9 for m, r in judged.values() if r.realised)
     # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is

@@ -12,7 +12,8 @@ its compile is the persistent cache's look-up as before.
 A kept program is found again only by everything that decides what tracing would give: the function's module
 and name, its static arguments, the structure of its arguments (pickled: the models' static fields in
 full), each leaf's shape, dtype and weak type, the source of this package, the versions of jax, jaxlib,
-flax, optax and optimistix, the backend and device, ``jax_enable_x64`` and ``XLA_FLAGS``. A program that
+flax, optax and optimistix, the backend and device, ``jax_enable_x64``, the default matmul precision and dtype
+promotion, and ``XLA_FLAGS``. A program that
 cannot be kept (an argument structure that does not pickle, a program :mod:`jax.export` refuses) is run the
 ordinary way, as is every call while no folder is set.
 """
@@ -62,8 +63,11 @@ def _environment() -> bytes:
                 versions.append(f"{dist}=?")
         dev = jax.devices()[0]
         _ENVIRONMENT.append(repr((src.hexdigest(), versions, jax.default_backend(), dev.device_kind,
-                                  bool(jax.config.jax_enable_x64), os.environ.get("XLA_FLAGS", ""))).encode())
-    return _ENVIRONMENT[0]
+                                  os.environ.get("XLA_FLAGS", ""))).encode())
+    # what tracing reads, which a process may change between calls (jax.enable_x64 is a context)
+    flags = [str(getattr(jax.config, name, None)) for name in
+             ("jax_enable_x64", "jax_default_matmul_precision", "jax_numpy_dtype_promotion")]
+    return _ENVIRONMENT[0] + repr(flags).encode()
 
 
 def _aval(x) -> tuple:

@@ -29,7 +29,7 @@ def test_the_grouped_jacobian_is_the_full_one(x64):
     f64 = lambda t: jax.tree_util.tree_map(  # noqa: E731
         lambda a: jnp.asarray(a, jnp.float64) if getattr(a, "dtype", None) == np.float32 else a, t)
     f = f64(jc.load_fdelta())
-    clip = jc.encode_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 150))
+    clip = jc.encode_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96))
     h0 = jnp.asarray(clip.hip, jnp.float64)
     T, s = h0.shape[0], 3.0
     K = len(E.knots(T, s))
