@@ -45,6 +45,8 @@ def main():
     ap.add_argument("--feet-mu", type=float, help="the feet's slide weight in the feet objective (default: the library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
+    ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
+                    "frames (edit_motion(lock_feet=True), a post-process)")
     ap.add_argument("--tag", help="a suffix of the run's folder naming a change of the library's own rules (the "
                     "folder before it holds the earlier rule's run)")
     args = ap.parse_args()
@@ -57,7 +59,7 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  source=src.path)
+                                  lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
@@ -86,7 +88,8 @@ def main():
             + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else "")
             + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "")
             + (f"-feet-path-{args.feet_path}" if args.feet_path else "")
-            + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "") + ("-feet-stop" if args.feet_stop else "") + (f"-{args.tag}" if args.tag else ""))
+            + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
@@ -96,7 +99,8 @@ def main():
                    + (f" --feet-stance {args.feet_stance}" if args.feet_stance else "")
                    + (f" --feet-path {args.feet_path}" if args.feet_path else "")
                    + (f" --feet-mu {args.feet_mu:g}" if args.feet_mu is not None else "")
-                   + (" --feet-stop" if args.feet_stop else "") + (f" --tag {args.tag}" if args.tag else ""),
+                   + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
+                   + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",
                  "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)"},

@@ -583,7 +583,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
-                tolerance: int = EVENT_TOLERANCE,
+                tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
                 units=None) -> tuple[Motion, EditResult]:
@@ -625,6 +625,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             stopped at, when it stopped; before 2026-12-24 the solve's last state, or the first realising
             judgement when the last lost the edit), or the last state when none realised it.
         tolerance: frames within which a requested event counts as realised.
+        lock_feet: plant the written animation's feet by IK on its own stance frames (its contact labels;
+            :func:`jaxcontact.representation.footlock.lock_motion` with its defaults, as ``jaxcontact lock-feet``;
+            a post-process, not the paper's method) before it is judged: the events, labels and path reported
+            are the locked animation's. Locked on the requested pattern instead, the IK pulled feet that the
+            solve had left swinging near an event and moved the ankles faster on stance frames than unlocked.
         rules: :class:`InferenceRules` (default: the manifold's own).
         model, fdelta: the manifold and f_δ (default: the bundled ones).
         baselines: also judge the input as it is and the solve's start decoded without a solve.
@@ -757,6 +762,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     if out is None:
         out = _written(model, on, np.asarray(feats), h_hat, rules)
         written = labels_of(out)
+    if lock_feet:  # the legs planted by IK on the written animation's own stances, on the input's rig and units
+        from .representation.footlock import RADIUS_CM, lock_motion
+
+        out = lock_motion(out, profile.foot_indices(out.skeleton), written.contacts, radius=RADIUS_CM / profile.scale)
+        written = labels_of(out)
     seconds = time.perf_counter() - t0
     events = judge_events(base, target, written.contacts, tolerance)
     tgt = [target.astype(bool)]
@@ -787,7 +797,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
                      "feet_steps": feet_done if objective == "feet" else 0,
-                     "feet_loss": None if feet_loss is None else float(feet_loss)}
+                     "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet)}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

@@ -189,6 +189,43 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
 
 
+def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_locked_animation():
+    """``edit_motion(lock_feet=True)``: the same solve, then the legs locked by IK on the written animation's own
+    stance frames. Only the legs' rotations change; on the unlocked animation's stance frames the locked ankles
+    move less (positions by FK of the written files' channels); the labels and events reported are the locked
+    animation's own."""
+    import functools
+
+    import jaxcontact as jc
+    from helpers import CLIPS
+
+    from jaxcontact import control
+
+    walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
+    kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False)
+    add = functools.partial(control.add_steps, n=1)
+    free, res_free = jc.edit_motion(walk, add, **kw)
+    locked, res = jc.edit_motion(walk, add, lock_feet=True, **kw)
+    assert res.solver["lock_feet"] and not res_free.solver["lock_feet"]
+    names = walk.skeleton.names
+    legs = [j for j, n in enumerate(names) if any(t in n for t in ("UpperLeg", "LowerLeg", "Foot", "Toes"))]
+    others = [j for j in range(len(names)) if j not in legs]
+    np.testing.assert_array_equal(locked.rotations[:, others], free.rotations[:, others])
+    assert not np.array_equal(locked.rotations[:, legs], free.rotations[:, legs])
+    stance = res_free.labels
+    def stance_steps(m):  # the ankles' and toes' steps (cm) on each leg's stance frames, both legs together
+        p = m.global_positions()
+        steps = []
+        for leg, side in enumerate("LR"):
+            foot = [names.index(f"Foot_{side}"), names.index(f"Toes_{side}")]
+            on = stance[1:, leg] & stance[:-1, leg]
+            steps.append(np.linalg.norm(np.diff(p[:, foot], axis=0), axis=-1)[on].ravel())
+        return np.concatenate(steps)
+
+    assert stance_steps(locked).mean() < 0.95 * stance_steps(free).mean()
+    np.testing.assert_array_equal(res.labels, jc.encode_motion(locked).contacts)
+
+
 def test_a_dial_that_needs_a_gait_says_where_it_found_none(tmp_path, capsys):
     """The bundled timing contact dial re-times two gaits: on a content that stands still (one frame of a
     walk held for 128 frames, so f_δ's feet never alternate) ``transfer_motion(report=True)`` names every

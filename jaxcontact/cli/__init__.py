@@ -370,6 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the written animation realises every requested event with its feet "
                         "skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
+    s.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance frames "
+                   "(as lock-feet) before the edit is judged (a post-process, not the paper's method)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
     s.add_argument("--contact-checkpoint", help="f_δ workdir or .msgpack (default: the bundled f_δ)")
     add_rule_flags(s, RUN_RULES["manifold"])

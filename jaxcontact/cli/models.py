@@ -184,7 +184,8 @@ def cmd_edit_contacts(args) -> int:
                                   start=args.start, solver=args.solver, max_steps=args.max_steps,
                                   objective=args.objective, feet_steps=args.feet_steps, feet_lam=args.feet_lam,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}), rules=rules,
+                                  **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
+                                  lock_feet=args.lock_feet, rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:
         bar.close()
