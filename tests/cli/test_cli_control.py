@@ -51,6 +51,16 @@ def test_edit_contacts_judges_each_requested_event_on_the_written_animation(shor
     motion, res = edit_motion(load_bvh(short_walk), control.switch_legs, max_steps=3, baselines=False)
     np.testing.assert_allclose(load_bvh(out).global_positions(), motion.global_positions(), atol=1e-2)
     assert res.realised == r["realised"] and res.to_dict()["requested_events"] == r["requested_events"]
+    # --lock-feet: the library's lock_feet=True, reported, on the file written
+    locked_out = tmp_path / "l.bvh"
+    main(["edit-contacts", str(short_walk), "--switch-legs", "--max-steps", "3", "--lock-feet", "-o", str(locked_out),
+          "--json"])
+    r_locked = json.loads(capsys.readouterr().out)
+    assert r_locked["solver"]["lock_feet"] and not r["solver"]["lock_feet"]
+    locked, res_locked = edit_motion(load_bvh(short_walk), control.switch_legs, max_steps=3, baselines=False, lock_feet=True)
+    np.testing.assert_allclose(load_bvh(locked_out).global_positions(), locked.global_positions(), atol=1e-2)
+    assert not np.allclose(locked.global_positions(), motion.global_positions(), atol=1e-2)
+    assert res_locked.to_dict()["realised_events"] == r_locked["realised_events"]
 
 
 def test_edit_contacts_exits_1_when_the_written_feet_do_not_follow(short_walk, tmp_path, capsys):
