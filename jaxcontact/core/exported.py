@@ -15,7 +15,8 @@ full), each leaf's shape, dtype and weak type, the source of this package, the v
 flax, optax and optimistix, the backend and device, ``jax_enable_x64``, the default matmul precision and dtype
 promotion, and ``XLA_FLAGS``. A program that
 cannot be kept (an argument structure that does not pickle, a program :mod:`jax.export` refuses) is run the
-ordinary way, as is every call while no folder is set.
+ordinary way, as is every call while no folder is set. A kept file is a pickle: the folder is trusted as
+JAX's own compilation cache beside it is (the user's cache folder, written by this package).
 """
 
 from __future__ import annotations
