@@ -763,9 +763,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         out = _written(model, on, np.asarray(feats), h_hat, rules)
         written = labels_of(out)
     if lock_feet:  # the legs planted by IK on the written animation's own stances, on the input's rig and units
-        from .representation.footlock import RADIUS_CM, lock_motion
+        from .representation.footlock import lock_profile_motion
 
-        out = lock_motion(out, profile.foot_indices(out.skeleton), written.contacts, radius=RADIUS_CM / profile.scale)
+        out = lock_profile_motion(out, profile, written.contacts)
         written = labels_of(out)
     seconds = time.perf_counter() - t0
     events = judge_events(base, target, written.contacts, tolerance)

@@ -116,7 +116,7 @@ def cmd_lock_feet(args) -> int:
     """Foot locking by IK on a BVH file's own contacts (or f_δ's), written at 30 fps on its own skeleton."""
     from ..io.bvh import save_bvh
     from ..metrics import foot_skating
-    from ..representation.footlock import lock_motion
+    from ..representation.footlock import lock_profile_motion
     from ..representation.prepare import resample
     from .progress import print_result
 
@@ -135,7 +135,7 @@ def cmd_lock_feet(args) -> int:
     if motion.num_frames != clip.num_frames:
         raise RuntimeError(f"{args.file}: {motion.num_frames} frames at 30 fps against the clip's {clip.num_frames}")
     feet = clip.profile.foot_indices(motion.skeleton)
-    locked = lock_motion(motion, feet, held, half_life=args.half_life, radius=args.leash / clip.profile.scale)
+    locked = lock_profile_motion(motion, clip.profile, held, half_life=args.half_life, radius_cm=args.leash)
     save_bvh(args.output, locked)
     floor = np.array([0.0, float(clip.encoded.floor), 0.0])
     fv = lambda m: foot_skating(m.global_positions()[:, list(feet)] * clip.profile.scale - floor)  # noqa: E731

@@ -73,12 +73,13 @@ def _solver(name: str, rtol: float, atol: float):
     raise ValueError(f"solver must be one of {SOLVERS}, got {name!r}")
 
 
-def _residuals(h_hat, args):
-    """Eq. 6 as residuals whose squared sum is the objective (the change term in the hip's own units)."""
+def _residuals(h_hat, args, prob=None):
+    """Eq. 6 as residuals whose squared sum is the objective (the change term in the hip's own units); ``prob``:
+    f_δ's probability at ĥ where the caller has it (default: computed here)."""
     fdelta, h, target, lam, sigma = args
     p_hat, _ = integrate_hip(h_hat)
     p, _ = integrate_hip(h)
-    err = probability(fdelta, h_hat) - target
+    err = (probability(fdelta, h_hat) if prob is None else prob) - target
     return (jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]), err, jnp.sqrt(sigma) * (h_hat - h))
 
 
@@ -175,10 +176,9 @@ def _smooth_residuals(delta, args):
     """Eq. 6 over smooth hip changes ĥ = ĥ₀ + G∗δ·std from the start ĥ₀ (the change from h in std units)."""
     fdelta, h, target, lam, sigma, smoothing, h0 = args
     h_hat = h0 + smooth_change(fdelta, delta, h0.shape[-2], smoothing)
-    p_hat, _ = integrate_hip(h_hat)
-    p, _ = integrate_hip(h)
-    err = _probability_along(fdelta, h0, delta, smoothing) - target  # f_δ(ĥ), its Jacobian banded
-    return jnp.sqrt(lam) * (p_hat[..., [0, 2]] - p[..., [0, 2]]), err, jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
+    # f_δ(ĥ) through _probability_along, whose Jacobian in δ is built banded
+    r = _residuals(h_hat, (fdelta, h, target, lam, 0.0), prob=_probability_along(fdelta, h0, delta, smoothing))
+    return r[0], r[1], jnp.sqrt(sigma) * (h_hat - h0) / fdelta.hip_std
 
 
 @partial(jax.jit, static_argnames=("max_shift", "lowpass"))

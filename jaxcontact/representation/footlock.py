@@ -35,7 +35,7 @@ from ..core.motion import Motion
 from ..core.skeleton import Skeleton, forward_kinematics
 
 __all__ = ["HALF_LIFE", "RADIUS_CM", "STRAIGHTEST", "held_targets", "leg_chains", "lock_feet", "lock_motion",
-           "two_bone_ik", "within_reach"]
+           "lock_profile_motion", "two_bone_ik", "within_reach"]
 
 HALF_LIFE = 4.0  # frames (at 30 fps) over which a released foot's offset halves, by default
 RADIUS_CM = 5.0  # the leash of a held foot, by default: no pose is pulled further than this
@@ -204,3 +204,11 @@ def lock_motion(motion: Motion, feet, contacts, half_life: float = HALF_LIFE, ra
     changed = np.any(lq != q32, axis=-1)
     out[changed] = lq[changed]
     return dataclasses.replace(motion, rotations=out)
+
+
+def lock_profile_motion(motion: Motion, profile, contacts, half_life: float = HALF_LIFE,
+                        radius_cm: float | None = RADIUS_CM) -> Motion:
+    """:func:`lock_motion` of a motion on a skeleton ``profile`` reads (a
+    :class:`~jaxcontact.core.profiles.SkeletonProfile`): its feet, and ``radius_cm`` in the motion's own units."""
+    return lock_motion(motion, profile.foot_indices(motion.skeleton), contacts, half_life=half_life,
+                       radius=None if radius_cm is None else radius_cm / profile.scale)

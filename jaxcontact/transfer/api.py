@@ -270,7 +270,7 @@ def lock_output_feet(model: TransferModel, clip, motion, hip):
     ``hip (F, 3)`` with the footlock defaults: what ``jaxcontact transfer --lock-feet`` writes (a post-process
     the paper compares against, not its method)."""
     from ..fdelta import predict
-    from ..representation.footlock import RADIUS_CM, lock_motion
+    from ..representation.footlock import lock_profile_motion
 
     held = np.asarray(predict(model.fdelta, np.asarray(hip, np.float32)))
-    return lock_motion(motion, clip.profile.foot_indices(motion.skeleton), held, radius=RADIUS_CM / clip.profile.scale)
+    return lock_profile_motion(motion, clip.profile, held)
