@@ -43,6 +43,8 @@ def main():
     ap.add_argument("--feet-path", choices=("written", "hip"), help="the path the feet objective keeps (default: the "
                     "library's)")
     ap.add_argument("--feet-mu", type=float, help="the feet's slide weight in the feet objective (default: the library's)")
+    ap.add_argument("--feet-floor", choices=("own", "kept"), help="what the feet objective's height test measures from "
+                    "(default: the library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
@@ -59,20 +61,28 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  lock_feet=args.lock_feet, source=src.path)
+                                  feet_floor=args.feet_floor, lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
+        own = model_clip(motion, m, src.path)
+        feet = list(own.joint_index().feet)
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
                "seconds": round(seconds, 1), "feet_steps": res.solver["feet_steps"], "path_max_cm": res.path_max_cm, "path_mean_cm": res.path_mean_cm,
                "route_max_cm": res.route_max_cm, "time_lost_s": res.time_lost_s,
-               "fv_written": clip_skating(written), "fv_input": clip_skating(model_clip(motion, m, src.path)),
+               "fv_written": clip_skating(written), "fv_input": clip_skating(own),
+               # where the written feet stand: the floor its encoding finds against the input's, and how far its lowest
+               # foot joint goes below the input's floor (a foot through the floor lowers the floor the labels use)
+               "floor_shift_cm": float(written.encoded.floor) - float(own.encoded.floor),
+               "below_input_floor_cm": max(0.0, float(own.encoded.floor) - float(np.asarray(written.positions)[:, feet, 1].min())),
                "feet": {"realised": res.realised, "events_realised": res.events_realised,
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
                **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},
                "missed": [e._asdict() for e in res.missed()]}
         per_clip.append(row)
         print(f"{n + 1}/{len(srcs)} {row['clip']}: " + "  ".join(
-            f"{k} {row[k]['events_realised']}/{row['events']}" for k in ROWS) + f"  ({seconds:.0f} s)", flush=True)
+            f"{k} {row[k]['events_realised']}/{row['events']}" for k in ROWS)
+            + f"  path {row['path_max_cm']:.1f} cm  Fv {row['fv_written'] / max(row['fv_input'], 1e-9):.2f}x"
+              f"  floor {row['floor_shift_cm']:+.1f} cm  ({seconds:.0f} s)", flush=True)
     totals = {}
     for k in ROWS:
         totals[k] = {"clips_realised": sum(r[k]["realised"] for r in per_clip), "clips": len(per_clip),
@@ -83,12 +93,17 @@ def main():
     totals["route_max_cm"] = float(max(r["route_max_cm"] for r in per_clip))
     totals["time_lost_s_median"] = float(np.median([r["time_lost_s"] for r in per_clip]))
     totals["fv_ratio_median"] = float(np.median([r["fv_written"] / max(r["fv_input"], 1e-9) for r in per_clip]))
+    totals["fv_within_1.3"] = sum(r["fv_written"] / max(r["fv_input"], 1e-9) <= 1.3 for r in per_clip)
     totals["seconds_median"] = float(np.median([r["seconds"] for r in per_clip]))
+    totals["floor_shift_cm_median"] = float(np.median([r["floor_shift_cm"] for r in per_clip]))
+    totals["floor_within_1cm"] = sum(abs(r["floor_shift_cm"]) <= 1.0 for r in per_clip)
+    totals["below_input_floor_cm_max"] = float(max(r["below_input_floor_cm"] for r in per_clip))
     name = (f"{args.split}-{args.edit}" + (f"-feet-steps-{args.feet_steps}" if args.feet_steps is not None else "")
             + (f"-feet-lam-{args.feet_lam:g}" if args.feet_lam is not None else "")
             + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "")
             + (f"-feet-path-{args.feet_path}" if args.feet_path else "")
-            + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "")
+            + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
             + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
@@ -99,6 +114,7 @@ def main():
                    + (f" --feet-stance {args.feet_stance}" if args.feet_stance else "")
                    + (f" --feet-path {args.feet_path}" if args.feet_path else "")
                    + (f" --feet-mu {args.feet_mu:g}" if args.feet_mu is not None else "")
+                   + (f" --feet-floor {args.feet_floor}" if args.feet_floor else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
@@ -109,6 +125,10 @@ def main():
     for k in ROWS:
         t = totals[k]
         print(f"{k:>14}: {t['clips_realised']}/{t['clips']} walks realised, {t['events_realised']}/{t['events']} events")
+    print(f"path max {totals['path_max_cm']:.1f} cm ({totals['path_within_5cm']} within 5 cm), Fv median "
+          f"{totals['fv_ratio_median']:.2f}x ({totals['fv_within_1.3']} within 1.3x), floor shift median {totals['floor_shift_cm_median']:+.2f} cm "
+          f"({totals['floor_within_1cm']} within 1 cm), lowest foot {totals['below_input_floor_cm_max']:.1f} cm below the "
+          "input's floor")
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from .core.motion import Motion
 from .core.rules import InferenceRules
 
 __all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_clip", "onto_model", "OnModel", "transfer_motion", "TransferReport",
-           "project_motion", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
+           "project_motion", "ProjectReport", "sample_motion", "edit_motion", "EditResult", "EventCheck", "judge_events",
            "requested_events", "EVENT_TOLERANCE", "OBJECTIVES"]
 
 EVENT_TOLERANCE = 3  # frames at 30 fps (0.1 s) within which a requested contact event counts as realised
@@ -362,8 +362,25 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     return (out, summary) if report else out
 
 
-def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None, skeleton_map: dict | None = None,
-                   units=None) -> Motion:
+class ProjectReport(NamedTuple):
+    """What :func:`project_motion` asked of a walk's stance and what its written animation has: the new hip's
+    mean ground speed (cm/s, the model's skeleton), the stance share asked (None: the manifold's own), each
+    leg's written share (the labels of the returned animation, on its rig), the feet solve's steps (0: no
+    solve), and whether the speed lies outside the walks the stance-share relation was fitted on."""
+
+    speed_cm_s: float
+    stance_asked: float | None
+    stance_written: tuple[float, float]
+    feet_steps: int
+    beyond_fit: bool
+
+    def to_dict(self) -> dict:
+        return json_safe({**self._asdict(), "stance_written": list(self.stance_written)})
+
+
+def project_motion(motion, *, speed=None, hip_from=None, stance=None, rules=None, model=None, fdelta=None,
+                   report: bool = False, progress: Callable[[str, int, int], None] | None = None,
+                   skeleton_map: dict | None = None, units=None):
     """A motion through the manifold: each window encoded and decoded, D(E(x).μ, h), along its own hip, or,
     with ``speed`` (the hip's ground speed × ``speed``, turns kept) or ``hip_from`` (another motion's hip,
     its first frames), its own latents decoded along the new hip.
@@ -373,17 +390,43 @@ def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None,
             ``units`` for it); the result is on its rig, at its frame rate.
         speed: a factor > 0 (None or 1: the motion's own speed).
         hip_from: a :class:`Motion` or BVH path (any skeleton) at least as long (at 30 fps) as ``motion``.
+        stance: None (the paper's: the manifold decodes the legs along the new hip), ``"fit"`` (a departure:
+            each leg asked for the stance share real walks have at the new hip's speed,
+            :func:`jaxcontact.control.speed.stance_fit`) or a share in (0, 1). The motion's own contact pattern,
+            each stance resized about its middle to that share (:func:`jaxcontact.control.stance_share`), is
+            asked of the decoded animation's own feet over the hip and the latents (the feet objective of
+            :mod:`jaxcontact.control.feet`, every frame, the new hip's path kept, the feet's heights measured
+            from their rest heights before the solve and kept from sinking below them), judged every
+            :data:`~jaxcontact.control.speed.STANCE_CHECK_EVERY` steps on the written labels; the result is the
+            judgement nearest the share (stopping once both legs are within
+            :data:`~jaxcontact.control.speed.STANCE_STOP`, at most :data:`~jaxcontact.control.speed.STANCE_STEPS`).
         rules: :class:`InferenceRules` (default: the manifold's own); they decide the reconstruction.
         model: a :class:`~jaxcontact.manifold.ManifoldModel` (default: the bundled one).
+        fdelta: f_δ, whose hip scale the feet solve's hip changes are in (default: the bundled one); read only
+            with ``stance``.
+        report: also return a :class:`ProjectReport`.
+        progress: called as ``progress(stage, done, total)`` during the feet solve.
+
+    Returns:
+        the motion, or ``(motion, ProjectReport)`` with ``report``.
     """
     from .control import decode_along_jit, replace_hip, scale_speed
     from .manifold import project_clip
+    from .representation.clip import encode_motion
+    from .representation.features import integrate_hip
 
     if speed is not None:
         speed = check_number("speed", speed, 0.0, above=True)
+    if stance is not None and stance != "fit":
+        if isinstance(stance, str):
+            raise ValueError(f"stance must be None, 'fit' or a share between 0 and 1, got {stance!r}")
+        stance = check_number("stance", stance, 0.0, above=True)
+        if stance >= 1:
+            raise ValueError(f"stance must be a share between 0 and 1, got {stance!r}")
     model, rules = _resolve(model, "manifold", rules)
     original, source = _as_motion(motion, "input")
-    on = onto_model(original, model, source, skeleton_map=skeleton_map, units=units)
+    on = onto_model(original, model, source, min_frames=model.window if stance is not None else None,
+                    skeleton_map=skeleton_map, units=units)
     clip = on.clip
     hip = clip.hip
     if hip_from is not None:
@@ -395,7 +438,50 @@ def project_motion(motion, *, speed=None, hip_from=None, rules=None, model=None,
         feats = np.asarray(decode_along_jit(model, clip.features, clip.hip, hip))
     else:
         feats = project_clip(model, clip.features, clip.hip)
-    return _written(model, on, feats, hip, rules)
+    out = _written(model, on, feats, hip, rules)
+    profile = on.match.profile()  # the input's own rig: the written stance is judged there
+
+    def shares(m: Motion) -> tuple[float, float]:
+        c = encode_motion(m, profile, source=source).contacts
+        return float(c[:, 0].mean()), float(c[:, 1].mean())
+
+    from .control import speed as sp
+
+    v = sp.ground_speed(np.asarray(integrate_hip(hip)[0]))
+    fit = sp.stance_fit()
+    asked, steps = None, 0
+    if stance is not None:
+        from .control import feet as ft
+        from .control import stance_share
+        from .representation import contacts as ct
+
+        if stance == "fit" and (fit.eps_v, fit.eps_h) != (ct.EPS_V, ct.EPS_H):
+            raise ValueError(f"the stance-share fit was labelled at eps_v {fit.eps_v}, eps_h {fit.eps_h}; the labels "
+                             f"here use {ct.EPS_V}, {ct.EPS_H}")
+        asked = fit.share_at(v) if stance == "fit" else float(stance)
+        if not 0.0 < asked < 1.0:
+            raise ValueError(f"the stance share the fit gives at {v:.0f} cm/s is {asked:.3f}, outside (0, 1); the fit "
+                             f"covers {fit.speed_range[0]:.0f}-{fit.speed_range[1]:.0f} cm/s")
+        target = stance_share(clip.contacts, asked)
+        f = _bundled("fdelta") if fdelta is None else fdelta
+        say = progress or (lambda stage, done, total: None)
+        mus, state = ft.feet_init(model, clip.features, clip.hip)
+        rest = ft.rest_heights(model, feats, hip, rules)  # the feet's rest heights as decoded, which the solve keeps
+        best = (max(abs(x - asked) for x in shares(out)), 0, out)
+        while best[0] > sp.STANCE_STOP and int(state.steps) < sp.STANCE_STEPS:
+            say("stance solve", int(state.steps), sp.STANCE_STEPS)
+            state, _ = ft.feet_steps(model, f, mus, hip, target, hip, state, ft.FEET_PATH_WEIGHT, 1.0,
+                                     rest=rest, steps=sp.STANCE_CHECK_EVERY, rules=rules)
+            hh, ff = ft.feet_result(model, f, mus, hip, state)
+            m = _written(model, on, np.asarray(ff), np.asarray(hh), rules)
+            err = max(abs(x - asked) for x in shares(m))
+            if err < best[0]:
+                best = (err, int(state.steps), m)
+        say("stance solve", sp.STANCE_STEPS, sp.STANCE_STEPS)
+        _, steps, out = best
+    if not report:
+        return out
+    return out, ProjectReport(v, asked, shares(out), steps, not fit.covers(v))
 
 
 def sample_motion(hip_from, n: int = 1, *, seed: int = 0, rules=None, model=None, skeleton_map: dict | None = None,
@@ -583,6 +669,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
+                feet_floor: str | None = None,
                 tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -616,6 +703,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             ground path: :data:`~jaxcontact.control.feet.FEET_PATHS`).
         feet_mu: the weight μ of the feet's slide in the feet objective (default
             :data:`~jaxcontact.control.feet.FEET_SKATING_WEIGHT`).
+        feet_floor: what the feet objective's height test measures from (default
+            :data:`~jaxcontact.control.feet.FEET_FLOOR`; :data:`~jaxcontact.control.feet.FEET_FLOORS`): ``"own"``, each
+            foot joint's lowest height over the decoded frames (the solve can move it), or ``"kept"``, the input's
+            rest heights (of its own animation, or of its decode along the paused hip where the walk pauses), fixed, a foot below them and a stance foot above them penalised.
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -660,13 +751,15 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
-    from .control.feet import FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, check_path, check_stance
+    from .control.feet import (FEET_FLOOR, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, check_floor,
+                               check_path, check_stance)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
 
     feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
     feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
+    feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -711,6 +804,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         # the root path to keep: the input's own, or, where the walk pauses, the paused hip's decoded
+        # the feet's rest heights as the input decodes (the paused hip's where the walk pauses), held fixed
+        rest = (ft.rest_heights(model, ft.decode_latents(model, mus, path) if pause.any() else clip.features, path, rules)
+                if feet_floor == "kept" else None)
         p_ref = (ft.path_reference(model, ft.decode_latents(model, mus, path) if pause.any() else clip.features,
                                    path, rules) if feet_path == "written" else None)
         chunk = 20  # steps a compiled call: the progress bar moves, one program per clip length
@@ -743,7 +839,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             say("feet solve", int(state.steps), feet_steps)
             n = min(chunk, feet_steps - int(state.steps))
             state, feet_loss = exported.call(ft.feet_steps, model, fdelta, mus, path, target, h_start, state, feet_lam,
-                                             sigma, weight=weight, p_ref=p_ref, mu=feet_mu,
+                                             sigma, weight=weight, p_ref=p_ref, mu=feet_mu, rest=rest,
                                              static=dict(steps=n, smoothing=smoothing, rules=rules, stance=feet_stance,
                                                          path=feet_path))
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
@@ -797,7 +893,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "reached": bool(rep.reached), "converged": bool(rep.converged), "lam": lam, "sigma": sigma,
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
                      "feet_steps": feet_done if objective == "feet" else 0,
-                     "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet)}
+                     "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet),
+                     "feet_floor": feet_floor if objective == "feet" else None}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

@@ -41,6 +41,7 @@ EDIT_LAM, EDIT_SIGMA, EDIT_SMOOTHING, EDIT_STARTS, EDIT_MAX_STEPS = 1e-3, 1.0, 3
 EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the default first
 EDIT_FEET_STANCES = ("log", "squared")  # jaxcontact.control.feet.FEET_STANCE_LOSSES, the default first
 EDIT_FEET_PATHS = ("hip", "written")  # jaxcontact.control.feet.FEET_PATHS, the default first
+EDIT_FEET_FLOORS = ("own", "kept")  # jaxcontact.control.feet.FEET_FLOORS, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -330,6 +331,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_rule_flags(s, RUN_RULES["manifold"])
     s.add_argument("--speed", type=float, default=1.0, metavar="S", help="scale the hip's ground speed by S (turns kept)")
     s.add_argument("--hip-from", metavar="OTHER.bvh", help="decode along another motion's hip signal")
+    s.add_argument("--stance", metavar="fit|SHARE", help="ask the written feet for a stance share: fit, the share real "
+                   "walks have at the new speed (the training walks' fit), or a number in (0, 1); a feet solve, a "
+                   "departure (default: the paper's, the manifold decodes the legs)")
+    s.add_argument("--json", action="store_true", help="print the result as one line of JSON")
     add_skeleton_flags(s)
     s.set_defaults(func=_lazy("models", "cmd_project"))
 
@@ -365,6 +370,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--feet-path", choices=EDIT_FEET_PATHS, help="the path --objective feet keeps: hip, the integrated "
                    "hip on the input's (default; the written root strays several cm); written, the written root's "
                    "ground path on the input's (within 1.3 cm on validation walks, the feet skating more)")
+    s.add_argument("--feet-floor", choices=EDIT_FEET_FLOORS, help="what --objective feet measures the feet's height "
+                   "from: own, each foot joint's lowest height in the decoded animation (the solve can lower it by "
+                   "pushing a foot through the floor); kept, the input's rest heights, fixed, a foot below them or a "
+                   "stance foot above them penalised (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -118,14 +119,41 @@ def cmd_project(args) -> int:
     from ..io.bvh import save_bvh
     from ..manifold import load
     from ..pipeline import project_motion
+    from .progress import StageProgress, print_result
 
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise UsageError(f"--speed must be a finite number > 0, got {args.speed}")
+    stance = args.stance
+    if stance is not None and stance != "fit":
+        try:
+            stance = float(stance)
+        except ValueError:
+            raise UsageError(f"--stance must be 'fit' or a number between 0 and 1, got {args.stance!r}") from None
+        if not (math.isfinite(stance) and 0 < stance < 1):
+            raise UsageError(f"--stance must be 'fit' or a number between 0 and 1, got {args.stance!r}")
     model, rules, skel = model_job(args, load)
-    motion = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, rules=rules, model=model, **skel)
+    bar = StageProgress(unit="step")
+    try:
+        motion, rep = project_motion(args.file, speed=args.speed, hip_from=args.hip_from, stance=stance, rules=rules,
+                                     model=model, report=True, progress=bar, **skel)
+    finally:
+        bar.close()
     save_bvh(args.output, motion)
     how = "".join([f", hip of {args.hip_from}" if args.hip_from else "", f", speed × {args.speed:g}" if args.speed != 1 else ""])
+    result = {"output": str(args.output), **rep.to_dict(), "reconstruction": rules.mode}
+    if args.json:
+        print_result(result, True)
+        return 0
     print(f"{args.output}: {args.file} projected onto the manifold{how} ({rules.mode}-based reconstruction)")
+    left, right = rep.stance_written
+    if rep.stance_asked is None:
+        print(f"  stance share {left:.3f} left, {right:.3f} right at {rep.speed_cm_s:.0f} cm/s (the manifold's own)")
+    else:
+        print(f"  stance share {left:.3f} left, {right:.3f} right; asked {rep.stance_asked:.3f} at {rep.speed_cm_s:.0f} "
+              f"cm/s ({rep.feet_steps} feet-solve steps)")
+        if rep.beyond_fit and args.stance == "fit":
+            print(f"jaxcontact: {rep.speed_cm_s:.0f} cm/s lies outside the walks the stance-share fit was made on; the "
+                  "asked share is extrapolated", file=sys.stderr)
     return 0
 
 
@@ -184,7 +212,7 @@ def cmd_edit_contacts(args) -> int:
                                   start=args.start, solver=args.solver, max_steps=args.max_steps,
                                   objective=args.objective, feet_steps=args.feet_steps, feet_lam=args.feet_lam,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
+                                  feet_floor=args.feet_floor, **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
                                   lock_feet=args.lock_feet, rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:

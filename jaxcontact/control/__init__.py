@@ -8,8 +8,9 @@ Two departures from the paper's Eq. 6, both optional: the solve searches smooth 
 
 from .edit import (PAUSE_KEEP, PAUSE_RAMP, RESULT_NAMES, SOLVERS, STARTS, EditReport, decode_along, decode_along_jit,
                    edit_contacts, edit_hip, eq6_loss, paused_hip, replace_hip, scale_speed, shifted_start)
-from .patterns import add_steps, check_pattern, load_pattern, pause_frames, remove_steps, runs, shift_timing, switch_legs
+from .patterns import (add_steps, check_pattern, load_pattern, pause_frames, remove_steps, runs, shift_timing,
+                       stance_share, switch_legs)
 
 __all__ = ["PAUSE_KEEP", "PAUSE_RAMP", "RESULT_NAMES", "SOLVERS", "STARTS", "EditReport", "add_steps", "check_pattern", "decode_along", "decode_along_jit", "edit_contacts", "edit_hip",
            "eq6_loss", "load_pattern", "pause_frames", "paused_hip", "remove_steps", "replace_hip", "runs", "scale_speed", "shift_timing",
-           "shifted_start", "switch_legs"]
+           "shifted_start", "stance_share", "switch_legs"]

@@ -52,9 +52,10 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FeetState", "check_stance", "check_path",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FeetState", "check_stance",
+           "check_path", "check_floor",
            "stance_miss", "path_reference",
-           "soft_foot_tests", "soft_foot_contacts", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
+           "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
            "feet_result"]
 
 SOFT_WIDTH_V = 0.35  # the speed test's width, in log(cm² per frame): e^0.35 ≈ 1.4× the threshold moves σ by 0.73
@@ -67,15 +68,17 @@ def _legs_or(c):
     return jnp.stack([1 - (1 - c[..., 0]) * (1 - c[..., 1]), 1 - (1 - c[..., 2]) * (1 - c[..., 3])], axis=-1)
 
 
-def soft_foot_tests(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDTH_V, width_h=SOFT_WIDTH_H):
+def soft_foot_tests(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDTH_V, width_h=SOFT_WIDTH_H, rest=None):
     """The two tests of Eq. 2 per foot joint, soft: ``(slow, low)``, each ``(..., F, 4)`` in [0, 1]: the
     squared displacement to the next frame below ``eps_v`` (a logistic in log space) and the height above the
-    joint's soft-min rest height below ``eps_h`` (a logistic in cm)."""
+    joint's rest height below ``eps_h`` (a logistic in cm): the joint's soft minimum over the clip's frames, as
+    the hard rule takes it, or ``rest (4,)`` given (:func:`rest_heights`), which the solve cannot move."""
     p = jnp.asarray(positions)[..., jnp.asarray(feet), :]  # (..., F, 4, 3)
     d = next_diff(p, axis=-3)
     sq = jnp.sum(d * d, axis=-1)
     h = p[..., 1]
-    h = h - soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :]
+    h = h - (soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :] if rest is None
+             else jnp.asarray(rest, h.dtype))
     slow = jax.nn.sigmoid((math.log(eps_v) - jnp.log(sq + 1e-6)) / width_v)
     low = jax.nn.sigmoid((eps_h - h) / width_h)
     return slow, low
@@ -113,6 +116,12 @@ FEET_STANCE_LOSS = "log"
 FEET_PATHS = ("hip", "written")
 FEET_PATH = "hip"
 FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over frames and foot joints (cm a frame)
+# what the height test measures from: "own", each foot joint's soft minimum over the decoded frames, which the solve
+# moves (a foot pushed through the floor on one frame lifts every other frame off it: the written floor fell 1-4 cm on
+# 3 validation walks), or "kept", the input's decoded rest heights, fixed, with a foot below them and a stance foot
+# above them penalised (rest_heights; feet_steps(rest=))
+FEET_FLOORS = ("own", "kept")
+FEET_FLOOR = "own"
 
 
 def check_stance(stance: str, name: str = "stance") -> str:
@@ -121,6 +130,13 @@ def check_stance(stance: str, name: str = "stance") -> str:
     if stance not in FEET_STANCE_LOSSES:
         raise ValueError(f"{name} must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
     return stance
+
+
+def check_floor(floor: str, name: str = "floor") -> str:
+    """``floor`` if it is one of :data:`FEET_FLOORS`, else a ValueError naming them (and ``name``)."""
+    if floor not in FEET_FLOORS:
+        raise ValueError(f"{name} must be one of {FEET_FLOORS}, got {floor!r}")
+    return floor
 
 
 def check_path(path: str, name: str = "path") -> str:
@@ -146,16 +162,25 @@ def stance_miss(c, stance: str = FEET_STANCE_LOSS):
     return -jnp.log(jnp.clip(c, 1e-6, 1.0)) if stance == "log" else (1.0 - c) ** 2
 
 
+@partial(jax.jit, static_argnames=("rules",))
+def rest_heights(manifold: ManifoldModel, features, hip, rules=None):
+    """``(4,)`` each foot joint's rest height (cm): its soft minimum over the frames of the animation ``features``
+    and ``hip`` decode to, the height the hard rule measures from."""
+    pos = animate(manifold, jnp.asarray(features), jnp.asarray(hip), rules=manifold.rules if rules is None else rules)
+    h = pos[:, jnp.asarray(manifold.feet()), 1]
+    return soft_min(h.T, FLOOR_SOFTNESS, axis=-1)
+
+
 def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH):
     """Σ miss + λ‖path − path_ref‖² + μ Σ slide + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
     the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing the
     squared soft "ankle or toe low"; the path the integrated hip against h's (``path="hip"``) or the decoded root's
     ground path against ``p_ref`` (``"written"``); slide the feet's Fv-weighted steps over every frame."""
     delta, dz = params
-    manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref = args
+    manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref, rest = args
     h_hat = h0 + (basis @ delta) * std
     pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, rules=rules)
-    slow, low = soft_foot_tests(pos, feet)
+    slow, low = soft_foot_tests(pos, feet, rest=rest)
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
     miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), _legs_or(low) ** 2)
@@ -165,7 +190,17 @@ def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PA
         off = integrate_hip(h_hat)[0][:, [0, 2]] - integrate_hip(h)[0][:, [0, 2]]
     fp = pos[:, jnp.asarray(feet)]
     slide = foot_slide(fp, fp[..., 1]) * (fp.shape[0] - 1) * fp.shape[1]  # the sum over frame steps and joints
-    return (jnp.sum(weight * miss) + lam * jnp.sum(off**2) + mu * slide
+    # with a fixed rest height, a foot below it is pushed back up (cm²): lowering one foot through the floor would
+    # otherwise meet a stance, and, measured from the clip's own minimum, lift every other frame off it
+    # and on the pattern's stance frames the leg's lower joint is held at its rest height (cm²), so that the whole
+    # body rising leaves no stance frame "low" by the 5 cm margin alone
+    if rest is None:
+        sink = 0.0
+    else:
+        above = fp[..., 1] - rest  # (F, 4)
+        lowest = jnp.minimum(above[:, 0::2], above[:, 1::2])  # per leg (left, right): its ankle or toe, (F, 2)
+        sink = jnp.sum(jnp.clip(-above, 0.0, None) ** 2) + jnp.sum(weight * (target > 0.5) * jnp.clip(lowest, 0.0, None) ** 2)
+    return (jnp.sum(weight * miss) + lam * jnp.sum(off**2) + mu * slide + sink
             + sigma * jnp.sum(delta**2) + rho * jnp.sum(dz**2))
 
 
@@ -192,7 +227,8 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
 
 @partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
-               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, *, steps: int = 20,
+               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, rest=None, *,
+               steps: int = 20,
                smoothing: float = 3.0, rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
                path: str = FEET_PATH):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
@@ -200,7 +236,10 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
     changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``hip``'s integrated path
     (``path="hip"``; ``p_ref`` is not read) or the decoded root's ground path near ``p_ref (F, 2)`` (``"written"``:
-    :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`). Returns ``(state, loss)``;
+    :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`); ``rest
+    (4,)`` (:func:`rest_heights`, default None: each joint's soft minimum over the decoded frames, as the hard rule)
+    the foot joints' fixed rest heights the height test measures from, a foot below them penalised by its depth
+    squared (cm²). Returns ``(state, loss)``;
     compiled once per clip length and step count (the weights are arguments)."""
     check_stance(stance)
     check_path(path)
@@ -212,7 +251,7 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     weight = jnp.ones_like(target) if weight is None else jnp.asarray(weight, h.dtype)
     args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, mu, basis,
             jnp.asarray(fdelta.hip_std), manifold.feet(), manifold.rules if rules is None else rules,
-            None if p_ref is None else jnp.asarray(p_ref, h.dtype))
+            None if p_ref is None else jnp.asarray(p_ref, h.dtype), None if rest is None else jnp.asarray(rest, h.dtype))
     opt = optax.adam(learning_rate)
 
     def body(_, carry):

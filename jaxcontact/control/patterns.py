@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["check_pattern", "load_pattern", "switch_legs", "add_steps", "remove_steps", "shift_timing", "runs"]
+__all__ = ["check_pattern", "load_pattern", "switch_legs", "add_steps", "remove_steps", "shift_timing", "stance_share", "runs"]
 
 
 def check_pattern(pattern, frames: int | None = None, source: str = "pattern") -> np.ndarray:
@@ -129,3 +129,48 @@ def shift_timing(pattern, frames: int) -> np.ndarray:
     p = check_pattern(pattern)
     idx = np.clip(np.arange(len(p)) - int(frames), 0, len(p) - 1)
     return p[idx].copy()
+
+
+def stance_share(pattern, share: float, min_swing: int = 3, min_stance: int = 2) -> np.ndarray:
+    """The pattern with each leg's stance share (its fraction of frames in contact) as near ``share`` as whole
+    frames allow: every stance of the leg lengthened or shortened by one factor about its middle (a stance at
+    either end of the clip keeps that end), each stance at least ``min_stance`` frames and each swing of at
+    least ``min_swing`` frames keeping that many in its middle, so that the steps stay where they were and
+    only their stance and swing lengths change. A leg that never or always touches is unchanged."""
+    p = check_pattern(pattern)
+    share = float(share)
+    if not 0.0 < share < 1.0:
+        raise ValueError(f"stance_share: share must be between 0 and 1, got {share!r}")
+    F = len(p)
+    out = p.copy()
+    for leg in range(p.shape[1]):
+        rs = runs(p[:, leg])
+        if len(rs) == 1:
+            continue
+
+        def build(r: float) -> np.ndarray:
+            t = np.zeros(F, np.float32)
+            for v, a, b in rs:
+                if v != 1:
+                    continue
+                n = max(min_stance, int(round((b - a) * r)))
+                if a == 0:
+                    t[:n] = 1.0
+                elif b == F:
+                    t[max(F - n, 0) :] = 1.0
+                else:
+                    s = int(np.floor((a + b) / 2 - n / 2 + 0.5))
+                    t[max(s, 0) : max(s + n, 0)] = 1.0
+            for v, a, b in rs:  # each swing inside the clip keeps its middle frames
+                if v == 0 and a > 0 and b < F and b - a >= min_swing:
+                    c = (a + b) // 2 - min_swing // 2
+                    t[c : c + min_swing] = 0.0
+            return t
+
+        # one factor for all the leg's stances: the nearest share on a fine grid, ties to the factor nearest 1
+        cands = [build(r) for r in np.linspace(0.05, 4.0, 791)]
+        errs = np.array([abs(float(t.mean()) - share) for t in cands])
+        rs_grid = np.linspace(0.05, 4.0, 791)
+        best = np.flatnonzero(errs <= errs.min() + 1e-12)
+        out[:, leg] = cands[int(best[np.argmin(np.abs(rs_grid[best] - 1.0))])]
+    return out

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from helpers import CLIPS
 
+import jaxcontact as jc
 from jaxcontact import load_bvh, save_bvh
 from jaxcontact.cli import main
 
@@ -123,6 +124,15 @@ def test_project_with_a_scaled_or_borrowed_hip(short_walk, tmp_path, capsys):
     for bad in ("0", "nan", "inf", "-1"):
         assert main(["project", str(short_walk), "-o", str(tmp_path / "c.bvh"), "--speed", bad]) == 2
         assert "--speed must be a finite number > 0" in capsys.readouterr().err
+    for bad in ("fast", "1", "0", "nan", "-0.5"):
+        assert main(["project", str(short_walk), "-o", str(tmp_path / "c.bvh"), "--stance", bad]) == 2
+        assert "--stance must be 'fit' or a number between 0 and 1" in capsys.readouterr().err
+    assert not (tmp_path / "c.bvh").exists()
+    assert main(["project", str(short_walk), "-o", str(tmp_path / "c.bvh"), "--speed", "1.5", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)  # one line of JSON: what the written file has
+    assert rep["stance_asked"] is None and rep["feet_steps"] == 0
+    labels = jc.encode_motion(load_bvh(tmp_path / "c.bvh")).contacts
+    np.testing.assert_allclose(rep["stance_written"], labels.mean(axis=0), atol=1e-6)
     long = str(CLIPS / "dataset-1_walk_normal_001.bvh.gz")
     assert main(["project", str(short_walk), "-o", str(tmp_path / "d.bvh"), "--hip-from", long]) == 0
     assert load_bvh(tmp_path / "d.bvh").num_frames == 96

@@ -132,3 +132,5 @@ def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_stance="cubic")
     with pytest.raises(ValueError, match="feet_path must be one of"):
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_path="root")
+    with pytest.raises(ValueError, match="feet_floor must be one of"):
+        edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_floor="low")
