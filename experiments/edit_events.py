@@ -76,11 +76,14 @@ def main():
                "below_input_floor_cm": max(0.0, float(own.encoded.floor) - float(np.asarray(written.positions)[:, feet, 1].min())),
                "feet": {"realised": res.realised, "events_realised": res.events_realised,
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
+               "feet_on_input_rest": {"realised": res.realised_on_input_rest, "events_realised": res.events_on_input_rest},
+               "rest_drop_cm": res.rest_drop_cm,
                **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},
                "missed": [e._asdict() for e in res.missed()]}
         per_clip.append(row)
         print(f"{n + 1}/{len(srcs)} {row['clip']}: " + "  ".join(
             f"{k} {row[k]['events_realised']}/{row['events']}" for k in ROWS)
+            + f"  on input rest {row['feet_on_input_rest']['events_realised']}/{row['events']}"
             + f"  path {row['path_max_cm']:.1f} cm  Fv {row['fv_written'] / max(row['fv_input'], 1e-9):.2f}x"
               f"  floor {row['floor_shift_cm']:+.1f} cm  ({seconds:.0f} s)", flush=True)
     totals = {}
@@ -88,6 +91,11 @@ def main():
         totals[k] = {"clips_realised": sum(r[k]["realised"] for r in per_clip), "clips": len(per_clip),
                      "events_realised": sum(r[k]["events_realised"] for r in per_clip),
                      "events": sum(r["events"] for r in per_clip)}
+    totals["feet_on_input_rest"] = {"clips_realised": sum(r["feet_on_input_rest"]["realised"] for r in per_clip),
+                                    "clips": len(per_clip),
+                                    "events_realised": sum(r["feet_on_input_rest"]["events_realised"] for r in per_clip),
+                                    "events": sum(r["events"] for r in per_clip)}
+    totals["rest_drop_cm_max"] = float(max(r["rest_drop_cm"] for r in per_clip))
     totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
     totals["path_within_5cm"] = sum(r["path_max_cm"] <= 5.0 for r in per_clip)
     totals["route_max_cm"] = float(max(r["route_max_cm"] for r in per_clip))
@@ -119,12 +127,16 @@ def main():
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",
-                 "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)"},
+                 "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)",
+                 "feet_on_input_rest": "the feet row judged with the written feet measured from the input's rest heights"},
         "tolerance_frames": 3, "totals": totals, "clips": per_clip}))
     print(out)
     for k in ROWS:
         t = totals[k]
         print(f"{k:>14}: {t['clips_realised']}/{t['clips']} walks realised, {t['events_realised']}/{t['events']} events")
+    t = totals["feet_on_input_rest"]
+    print(f"feet, on the input's rest heights: {t['clips_realised']}/{t['clips']} walks realised, "
+          f"{t['events_realised']}/{t['events']} events; a foot joint's rest height fell up to {totals['rest_drop_cm_max']:.1f} cm")
     print(f"path max {totals['path_max_cm']:.1f} cm ({totals['path_within_5cm']} within 5 cm), Fv median "
           f"{totals['fv_ratio_median']:.2f}x ({totals['fv_within_1.3']} within 1.3x), floor shift median {totals['floor_shift_cm_median']:+.2f} cm "
           f"({totals['floor_within_1cm']} within 1 cm), lowest foot {totals['below_input_floor_cm_max']:.1f} cm below the "

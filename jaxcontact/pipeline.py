@@ -611,6 +611,13 @@ class EditResult:
             solution it starts from, decoded): each ``{"realised", "events_realised", "label_precision",
             "label_recall"}``.
         seconds: the solve's and the decode's wall time.
+        realised_on_input_rest, events_on_input_rest: the same judgement on labels of the written animation
+            with each foot joint's height measured from the input's rest height
+            (:func:`jaxcontact.representation.contacts.contacts_from_rest`) rather than its own: a foot pushed
+            below the floor on one frame lowers the written animation's own rest height and so lifts every
+            other frame by the rule, which this judgement does not follow.
+        rest_drop_cm: how far the lowest foot joint's rest height fell from the input's (cm; > 0: a foot went
+            lower than any of the input's).
         labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for;
         predicted: f_δ's states of the solved hip ``(F, 2)``; hip: the solved hip ĥ ``(F, 3)``.
     """
@@ -629,6 +636,9 @@ class EditResult:
     time_lost_s: float
     baselines: dict
     seconds: float
+    realised_on_input_rest: bool
+    events_on_input_rest: int
+    rest_drop_cm: float
     labels: np.ndarray = dataclasses.field(repr=False)
     target: np.ndarray = dataclasses.field(repr=False)
     predicted: np.ndarray = dataclasses.field(repr=False)
@@ -645,7 +655,8 @@ class EditResult:
         """JSON-ready (non-finite numbers as None)."""
         d = {k: getattr(self, k) for k in ("realised", "tolerance", "target_precision", "target_recall",
                                            "label_precision", "label_recall", "path_mean_cm", "path_max_cm",
-                                           "route_max_cm", "time_lost_s", "seconds")}
+                                           "route_max_cm", "time_lost_s", "seconds", "realised_on_input_rest",
+                                           "events_on_input_rest", "rest_drop_cm")}
         d["events_requested"] = len(self.events)
         d["events_realised"] = self.events_realised
         d["requested_events"] = [{"change": e.change, "leg": e.leg, "kind": e.kind, "frame": e.frame}
@@ -865,6 +876,13 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         written = labels_of(out)
     seconds = time.perf_counter() - t0
     events = judge_events(base, target, written.contacts, tolerance)
+    from .representation.contacts import contacts_from_rest, foot_rest_heights
+
+    feet_idx = own.joint_index().feet  # the same events, the written feet's heights measured from the input's rest
+    rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
+    held = np.asarray(contacts_from_rest(written.positions, feet_idx, rest_in)).astype(np.float32)
+    events_held = judge_events(base, target, held, tolerance)
+    rest_drop = float(np.max(rest_in - np.asarray(foot_rest_heights(written.positions, feet_idx))))
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
     c_lab = contact_precision_recall([written.contacts], tgt)
@@ -901,6 +919,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                         path_mean_cm=float(d.mean()), path_max_cm=float(d.max()),
                         route_max_cm=float(route_distance(written.encoded.root_pos, own.encoded.root_pos).max()),
                         time_lost_s=time_lost(written.encoded.root_pos, own.encoded.root_pos), baselines=base_rows,
-                        seconds=seconds, labels=written.contacts, target=target, predicted=np.asarray(predicted),
-                        hip=h_hat)
+                        seconds=seconds, realised_on_input_rest=all(e.realised for e in events_held),
+                        events_on_input_rest=sum(e.realised for e in events_held), rest_drop_cm=rest_drop,
+                        labels=written.contacts, target=target, predicted=np.asarray(predicted), hip=h_hat)
     return out, result

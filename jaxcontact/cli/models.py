@@ -227,6 +227,12 @@ def cmd_edit_contacts(args) -> int:
     if res.realised and not res.solver["converged"]:
         print(f"jaxcontact: every requested contact event is in {args.output}, though the solver stopped short "
               f"({res.solver['status']})", file=sys.stderr)
+    if res.realised and not res.realised_on_input_rest:  # in the labels, but only by a foot sunk below the floor
+        print(f"jaxcontact: the edit is not realised in {args.output} on the input's floor: the labels show every "
+              f"requested event, but the lowest foot joint went {res.rest_drop_cm:.1f} cm below the input's, which "
+              f"lifts the other frames by the labelling rule; with the feet measured from the input's rest heights "
+              f"{res.events_on_input_rest} of {len(res.events)} events are there", file=sys.stderr)
+        return 1
     if not res.realised:
         missed = "; ".join(f"{e.change} {e.leg} {e.kind} at frame {e.frame}" for e in res.missed())
         print(f"jaxcontact: the edit is not realised in {args.output}: {len(res.missed())} of {len(res.events)} "
@@ -245,6 +251,9 @@ def print_edit(report: dict) -> None:
         where = "" if r is None or r["found"] is None else f" (written at frame {r['found']})"
         print(f"    {e['change']:<6} {e['leg']:<5} {e['kind']:<10} frame {e['frame']:>4}  "
               f"{'realised' + where if r else 'NOT realised'}")
+    print(f"  on the input's floor {report['realised_on_input_rest']}  ({report['events_on_input_rest']} of "
+          f"{report['events_requested']}, the feet measured from the input's rest heights; the lowest foot joint "
+          f"{report['rest_drop_cm']:+.1f} cm below the input's)")
     fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     print(f"  labels P / R         {fmt(report['label_precision'])} / {fmt(report['label_recall'])}  (the written "
           "animation against the pattern)")

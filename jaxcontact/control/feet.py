@@ -47,7 +47,7 @@ import optax
 
 from ..fdelta.model import ContactModel
 from ..manifold.model import ManifoldModel, animate
-from ..representation.contacts import EPS_H, EPS_V
+from ..representation.contacts import EPS_H, EPS_V, foot_rest_heights
 from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip, next_diff, soft_min
 from .edit import change_basis, decode_latents, knots, window_latents
 
@@ -117,10 +117,13 @@ FEET_PATHS = ("hip", "written")
 FEET_PATH = "hip"
 FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over frames and foot joints (cm a frame)
 # what the height test measures from: "own", each foot joint's soft minimum over the decoded frames, which the solve
-# moves (a foot pushed through the floor on one frame lifts every other frame off it: the written floor fell 1-4 cm on
-# 3 validation walks), or "kept", the input's decoded rest heights, fixed, with a foot below them and a stance foot
-# above them penalised (rest_heights; feet_steps(rest=))
+# moves (a foot pushed through the floor on one frame lifts every other frame off it: with one added step the written
+# floor fell a median 1.8 cm on 8 validation walks, and judged from the input's rest heights the step was there on 2 of
+# them, against 8 by the written animation's own), or "kept", the input's rest heights, fixed, with a foot below them
+# and a stance foot above them penalised (rest_heights; feet_steps(rest=)): 0 of those 8 by either judgement. "own"
+# stays the default, its results judged both ways (EditResult.realised_on_input_rest)
 FEET_FLOORS = ("own", "kept")
+FEET_PLANT_WEIGHT = 1.0  # with a kept floor, the weight of a stance foot's height above its rest height (per cm²)
 FEET_FLOOR = "own"
 
 
@@ -167,8 +170,7 @@ def rest_heights(manifold: ManifoldModel, features, hip, rules=None):
     """``(4,)`` each foot joint's rest height (cm): its soft minimum over the frames of the animation ``features``
     and ``hip`` decode to, the height the hard rule measures from."""
     pos = animate(manifold, jnp.asarray(features), jnp.asarray(hip), rules=manifold.rules if rules is None else rules)
-    h = pos[:, jnp.asarray(manifold.feet()), 1]
-    return soft_min(h.T, FLOOR_SOFTNESS, axis=-1)
+    return foot_rest_heights(pos, manifold.feet())
 
 
 def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH):
@@ -199,7 +201,8 @@ def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PA
     else:
         above = fp[..., 1] - rest  # (F, 4)
         lowest = jnp.minimum(above[:, 0::2], above[:, 1::2])  # per leg (left, right): its ankle or toe, (F, 2)
-        sink = jnp.sum(jnp.clip(-above, 0.0, None) ** 2) + jnp.sum(weight * (target > 0.5) * jnp.clip(lowest, 0.0, None) ** 2)
+        sink = (jnp.sum(jnp.clip(-above, 0.0, None) ** 2)
+                + FEET_PLANT_WEIGHT * jnp.sum(weight * (target > 0.5) * jnp.clip(lowest, 0.0, None) ** 2))
     return (jnp.sum(weight * miss) + lam * jnp.sum(off**2) + mu * slide + sink
             + sigma * jnp.sum(delta**2) + rho * jnp.sum(dz**2))
 

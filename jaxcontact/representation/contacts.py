@@ -20,7 +20,8 @@ import jax.numpy as jnp
 
 from .features import FLOOR_SOFTNESS, next_diff, soft_min
 
-__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts", "feature_contacts"]
+__all__ = ["EPS_V", "EPS_H", "PAPER_EPS_V", "PAPER_EPS_H", "foot_contacts", "feature_contacts", "foot_rest_heights",
+           "contacts_from_rest"]
 
 EPS_V = 1.0  # cm² per frame at 30 fps (1 cm/frame = 30 cm/s)
 EPS_H = 5.0  # cm above the joint's rest height
@@ -45,6 +46,23 @@ def foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, relative: bool = Tr
     p = jnp.asarray(positions)[..., jnp.asarray(feet), :]  # (..., F, 4, 3)
     d = next_diff(p, axis=-3, length=length)
     return _legs(jnp.sum(d * d, axis=-1), p[..., 1], eps_v, eps_h, relative, length)
+
+
+def foot_rest_heights(positions, feet):
+    """``(4,)`` each foot joint's rest height, the soft minimum over the frames of ``positions (F, J, 3)`` that
+    :func:`foot_contacts` measures heights from."""
+    h = jnp.asarray(positions)[:, jnp.asarray(feet), 1]
+    return soft_min(h.T, FLOOR_SOFTNESS, axis=-1)
+
+
+def contacts_from_rest(positions, feet, rest, eps_v=EPS_V, eps_h=EPS_H):
+    """The rule of :func:`foot_contacts` with each foot joint's height measured from ``rest (4,)`` given (another
+    clip's :func:`rest_heights`, in the same world) instead of its own soft minimum: ``(F, 2)`` booleans. An edited
+    animation judged from its input's rest heights cannot have a foot lifted by pushing it through the floor on
+    another frame, which lowers its own rest height and so raises every other frame."""
+    p = jnp.asarray(positions)[:, jnp.asarray(feet), :]
+    d = next_diff(p, axis=-3)
+    return _legs(jnp.sum(d * d, axis=-1), p[..., 1] - jnp.asarray(rest, p.dtype), eps_v, eps_h, relative=False)
 
 
 def _legs(sq, h, eps_v, eps_h, relative=True, length=None):

@@ -42,7 +42,23 @@ def test_edit_contacts_judges_each_requested_event_on_the_written_animation(shor
     checks = judge_events(before.contacts, before.contacts[:, ::-1], written.contacts, r["tolerance"])
     assert len(r["requested_events"]) == len(checks) > 0
     assert [e["frame"] for e in r["realised_events"]] == [c.frame for c in checks if c.realised]
-    assert r["realised"] == all(c.realised for c in checks) and rc == (0 if r["realised"] else 1)
+    assert r["realised"] == all(c.realised for c in checks)
+    # the same events on the written feet measured from the input's rest heights (scipy's soft minimum, float64)
+    from scipy.special import logsumexp
+
+    from jaxcontact.representation.features import FLOOR_SOFTNESS
+
+    feet = list(before.joint_index().feet)
+    h_in = np.asarray(before.positions, np.float64)[:, feet, 1]
+    rest = -FLOOR_SOFTNESS * (logsumexp(-h_in / FLOOR_SOFTNESS, axis=0) - np.log(len(h_in)))
+    p = np.asarray(written.positions, np.float64)[:, feet]
+    sq = np.sum(np.diff(p, axis=0, append=p[-1:] + (p[-1:] - p[-2:-1])) ** 2, axis=-1)  # the last step repeats
+    joint = (sq < 1.0) & (p[..., 1] - rest < 5.0)
+    held = np.stack([joint[:, 0] | joint[:, 1], joint[:, 2] | joint[:, 3]], axis=1)
+    checks_held = judge_events(before.contacts, before.contacts[:, ::-1], held, r["tolerance"])
+    assert r["events_on_input_rest"] == sum(c.realised for c in checks_held)
+    assert r["realised_on_input_rest"] == all(c.realised for c in checks_held)
+    assert rc == (0 if r["realised"] and r["realised_on_input_rest"] else 1)
     if not r["realised"]:
         assert "not realised" in captured.err
     # the library's edit_motion returns the motion the command wrote, and the same verdict

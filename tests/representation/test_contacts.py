@@ -91,3 +91,24 @@ def test_encode_motion_refuses_non_finite_values_naming_joint_and_frame():
     t[3:5, 0, 1] = np.inf
     with pytest.raises(ValueError, match=rf"the translation of joint '{m.skeleton.names[0]}' at frame 3 is not finite \(2 joint-frames"):
         encode_motion(m.replace(translations=t))
+
+
+def test_a_foot_sunk_through_the_floor_lifts_nothing_from_the_inputs_rest():
+    """Four foot joints at rest 4 cm, standing still. The left foot rises 3 cm on frames 10-17 (a shuffle, not a
+    step: under the 5 cm margin) and sinks to -4 cm on frame 25. By the rule's own rest height (a soft minimum the
+    sunk frame pulls down) the rise reads as a swing; from the standing clip's rest heights it does not."""
+    F = 40
+    still = np.zeros((F, 4, 3), np.float32)
+    still[..., 1] = 4.0
+    edited = still.copy()
+    edited[10:18, :2, 1] = 7.0
+    edited[25, :2, 1] = -4.0
+    feet = (0, 1, 2, 3)
+    own = np.asarray(ct.foot_contacts(edited, feet))
+    assert not own[12:16, 0].any()  # "lifted" by its own rest height
+    rest = np.asarray(ct.foot_rest_heights(still, feet))
+    np.testing.assert_allclose(rest, 4.0, atol=1e-4)  # every frame at 4 cm: the soft minimum is 4
+    held = np.asarray(ct.contacts_from_rest(edited, feet, rest))
+    assert held[10:17, 0].all() and held[:, 1].all()  # 3 cm up: still in contact; the right foot never moves
+    assert not held[9, 0] and not held[17, 0]  # ... but for the frames it moves 3 cm on (9 cm², over 1)
+    assert not held[24:26, 0].all()  # the sink is an 8 cm step of the foot: not slow
