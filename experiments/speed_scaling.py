@@ -46,7 +46,7 @@ def path_length(root_pos):
 
 def speed_of(clip):
     """Mean ground speed (cm/s) of a clip at 30 fps."""
-    return path_length(clip.encoded.root_pos) / max(clip.num_frames - 1, 1) * 30.0
+    return sp.ground_speed(clip.encoded.root_pos)
 
 
 def fit(clips):

@@ -445,6 +445,8 @@ def project_motion(motion, *, speed=None, hip_from=None, stance=None, rules=None
         c = encode_motion(m, profile, source=source).contacts
         return float(c[:, 0].mean()), float(c[:, 1].mean())
 
+    if stance is None and not report:
+        return out
     from .control import speed as sp
 
     v = sp.ground_speed(np.asarray(integrate_hip(hip)[0]))

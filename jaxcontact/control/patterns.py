@@ -168,9 +168,9 @@ def stance_share(pattern, share: float, min_swing: int = 3, min_stance: int = 2)
             return t
 
         # one factor for all the leg's stances: the nearest share on a fine grid, ties to the factor nearest 1
-        cands = [build(r) for r in np.linspace(0.05, 4.0, 791)]
+        grid = np.linspace(0.05, 4.0, 791)
+        cands = [build(r) for r in grid]
         errs = np.array([abs(float(t.mean()) - share) for t in cands])
-        rs_grid = np.linspace(0.05, 4.0, 791)
         best = np.flatnonzero(errs <= errs.min() + 1e-12)
-        out[:, leg] = cands[int(best[np.argmin(np.abs(rs_grid[best] - 1.0))])]
+        out[:, leg] = cands[int(best[np.argmin(np.abs(grid[best] - 1.0))])]
     return out
