@@ -45,6 +45,8 @@ def main():
     ap.add_argument("--feet-mu", type=float, help="the feet's slide weight in the feet objective (default: the library's)")
     ap.add_argument("--feet-floor", choices=("own", "kept"), help="what the feet objective's height test measures from "
                     "(default: the library's)")
+    ap.add_argument("--feet-swing", choices=("squared", "log"), help="the feet objective's swing term (default: the "
+                    "library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
@@ -61,7 +63,7 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  feet_floor=args.feet_floor, lock_feet=args.lock_feet, source=src.path)
+                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         own = model_clip(motion, m, src.path)
@@ -111,7 +113,8 @@ def main():
             + (f"-feet-stance-{args.feet_stance}" if args.feet_stance else "")
             + (f"-feet-path-{args.feet_path}" if args.feet_path else "")
             + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "")
-            + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "")
+            + (f"-feet-swing-{args.feet_swing}" if args.feet_swing else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
             + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
@@ -123,6 +126,7 @@ def main():
                    + (f" --feet-path {args.feet_path}" if args.feet_path else "")
                    + (f" --feet-mu {args.feet_mu:g}" if args.feet_mu is not None else "")
                    + (f" --feet-floor {args.feet_floor}" if args.feet_floor else "")
+                   + (f" --feet-swing {args.feet_swing}" if args.feet_swing else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",

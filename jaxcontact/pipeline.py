@@ -682,7 +682,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
-                feet_floor: str | None = None,
+                feet_floor: str | None = None, feet_swing: str | None = None,
                 tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -720,6 +720,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             :data:`~jaxcontact.control.feet.FEET_FLOOR`; :data:`~jaxcontact.control.feet.FEET_FLOORS`): ``"own"``, each
             foot joint's lowest height over the decoded frames (the solve can move it), or ``"kept"``, the input's
             rest heights (of its own animation, or of its decode along the paused hip where the walk pauses), fixed, a foot below them and a stance foot above them penalised.
+        feet_swing: the feet objective's swing term (default :data:`~jaxcontact.control.feet.FEET_SWING_LOSS`;
+            :data:`~jaxcontact.control.feet.FEET_SWING_LOSSES`, :func:`~jaxcontact.control.feet.swing_miss`).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -727,7 +729,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             realised, paths as close or closer, fewer steps; ``experiments/results/control/edit-events/``).
             The result is the judgement that realised every event with the least foot skating (the one it
             stopped at, when it stopped; before 2026-12-24 the solve's last state, or the first realising
-            judgement when the last lost the edit), or the last state when none realised it.
+            judgement when the last lost the edit), or the last state when none realised it. A judgement
+            realises the edit when its own labels and its feet measured from the input's rest heights both show
+            every event (since 2026-12-25; before, its own labels alone, which a foot pushed through the floor
+            satisfies: ``EditResult.realised_on_input_rest``).
         tolerance: frames within which a requested event counts as realised.
         lock_feet: plant the written animation's feet by IK on its own stance frames (its contact labels;
             :func:`jaxcontact.representation.footlock.lock_motion` with its defaults, as ``jaxcontact lock-feet``;
@@ -764,8 +769,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
-    from .control.feet import (FEET_FLOOR, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, check_floor,
-                               check_path, check_stance)
+    from .control.feet import (FEET_FLOOR, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS,
+                               FEET_SWING_LOSS, check_floor, check_path, check_stance, check_swing)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
@@ -773,6 +778,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
     feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
     feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
+    feet_swing = check_swing(FEET_SWING_LOSS if feet_swing is None else feet_swing, "feet_swing")
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -787,6 +793,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
 
     own = labels_of(original) if on.retargeted else clip
     base = own.contacts.astype(np.float32)
+    from .representation.contacts import contacts_from_rest, foot_rest_heights
+
+    feet_idx = own.joint_index().feet  # the written feet's heights are also measured from the input's rest heights
+    rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
     target = _pattern(contacts, base, source)
 
     stages = 3 if baselines else 2
@@ -832,8 +842,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             hh, ff = ft.feet_result(model, fdelta, mus, h_start, state, smoothing)
             motion = _written(model, on, np.asarray(ff), np.asarray(hh), rules)
             labels = labels_of(motion)
+            # realised as the result is judged: by the animation's own labels and with its feet measured from the
+            # input's rest heights (a foot pushed through the floor lifts the rest of its frames off its own)
+            held_now = np.asarray(contacts_from_rest(labels.positions, feet_idx, rest_in)).astype(np.float32)
             judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
-                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance)),
+                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance))
+                          and all(e.realised for e in judge_events(base, target, held_now, tolerance)),
                           fv=clip_foot_skating(labels))
             if judged["realised"] and (not best or judged["fv"] < best["fv"]):
                 best.clear()
@@ -854,7 +868,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             state, feet_loss = exported.call(ft.feet_steps, model, fdelta, mus, path, target, h_start, state, feet_lam,
                                              sigma, weight=weight, p_ref=p_ref, mu=feet_mu, rest=rest,
                                              static=dict(steps=n, smoothing=smoothing, rules=rules, stance=feet_stance,
-                                                         path=feet_path))
+                                                         path=feet_path, swing=feet_swing))
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
                 stop = realised_now()
         say("feet solve", feet_steps, feet_steps)
@@ -878,10 +892,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         written = labels_of(out)
     seconds = time.perf_counter() - t0
     events = judge_events(base, target, written.contacts, tolerance)
-    from .representation.contacts import contacts_from_rest, foot_rest_heights
-
-    feet_idx = own.joint_index().feet  # the same events, the written feet's heights measured from the input's rest
-    rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
     held = np.asarray(contacts_from_rest(written.positions, feet_idx, rest_in)).astype(np.float32)
     events_held = judge_events(base, target, held, tolerance)
     rest_drop = float(np.max(rest_in - np.asarray(foot_rest_heights(written.positions, feet_idx))))
@@ -914,7 +924,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
                      "feet_steps": feet_done if objective == "feet" else 0,
                      "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet),
-                     "feet_floor": feet_floor if objective == "feet" else None}
+                     "feet_floor": feet_floor if objective == "feet" else None,
+                     "feet_swing": feet_swing if objective == "feet" else None}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

@@ -144,7 +144,8 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     again on the returned motion with the metrics' own Fv; the motion is the one the same solve cut at that step
     gives. With a skating bound no animation meets, the solve takes every step and its result is the realising
     judgement whose feet skate least, as the same solve cut there gives it; a judgement that does not realise
-    the edit is never the result while one that does exists."""
+    the edit (by its own labels, and with its feet measured from the input's rest heights) is never the result
+    while one that does exists."""
     import functools
 
     import jaxcontact as jc
@@ -155,7 +156,7 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
 
     walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
     add = functools.partial(control.add_steps, n=1)
-    kw = dict(objective="feet", feet_steps=120, baselines=False)
+    kw = dict(objective="feet", feet_steps=120, baselines=False, feet_swing="log")
     fv = lambda m: clip_foot_skating(jc.encode_motion(m))  # noqa: E731
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     out, res = jc.edit_motion(walk, add, feet_stop=True, **kw)
@@ -173,6 +174,18 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     assert res0.realised and cut % pipeline.FEET_CHECK_EVERY == 0
     np.testing.assert_array_equal(np.asarray(least.rotations), np.asarray(judged[cut][0].rotations))
     assert all(fv(least) <= fv(m) + 1e-9 for m, r in judged.values() if r.realised)
+    # a judgement realises the edit only when the feet measured from the input's rest heights show it too: planted
+    # here as never (those labels are the input's own), the solve takes every step and returns its last state
+    import jaxcontact.representation.contacts as rc
+
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
+    unedited = jc.encode_motion(walk).contacts
+    monkeypatch.setattr(rc, "contacts_from_rest", lambda positions, feet, rest: unedited)
+    never, res_n = jc.edit_motion(walk, add, feet_stop=True, **kw)
+    assert res_n.solver["feet_steps"] == 120 and not res_n.realised_on_input_rest
+    np.testing.assert_array_equal(np.asarray(never.rotations), np.asarray(judged[120][0].rotations))
+    monkeypatch.undo()
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is
     # its start again): the first realising judgement is the result, as the same solve cut there gives it
     from jaxcontact.control import feet as ft

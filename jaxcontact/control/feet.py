@@ -52,7 +52,7 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FeetState", "check_stance",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FeetState", "check_stance",
            "check_path", "check_floor",
            "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -73,15 +73,19 @@ def soft_foot_tests(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDT
     squared displacement to the next frame below ``eps_v`` (a logistic in log space) and the height above the
     joint's rest height below ``eps_h`` (a logistic in cm): the joint's soft minimum over the clip's frames, as
     the hard rule takes it, or ``rest (4,)`` given (:func:`rest_heights`), which the solve cannot move."""
+    slow, low = _soft_logits(positions, feet, eps_v, eps_h, width_v, width_h, rest)
+    return jax.nn.sigmoid(slow), jax.nn.sigmoid(low)
+
+
+def _soft_logits(positions, feet, eps_v, eps_h, width_v, width_h, rest):
+    """The logits of :func:`soft_foot_tests`' two tests, ``(slow, low)``, each ``(..., F, 4)``."""
     p = jnp.asarray(positions)[..., jnp.asarray(feet), :]  # (..., F, 4, 3)
     d = next_diff(p, axis=-3)
     sq = jnp.sum(d * d, axis=-1)
     h = p[..., 1]
     h = h - (soft_min(jnp.moveaxis(h, -2, -1), FLOOR_SOFTNESS, axis=-1)[..., None, :] if rest is None
              else jnp.asarray(rest, h.dtype))
-    slow = jax.nn.sigmoid((math.log(eps_v) - jnp.log(sq + 1e-6)) / width_v)
-    low = jax.nn.sigmoid((eps_h - h) / width_h)
-    return slow, low
+    return (math.log(eps_v) - jnp.log(sq + 1e-6)) / width_v, (eps_h - h) / width_h
 
 
 def soft_foot_contacts(positions, feet, eps_v=EPS_V, eps_h=EPS_H, width_v=SOFT_WIDTH_V, width_h=SOFT_WIDTH_H):
@@ -108,6 +112,13 @@ FEET_PATH_WEIGHT = 0.1
 # 8–10 cm a frame along the floor gave it no gradient (experiments/results/control/remove-step-study/)
 FEET_STANCE_LOSSES = ("log", "squared")
 FEET_STANCE_LOSS = "log"
+# the swing frames' term: "squared", the squared soft "ankle or toe low", 1 − (1 − l_a)(1 − l_t), or "log", −log of
+# "both lifted", −log((1 − l_a)(1 − l_t)) = softplus of each joint's height logit. The squared form saturates where
+# the foot is planted: 5 cm under the margin each l is 0.993 and the term's slope in either joint's height is about
+# 5e-5 a cm (the product of the two joints' logistic slopes), so a swing asked of a planted foot barely moves it;
+# the log form's slope there is 1/width a cm per joint
+FEET_SWING_LOSSES = ("squared", "log")
+FEET_SWING_LOSS = "squared"
 # the path term's path: "hip", the integrated hip proj(ĥ) against proj(h), or "written", the decoded animation's
 # root on the ground against the input's (path_reference). On 8 validation walks with one added step "written" kept
 # every walk's path within 5 cm (3 of 8 with "hip") and realised as many, with the feet skating more (4 walks within
@@ -133,6 +144,13 @@ def check_stance(stance: str, name: str = "stance") -> str:
     if stance not in FEET_STANCE_LOSSES:
         raise ValueError(f"{name} must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
     return stance
+
+
+def check_swing(swing: str, name: str = "swing") -> str:
+    """``swing`` if it is one of :data:`FEET_SWING_LOSSES`, else a ValueError naming them (and ``name``)."""
+    if swing not in FEET_SWING_LOSSES:
+        raise ValueError(f"{name} must be one of {FEET_SWING_LOSSES}, got {swing!r}")
+    return swing
 
 
 def check_floor(floor: str, name: str = "floor") -> str:
@@ -173,19 +191,32 @@ def rest_heights(manifold: ManifoldModel, features, hip, rules=None):
     return foot_rest_heights(pos, manifold.feet())
 
 
-def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH):
+def swing_miss(low_logits, swing: str = FEET_SWING_LOSS):
+    """The feet objective's term on a swing frame, from the leg's two joints' "low" logits ``(..., 2)`` (ankle, toe;
+    :func:`soft_foot_tests` before its logistic): ``"squared"``, (ankle or toe low)², or ``"log"``, −log(neither
+    low) = softplus(ankle's) + softplus(toe's), computed from the logits so that a joint far below the margin
+    gives a finite value and a slope of 1 a logit unit."""
+    if swing == "log":
+        return jnp.sum(jax.nn.softplus(low_logits), axis=-1)
+    low = jax.nn.sigmoid(low_logits)
+    return (1 - (1 - low[..., 0]) * (1 - low[..., 1])) ** 2
+
+
+def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PATH, swing: str = FEET_SWING_LOSS):
     """Σ miss + λ‖path − path_ref‖² + μ Σ slide + σ‖δ‖² + ρ‖Δz‖², ĥ = ĥ₀ + G δ · std, ``miss`` per frame and leg: where
-    the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing the
-    squared soft "ankle or toe low"; the path the integrated hip against h's (``path="hip"``) or the decoded root's
+    the pattern says stance −log c̃ (``stance="log"``) or (1 − c̃)² (``"squared"``), where it says swing
+    :func:`swing_miss` (``swing``); the path the integrated hip against h's (``path="hip"``) or the decoded root's
     ground path against ``p_ref`` (``"written"``); slide the feet's Fv-weighted steps over every frame."""
     delta, dz = params
     manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref, rest = args
     h_hat = h0 + (basis @ delta) * std
     pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, rules=rules)
-    slow, low = soft_foot_tests(pos, feet, rest=rest)
+    slow_l, low_l = _soft_logits(pos, feet, EPS_V, EPS_H, SOFT_WIDTH_V, SOFT_WIDTH_H, rest)
+    slow, low = jax.nn.sigmoid(slow_l), jax.nn.sigmoid(low_l)
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
-    miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), _legs_or(low) ** 2)
+    legs_low = jnp.stack([low_l[..., 0:2], low_l[..., 2:4]], axis=-2)  # (F, 2 legs, 2 joints)
+    miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), swing_miss(legs_low, swing))
     if path == "written":
         off = pos[:, 0][:, jnp.array([0, 2])] - p_ref
     else:
@@ -228,23 +259,25 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
     return mus, FeetState(delta, dz, optax.adam(learning_rate).init((delta, dz)), jnp.zeros((), jnp.int32))
 
 
-@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path"))
+@partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path", "swing"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
                sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, rest=None, *,
                steps: int = 20,
                smoothing: float = 3.0, rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
-               path: str = FEET_PATH):
+               path: str = FEET_PATH, swing: str = FEET_SWING_LOSS):
     """``steps`` Adam steps of the feet objective from ``state``: the hip ĥ = ``h_start`` + G δ · std and
     the latents ``mus`` + Δz are moved so that the soft contact labels of the animation they decode to give
     ``target (F, 2)`` where ``weight (F, 2)`` (default 1 everywhere; :func:`edit_weight` for the frames an edit
     changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``hip``'s integrated path
     (``path="hip"``; ``p_ref`` is not read) or the decoded root's ground path near ``p_ref (F, 2)`` (``"written"``:
-    :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`); ``rest
+    :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`), ``swing``
+    the swing frames' (:data:`FEET_SWING_LOSSES`, :func:`swing_miss`); ``rest
     (4,)`` (:func:`rest_heights`, default None: each joint's soft minimum over the decoded frames, as the hard rule)
     the foot joints' fixed rest heights the height test measures from, a foot below them penalised by its depth
     squared (cm²). Returns ``(state, loss)``;
     compiled once per clip length and step count (the weights are arguments)."""
     check_stance(stance)
+    check_swing(swing)
     check_path(path)
     if path == "written" and p_ref is None:
         raise ValueError("path 'written' needs p_ref, the input's root path (path_reference)")
@@ -259,12 +292,12 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
 
     def body(_, carry):
         params, opt_state = carry
-        g = jax.grad(_feet_loss)(params, args, stance, path)
+        g = jax.grad(_feet_loss)(params, args, stance, path, swing)
         upd, opt_state = opt.update(g, opt_state, params)
         return optax.apply_updates(params, upd), opt_state
 
     (delta, dz), opt_state = jax.lax.fori_loop(0, steps, body, ((state.delta, state.dz), state.opt_state))
-    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args, stance, path)
+    return FeetState(delta, dz, opt_state, state.steps + steps), _feet_loss((delta, dz), args, stance, path, swing)
 
 
 def edit_weight(frames: int, event_frames, radius: int = 15) -> np.ndarray:

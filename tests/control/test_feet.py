@@ -10,7 +10,7 @@ from helpers import CLIPS
 import jaxcontact as jc
 from jaxcontact.control import decode_along
 from jaxcontact.control.feet import (decode_latents, edit_weight, feet_init, feet_steps, path_reference, soft_foot_contacts,
-                                     stance_miss, window_latents)
+                                     stance_miss, swing_miss, window_latents)
 from jaxcontact.representation.contacts import foot_contacts
 
 
@@ -110,6 +110,33 @@ def test_edit_weight_covers_the_frames_near_the_requested_events():
     np.testing.assert_array_equal(w[:, 0], w[:, 1])
     np.testing.assert_array_equal(np.flatnonzero(w[:, 0]), np.arange(7, 16))
     assert edit_weight(10, [], radius=3).sum() == 0 and edit_weight(10, [0, 9], radius=3).sum() == 16
+
+
+def test_the_swing_term_lifts_a_planted_foot():
+    """A swing frame of a leg whose ankle and toe stand h cm above their rest heights, the soft "low" test a
+    logistic σ(x) of x = (5 − h) / 1 cm. Planted (h = 0, x = 5), "squared", (1 − (1 − σ)²)², has slope in the
+    ankle's height −2 (1 − (1 − σ)²)(1 − σ) σ (1 − σ) ≈ −9e-5 a cm (hand-worked, float64), "log", −log((1 − σ)²) =
+    2 log(1 + eˣ), has −σ ≈ −0.99; lifted 12 cm (x = −7) the log form's value is 2 log(1 + e⁻⁷) ≈ 1.8e-3."""
+    for h in (0.0, 12.0):
+        x = 5.0 - h
+        s = 1.0 / (1.0 + np.exp(-x))
+        either = 1.0 - (1.0 - s) ** 2
+        want_sq = -2.0 * either * (1.0 - s) * s * (1.0 - s)  # d/dh of either², through x = 5 − h
+        want_log = -s  # d/dh of softplus(x) + softplus(x') for the ankle's x
+        logits = lambda ha: jnp.stack([5.0 - ha, jnp.asarray(x, jnp.float32)])  # noqa: E731
+        g_sq = float(jax.grad(lambda ha: swing_miss(logits(ha), "squared"))(jnp.float32(h)))
+        g_log = float(jax.grad(lambda ha: swing_miss(logits(ha), "log"))(jnp.float32(h)))
+        assert g_sq == pytest.approx(want_sq, rel=1e-3, abs=1e-9), (h, g_sq, want_sq)
+        assert g_log == pytest.approx(want_log, rel=1e-4, abs=1e-7), (h, g_log, want_log)
+        assert float(swing_miss(logits(jnp.float32(h)), "log")) == pytest.approx(2.0 * np.log1p(np.exp(x)), rel=1e-5)
+        assert float(swing_miss(logits(jnp.float32(h)), "squared")) == pytest.approx(either**2, rel=1e-5)
+    # a joint 40 cm under the margin (a foot pushed far through the floor): finite, slope 1 a logit unit
+    deep = jnp.asarray([45.0, 45.0])
+    assert np.isfinite(float(swing_miss(deep, "log"))) and float(jax.grad(lambda v: swing_miss(v, "log"))(deep)[0]) == 1.0
+    with pytest.raises(ValueError, match="feet_swing must be one of"):
+        from jaxcontact.pipeline import edit_motion
+
+        edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_swing="cube")
 
 
 def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
