@@ -47,6 +47,8 @@ def main():
                     "(default: the library's)")
     ap.add_argument("--feet-swing", choices=("squared", "log"), help="the feet objective's swing term (default: the "
                     "library's)")
+    ap.add_argument("--feet-frames", choices=("events", "all"), help="the frames the feet objective asks (default: the "
+                    "library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
@@ -63,7 +65,7 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, lock_feet=args.lock_feet, source=src.path)
+                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         own = model_clip(motion, m, src.path)
@@ -114,7 +116,8 @@ def main():
             + (f"-feet-path-{args.feet_path}" if args.feet_path else "")
             + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "")
             + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "")
-            + (f"-feet-swing-{args.feet_swing}" if args.feet_swing else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-feet-swing-{args.feet_swing}" if args.feet_swing else "")
+            + (f"-feet-frames-{args.feet_frames}" if args.feet_frames else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
             + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
@@ -127,6 +130,7 @@ def main():
                    + (f" --feet-mu {args.feet_mu:g}" if args.feet_mu is not None else "")
                    + (f" --feet-floor {args.feet_floor}" if args.feet_floor else "")
                    + (f" --feet-swing {args.feet_swing}" if args.feet_swing else "")
+                   + (f" --feet-frames {args.feet_frames}" if args.feet_frames else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",

@@ -682,7 +682,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
-                feet_floor: str | None = None, feet_swing: str | None = None,
+                feet_floor: str | None = None, feet_swing: str | None = None, feet_frames: str | None = None,
                 tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -722,6 +722,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             rest heights (of its own animation, or of its decode along the paused hip where the walk pauses), fixed, a foot below them and a stance foot above them penalised.
         feet_swing: the feet objective's swing term (default :data:`~jaxcontact.control.feet.FEET_SWING_LOSS`;
             :data:`~jaxcontact.control.feet.FEET_SWING_LOSSES`, :func:`~jaxcontact.control.feet.swing_miss`).
+        feet_frames: the frames the feet objective asks for the pattern (default
+            :data:`~jaxcontact.control.feet.FEET_FRAMES`): ``"events"``, those near a requested event
+            (:func:`~jaxcontact.control.feet.edit_weight`), or ``"all"``, every frame.
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -769,8 +772,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
-    from .control.feet import (FEET_FLOOR, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS,
-                               FEET_SWING_LOSS, check_floor, check_path, check_stance, check_swing)
+    from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS,
+                               FEET_SWING_LOSS, check_floor, check_frames, check_path, check_stance, check_swing)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
@@ -779,6 +782,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
     feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
     feet_swing = check_swing(FEET_SWING_LOSS if feet_swing is None else feet_swing, "feet_swing")
+    feet_frames = check_frames(FEET_FRAMES if feet_frames is None else feet_frames, "feet_frames")
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -824,7 +828,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
 
         if baselines:  # the Eq. 6 solution as it would be written, for the report
             eq6_labels = labels_of(_written(model, on, np.asarray(feats), np.asarray(h_hat), rules)).contacts
-        weight = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
+        weight = (ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
+                  if feet_frames == "events" else np.ones((len(target), 2), np.float32))
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         # the root path to keep: the input's own, or, where the walk pauses, the paused hip's decoded
         # the feet's rest heights as the input decodes (the paused hip's where the walk pauses), held fixed
@@ -925,7 +930,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "feet_steps": feet_done if objective == "feet" else 0,
                      "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet),
                      "feet_floor": feet_floor if objective == "feet" else None,
-                     "feet_swing": feet_swing if objective == "feet" else None}
+                     "feet_swing": feet_swing if objective == "feet" else None,
+                     "feet_frames": feet_frames if objective == "feet" else None}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

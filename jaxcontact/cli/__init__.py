@@ -42,6 +42,8 @@ EDIT_OBJECTIVES = ("fdelta", "feet")  # jaxcontact.pipeline.OBJECTIVES, the defa
 EDIT_FEET_STANCES = ("log", "squared")  # jaxcontact.control.feet.FEET_STANCE_LOSSES, the default first
 EDIT_FEET_PATHS = ("hip", "written")  # jaxcontact.control.feet.FEET_PATHS, the default first
 EDIT_FEET_FLOORS = ("own", "kept")  # jaxcontact.control.feet.FEET_FLOORS, the default first
+EDIT_FEET_SWINGS = ("squared", "log")  # jaxcontact.control.feet.FEET_SWING_LOSSES, the default first
+EDIT_FEET_FRAMES = ("events", "all")  # jaxcontact.control.feet.FEET_FRAMES_CHOICES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -374,6 +376,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "from: own, each foot joint's lowest height in the decoded animation (the solve can lower it by "
                    "pushing a foot through the floor); kept, the input's rest heights, fixed, a foot below them or a "
                    "stance foot above them penalised (default: the library's)")
+    s.add_argument("--feet-swing", choices=EDIT_FEET_SWINGS, help="the swing frames' term of --objective feet: "
+                   "squared, (ankle or toe low)^2 (nearly flat where the foot is planted); log, -log(ankle and toe "
+                   "lifted) (default: the library's)")
+    s.add_argument("--feet-frames", choices=EDIT_FEET_FRAMES, help="the frames --objective feet asks for the pattern: "
+                   "events, those within 15 frames of a requested event; all, every frame (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,

@@ -52,7 +52,7 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FeetState", "check_stance",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
            "check_path", "check_floor",
            "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -133,6 +133,10 @@ FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over fram
 # them, against 8 by the written animation's own), or "kept", the input's rest heights, fixed, with a foot below them
 # and a stance foot above them penalised (rest_heights; feet_steps(rest=)): 0 of those 8 by either judgement. "own"
 # stays the default, its results judged both ways (EditResult.realised_on_input_rest)
+# the frames the feet objective asks: "events", those within 15 frames of a requested event (edit_weight), or "all",
+# every frame for the whole pattern (the stance-share solve of jaxcontact.project_motion asks that, with a kept floor)
+FEET_FRAMES_CHOICES = ("events", "all")
+FEET_FRAMES = "events"
 FEET_FLOORS = ("own", "kept")
 FEET_PLANT_WEIGHT = 1.0  # with a kept floor, the weight of a stance foot's height above its rest height (per cm²)
 FEET_FLOOR = "own"
@@ -158,6 +162,13 @@ def check_floor(floor: str, name: str = "floor") -> str:
     if floor not in FEET_FLOORS:
         raise ValueError(f"{name} must be one of {FEET_FLOORS}, got {floor!r}")
     return floor
+
+
+def check_frames(frames: str, name: str = "frames") -> str:
+    """``frames`` if it is one of :data:`FEET_FRAMES_CHOICES`, else a ValueError naming them (and ``name``)."""
+    if frames not in FEET_FRAMES_CHOICES:
+        raise ValueError(f"{name} must be one of {FEET_FRAMES_CHOICES}, got {frames!r}")
+    return frames
 
 
 def check_path(path: str, name: str = "path") -> str:

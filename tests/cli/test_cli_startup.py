@@ -110,11 +110,14 @@ def test_parser_names_match_the_registries():
     from jaxcontact import pipeline
 
     assert cli.EDIT_OBJECTIVES == pipeline.OBJECTIVES
-    from jaxcontact.control.feet import FEET_FLOOR, FEET_FLOORS, FEET_PATH, FEET_PATHS, FEET_STANCE_LOSS, FEET_STANCE_LOSSES
+    from jaxcontact.control.feet import (FEET_FLOOR, FEET_FLOORS, FEET_PATH, FEET_PATHS, FEET_STANCE_LOSS, FEET_STANCE_LOSSES,
+                                         FEET_FRAMES, FEET_FRAMES_CHOICES, FEET_SWING_LOSS, FEET_SWING_LOSSES)
 
     assert cli.EDIT_FEET_STANCES == FEET_STANCE_LOSSES and FEET_STANCE_LOSS == cli.EDIT_FEET_STANCES[0]
     assert cli.EDIT_FEET_PATHS == FEET_PATHS and FEET_PATH == cli.EDIT_FEET_PATHS[0]
     assert cli.EDIT_FEET_FLOORS == FEET_FLOORS and FEET_FLOOR == cli.EDIT_FEET_FLOORS[0]
+    assert cli.EDIT_FEET_SWINGS == FEET_SWING_LOSSES and FEET_SWING_LOSS == cli.EDIT_FEET_SWINGS[0]
+    assert cli.EDIT_FEET_FRAMES == FEET_FRAMES_CHOICES and FEET_FRAMES == cli.EDIT_FEET_FRAMES[0]
     assert inspect.signature(pipeline.edit_motion).parameters["objective"].default == cli.EDIT_OBJECTIVES[0]
     from jaxcontact.representation import footlock
 

@@ -161,3 +161,5 @@ def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_path="root")
     with pytest.raises(ValueError, match="feet_floor must be one of"):
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_floor="low")
+    with pytest.raises(ValueError, match="feet_frames must be one of"):
+        edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_frames="most")
