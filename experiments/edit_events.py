@@ -47,7 +47,7 @@ def main():
                     "(default: the library's)")
     ap.add_argument("--feet-swing", choices=("squared", "log"), help="the feet objective's swing term (default: the "
                     "library's)")
-    ap.add_argument("--feet-frames", choices=("events", "all"), help="the frames the feet objective asks (default: the "
+    ap.add_argument("--feet-frames", choices=("events", "all", "stances"), help="the frames the feet objective asks (default: the "
                     "library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
@@ -82,12 +82,17 @@ def main():
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
                "feet_on_input_rest": {"realised": res.realised_on_input_rest, "events_realised": res.events_on_input_rest},
                "rest_drop_cm": res.rest_drop_cm,
+               # each asked swing: does the written foot leave the floor (its lower joint above 5 cm from the input's
+               # rest) — the labels also read a foot moving fast along the floor as off it
+               "swings": [c._asdict() for c in res.swings], "lifted": res.lifted, "holds": res.holds,
                **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},
                "missed": [e._asdict() for e in res.missed()]}
         per_clip.append(row)
         print(f"{n + 1}/{len(srcs)} {row['clip']}: " + "  ".join(
             f"{k} {row[k]['events_realised']}/{row['events']}" for k in ROWS)
             + f"  on input rest {row['feet_on_input_rest']['events_realised']}/{row['events']}"
+            + f"  swings lifted {sum(c['lifted'] for c in row['swings'])}/{len(row['swings'])}"
+            + f"  holds {row['holds']}"
             + f"  path {row['path_max_cm']:.1f} cm  Fv {row['fv_written'] / max(row['fv_input'], 1e-9):.2f}x"
               f"  floor {row['floor_shift_cm']:+.1f} cm  ({seconds:.0f} s)", flush=True)
     totals = {}
@@ -99,6 +104,10 @@ def main():
                                     "clips": len(per_clip),
                                     "events_realised": sum(r["feet_on_input_rest"]["events_realised"] for r in per_clip),
                                     "events": sum(r["events"] for r in per_clip)}
+    totals["swings_lifted"] = {"clips_lifted": sum(r["lifted"] for r in per_clip), "clips": len(per_clip),
+                               "swings_lifted": sum(c["lifted"] for r in per_clip for c in r["swings"]),
+                               "swings": sum(len(r["swings"]) for r in per_clip)}
+    totals["holds"] = {"clips": len(per_clip), "clips_holding": sum(r["holds"] for r in per_clip)}
     totals["rest_drop_cm_max"] = float(max(r["rest_drop_cm"] for r in per_clip))
     totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
     totals["path_within_5cm"] = sum(r["path_max_cm"] <= 5.0 for r in per_clip)
@@ -136,7 +145,9 @@ def main():
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",
                  "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)",
-                 "feet_on_input_rest": "the feet row judged with the written feet measured from the input's rest heights"},
+                 "feet_on_input_rest": "the feet row judged with the written feet measured from the input's rest heights",
+                 "swings_lifted": "asked swings in which the written foot's lower joint clears 5 cm above the input's rest",
+                 "holds": "walks whose edit is realised by both judgements with every asked swing lifted"},
         "tolerance_frames": 3, "totals": totals, "clips": per_clip}))
     print(out)
     for k in ROWS:
@@ -145,6 +156,9 @@ def main():
     t = totals["feet_on_input_rest"]
     print(f"feet, on the input's rest heights: {t['clips_realised']}/{t['clips']} walks realised, "
           f"{t['events_realised']}/{t['events']} events; a foot joint's rest height fell up to {totals['rest_drop_cm_max']:.1f} cm")
+    t = totals["swings_lifted"]
+    print(f"asked swings lifting the foot: {t['swings_lifted']}/{t['swings']} ({t['clips_lifted']}/{t['clips']} walks); the "
+          f"edit holding (both judgements and every swing lifted): {totals['holds']['clips_holding']}/{len(per_clip)} walks")
     print(f"path max {totals['path_max_cm']:.1f} cm ({totals['path_within_5cm']} within 5 cm), Fv median "
           f"{totals['fv_ratio_median']:.2f}x ({totals['fv_within_1.3']} within 1.3x), floor shift median {totals['floor_shift_cm_median']:+.2f} cm "
           f"({totals['floor_within_1cm']} within 1 cm), lowest foot {totals['below_input_floor_cm_max']:.1f} cm below the "

@@ -550,6 +550,48 @@ def requested_events(before, target, tolerance: int = EVENT_TOLERANCE) -> list[t
     return sorted(out, key=lambda e: (e[3], e[1], e[0]))  # by frame, then leg
 
 
+class SwingCheck(NamedTuple):
+    """One swing of the pattern that the edit asks for (a run of the target's swing frames on ``leg`` that a
+    requested lift-off starts or a requested touch-down ends), frames ``start`` to ``stop`` (exclusive):
+    ``peak_cm``, the most the written foot's lower joint (ankle or toe) rises above the input's rest height
+    over those frames, and ``lifted``, whether that clears ``clearance_cm``."""
+
+    leg: str
+    start: int
+    stop: int
+    peak_cm: float
+    lifted: bool
+
+
+def judge_swings(before, target, heights, tolerance: int = EVENT_TOLERANCE, clearance: float | None = None
+                 ) -> list[SwingCheck]:
+    """Each swing the edit ``before`` → ``target`` asks for, checked for a lifted foot: ``heights (F, 4)``, the
+    written animation's foot joints (left ankle, toe, right ankle, toe) above the input's rest heights (cm).
+    A swing is lifted when on some frame of it both joints of the leg stand above ``clearance`` (default the
+    labelling rule's ε_H, 5 cm), so that the foot leaves the floor by the height test alone. Eq. 2 also reads
+    a foot that moves fast along the floor as off it: a heel rocking with the toes raised, or a foot sliding,
+    meets the labels and not this (a walk's own swings clear 9–12 cm)."""
+    from .control import runs
+    from .representation.contacts import EPS_H
+
+    clearance = EPS_H if clearance is None else float(clearance)
+    t = np.asarray(target).astype(int)
+    h = np.asarray(heights, np.float64)
+    if h.shape != (len(t), 4):
+        raise ValueError(f"judge_swings: heights must be ({len(t)}, 4), got {h.shape}")
+    req = [e for e in requested_events(before, target, tolerance) if e[0] == "add"]
+    out = []
+    for leg in (0, 1):
+        low = np.minimum(h[:, 2 * leg], h[:, 2 * leg + 1])
+        for v, a, b in runs(t[:, leg]):
+            asked = any(l == leg and ((k == -1 and abs(f - a) <= tolerance) or (k == 1 and abs(f - b) <= tolerance))
+                        for _, l, k, f in req)
+            if v == 0 and asked:
+                peak = float(low[a:b].max())
+                out.append(SwingCheck(_LEGS[leg], a, b, peak, peak > clearance))
+    return sorted(out, key=lambda c: (c.start, c.leg))
+
+
 def judge_events(before, target, written, tolerance: int = EVENT_TOLERANCE) -> list[EventCheck]:
     """Each requested event (:func:`requested_events` of ``before`` → ``target``) checked on ``written``, the
     labels of the animation as written (``(F, 2)`` 0/1, the same labelling rule as ``before``):
@@ -620,6 +662,8 @@ class EditResult:
             other frame by the rule, which this judgement does not follow.
         rest_drop_cm: how far the lowest foot joint's rest height fell from the input's (cm; > 0: a foot went
             lower than any of the input's).
+        swings: one :class:`SwingCheck` per swing the edit asks for (:func:`judge_swings`): whether the written
+            foot leaves the floor there by the height test alone, measured from the input's rest heights.
         labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for;
         predicted: f_δ's states of the solved hip ``(F, 2)``; hip: the solved hip ĥ ``(F, 3)``.
     """
@@ -641,6 +685,7 @@ class EditResult:
     realised_on_input_rest: bool
     events_on_input_rest: int
     rest_drop_cm: float
+    swings: tuple
     labels: np.ndarray = dataclasses.field(repr=False)
     target: np.ndarray = dataclasses.field(repr=False)
     predicted: np.ndarray = dataclasses.field(repr=False)
@@ -653,6 +698,17 @@ class EditResult:
     def missed(self) -> list[EventCheck]:
         return [e for e in self.events if not e.realised]
 
+    @property
+    def lifted(self) -> bool:
+        """Every swing the edit asks for lifts the written foot (true when it asks for none)."""
+        return all(c.lifted for c in self.swings)
+
+    @property
+    def holds(self) -> bool:
+        """The edit as a viewer would see it: every requested event in the written animation's labels, with
+        its feet measured from its own rest heights and from the input's, and every asked swing lifted."""
+        return self.realised and self.realised_on_input_rest and self.lifted
+
     def to_dict(self) -> dict:
         """JSON-ready (non-finite numbers as None)."""
         d = {k: getattr(self, k) for k in ("realised", "tolerance", "target_precision", "target_recall",
@@ -664,6 +720,12 @@ class EditResult:
         d["requested_events"] = [{"change": e.change, "leg": e.leg, "kind": e.kind, "frame": e.frame}
                                  for e in self.events]
         d["realised_events"] = [e._asdict() for e in self.events if e.realised]
+        d["swings"] = [c._asdict() for c in self.swings]
+        d["swings_lifted"] = sum(c.lifted for c in self.swings)
+        d["lifted"], d["holds"] = self.lifted, self.holds
+        from .representation.contacts import EPS_H
+
+        d["swing_clearance_cm"] = EPS_H  # judge_swings' clearance, as edit_motion judges
         d["solver"] = dict(self.solver)
         d["baselines"] = self.baselines
         return json_safe(d)
@@ -724,7 +786,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             :data:`~jaxcontact.control.feet.FEET_SWING_LOSSES`, :func:`~jaxcontact.control.feet.swing_miss`).
         feet_frames: the frames the feet objective asks for the pattern (default
             :data:`~jaxcontact.control.feet.FEET_FRAMES`): ``"events"``, those near a requested event
-            (:func:`~jaxcontact.control.feet.edit_weight`), or ``"all"``, every frame.
+            (:func:`~jaxcontact.control.feet.edit_weight`), ``"all"``, every frame, or ``"stances"``, every
+            stance frame and the swing frames near a requested event.
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -734,8 +797,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             stopped at, when it stopped; before 2026-12-24 the solve's last state, or the first realising
             judgement when the last lost the edit), or the last state when none realised it. A judgement
             realises the edit when its own labels and its feet measured from the input's rest heights both show
-            every event (since 2026-12-25; before, its own labels alone, which a foot pushed through the floor
-            satisfies: ``EditResult.realised_on_input_rest``).
+            every event and every asked swing lifts the foot (``EditResult.holds``; since 2026-12-25: before,
+            its own labels alone, which a foot pushed through the floor or a heel rocking on the floor satisfies).
         tolerance: frames within which a requested event counts as realised.
         lock_feet: plant the written animation's feet by IK on its own stance frames (its contact labels;
             :func:`jaxcontact.representation.footlock.lock_motion` with its defaults, as ``jaxcontact lock-feet``;
@@ -828,8 +891,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
 
         if baselines:  # the Eq. 6 solution as it would be written, for the report
             eq6_labels = labels_of(_written(model, on, np.asarray(feats), np.asarray(h_hat), rules)).contacts
-        weight = (ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
-                  if feet_frames == "events" else np.ones((len(target), 2), np.float32))
+        near = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
+        weight = {"events": near, "all": np.ones_like(near),
+                  "stances": np.where(target > 0.5, 1.0, near).astype(np.float32)}[feet_frames]
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         # the root path to keep: the input's own, or, where the walk pauses, the paused hip's decoded
         # the feet's rest heights as the input decodes (the paused hip's where the walk pauses), held fixed
@@ -849,10 +913,13 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             labels = labels_of(motion)
             # realised as the result is judged: by the animation's own labels and with its feet measured from the
             # input's rest heights (a foot pushed through the floor lifts the rest of its frames off its own)
+            # and every asked swing lifting the foot off the floor
             held_now = np.asarray(contacts_from_rest(labels.positions, feet_idx, rest_in)).astype(np.float32)
+            heights = np.asarray(labels.positions)[:, feet_idx, 1] - rest_in
             judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
                           realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance))
-                          and all(e.realised for e in judge_events(base, target, held_now, tolerance)),
+                          and all(e.realised for e in judge_events(base, target, held_now, tolerance))
+                          and all(c.lifted for c in judge_swings(base, target, heights, tolerance)),
                           fv=clip_foot_skating(labels))
             if judged["realised"] and (not best or judged["fv"] < best["fv"]):
                 best.clear()
@@ -900,6 +967,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     held = np.asarray(contacts_from_rest(written.positions, feet_idx, rest_in)).astype(np.float32)
     events_held = judge_events(base, target, held, tolerance)
     rest_drop = float(np.max(rest_in - np.asarray(foot_rest_heights(written.positions, feet_idx))))
+    swings = judge_swings(base, target, np.asarray(written.positions)[:, feet_idx, 1] - rest_in, tolerance)
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
     c_lab = contact_precision_recall([written.contacts], tgt)
@@ -940,5 +1008,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                         time_lost_s=time_lost(written.encoded.root_pos, own.encoded.root_pos), baselines=base_rows,
                         seconds=seconds, realised_on_input_rest=all(e.realised for e in events_held),
                         events_on_input_rest=sum(e.realised for e in events_held), rest_drop_cm=rest_drop,
+                        swings=tuple(swings),
                         labels=written.contacts, target=target, predicted=np.asarray(predicted), hip=h_hat)
     return out, result

@@ -8,7 +8,7 @@ import pytest
 
 from jaxcontact.core.checks import json_safe
 from jaxcontact.core.rules import InferenceRules
-from jaxcontact.pipeline import judge_events, requested_events
+from jaxcontact.pipeline import judge_events, judge_swings, requested_events
 
 
 def pattern(left: str, right: str) -> np.ndarray:
@@ -79,6 +79,29 @@ def test_a_removed_step_is_realised_only_when_the_foot_stays_planted():
     edge = pattern("################........################",
                    ".###############################........")
     assert all(c.realised for c in judge_events(BEFORE, target, edge))
+
+
+def test_an_added_swing_is_lifted_only_when_both_foot_joints_clear_the_height_test():
+    """ADDED asks the left leg for a swing at frames 28-33. Heights (cm above the input's rest) by hand: the
+    toe raised 12 cm with the ankle at 3 cm (a heel rocking on the floor, which the labels read as off it when it
+    moves fast) is not lifted, its peak the lower joint's 3 cm; both joints at 6 cm on one frame lift it; the
+    walk's own swings (BEFORE's) are not asked."""
+    F = len(BEFORE)
+    rock = np.zeros((F, 4))
+    rock[28:34, 0], rock[28:34, 1] = 3.0, 12.0  # left ankle, left toe
+    rock[16:24, 0:2] = 10.0  # the left leg's own swing: not asked, not listed
+    (c,) = judge_swings(BEFORE, ADDED, rock)
+    assert (c.leg, c.start, c.stop, c.lifted) == ("left", 28, 34, False) and c.peak_cm == pytest.approx(3.0)
+    step = rock.copy()
+    step[31, 0] = 6.0
+    step[31, 1] = 6.5
+    (c,) = judge_swings(BEFORE, ADDED, step)
+    assert c.lifted and c.peak_cm == pytest.approx(6.0)
+    assert not judge_swings(BEFORE, ADDED, step, clearance=6.0)[0].lifted  # above, not at
+    # an unchanged pattern asks for no swing
+    assert judge_swings(BEFORE, BEFORE, step) == []
+    with pytest.raises(ValueError, match=r"heights must be \(40, 4\)"):
+        judge_swings(BEFORE, ADDED, step[:, :2])
 
 
 def test_judge_events_refuses_patterns_of_different_shapes():

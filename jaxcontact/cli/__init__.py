@@ -43,7 +43,7 @@ EDIT_FEET_STANCES = ("log", "squared")  # jaxcontact.control.feet.FEET_STANCE_LO
 EDIT_FEET_PATHS = ("hip", "written")  # jaxcontact.control.feet.FEET_PATHS, the default first
 EDIT_FEET_FLOORS = ("own", "kept")  # jaxcontact.control.feet.FEET_FLOORS, the default first
 EDIT_FEET_SWINGS = ("squared", "log")  # jaxcontact.control.feet.FEET_SWING_LOSSES, the default first
-EDIT_FEET_FRAMES = ("events", "all")  # jaxcontact.control.feet.FEET_FRAMES_CHOICES, the default first
+EDIT_FEET_FRAMES = ("events", "all", "stances")  # jaxcontact.control.feet.FEET_FRAMES_CHOICES, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -380,7 +380,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "squared, (ankle or toe low)^2 (nearly flat where the foot is planted); log, -log(ankle and toe "
                    "lifted) (default: the library's)")
     s.add_argument("--feet-frames", choices=EDIT_FEET_FRAMES, help="the frames --objective feet asks for the pattern: "
-                   "events, those within 15 frames of a requested event; all, every frame (default: the library's)")
+                   "events, those within 15 frames of a requested event; all, every frame; stances, every stance frame and the "
+                   "swing frames near a requested event (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,

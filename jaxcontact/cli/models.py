@@ -233,6 +233,14 @@ def cmd_edit_contacts(args) -> int:
               f"lifts the other frames by the labelling rule; with the feet measured from the input's rest heights "
               f"{res.events_on_input_rest} of {len(res.events)} events are there", file=sys.stderr)
         return 1
+    if res.realised and not res.lifted:  # in the labels, but the foot never leaves the floor (a heel rock, a slide)
+        flat = "; ".join(f"{c.leg} frames {c.start}-{c.stop - 1} rises {c.peak_cm:.1f} cm" for c in res.swings if not c.lifted)
+        print(f"jaxcontact: the edit is not realised in {args.output}: the labels show every requested event, but "
+              f"in {sum(not c.lifted for c in res.swings)} of {len(res.swings)} asked swings the foot's lower joint "
+              f"never clears {report['swing_clearance_cm']:g} cm above the input's floor ({flat}); the labels read a "
+              f"foot moving fast along the "
+              f"floor as off it", file=sys.stderr)
+        return 1
     if not res.realised:
         missed = "; ".join(f"{e.change} {e.leg} {e.kind} at frame {e.frame}" for e in res.missed())
         print(f"jaxcontact: the edit is not realised in {args.output}: {len(res.missed())} of {len(res.events)} "
@@ -254,6 +262,10 @@ def print_edit(report: dict) -> None:
     print(f"  on the input's floor {report['realised_on_input_rest']}  ({report['events_on_input_rest']} of "
           f"{report['events_requested']}, the feet measured from the input's rest heights; the lowest foot joint "
           f"{report['rest_drop_cm']:+.1f} cm below the input's)")
+    if report["swings"]:
+        print(f"  swings lifted        {report['swings_lifted']} of {len(report['swings'])}  (the foot's lower joint "
+              f"above {report['swing_clearance_cm']:g} cm from the input's floor; peaks "
+              + ", ".join(f"{c['peak_cm']:.1f}" for c in report["swings"]) + " cm)")
     fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     print(f"  labels P / R         {fmt(report['label_precision'])} / {fmt(report['label_recall'])}  (the written "
           "animation against the pattern)")

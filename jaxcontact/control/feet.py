@@ -133,9 +133,11 @@ FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over fram
 # them, against 8 by the written animation's own), or "kept", the input's rest heights, fixed, with a foot below them
 # and a stance foot above them penalised (rest_heights; feet_steps(rest=)): 0 of those 8 by either judgement. "own"
 # stays the default, its results judged both ways (EditResult.realised_on_input_rest)
-# the frames the feet objective asks: "events", those within 15 frames of a requested event (edit_weight), or "all",
-# every frame for the whole pattern (the stance-share solve of jaxcontact.project_motion asks that, with a kept floor)
-FEET_FRAMES_CHOICES = ("events", "all")
+# the frames the feet objective asks: "events", those within 15 frames of a requested event (edit_weight), "all",
+# every frame for the whole pattern (the stance-share solve of jaxcontact.project_motion asks that, with a kept floor),
+# or "stances", every stance frame and the swing frames near a requested event (the walk's other swings left as the
+# decoder makes them: asked of every frame, the swing term lifted each of them higher than the input's)
+FEET_FRAMES_CHOICES = ("events", "all", "stances")
 FEET_FRAMES = "events"
 FEET_FLOORS = ("own", "kept")
 FEET_PLANT_WEIGHT = 1.0  # with a kept floor, the weight of a stance foot's height above its rest height (per cm²)

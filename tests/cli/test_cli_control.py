@@ -58,7 +58,27 @@ def test_edit_contacts_judges_each_requested_event_on_the_written_animation(shor
     checks_held = judge_events(before.contacts, before.contacts[:, ::-1], held, r["tolerance"])
     assert r["events_on_input_rest"] == sum(c.realised for c in checks_held)
     assert r["realised_on_input_rest"] == all(c.realised for c in checks_held)
-    assert rc == (0 if r["realised"] and r["realised_on_input_rest"] else 1)
+    # each asked swing (a target swing run starting at a requested lift-off or ending at a requested touch-down)
+    # and whether the written foot's lower joint clears 5 cm above the input's rest there (numpy, float64)
+    target = before.contacts[:, ::-1].astype(int)
+    asked = []
+    for leg in (0, 1):
+        t = target[:, leg]
+        edges = [0, *(np.flatnonzero(np.diff(t)) + 1), len(t)]
+        for a, b in zip(edges[:-1], edges[1:]):
+            lifts = [c for c in checks if c.leg == ("left", "right")[leg] and
+                     ((c.kind == "lift-off" and abs(c.frame - a) <= r["tolerance"]) or
+                      (c.kind == "touch-down" and abs(c.frame - b) <= r["tolerance"]))]
+            if t[a] == 0 and lifts:
+                above = p[a:b, 2 * leg : 2 * leg + 2, 1] - rest[2 * leg : 2 * leg + 2]  # ankle, toe
+                asked.append((a, b, float(above.min(axis=1).max())))
+    asked.sort()
+    assert [(c["start"], c["stop"]) for c in r["swings"]] == [(a, b) for a, b, _ in asked] and asked
+    np.testing.assert_allclose([c["peak_cm"] for c in r["swings"]], [pk for _, _, pk in asked], atol=0.02)
+    assert [c["lifted"] for c in r["swings"]] == [pk > 5.0 for _, _, pk in asked]
+    assert r["lifted"] == all(pk > 5.0 for _, _, pk in asked)
+    assert r["holds"] == (r["realised"] and r["realised_on_input_rest"] and r["lifted"])
+    assert rc == (0 if r["holds"] else 1)
     if not r["realised"]:
         assert "not realised" in captured.err
     # the library's edit_motion returns the motion the command wrote, and the same verdict
