@@ -31,6 +31,26 @@ EDITS = {"add-steps-1": functools.partial(control.add_steps, n=1), "add-steps-2"
 ROWS = ("no_edit", "shifted_start", "eq6", "feet")
 
 
+def other_swings_rise(own, written, feet, asked) -> float | None:
+    """The median over the input's own swings that no asked swing overlaps of how much higher the written foot's
+    lower joint (ankle or toe) rises in them than the input's (cm, both from the input's rest heights): the gait
+    the edit should leave as it was."""
+    from jaxcontact.control import runs
+    from jaxcontact.representation.contacts import foot_rest_heights
+
+    rest = np.asarray(foot_rest_heights(own.positions, feet))
+    h_in = np.asarray(own.positions)[:, feet, 1] - rest
+    h_out = np.asarray(written.positions)[:, feet, 1] - rest
+    rises = []
+    for leg in (0, 1):
+        for v, a, b in runs(own.contacts[:, leg]):
+            if v or any(c.leg == ("left", "right")[leg] and c.start < b and a < c.stop for c in asked):
+                continue
+            peak = lambda h: float(np.minimum(h[a:b, 2 * leg], h[a:b, 2 * leg + 1]).max())  # noqa: E731
+            rises.append(peak(h_out) - peak(h_in))
+    return float(np.median(rises)) if rises else None
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--split", choices=("val", "test"), required=True)
@@ -49,6 +69,8 @@ def main():
                     "library's)")
     ap.add_argument("--feet-frames", choices=("events", "all", "stances"), help="the frames the feet objective asks (default: the "
                     "library's)")
+    ap.add_argument("--feet-swing-weight", type=float, help="the feet objective's swing term's weight (default: the "
+                    "library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
@@ -65,11 +87,12 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, lock_feet=args.lock_feet, source=src.path)
+                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, feet_swing_weight=args.feet_swing_weight, lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         own = model_clip(motion, m, src.path)
         feet = list(own.joint_index().feet)
+        other_rise = other_swings_rise(own, written, feet, res.swings)
         row = {"clip": src.path.split("/")[-1], "frames": int(written.num_frames), "events": len(res.events),
                "seconds": round(seconds, 1), "feet_steps": res.solver["feet_steps"], "path_max_cm": res.path_max_cm, "path_mean_cm": res.path_mean_cm,
                "route_max_cm": res.route_max_cm, "time_lost_s": res.time_lost_s,
@@ -85,6 +108,8 @@ def main():
                # each asked swing: does the written foot leave the floor (its lower joint above 5 cm from the input's
                # rest) — the labels also read a foot moving fast along the floor as off it
                "swings": [c._asdict() for c in res.swings], "lifted": res.lifted, "holds": res.holds,
+               # the walk's own swings the edit leaves: how much higher the written foot rises in them (median, cm)
+               "other_swings_rise_cm": other_rise,
                **{k: res.baselines[k] for k in ("no_edit", "shifted_start", "eq6")},
                "missed": [e._asdict() for e in res.missed()]}
         per_clip.append(row)
@@ -107,6 +132,8 @@ def main():
     totals["swings_lifted"] = {"clips_lifted": sum(r["lifted"] for r in per_clip), "clips": len(per_clip),
                                "swings_lifted": sum(c["lifted"] for r in per_clip for c in r["swings"]),
                                "swings": sum(len(r["swings"]) for r in per_clip)}
+    rise = [r["other_swings_rise_cm"] for r in per_clip if r.get("other_swings_rise_cm") is not None]
+    totals["other_swings_rise_cm_median"] = float(np.median(rise)) if rise else None
     totals["holds"] = {"clips": len(per_clip), "clips_holding": sum(r["holds"] for r in per_clip)}
     totals["rest_drop_cm_max"] = float(max(r["rest_drop_cm"] for r in per_clip))
     totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
@@ -126,7 +153,8 @@ def main():
             + (f"-feet-mu-{args.feet_mu:g}" if args.feet_mu is not None else "")
             + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "")
             + (f"-feet-swing-{args.feet_swing}" if args.feet_swing else "")
-            + (f"-feet-frames-{args.feet_frames}" if args.feet_frames else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-feet-frames-{args.feet_frames}" if args.feet_frames else "")
+            + (f"-feet-swing-weight-{args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
             + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
@@ -140,6 +168,7 @@ def main():
                    + (f" --feet-floor {args.feet_floor}" if args.feet_floor else "")
                    + (f" --feet-swing {args.feet_swing}" if args.feet_swing else "")
                    + (f" --feet-frames {args.feet_frames}" if args.feet_frames else "")
+                   + (f" --feet-swing-weight {args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",

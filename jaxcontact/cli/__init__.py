@@ -382,6 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--feet-frames", choices=EDIT_FEET_FRAMES, help="the frames --objective feet asks for the pattern: "
                    "events, those within 15 frames of a requested event; all, every frame; stances, every stance frame and the "
                    "swing frames near a requested event (default: the library's)")
+    s.add_argument("--feet-swing-weight", type=float, metavar="W", help="the weight of --objective feet's swing "
+                   "term against its stance term (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,

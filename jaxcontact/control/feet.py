@@ -52,7 +52,7 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "FEET_SWING_WEIGHT", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
            "check_path", "check_floor",
            "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -119,6 +119,7 @@ FEET_STANCE_LOSS = "log"
 # the log form's slope there is 1/width a cm per joint
 FEET_SWING_LOSSES = ("squared", "log")
 FEET_SWING_LOSS = "squared"
+FEET_SWING_WEIGHT = 1.0  # the swing frames' term's weight against the stance frames' (1: the two weighed alike)
 # the path term's path: "hip", the integrated hip proj(ĥ) against proj(h), or "written", the decoded animation's
 # root on the ground against the input's (path_reference). On 8 validation walks with one added step "written" kept
 # every walk's path within 5 cm (3 of 8 with "hip") and realised as many, with the feet skating more (4 walks within
@@ -221,7 +222,7 @@ def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PA
     :func:`swing_miss` (``swing``); the path the integrated hip against h's (``path="hip"``) or the decoded root's
     ground path against ``p_ref`` (``"written"``); slide the feet's Fv-weighted steps over every frame."""
     delta, dz = params
-    manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref, rest = args
+    manifold, mus, h, h0, target, weight, lam, sigma, rho, mu, basis, std, feet, rules, p_ref, rest, kappa = args
     h_hat = h0 + (basis @ delta) * std
     pos = animate(manifold, decode_latents(manifold, mus + dz, h_hat), h_hat, rules=rules)
     slow_l, low_l = _soft_logits(pos, feet, EPS_V, EPS_H, SOFT_WIDTH_V, SOFT_WIDTH_H, rest)
@@ -229,7 +230,7 @@ def _feet_loss(params, args, stance: str = FEET_STANCE_LOSS, path: str = FEET_PA
     # stance frames: in contact by Eq. 2 (slow and low); swing frames: lifted (neither joint low), so that a
     # foot sliding fast along the floor, which Eq. 2 also reads as off the ground, does not count as a step
     legs_low = jnp.stack([low_l[..., 0:2], low_l[..., 2:4]], axis=-2)  # (F, 2 legs, 2 joints)
-    miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), swing_miss(legs_low, swing))
+    miss = jnp.where(target > 0.5, stance_miss(_legs_or(slow * low), stance), kappa * swing_miss(legs_low, swing))
     if path == "written":
         off = pos[:, 0][:, jnp.array([0, 2])] - p_ref
     else:
@@ -274,7 +275,8 @@ def feet_init(manifold: ManifoldModel, features, hip, smoothing: float = 3.0, le
 
 @partial(jax.jit, static_argnames=("steps", "smoothing", "rules", "learning_rate", "stance", "path", "swing"))
 def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, h_start, state: FeetState, lam=1e-3,
-               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, rest=None, *,
+               sigma=1.0, rho=FEET_LATENT_WEIGHT, weight=None, p_ref=None, mu=FEET_SKATING_WEIGHT, rest=None,
+               swing_weight=FEET_SWING_WEIGHT, *,
                steps: int = 20,
                smoothing: float = 3.0, rules=None, learning_rate: float = FEET_LEARNING_RATE, stance: str = FEET_STANCE_LOSS,
                path: str = FEET_PATH, swing: str = FEET_SWING_LOSS):
@@ -284,7 +286,7 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``hip``'s integrated path
     (``path="hip"``; ``p_ref`` is not read) or the decoded root's ground path near ``p_ref (F, 2)`` (``"written"``:
     :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`), ``swing``
-    the swing frames' (:data:`FEET_SWING_LOSSES`, :func:`swing_miss`); ``rest
+    the swing frames' (:data:`FEET_SWING_LOSSES`, :func:`swing_miss`), weighted ``swing_weight``; ``rest
     (4,)`` (:func:`rest_heights`, default None: each joint's soft minimum over the decoded frames, as the hard rule)
     the foot joints' fixed rest heights the height test measures from, a foot below them penalised by its depth
     squared (cm²). Returns ``(state, loss)``;
@@ -300,7 +302,8 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     weight = jnp.ones_like(target) if weight is None else jnp.asarray(weight, h.dtype)
     args = (manifold, mus, h, jnp.asarray(h_start), target, weight, lam, sigma, rho, mu, basis,
             jnp.asarray(fdelta.hip_std), manifold.feet(), manifold.rules if rules is None else rules,
-            None if p_ref is None else jnp.asarray(p_ref, h.dtype), None if rest is None else jnp.asarray(rest, h.dtype))
+            None if p_ref is None else jnp.asarray(p_ref, h.dtype), None if rest is None else jnp.asarray(rest, h.dtype),
+            jnp.asarray(swing_weight, h.dtype))
     opt = optax.adam(learning_rate)
 
     def body(_, carry):

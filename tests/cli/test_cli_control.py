@@ -130,6 +130,8 @@ def test_edit_contacts_refuses_bad_input_before_any_work(short_walk, tmp_path, c
              (["--switch-legs", "--smoothing", "0"], "--start input"),
              (["--switch-legs", "--lam", "nan"], "--lam must be a finite number"),
              (["--switch-legs", "--objective", "feet", "--feet-mu", "-1"], "--feet-mu must be a finite number >= 0, got -1"),
+             (["--switch-legs", "--objective", "feet", "--feet-swing-weight", "nan"],
+              "--feet-swing-weight must be a finite number >= 0, got nan"),
              (["--switch-legs", "--objective", "feet", "--feet-lam", "inf"], "--feet-lam must be a finite number"),
              (["--switch-legs", "--drift-gain", "nan"], "--drift-gain must be in [0, 1]"),
              (["--switch-legs", "--paper-rules", "--mode", "position"], "--paper-rules sets --mode")]
