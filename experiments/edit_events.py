@@ -71,6 +71,8 @@ def main():
                     "library's)")
     ap.add_argument("--feet-swing-weight", type=float, help="the feet objective's swing term's weight (default: the "
                     "library's)")
+    ap.add_argument("--feet-other-swings", type=float, help="with --feet-frames all, the swing term's weight on the "
+                    "walk's other swings (default: the library's)")
     ap.add_argument("--feet-stop", action="store_true", help="stop the feet solve once the written animation realises "
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
@@ -87,7 +89,8 @@ def main():
         edited, res = edit_motion(motion, EDITS[args.edit], model=m, fdelta=f, objective="feet",
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
-                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, feet_swing_weight=args.feet_swing_weight, lock_feet=args.lock_feet, source=src.path)
+                                  feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, feet_swing_weight=args.feet_swing_weight,
+                                  feet_other_swings=args.feet_other_swings, lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         own = model_clip(motion, m, src.path)
@@ -154,7 +157,8 @@ def main():
             + (f"-feet-floor-{args.feet_floor}" if args.feet_floor else "")
             + (f"-feet-swing-{args.feet_swing}" if args.feet_swing else "")
             + (f"-feet-frames-{args.feet_frames}" if args.feet_frames else "")
-            + (f"-feet-swing-weight-{args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
+            + (f"-feet-swing-weight-{args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "")
+            + (f"-feet-other-swings-{args.feet_other_swings:g}" if args.feet_other_swings is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
             + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
@@ -169,6 +173,7 @@ def main():
                    + (f" --feet-swing {args.feet_swing}" if args.feet_swing else "")
                    + (f" --feet-frames {args.feet_frames}" if args.feet_frames else "")
                    + (f" --feet-swing-weight {args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "")
+                   + (f" --feet-other-swings {args.feet_other_swings:g}" if args.feet_other_swings is not None else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",

@@ -745,7 +745,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
                 feet_floor: str | None = None, feet_swing: str | None = None, feet_frames: str | None = None,
-                feet_swing_weight: float | None = None,
+                feet_swing_weight: float | None = None, feet_other_swings: float | None = None,
                 tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
@@ -785,7 +785,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             rest heights (of its own animation, or of its decode along the paused hip where the walk pauses), fixed, a foot below them and a stance foot above them penalised.
         feet_swing: the feet objective's swing term (default :data:`~jaxcontact.control.feet.FEET_SWING_LOSS`;
             :data:`~jaxcontact.control.feet.FEET_SWING_LOSSES`, :func:`~jaxcontact.control.feet.swing_miss`).
-        feet_swing_weight: the swing term's weight (default :data:`~jaxcontact.control.feet.FEET_SWING_WEIGHT`).
+        feet_swing_weight: the swing term's weight near the requested events (default
+            :data:`~jaxcontact.control.feet.FEET_SWING_WEIGHT`).
+        feet_other_swings: with ``feet_frames="all"``, the swing term's weight on the walk's other swings (default
+            :data:`~jaxcontact.control.feet.FEET_OTHER_SWINGS_WEIGHT`).
         feet_frames: the frames the feet objective asks for the pattern (default
             :data:`~jaxcontact.control.feet.FEET_FRAMES`): ``"events"``, those near a requested event
             (:func:`~jaxcontact.control.feet.edit_weight`), ``"all"``, every frame, or ``"stances"``, every
@@ -848,10 +851,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
     feet_swing = check_swing(FEET_SWING_LOSS if feet_swing is None else feet_swing, "feet_swing")
     feet_frames = check_frames(FEET_FRAMES if feet_frames is None else feet_frames, "feet_frames")
-    from .control.feet import FEET_SWING_WEIGHT
+    from .control.feet import FEET_OTHER_SWINGS_WEIGHT, FEET_SWING_WEIGHT
 
     feet_swing_weight = FEET_SWING_WEIGHT if feet_swing_weight is None else check_number("feet_swing_weight",
                                                                                            feet_swing_weight)
+    feet_other_swings = (FEET_OTHER_SWINGS_WEIGHT if feet_other_swings is None
+                         else check_number("feet_other_swings", feet_other_swings))
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -900,6 +905,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         near = ft.edit_weight(len(target), [e[3] for e in requested_events(base, target, tolerance)])
         weight = {"events": near, "all": np.ones_like(near),
                   "stances": np.where(target > 0.5, 1.0, near).astype(np.float32)}[feet_frames]
+        swing_w = np.where(near > 0, feet_swing_weight, feet_other_swings).astype(np.float32)  # (F, 2)
         mus, state = ft.feet_init(model, clip.features, clip.hip, smoothing)
         # the root path to keep: the input's own, or, where the walk pauses, the paused hip's decoded
         # the feet's rest heights as the input decodes (the paused hip's where the walk pauses), held fixed
@@ -945,7 +951,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             n = min(chunk, feet_steps - int(state.steps))
             state, feet_loss = exported.call(ft.feet_steps, model, fdelta, mus, path, target, h_start, state, feet_lam,
                                              sigma, weight=weight, p_ref=p_ref, mu=feet_mu, rest=rest,
-                                             swing_weight=feet_swing_weight,
+                                             swing_weight=swing_w,
                                              static=dict(steps=n, smoothing=smoothing, rules=rules, stance=feet_stance,
                                                          path=feet_path, swing=feet_swing))
             if feet_stop and int(state.steps) % FEET_CHECK_EVERY == 0 and int(state.steps) < feet_steps:
@@ -1007,7 +1013,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "feet_floor": feet_floor if objective == "feet" else None,
                      "feet_swing": feet_swing if objective == "feet" else None,
                      "feet_frames": feet_frames if objective == "feet" else None,
-                     "feet_swing_weight": feet_swing_weight if objective == "feet" else None}
+                     "feet_swing_weight": feet_swing_weight if objective == "feet" else None,
+                     "feet_other_swings": feet_other_swings if objective == "feet" else None}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

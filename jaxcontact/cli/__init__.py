@@ -384,6 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "swing frames near a requested event (default: the library's)")
     s.add_argument("--feet-swing-weight", type=float, metavar="W", help="the weight of --objective feet's swing "
                    "term against its stance term (default: the library's)")
+    s.add_argument("--feet-other-swings", type=float, metavar="W", help="with --feet-frames all, the swing term's "
+                   "weight on the walk's swings no requested event is near (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,

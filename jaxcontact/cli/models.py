@@ -169,7 +169,7 @@ def cmd_edit_contacts(args) -> int:
     from ..representation.clip import encode_motion
     from .progress import StageProgress
 
-    for name in ("lam", "sigma", "smoothing", "feet_lam", "feet_mu", "feet_swing_weight"):  # the feet ones only when given
+    for name in ("lam", "sigma", "smoothing", "feet_lam", "feet_mu", "feet_swing_weight", "feet_other_swings"):  # the feet ones only when given
         v = getattr(args, name)
         if v is not None and not (math.isfinite(v) and v >= 0):
             raise UsageError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
@@ -213,7 +213,8 @@ def cmd_edit_contacts(args) -> int:
                                   objective=args.objective, feet_steps=args.feet_steps, feet_lam=args.feet_lam,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
                                   feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames,
-                                  feet_swing_weight=args.feet_swing_weight, **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
+                                  feet_swing_weight=args.feet_swing_weight,
+                                  feet_other_swings=args.feet_other_swings, **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
                                   lock_feet=args.lock_feet, rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:

@@ -52,7 +52,7 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "FEET_SWING_WEIGHT", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "FEET_SWING_WEIGHT", "FEET_OTHER_SWINGS_WEIGHT", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
            "check_path", "check_floor",
            "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -120,6 +120,9 @@ FEET_STANCE_LOSS = "log"
 FEET_SWING_LOSSES = ("squared", "log")
 FEET_SWING_LOSS = "squared"
 FEET_SWING_WEIGHT = 1.0  # the swing frames' term's weight against the stance frames' (1: the two weighed alike)
+FEET_OTHER_SWINGS_WEIGHT = 1.0  # with frames "all", the weight of the swing term on the walk's other swings (those
+# no requested event is near): at 1 with a swing weight of 10 near the events, the walk's own swings rose a median
+# 8.6 cm higher than the input's on 8 validation walks (5.4 cm at 1 and 1)
 # the path term's path: "hip", the integrated hip proj(ĥ) against proj(h), or "written", the decoded animation's
 # root on the ground against the input's (path_reference). On 8 validation walks with one added step "written" kept
 # every walk's path within 5 cm (3 of 8 with "hip") and realised as many, with the feet skating more (4 walks within
@@ -286,7 +289,8 @@ def feet_steps(manifold: ManifoldModel, fdelta: ContactModel, mus, hip, target, 
     changes) is non-zero, the feet's slide weighted by ``mu``, the path kept near ``hip``'s integrated path
     (``path="hip"``; ``p_ref`` is not read) or the decoded root's ground path near ``p_ref (F, 2)`` (``"written"``:
     :func:`path_reference` of the input); ``stance`` the stance frames' term (:data:`FEET_STANCE_LOSSES`), ``swing``
-    the swing frames' (:data:`FEET_SWING_LOSSES`, :func:`swing_miss`), weighted ``swing_weight``; ``rest
+    the swing frames' (:data:`FEET_SWING_LOSSES`, :func:`swing_miss`), weighted ``swing_weight`` (a number or
+    ``(F, 2)``); ``rest
     (4,)`` (:func:`rest_heights`, default None: each joint's soft minimum over the decoded frames, as the hard rule)
     the foot joints' fixed rest heights the height test measures from, a foot below them penalised by its depth
     squared (cm²). Returns ``(state, loss)``;
