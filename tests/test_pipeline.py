@@ -238,7 +238,8 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
     from jaxcontact import control
 
     walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
-    kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False)
+    # the feet stop test's settings and clip, so that the two share their compiled programs
+    kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False, feet_swing="log")
     add = functools.partial(control.add_steps, n=1)
     free, res_free = jc.edit_motion(walk, add, **kw)
     locked, res = jc.edit_motion(walk, add, lock_feet=True, **kw)
