@@ -554,7 +554,7 @@ class SwingCheck(NamedTuple):
     """One swing of the pattern that the edit asks for (a run of the target's swing frames on ``leg`` that a
     requested lift-off starts or a requested touch-down ends), frames ``start`` to ``stop`` (exclusive):
     ``peak_cm``, the most the written foot's lower joint (ankle or toe) rises above the input's rest height
-    over those frames, and ``lifted``, whether that clears ``clearance_cm``."""
+    over those frames, and ``lifted``, whether that clears :func:`judge_swings`' clearance."""
 
     leg: str
     start: int
@@ -840,8 +840,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
     if feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
-    from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_PATH, FEET_PATH_WEIGHT, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS,
-                               FEET_SWING_LOSS, check_floor, check_frames, check_path, check_stance, check_swing)
+    from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_OTHER_SWINGS_WEIGHT, FEET_PATH, FEET_PATH_WEIGHT,
+                               FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, FEET_SWING_LOSS, FEET_SWING_WEIGHT, check_floor,
+                               check_frames, check_path, check_stance, check_swing)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
@@ -851,8 +852,6 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
     feet_swing = check_swing(FEET_SWING_LOSS if feet_swing is None else feet_swing, "feet_swing")
     feet_frames = check_frames(FEET_FRAMES if feet_frames is None else feet_frames, "feet_frames")
-    from .control.feet import FEET_OTHER_SWINGS_WEIGHT, FEET_SWING_WEIGHT
-
     feet_swing_weight = FEET_SWING_WEIGHT if feet_swing_weight is None else check_number("feet_swing_weight",
                                                                                            feet_swing_weight)
     feet_other_swings = (FEET_OTHER_SWINGS_WEIGHT if feet_other_swings is None

@@ -383,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "events, those within 15 frames of a requested event; all, every frame; stances, every stance frame and the "
                    "swing frames near a requested event (default: the library's)")
     s.add_argument("--feet-swing-weight", type=float, metavar="W", help="the weight of --objective feet's swing "
-                   "term against its stance term (default: the library's)")
+                   "term near the requested events, against its stance term (default: the library's)")
     s.add_argument("--feet-other-swings", type=float, metavar="W", help="with --feet-frames all, the swing term's "
                    "weight on the walk's swings no requested event is near (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
