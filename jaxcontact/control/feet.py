@@ -45,6 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from ..core.checks import check_choice
 from ..fdelta.model import ContactModel
 from ..manifold.model import ManifoldModel, animate
 from ..representation.contacts import EPS_H, EPS_V, foot_rest_heights
@@ -150,38 +151,25 @@ FEET_FLOOR = "own"
 
 def check_stance(stance: str, name: str = "stance") -> str:
     """``stance`` if it is one of :data:`FEET_STANCE_LOSSES`, else a ValueError naming them (and ``name``, the
-    caller's argument)."""
-    if stance not in FEET_STANCE_LOSSES:
-        raise ValueError(f"{name} must be one of {FEET_STANCE_LOSSES}, got {stance!r}")
-    return stance
+    caller's argument); :func:`check_swing`, :func:`check_floor`, :func:`check_frames` and :func:`check_path` alike
+    for :data:`FEET_SWING_LOSSES`, :data:`FEET_FLOORS`, :data:`FEET_FRAMES_CHOICES` and :data:`FEET_PATHS`."""
+    return check_choice(name, stance, FEET_STANCE_LOSSES)
 
 
 def check_swing(swing: str, name: str = "swing") -> str:
-    """``swing`` if it is one of :data:`FEET_SWING_LOSSES`, else a ValueError naming them (and ``name``)."""
-    if swing not in FEET_SWING_LOSSES:
-        raise ValueError(f"{name} must be one of {FEET_SWING_LOSSES}, got {swing!r}")
-    return swing
+    return check_choice(name, swing, FEET_SWING_LOSSES)
 
 
 def check_floor(floor: str, name: str = "floor") -> str:
-    """``floor`` if it is one of :data:`FEET_FLOORS`, else a ValueError naming them (and ``name``)."""
-    if floor not in FEET_FLOORS:
-        raise ValueError(f"{name} must be one of {FEET_FLOORS}, got {floor!r}")
-    return floor
+    return check_choice(name, floor, FEET_FLOORS)
 
 
 def check_frames(frames: str, name: str = "frames") -> str:
-    """``frames`` if it is one of :data:`FEET_FRAMES_CHOICES`, else a ValueError naming them (and ``name``)."""
-    if frames not in FEET_FRAMES_CHOICES:
-        raise ValueError(f"{name} must be one of {FEET_FRAMES_CHOICES}, got {frames!r}")
-    return frames
+    return check_choice(name, frames, FEET_FRAMES_CHOICES)
 
 
 def check_path(path: str, name: str = "path") -> str:
-    """``path`` if it is one of :data:`FEET_PATHS`, else a ValueError naming them (and ``name``)."""
-    if path not in FEET_PATHS:
-        raise ValueError(f"{name} must be one of {FEET_PATHS}, got {path!r}")
-    return path
+    return check_choice(name, path, FEET_PATHS)
 
 
 @partial(jax.jit, static_argnames=("rules",))

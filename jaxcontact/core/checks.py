@@ -38,6 +38,13 @@ def check_number(label: str, value, minimum: float = 0.0, *, above: bool = False
     return float(value)
 
 
+def check_choice(label: str, value, choices: tuple):
+    """``value`` if it is one of ``choices``, else a ValueError naming ``label`` and the choices."""
+    if value not in choices:
+        raise ValueError(f"{label} must be one of {choices}, got {value!r}")
+    return value
+
+
 def json_safe(x):
     """``x`` with numpy scalars and arrays made plain and non-finite floats made None (JSON's ``null``)."""
     if isinstance(x, dict):
