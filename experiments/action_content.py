@@ -13,7 +13,8 @@ directions fitted on walks (``visible_style.py``; indicative only, a kick is not
 posture of the spine alone (the mean root-frame pose of the hips, spine, neck and head along the fitted
 elderly-minus-normal change of it; 1 as far as a real elderly take's from a normal one's). Rules: the bundled
 generator's own, the paper's, the ``"path"`` trajectory dial the file carried before 2026-12-24, the
-``"gait"`` style dial, content detail 1 and the ``"walking"`` style limbs (options), alone and together. Writes
+``"gait"`` style dial, content detail 1 and the ``"walking"`` style limbs (options), alone and together, and the
+visible-style options of ``visible_style.py`` (the gait dial, walking limbs, content detail but the legs'). Writes
 ``experiments/results/transfer/<run>/result.json`` (default ``action-content``) and a film strip of the kick
 (content, style, bundled output, the output with content detail, and with the walking limbs too).
 """
@@ -57,7 +58,12 @@ def main():
              "bundled, content detail": own.replace(content_detail=1.0),
              "bundled, style gait, content detail": own.replace(style_dial="gait", content_detail=1.0),
              "bundled, walking limbs": own.replace(style_limbs="walking"),
-             "bundled, walking limbs, content detail": own.replace(style_limbs="walking", content_detail=1.0)}
+             "bundled, walking limbs, content detail": own.replace(style_limbs="walking", content_detail=1.0),
+             "bundled, style gait, walking limbs, content detail": own.replace(style_dial="gait", style_limbs="walking",
+                                                                               content_detail=1.0),
+             # the visible-style options (experiments/visible_style.py): the legs get none of the content's detail
+             "bundled, style gait, walking limbs, content detail, legs none": own.replace(
+                 style_dial="gait", style_limbs="walking", content_detail=1.0, detail_legs="none")}
     ds = D.build_dataset(bandai_folders(), D.DatasetConfig())
     val = m.info["validation"]
     ds = ds.with_validation(val["fraction"], val["seed"])

@@ -16,6 +16,10 @@ animation:
   of the hip from the generator's own);
 * ``bundled, style gait``: the bundled rules with the ``"gait"`` style dial (the style weight moves the hip's
   fast part towards the style motion's, re-timed into the output's own steps: a departure, not the default);
+* ``bundled, style gait, content detail, legs slow`` / ``legs none``: the content's detail without the legs' fast
+  part (``detail_legs="slow"``) or without the legs' at all (``"none"``), where much of a walking style is;
+* ``bundled, feet locked`` and ``bundled, style gait, feet locked``: those rules, the written feet then planted by
+  IK on f_δ of the output's hip (``lock_feet=True``, a post-process);
 * ``z-swap``: the style take's own latents decoded along the content's hip (no generator);
 * ``generator z, content hip``: the bundled output's latents (re-encoded) decoded along the content's hip;
 * ``generator z, style hip``: the same latents along the style take's hip;
@@ -26,7 +30,8 @@ Each gets the shift towards the style, the classifier's verdict (SA) on the writ
 posture distance from the content (mean joint distance of mean poses, cm) beside the real takes' own, the
 frame-by-frame joint distance, and, for the outputs that keep the content's path, the root's ground distance
 from the content's over the whole clip (mean and at the end). (3) A film strip per style of its first take
-onto the first normal content: content, style, bundled output, side by side.
+onto the first normal content: content, style, bundled output, the style gait output and the output with
+the visible-style options (style gait, content detail but the legs', walking limbs), side by side.
 
 Writes ``experiments/results/transfer/<run>/`` (default ``visible-style-<split>``): ``result.json`` and
 ``strip_<style>.png``.
@@ -51,15 +56,28 @@ from jaxcontact.pipeline import model_rules
 from jaxcontact.representation.clip import encode_motion
 
 VARIANTS = ("bundled", "paper rules", "path dial", "bundled, style gait", "bundled, content detail",
-            "bundled, style gait, content detail", "bundled, style gait, content detail, walking limbs", "z-swap",
+            "bundled, style gait, content detail", "bundled, style gait, content detail, walking limbs",
+            "bundled, style gait, content detail, legs slow", "bundled, style gait, content detail, legs none",
+            "bundled, style gait, content detail, legs none, walking limbs", "bundled, feet locked",
+            "bundled, style gait, feet locked", "bundled, style gait, content detail, legs slow, feet locked", "z-swap",
             "generator z, content hip", "generator z, style hip", "projection of the style take")
-# the bundled rules changed in one dial each (jaxcontact.core.rules): the trajectory dial the bundled file carried
-# until 2026-12-24 (the slow part of the hip from the generator's own), and the style weight moving the gait too
+GAIT_DETAIL = {"style_dial": "gait", "content_detail": 1.0}
+# the bundled rules changed (jaxcontact.core.rules): the trajectory dial the bundled file carried until 2026-12-24
+# (the slow part of the hip from the generator's own), the style weight moving the gait too, the content's detail
+# added back (to the legs all of it, its slow part or none), the limbs kept where the content does not walk
 DEPARTURES = {"path dial": {"trajectory_dial": "path"}, "bundled, style gait": {"style_dial": "gait"},
               "bundled, content detail": {"content_detail": 1.0},
-              "bundled, style gait, content detail": {"style_dial": "gait", "content_detail": 1.0},
-              "bundled, style gait, content detail, walking limbs": {"style_dial": "gait", "content_detail": 1.0,
-                                                                     "style_limbs": "walking"}}
+              "bundled, style gait, content detail": GAIT_DETAIL,
+              "bundled, style gait, content detail, walking limbs": {**GAIT_DETAIL, "style_limbs": "walking"},
+              "bundled, style gait, content detail, legs slow": {**GAIT_DETAIL, "detail_legs": "slow"},
+              "bundled, style gait, content detail, legs none": {**GAIT_DETAIL, "detail_legs": "none"},
+              "bundled, style gait, content detail, legs none, walking limbs": {**GAIT_DETAIL, "detail_legs": "none",
+                                                                                 "style_limbs": "walking"}}
+# the same rules, the written feet then planted by IK on f_δ of the output's hip (transfer_motion(lock_feet=True),
+# jaxcontact transfer --lock-feet: a post-process, a departure)
+LOCKED = {"bundled, feet locked": {}, "bundled, style gait, feet locked": {"style_dial": "gait"},
+          "bundled, style gait, content detail, legs slow, feet locked": {**GAIT_DETAIL, "detail_legs": "slow"}}
+STRIP_OPTIONS = "bundled, style gait, content detail, legs none, walking limbs"
 
 
 def sources(split, manifold):
@@ -155,6 +173,10 @@ def main():
                 for v, change in DEPARTURES.items():
                     change = {**change, "content_detail": args.content_detail} if "content_detail" in change else change
                     written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change)))
+                for v, change in LOCKED.items():
+                    change = {**change, "content_detail": args.content_detail} if "content_detail" in change else change
+                    written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change),
+                                                        lock_feet=True))
                 cL = enc(cmotion.frames(0, L))
                 sL = enc(smotion.frames(0, L))
                 zs = decode_along(m, sclip.features[:L], sclip.hip[:L], cclip.hip[:L])
@@ -197,7 +219,10 @@ def main():
                         figure_of_clip(clips[s.path], name=f"style: {s.path.split('/')[-1]}"),
                         figure_of_clip(first["bundled"], name="output (bundled, style dial 1)"),
                         figure_of_clip(first["bundled, style gait"],
-                                       name="output (bundled with the style gait dial, a departure; style dial 1)")]
+                                       name="output (bundled with the style gait dial, a departure; style dial 1)"),
+                        figure_of_clip(first[STRIP_OPTIONS],
+                                       name="output (style gait, content detail 1 but the legs', walking limbs: "
+                                            "departures; style dial 1)")]
                 render_strip(out_dir / f"strip_{label}.png", figs)
 
     table = {}

@@ -124,7 +124,8 @@ def test_records_cards_and_the_command_lines_flags_read_the_rules_fields():
     for command, extra in (("transfer", ["--content", "a", "--style", "b", "-o", "o.bvh"]), ("project", ["a", "-o", "o"])):
         kind = "transfer" if command == "transfer" else "manifold"
         given = {"drift_gain": ["0.25"], "mode": ["position"], "trajectory_dial": ["path"], "contact_dial": ["gait"],
-                 "style_dial": ["gait"], "content_detail": ["0.5"], "style_limbs": ["walking"]}
+                 "style_dial": ["gait"], "content_detail": ["0.5"], "style_limbs": ["walking"],
+                 "detail_legs": ["slow"]}
         argv = [command, *extra] + [x for n in RUN_RULES[kind] for x in [InferenceRules.flags()[n], *given[n]]]
         args = p.parse_args(argv)
         got = rule_flags(args)

@@ -13,6 +13,7 @@ weights, and the paper makes each of them one way:
 * ``mode``: how features become joint rotations (``"velocity"``, the paper's: integrated velocities);
 * ``content_detail``: how much of what the manifold cannot represent of the content a style transfer adds
   back to its output (0, the paper's rule: the output is D(z, H) alone);
+* ``detail_legs``: which part of that detail the legs get (``"all"``, as the rest of the body);
 * ``style_limbs``: where the style reaches the arms and legs (``"always"``, the paper's rule).
 
 A bundled model file carries the rules its held-out numbers were measured with (its ``drift_gain`` and
@@ -34,18 +35,20 @@ from .xp import asarray as _asarray
 from .xp import is_jax
 
 __all__ = ["InferenceRules", "PAPER_RULES", "RUN_RULES", "EXPORT_RULES", "TRAJECTORY_DIALS", "CONTACT_DIALS", "STYLE_DIALS",
-           "STYLE_LIMBS",
+           "STYLE_LIMBS", "DETAIL_LEGS",
            "RECONSTRUCTION_MODES"]
 
 TRAJECTORY_DIALS = ("code", "path", "anchored")
 CONTACT_DIALS = ("code", "gait", "timing")
 STYLE_DIALS = ("code", "gait")
 STYLE_LIMBS = ("always", "walking")
+DETAIL_LEGS = ("all", "slow", "none")
 RECONSTRUCTION_MODES = ("rotation", "position", "velocity")
 PAPER_RULES = "drift gain 0, the code dials, velocity reconstruction"  # InferenceRules.paper() in words
 # the rules a command running each kind of model can set, and those an exported file of it is given
 RUN_RULES = {"manifold": ("mode", "drift_gain"),
-             "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial", "content_detail", "style_limbs")}
+             "transfer": ("drift_gain", "trajectory_dial", "contact_dial", "style_dial", "content_detail", "detail_legs",
+                          "style_limbs")}
 EXPORT_RULES = {"manifold": ("drift_gain",), "transfer": ("drift_gain", "trajectory_dial", "contact_dial")}
 
 
@@ -73,6 +76,8 @@ class InferenceRules:
         mode: the reconstruction mode, ``"velocity"`` (the paper's), ``"position"`` or ``"rotation"``.
         content_detail: in [0, 1], the share of the content's detail a style transfer adds to its output
             (0: the paper's rule; see :mod:`jaxcontact.transfer.api`).
+        detail_legs: the legs' share of that detail: ``"all"`` (as the rest of the body), ``"slow"`` (its moving
+            average over ``slow_frames``) or ``"none"``.
         style_limbs: ``"always"`` (the paper's) or ``"walking"`` (a departure: in a window where the content does
             not walk the arms and legs keep the content's, the spine its motion in the output's mean pose).
     """
@@ -103,6 +108,11 @@ class InferenceRules:
         "represent of the content (the content less its own projection, x_c - D(mu(x_c), h_c)), so that a kick or a "
         "wave the decoder smooths away is kept; scaled by 1 - the contact weight, whose steps are not the content's "
         f"(0 is the paper's rule; a departure; {_DEFAULT})", type=float, metavar="D")
+    detail_legs: str = _rule(
+        "all", "--detail-legs", "which part of the content's detail (--content-detail) the legs get: all, as the rest "
+        "of the body; slow, only its moving average over about a gait cycle, so that the legs' fast movement, the gait "
+        "in which much of a walking style lives, stays the generator's while the decoder's bias in their posture is "
+        f"still taken out; none (a departure with --content-detail; {_DEFAULT})", choices=DETAIL_LEGS)
     style_limbs: str = _rule(
         "always", "--style-limbs", "where the style reaches the arms and legs: always (the paper's); walking, only in "
         "the windows where the content walks (a steady gait in f_δ's contacts of its hip while it travels), elsewhere "
@@ -119,7 +129,8 @@ class InferenceRules:
             raise ValueError(f"content_detail must be in [0, 1], got {shown(d)}")
         object.__setattr__(self, "content_detail", float(d))
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
-                              ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES), ("style_limbs", STYLE_LIMBS)):
+                              ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES), ("style_limbs", STYLE_LIMBS),
+                              ("detail_legs", DETAIL_LEGS)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {shown(getattr(self, name))}")
         s = self.slow_frames
@@ -160,7 +171,9 @@ class InferenceRules:
         if self.mode != "velocity":
             out.append(f"{self.mode}-based reconstruction (the paper's is velocity-based)")
         if self.content_detail:
-            out.append(f"{self.content_detail:g} of the content's detail added to the output (the paper: D(z, H) alone)")
+            legs = {"all": "", "slow": ", the legs its slow part only", "none": ", not to the legs"}[self.detail_legs]
+            out.append(f"{self.content_detail:g} of the content's detail added to the output{legs} (the paper: D(z, H) "
+                       "alone)")
         if self.style_limbs != "always":
             out.append("where the content does not walk, its limbs and its spine's motion kept (the paper styles the whole body)")
         return out
@@ -171,6 +184,8 @@ class InferenceRules:
         style = f", style dial {self.style_dial}" if self.style_dial != "code" else ""
         mode = f"; {self.mode} reconstruction" if self.mode != "velocity" else ""
         detail = f"; content detail {self.content_detail:g}" if self.content_detail else ""
+        if self.content_detail and self.detail_legs != "all":
+            detail += f", legs {self.detail_legs}"
         limbs = f"; style limbs {self.style_limbs}" if self.style_limbs != "always" else ""
         return (f"drift gain k = {self.drift_gain:g}; trajectory dial {self.trajectory_dial}, contact dial "
                 f"{self.contact_dial}{style}{mode}{detail}{limbs}")

@@ -90,7 +90,7 @@ from .hip_parts import (GAIT_PERIODS, STYLE_GAIT_MAX_CADENCE_RATIO, TIMING_MIN_A
 from .model import TransferModel, contact_code, decode_motion, encode_mean, generate, style_codes, trajectory_code
 
 __all__ = ["Transferred", "transfer", "transfer_clip", "check_weight", "lerp_codes", "lock_output_feet", "content_detail",
-           "limb_joints", "slow_part",
+           "limb_joints", "leg_joints", "slow_part",
            "gait_phase", "retime", "sinusoid_fits", "GAIT_PERIODS", "TIMING_MIN_AMPLITUDE", "STYLE_GAIT_MAX_CADENCE_RATIO"]
 
 
@@ -194,7 +194,13 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
     y = decode_motion(model, z, H)[0]
     m = model.manifold
     if model.rules.content_detail:
-        y = y + model.rules.content_detail * (1.0 - contact_weight) * content_detail(model, xc, hc)[0]
+        detail = content_detail(model, xc, hc)[0]
+        if model.rules.detail_legs != "all":  # the legs' fast movement (their gait) left to the generator
+            legs = jnp.asarray(leg_joints(model))[:, None]
+            kept = (slow_part(detail.reshape(T, -1), model.rules.slow_frames).reshape(detail.shape)
+                    if model.rules.detail_legs == "slow" else jnp.zeros_like(detail))
+            detail = jnp.where(legs, kept, detail)
+        y = y + model.rules.content_detail * (1.0 - contact_weight) * detail
     if model.rules.style_limbs == "walking":  # where the content does not walk, its own arms and legs
         gaits["limbs"] = walks(_probability(model)(hc), hc * m.hip_std)
         limbs = jnp.asarray(limb_joints(model))[:, None]
@@ -212,6 +218,13 @@ def limb_joints(model: TransferModel) -> np.ndarray:
     m = model.manifold
     spine = PART_NAMES.index("spine")
     return np.array([p != spine for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
+
+
+def leg_joints(model: TransferModel) -> np.ndarray:
+    """``(J,)`` bool: the joints of the two legs of the model's skeleton (the hip joint is the spine's)."""
+    m = model.manifold
+    legs = [PART_NAMES.index("left_leg"), PART_NAMES.index("right_leg")]
+    return np.array([p in legs for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
 
 
 def content_detail(model: TransferModel, x, h):

@@ -649,6 +649,20 @@ def test_content_detail_adds_what_the_manifold_leaves_out_of_the_content(tiny):
         err = np.abs(np.asarray(out.features, np.float64) - want).max()
         assert err < 2e-4 * np.abs(leftover).max(), (d, wc, err)  # float32 rounding: 3.5e-5 cm of 13 cm left out
     np.testing.assert_array_equal(run(model.with_rules(model.rules.replace(content_detail=0.0)), 0.0).features, paper.features)
+    # the legs' share: its 31-frame centred moving average (ends mirrored: frame -k is frame k), or none of it
+    legs = np.array([n.startswith(("UpperLeg", "LowerLeg", "Foot", "Toes")) for n in m.skeleton.names])
+    assert legs.sum() == 8
+    padded = np.concatenate([leftover[1:16][::-1], leftover, leftover[-16:-1][::-1]])
+    slow = np.stack([padded[t : t + 31].mean(axis=0) for t in range(64)])
+    assert np.abs(slow - leftover)[:, legs].max() > 0.2 * np.abs(leftover[:, legs]).max()  # a fast part to leave out
+    for share, on_legs in (("slow", slow), ("none", np.zeros_like(leftover))):
+        out = run(model.with_rules(model.rules.replace(content_detail=0.5, detail_legs=share)), 0.0)
+        want = np.asarray(paper.features, np.float64) + 0.5 * np.where(legs[:, None], on_legs, leftover)
+        err = np.abs(np.asarray(out.features, np.float64) - want).max()
+        assert err < 2e-4 * np.abs(leftover).max(), (share, err)
+    with pytest.raises(ValueError, match="detail_legs must be one of"):
+        model.rules.replace(detail_legs="fast")
+    assert "content detail 1, legs slow" in model.rules.replace(content_detail=1.0, detail_legs="slow").describe()
     for bad in (-0.1, 1.5, float("nan"), True):
         with pytest.raises(ValueError, match="content_detail must be in"):
             model.rules.replace(content_detail=bad)
