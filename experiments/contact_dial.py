@@ -13,7 +13,9 @@ by ``jaxcontact.transfer_motion`` and read back from the written animation:
   motion's footfalls, a departure).
 
 For each: the written labels' P/R against the contact motion's and against the content's (one-frame
-tolerance), the root's ground distance from the content's (mean and largest), the classifier's verdict on the
+tolerance), the same against the contact motion's with the written feet's heights measured from the content's
+rest heights (``contacts_from_rest``: a foot cannot read as lifted by pushing another frame's foot through the
+floor) and how far the written feet's rest heights sink below the content's (cm), the root's ground distance from the content's (mean and largest), the classifier's verdict on the
 style motion's label (SA) and Fv against the content's. Writes
 ``experiments/results/control/contact-dial-<split>/result.json``.
 """
@@ -30,6 +32,7 @@ from jaxcontact.classifier import model as clf_model
 from jaxcontact.core.checks import json_safe
 from jaxcontact.metrics import contact_precision_recall
 from jaxcontact.representation.clip import encode_motion
+from jaxcontact.representation.contacts import contacts_from_rest, foot_rest_heights
 
 WEIGHTS = {"style": 1.0, "contact": 1.0, "trajectory": 0.0}
 BARS = {"precision_vs_contact": 0.8, "recall_vs_contact": 0.8, "vs_content": 0.5, "path_mean_cm": 5.0, "sa": 0.8,
@@ -75,11 +78,18 @@ def main():
             t = time.perf_counter()
             w = enc(jc.transfer_motion(loaded[n.path], loaded[o.path], weights=WEIGHTS, model=tm, **kw))
             a = contact_precision_recall([w.contacts], [target])
+            feet = list(c.joint_index().feet)
+            rest = np.asarray(foot_rest_heights(c.positions, feet))
+            floor = np.asarray(contacts_from_rest(w.positions, feet, rest)).astype(np.float32)
+            af = contact_precision_recall([floor], [target])
             b = contact_precision_recall([w.contacts], [c.contacts])
             d = np.linalg.norm(ground_path(w) - ground_path(c), axis=-1)
             top = clf.labels[int(np.argmax(np.asarray(clf_model.clip_logits(clf, w.features))))]
             row["variants"][name] = {"precision_vs_contact": a.precision, "recall_vs_contact": a.recall,
                                      "precision_vs_content": b.precision, "recall_vs_content": b.recall,
+                                     "precision_vs_contact_content_floor": af.precision,
+                                     "recall_vs_contact_content_floor": af.recall,
+                                     "rest_sink_cm": float(np.max(rest - np.asarray(foot_rest_heights(w.positions, feet)))),
                                      "path_mean_cm": float(d.mean()), "path_max_cm": float(d.max()),
                                      "sa": bool(top == o.style), "fv_ratio": clip_skating(w) / max(clip_skating(c), 1e-9),
                                      "seconds": round(time.perf_counter() - t, 1)}
@@ -88,7 +98,7 @@ def main():
             f"{v}: {r['precision_vs_contact']:.2f}/{r['recall_vs_contact']:.2f}" for v, r in row["variants"].items()),
             flush=True)
     keys = ("precision_vs_contact", "recall_vs_contact", "precision_vs_content", "recall_vs_content",
-            "path_mean_cm", "path_max_cm", "sa", "fv_ratio", "seconds")
+            "precision_vs_contact_content_floor", "recall_vs_contact_content_floor", "rest_sink_cm", "path_mean_cm", "path_max_cm", "sa", "fv_ratio", "seconds")
     summary = {v: {k: float(np.mean([r["variants"][v][k] for r in rows])) for k in keys} for v in variants}
     res = {"command": f"python experiments/contact_dial.py --split {args.split}"
                       + (f" --pairs {args.pairs}" if args.pairs else ""),
@@ -101,7 +111,9 @@ def main():
                command=res["command"])
     for v, s in summary.items():
         print(f"{v:<24} vs contact {s['precision_vs_contact']:.3f}/{s['recall_vs_contact']:.3f}  vs content "
-              f"{s['precision_vs_content']:.3f}/{s['recall_vs_content']:.3f}  path {s['path_mean_cm']:.1f} "
+              f"{s['precision_vs_content']:.3f}/{s['recall_vs_content']:.3f}  from the content's floor "
+              f"{s['precision_vs_contact_content_floor']:.3f}/{s['recall_vs_contact_content_floor']:.3f}  sink "
+              f"{s['rest_sink_cm']:.1f} cm  path {s['path_mean_cm']:.1f} "
               f"(max {s['path_max_cm']:.1f}) cm  SA {s['sa']:.2f}  Fv {s['fv_ratio']:.2f}x  {s['seconds']:.1f} s")
 
 

@@ -230,6 +230,7 @@ def _check_weights(weights) -> DialWeights:
 
 
 REALISE_FEET_STEPS = 200  # the whole feet solve of realise_contacts, as its numbers were measured
+REALISE_FEET_STEPS_PAUSED = 400  # ... where the contact motion's footfalls pause the walk (both feet down for a swing)
 REALISE_FEET_STANCE = "squared"  # ... and its stance term
 REALISE_FEET_PATH = "hip"  # ... and its path term
 # (experiments/results/control/contact-dial-*; the edits' own default, FEET_STEPS, is 400 since)
@@ -353,9 +354,16 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     if realise_contacts:  # the written feet solved for the contact motion's own footfalls (the whole solve, as
         # its numbers were measured: experiments/results/control/contact-dial-*)
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
-        edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
+        written = on_content.back(out)
+        from . import control
+        from .representation.clip import encode_motion
+
+        # the step count edit_motion chose by itself when these numbers were measured: more where the walk pauses
+        base = encode_motion(written, on_content.match.profile()).contacts.astype(np.float32)
+        steps = REALISE_FEET_STEPS_PAUSED if control.pause_frames(base, target).any() else REALISE_FEET_STEPS
+        edited, _ = edit_motion(written, target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
-                                feet_steps=REALISE_FEET_STEPS, feet_stance=REALISE_FEET_STANCE,
+                                feet_steps=steps, feet_stance=REALISE_FEET_STANCE,
                                 feet_path=REALISE_FEET_PATH, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)

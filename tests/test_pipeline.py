@@ -132,11 +132,13 @@ def test_solver_status_never_says_converged_for_a_pattern_f_delta_does_not_read(
     assert solver_status("nonlinear_max_steps_reached", False, 0.99) == "not converged: nonlinear max steps reached"
 
 
-def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfalls():
+def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfalls(monkeypatch):
     """``transfer_motion(..., realise_contacts=True)`` at contact weight 1: the written animation's labels
     match the contact motion's own, frame by frame, at least as well as the dial alone does and better than
     they match the content's; it refuses a weight other than 1, a contact motion shorter than the content and
-    the foot lock beside it, before any work."""
+    the foot lock beside it, before any work. The feet solve takes the steps its numbers were measured with:
+    200, or 400 where the contact motion's footfalls pause the walk (the edits' own choice then; pinning 200 for
+    both lost a tenth of a validation pair's precision)."""
     import jaxcontact as jc
     from helpers import CLIPS
 
@@ -159,6 +161,14 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     with pytest.raises(ValueError, match="must be at least as long"):
         jc.transfer_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), contact.frames(0, 100),
                            weights=w, realise_contacts=True)
+    from jaxcontact import control, pipeline
+
+    asked = []
+    monkeypatch.setattr(pipeline, "edit_motion", lambda motion, target, **kw: (asked.append(kw["feet_steps"]), (motion, None))[1])
+    for pauses in (False, True):
+        monkeypatch.setattr(control, "pause_frames", lambda base, target, p=pauses: np.full(len(target), p))
+        jc.transfer_motion(content, contact, weights=w, realise_contacts=True)
+    assert asked == [200, 400]
 
 
 def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
