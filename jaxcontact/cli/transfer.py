@@ -113,6 +113,9 @@ def cmd_transfer(args) -> int:
     from .skeleton import profile_of
 
     model, rules, skel = model_job(args, load)
+    if rules.detail_legs != "all" and not rules.content_detail:  # it would change nothing: say so, do not ignore it
+        raise UsageError(f"--detail-legs {rules.detail_legs} shares out the content's detail, and these rules add none: "
+                         "give --content-detail D > 0 with it")
     from .progress import StageProgress
 
     bar = StageProgress(unit="step")  # the feet solve of --realise-contacts takes seconds

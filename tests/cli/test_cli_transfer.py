@@ -462,3 +462,16 @@ def test_realise_contacts_is_refused_beside_what_it_cannot_go_with(tmp_path, cap
     assert main(base + ["--contact-weight", "1", "--lock-feet"]) == 2
     assert "--realise-contacts and --lock-feet" in capsys.readouterr().err
     assert not (tmp_path / "o.bvh").exists()
+
+
+def test_detail_legs_without_content_detail_is_refused(tmp_path, capsys):
+    """``--detail-legs`` shares out the content's detail: without ``--content-detail`` (the bundled rules add none)
+    it would change nothing, so the command exits 2 saying so and writes nothing."""
+    from helpers import CLIPS
+
+    out = tmp_path / "o.bvh"
+    base = ["transfer", "--content", str(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), "--style",
+            str(CLIPS / "dataset-2_walk_elderly_012.bvh.gz"), "-o", str(out)]
+    assert main(base + ["--detail-legs", "none"]) == 2
+    assert "--detail-legs none shares out the content's detail, and these rules add none" in capsys.readouterr().err
+    assert not out.exists()
