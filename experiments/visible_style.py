@@ -170,13 +170,10 @@ def main():
                 out = jc.transfer_motion(cmotion, smotion, model=tm)
                 written["bundled"] = enc(out)
                 written["paper rules"] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=paper))
-                for v, change in DEPARTURES.items():
-                    change = {**change, "content_detail": args.content_detail} if "content_detail" in change else change
-                    written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change)))
-                for v, change in LOCKED.items():
+                for v, change in {**DEPARTURES, **LOCKED}.items():
                     change = {**change, "content_detail": args.content_detail} if "content_detail" in change else change
                     written[v] = enc(jc.transfer_motion(cmotion, smotion, model=tm, rules=own.replace(**change),
-                                                        lock_feet=True))
+                                                        lock_feet=v in LOCKED))
                 cL = enc(cmotion.frames(0, L))
                 sL = enc(smotion.frames(0, L))
                 zs = decode_along(m, sclip.features[:L], sclip.hip[:L], cclip.hip[:L])

@@ -641,6 +641,18 @@ def judge_events(before, target, written, tolerance: int = EVENT_TOLERANCE) -> l
     return [checks[i] for i in range(len(req))]
 
 
+def _judge_written(before, target, clip, feet, rest, tolerance: int):
+    """A written edit judged as :class:`EditResult` reports it, from ``clip`` (its encoding, on the input's rig):
+    the requested events in its own labels, the same with its feet ``feet`` measured from the input's rest heights
+    ``rest (4,)``, and each asked swing (:func:`judge_swings`) → ``(events, events_from_rest, swings)``."""
+    from .representation.contacts import contacts_from_rest
+
+    held = np.asarray(contacts_from_rest(clip.positions, feet, rest)).astype(np.float32)
+    heights = np.asarray(clip.positions)[:, feet, 1] - rest
+    return (judge_events(before, target, clip.contacts, tolerance), judge_events(before, target, held, tolerance),
+            judge_swings(before, target, heights, tolerance))
+
+
 @dataclasses.dataclass(frozen=True)
 class EditResult:
     """What a contact edit did, judged on the animation it returns.
@@ -878,7 +890,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
 
     own = labels_of(original) if on.retargeted else clip
     base = own.contacts.astype(np.float32)
-    from .representation.contacts import contacts_from_rest, foot_rest_heights
+    from .representation.contacts import foot_rest_heights
 
     feet_idx = own.joint_index().feet  # the written feet's heights are also measured from the input's rest heights
     rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
@@ -933,12 +945,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             # realised as the result is judged: by the animation's own labels and with its feet measured from the
             # input's rest heights (a foot pushed through the floor lifts the rest of its frames off its own)
             # and every asked swing lifting the foot off the floor
-            held_now = np.asarray(contacts_from_rest(labels.positions, feet_idx, rest_in)).astype(np.float32)
-            heights = np.asarray(labels.positions)[:, feet_idx, 1] - rest_in
+            ev, ev_held, sw = _judge_written(base, target, labels, feet_idx, rest_in, tolerance)
             judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
-                          realised=all(e.realised for e in judge_events(base, target, labels.contacts, tolerance))
-                          and all(e.realised for e in judge_events(base, target, held_now, tolerance))
-                          and all(c.lifted for c in judge_swings(base, target, heights, tolerance)),
+                          realised=all(e.realised for e in ev + ev_held) and all(c.lifted for c in sw),
                           fv=clip_foot_skating(labels))
             if judged["realised"] and (not best or judged["fv"] < best["fv"]):
                 best.clear()
@@ -983,11 +992,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         out = lock_profile_motion(out, profile, written.contacts)
         written = labels_of(out)
     seconds = time.perf_counter() - t0
-    events = judge_events(base, target, written.contacts, tolerance)
-    held = np.asarray(contacts_from_rest(written.positions, feet_idx, rest_in)).astype(np.float32)
-    events_held = judge_events(base, target, held, tolerance)
+    events, events_held, swings = _judge_written(base, target, written, feet_idx, rest_in, tolerance)
     rest_drop = float(np.max(rest_in - np.asarray(foot_rest_heights(written.positions, feet_idx))))
-    swings = judge_swings(base, target, np.asarray(written.positions)[:, feet_idx, 1] - rest_in, tolerance)
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
     c_lab = contact_precision_recall([written.contacts], tgt)

@@ -41,7 +41,7 @@ def check_number(label: str, value, minimum: float = 0.0, *, above: bool = False
 def check_choice(label: str, value, choices: tuple):
     """``value`` if it is one of ``choices``, else a ValueError naming ``label`` and the choices."""
     if value not in choices:
-        raise ValueError(f"{label} must be one of {choices}, got {value!r}")
+        raise ValueError(f"{label} must be one of {choices}, got {shown(value)}")
     return value
 
 

@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .checks import shown
+from .checks import check_choice, shown
 from .xp import asarray as _asarray
 from .xp import is_jax
 
@@ -131,8 +131,7 @@ class InferenceRules:
         for name, allowed in (("trajectory_dial", TRAJECTORY_DIALS), ("contact_dial", CONTACT_DIALS),
                               ("style_dial", STYLE_DIALS), ("mode", RECONSTRUCTION_MODES), ("style_limbs", STYLE_LIMBS),
                               ("detail_legs", DETAIL_LEGS)):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {allowed}, got {shown(getattr(self, name))}")
+            check_choice(name, getattr(self, name), allowed)
         s = self.slow_frames
         if isinstance(s, bool) or not isinstance(s, int) or s < 1 or s % 2 == 0:
             raise ValueError(f"slow_frames must be a positive odd number of frames, got {shown(s)}")

@@ -213,18 +213,21 @@ def _transfer(model: TransferModel, content, style, contact, trajectory, *, styl
 _transfer_jit = jax.jit(_transfer)
 
 
+def _part_joints(model: TransferModel, parts) -> np.ndarray:
+    """``(J,)`` bool: the joints of the model's skeleton in the body parts named ``parts``."""
+    m = model.manifold
+    index = [PART_NAMES.index(p) for p in parts]
+    return np.array([p in index for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
+
+
 def limb_joints(model: TransferModel) -> np.ndarray:
     """``(J,)`` bool: the joints of the arms and legs (every body part but the spine) of the model's skeleton."""
-    m = model.manifold
-    spine = PART_NAMES.index("spine")
-    return np.array([p != spine for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
+    return _part_joints(model, [p for p in PART_NAMES if p != "spine"])
 
 
 def leg_joints(model: TransferModel) -> np.ndarray:
     """``(J,)`` bool: the joints of the two legs of the model's skeleton (the hip joint is the spine's)."""
-    m = model.manifold
-    legs = [PART_NAMES.index("left_leg"), PART_NAMES.index("right_leg")]
-    return np.array([p in legs for p in body_graph(m.skeleton, get_profile(m.profile)).joint_part])
+    return _part_joints(model, ("left_leg", "right_leg"))
 
 
 def content_detail(model: TransferModel, x, h):
