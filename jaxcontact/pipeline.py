@@ -242,11 +242,10 @@ class TransferReport(NamedTuple):
     ``windows``: the content's windows ``[(start, stop)]`` in seconds (30 fps frames of the model's clip);
     ``no_gait``: for each dial of the rules that needs a steady gait in both hips (``"style"``, the ``"gait"``
     style dial; ``"contact"``, the ``"timing"`` contact dial; each only at a weight above 0), the windows where it
-    found none (f_δ's contacts
-    of a hip do not alternate, or cover less than a cycle, or, for the style dial, the two cadences differ by
-    more than ``STYLE_GAIT_MAX_CADENCE_RATIO``): there the style dial left the hip's gait as it is, and the
-    contact dial blended the two gaits out of step (its ``"gait"`` rule); ``"limbs"``, the ``"walking"`` style-limbs rule,
-    the windows where the content does not walk, whose arms and legs kept the content's. Dials that need no gait
+    found none (f_δ's contacts of a hip, or for the contact dial of the content's own hip too, do not alternate,
+    or cover less than a cycle, or, for the style dial, the two cadences differ by more than
+    ``STYLE_GAIT_MAX_CADENCE_RATIO``): there the style dial left the hip's gait as it is, and the contact dial
+    blended the two gaits out of step (its ``"gait"`` rule); ``"limbs"``, the ``"walking"`` style-limbs rule, the windows where the content does not walk, whose arms and legs kept the content's. Dials that need no gait
     are absent."""
 
     windows: tuple

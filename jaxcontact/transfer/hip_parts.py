@@ -176,16 +176,20 @@ def registered_phases(prob0, probk, fits=None):
     return p0, pk, has_gait(p0, a0) & has_gait(pk, ak), spans
 
 
-def in_step(prob0, probk, fast0, fastk, w, gait_change, fits=None):
+def in_step(prob0, probk, fast0, fastk, w, gait_change, fits=None, prob_content=None):
     """The ``"timing"`` contact dial's change to H₀: the gaits ``fast0`` of H₀ and ``fastk`` of the contact
     motion ``(B, T, 3)`` (what their moving averages leave) both re-timed to the phase (1 − w)·φ₀ + w·φ_k, the
     contact motion's phase moved by whole cycles to lie within half a cycle of H₀'s on average, and blended
     (1 − w)·H₀'s + w·the contact motion's, minus H₀'s gait: 0 at w = 0, the ``"gait"`` rule's change at
     w = 1. Windows where either has no gait (:data:`TIMING_MIN_AMPLITUDE`) or either phase spans less than a
     cycle keep ``gait_change``, the ``"gait"`` rule's. ``prob0``, ``probk``: the two hips' contact
-    probabilities. Returns the change and whether each window was re-timed ``(B,)``."""
+    probabilities; ``prob_content``: the content's own, whose gait a window needs too when given (a content
+    that does not walk has no steps to re-time, whatever steps the generator's hip shows). Returns the change
+    and whether each window was re-timed ``(B,)``."""
     xp = array_namespace(fast0, fastk)
     p0, pk, ok, _ = registered_phases(prob0, probk, fits)
+    if prob_content is not None:
+        ok = ok & has_gait(*gait_phase(prob_content, fits))
     wp = _weight(xp, w, p0)
     target = (1.0 - wp) * p0 + wp * pk
     wf = _weight(xp, w, fast0)
@@ -220,8 +224,8 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
     (needed by the ``"timing"`` and ``"gait"`` dials).
 
     Returns ``(H, gaits)``: ``gaits`` is ``{dial: ok (B,)}`` for each dial of ``rules`` that needs a gait in both
-    hips (``"style"`` for the gait style dial, ``"contact"`` for the timing contact dial): whether it found
-    one in each window and acted as it is meant to, where False means it left that window's gait as it is
+    hips (``"style"`` for the gait style dial, ``"contact"`` for the timing contact dial, which also needs one in
+    the content's own hip ``hc``): whether it found one in each window and acted as it is meant to, where False means it left that window's gait as it is
     (style) or blended the two gaits out of step, its ``"gait"`` rule (contact)."""
     xp = array_namespace(H0)
     gaits = {}
@@ -242,6 +246,7 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
         fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
         change = _weight(xp, contact_weight, H0) * (fastk - fast0)
         if rules.contact_dial == "timing":  # the two registered in time before they are blended
-            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight, change, fits)
+            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight, change, fits,
+                                               prob_content=probability(hc))
         H = H + change
     return H, gaits
