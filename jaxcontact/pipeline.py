@@ -353,16 +353,11 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
     if realise_contacts:  # the written feet solved for the contact motion's own footfalls (the whole solve, as
         # its numbers were measured: experiments/results/control/contact-dial-*)
         target = np.asarray(timing.contacts[: clips["content"].num_frames], np.float32)
-        written = on_content.back(out)
-        from . import control
-        from .representation.clip import encode_motion
-
-        # the step count edit_motion chose by itself when these numbers were measured: more where the walk pauses
-        base = encode_motion(written, on_content.match.profile()).contacts.astype(np.float32)
-        steps = REALISE_FEET_STEPS_PAUSED if control.pause_frames(base, target).any() else REALISE_FEET_STEPS
-        edited, _ = edit_motion(written, target, objective="feet", model=m, fdelta=model.fdelta,
+        # the step counts edit_motion chose by itself when these numbers were measured: more where the walk pauses
+        edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
-                                feet_steps=steps, feet_stance=REALISE_FEET_STANCE,
+                                feet_steps=(REALISE_FEET_STEPS, REALISE_FEET_STEPS_PAUSED),
+                                feet_stance=REALISE_FEET_STANCE,
                                 feet_path=REALISE_FEET_PATH, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
@@ -761,7 +756,7 @@ def _pattern(contacts, base: np.ndarray, source: str) -> np.ndarray:
 
 def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoothing: float = 3.0,
                 start: str = "shift", solver: str = "lm", max_steps: int = 1024, objective: str = "fdelta",
-                feet_steps: int | None = None, feet_lam: float | None = None, feet_stop: bool = True,
+                feet_steps: int | tuple[int, int] | None = None, feet_lam: float | None = None, feet_stop: bool = True,
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
                 feet_floor: str | None = None, feet_swing: str | None = None, feet_frames: str | None = None,
                 feet_swing_weight: float | None = None, feet_other_swings: float | None = None,
@@ -786,9 +781,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             ``start="input"`` with ``smoothing=0`` is the paper's problem, from the input's own hip.
         objective: ``"fdelta"``, the paper's Eq. 6 alone (f_δ of the edited hip asked for the pattern);
             ``"feet"`` (a departure), Eq. 6 and then the animation's own soft contact labels asked for it, over
-            the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps
-            (default :data:`~jaxcontact.control.feet.FEET_STEPS`, or ``FEET_STEPS_PAUSED`` when the pattern
-            removes a step and the walk pauses: :func:`jaxcontact.control.pause_frames`).
+            the hip and each window's latent (:mod:`jaxcontact.control.feet`), ``feet_steps`` Adam steps: a
+            count, or a pair ``(walking, paused)`` whose second is taken when the pattern removes a step and the
+            walk pauses (:func:`jaxcontact.control.pause_frames`); default ``(FEET_STEPS, FEET_STEPS_PAUSED)``
+            (:data:`~jaxcontact.control.feet.FEET_STEPS`).
         feet_lam: the path's weight λ in the feet objective (default
             :data:`~jaxcontact.control.feet.FEET_PATH_WEIGHT`, chosen on validation walks; Eq. 6's is ``lam``).
         feet_stance: the feet objective's stance term (default
@@ -857,7 +853,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "feet" and smoothing == 0:
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
-    if feet_steps is not None:
+    if isinstance(feet_steps, tuple):
+        if len(feet_steps) != 2:
+            raise ValueError(f"feet_steps must be a count or a pair (walking, paused) of counts, got {feet_steps!r}")
+        for count in feet_steps:
+            check_count("feet_steps", count, 0)
+    elif feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
     from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_OTHER_SWINGS_WEIGHT, FEET_PATH, FEET_PATH_WEIGHT,
                                FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, FEET_SWING_LOSS, FEET_SWING_WEIGHT, check_floor,
@@ -906,7 +907,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 
-        feet_steps = FEET_STEPS_PAUSED if pause.any() else FEET_STEPS
+        feet_steps = (FEET_STEPS, FEET_STEPS_PAUSED)
+    if isinstance(feet_steps, tuple):
+        feet_steps = feet_steps[1] if pause.any() else feet_steps[0]
     from .core import exported
 
     # the two large programs through exported.call: traced once per machine where the command line keeps them

@@ -161,14 +161,12 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     with pytest.raises(ValueError, match="must be at least as long"):
         jc.transfer_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), contact.frames(0, 100),
                            weights=w, realise_contacts=True)
-    from jaxcontact import control, pipeline
+    from jaxcontact import pipeline
 
-    asked = []
+    asked = []  # the step counts as measured, more where the walk pauses: edit_motion picks (its lock test)
     monkeypatch.setattr(pipeline, "edit_motion", lambda motion, target, **kw: (asked.append(kw["feet_steps"]), (motion, None))[1])
-    for pauses in (False, True):
-        monkeypatch.setattr(control, "pause_frames", lambda base, target, p=pauses: np.full(len(target), p))
-        jc.transfer_motion(content, contact, weights=w, realise_contacts=True)
-    assert asked == [200, 400]
+    jc.transfer_motion(content, contact, weights=w, realise_contacts=True)
+    assert asked == [(200, 400)]
 
 
 def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
@@ -239,7 +237,8 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
     """``edit_motion(lock_feet=True)``: the same solve, then the legs locked by IK on the written animation's own
     stance frames. Only the legs' rotations change; on the unlocked animation's stance frames the locked ankles
     move less (positions by FK of the written files' channels); the labels and events reported are the locked
-    animation's own."""
+    animation's own. Also ``feet_steps`` given as a pair ``(walking, paused)``: the count taken by whether the
+    walk pauses."""
     import functools
 
     import jaxcontact as jc
@@ -271,6 +270,16 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
 
     assert stance_steps(locked).mean() < 0.95 * stance_steps(free).mean()
     np.testing.assert_array_equal(res.labels, jc.encode_motion(locked).contacts)
+    # feet_steps as a pair (walking, paused): an added step does not pause the walk, so the first is taken (the
+    # same solve); planted as pausing everywhere, the second
+    pair, res_pair = jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})
+    assert res_pair.solver["feet_steps"] == 40
+    np.testing.assert_array_equal(np.asarray(pair.rotations), np.asarray(free.rotations))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(control, "pause_frames", lambda base, target: np.ones(len(target), bool))
+        assert jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})[1].solver["feet_steps"] == 0
+    with pytest.raises(ValueError, match="a pair"):
+        jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0, 1)})
 
 
 def test_a_dial_that_needs_a_gait_says_where_it_found_none(tmp_path, capsys):
