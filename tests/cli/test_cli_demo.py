@@ -106,12 +106,15 @@ def test_written_motions_are_on_the_inputs_skeleton_and_the_metrics_are_theirs(d
     # bundled directions (recomputed here from the written file and the content's cut)
     from jaxcontact.evaluation import style as vs
 
+    from jaxcontact import encode_motion
+
     axes = vs.load_axes()
-    cut_clip = load_clip(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz")
     for s in ("elderly", "youthful"):
         w = load_clip(out / items[f"style_{s}"]["bvh"])
-        want = vs.shift(axes, s, vs.descriptor(w.features), vs.descriptor(cut_clip.features[: w.num_frames]))
-        assert items[f"style_{s}"]["metrics"][f"visible style (towards {s}; a real take 1)"] == pytest.approx(want, abs=0.006)
+        cut = encode_motion(load_bvh(CLIPS / f"{DEMO_CLIPS['content']}.bvh.gz").frames(0, w.num_frames))  # the demo's cut
+        want = vs.shift(axes, s, vs.descriptor(w.features), vs.descriptor(cut.features))
+        # shown to 2 decimals (0.005), the written file's rounding of the channels besides
+        assert items[f"style_{s}"]["metrics"][f"visible style (towards {s}; a real take 1)"] == pytest.approx(want, abs=0.0055)
     # the locked output differs from the plain one in the legs only, and the Fv shown are the written files'
     # on the content's floor: lower with the lock on this cut (0.321 → 0.293 when written)
     from jaxcontact.metrics import foot_skating
