@@ -77,6 +77,10 @@ def main():
                                                              "the edit (checked every 40 steps)")
     ap.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance "
                     "frames (edit_motion(lock_feet=True), a post-process)")
+    ap.add_argument("--feet-settings", choices=("default", "by-edit"), default="default",
+                    help="where the feet options not given come from: the library's defaults for every pattern (this "
+                    "script's default, as every stored run was made), or by-edit, the added-steps settings where the "
+                    "pattern only adds steps (edit_motion's default since 2026-12-25)")
     ap.add_argument("--tag", help="a suffix of the run's folder naming a change of the library's own rules (the "
                     "folder before it holds the earlier rule's run)")
     args = ap.parse_args()
@@ -90,7 +94,8 @@ def main():
                                   feet_steps=args.feet_steps, feet_lam=args.feet_lam, feet_stop=args.feet_stop,
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
                                   feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames, feet_swing_weight=args.feet_swing_weight,
-                                  feet_other_swings=args.feet_other_swings, lock_feet=args.lock_feet, source=src.path)
+                                  feet_other_swings=args.feet_other_swings, feet_settings=args.feet_settings,
+                                  lock_feet=args.lock_feet, source=src.path)
         seconds = time.perf_counter() - t
         written = encode_motion(edited, m.profile)
         own = model_clip(motion, m, src.path)
@@ -159,7 +164,7 @@ def main():
             + (f"-feet-frames-{args.feet_frames}" if args.feet_frames else "")
             + (f"-feet-swing-weight-{args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "")
             + (f"-feet-other-swings-{args.feet_other_swings:g}" if args.feet_other_swings is not None else "") + ("-feet-stop" if args.feet_stop else "") + ("-lock-feet" if args.lock_feet else "")
-            + (f"-{args.tag}" if args.tag else ""))
+            + ("-feet-settings-by-edit" if args.feet_settings == "by-edit" else "") + (f"-{args.tag}" if args.tag else ""))
     out = RESULTS / "control" / "edit-events" / name / "result.json"
     write_json(out, jc.core.checks.json_safe({
         "command": f"python experiments/edit_events.py --split {args.split}"
@@ -175,6 +180,7 @@ def main():
                    + (f" --feet-swing-weight {args.feet_swing_weight:g}" if args.feet_swing_weight is not None else "")
                    + (f" --feet-other-swings {args.feet_other_swings:g}" if args.feet_other_swings is not None else "")
                    + (" --feet-stop" if args.feet_stop else "") + (" --lock-feet" if args.lock_feet else "")
+                   + (" --feet-settings by-edit" if args.feet_settings == "by-edit" else "")
                    + (f" --tag {args.tag}" if args.tag else ""),
         "rows": {"no_edit": "the input as it is", "shifted_start": "the Eq. 6 start decoded, no solve",
                  "eq6": "Eq. 6 through f_δ (the paper's objective; this project's shifted start and smooth changes)",

@@ -104,6 +104,9 @@ def main():
         s.add_argument("--content-detail", type=float, default=0.0,
                        help="add this share of the content's detail (what the manifold leaves out of it) to the outputs "
                             "(0, the paper's rule, the default; a departure)")
+        s.add_argument("--detail-legs", choices=("all", "slow", "none"), default="all",
+                       help="with --content-detail, the legs' share of the detail: all of it (the default), its slow "
+                            "part, or none (InferenceRules.detail_legs)")
         if name == "eval":
             s.add_argument("--project", action="store_true",
                            help="project each output onto the manifold once more (a post-process probe, not the paper's)")

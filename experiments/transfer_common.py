@@ -18,7 +18,7 @@ def load_models(run, classifier="default", manifold=None, drift_gain=None, args=
     """The generator and classifier of those runs (their workdirs, or the bundled files exported from them);
     ``manifold``: decode through this manifold (a workdir or a file) instead of the one the generator was
     trained with; ``drift_gain``: reconstruct at this gain (None: the manifold's own); ``args``: a command
-    line whose ``--trajectory-dial``, ``--contact-dial``, ``--style-dial``, ``--slow-frames`` and ``--content-detail`` set the generator's rules (the
+    line whose ``--trajectory-dial``, ``--contact-dial``, ``--style-dial``, ``--slow-frames``, ``--content-detail`` and ``--detail-legs`` set the generator's rules (the
     paper's ``code`` unless it names a departure, whether the generator comes from its workdir or
     from the bundled file, which carries the departures: the same command gives the same numbers either way)."""
     from jaxcontact.classifier import DEFAULT_CLASSIFIER
@@ -32,7 +32,8 @@ def load_models(run, classifier="default", manifold=None, drift_gain=None, args=
     if args is not None:
         model = model.with_dials(getattr(args, "trajectory_dial", None) or "code", getattr(args, "contact_dial", None) or "code",
                                  getattr(args, "slow_frames", None) or 31, getattr(args, "style_dial", None) or "code")
-        model = model.with_rules(model.rules.replace(content_detail=getattr(args, "content_detail", None) or 0.0))
+        model = model.with_rules(model.rules.replace(content_detail=getattr(args, "content_detail", None) or 0.0,
+                                                     detail_legs=getattr(args, "detail_legs", None) or "all"))
     return model, load_clf(workdir_or_bundled("classifier", classifier, DEFAULT_CLASSIFIER))
 
 
@@ -67,6 +68,8 @@ def variant(args) -> tuple[str, str]:
         flags += f" --slow-frames {frames}"
     if getattr(args, "content_detail", None):
         flags, suffix = flags + f" --content-detail {args.content_detail:g}", suffix + f"_cd{args.content_detail:g}"
+    if getattr(args, "detail_legs", None) not in (None, "all"):
+        flags, suffix = flags + f" --detail-legs {args.detail_legs}", suffix + f"_legs-{args.detail_legs}"
     return flags, suffix
 
 

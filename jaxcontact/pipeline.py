@@ -29,7 +29,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from .core.checks import check_count, check_number, json_safe
+from .core.checks import check_choice, check_count, check_number, json_safe
 from .core.motion import Motion
 from .core.rules import InferenceRules
 
@@ -357,7 +357,7 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
         edited, _ = edit_motion(on_content.back(out), target, objective="feet", model=m, fdelta=model.fdelta,
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
                                 feet_steps=(REALISE_FEET_STEPS, REALISE_FEET_STEPS_PAUSED),
-                                feet_stance=REALISE_FEET_STANCE,
+                                feet_stance=REALISE_FEET_STANCE, feet_settings="default",
                                 feet_path=REALISE_FEET_PATH, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
@@ -760,7 +760,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                 feet_stance: str | None = None, feet_path: str | None = None, feet_mu: float | None = None,
                 feet_floor: str | None = None, feet_swing: str | None = None, feet_frames: str | None = None,
                 feet_swing_weight: float | None = None, feet_other_swings: float | None = None,
-                tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
+                feet_settings: str = "by-edit", tolerance: int = EVENT_TOLERANCE, lock_feet: bool = False,
                 rules=None, model=None, fdelta=None, baselines: bool = True, source: str | None = None,
                 progress: Callable[[str, int, int], None] | None = None, skeleton_map: dict | None = None,
                 units=None) -> tuple[Motion, EditResult]:
@@ -808,6 +808,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             :data:`~jaxcontact.control.feet.FEET_FRAMES`): ``"events"``, those near a requested event
             (:func:`~jaxcontact.control.feet.edit_weight`), ``"all"``, every frame, or ``"stances"``, every
             stance frame and the swing frames near a requested event.
+        feet_settings: where the seven options above (``feet_stance`` to ``feet_frames``) come from when left None:
+            ``"by-edit"`` (the default), :data:`~jaxcontact.control.feet.FEET_ADDED_STEPS` where the pattern only
+            adds steps (:func:`~jaxcontact.control.feet.adds_steps`; chosen on validation walks, judged by
+            ``EditResult.holds``), the defaults named above for every other pattern; ``"default"``, those for every
+            pattern. The report's ``solver["feet_settings"]`` says which were used.
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -861,21 +866,21 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     elif feet_steps is not None:
         check_count("feet_steps", feet_steps, 0)
     from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_OTHER_SWINGS_WEIGHT, FEET_PATH, FEET_PATH_WEIGHT,
-                               FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, FEET_SWING_LOSS, FEET_SWING_WEIGHT, check_floor,
-                               check_frames, check_path, check_stance, check_swing)
+                               FEET_SETTINGS, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, FEET_SWING_LOSS, FEET_SWING_WEIGHT,
+                               check_floor, check_frames, check_path, check_stance, check_swing)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
 
-    feet_stance = check_stance(FEET_STANCE_LOSS if feet_stance is None else feet_stance, "feet_stance")  # before any work
-    feet_path = check_path(FEET_PATH if feet_path is None else feet_path, "feet_path")
-    feet_floor = check_floor(FEET_FLOOR if feet_floor is None else feet_floor, "feet_floor")
-    feet_swing = check_swing(FEET_SWING_LOSS if feet_swing is None else feet_swing, "feet_swing")
-    feet_frames = check_frames(FEET_FRAMES if feet_frames is None else feet_frames, "feet_frames")
-    feet_swing_weight = FEET_SWING_WEIGHT if feet_swing_weight is None else check_number("feet_swing_weight",
-                                                                                           feet_swing_weight)
-    feet_other_swings = (FEET_OTHER_SWINGS_WEIGHT if feet_other_swings is None
-                         else check_number("feet_other_swings", feet_other_swings))
+    # the options given are checked before any work; those left None are the pattern's settings, known once the
+    # pattern is (FEET_ADDED_STEPS where it only adds steps, else the FEET_* defaults)
+    given = {"feet_stance": feet_stance, "feet_path": feet_path, "feet_floor": feet_floor, "feet_swing": feet_swing,
+             "feet_frames": feet_frames, "feet_swing_weight": feet_swing_weight, "feet_other_swings": feet_other_swings}
+    checks = {"feet_stance": check_stance, "feet_path": check_path, "feet_floor": check_floor, "feet_swing": check_swing,
+              "feet_frames": check_frames, "feet_swing_weight": lambda v, k: check_number(k, v),
+              "feet_other_swings": lambda v, k: check_number(k, v)}
+    given = {k: v if v is None else checks[k](v, k) for k, v in given.items()}
+    check_choice("feet_settings", feet_settings, FEET_SETTINGS)
     check_count("tolerance", tolerance, 0, what="a whole number of frames")
     say = progress or (lambda stage, done, total: None)
     model, rules = _resolve(model, "manifold", rules)
@@ -895,6 +900,17 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_idx = own.joint_index().feet  # the written feet's heights are also measured from the input's rest heights
     rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
     target = _pattern(contacts, base, source)
+    from .control.feet import FEET_ADDED_STEPS, adds_steps
+
+    settings = "added steps" if feet_settings == "by-edit" and adds_steps(base, target) else "default"
+    defaults = FEET_ADDED_STEPS if settings == "added steps" else {
+        "feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_floor": FEET_FLOOR, "feet_swing": FEET_SWING_LOSS,
+        "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT, "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}
+    chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
+    feet_stance, feet_path, feet_floor, feet_swing = (chosen[k] for k in ("feet_stance", "feet_path", "feet_floor",
+                                                                          "feet_swing"))
+    feet_frames, feet_swing_weight, feet_other_swings = (chosen[k] for k in ("feet_frames", "feet_swing_weight",
+                                                                             "feet_other_swings"))
 
     stages = 3 if baselines else 2
     say("solving Eq. 6", 0, stages)
@@ -1025,11 +1041,14 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                      "smoothing": smoothing, "start": start, "solver": solver, "objective": objective,
                      "feet_steps": feet_done if objective == "feet" else 0,
                      "feet_loss": None if feet_loss is None else float(feet_loss), "lock_feet": bool(lock_feet),
+                     "feet_stance": feet_stance if objective == "feet" else None,
+                     "feet_path": feet_path if objective == "feet" else None,
                      "feet_floor": feet_floor if objective == "feet" else None,
                      "feet_swing": feet_swing if objective == "feet" else None,
                      "feet_frames": feet_frames if objective == "feet" else None,
                      "feet_swing_weight": feet_swing_weight if objective == "feet" else None,
-                     "feet_other_swings": feet_other_swings if objective == "feet" else None}
+                     "feet_other_swings": feet_other_swings if objective == "feet" else None,
+                     "feet_settings": settings if objective == "feet" else None}
     result = EditResult(realised=all(e.realised for e in events), events=tuple(events),
                         tolerance=int(tolerance), solver=solver_report, target_precision=c_pred.precision,
                         target_recall=c_pred.recall, label_precision=c_lab.precision, label_recall=c_lab.recall,

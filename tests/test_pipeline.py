@@ -187,7 +187,7 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
 
     walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
     add = functools.partial(control.add_steps, n=1)
-    kw = dict(objective="feet", feet_steps=120, baselines=False, feet_swing="log")
+    kw = dict(objective="feet", feet_steps=120, baselines=False, feet_swing="log", feet_settings="default")
     fv = lambda m: clip_foot_skating(jc.encode_motion(m))  # noqa: E731
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     out, res = jc.edit_motion(walk, add, feet_stop=True, **kw)
@@ -248,7 +248,7 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
 
     walk = jc.load_bvh(CLIPS / "dataset-2_walk_normal_001.bvh.gz").frames(0, 96)
     # the feet stop test's settings and clip, so that the two share their compiled programs
-    kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False, feet_swing="log")
+    kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False, feet_swing="log", feet_settings="default")
     add = functools.partial(control.add_steps, n=1)
     free, res_free = jc.edit_motion(walk, add, **kw)
     locked, res = jc.edit_motion(walk, add, lock_feet=True, **kw)
@@ -280,6 +280,19 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
         assert jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})[1].solver["feet_steps"] == 0
     with pytest.raises(ValueError, match="a pair"):
         jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0, 1)})
+    # feet_settings "by-edit": an added step takes FEET_ADDED_STEPS for the options left None (feet_swing was given),
+    # a removed one the defaults
+    from jaxcontact.control import feet as ft
+
+    by_edit = {**kw, "feet_steps": 0, "feet_settings": "by-edit"}
+    solver = jc.edit_motion(walk, add, **by_edit)[1].solver
+    assert solver["feet_settings"] == "added steps" and solver["feet_swing"] == "log"
+    assert all(solver[k] == v for k, v in ft.FEET_ADDED_STEPS.items() if k != "feet_swing")
+    solver = jc.edit_motion(walk, functools.partial(control.remove_steps, n=1), **by_edit)[1].solver
+    assert solver["feet_settings"] == "default" and (solver["feet_floor"], solver["feet_frames"]) == (ft.FEET_FLOOR,
+                                                                                                      ft.FEET_FRAMES)
+    with pytest.raises(ValueError, match="feet_settings must be one of"):
+        jc.edit_motion(walk, add, **{**kw, "feet_settings": "added"})
 
 
 def test_a_dial_that_needs_a_gait_says_where_it_found_none(tmp_path, capsys):

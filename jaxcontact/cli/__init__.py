@@ -44,6 +44,7 @@ EDIT_FEET_PATHS = ("hip", "written")  # jaxcontact.control.feet.FEET_PATHS, the 
 EDIT_FEET_FLOORS = ("own", "kept")  # jaxcontact.control.feet.FEET_FLOORS, the default first
 EDIT_FEET_SWINGS = ("squared", "log")  # jaxcontact.control.feet.FEET_SWING_LOSSES, the default first
 EDIT_FEET_FRAMES = ("events", "all", "stances")  # jaxcontact.control.feet.FEET_FRAMES_CHOICES, the default first
+EDIT_FEET_SETTINGS = ("by-edit", "default")  # jaxcontact.control.feet.FEET_SETTINGS, the default first
 # the foot lock's defaults (jaxcontact.representation.footlock.HALF_LIFE, RADIUS_CM)
 LOCK_HALF_LIFE, LOCK_LEASH_CM = 4.0, 5.0
 
@@ -388,6 +389,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "weight on the walk's swings no requested event is near (default: the library's)")
     s.add_argument("--feet-mu", type=float, metavar="MU", help="the weight of the feet's slide (Fv-weighted foot steps "
                    "over every frame) in --objective feet (default: the library's)")
+    s.add_argument("--feet-settings", choices=EDIT_FEET_SETTINGS, default=EDIT_FEET_SETTINGS[0],
+                   help="where the --feet-* options left out come from: by-edit, the added-steps settings (kept floor, "
+                        "log terms, the written path, every frame, swing weight 10 near the events, 0.1 elsewhere) where "
+                        "the pattern only adds steps and the library's defaults elsewhere (the default); default, the "
+                        "library's defaults for every pattern")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the edit holds in the written animation (every requested event in its "
                         "labels and from the input's floor, every asked swing lifting the foot) with its feet skating at "

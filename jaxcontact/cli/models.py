@@ -214,7 +214,8 @@ def cmd_edit_contacts(args) -> int:
                                   feet_stance=args.feet_stance, feet_path=args.feet_path, feet_mu=args.feet_mu,
                                   feet_floor=args.feet_floor, feet_swing=args.feet_swing, feet_frames=args.feet_frames,
                                   feet_swing_weight=args.feet_swing_weight,
-                                  feet_other_swings=args.feet_other_swings, **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
+                                  feet_other_swings=args.feet_other_swings, feet_settings=args.feet_settings,
+                                  **({} if args.feet_stop is None else {"feet_stop": args.feet_stop}),
                                   lock_feet=args.lock_feet, rules=rules,
                                   model=model, fdelta=f, progress=bar, source=args.file, **skel)
     finally:

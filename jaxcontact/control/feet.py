@@ -147,6 +147,35 @@ FEET_FRAMES = "events"
 FEET_FLOORS = ("own", "kept")
 FEET_PLANT_WEIGHT = 1.0  # with a kept floor, the weight of a stance foot's height above its rest height (per cm²)
 FEET_FLOOR = "own"
+# the settings of a pattern that only adds steps (adds_steps): chosen on the first 8 validation walks, judged as a
+# viewer sees the edit (every requested event in the labels and from the input's floor, every asked swing lifting the
+# foot: EditResult.holds): one added step holds on 8 of them, two on 7, against 2 and 1 with the settings above, the
+# walk's own swings a median 0.6 cm higher than the input's (experiments/results/control/edit-events/val-add-steps-*-
+# …-feet-other-swings-0.1-feet-stop-lifted/ against val-add-steps-*-feet-stop-holds/; docs/control.md, "Added steps a
+# viewer sees"). The settings above stay for every other pattern: with these, removed steps and switched legs held on
+# 5 of 8 validation walks each, where the settings above realised 8 of 8 by the labels
+FEET_SETTINGS = ("by-edit", "default")  # edit_motion(feet_settings=): FEET_ADDED_STEPS where the pattern only adds
+# steps, the settings above elsewhere (the default); or the settings above for every pattern
+FEET_ADDED_STEPS = {"feet_stance": "log", "feet_path": "written", "feet_floor": "kept", "feet_swing": "log",
+                    "feet_frames": "all", "feet_swing_weight": 10.0, "feet_other_swings": 0.1}
+
+
+def adds_steps(base, target) -> bool:
+    """Whether the pattern ``target (F, 2)`` only adds steps to the labels ``base (F, 2)``: it differs from them,
+    and every frame it changes is a stance frame made a swing, inside a stance of the same leg that keeps a
+    stance frame on each side (a new swing, not a swing made longer, moved or removed)."""
+    from .patterns import runs
+
+    base, target = np.asarray(base) > 0.5, np.asarray(target) > 0.5
+    changed = base != target
+    if not changed.any() or (target & ~base).any():
+        return False
+    for leg in range(base.shape[1]):
+        for v, a, b in runs(changed[:, leg].astype(np.float32)):
+            if v and (a == 0 or b == len(base) or not (base[a - 1, leg] and base[b, leg]
+                                                        and target[a - 1, leg] and target[b, leg])):
+                return False
+    return True
 
 
 def check_stance(stance: str, name: str = "stance") -> str:

@@ -117,6 +117,25 @@ def test_edit_contacts_exits_1_when_the_written_feet_do_not_follow(short_walk, t
     assert f"{missed[0]['change']} {missed[0]['leg']} {missed[0]['kind']} at frame {missed[0]['frame']}" in captured.err
 
 
+def test_edit_contacts_takes_the_added_steps_settings_where_the_pattern_adds_steps(short_walk, tmp_path, capsys):
+    """``--objective feet`` with an added step takes ``FEET_ADDED_STEPS`` for the options it is not given
+    (``--feet-settings by-edit``, the default), the library's defaults with ``--feet-settings default``, and an
+    option given on the command line over either; the JSON's solver says which (solves cut short: 3 LM steps, no
+    feet steps)."""
+    from jaxcontact.control import feet as ft
+
+    def solver(*extra):
+        main(["edit-contacts", str(short_walk), "--add-steps", "1", "--objective", "feet", "--max-steps", "3",
+              "--feet-steps", "0", "-o", str(tmp_path / "e.bvh"), "--json", *extra])
+        return json.loads(capsys.readouterr().out)["solver"]
+
+    by_edit = solver()
+    assert by_edit["feet_settings"] == "added steps" and all(by_edit[k] == v for k, v in ft.FEET_ADDED_STEPS.items())
+    plain = solver("--feet-settings", "default", "--feet-floor", "kept")
+    assert plain["feet_settings"] == "default" and plain["feet_floor"] == "kept"
+    assert (plain["feet_frames"], plain["feet_path"], plain["feet_swing"]) == (ft.FEET_FRAMES, ft.FEET_PATH, ft.FEET_SWING_LOSS)
+
+
 def test_edit_contacts_refuses_bad_input_before_any_work(short_walk, tmp_path, capsys):
     out = str(tmp_path / "e.bvh")
     (tmp_path / "p.json").write_text(json.dumps({"fps": 30.0, "left": [1] * 95, "right": [0] * 95}))

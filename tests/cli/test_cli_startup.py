@@ -118,6 +118,10 @@ def test_parser_names_match_the_registries():
     assert cli.EDIT_FEET_FLOORS == FEET_FLOORS and FEET_FLOOR == cli.EDIT_FEET_FLOORS[0]
     assert cli.EDIT_FEET_SWINGS == FEET_SWING_LOSSES and FEET_SWING_LOSS == cli.EDIT_FEET_SWINGS[0]
     assert cli.EDIT_FEET_FRAMES == FEET_FRAMES_CHOICES and FEET_FRAMES == cli.EDIT_FEET_FRAMES[0]
+    from jaxcontact.control.feet import FEET_SETTINGS
+
+    assert cli.EDIT_FEET_SETTINGS == FEET_SETTINGS
+    assert inspect.signature(pipeline.edit_motion).parameters["feet_settings"].default == cli.EDIT_FEET_SETTINGS[0]
     assert inspect.signature(pipeline.edit_motion).parameters["objective"].default == cli.EDIT_OBJECTIVES[0]
     from jaxcontact.representation import footlock
 

@@ -163,3 +163,29 @@ def test_the_stance_term_keeps_its_gradient_where_the_foot_slides_fast():
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_floor="low")
     with pytest.raises(ValueError, match="feet_frames must be one of"):
         edit_motion(CLIPS / "dataset-1_walk_normal_001.bvh.gz", jc.control.switch_legs, objective="feet", feet_frames="most")
+
+
+def test_adds_steps_only_for_new_swings_inside_stances():
+    """``adds_steps``: hand-made 20-frame patterns. The library's own ``add_steps`` (and a user's pattern doing the
+    same by hand) adds steps; removed, switched, shifted and lengthened swings, a swing at the clip's edge and no
+    change do not."""
+    from jaxcontact import control
+    from jaxcontact.control import feet as ft
+
+    base = np.ones((20, 2), np.float32)
+    base[2:6, 0] = 0  # left swings at 2-5, right at 10-13
+    base[10:14, 1] = 0
+    assert ft.adds_steps(base, control.add_steps(base, 1)) and ft.adds_steps(base, control.add_steps(base, 2))
+    new = base.copy()
+    new[16:18, 0] = 0  # a swing inside the left leg's last stance, which keeps frames 14-15 and 18-19
+    assert ft.adds_steps(base, new)
+    edge = base.copy()
+    edge[18:, 0] = 0  # a swing reaching the clip's end: no touch-down of it in the clip
+    assert not ft.adds_steps(base, edge)
+    longer = base.copy()
+    longer[6:8, 0] = 0  # the left swing made longer, its touch-down moved
+    assert not ft.adds_steps(base, longer)
+    assert not ft.adds_steps(base, control.remove_steps(base, 1))
+    assert not ft.adds_steps(base, control.switch_legs(base))
+    assert not ft.adds_steps(base, control.shift_timing(base, frames=2))
+    assert not ft.adds_steps(base, base.copy())

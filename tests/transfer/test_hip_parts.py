@@ -86,3 +86,26 @@ def test_the_papers_dials_leave_the_generators_hip_as_it_is():
     H, _ = hp.dialled_hip(H0, hc, hs, hk, ht, InferenceRules(trajectory_dial="anchored", slow_frames=7),
                           style_weight=1.0, contact_weight=0.0, trajectory_weight=0.0)
     np.testing.assert_allclose(np.asarray(H), np.asarray(H0 - hp.slow_part(H0, 7) + hp.slow_part(hc, 7)), atol=1e-12)
+
+
+@pytest.mark.parametrize("name,to,back", _namespaces(), ids=lambda v: v if isinstance(v, str) else "")
+def test_timing_dial_re_times_only_where_the_content_walks_too(name, to, back):
+    """``in_step(..., prob_content=...)``: window 0's content alternates (a 0.6-amplitude sinusoid over more than a
+    cycle), window 1's stands (both feet down throughout); both generator hips and contact hips walk. Window 1 keeps
+    the ``"gait"`` rule's change, given, exactly; window 0 gets the re-timed blend, as without the content's test."""
+    T = 64
+    fits = hp.sinusoid_fits(T)
+    tau = np.arange(T) - (T - 1) / 2
+    walk = lambda w, th: np.stack([0.5 + 0.3 * np.cos(w * tau - th), 0.5 - 0.3 * np.cos(w * tau - th)], -1)  # noqa: E731
+    prob0 = np.stack([walk(fits[0][120], 0.2), walk(fits[0][120], 0.2)])
+    probk = np.stack([walk(fits[0][90], 1.0), walk(fits[0][90], 1.0)])
+    content = np.stack([walk(fits[0][120], 0.2), np.ones((T, 2))])
+    rng = np.random.default_rng(6)
+    fast0, fastk, gait_change = (rng.normal(size=(2, T, 3)) for _ in range(3))
+    args = [to(a) for a in (prob0, probk, fast0, fastk)]
+    free, ok_free = (back(a) for a in hp.in_step(*args, 0.7, to(gait_change)))
+    got, ok = (back(a) for a in hp.in_step(*args, 0.7, to(gait_change), prob_content=to(content)))
+    assert list(ok_free) == [True, True] and list(ok) == [True, False]
+    np.testing.assert_array_equal(got[1], gait_change[1])
+    np.testing.assert_array_equal(got[0], free[0])
+    assert not np.allclose(free[1], gait_change[1])
