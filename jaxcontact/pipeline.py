@@ -245,8 +245,9 @@ class TransferReport(NamedTuple):
     found none (f_δ's contacts of a hip, or for the contact dial of the content's own hip too, do not alternate,
     or cover less than a cycle, or, for the style dial, the two cadences differ by more than
     ``STYLE_GAIT_MAX_CADENCE_RATIO``): there the style dial left the hip's gait as it is, and the contact dial
-    blended the two gaits out of step (its ``"gait"`` rule); ``"limbs"``, the ``"walking"`` style-limbs rule, the windows where the content does not walk, whose arms and legs kept the content's. Dials that need no gait
-    are absent."""
+    blended the two gaits out of step (its ``"gait"`` rule); ``"limbs"``, the ``"walking"`` style-limbs rule, the
+    windows where the content does not walk, whose arms and legs kept the content's. Dials that need no gait are
+    absent."""
 
     windows: tuple
     no_gait: dict
@@ -876,8 +877,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     # pattern is (FEET_ADDED_STEPS where it only adds steps, else the FEET_* defaults)
     given = {"feet_stance": feet_stance, "feet_path": feet_path, "feet_floor": feet_floor, "feet_swing": feet_swing,
              "feet_frames": feet_frames, "feet_swing_weight": feet_swing_weight, "feet_other_swings": feet_other_swings}
-    checks = {"feet_stance": check_stance, "feet_path": check_path, "feet_floor": check_floor, "feet_swing": check_swing,
-              "feet_frames": check_frames, "feet_swing_weight": lambda v, k: check_number(k, v),
+    checks = {"feet_stance": check_stance, "feet_path": check_path, "feet_floor": check_floor,
+              "feet_swing": check_swing, "feet_frames": check_frames, "feet_swing_weight": lambda v, k: check_number(k, v),
               "feet_other_swings": lambda v, k: check_number(k, v)}
     given = {k: v if v is None else checks[k](v, k) for k, v in given.items()}
     check_choice("feet_settings", feet_settings, FEET_SETTINGS)
@@ -904,8 +905,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
 
     settings = "added steps" if feet_settings == "by-edit" and adds_steps(base, target) else "default"
     defaults = FEET_ADDED_STEPS if settings == "added steps" else {
-        "feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_floor": FEET_FLOOR, "feet_swing": FEET_SWING_LOSS,
-        "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT, "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}
+        "feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_floor": FEET_FLOOR,
+        "feet_swing": FEET_SWING_LOSS, "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT,
+        "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
     feet_stance, feet_path, feet_floor, feet_swing = (chosen[k] for k in ("feet_stance", "feet_path", "feet_floor",
                                                                           "feet_swing"))

@@ -225,8 +225,9 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
 
     Returns ``(H, gaits)``: ``gaits`` is ``{dial: ok (B,)}`` for each dial of ``rules`` that needs a gait in both
     hips (``"style"`` for the gait style dial, ``"contact"`` for the timing contact dial, which also needs one in
-    the content's own hip ``hc``): whether it found one in each window and acted as it is meant to, where False means it left that window's gait as it is
-    (style) or blended the two gaits out of step, its ``"gait"`` rule (contact)."""
+    the content's own hip ``hc``): whether it found one in each window and acted as it is meant to, where False
+    means it left that window's gait as it is (style) or blended the two gaits out of step, its ``"gait"`` rule
+    (contact)."""
     xp = array_namespace(H0)
     gaits = {}
     n = rules.slow_frames
@@ -246,7 +247,7 @@ def dialled_hip(H0, hc, hs, hk, ht, rules, *, style_weight, contact_weight, traj
         fast0, fastk = H0 - slow0, hk - slow_part(hk, n)
         change = _weight(xp, contact_weight, H0) * (fastk - fast0)
         if rules.contact_dial == "timing":  # the two registered in time before they are blended
-            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight, change, fits,
-                                               prob_content=probability(hc))
+            change, gaits["contact"] = in_step(probability(H0), probability(hk), fast0, fastk, contact_weight,
+                                               change, fits, prob_content=probability(hc))
         H = H + change
     return H, gaits
