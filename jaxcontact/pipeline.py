@@ -859,16 +859,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "feet" and smoothing == 0:
         raise ValueError("objective 'feet' searches smooth hip changes: it needs smoothing > 0")
-    if isinstance(feet_steps, tuple):
-        if len(feet_steps) != 2:
-            raise ValueError(f"feet_steps must be a count or a pair (walking, paused) of counts, got {feet_steps!r}")
-        for count in feet_steps:
-            check_count("feet_steps", count, 0)
-    elif feet_steps is not None:
-        check_count("feet_steps", feet_steps, 0)
-    from .control.feet import (FEET_FLOOR, FEET_FRAMES, FEET_OTHER_SWINGS_WEIGHT, FEET_PATH, FEET_PATH_WEIGHT,
-                               FEET_SETTINGS, FEET_SKATING_WEIGHT, FEET_STANCE_LOSS, FEET_SWING_LOSS, FEET_SWING_WEIGHT,
-                               check_floor, check_frames, check_path, check_stance, check_swing)
+    if isinstance(feet_steps, tuple) and len(feet_steps) != 2:
+        raise ValueError(f"feet_steps must be a count or a pair (walking, paused) of counts, got {feet_steps!r}")
+    for count in feet_steps if isinstance(feet_steps, tuple) else () if feet_steps is None else (feet_steps,):
+        check_count("feet_steps", count, 0)
+    from .control.feet import (FEET_PATH_WEIGHT, FEET_SETTINGS, FEET_SKATING_WEIGHT, check_floor, check_frames,
+                               check_path, check_stance, check_swing)
 
     feet_lam = FEET_PATH_WEIGHT if feet_lam is None else check_number("feet_lam", feet_lam)
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
@@ -901,18 +897,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_idx = own.joint_index().feet  # the written feet's heights are also measured from the input's rest heights
     rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
     target = _pattern(contacts, base, source)
-    from .control.feet import FEET_ADDED_STEPS, adds_steps
+    from .control.feet import FEET_ADDED_STEPS, FEET_DEFAULTS, adds_steps
 
     settings = "added steps" if feet_settings == "by-edit" and adds_steps(base, target) else "default"
-    defaults = FEET_ADDED_STEPS if settings == "added steps" else {
-        "feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_floor": FEET_FLOOR,
-        "feet_swing": FEET_SWING_LOSS, "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT,
-        "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}
-    chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
-    feet_stance, feet_path, feet_floor, feet_swing = (chosen[k] for k in ("feet_stance", "feet_path", "feet_floor",
-                                                                          "feet_swing"))
-    feet_frames, feet_swing_weight, feet_other_swings = (chosen[k] for k in ("feet_frames", "feet_swing_weight",
-                                                                             "feet_other_swings"))
+    defaults = FEET_ADDED_STEPS if settings == "added steps" else FEET_DEFAULTS
+    feet_stance, feet_path, feet_floor, feet_swing, feet_frames, feet_swing_weight, feet_other_swings = (
+        defaults[k] if v is None else v for k, v in given.items())
 
     stages = 3 if baselines else 2
     say("solving Eq. 6", 0, stages)

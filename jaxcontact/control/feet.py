@@ -154,6 +154,9 @@ FEET_FLOOR = "own"
 # …-feet-other-swings-0.1-feet-stop-lifted/ against val-add-steps-*-feet-stop-holds/; docs/control.md, "Added steps a
 # viewer sees"). The settings above stay for every other pattern: with these, removed steps and switched legs held on
 # 5 of 8 validation walks each, where the settings above realised 8 of 8 by the labels
+FEET_DEFAULTS = {"feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_floor": FEET_FLOOR,
+                 "feet_swing": FEET_SWING_LOSS, "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT,
+                 "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}  # the settings above, by edit_motion's argument names
 FEET_SETTINGS = ("by-edit", "default")  # edit_motion(feet_settings=): FEET_ADDED_STEPS where the pattern only adds
 # steps, the settings above elsewhere (the default); or the settings above for every pattern
 FEET_ADDED_STEPS = {"feet_stance": "log", "feet_path": "written", "feet_floor": "kept", "feet_swing": "log",
