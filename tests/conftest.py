@@ -59,6 +59,10 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "mocap" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.shared)
+        # each module's tests on one xdist worker (``--dist loadgroup``; a module may name its own group): its
+        # module fixtures are built, and the programs its tests share compiled, once, not once in each worker
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
     items.sort(key=_heavy_rank)  # stable: the order inside a module is kept
 
 

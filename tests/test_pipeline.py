@@ -138,7 +138,8 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     they match the content's; it refuses a weight other than 1, a contact motion shorter than the content and
     the foot lock beside it, before any work. The feet solve takes the steps its numbers were measured with:
     200, or 400 where the contact motion's footfalls pause the walk (the edits' own choice then; pinning 200 for
-    both lost a tenth of a validation pair's precision)."""
+    both lost a tenth of a validation pair's precision). The written animation is judged here after 60 steps of
+    that solve (on this pair the labels match as well at 60 as at 200)."""
     import jaxcontact as jc
     from helpers import CLIPS
 
@@ -150,7 +151,11 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     enc = lambda m: jc.encode_motion(m)  # noqa: E731
     target, own = enc(contact).contacts[:96], enc(content).contacts
     plain = enc(jc.transfer_motion(content, contact, weights=w)).contacts
-    done = enc(jc.transfer_motion(content, contact, weights=w, realise_contacts=True)).contacts
+    from jaxcontact import pipeline
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "REALISE_FEET_STEPS", 60)
+        done = enc(jc.transfer_motion(content, contact, weights=w, realise_contacts=True)).contacts
     f1 = lambda a, b: (lambda c: 2 * c.precision * c.recall / max(c.precision + c.recall, 1e-9))(  # noqa: E731
         contact_precision_recall([a], [b]))
     assert f1(done, target) >= f1(plain, target) - 0.05 and f1(done, target) > 0.6 and f1(done, own) < 0.5
@@ -161,8 +166,6 @@ def test_realise_contacts_brings_the_written_feet_to_the_contact_motions_footfal
     with pytest.raises(ValueError, match="must be at least as long"):
         jc.transfer_motion(jc.load_bvh(CLIPS / "dataset-2_walk_normal_017.bvh.gz"), contact.frames(0, 100),
                            weights=w, realise_contacts=True)
-    from jaxcontact import pipeline
-
     asked = []  # the step counts as measured, more where the walk pauses: edit_motion picks (its lock test)
     monkeypatch.setattr(pipeline, "edit_motion", lambda motion, target, **kw: (asked.append(kw["feet_steps"]), (motion, None))[1])
     jc.transfer_motion(content, contact, weights=w, realise_contacts=True)
@@ -194,17 +197,29 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     steps = res.solver["feet_steps"]
     assert steps % pipeline.FEET_CHECK_EVERY == 0 and steps < 120  # stopped at a judgement, before the last step
     assert res.realised and all(e.realised for e in res.events) and fv(out) <= 10.0 * fv(walk)
-    # the same solve cut at each judgement, without the stop
-    judged = {k: jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": k}) for k in range(0, 121, 40)}
-    same, again = judged[steps]
+    # the same solve cut at that judgement, without the stop
+    same, again = jc.edit_motion(walk, add, feet_stop=False, **{**kw, "feet_steps": steps})
     assert again.solver["feet_steps"] == steps
     np.testing.assert_array_equal(np.asarray(out.rotations), np.asarray(same.rotations))
-    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)  # no animation skates less than nothing
+    # no animation skates less than nothing: every step taken; each judgement's written animation and whether it
+    # realised the edit (every event by its own labels and from the input's rest heights, every swing lifted) kept
+    written, verdicts = [], []
+    real_written, real_judge = pipeline._written, pipeline._judge_written
+    monkeypatch.setattr(pipeline, "_written", lambda *a, **k: written.append(real_written(*a, **k)) or written[-1])
+    monkeypatch.setattr(pipeline, "_judge_written", lambda *a, **k: verdicts.append(real_judge(*a, **k)) or verdicts[-1])
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 0.0)
     least, res0 = jc.edit_motion(walk, add, feet_stop=True, **kw)
+    monkeypatch.setattr(pipeline, "_written", real_written)
+    monkeypatch.setattr(pipeline, "_judge_written", real_judge)
+    assert len(written) == 4  # the judgements at steps 0, 40, 80 and 120, nothing written after them
+    judged = {k: (m, all(e.realised for e in ev + held) and all(c.lifted for c in sw))
+              for k, m, (ev, held, sw) in zip(range(0, 121, 40), written, verdicts)}
+    np.testing.assert_array_equal(np.asarray(judged[steps][0].rotations), np.asarray(same.rotations))  # the same solve
     cut = res0.solver["feet_steps"]
-    assert res0.realised and cut % pipeline.FEET_CHECK_EVERY == 0
+    assert res0.realised and cut % pipeline.FEET_CHECK_EVERY == 0 and judged[cut][1]
     np.testing.assert_array_equal(np.asarray(least.rotations), np.asarray(judged[cut][0].rotations))
-    assert all(fv(least) <= fv(m) + 1e-9 for m, r in judged.values() if r.realised)
+    assert all(fv(least) <= fv(m) + 1e-9 for m, realised in judged.values() if realised)
+    assert not all(realised for _, realised in judged.values())  # some judgement did not realise it (the test has teeth)
     # a judgement realises the edit only when the feet measured from the input's rest heights show it too: planted
     # here as never (those labels are the input's own), the solve takes every step and returns its last state
     import jaxcontact.representation.contacts as rc
@@ -212,9 +227,9 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     unedited = jc.encode_motion(walk).contacts
     monkeypatch.setattr(rc, "contacts_from_rest", lambda positions, feet, rest: unedited)
-    never, res_n = jc.edit_motion(walk, add, feet_stop=True, **kw)
-    assert res_n.solver["feet_steps"] == 120 and not res_n.realised_on_input_rest
-    np.testing.assert_array_equal(np.asarray(never.rotations), np.asarray(judged[120][0].rotations))
+    never, res_n = jc.edit_motion(walk, add, feet_stop=True, **{**kw, "feet_steps": 80})
+    assert res_n.solver["feet_steps"] == 80 and not res_n.realised_on_input_rest
+    np.testing.assert_array_equal(np.asarray(never.rotations), np.asarray(judged[80][0].rotations))
     monkeypatch.undo()
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is

@@ -100,7 +100,12 @@ def test_rest_heights_are_the_soft_minimum_of_the_decoded_feet(walk80):
     np.testing.assert_allclose(got, want, atol=1e-3)
 
 
-def test_project_asked_for_a_stance_share_writes_it_with_the_feet_on_the_floor(walk80):
+def test_project_asked_for_a_stance_share_writes_it_with_the_feet_on_the_floor(walk80, monkeypatch):
+    """At most 240 steps of the stance solve here, not STANCE_STEPS (600): on this walk the written shares reach
+    within 0.06 of the asked one by step 200 and 0.024 by 260 (from 0.11), and every step is 35 ms."""
+    from jaxcontact.control import speed as sp
+
+    monkeypatch.setattr(sp, "STANCE_STEPS", 240)
     m, motion = walk80
     with pytest.raises(ValueError, match="stance"):
         jc.project_motion(motion, speed=1.5, stance="fast", model=m)

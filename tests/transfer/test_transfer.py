@@ -641,7 +641,7 @@ def test_content_detail_adds_what_the_manifold_leaves_out_of_the_content(tiny):
     assert np.abs(leftover).max() > 1.0  # the manifold leaves out centimetres of the real walk
     run = jax.jit(lambda mm, wc: transfer(mm, a, s, style_weight=0.7, contact_weight=wc))
     paper = run(model, 0.0)
-    for d, wc in ((1.0, 0.0), (0.5, 0.0), (1.0, 0.4), (1.0, 1.0)):
+    for d, wc in ((0.5, 0.0), (0.5, 0.4), (0.5, 1.0)):  # one rule set (one program): d·(1 − w_ct) with w_ct traced
         out = run(model.with_rules(model.rules.replace(content_detail=d)), wc)
         want_z = run(model, wc).z
         np.testing.assert_allclose(out.z, want_z, atol=1e-5)  # the generator's codes are untouched (float32 rounding)
