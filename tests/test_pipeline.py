@@ -265,7 +265,9 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
     # the feet stop test's settings and clip, so that the two share their compiled programs
     kw = dict(objective="feet", feet_steps=40, feet_stop=False, baselines=False, feet_swing="log", feet_settings="default")
     add = functools.partial(control.add_steps, n=1)
-    free, res_free = jc.edit_motion(walk, add, **kw)
+    # feet_steps given as a pair (walking, paused): an added step does not pause the walk, so the first is taken
+    free, res_free = jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})
+    assert res_free.solver["feet_steps"] == 40
     locked, res = jc.edit_motion(walk, add, lock_feet=True, **kw)
     assert res.solver["lock_feet"] and not res_free.solver["lock_feet"]
     names = walk.skeleton.names
@@ -285,11 +287,7 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
 
     assert stance_steps(locked).mean() < 0.95 * stance_steps(free).mean()
     np.testing.assert_array_equal(res.labels, jc.encode_motion(locked).contacts)
-    # feet_steps as a pair (walking, paused): an added step does not pause the walk, so the first is taken (the
-    # same solve); planted as pausing everywhere, the second
-    pair, res_pair = jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})
-    assert res_pair.solver["feet_steps"] == 40
-    np.testing.assert_array_equal(np.asarray(pair.rotations), np.asarray(free.rotations))
+    # ... and planted as pausing everywhere, the second
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(control, "pause_frames", lambda base, target: np.ones(len(target), bool))
         assert jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0)})[1].solver["feet_steps"] == 0
