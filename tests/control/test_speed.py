@@ -102,7 +102,7 @@ def test_rest_heights_are_the_soft_minimum_of_the_decoded_feet(walk80):
 
 def test_project_asked_for_a_stance_share_writes_it_with_the_feet_on_the_floor(walk80, monkeypatch):
     """At most 240 steps of the stance solve here, not STANCE_STEPS (600): on this walk the written shares reach
-    within 0.06 of the asked one by step 200 and 0.024 by 260 (from 0.11), and every step is 35 ms."""
+    within 0.061 of the asked one by step 200 and 0.024 by 260 (from 0.111; the test asks for 0.03 better)."""
     from jaxcontact.control import speed as sp
 
     monkeypatch.setattr(sp, "STANCE_STEPS", 240)
