@@ -899,7 +899,9 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     target = _pattern(contacts, base, source)
     from .control.feet import FEET_ADDED_STEPS, FEET_DEFAULTS, adds_steps
 
-    settings = "added steps" if feet_settings == "by-edit" and adds_steps(base, target) else "default"
+    # the feet objective's settings: the pattern is read for them only where that objective runs
+    settings = ("added steps" if objective == "feet" and feet_settings == "by-edit" and adds_steps(base, target)
+                else "default")
     defaults = FEET_ADDED_STEPS if settings == "added steps" else FEET_DEFAULTS
     feet_stance, feet_path, feet_floor, feet_swing, feet_frames, feet_swing_weight, feet_other_swings = (
         defaults[k] if v is None else v for k, v in given.items())
