@@ -112,7 +112,7 @@ def main():
                "feet": {"realised": res.realised, "events_realised": res.events_realised,
                         "label_precision": res.label_precision, "label_recall": res.label_recall},
                "feet_on_input_rest": {"realised": res.realised_on_input_rest, "events_realised": res.events_on_input_rest},
-               "rest_drop_cm": res.rest_drop_cm,
+               "rest_drop_cm": res.rest_drop_cm, "sunk_joint": res.sunk_joint, "floor_kept": res.floor_kept,
                # each asked swing: does the written foot leave the floor (its lower joint above 5 cm from the input's
                # rest) — the labels also read a foot moving fast along the floor as off it
                "swings": [c._asdict() for c in res.swings], "lifted": res.lifted, "holds": res.holds,
@@ -144,6 +144,7 @@ def main():
     totals["other_swings_rise_cm_median"] = float(np.median(rise)) if rise else None
     totals["holds"] = {"clips": len(per_clip), "clips_holding": sum(r["holds"] for r in per_clip)}
     totals["rest_drop_cm_max"] = float(max(r["rest_drop_cm"] for r in per_clip))
+    totals["floor_kept"] = sum(r["floor_kept"] for r in per_clip)
     totals["path_max_cm"] = float(max(r["path_max_cm"] for r in per_clip))
     totals["path_within_5cm"] = sum(r["path_max_cm"] <= 5.0 for r in per_clip)
     totals["route_max_cm"] = float(max(r["route_max_cm"] for r in per_clip))
@@ -187,7 +188,9 @@ def main():
                  "feet": "Eq. 6, then the written animation's soft labels over the hip and latents (a departure)",
                  "feet_on_input_rest": "the feet row judged with the written feet measured from the input's rest heights",
                  "swings_lifted": "asked swings in which the written foot's lower joint clears 5 cm above the input's rest",
-                 "holds": "walks whose edit is realised by both judgements with every asked swing lifted"},
+                 "holds": "walks whose edit is realised by both judgements with every asked swing lifted and no foot "
+                          "joint's rest height more than 1 cm below the input's (EditResult.holds; the floor condition "
+                          "since 2026-12-25, later: result files written before it lack floor_kept)"},
         "tolerance_frames": 3, "totals": totals, "clips": per_clip}))
     print(out)
     for k in ROWS:
@@ -198,7 +201,8 @@ def main():
           f"{t['events_realised']}/{t['events']} events; a foot joint's rest height fell up to {totals['rest_drop_cm_max']:.1f} cm")
     t = totals["swings_lifted"]
     print(f"asked swings lifting the foot: {t['swings_lifted']}/{t['swings']} ({t['clips_lifted']}/{t['clips']} walks); the "
-          f"edit holding (both judgements and every swing lifted): {totals['holds']['clips_holding']}/{len(per_clip)} walks")
+          f"edit holding (both judgements, every swing lifted, the floor kept): {totals['holds']['clips_holding']}/{len(per_clip)} walks "
+          f"(floor kept on {totals['floor_kept']})")
     print(f"path max {totals['path_max_cm']:.1f} cm ({totals['path_within_5cm']} within 5 cm), Fv median "
           f"{totals['fv_ratio_median']:.2f}x ({totals['fv_within_1.3']} within 1.3x), floor shift median {totals['floor_shift_cm_median']:+.2f} cm "
           f"({totals['floor_within_1cm']} within 1 cm), lowest foot {totals['below_input_floor_cm_max']:.1f} cm below the "

@@ -40,6 +40,11 @@ __all__ = ["InferenceRules", "DialWeights", "model_rules", "with_rules", "model_
 EVENT_TOLERANCE = 3  # frames at 30 fps (0.1 s) within which a requested contact event counts as realised
 FEET_CHECK_EVERY = 40  # with feet_stop, the feet solve's steps between two judgements of the written animation
 FEET_STOP_SKATING = 1.3  # ... and the most its feet may skate (Fv) against the input's for the solve to stop there
+# how far (cm) a foot joint's rest height (the soft minimum of its height over the clip) may fall below the input's
+# for the edit to hold: more, and a viewer sees that foot go through the floor. Within one real take it moves less:
+# between the first and the second half of each of the 19 validation walks, the largest of the four foot joints'
+# differences is 0.27 cm median, 0.69 cm at most
+FLOOR_SINK_CM = 1.0
 OBJECTIVES = ("fdelta", "feet")  # what a contact edit asks for the pattern: f_δ of the hip (Eq. 6), the written feet
 
 
@@ -648,6 +653,20 @@ def _judge_written(before, target, clip, feet, rest, tolerance: int):
             judge_swings(before, target, heights, tolerance))
 
 
+def _rest_drop(clip, feet, rest) -> tuple[float, int]:
+    """How far the written foot joints' rest heights fell below the input's ``rest (4,)``: the largest fall (cm)
+    and which of the four ``feet`` fell it."""
+    from .representation.contacts import foot_rest_heights
+
+    drop = np.asarray(rest) - np.asarray(foot_rest_heights(clip.positions, feet))
+    k = int(np.argmax(drop))
+    return float(drop[k]), k
+
+
+def _floor_kept(drop_cm: float) -> bool:
+    return bool(drop_cm <= FLOOR_SINK_CM)
+
+
 @dataclasses.dataclass(frozen=True)
 class EditResult:
     """What a contact edit did, judged on the animation it returns.
@@ -675,8 +694,8 @@ class EditResult:
             (:func:`jaxcontact.representation.contacts.contacts_from_rest`) rather than its own: a foot pushed
             below the floor on one frame lowers the written animation's own rest height and so lifts every
             other frame by the rule, which this judgement does not follow.
-        rest_drop_cm: how far the lowest foot joint's rest height fell from the input's (cm; > 0: a foot went
-            lower than any of the input's).
+        rest_drop_cm: how far a foot joint's rest height fell from the input's, the largest of the four (cm; > 0:
+            that foot went lower than the input's); sunk_joint: that joint's name.
         swings: one :class:`SwingCheck` per swing the edit asks for (:func:`judge_swings`): whether the written
             foot leaves the floor there by the height test alone, measured from the input's rest heights.
         labels: the written animation's contact labels ``(F, 2)``; target: the pattern asked for;
@@ -700,6 +719,7 @@ class EditResult:
     realised_on_input_rest: bool
     events_on_input_rest: int
     rest_drop_cm: float
+    sunk_joint: str
     swings: tuple
     labels: np.ndarray = dataclasses.field(repr=False)
     target: np.ndarray = dataclasses.field(repr=False)
@@ -719,17 +739,23 @@ class EditResult:
         return all(c.lifted for c in self.swings)
 
     @property
+    def floor_kept(self) -> bool:
+        """No foot joint's rest height fell more than ``FLOOR_SINK_CM`` below the input's: no foot through the floor."""
+        return _floor_kept(self.rest_drop_cm)
+
+    @property
     def holds(self) -> bool:
         """The edit as a viewer would see it: every requested event in the written animation's labels, with
-        its feet measured from its own rest heights and from the input's, and every asked swing lifted."""
-        return self.realised and self.realised_on_input_rest and self.lifted
+        its feet measured from its own rest heights and from the input's, every asked swing lifted, and no
+        foot sunk through the input's floor."""
+        return self.realised and self.realised_on_input_rest and self.lifted and self.floor_kept
 
     def to_dict(self) -> dict:
         """JSON-ready (non-finite numbers as None)."""
         d = {k: getattr(self, k) for k in ("realised", "tolerance", "target_precision", "target_recall",
                                            "label_precision", "label_recall", "path_mean_cm", "path_max_cm",
                                            "route_max_cm", "time_lost_s", "seconds", "realised_on_input_rest",
-                                           "events_on_input_rest", "rest_drop_cm")}
+                                           "events_on_input_rest", "rest_drop_cm", "sunk_joint", "floor_kept")}
         d["events_requested"] = len(self.events)
         d["events_realised"] = self.events_realised
         d["requested_events"] = [{"change": e.change, "leg": e.leg, "kind": e.kind, "frame": e.frame}
@@ -741,6 +767,7 @@ class EditResult:
         from .representation.contacts import EPS_H
 
         d["swing_clearance_cm"] = EPS_H  # judge_swings' clearance, as edit_motion judges
+        d["floor_sink_tolerance_cm"] = FLOOR_SINK_CM
         d["solver"] = dict(self.solver)
         d["baselines"] = self.baselines
         return json_safe(d)
@@ -823,8 +850,10 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             stopped at, when it stopped; before 2026-12-24 the solve's last state, or the first realising
             judgement when the last lost the edit), or the last state when none realised it. A judgement
             realises the edit when its own labels and its feet measured from the input's rest heights both show
-            every event and every asked swing lifts the foot (``EditResult.holds``; since 2026-12-25: before,
-            its own labels alone, which a foot pushed through the floor or a heel rocking on the floor satisfies).
+            every event, every asked swing lifts the foot and no foot joint's rest height fell more than
+            :data:`FLOOR_SINK_CM` below the input's (``EditResult.holds``; since 2026-12-25: before, its own labels
+            alone, which a foot pushed through the floor or a heel rocking on the floor satisfies; the floor
+            condition since 2026-12-25, later).
         tolerance: frames within which a requested event counts as realised.
         lock_feet: plant the written animation's feet by IK on its own stance frames (its contact labels;
             :func:`jaxcontact.representation.footlock.lock_motion` with its defaults, as ``jaxcontact lock-feet``;
@@ -956,10 +985,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             labels = labels_of(motion)
             # realised as the result is judged: by the animation's own labels and with its feet measured from the
             # input's rest heights (a foot pushed through the floor lifts the rest of its frames off its own)
-            # and every asked swing lifting the foot off the floor
+            # and every asked swing lifting the foot off the floor, no foot sunk through it (EditResult.holds)
             ev, ev_held, sw = _judge_written(base, target, labels, feet_idx, rest_in, tolerance)
             judged.update(steps=int(state.steps), hip=hh, feats=ff, motion=motion, clip=labels,
-                          realised=all(e.realised for e in ev + ev_held) and all(c.lifted for c in sw),
+                          realised=(all(e.realised for e in ev + ev_held) and all(c.lifted for c in sw)
+                                    and _floor_kept(_rest_drop(labels, feet_idx, rest_in)[0])),
                           fv=clip_foot_skating(labels))
             if judged["realised"] and (not best or judged["fv"] < best["fv"]):
                 best.clear()
@@ -1005,7 +1035,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         written = labels_of(out)
     seconds = time.perf_counter() - t0
     events, events_held, swings = _judge_written(base, target, written, feet_idx, rest_in, tolerance)
-    rest_drop = float(np.max(rest_in - np.asarray(foot_rest_heights(written.positions, feet_idx))))
+    rest_drop, sunk = _rest_drop(written, feet_idx, rest_in)
     tgt = [target.astype(bool)]
     c_pred = contact_precision_recall([np.asarray(predicted)], tgt)
     c_lab = contact_precision_recall([written.contacts], tgt)
@@ -1051,6 +1081,7 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
                         time_lost_s=time_lost(written.encoded.root_pos, own.encoded.root_pos), baselines=base_rows,
                         seconds=seconds, realised_on_input_rest=all(e.realised for e in events_held),
                         events_on_input_rest=sum(e.realised for e in events_held), rest_drop_cm=rest_drop,
+                        sunk_joint=own.motion.skeleton.names[feet_idx[sunk]],
                         swings=tuple(swings),
                         labels=written.contacts, target=target, predicted=np.asarray(predicted), hip=h_hat)
     return out, result

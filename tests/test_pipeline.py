@@ -178,8 +178,8 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     again on the returned motion with the metrics' own Fv; the motion is the one the same solve cut at that step
     gives. With a skating bound no animation meets, the solve takes every step and its result is the realising
     judgement whose feet skate least, as the same solve cut there gives it; a judgement that does not realise
-    the edit (by its own labels, and with its feet measured from the input's rest heights) is never the result
-    while one that does exists."""
+    the edit (by its own labels, with its feet measured from the input's rest heights, and with no foot sunk
+    through the input's floor) is never the result while one that does exists."""
     import functools
 
     import jaxcontact as jc
@@ -230,6 +230,14 @@ def test_feet_stop_stops_only_where_the_written_edit_holds(monkeypatch):
     never, res_n = jc.edit_motion(walk, add, feet_stop=True, **{**kw, "feet_steps": 80})
     assert res_n.solver["feet_steps"] == 80 and not res_n.realised_on_input_rest
     np.testing.assert_array_equal(np.asarray(never.rotations), np.asarray(judged[80][0].rotations))
+    monkeypatch.undo()
+    monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
+    # nor when no foot may rest lower than the input's by any amount (planted: no floor is kept): every step taken,
+    # the last state returned, reported as not holding for the floor
+    monkeypatch.setattr(pipeline, "FLOOR_SINK_CM", -100.0)
+    sunk, res_s = jc.edit_motion(walk, add, feet_stop=True, **{**kw, "feet_steps": 40})
+    assert res_s.solver["feet_steps"] == 40 and not res_s.floor_kept and not res_s.holds
+    np.testing.assert_array_equal(np.asarray(sunk.rotations), np.asarray(judged[40][0].rotations))
     monkeypatch.undo()
     monkeypatch.setattr(pipeline, "FEET_STOP_SKATING", 10.0)
     # a solve that loses the edit after a judgement realised it (planted: after that step the solve's result is

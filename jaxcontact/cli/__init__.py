@@ -396,8 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "library's defaults for every pattern")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the edit holds in the written animation (every requested event in its "
-                        "labels and from the input's floor, every asked swing lifting the foot) with its feet skating at "
-                        "most 1.3x the input's, judged every 40 steps (default: the library's)")
+                        "labels and from the input's floor, every asked swing lifting the foot, no foot sunk more than 1 cm "
+                        "below the input's floor) with its feet skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
     s.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance frames "
                    "(as lock-feet) before the edit is judged (a post-process, not the paper's method)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")

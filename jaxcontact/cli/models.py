@@ -244,6 +244,12 @@ def cmd_edit_contacts(args) -> int:
               f"foot moving fast along the "
               f"floor as off it", file=sys.stderr)
         return 1
+    if res.realised and not res.floor_kept:  # every event there, with a foot pushed through the floor
+        print(f"jaxcontact: the edit is not realised in {args.output}: the labels show every requested event, but "
+              f"the foot joint {res.sunk_joint} rests {res.rest_drop_cm:.1f} cm below the input's floor (its lowest "
+              f"frames, more than the {report['floor_sink_tolerance_cm']:g} cm allowed): the foot goes through the "
+              f"floor", file=sys.stderr)
+        return 1
     if not res.realised:
         missed = "; ".join(f"{e.change} {e.leg} {e.kind} at frame {e.frame}" for e in res.missed())
         print(f"jaxcontact: the edit is not realised in {args.output}: {len(res.missed())} of {len(res.events)} "
@@ -263,8 +269,10 @@ def print_edit(report: dict) -> None:
         print(f"    {e['change']:<6} {e['leg']:<5} {e['kind']:<10} frame {e['frame']:>4}  "
               f"{'realised' + where if r else 'NOT realised'}")
     print(f"  on the input's floor {report['realised_on_input_rest']}  ({report['events_on_input_rest']} of "
-          f"{report['events_requested']}, the feet measured from the input's rest heights; the lowest foot joint "
-          f"{report['rest_drop_cm']:+.1f} cm below the input's)")
+          f"{report['events_requested']}, the feet measured from the input's rest heights)")
+    print(f"  floor kept           {report['floor_kept']}  ({report['sunk_joint']}, the foot joint that fell most, "
+          f"rests {report['rest_drop_cm']:+.1f} cm below the input's; at most {report['floor_sink_tolerance_cm']:g} "
+          "cm allowed)")
     if report["swings"]:
         print(f"  swings lifted        {report['swings_lifted']} of {len(report['swings'])}  (the foot's lower joint "
               f"above {report['swing_clearance_cm']:g} cm from the input's floor; peaks "

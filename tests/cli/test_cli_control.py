@@ -77,7 +77,12 @@ def test_edit_contacts_judges_each_requested_event_on_the_written_animation(shor
     np.testing.assert_allclose([c["peak_cm"] for c in r["swings"]], [pk for _, _, pk in asked], atol=0.02)
     assert [c["lifted"] for c in r["swings"]] == [pk > 5.0 for _, _, pk in asked]
     assert r["lifted"] == all(pk > 5.0 for _, _, pk in asked)
-    assert r["holds"] == (r["realised"] and r["realised_on_input_rest"] and r["lifted"])
+    # how far each written foot joint's rest height (the same soft minimum) fell below the input's, and which fell most
+    drop = rest - (-FLOOR_SOFTNESS * (logsumexp(-p[..., 1] / FLOOR_SOFTNESS, axis=0) - np.log(len(p))))
+    assert r["rest_drop_cm"] == pytest.approx(drop.max(), abs=0.02)
+    assert r["sunk_joint"] == written.motion.skeleton.names[feet[int(np.argmax(drop))]]
+    assert r["floor_kept"] == (drop.max() <= 1.0) and r["floor_sink_tolerance_cm"] == 1.0
+    assert r["holds"] == (r["realised"] and r["realised_on_input_rest"] and r["lifted"] and r["floor_kept"])
     assert rc == (0 if r["holds"] else 1)
     if not r["realised"]:
         assert "not realised" in captured.err
@@ -115,6 +120,30 @@ def test_edit_contacts_exits_1_when_the_written_feet_do_not_follow(short_walk, t
               {(x["change"], x["leg"], x["kind"], x["frame"]) for x in r["realised_events"]}]
     assert missed and "not realised" in captured.err
     assert f"{missed[0]['change']} {missed[0]['leg']} {missed[0]['kind']} at frame {missed[0]['frame']}" in captured.err
+
+
+def test_edit_contacts_exits_1_when_a_foot_goes_through_the_floor(short_walk, tmp_path, capsys, monkeypatch):
+    """Planted: an edit whose every event is there, by its labels and on the input's floor, with no swing asked,
+    but a foot joint resting 3 cm below the input's: the report says the floor was not kept and the edit does not
+    hold, and the command exits 1 naming that joint."""
+    import dataclasses
+
+    from jaxcontact import pipeline
+
+    real = pipeline.edit_motion
+
+    def sunk(*a, **k):
+        motion, res = real(*a, **k)
+        return motion, dataclasses.replace(res, realised=True, realised_on_input_rest=True, swings=(), rest_drop_cm=3.0)
+
+    monkeypatch.setattr(pipeline, "edit_motion", sunk)
+    rc = main(["edit-contacts", str(short_walk), "--switch-legs", "--max-steps", "3", "-o", str(tmp_path / "e.bvh"),
+               "--json"])
+    captured = capsys.readouterr()
+    r = json.loads(captured.out)
+    assert rc == 1 and r["realised"] and r["lifted"] and r["floor_kept"] is False and r["holds"] is False
+    assert f"the foot joint {r['sunk_joint']} rests 3.0 cm below the input's floor" in captured.err
+    assert r["sunk_joint"] in load_bvh(short_walk).skeleton.names
 
 
 def test_edit_contacts_takes_the_added_steps_settings_where_the_pattern_adds_steps(short_walk, tmp_path, capsys):
