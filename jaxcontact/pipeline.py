@@ -42,8 +42,9 @@ FEET_CHECK_EVERY = 40  # with feet_stop, the feet solve's steps between two judg
 FEET_STOP_SKATING = 1.3  # ... and the most its feet may skate (Fv) against the input's for the solve to stop there
 # how far (cm) a foot joint's rest height (the soft minimum of its height over the clip) may fall below the input's
 # for the edit to hold: more, and a viewer sees that foot go through the floor. Within one real take it moves less:
-# between the first and the second half of each of the 19 validation walks, the largest of the four foot joints'
-# differences is 0.27 cm median, 0.69 cm at most
+# between the first and the second half of a walk, the largest of the four foot joints' differences is 0.30 cm median
+# and 0.76 cm at most over the 141 training walks, 0.27 and 0.69 cm over the 19 validation walks
+# (experiments/floor_spread.py)
 FLOOR_SINK_CM = 1.0
 OBJECTIVES = ("fdelta", "feet")  # what a contact edit asks for the pattern: f_δ of the hip (Eq. 6), the written feet
 
