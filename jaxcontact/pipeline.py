@@ -840,8 +840,12 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
         feet_settings: where the seven options above (``feet_stance`` to ``feet_frames``) come from when left None:
             ``"by-edit"`` (the default), :data:`~jaxcontact.control.feet.FEET_ADDED_STEPS` where the pattern only
             adds steps (:func:`~jaxcontact.control.feet.adds_steps`; chosen on validation walks, judged by
-            ``EditResult.holds``), the defaults named above for every other pattern; ``"default"``, those for every
-            pattern. The report's ``solver["feet_settings"]`` says which were used.
+            ``EditResult.holds``), :data:`~jaxcontact.control.feet.FEET_PAUSED_EDITS` (the defaults named above
+            with the input's floor kept) where the walk pauses (a removed step, :func:`~jaxcontact.control.pause_frames`),
+            :data:`~jaxcontact.control.feet.FEET_OTHER_EDITS` (the same with the written path and the log swing
+            term) for every other pattern; ``"default"``, the defaults named above for every pattern (their own floor lets a foot sink
+            through the input's, so their edits rarely hold). The report's ``solver["feet_settings"]`` says which
+            were used (``"added steps"``, ``"paused walk"``, ``"other edits"`` or ``"default"``).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its
             feet skating (Fv) at most :data:`FEET_STOP_SKATING` times the input's, instead of taking all
@@ -900,7 +904,8 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_mu = FEET_SKATING_WEIGHT if feet_mu is None else check_number("feet_mu", feet_mu)
 
     # the options given are checked before any work; those left None are the pattern's settings, known once the
-    # pattern is (FEET_ADDED_STEPS where it only adds steps, else the FEET_* defaults)
+    # pattern is (FEET_ADDED_STEPS where it only adds steps, FEET_PAUSED_EDITS where the walk pauses, else
+    # FEET_OTHER_EDITS; the FEET_* defaults for "default")
     given = {"feet_stance": feet_stance, "feet_path": feet_path, "feet_floor": feet_floor, "feet_swing": feet_swing,
              "feet_frames": feet_frames, "feet_swing_weight": feet_swing_weight, "feet_other_swings": feet_other_swings}
     checks = {"feet_stance": check_stance, "feet_path": check_path, "feet_floor": check_floor,
@@ -927,23 +932,24 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
     feet_idx = own.joint_index().feet  # the written feet's heights are also measured from the input's rest heights
     rest_in = np.asarray(foot_rest_heights(own.positions, feet_idx))
     target = _pattern(contacts, base, source)
-    from .control.feet import FEET_ADDED_STEPS, FEET_DEFAULTS, adds_steps
+    # a removed step plants both feet for about a swing: the walk pauses there (the path Eq. 6 and the feet
+    # objective keep is the paused one; the route stays, the arrival is later). Part of this project's start;
+    # the paper's (start "input") edits the input's own hip
+    pause = control.pause_frames(base, target) if start != "input" else np.zeros(len(target), bool)
+    path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
+    from .control.feet import FEET_ADDED_STEPS, FEET_DEFAULTS, FEET_OTHER_EDITS, FEET_PAUSED_EDITS, adds_steps
 
     # the feet objective's settings: the pattern is read for them only where that objective runs
-    settings = ("added steps" if objective == "feet" and feet_settings == "by-edit" and adds_steps(base, target)
-                else "default")
-    defaults = FEET_ADDED_STEPS if settings == "added steps" else FEET_DEFAULTS
+    settings = ("default" if objective != "feet" or feet_settings == "default"
+                else "added steps" if adds_steps(base, target) else "paused walk" if pause.any() else "other edits")
+    defaults = {"added steps": FEET_ADDED_STEPS, "paused walk": FEET_PAUSED_EDITS, "other edits": FEET_OTHER_EDITS,
+                "default": FEET_DEFAULTS}[settings]
     feet_stance, feet_path, feet_floor, feet_swing, feet_frames, feet_swing_weight, feet_other_swings = (
         defaults[k] if v is None else v for k, v in given.items())
 
     stages = 3 if baselines else 2
     say("solving Eq. 6", 0, stages)
     t0 = time.perf_counter()
-    # a removed step plants both feet for about a swing: the walk pauses there (the path Eq. 6 and the feet
-    # objective keep is the paused one; the route stays, the arrival is later). Part of this project's start;
-    # the paper's (start "input") edits the input's own hip
-    pause = control.pause_frames(base, target) if start != "input" else np.zeros(len(target), bool)
-    path = np.asarray(control.paused_hip(clip.hip, pause)) if pause.any() else clip.hip
     if feet_steps is None:
         from .control.feet import FEET_STEPS, FEET_STEPS_PAUSED
 

@@ -302,16 +302,23 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
     with pytest.raises(ValueError, match="a pair"):
         jc.edit_motion(walk, add, **{**kw, "feet_steps": (40, 0, 1)})
     # feet_settings "by-edit": an added step takes FEET_ADDED_STEPS for the options left None (feet_swing was given),
-    # a removed one the defaults
+    # a removed one, which pauses the walk, FEET_PAUSED_EDITS (the defaults with the floor kept), switched legs
+    # FEET_OTHER_EDITS (the floor kept and the written path), "default" the defaults
     from jaxcontact.control import feet as ft
 
     by_edit = {**kw, "feet_steps": 0, "feet_settings": "by-edit"}
     solver = jc.edit_motion(walk, add, **by_edit)[1].solver
     assert solver["feet_settings"] == "added steps" and solver["feet_swing"] == "log"
     assert all(solver[k] == v for k, v in ft.FEET_ADDED_STEPS.items() if k != "feet_swing")
-    solver = jc.edit_motion(walk, functools.partial(control.remove_steps, n=1), **by_edit)[1].solver
-    assert solver["feet_settings"] == "default" and (solver["feet_floor"], solver["feet_frames"]) == (ft.FEET_FLOOR,
-                                                                                                      ft.FEET_FRAMES)
+    remove = functools.partial(control.remove_steps, n=1)
+    solver = jc.edit_motion(walk, remove, **by_edit)[1].solver
+    assert solver["feet_settings"] == "paused walk" and (solver["feet_floor"], solver["feet_path"]) == ("kept", "hip")
+    assert all(solver[k] == v for k, v in ft.FEET_PAUSED_EDITS.items() if k != "feet_swing")
+    solver = jc.edit_motion(walk, control.switch_legs, **by_edit)[1].solver
+    assert solver["feet_settings"] == "other edits" and (solver["feet_floor"], solver["feet_path"]) == ("kept", "written")
+    assert all(solver[k] == v for k, v in ft.FEET_OTHER_EDITS.items() if k != "feet_swing")
+    solver = jc.edit_motion(walk, remove, **{**by_edit, "feet_settings": "default"})[1].solver
+    assert solver["feet_settings"] == "default" and (solver["feet_floor"], solver["feet_path"]) == ("own", "hip")
     with pytest.raises(ValueError, match="feet_settings must be one of"):
         jc.edit_motion(walk, add, **{**kw, "feet_settings": "added"})
 

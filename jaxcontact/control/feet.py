@@ -53,7 +53,7 @@ from ..representation.features import FLOOR_SOFTNESS, foot_slide, integrate_hip,
 from .edit import change_basis, decode_latents, knots, window_latents
 
 __all__ = ["SOFT_WIDTH_V", "SOFT_WIDTH_H", "FEET_STEPS", "FEET_LEARNING_RATE", "FEET_LATENT_WEIGHT", "FEET_PATH_WEIGHT",
-           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "FEET_SWING_WEIGHT", "FEET_OTHER_SWINGS_WEIGHT", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
+           "FEET_STANCE_LOSS", "FEET_STANCE_LOSSES", "FEET_SWING_LOSS", "FEET_SWING_LOSSES", "FEET_SWING_WEIGHT", "FEET_OTHER_SWINGS_WEIGHT", "check_swing", "swing_miss", "FEET_SKATING_WEIGHT", "FEET_PATH", "FEET_PATHS", "FEET_FLOOR", "FEET_FLOORS", "FEET_OTHER_EDITS", "FEET_PAUSED_EDITS", "FEET_FRAMES", "FEET_FRAMES_CHOICES", "check_frames", "FeetState", "check_stance",
            "check_path", "check_floor",
            "stance_miss", "path_reference",
            "soft_foot_tests", "soft_foot_contacts", "rest_heights", "window_latents", "decode_latents", "feet_init", "feet_steps", "edit_weight",
@@ -127,7 +127,8 @@ FEET_OTHER_SWINGS_WEIGHT = 1.0  # with frames "all", the weight of the swing ter
 # the path term's path: "hip", the integrated hip proj(ĥ) against proj(h), or "written", the decoded animation's
 # root on the ground against the input's (path_reference). On 8 validation walks with one added step "written" kept
 # every walk's path within 5 cm (3 of 8 with "hip") and realised as many, with the feet skating more (4 walks within
-# 1.3x the input's Fv against 5); not validated on the other edits, so not the default
+# 1.3x the input's Fv against 5); "hip" stays the default of feet_settings "default", "written" is that of
+# FEET_ADDED_STEPS and FEET_OTHER_EDITS below (validated for added steps and switched legs)
 # (experiments/results/control/edit-events/val-add-steps-1-*feet-path-written*/)
 FEET_PATHS = ("hip", "written")
 FEET_PATH = "hip"
@@ -137,7 +138,8 @@ FEET_SKATING_WEIGHT = 0.0  # μ: the weight of the feet's slide summed over fram
 # floor fell a median 1.8 cm on 8 validation walks, and judged from the input's rest heights the step was there on 2 of
 # them, against 8 by the written animation's own), or "kept", the input's rest heights, fixed, with a foot below them
 # and a stance foot above them penalised (rest_heights; feet_steps(rest=)): 0 of those 8 by either judgement. "own"
-# stays the default, its results judged both ways (EditResult.realised_on_input_rest)
+# stays the default of feet_settings "default", its results judged both ways (EditResult.realised_on_input_rest) and
+# for the floor (EditResult.floor_kept); every by-edit setting below keeps the floor
 # the frames the feet objective asks: "events", those within 15 frames of a requested event (edit_weight), "all",
 # every frame for the whole pattern (the stance-share solve of jaxcontact.project_motion asks that, with a kept floor),
 # or "stances", every stance frame and the swing frames near a requested event (the walk's other swings left as the
@@ -158,9 +160,21 @@ FEET_DEFAULTS = {"feet_stance": FEET_STANCE_LOSS, "feet_path": FEET_PATH, "feet_
                  "feet_swing": FEET_SWING_LOSS, "feet_frames": FEET_FRAMES, "feet_swing_weight": FEET_SWING_WEIGHT,
                  "feet_other_swings": FEET_OTHER_SWINGS_WEIGHT}  # the settings above, by edit_motion's argument names
 FEET_SETTINGS = ("by-edit", "default")  # edit_motion(feet_settings=): FEET_ADDED_STEPS where the pattern only adds
-# steps, the settings above elsewhere (the default); or the settings above for every pattern
+# steps, FEET_PAUSED_EDITS where the walk pauses, FEET_OTHER_EDITS elsewhere (the default); or the settings above for
+# every pattern
 FEET_ADDED_STEPS = {"feet_stance": "log", "feet_path": "written", "feet_floor": "kept", "feet_swing": "log",
                     "feet_frames": "all", "feet_swing_weight": 10.0, "feet_other_swings": 0.1}
+# the settings where the walk pauses (a removed step: control.pause_frames) and of every other pattern (switched legs,
+# shifted timing, a pattern that does more than add steps): FEET_DEFAULTS with the input's floor kept, and for the
+# other patterns also the written root's path and the log swing term. Judged with the floor condition
+# (EditResult.holds), FEET_DEFAULTS keep no walk's floor (a foot joint rests 1.2-4.4 cm below the input's on each
+# of 8 validation walks with switched legs). Chosen on those 8 walks, by the walks that hold with the path within 5 cm
+# frame by frame (experiments/results/control/edit-events/val-*-floor/; docs/control.md, "No foot through the floor"):
+# a removed step holds on 7 with the kept floor (6 with the written path as well; its path is judged by the route);
+# switched legs on 6 with the kept floor (0 of them within 5 cm), 6 with the written path (6 within 5 cm) and 8 with
+# the log swing term as well (6 within 5 cm, the feet skating 0.96x the input's, median, against 1.84x)
+FEET_PAUSED_EDITS = {**FEET_DEFAULTS, "feet_floor": "kept"}
+FEET_OTHER_EDITS = {**FEET_DEFAULTS, "feet_floor": "kept", "feet_path": "written", "feet_swing": "log"}
 
 
 def adds_steps(base, target) -> bool:
