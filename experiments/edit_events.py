@@ -201,8 +201,8 @@ def main():
           f"{t['events_realised']}/{t['events']} events; a foot joint's rest height fell up to {totals['rest_drop_cm_max']:.1f} cm")
     t = totals["swings_lifted"]
     print(f"asked swings lifting the foot: {t['swings_lifted']}/{t['swings']} ({t['clips_lifted']}/{t['clips']} walks); the "
-          f"edit holding (both judgements, every swing lifted, the floor kept): {totals['holds']['clips_holding']}/{len(per_clip)} walks "
-          f"(floor kept on {totals['floor_kept']})")
+          f"edit holding (both judgements, every swing lifted, the floor kept): "
+          f"{totals['holds']['clips_holding']}/{len(per_clip)} walks (floor kept on {totals['floor_kept']})")
     print(f"path max {totals['path_max_cm']:.1f} cm ({totals['path_within_5cm']} within 5 cm), Fv median "
           f"{totals['fv_ratio_median']:.2f}x ({totals['fv_within_1.3']} within 1.3x), floor shift median {totals['floor_shift_cm_median']:+.2f} cm "
           f"({totals['floor_within_1cm']} within 1 cm), lowest foot {totals['below_input_floor_cm_max']:.1f} cm below the "

@@ -841,10 +841,11 @@ def edit_motion(motion, contacts, *, lam: float = 1e-3, sigma: float = 1.0, smoo
             ``"by-edit"`` (the default), :data:`~jaxcontact.control.feet.FEET_ADDED_STEPS` where the pattern only
             adds steps (:func:`~jaxcontact.control.feet.adds_steps`; chosen on validation walks, judged by
             ``EditResult.holds``), :data:`~jaxcontact.control.feet.FEET_PAUSED_EDITS` (the defaults named above
-            with the input's floor kept) where the walk pauses (a removed step, :func:`~jaxcontact.control.pause_frames`),
-            :data:`~jaxcontact.control.feet.FEET_OTHER_EDITS` (the same with the written path and the log swing
-            term) for every other pattern; ``"default"``, the defaults named above for every pattern (their own floor lets a foot sink
-            through the input's, so their edits rarely hold). The report's ``solver["feet_settings"]`` says which
+            with the input's floor kept) where the walk pauses (a removed step,
+            :func:`~jaxcontact.control.pause_frames`), :data:`~jaxcontact.control.feet.FEET_OTHER_EDITS` (the same
+            with the written path and the log swing term) for every other pattern; ``"default"``, the defaults
+            named above for every pattern (their own floor lets a foot sink through the input's, so their edits
+            rarely hold). The report's ``solver["feet_settings"]`` says which
             were used (``"added steps"``, ``"paused walk"``, ``"other edits"`` or ``"default"``).
         feet_stop: judge the written animation before the feet solve and after every :data:`FEET_CHECK_EVERY`
             of its steps (as the result is judged), and stop once it realises every requested event with its

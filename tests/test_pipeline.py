@@ -315,7 +315,8 @@ def test_lock_feet_plants_the_requested_stances_and_the_edit_is_judged_on_the_lo
     assert solver["feet_settings"] == "paused walk" and (solver["feet_floor"], solver["feet_path"]) == ("kept", "hip")
     assert all(solver[k] == v for k, v in ft.FEET_PAUSED_EDITS.items() if k != "feet_swing")
     solver = jc.edit_motion(walk, control.switch_legs, **by_edit)[1].solver
-    assert solver["feet_settings"] == "other edits" and (solver["feet_floor"], solver["feet_path"]) == ("kept", "written")
+    assert solver["feet_settings"] == "other edits"
+    assert (solver["feet_floor"], solver["feet_path"]) == ("kept", "written")
     assert all(solver[k] == v for k, v in ft.FEET_OTHER_EDITS.items() if k != "feet_swing")
     solver = jc.edit_motion(walk, remove, **{**by_edit, "feet_settings": "default"})[1].solver
     assert solver["feet_settings"] == "default" and (solver["feet_floor"], solver["feet_path"]) == ("own", "hip")

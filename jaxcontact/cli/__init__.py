@@ -392,13 +392,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--feet-settings", choices=EDIT_FEET_SETTINGS, default=EDIT_FEET_SETTINGS[0],
                    help="where the --feet-* options left out come from: by-edit, the added-steps settings (kept floor, "
                         "log terms, the written path, every frame, swing weight 10 near the events, 0.1 elsewhere) where "
-                        "the pattern only adds steps, elsewhere the library's defaults with the input's floor kept (and the written "
-                        "path and the log swing term, unless the walk pauses for a removed step) (the default); default, the library's defaults "
-                        "for every pattern")
+                        "the pattern only adds steps, elsewhere the library's defaults with the input's floor kept "
+                        "(and the written path and the log swing term, unless the walk pauses for a removed step) "
+                        "(the default); default, the library's defaults for every pattern")
     s.add_argument("--feet-stop", action=argparse.BooleanOptionalAction, default=None,
                    help="stop the feet solve once the edit holds in the written animation (every requested event in its "
-                        "labels and from the input's floor, every asked swing lifting the foot, no foot sunk more than 1 cm "
-                        "below the input's floor) with its feet skating at most 1.3x the input's, judged every 40 steps (default: the library's)")
+                        "labels and from the input's floor, every asked swing lifting the foot, no foot sunk more "
+                        "than 1 cm below the input's floor) with its feet skating at most 1.3x the input's, judged "
+                        "every 40 steps (default: the library's)")
     s.add_argument("--lock-feet", action="store_true", help="plant the written feet by IK on their own stance frames "
                    "(as lock-feet) before the edit is judged (a post-process, not the paper's method)")
     s.add_argument("--checkpoint", help="manifold workdir or .msgpack (default: the bundled manifold)")
