@@ -10,7 +10,11 @@ by ``jaxcontact.transfer_motion`` and read back from the written animation:
 * ``paper rules``: ``InferenceRules.paper()`` (k = 0, the code dials: z_ct interpolated, the paper's route);
 * ``bundled``: the generator's own rules (the ``"timing"`` contact dial, a departure);
 * ``bundled, feet realised``: the same with ``realise_contacts=True`` (the written feet solved for the contact
-  motion's footfalls, a departure).
+  motion's footfalls, a departure), its feet solve's heights measured from the decoded feet's own rest heights
+  (``REALISE_FEET_FLOOR`` ``"own"``, the library's until 2026-12-25), which the solve can lower;
+* ``bundled, feet realised, floor kept``: the same with the feet solve's heights measured from the rest heights
+  of the output as the dial writes it, fixed, a foot below them penalised (``jaxcontact.pipeline.REALISE_FEET_FLOOR``
+  ``"kept"``, the library's since 2026-12-25), so that the solve cannot push a foot through the floor.
 
 For each: the written labels' P/R against the contact motion's and against the content's (one-frame
 tolerance), the same against the contact motion's with the written feet's heights measured from the content's
@@ -21,6 +25,7 @@ style motion's label (SA) and Fv against the content's. Writes
 """
 
 import argparse
+import contextlib
 import time
 
 import numpy as np
@@ -37,6 +42,19 @@ from jaxcontact.representation.contacts import contacts_from_rest, foot_rest_hei
 WEIGHTS = {"style": 1.0, "contact": 1.0, "trajectory": 0.0}
 BARS = {"precision_vs_contact": 0.8, "recall_vs_contact": 0.8, "vs_content": 0.5, "path_mean_cm": 5.0, "sa": 0.8,
         "fv_ratio": 1.3}
+
+
+@contextlib.contextmanager
+def realise_floor(floor: str | None):
+    """``transfer_motion(realise_contacts=True)`` with its feet solve's floor ``floor`` (None: the library's)."""
+    from jaxcontact import pipeline
+
+    kept = pipeline.REALISE_FEET_FLOOR
+    pipeline.REALISE_FEET_FLOOR = kept if floor is None else floor
+    try:
+        yield
+    finally:
+        pipeline.REALISE_FEET_FLOOR = kept
 
 
 def main():
@@ -67,7 +85,8 @@ def main():
     pairs = pairs[: args.pairs]
     print(f"{len(pairs)} disagreeing pairs", flush=True)
     variants = {"paper rules": {"rules": jc.InferenceRules.paper()}, "bundled": {},
-                "bundled, feet realised": {"realise_contacts": True}}
+                "bundled, feet realised": {"realise_contacts": True, "floor": "own"},
+                "bundled, feet realised, floor kept": {"realise_contacts": True, "floor": "kept"}}
     rows = []
     for n, o, p0, r0 in pairs:
         c, k = clips[n.path], clips[o.path]
@@ -76,7 +95,9 @@ def main():
                "footfalls_vs_each_other": [p0, r0], "variants": {}}
         for name, kw in variants.items():
             t = time.perf_counter()
-            w = enc(jc.transfer_motion(loaded[n.path], loaded[o.path], weights=WEIGHTS, model=tm, **kw))
+            kw = dict(kw)
+            with realise_floor(kw.pop("floor", None)):
+                w = enc(jc.transfer_motion(loaded[n.path], loaded[o.path], weights=WEIGHTS, model=tm, **kw))
             a = contact_precision_recall([w.contacts], [target])
             feet = list(c.joint_index().feet)
             rest = np.asarray(foot_rest_heights(c.positions, feet))

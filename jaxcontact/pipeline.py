@@ -239,6 +239,12 @@ REALISE_FEET_STEPS = 200  # the whole feet solve of realise_contacts, as its num
 REALISE_FEET_STEPS_PAUSED = 400  # ... where the contact motion's footfalls pause the walk (both feet down for a swing)
 REALISE_FEET_STANCE = "squared"  # ... and its stance term
 REALISE_FEET_PATH = "hip"  # ... and its path term
+# ... and what its height test measures from (control.feet.FEET_FLOORS): "kept", the rest heights of the output as
+# the dial writes it, fixed (since 2026-12-25; before, "own", with which the solve pushed a foot 1.4-3.1 cm through
+# the floor on each of the 6 validation pairs). Chosen on those pairs (experiments/results/control/contact-dial-val/):
+# P/R against the contact motion 0.973 / 0.977 against 0.790 / 0.862, SA 1.00 against 0.83, Fv 1.52x the content's
+# against 0.34x
+REALISE_FEET_FLOOR = "kept"
 # (experiments/results/control/contact-dial-*; the edits' own default, FEET_STEPS, is 400 since)
 
 
@@ -365,7 +371,7 @@ def transfer_motion(content, style, *, contact=None, trajectory=None, weights=Di
                                 rules=InferenceRules(**rules.reconstruction()), baselines=False, feet_stop=False,
                                 feet_steps=(REALISE_FEET_STEPS, REALISE_FEET_STEPS_PAUSED),
                                 feet_stance=REALISE_FEET_STANCE, feet_settings="default",
-                                feet_path=REALISE_FEET_PATH, progress=progress)
+                                feet_path=REALISE_FEET_PATH, feet_floor=REALISE_FEET_FLOOR, progress=progress)
         return (edited, summary) if report else edited
     out = on_content.back(out)
     return (out, summary) if report else out
